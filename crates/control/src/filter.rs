@@ -1,0 +1,20 @@
+//! Small pure helpers of the sampled controller.
+
+/// Gain `1 − exp(−T/τ)` of the exact discretisation of a first-order lag with a held input;
+/// `τ = 0` (ideal) gives 1, i.e. no filtering.
+pub fn first_order_gain(sample_time: f64, time_constant: f64) -> f64 {
+    if time_constant <= 0.0 {
+        1.0
+    } else {
+        -libm::expm1(-sample_time / time_constant)
+    }
+}
+
+/// Encoder quantisation to `resolution` (m); `resolution = 0` is ideal.
+pub fn quantise(position: f64, resolution: f64) -> f64 {
+    if resolution > 0.0 {
+        libm::round(position / resolution) * resolution
+    } else {
+        position
+    }
+}

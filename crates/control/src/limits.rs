@@ -1,0 +1,56 @@
+//! Force limits of one linear drive: peak limit, and the continuous (thermal) limit with the
+//! near-standstill derating of permanent-magnet linear motors held energised (DESIGN.md §2).
+
+use crate::{first_order_gain, DriveParams};
+
+/// Mean-square force estimate compared with the continuous limit.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceLimiter {
+    mean_square_force: f64,
+}
+
+impl Default for ForceLimiter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ForceLimiter {
+    pub const fn new() -> Self {
+        ForceLimiter {
+            mean_square_force: 0.0,
+        }
+    }
+
+    /// Steady state at a constant force.
+    pub fn reset(&mut self, force: f64) {
+        self.mean_square_force = force * force;
+    }
+
+    /// The continuous force available at this speed (N).
+    pub fn continuous_limit(p: &DriveParams, speed: f64) -> f64 {
+        if libm::fabs(speed) < p.standstill_speed {
+            p.continuous_force * p.standstill_derating
+        } else {
+            p.continuous_force
+        }
+    }
+
+    /// Force magnitude allowed this sample (N): the peak force, unless the RMS force has
+    /// reached the continuous limit, then the continuous limit.
+    pub fn limit(&self, p: &DriveParams, speed: f64) -> f64 {
+        let continuous = Self::continuous_limit(p, speed);
+        if continuous.is_finite() && self.mean_square_force >= continuous * continuous {
+            p.peak_force.min(continuous)
+        } else {
+            p.peak_force
+        }
+    }
+
+    /// Update the mean-square estimate with the force commanded this sample.
+    pub fn update(&mut self, p: &DriveParams, force: f64) {
+        let g = first_order_gain(p.sample_time, p.thermal_time_constant);
+        self.mean_square_force += g * (force * force - self.mean_square_force);
+    }
+}

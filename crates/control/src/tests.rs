@@ -1,0 +1,219 @@
+use super::*;
+
+const T: f64 = 125e-6;
+
+fn inputs(position: f64, force_set: f64, b: f64) -> DriveInputs {
+    DriveInputs {
+        position,
+        force_set,
+        damping_constant: b,
+        damping_enabled: 1,
+    }
+}
+
+#[test]
+fn ideal_damping_force_is_gain_times_speed_plus_set_point() {
+    let mut c = DriveController::new(DriveParams::ideal(T));
+    c.reset(0.0, 0.0, 0.0);
+    let v = 0.02;
+    let mut out = DriveOutputs::default();
+    for k in 1..=10 {
+        out = c.step(&inputs(v * k as f64 * T, 3000.0, 5000.0));
+    }
+    assert!((out.speed_act - v).abs() < 1e-12);
+    assert!((out.force_command - (3000.0 + 5000.0 * v)).abs() < 1e-9);
+    assert_eq!(out.in_force, 1);
+}
+
+#[test]
+fn suppression_removes_constant_retreat_speed_but_passes_vibration() {
+    let mut p = DriveParams::ideal(T);
+    p.suppression_time_constant = 0.5;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    let v = 1e-3;
+    let n = (5.0 / T) as usize; // 10 time constants
+    let mut out = DriveOutputs::default();
+    for k in 1..=n {
+        out = c.step(&inputs(v * k as f64 * T, 0.0, 1.0));
+    }
+    assert!(out.diff_speed.abs() < 1e-4 * v, "{}", out.diff_speed);
+    // A 10 Hz vibration passes the high-pass (corner 0.32 Hz) almost unchanged.
+    let f = 10.0;
+    let w = 2.0 * core::f64::consts::PI * f;
+    let a = 1e-4;
+    let mut peak: f64 = 0.0;
+    for k in n + 1..=n + (2.0 / T) as usize {
+        let t = k as f64 * T;
+        out = c.step(&inputs(v * t + a * libm::sin(w * t), 0.0, 1.0));
+        if t > 6.5 {
+            peak = peak.max(out.diff_speed.abs());
+        }
+    }
+    let expected = a * w; // high-pass gain at 10 Hz: 1/sqrt(1+(1/(wτ))^2) = 0.9995
+    assert!((peak / expected - 1.0).abs() < 3e-3, "{} vs {}", peak, expected);
+}
+
+#[test]
+fn reset_to_retreat_speed_starts_without_damping_transient() {
+    let mut p = DriveParams::ideal(T);
+    p.suppression_time_constant = 2.0;
+    let mut c = DriveController::new(p);
+    let v = 5e-5;
+    c.reset(0.0, v, 3000.0);
+    let out = c.step(&inputs(v * T, 3000.0, 1e5));
+    assert!(out.diff_speed.abs() < 1e-15);
+    assert!((out.force_command - 3000.0).abs() < 1e-9);
+}
+
+#[test]
+fn encoder_quantisation_rounds_to_resolution() {
+    assert_eq!(quantise(1.4e-6, 1e-6), 1e-6);
+    assert_eq!(quantise(-1.6e-6, 1e-6), -2e-6);
+    assert_eq!(quantise(1.234e-6, 0.0), 1.234e-6);
+    let mut p = DriveParams::ideal(T);
+    p.encoder_resolution = 1e-6;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    // 0.3 µm per sample: the quantised speed is a pulse train whose mean is right.
+    let mut sum = 0.0;
+    let n = 1000;
+    for k in 1..=n {
+        sum += c.step(&inputs(0.3e-6 * k as f64, 0.0, 0.0)).speed_act;
+    }
+    let mean = sum / n as f64;
+    assert!((mean - 0.3e-6 / T).abs() < 0.01 * 0.3e-6 / T);
+}
+
+#[test]
+fn speed_filter_is_first_order_lag() {
+    let mut p = DriveParams::ideal(T);
+    p.speed_filter_time_constant = 1e-3;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    let v = 0.01;
+    let n = (1e-3 / T) as usize; // one time constant
+    let mut out = DriveOutputs::default();
+    for k in 1..=n {
+        out = c.step(&inputs(v * k as f64 * T, 0.0, 0.0));
+    }
+    let expected = v * (1.0 - libm::exp(-1.0));
+    assert!((out.speed_act - expected).abs() < 1e-9);
+}
+
+#[test]
+fn force_set_point_ramps_at_the_given_rate() {
+    let mut p = DriveParams::ideal(T);
+    p.force_ramp = 1e5;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    let mut out = c.step(&inputs(0.0, 3000.0, 0.0));
+    assert!((out.force_command - 1e5 * T).abs() < 1e-9);
+    assert_eq!(out.in_force, 0);
+    for _ in 0..300 {
+        out = c.step(&inputs(0.0, 3000.0, 0.0));
+    }
+    assert_eq!(out.force_command, 3000.0);
+    assert_eq!(out.in_force, 1);
+}
+
+#[test]
+fn peak_limit_clamps_and_reports() {
+    let mut p = DriveParams::ideal(T);
+    p.peak_force = 4000.0;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    let out = c.step(&inputs(1.0 * T, 3000.0, 5000.0)); // 3000 + 5000 N demanded
+    assert_eq!(out.force_command, 4000.0);
+    assert_eq!(out.limited, 1);
+    let out = c.step(&inputs(1.0 * T, 3000.0, 5000.0)); // standstill: 3000 N
+    assert_eq!(out.force_command, 3000.0);
+    assert_eq!(out.limited, 0);
+}
+
+#[test]
+fn continuous_limit_with_standstill_derating_after_thermal_build_up() {
+    let mut p = DriveParams::ideal(T);
+    p.peak_force = 10_000.0;
+    p.continuous_force = 5000.0;
+    p.standstill_derating = 0.7;
+    p.standstill_speed = 0.01;
+    p.thermal_time_constant = 0.1;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    let first = c.step(&inputs(0.0, 8000.0, 0.0));
+    assert_eq!(first.force_command, 8000.0); // peak available while cold
+    let mut out = first;
+    for _ in 0..(1.0 / T) as usize {
+        out = c.step(&inputs(0.0, 8000.0, 0.0));
+    }
+    assert!((out.force_command - 3500.0).abs() < 1e-9, "{}", out.force_command);
+    assert_eq!(out.limited, 1);
+}
+
+#[test]
+fn computation_delay_shifts_command_by_one_sample() {
+    let mut p = DriveParams::ideal(T);
+    p.computation_delay = 1;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 100.0);
+    let a = c.step(&inputs(0.0, 200.0, 0.0));
+    let b = c.step(&inputs(0.0, 300.0, 0.0));
+    assert_eq!(a.force_command, 100.0);
+    assert_eq!(b.force_command, 200.0);
+}
+
+#[test]
+fn velocity_limit_trips_error_until_acknowledged() {
+    let mut p = DriveParams::ideal(T);
+    p.velocity_limit = 0.5;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    let out = c.step(&inputs(1.0 * T, 1000.0, 0.0)); // 1 m/s
+    assert_eq!(out.error, 1);
+    assert_eq!(out.force_command, 0.0);
+    let out = c.step(&inputs(1.0 * T, 1000.0, 0.0)); // standing again, still in error
+    assert_eq!(out.error, 1);
+    assert_eq!(out.force_command, 0.0);
+    c.acknowledge();
+    let out = c.step(&inputs(1.0 * T, 1000.0, 0.0));
+    assert_eq!(out.error, 0);
+    assert_eq!(out.force_command, 1000.0);
+}
+
+#[test]
+fn integral_part_has_anti_windup() {
+    let mut p = DriveParams::ideal(T);
+    p.integral_time = 0.01;
+    p.peak_force = 1000.0;
+    let mut c = DriveController::new(p);
+    c.reset(0.0, 0.0, 0.0);
+    // Constant speed 0.1 m/s for 1 s with B_L 1e4: the I part would grow to 1e5 N unlimited.
+    let mut x = 0.0;
+    for _ in 0..(1.0 / T) as usize {
+        x += 0.1 * T;
+        c.step(&inputs(x, 0.0, 1e4));
+    }
+    // Standing still: the command leaves the limit at once instead of unwinding for seconds.
+    let out = c.step(&inputs(x, 0.0, 1e4));
+    assert!(out.force_command < 1000.0, "{}", out.force_command);
+}
+
+#[test]
+fn c_abi_round_trip() {
+    let p = DriveParams::ideal(T);
+    let mut storage = core::mem::MaybeUninit::<DriveController>::uninit();
+    let ctrl = storage.as_mut_ptr();
+    unsafe {
+        assert_eq!(ffi::cr_drive_init(ctrl, &p), 0);
+        assert_eq!(ffi::cr_drive_reset(ctrl, 0.0, 0.0, 0.0), 0);
+        let mut out = DriveOutputs::default();
+        let inp = inputs(0.01 * T, 500.0, 1000.0);
+        assert_eq!(ffi::cr_drive_step(ctrl, &inp, &mut out), 0);
+        assert!((out.force_command - 510.0).abs() < 1e-9);
+        assert_eq!(ffi::cr_drive_init(core::ptr::null_mut(), &p), -1);
+        let bad = DriveParams::ideal(0.0);
+        assert_eq!(ffi::cr_drive_init(ctrl, &bad), -1);
+    }
+    assert_eq!(ffi::cr_drive_controller_size(), core::mem::size_of::<DriveController>());
+}

@@ -24,7 +24,7 @@ pub unsafe extern "C" fn cr_drive_init(
         return -1;
     }
     let params = *params;
-    if !(params.sample_time > 0.0) {
+    if params.sample_time.is_nan() || params.sample_time <= 0.0 {
         return -1;
     }
     ctrl.write(DriveController::new(params));

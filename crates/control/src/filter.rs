@@ -13,7 +13,15 @@ pub fn first_order_gain(sample_time: f64, time_constant: f64) -> f64 {
 /// Encoder quantisation to `resolution` (m); `resolution = 0` is ideal.
 pub fn quantise(position: f64, resolution: f64) -> f64 {
     if resolution > 0.0 {
-        libm::round(position / resolution) * resolution
+        let counts = position / resolution;
+        // Round half away from zero by truncating cast (one instruction; libm::round is a
+        // software routine) while the count fits; beyond 2^52 counts doubles are integers.
+        if libm::fabs(counts) < 4.5e15 {
+            let rounded = (counts + if counts >= 0.0 { 0.5 } else { -0.5 }) as i64;
+            rounded as f64 * resolution
+        } else {
+            counts * resolution
+        }
     } else {
         position
     }

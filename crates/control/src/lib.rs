@@ -114,7 +114,10 @@ pub struct DriveOutputs {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveController {
-    pub params: DriveParams,
+    params: DriveParams,
+    /// Discrete gains of the speed filter, the suppression low-pass and the thermal estimate,
+    /// computed once (exp is costly at 8 kHz on a drive).
+    gains: Gains,
     position_prev: f64,
     speed_filtered: f64,
     speed_continuous: f64,
@@ -126,9 +129,30 @@ pub struct DriveController {
     started: bool,
 }
 
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Gains {
+    speed_filter: f64,
+    suppression: f64,
+    thermal: f64,
+    inverse_sample_time: f64,
+}
+
+impl Gains {
+    fn new(p: &DriveParams) -> Self {
+        Gains {
+            speed_filter: first_order_gain(p.sample_time, p.speed_filter_time_constant),
+            suppression: first_order_gain(p.sample_time, p.suppression_time_constant),
+            thermal: first_order_gain(p.sample_time, p.thermal_time_constant),
+            inverse_sample_time: 1.0 / p.sample_time,
+        }
+    }
+}
+
 impl DriveController {
     pub fn new(params: DriveParams) -> Self {
         DriveController {
+            gains: Gains::new(&params),
             params,
             position_prev: 0.0,
             speed_filtered: 0.0,
@@ -160,6 +184,16 @@ impl DriveController {
         self.started = true;
     }
 
+    pub fn params(&self) -> &DriveParams {
+        &self.params
+    }
+
+    /// Replace the parameters (e.g. a new sample time), keeping the state.
+    pub fn set_params(&mut self, params: DriveParams) {
+        self.gains = Gains::new(&params);
+        self.params = params;
+    }
+
     /// Leave the error state.
     pub fn acknowledge(&mut self) {
         self.error = false;
@@ -174,16 +208,14 @@ impl DriveController {
         let p = self.params;
         let t = p.sample_time;
         let x = quantise(input.position, p.encoder_resolution);
-        let speed_raw = (x - self.position_prev) / t;
+        let speed_raw = (x - self.position_prev) * self.gains.inverse_sample_time;
         self.position_prev = x;
-        self.speed_filtered += first_order_gain(t, p.speed_filter_time_constant)
-            * (speed_raw - self.speed_filtered);
+        self.speed_filtered += self.gains.speed_filter * (speed_raw - self.speed_filtered);
         let speed_act = self.speed_filtered;
 
         // Suppression of the continuous part: diff_speed = speed_act − LP(speed_act).
         let diff_speed = if p.suppression_time_constant > 0.0 {
-            self.speed_continuous += first_order_gain(t, p.suppression_time_constant)
-                * (speed_act - self.speed_continuous);
+            self.speed_continuous += self.gains.suppression * (speed_act - self.speed_continuous);
             speed_act - self.speed_continuous
         } else {
             speed_act
@@ -205,8 +237,7 @@ impl DriveController {
         if enabled {
             damping_force = input.damping_constant * diff_speed;
             if p.integral_time > 0.0 {
-                self.integral_force +=
-                    input.damping_constant * diff_speed * t / p.integral_time;
+                self.integral_force += input.damping_constant * diff_speed * t / p.integral_time;
                 damping_force += self.integral_force;
             }
         } else {
@@ -225,7 +256,7 @@ impl DriveController {
             // Anti-windup: keep the integral where the limit leaves it.
             self.integral_force -= demanded - command;
         }
-        self.limiter.update(&p, command);
+        self.limiter.update(self.gains.thermal, command);
 
         let applied = if p.computation_delay != 0 {
             let previous = self.delayed_command;

@@ -1,7 +1,7 @@
 //! Force limits of one linear drive: peak limit, and the continuous (thermal) limit with the
 //! near-standstill derating of permanent-magnet linear motors held energised (DESIGN.md §2).
 
-use crate::{first_order_gain, DriveParams};
+use crate::DriveParams;
 
 /// Mean-square force estimate compared with the continuous limit.
 #[repr(C)]
@@ -49,8 +49,9 @@ impl ForceLimiter {
     }
 
     /// Update the mean-square estimate with the force commanded this sample.
-    pub fn update(&mut self, p: &DriveParams, force: f64) {
-        let g = first_order_gain(p.sample_time, p.thermal_time_constant);
+    /// `gain` = `first_order_gain(T, thermal_time_constant)`.
+    pub fn update(&mut self, gain: f64, force: f64) {
+        let g = gain;
         self.mean_square_force += g * (force * force - self.mean_square_force);
     }
 }

@@ -51,7 +51,12 @@ fn suppression_removes_constant_retreat_speed_but_passes_vibration() {
         }
     }
     let expected = a * w; // high-pass gain at 10 Hz: 1/sqrt(1+(1/(wτ))^2) = 0.9995
-    assert!((peak / expected - 1.0).abs() < 3e-3, "{} vs {}", peak, expected);
+    assert!(
+        (peak / expected - 1.0).abs() < 3e-3,
+        "{} vs {}",
+        peak,
+        expected
+    );
 }
 
 #[test]
@@ -147,7 +152,11 @@ fn continuous_limit_with_standstill_derating_after_thermal_build_up() {
     for _ in 0..(1.0 / T) as usize {
         out = c.step(&inputs(0.0, 8000.0, 0.0));
     }
-    assert!((out.force_command - 3500.0).abs() < 1e-9, "{}", out.force_command);
+    assert!(
+        (out.force_command - 3500.0).abs() < 1e-9,
+        "{}",
+        out.force_command
+    );
     assert_eq!(out.limited, 1);
 }
 
@@ -215,5 +224,8 @@ fn c_abi_round_trip() {
         let bad = DriveParams::ideal(0.0);
         assert_eq!(ffi::cr_drive_init(ctrl, &bad), -1);
     }
-    assert_eq!(ffi::cr_drive_controller_size(), core::mem::size_of::<DriveController>());
+    assert_eq!(
+        ffi::cr_drive_controller_size(),
+        core::mem::size_of::<DriveController>()
+    );
 }

@@ -1,0 +1,710 @@
+//! The core config: the validated scenario as a tree of SI floats (docs/scenario-format.md).
+//! Python validates first and names fields; `validate` here guards the core on its own
+//! (the C ABI, the twin and tests construct configs without Python).
+
+use serde::Deserialize;
+
+use crate::error::CoreError;
+
+/// JSON has no infinity: values at or above this are read as +inf.
+pub const JSON_INFINITY: f64 = 1e300;
+
+fn inf() -> f64 {
+    f64::INFINITY
+}
+fn one() -> usize {
+    1
+}
+fn four() -> usize {
+    4
+}
+fn yes() -> bool {
+    true
+}
+fn two() -> usize {
+    2
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default = "lumped")]
+    pub model: String,
+    pub time: TimeConfig,
+    #[serde(default)]
+    pub record: RecordConfig,
+    pub winding: WindingConfig,
+    pub nip: NipConfig,
+    pub plant: PlantConfig,
+    pub drive: DriveConfig,
+    #[serde(default)]
+    pub initial: InitialConfig,
+    #[serde(default)]
+    pub excitation: Vec<ExcitationConfig>,
+    #[serde(default)]
+    pub schedule: Vec<ScheduleEntry>,
+}
+
+fn lumped() -> String {
+    "lumped".into()
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeConfig {
+    #[serde(default)]
+    pub start: f64,
+    pub end: f64,
+    #[serde(default = "default_sample_time")]
+    pub sample_time: f64,
+    #[serde(default = "four")]
+    pub substeps: usize,
+    #[serde(default)]
+    pub analysis_window: Option<[f64; 2]>,
+}
+
+fn default_sample_time() -> f64 {
+    125e-6
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordConfig {
+    #[serde(default = "one")]
+    pub every: usize,
+    #[serde(default)]
+    pub windows: Vec<[f64; 2]>,
+}
+
+impl Default for RecordConfig {
+    fn default() -> Self {
+        RecordConfig {
+            every: 1,
+            windows: Vec::new(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindingConfig {
+    #[serde(default)]
+    pub frozen: bool,
+    pub core_radius: f64,
+    pub film_thickness: f64,
+    pub speed: f64,
+    pub width: f64,
+    pub film_density: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NipConfig {
+    pub radius: Vec<f64>,
+    pub stiffness: Vec<f64>,
+    pub damping: Vec<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    pub mill_roll_mass: f64,
+    pub contact_roll_mass: f64,
+    pub slider_mass: f64,
+    pub frame_mass: f64,
+    pub mill_roll_stiffness: f64,
+    pub mill_roll_damping: f64,
+    pub slider_stiffness: f64,
+    pub slider_damping: f64,
+    pub frame_stiffness: f64,
+    pub frame_damping: f64,
+    pub contact_roll_radius: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveConfig {
+    #[serde(default = "two")]
+    pub count: usize,
+    #[serde(default)]
+    pub force_set: f64,
+    #[serde(default = "inf")]
+    pub force_ramp: f64,
+    #[serde(default)]
+    pub damping_constant: f64,
+    #[serde(default = "yes")]
+    pub damping_enabled: bool,
+    #[serde(default)]
+    pub integral_time: f64,
+    #[serde(default = "d_encoder")]
+    pub encoder_resolution: f64,
+    #[serde(default = "d_speed_filter")]
+    pub speed_filter_time_constant: f64,
+    #[serde(default = "d_suppression")]
+    pub suppression_time_constant: f64,
+    #[serde(default = "inf")]
+    pub peak_force: f64,
+    #[serde(default = "inf")]
+    pub continuous_force: f64,
+    #[serde(default = "d_thermal")]
+    pub thermal_time_constant: f64,
+    #[serde(default = "d_derating")]
+    pub standstill_derating: f64,
+    #[serde(default = "d_standstill_speed")]
+    pub standstill_speed: f64,
+    #[serde(default = "inf")]
+    pub velocity_limit: f64,
+    #[serde(default = "d_bandwidth")]
+    pub current_loop_bandwidth: f64,
+    #[serde(default = "yes")]
+    pub computation_delay: bool,
+    #[serde(default)]
+    pub force_ripple: f64,
+    #[serde(default = "d_ripple_period")]
+    pub ripple_period: f64,
+}
+
+fn d_encoder() -> f64 {
+    1e-6
+}
+fn d_speed_filter() -> f64 {
+    0.5e-3
+}
+fn d_suppression() -> f64 {
+    2.0
+}
+fn d_thermal() -> f64 {
+    30.0
+}
+fn d_derating() -> f64 {
+    0.7
+}
+fn d_standstill_speed() -> f64 {
+    0.01
+}
+fn d_bandwidth() -> f64 {
+    1000.0
+}
+fn d_ripple_period() -> f64 {
+    0.032
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialConfig {
+    #[serde(default = "yes")]
+    pub equilibrium: bool,
+}
+
+impl Default for InitialConfig {
+    fn default() -> Self {
+        InitialConfig { equilibrium: true }
+    }
+}
+
+/// Where an excitation acts.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Target {
+    MillRoll,
+    ContactRoll,
+    Slider,
+    Frame,
+    /// Displacement of the wound-roll surface toward the contact roll (adds to delta).
+    Surface,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepLaw {
+    Linear,
+    Log,
+}
+
+fn d_target() -> Target {
+    Target::ContactRoll
+}
+fn d_surface() -> Target {
+    Target::Surface
+}
+fn d_duty() -> f64 {
+    0.5
+}
+fn d_law() -> SweepLaw {
+    SweepLaw::Linear
+}
+
+/// One excitation signal; they add.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ExcitationConfig {
+    Sine {
+        #[serde(default = "d_target")]
+        target: Target,
+        amplitude: f64,
+        frequency: f64,
+        #[serde(default)]
+        phase: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Sweep {
+        #[serde(default = "d_target")]
+        target: Target,
+        amplitude: f64,
+        f_start: f64,
+        f_stop: f64,
+        #[serde(default = "d_law")]
+        law: SweepLaw,
+        #[serde(default)]
+        start: f64,
+        stop: f64,
+    },
+    Multisine {
+        #[serde(default = "d_target")]
+        target: Target,
+        frequencies: Vec<f64>,
+        amplitudes: Vec<f64>,
+        #[serde(default)]
+        phases: Vec<f64>,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Noise {
+        #[serde(default = "d_target")]
+        target: Target,
+        amplitude: f64,
+        band: [f64; 2],
+        #[serde(default)]
+        seed: u64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Rectangle {
+        #[serde(default = "d_target")]
+        target: Target,
+        amplitude: f64,
+        frequency: f64,
+        #[serde(default = "d_duty")]
+        duty: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Triangle {
+        #[serde(default = "d_target")]
+        target: Target,
+        amplitude: f64,
+        frequency: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Step {
+        #[serde(default = "d_target")]
+        target: Target,
+        amplitude: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Impulse {
+        #[serde(default = "d_target")]
+        target: Target,
+        impulse: f64,
+        #[serde(default)]
+        duration: Option<f64>,
+        #[serde(default)]
+        start: f64,
+    },
+    FilmStack {
+        #[serde(default = "d_surface")]
+        target: Target,
+        height: f64,
+        arc_length: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+    Runout {
+        #[serde(default = "d_surface")]
+        target: Target,
+        amplitude: f64,
+        #[serde(default = "one_f")]
+        harmonic: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
+}
+
+fn one_f() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleEntry {
+    pub time: f64,
+    #[serde(default)]
+    pub force_set: Option<f64>,
+    #[serde(default)]
+    pub damping_constant: Option<f64>,
+    #[serde(default)]
+    pub damping_enabled: Option<bool>,
+}
+
+fn fix_inf(x: &mut f64) {
+    if *x >= JSON_INFINITY {
+        *x = f64::INFINITY;
+    }
+}
+
+fn check(ok: bool, field: &str, value: f64, range: &str) -> Result<(), CoreError> {
+    if ok && !value.is_nan() {
+        Ok(())
+    } else {
+        Err(CoreError::Config(format!(
+            "{field}: {value} is outside the allowed range {range}"
+        )))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), CoreError> {
+    check(v > 0.0 && v.is_finite(), field, v, "(0, inf)")
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), CoreError> {
+    check(v >= 0.0 && v.is_finite(), field, v, "[0, inf)")
+}
+
+impl Config {
+    /// Parse the JSON core config and check what the core relies on.
+    pub fn from_json(json: &str) -> Result<Config, CoreError> {
+        let mut c: Config =
+            serde_json::from_str(json).map_err(|e| CoreError::Config(format!("config: {e}")))?;
+        c.normalise();
+        c.validate()?;
+        Ok(c)
+    }
+
+    fn normalise(&mut self) {
+        let d = &mut self.drive;
+        for x in [
+            &mut d.force_ramp,
+            &mut d.peak_force,
+            &mut d.continuous_force,
+            &mut d.velocity_limit,
+            &mut d.current_loop_bandwidth,
+            &mut d.thermal_time_constant,
+        ] {
+            fix_inf(x);
+        }
+        for e in &mut self.excitation {
+            match e {
+                ExcitationConfig::Sine { stop, .. }
+                | ExcitationConfig::Multisine { stop, .. }
+                | ExcitationConfig::Noise { stop, .. }
+                | ExcitationConfig::Rectangle { stop, .. }
+                | ExcitationConfig::Triangle { stop, .. }
+                | ExcitationConfig::Step { stop, .. }
+                | ExcitationConfig::FilmStack { stop, .. }
+                | ExcitationConfig::Runout { stop, .. }
+                | ExcitationConfig::Sweep { stop, .. } => fix_inf(stop),
+                ExcitationConfig::Impulse { .. } => {}
+            }
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), CoreError> {
+        let t = &self.time;
+        if self.model != "lumped" {
+            return Err(CoreError::Config(format!(
+                "model: '{}' is not one of ['lumped']",
+                self.model
+            )));
+        }
+        non_negative("time.start", t.start)?;
+        check(
+            t.end > t.start && t.end.is_finite(),
+            "time.end",
+            t.end,
+            "(time.start, inf)",
+        )?;
+        check(
+            t.sample_time >= 1e-6 && t.sample_time <= 0.01,
+            "time.sample_time",
+            t.sample_time,
+            "[1e-6, 0.01] s",
+        )?;
+        check(
+            t.sample_time < t.end - t.start,
+            "time.sample_time",
+            t.sample_time,
+            "below the simulated span",
+        )?;
+        check(
+            (1..=1000).contains(&t.substeps),
+            "time.substeps",
+            t.substeps as f64,
+            "[1, 1000]",
+        )?;
+        check(
+            self.record.every >= 1,
+            "record.every",
+            self.record.every as f64,
+            "[1, inf)",
+        )?;
+        let w = &self.winding;
+        positive("winding.core_radius", w.core_radius)?;
+        positive("winding.film_thickness", w.film_thickness)?;
+        non_negative("winding.speed", w.speed)?;
+        positive("winding.width", w.width)?;
+        positive("winding.film_density", w.film_density)?;
+        let n = &self.nip;
+        check(
+            !n.radius.is_empty()
+                && n.radius.len() == n.stiffness.len()
+                && n.radius.len() == n.damping.len(),
+            "nip.radius",
+            n.radius.len() as f64,
+            "a non-empty table as long as nip.stiffness and nip.damping",
+        )?;
+        for pair in n.radius.windows(2) {
+            check(
+                pair[1] > pair[0],
+                "nip.radius",
+                pair[1],
+                "strictly increasing",
+            )?;
+        }
+        for &k in &n.stiffness {
+            positive("nip.stiffness", k)?;
+        }
+        for &b in &n.damping {
+            non_negative("nip.damping", b)?;
+        }
+        let p = &self.plant;
+        positive("plant.mill_roll_mass", p.mill_roll_mass)?;
+        positive("plant.contact_roll_mass", p.contact_roll_mass)?;
+        positive("plant.slider_mass", p.slider_mass)?;
+        positive("plant.frame_mass", p.frame_mass)?;
+        positive("plant.mill_roll_stiffness", p.mill_roll_stiffness)?;
+        positive("plant.slider_stiffness", p.slider_stiffness)?;
+        positive("plant.frame_stiffness", p.frame_stiffness)?;
+        non_negative("plant.mill_roll_damping", p.mill_roll_damping)?;
+        non_negative("plant.slider_damping", p.slider_damping)?;
+        non_negative("plant.frame_damping", p.frame_damping)?;
+        positive("plant.contact_roll_radius", p.contact_roll_radius)?;
+        let d = &self.drive;
+        check(
+            (1..=2).contains(&d.count),
+            "drive.count",
+            d.count as f64,
+            "{1, 2}",
+        )?;
+        non_negative("drive.damping_constant", d.damping_constant)?;
+        check(
+            d.force_set.is_finite(),
+            "drive.force_set",
+            d.force_set,
+            "finite",
+        )?;
+        check(
+            d.force_ramp > 0.0,
+            "drive.force_ramp",
+            d.force_ramp,
+            "(0, inf]",
+        )?;
+        non_negative("drive.integral_time", d.integral_time)?;
+        non_negative("drive.encoder_resolution", d.encoder_resolution)?;
+        non_negative(
+            "drive.speed_filter_time_constant",
+            d.speed_filter_time_constant,
+        )?;
+        non_negative(
+            "drive.suppression_time_constant",
+            d.suppression_time_constant,
+        )?;
+        check(
+            d.peak_force > 0.0,
+            "drive.peak_force",
+            d.peak_force,
+            "(0, inf]",
+        )?;
+        check(
+            d.continuous_force > 0.0,
+            "drive.continuous_force",
+            d.continuous_force,
+            "(0, inf]",
+        )?;
+        check(
+            d.thermal_time_constant > 0.0,
+            "drive.thermal_time_constant",
+            d.thermal_time_constant,
+            "(0, inf]",
+        )?;
+        check(
+            d.standstill_derating > 0.0 && d.standstill_derating <= 1.0,
+            "drive.standstill_derating",
+            d.standstill_derating,
+            "(0, 1]",
+        )?;
+        non_negative("drive.standstill_speed", d.standstill_speed)?;
+        check(
+            d.velocity_limit > 0.0,
+            "drive.velocity_limit",
+            d.velocity_limit,
+            "(0, inf]",
+        )?;
+        check(
+            d.current_loop_bandwidth > 0.0,
+            "drive.current_loop_bandwidth",
+            d.current_loop_bandwidth,
+            "(0, inf] Hz",
+        )?;
+        check(
+            (0.0..1.0).contains(&d.force_ripple),
+            "drive.force_ripple",
+            d.force_ripple,
+            "[0, 1)",
+        )?;
+        positive("drive.ripple_period", d.ripple_period)?;
+        for (i, e) in self.schedule.iter().enumerate() {
+            check(
+                e.time.is_finite(),
+                &format!("schedule[{i}].time"),
+                e.time,
+                "finite",
+            )?;
+            if let Some(b) = e.damping_constant {
+                non_negative(&format!("schedule[{i}].damping_constant"), b)?;
+            }
+            if let Some(f) = e.force_set {
+                check(
+                    f.is_finite(),
+                    &format!("schedule[{i}].force_set"),
+                    f,
+                    "finite",
+                )?;
+            }
+        }
+        for (i, e) in self.excitation.iter().enumerate() {
+            e.validate(i)?;
+        }
+        Ok(())
+    }
+}
+
+impl ExcitationConfig {
+    fn validate(&self, i: usize) -> Result<(), CoreError> {
+        let f = |name: &str| format!("excitation[{i}].{name}");
+        match self {
+            ExcitationConfig::Sine {
+                amplitude,
+                frequency,
+                ..
+            }
+            | ExcitationConfig::Triangle {
+                amplitude,
+                frequency,
+                ..
+            }
+            | ExcitationConfig::Rectangle {
+                amplitude,
+                frequency,
+                ..
+            } => {
+                check(amplitude.is_finite(), &f("amplitude"), *amplitude, "finite")?;
+                positive(&f("frequency"), *frequency)?;
+            }
+            ExcitationConfig::Sweep {
+                amplitude,
+                f_start,
+                f_stop,
+                start,
+                stop,
+                ..
+            } => {
+                check(amplitude.is_finite(), &f("amplitude"), *amplitude, "finite")?;
+                positive(&f("f_start"), *f_start)?;
+                positive(&f("f_stop"), *f_stop)?;
+                check(
+                    stop.is_finite() && stop > start,
+                    &f("stop"),
+                    *stop,
+                    "finite and after start",
+                )?;
+            }
+            ExcitationConfig::Multisine {
+                frequencies,
+                amplitudes,
+                phases,
+                ..
+            } => {
+                check(
+                    frequencies.len() == amplitudes.len()
+                        && (phases.is_empty() || phases.len() == frequencies.len()),
+                    &f("amplitudes"),
+                    amplitudes.len() as f64,
+                    "one per frequency",
+                )?;
+                for &fr in frequencies {
+                    positive(&f("frequencies"), fr)?;
+                }
+            }
+            ExcitationConfig::Noise {
+                amplitude, band, ..
+            } => {
+                non_negative(&f("amplitude"), *amplitude)?;
+                check(
+                    band[0] > 0.0 && band[1] > band[0],
+                    &f("band"),
+                    band[0],
+                    "0 < low < high",
+                )?;
+            }
+            ExcitationConfig::Step { amplitude, .. } => {
+                check(amplitude.is_finite(), &f("amplitude"), *amplitude, "finite")?;
+            }
+            ExcitationConfig::Impulse {
+                impulse, duration, ..
+            } => {
+                check(impulse.is_finite(), &f("impulse"), *impulse, "finite")?;
+                if let Some(d) = duration {
+                    positive(&f("duration"), *d)?;
+                }
+            }
+            ExcitationConfig::FilmStack {
+                height, arc_length, ..
+            } => {
+                non_negative(&f("height"), *height)?;
+                positive(&f("arc_length"), *arc_length)?;
+            }
+            ExcitationConfig::Runout {
+                amplitude,
+                harmonic,
+                ..
+            } => {
+                check(amplitude.is_finite(), &f("amplitude"), *amplitude, "finite")?;
+                positive(&f("harmonic"), *harmonic)?;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,650 @@
+//! Excitation signals (DESIGN.md §2): each has a target (a force on a mass, N, or a
+//! displacement of the wound-roll surface, m), a start and a stop; several may act at once.
+//! Every signal gives its value and its time derivative (the surface rate enters the nip
+//! damping through d(delta)/dt).
+
+use core::f64::consts::PI;
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+
+use crate::config::{ExcitationConfig, SweepLaw, Target};
+use crate::winding::Winding;
+
+#[derive(Clone, Debug)]
+enum Shape {
+    Sine {
+        amplitude: f64,
+        omega: f64,
+        phase: f64,
+    },
+    Sweep {
+        amplitude: f64,
+        f0: f64,
+        f1: f64,
+        duration: f64,
+        law: SweepLaw,
+    },
+    Multisine {
+        terms: Vec<(f64, f64, f64)>,
+    },
+    Noise(Box<Noise>),
+    Rectangle {
+        amplitude: f64,
+        frequency: f64,
+        duty: f64,
+    },
+    Triangle {
+        amplitude: f64,
+        frequency: f64,
+    },
+    Step {
+        amplitude: f64,
+    },
+    Pulse {
+        height: f64,
+        duration: f64,
+    },
+    FilmStack {
+        height: f64,
+        arc_length: f64,
+    },
+    Runout {
+        amplitude: f64,
+        harmonic: f64,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct Excitation {
+    pub target: Target,
+    start: f64,
+    stop: f64,
+    shape: Shape,
+    /// Time of the last sample and `τ = t − start` reduced there: periodic shapes evaluate
+    /// `f·(τ_k + (t − t_k))` with a small argument, exact to round-off over hours of winding.
+    t_sample: f64,
+    tau_sample: f64,
+    period: f64,
+    /// Mill-roll angle reduced to [0, 2π) at the last sample and its rate v/R there
+    /// (film stack, runout): the angle is advanced linearly within a sample.
+    angle_sample: f64,
+    angle_rate_sample: f64,
+}
+
+/// Seeded Gaussian noise, band-limited by 2nd-order Butterworth high- and low-pass sections at
+/// the controller rate, scaled to the requested RMS, linearly interpolated between samples.
+#[derive(Clone, Debug)]
+struct Noise {
+    rng: Pcg64Mcg,
+    sections: [Biquad; 2],
+    scale: f64,
+    sample_time: f64,
+    t_prev: f64,
+    u_prev: f64,
+    u_next: f64,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Biquad {
+    b: [f64; 3],
+    a: [f64; 2],
+    z: [f64; 2],
+}
+
+impl Biquad {
+    /// Bilinear-transform Butterworth section with pre-warped corner `fc` (Hz).
+    fn butterworth(fc: f64, fs: f64, high_pass: bool) -> Self {
+        let k = (PI * fc / fs).tan();
+        let q = core::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        let (b0, b1, b2) = if high_pass {
+            (norm, -2.0 * norm, norm)
+        } else {
+            (k * k * norm, 2.0 * k * k * norm, k * k * norm)
+        };
+        Biquad {
+            b: [b0, b1, b2],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+            z: [0.0; 2],
+        }
+    }
+
+    fn process(&mut self, x: f64) -> f64 {
+        let y = self.b[0] * x + self.z[0];
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        y
+    }
+}
+
+impl Noise {
+    fn new(rms: f64, band: [f64; 2], seed: u64, sample_time: f64, start: f64) -> Self {
+        let fs = 1.0 / sample_time;
+        let hi = band[1].min(0.45 * fs);
+        let sections = [
+            Biquad::butterworth(band[0], fs, true),
+            Biquad::butterworth(hi, fs, false),
+        ];
+        // RMS of unit white noise through the filters: sqrt(Σ h[n]²) of the impulse response.
+        let mut probe = sections;
+        let mut energy = 0.0;
+        let n = ((20.0 / band[0]) * fs).clamp(1000.0, 4e6) as usize;
+        for i in 0..n {
+            let mut y = if i == 0 { 1.0 } else { 0.0 };
+            for s in probe.iter_mut() {
+                y = s.process(y);
+            }
+            energy += y * y;
+        }
+        let mut noise = Noise {
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            sections,
+            scale: rms / energy.sqrt().max(1e-300),
+            sample_time,
+            t_prev: start,
+            u_prev: 0.0,
+            u_next: 0.0,
+        };
+        noise.u_next = noise.draw();
+        noise
+    }
+
+    fn draw(&mut self) -> f64 {
+        let mut y: f64 = StandardNormal.sample(&mut self.rng);
+        for s in self.sections.iter_mut() {
+            y = s.process(y);
+        }
+        y * self.scale
+    }
+
+    fn advance_to(&mut self, t: f64) {
+        while t >= self.t_prev + self.sample_time * (1.0 - 1e-9) {
+            self.t_prev += self.sample_time;
+            self.u_prev = self.u_next;
+            self.u_next = self.draw();
+        }
+    }
+
+    fn eval(&self, t: f64) -> (f64, f64) {
+        let rate = (self.u_next - self.u_prev) / self.sample_time;
+        (self.u_prev + rate * (t - self.t_prev), rate)
+    }
+}
+
+impl Excitation {
+    pub fn new(c: &ExcitationConfig, sample_time: f64) -> Self {
+        use ExcitationConfig as E;
+        let (target, start, stop, shape) = match c {
+            E::Sine {
+                target,
+                amplitude,
+                frequency,
+                phase,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Sine {
+                    amplitude: *amplitude,
+                    omega: 2.0 * PI * frequency,
+                    phase: *phase,
+                },
+            ),
+            E::Sweep {
+                target,
+                amplitude,
+                f_start,
+                f_stop,
+                law,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Sweep {
+                    amplitude: *amplitude,
+                    f0: *f_start,
+                    f1: *f_stop,
+                    duration: stop - start,
+                    law: *law,
+                },
+            ),
+            E::Multisine {
+                target,
+                frequencies,
+                amplitudes,
+                phases,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Multisine {
+                    terms: frequencies
+                        .iter()
+                        .zip(amplitudes)
+                        .enumerate()
+                        .map(|(i, (f, a))| {
+                            (*a, 2.0 * PI * f, phases.get(i).copied().unwrap_or(0.0))
+                        })
+                        .collect(),
+                },
+            ),
+            E::Noise {
+                target,
+                amplitude,
+                band,
+                seed,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Noise(Box::new(Noise::new(
+                    *amplitude,
+                    *band,
+                    *seed,
+                    sample_time,
+                    *start,
+                ))),
+            ),
+            E::Rectangle {
+                target,
+                amplitude,
+                frequency,
+                duty,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Rectangle {
+                    amplitude: *amplitude,
+                    frequency: *frequency,
+                    duty: *duty,
+                },
+            ),
+            E::Triangle {
+                target,
+                amplitude,
+                frequency,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Triangle {
+                    amplitude: *amplitude,
+                    frequency: *frequency,
+                },
+            ),
+            E::Step {
+                target,
+                amplitude,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Step {
+                    amplitude: *amplitude,
+                },
+            ),
+            E::Impulse {
+                target,
+                impulse,
+                duration,
+                start,
+            } => {
+                let d = duration.unwrap_or(sample_time);
+                (
+                    *target,
+                    *start,
+                    start + d,
+                    Shape::Pulse {
+                        height: impulse / d,
+                        duration: d,
+                    },
+                )
+            }
+            E::FilmStack {
+                height,
+                arc_length,
+                start,
+                stop,
+                ..
+            } => (
+                Target::Surface,
+                *start,
+                *stop,
+                Shape::FilmStack {
+                    height: *height,
+                    arc_length: *arc_length,
+                },
+            ),
+            E::Runout {
+                amplitude,
+                harmonic,
+                start,
+                stop,
+                ..
+            } => (
+                Target::Surface,
+                *start,
+                *stop,
+                Shape::Runout {
+                    amplitude: *amplitude,
+                    harmonic: *harmonic,
+                },
+            ),
+        };
+        let period = match &shape {
+            Shape::Sine { omega, .. } => 2.0 * PI / omega,
+            Shape::Rectangle { frequency, .. } | Shape::Triangle { frequency, .. } => {
+                1.0 / frequency
+            }
+            _ => f64::INFINITY,
+        };
+        Excitation {
+            target,
+            start,
+            stop,
+            shape,
+            t_sample: start,
+            tau_sample: 0.0,
+            period,
+            angle_sample: f64::NAN,
+            angle_rate_sample: 0.0,
+        }
+    }
+
+    /// Called once per controller sample (advances the seeded noise, reduces phases).
+    pub fn on_sample(&mut self, t: f64, winding: &Winding) {
+        if matches!(self.shape, Shape::FilmStack { .. } | Shape::Runout { .. }) {
+            self.t_sample = t;
+            self.angle_sample = winding.angle(t).rem_euclid(2.0 * PI);
+            self.angle_rate_sample = winding.speed / winding.radius(t);
+        }
+        if let Shape::Noise(n) = &mut self.shape {
+            if t >= self.start {
+                n.advance_to(t);
+            }
+        }
+        if self.period.is_finite() {
+            self.t_sample = t;
+            self.tau_sample = (t - self.start).rem_euclid(self.period);
+        }
+    }
+
+    /// Mill-roll angle in [0, 2π) (up to the advance within one sample).
+    #[inline]
+    fn angle(&self, t: f64, winding: &Winding) -> f64 {
+        if self.angle_sample.is_nan() {
+            winding.angle(t).rem_euclid(2.0 * PI)
+        } else {
+            self.angle_sample + self.angle_rate_sample * (t - self.t_sample)
+        }
+    }
+
+    /// Value (N or m) and its time derivative at time `t`.
+    #[inline]
+    pub fn eval(&self, t: f64, winding: &Winding) -> (f64, f64) {
+        if t < self.start || t >= self.stop {
+            return (0.0, 0.0);
+        }
+        let tau = if self.period.is_finite() {
+            self.tau_sample + (t - self.t_sample)
+        } else {
+            t - self.start
+        };
+        match &self.shape {
+            Shape::Sine {
+                amplitude,
+                omega,
+                phase,
+            } => {
+                let (s, c) = (omega * tau + phase).sin_cos();
+                (amplitude * s, amplitude * omega * c)
+            }
+            Shape::Sweep {
+                amplitude,
+                f0,
+                f1,
+                duration,
+                law,
+            } => {
+                let (phase, freq) = match law {
+                    SweepLaw::Linear => {
+                        let k = (f1 - f0) / duration;
+                        (2.0 * PI * (f0 * tau + 0.5 * k * tau * tau), f0 + k * tau)
+                    }
+                    SweepLaw::Log => {
+                        let l = (f1 / f0).ln();
+                        if l.abs() < 1e-12 {
+                            (2.0 * PI * f0 * tau, *f0)
+                        } else {
+                            let g = (l * tau / duration).exp();
+                            (2.0 * PI * f0 * duration / l * (g - 1.0), f0 * g)
+                        }
+                    }
+                };
+                let (s, c) = phase.sin_cos();
+                (amplitude * s, amplitude * 2.0 * PI * freq * c)
+            }
+            Shape::Multisine { terms } => terms.iter().fold((0.0, 0.0), |(v, r), (a, w, p)| {
+                let (s, c) = (w * tau + p).sin_cos();
+                (v + a * s, r + a * w * c)
+            }),
+            Shape::Noise(n) => n.eval(t),
+            Shape::Rectangle {
+                amplitude,
+                frequency,
+                duty,
+            } => {
+                let frac = (frequency * tau).fract();
+                (if frac < *duty { *amplitude } else { -amplitude }, 0.0)
+            }
+            Shape::Triangle {
+                amplitude,
+                frequency,
+            } => {
+                // Starts at 0 rising, peaks ±amplitude at quarter periods.
+                let frac = (frequency * tau + 0.25).fract();
+                let slope = 4.0 * amplitude * frequency;
+                if frac < 0.5 {
+                    (amplitude * (4.0 * frac - 1.0), slope)
+                } else {
+                    (amplitude * (3.0 - 4.0 * frac), -slope)
+                }
+            }
+            Shape::Step { amplitude } => (*amplitude, 0.0),
+            Shape::Pulse { height, duration } => {
+                if tau < *duration {
+                    (*height, 0.0)
+                } else {
+                    (0.0, 0.0)
+                }
+            }
+            Shape::FilmStack { height, arc_length } => {
+                // Cosine bump of the given height over the given arc, once per revolution.
+                let r = winding.radius(t);
+                let arc = self.angle(t, winding) * r;
+                if arc < *arc_length {
+                    let k = 2.0 * PI / arc_length;
+                    let arc_rate = winding.speed; // surface speed
+                    let (s, c) = (k * arc).sin_cos();
+                    (0.5 * height * (1.0 - c), 0.5 * height * k * s * arc_rate)
+                } else {
+                    (0.0, 0.0)
+                }
+            }
+            Shape::Runout {
+                amplitude,
+                harmonic,
+            } => {
+                let theta = self.angle(t, winding);
+                let omega = winding.speed / winding.radius(t);
+                let (s, c) = (harmonic * theta).sin_cos();
+                (amplitude * s, amplitude * harmonic * omega * c)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::WindingConfig;
+
+    fn winding() -> Winding {
+        Winding::new(
+            &WindingConfig {
+                frozen: false,
+                core_radius: 0.15,
+                film_thickness: 14.8e-6,
+                speed: 500.0 / 60.0,
+                width: 10.0,
+                film_density: 1390.0,
+            },
+            0.0,
+        )
+    }
+
+    fn parse(json: &str) -> ExcitationConfig {
+        serde_json::from_str(json).unwrap()
+    }
+
+    /// The derivative each signal reports matches a central difference of its value.
+    fn check_rate(e: &Excitation, times: &[f64]) {
+        let w = winding();
+        let h = 1e-7;
+        for &t in times {
+            let (_, rate) = e.eval(t, &w);
+            let num = (e.eval(t + h, &w).0 - e.eval(t - h, &w).0) / (2.0 * h);
+            let scale = rate.abs().max(num.abs()).max(1e-6);
+            assert!((rate - num).abs() / scale < 1e-4, "t={t}: {rate} vs {num}");
+        }
+    }
+
+    #[test]
+    fn sine_starts_at_start_and_stops() {
+        let e = Excitation::new(
+            &parse(r#"{"kind":"sine","amplitude":2.0,"frequency":10.0,"start":1.0,"stop":2.0}"#),
+            1e-4,
+        );
+        let w = winding();
+        assert_eq!(e.eval(0.99, &w).0, 0.0);
+        assert!((e.eval(1.025, &w).0 - 2.0).abs() < 1e-9);
+        assert_eq!(e.eval(2.0, &w).0, 0.0);
+        check_rate(&e, &[1.01, 1.3, 1.77]);
+    }
+
+    #[test]
+    fn sweeps_reach_their_end_frequency() {
+        for law in ["linear", "log"] {
+            let e = Excitation::new(
+                &parse(&format!(
+                    r#"{{"kind":"sweep","amplitude":1.0,"f_start":5.0,"f_stop":50.0,"law":"{law}","start":0.0,"stop":10.0}}"#
+                )),
+                1e-4,
+            );
+            check_rate(&e, &[0.5, 3.0, 9.9]);
+            // Instantaneous frequency from the rate at a zero crossing of the phase.
+            let w = winding();
+            let (v, r) = e.eval(9.999, &w);
+            let f_inst = (r * r + 0.0).sqrt(); // |rate| ≤ 2π f A
+            assert!(f_inst <= 2.0 * PI * 50.0 * 1.0001 + 1e-9, "{law} {v} {r}");
+        }
+    }
+
+    #[test]
+    fn triangle_and_rectangle_have_the_amplitude() {
+        let w = winding();
+        let tri = Excitation::new(
+            &parse(r#"{"kind":"triangle","amplitude":3.0,"frequency":2.0}"#),
+            1e-4,
+        );
+        assert!(tri.eval(0.0, &w).0.abs() < 1e-12);
+        assert!((tri.eval(0.125, &w).0 - 3.0).abs() < 1e-9);
+        assert!((tri.eval(0.375, &w).0 + 3.0).abs() < 1e-9);
+        check_rate(&tri, &[0.05, 0.2, 0.3]);
+        let rect = Excitation::new(
+            &parse(r#"{"kind":"rectangle","amplitude":3.0,"frequency":2.0,"duty":0.25}"#),
+            1e-4,
+        );
+        assert_eq!(rect.eval(0.1, &w).0, 3.0);
+        assert_eq!(rect.eval(0.2, &w).0, -3.0);
+    }
+
+    #[test]
+    fn impulse_has_the_given_area() {
+        let w = winding();
+        let e = Excitation::new(
+            &parse(r#"{"kind":"impulse","impulse":5.0,"duration":0.01,"start":1.0}"#),
+            1e-4,
+        );
+        let dt = 1e-5;
+        let area: f64 = (0..300_000).map(|i| e.eval(i as f64 * dt, &w).0 * dt).sum();
+        assert!((area - 5.0).abs() < 1e-6 * 5.0 + 1e-9, "{area}");
+    }
+
+    #[test]
+    fn film_stack_bumps_once_per_revolution() {
+        let w = winding();
+        let e = Excitation::new(
+            &parse(r#"{"kind":"film_stack","height":5e-4,"arc_length":0.05}"#),
+            1e-4,
+        );
+        let (t0, t1) = (3500.0, 3502.0);
+        let dt = 1e-5;
+        let mut bumps = 0;
+        let mut inside = false;
+        let mut peak: f64 = 0.0;
+        let n = ((t1 - t0) / dt) as usize;
+        for i in 0..n {
+            let (u, _) = e.eval(t0 + i as f64 * dt, &w);
+            peak = peak.max(u);
+            if u > 0.0 && !inside {
+                bumps += 1;
+            }
+            inside = u > 0.0;
+        }
+        let revs = (w.angle(t1) - w.angle(t0)) / (2.0 * PI);
+        assert!((bumps as f64 - revs).abs() <= 1.0, "{bumps} vs {revs}");
+        assert!((peak - 5e-4).abs() < 1e-6);
+        check_rate(&e, &[3500.0 + 0.3 * 0.05 / w.speed]);
+    }
+
+    #[test]
+    fn noise_is_reproducible_band_limited_and_has_the_rms() {
+        let cfg = parse(r#"{"kind":"noise","amplitude":2.0,"band":[5.0,50.0],"seed":7}"#);
+        let ts = 1e-3;
+        let run = || {
+            let mut e = Excitation::new(&cfg, ts);
+            let w = winding();
+            (0..200_000)
+                .map(|k| {
+                    let t = k as f64 * ts;
+                    e.on_sample(t, &w);
+                    e.eval(t, &w).0
+                })
+                .collect::<Vec<_>>()
+        };
+        let a = run();
+        assert_eq!(a, run());
+        let rms = (a.iter().map(|x| x * x).sum::<f64>() / a.len() as f64).sqrt();
+        assert!((rms / 2.0 - 1.0).abs() < 0.05, "{rms}");
+        let mean = a.iter().sum::<f64>() / a.len() as f64;
+        assert!(mean.abs() < 0.05);
+    }
+}

@@ -1,0 +1,331 @@
+//! The lumped winder model (paper Fig. 9).
+//!
+//! Masses M_W (mill roll + wound roll, growing), M_CW (contact roll), M_S (slider incl. motor
+//! primary), M_P (C-frame); C_W/b_W mill roll to ground, C_CW/b_CW the unilateral nip,
+//! C_S/b_S slider to contact roll, C_P/b_P C-frame to ground. The motor force F_mot acts between
+//! M_P and M_S: it pushes the slider toward the mill roll (−z) and the frame away (+z).
+//!
+//! Coordinates: displacements along z (mill-roll centre → contact-roll centre) from the
+//! unloaded configuration at `t0`, where the rolls just touch. Penetration
+//! `delta = (R_W(t) − R_W(t0)) + u_surface + x_w − x_cw`.
+//!
+//! State: `[x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p, f_1, f_2]`, `f_i` the force of drive i
+//! after its current loop (first-order lag of the held command).
+
+use crate::config::{Config, Target};
+use crate::contact::nip_force;
+use crate::excitation::Excitation;
+use crate::lut::Table;
+use crate::stepper::System;
+use crate::winding::Winding;
+
+pub const N_STATE: usize = 10;
+pub type State = [f64; N_STATE];
+
+pub const XW: usize = 0;
+pub const XCW: usize = 1;
+pub const XS: usize = 2;
+pub const XP: usize = 3;
+pub const VW: usize = 4;
+pub const VCW: usize = 5;
+pub const VS: usize = 6;
+pub const VP: usize = 7;
+pub const F1: usize = 8;
+
+/// Forces of the excitations at one instant.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ExcitationValues {
+    /// Force on mill roll, contact roll, slider, frame (N).
+    pub force: [f64; 4],
+    /// Surface displacement (m) and its rate (m/s).
+    pub surface: f64,
+    pub surface_rate: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Lumped {
+    pub winding: Winding,
+    pub t0: f64,
+    pub radius0: f64,
+    pub mill_roll_mass0: f64,
+    pub m_cw: f64,
+    pub m_s: f64,
+    pub m_p: f64,
+    pub c_w: f64,
+    pub b_w: f64,
+    pub c_s: f64,
+    pub b_s: f64,
+    pub c_p: f64,
+    pub b_p: f64,
+    pub nip_stiffness: Table,
+    pub nip_damping: Table,
+    pub excitations: Vec<Excitation>,
+    pub drive_count: usize,
+    /// Current-loop corner (rad/s); infinite = ideal (force = command).
+    pub current_loop_omega: f64,
+    pub force_ripple: f64,
+    pub ripple_period: f64,
+    // Parameters refreshed once per controller sample (the winding changes over hours).
+    pub m_w: f64,
+    /// 1/M of M_W (at this sample), M_CW, M_S, M_P: the right-hand side multiplies.
+    pub inverse_mass: [f64; 4],
+    /// Radius and its rate at the sample instant `t_sample`; within a sample the radius is
+    /// advanced linearly (the neglected ½·R''·T² is below 1e-15 m).
+    pub t_sample: f64,
+    pub radius_sample: f64,
+    pub radius_rate_sample: f64,
+    pub k_cw: f64,
+    pub b_cw: f64,
+    /// Force commands of the drives, held over the sample (zero-order hold).
+    pub force_command: [f64; 2],
+}
+
+impl Lumped {
+    pub fn new(c: &Config) -> Self {
+        let t0 = c.time.start;
+        let winding = Winding::new(&c.winding, t0);
+        let p = &c.plant;
+        let bandwidth = c.drive.current_loop_bandwidth;
+        let mut plant = Lumped {
+            radius0: winding.radius(t0),
+            winding,
+            t0,
+            mill_roll_mass0: p.mill_roll_mass,
+            m_cw: p.contact_roll_mass,
+            m_s: p.slider_mass,
+            m_p: p.frame_mass,
+            c_w: p.mill_roll_stiffness,
+            b_w: p.mill_roll_damping,
+            c_s: p.slider_stiffness,
+            b_s: p.slider_damping,
+            c_p: p.frame_stiffness,
+            b_p: p.frame_damping,
+            nip_stiffness: Table::new(c.nip.radius.clone(), c.nip.stiffness.clone()),
+            nip_damping: Table::new(c.nip.radius.clone(), c.nip.damping.clone()),
+            excitations: c
+                .excitation
+                .iter()
+                .map(|e| Excitation::new(e, c.time.sample_time))
+                .collect(),
+            drive_count: c.drive.count,
+            current_loop_omega: 2.0 * core::f64::consts::PI * bandwidth,
+            force_ripple: c.drive.force_ripple,
+            ripple_period: c.drive.ripple_period,
+            m_w: 0.0,
+            inverse_mass: [
+                0.0,
+                1.0 / p.contact_roll_mass,
+                1.0 / p.slider_mass,
+                1.0 / p.frame_mass,
+            ],
+            t_sample: t0,
+            radius_sample: 0.0,
+            radius_rate_sample: 0.0,
+            k_cw: 0.0,
+            b_cw: 0.0,
+            force_command: [0.0; 2],
+        };
+        plant.on_sample(t0);
+        plant
+    }
+
+    /// Refresh the slowly varying parameters of the winding at sample time `t`.
+    pub fn on_sample(&mut self, t: f64) {
+        let r = self.winding.radius(t);
+        self.t_sample = t;
+        self.radius_sample = r;
+        self.radius_rate_sample = self.winding.radius_rate(t);
+        self.m_w = self.mill_roll_mass0 + self.winding.film_mass(t);
+        self.inverse_mass[0] = 1.0 / self.m_w;
+        self.k_cw = self.nip_stiffness.eval(r);
+        self.b_cw = self.nip_damping.eval(r);
+        for e in &mut self.excitations {
+            e.on_sample(t, &self.winding);
+        }
+    }
+
+    pub fn ideal_current_loop(&self) -> bool {
+        !self.current_loop_omega.is_finite()
+    }
+
+    #[inline]
+    pub fn excitation(&self, t: f64) -> ExcitationValues {
+        let mut v = ExcitationValues::default();
+        for e in &self.excitations {
+            let (value, rate) = e.eval(t, &self.winding);
+            match e.target {
+                Target::MillRoll => v.force[0] += value,
+                Target::ContactRoll => v.force[1] += value,
+                Target::Slider => v.force[2] += value,
+                Target::Frame => v.force[3] += value,
+                Target::Surface => {
+                    v.surface += value;
+                    v.surface_rate += rate;
+                }
+            }
+        }
+        v
+    }
+
+    /// Penetration delta (m) and its rate (m/s).
+    #[inline]
+    pub fn penetration(&self, t: f64, y: &State, e: &ExcitationValues) -> (f64, f64) {
+        let rate_r = self.radius_rate_sample;
+        let growth = self.radius_sample - self.radius0 + rate_r * (t - self.t_sample);
+        let delta = growth + e.surface + y[XW] - y[XCW];
+        let rate = rate_r + e.surface_rate + y[VW] - y[VCW];
+        (delta, rate)
+    }
+
+    /// Total motor force (N) acting on the slider toward the mill roll, ripple included.
+    #[inline]
+    pub fn motor_force(&self, y: &State) -> f64 {
+        let forces = if self.ideal_current_loop() {
+            self.force_command
+        } else {
+            [y[F1], y[F1 + 1]]
+        };
+        let total = forces[0] + if self.drive_count > 1 { forces[1] } else { 0.0 };
+        if self.force_ripple > 0.0 {
+            let x_act = y[XS] - y[XP];
+            let phase = 2.0 * core::f64::consts::PI * x_act / self.ripple_period;
+            total * (1.0 + self.force_ripple * phase.sin())
+        } else {
+            total
+        }
+    }
+
+    /// Nip force (N) at time t.
+    pub fn nip(&self, t: f64, y: &State) -> f64 {
+        let e = self.excitation(t);
+        let (d, r) = self.penetration(t, y, &e);
+        nip_force(d, r, self.k_cw, self.b_cw)
+    }
+
+    /// Static equilibrium under a total pressing force `force` (N) at t0, the contact-roll
+    /// side retreating with the growing roll.
+    pub fn equilibrium(&self, force: f64) -> State {
+        let mut y = [0.0; N_STATE];
+        y[XP] = force / self.c_p;
+        y[XW] = -force / self.c_w;
+        let delta = force.max(0.0) / self.k_cw;
+        y[XCW] = y[XW] - delta;
+        y[XS] = y[XCW] + force / self.c_s;
+        let retreat = self.winding.radius_rate(self.t0);
+        y[VCW] = retreat;
+        y[VS] = retreat;
+        let per_drive = force / self.drive_count as f64;
+        y[F1] = per_drive;
+        if self.drive_count > 1 {
+            y[F1 + 1] = per_drive;
+        }
+        y
+    }
+
+    /// A bound on the magnitude of the plant's eigenvalues (rad/s), from Gershgorin discs of
+    /// M⁻¹K and M⁻¹C with the stiffest nip of the table and the lightest wound roll.
+    pub fn max_eigenvalue_bound(&self, k_nip_max: f64, b_nip_max: f64) -> f64 {
+        let m_w = self.mill_roll_mass0.min(self.m_w);
+        let k = [
+            (2.0 * k_nip_max + self.c_w) / m_w,
+            2.0 * (k_nip_max + self.c_s) / self.m_cw,
+            2.0 * self.c_s / self.m_s,
+            self.c_p / self.m_p,
+        ];
+        let c = [
+            (2.0 * b_nip_max + self.b_w) / m_w,
+            2.0 * (b_nip_max + self.b_s) / self.m_cw,
+            2.0 * self.b_s / self.m_s,
+            self.b_p / self.m_p,
+        ];
+        let w = k.iter().cloned().fold(0.0, f64::max).sqrt();
+        let d = c.iter().cloned().fold(0.0, f64::max);
+        let mut bound = w + d;
+        if !self.ideal_current_loop() {
+            bound = bound.max(self.current_loop_omega);
+        }
+        bound
+    }
+
+    /// Continuous state matrix (8×8, states [x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p]) at
+    /// time t with the contact closed and the electronic damping as an ideal continuous
+    /// velocity feedback `F_d = B_L·(v_s − v_p)`.
+    pub fn state_matrix(&self, t: f64, damping_constant: f64) -> [[f64; 8]; 8] {
+        let r = self.winding.radius(t);
+        let m = [
+            self.mill_roll_mass0 + self.winding.film_mass(t),
+            self.m_cw,
+            self.m_s,
+            self.m_p,
+        ];
+        let (kn, bn) = (self.nip_stiffness.eval(r), self.nip_damping.eval(r));
+        let mut k = [[0.0; 4]; 4];
+        let mut c = [[0.0; 4]; 4];
+        let couple = |mat: &mut [[f64; 4]; 4], i: usize, j: Option<usize>, v: f64| {
+            mat[i][i] += v;
+            if let Some(j) = j {
+                mat[j][j] += v;
+                mat[i][j] -= v;
+                mat[j][i] -= v;
+            }
+        };
+        couple(&mut k, 0, None, self.c_w);
+        couple(&mut k, 0, Some(1), kn);
+        couple(&mut k, 1, Some(2), self.c_s);
+        couple(&mut k, 3, None, self.c_p);
+        couple(&mut c, 0, None, self.b_w);
+        couple(&mut c, 0, Some(1), bn);
+        couple(&mut c, 1, Some(2), self.b_s);
+        couple(&mut c, 3, None, self.b_p);
+        // Electronic damper between slider (2) and frame (3).
+        couple(&mut c, 2, Some(3), damping_constant);
+        let mut a = [[0.0; 8]; 8];
+        for i in 0..4 {
+            a[i][i + 4] = 1.0;
+            for j in 0..4 {
+                a[i + 4][j] = -k[i][j] / m[i];
+                a[i + 4][j + 4] = -c[i][j] / m[i];
+            }
+        }
+        a
+    }
+}
+
+impl System<N_STATE> for Lumped {
+    type Input = ExcitationValues;
+
+    #[inline]
+    fn input(&self, t: f64) -> ExcitationValues {
+        self.excitation(t)
+    }
+
+    #[inline]
+    fn rhs(&self, t: f64, y: &State, e: &ExcitationValues) -> State {
+        let e = *e;
+        let (delta, delta_rate) = self.penetration(t, y, &e);
+        let f_nip = nip_force(delta, delta_rate, self.k_cw, self.b_cw);
+        let f_s = self.c_s * (y[XCW] - y[XS]) + self.b_s * (y[VCW] - y[VS]);
+        let f_mot = self.motor_force(y);
+        let mut dy = [0.0; N_STATE];
+        dy[XW] = y[VW];
+        dy[XCW] = y[VCW];
+        dy[XS] = y[VS];
+        dy[XP] = y[VP];
+        let inv = &self.inverse_mass;
+        dy[VW] = (-self.c_w * y[XW] - self.b_w * y[VW] - f_nip + e.force[0]) * inv[0];
+        dy[VCW] = (f_nip - f_s + e.force[1]) * inv[1];
+        dy[VS] = (f_s - f_mot + e.force[2]) * inv[2];
+        dy[VP] = (-self.c_p * y[XP] - self.b_p * y[VP] + f_mot + e.force[3]) * inv[3];
+        if !self.ideal_current_loop() {
+            for i in 0..self.drive_count {
+                dy[F1 + i] = self.current_loop_omega * (self.force_command[i] - y[F1 + i]);
+            }
+        }
+        dy
+    }
+
+    #[inline]
+    fn event(&self, t: f64, y: &State, e: &ExcitationValues) -> f64 {
+        self.penetration(t, y, e).0
+    }
+}

@@ -1,0 +1,85 @@
+//! Recorder: decimated and windowed time series, column-major, memory bounded by what is
+//! recorded (not by the simulated time).
+
+use crate::config::RecordConfig;
+
+/// Recorded columns, in order (docs/scenario-format.md).
+pub const COLUMNS: [&str; 20] = [
+    "t",
+    "x_w",
+    "x_cw",
+    "x_s",
+    "x_p",
+    "v_w",
+    "v_cw",
+    "v_s",
+    "v_p",
+    "delta",
+    "f_nip",
+    "f_mot",
+    "f_d",
+    "f_exc",
+    "f_set",
+    "u_surface",
+    "radius",
+    "speed_act",
+    "diff_speed",
+    "limited",
+];
+
+pub struct Recorder {
+    every: u64,
+    /// Sample-index ranges [first, last] to record; empty = all.
+    windows: Vec<(u64, u64)>,
+    pub data: Vec<Vec<f64>>,
+}
+
+impl Recorder {
+    pub fn new(c: &RecordConfig, t0: f64, sample_time: f64, n_samples: u64) -> Self {
+        let index = |t: f64| ((t - t0) / sample_time).round().max(0.0) as u64;
+        let windows: Vec<(u64, u64)> = c
+            .windows
+            .iter()
+            .map(|w| (index(w[0]), index(w[1])))
+            .collect();
+        let every = c.every.max(1) as u64;
+        let expected = if windows.is_empty() {
+            n_samples / every + 1
+        } else {
+            windows
+                .iter()
+                .map(|(a, b)| (b.saturating_sub(*a)) / every + 1)
+                .sum()
+        };
+        let cap = expected.min(50_000_000) as usize;
+        Recorder {
+            every,
+            windows,
+            data: COLUMNS.iter().map(|_| Vec::with_capacity(cap)).collect(),
+        }
+    }
+
+    #[inline]
+    pub fn wants(&self, sample: u64) -> bool {
+        sample.is_multiple_of(self.every)
+            && (self.windows.is_empty()
+                || self
+                    .windows
+                    .iter()
+                    .any(|(a, b)| sample >= *a && sample <= *b))
+    }
+
+    pub fn push(&mut self, row: &[f64; COLUMNS.len()]) {
+        for (col, v) in self.data.iter_mut().zip(row) {
+            col.push(*v);
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.data[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}

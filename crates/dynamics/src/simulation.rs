@@ -1,0 +1,330 @@
+//! One stepping kernel: the plant integrated between controller samples, the drive
+//! controllers sampled with a zero-order hold, schedules applied at sample instants, bounce
+//! events located, the recorder fed. Batch runs, the twin and an FMU all call `step_sample`.
+
+use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParams};
+
+use crate::config::{Config, ScheduleEntry};
+use crate::contact::nip_force;
+use crate::error::CoreError;
+use crate::lumped::{Lumped, State, F1, N_STATE, XP, XS};
+use crate::recorder::{Recorder, COLUMNS};
+use crate::stepper::{step_located, System};
+
+/// Below this penetration (m) a lift-off counts as bouncing; above it is touching within
+/// round-off (1 pm, far below encoder resolution and film roughness).
+pub const BOUNCE_TOLERANCE: f64 = 1e-12;
+
+/// RK4 is stable on the imaginary axis up to |λ|h = 2√2; keep a margin.
+const RK4_STABILITY: f64 = 2.5;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BounceEvent {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub min_delta: f64,
+    /// Contact not regained before the end of the run.
+    pub open: bool,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    pub delta_min: f64,
+    pub delta_max: f64,
+    pub first_touch: Option<f64>,
+    pub n_samples: u64,
+    pub force_limited_time: f64,
+}
+
+/// Set points an operator (or the schedule) may change while running.
+#[derive(Clone, Copy, Debug)]
+pub struct SetPoints {
+    pub force_set: f64,
+    pub damping_constant: f64,
+    pub damping_enabled: bool,
+}
+
+pub struct Simulation {
+    pub plant: Lumped,
+    pub drives: Vec<DriveController>,
+    pub set_points: SetPoints,
+    pub state: State,
+    pub equilibrium_state: State,
+    pub t: f64,
+    pub sample: u64,
+    pub n_samples: u64,
+    sample_time: f64,
+    substeps: usize,
+    schedule: Vec<ScheduleEntry>,
+    next_schedule: usize,
+    pub last_outputs: Vec<DriveOutputs>,
+    pub stats: Stats,
+    pub events: Vec<BounceEvent>,
+    open_event: Option<BounceEvent>,
+    delta: f64,
+    pub recorder: Recorder,
+}
+
+fn drive_params(c: &Config) -> DriveParams {
+    let d = &c.drive;
+    let count = d.count as f64;
+    DriveParams {
+        sample_time: c.time.sample_time,
+        encoder_resolution: d.encoder_resolution,
+        speed_filter_time_constant: d.speed_filter_time_constant,
+        suppression_time_constant: d.suppression_time_constant,
+        integral_time: d.integral_time,
+        force_ramp: d.force_ramp / count,
+        peak_force: d.peak_force,
+        continuous_force: d.continuous_force,
+        thermal_time_constant: d.thermal_time_constant,
+        standstill_derating: d.standstill_derating,
+        standstill_speed: d.standstill_speed,
+        velocity_limit: d.velocity_limit,
+        computation_delay: d.computation_delay as u8,
+    }
+}
+
+impl Simulation {
+    pub fn new(c: &Config) -> Result<Self, CoreError> {
+        let plant = Lumped::new(c);
+        let t0 = c.time.start;
+        let h = c.time.sample_time / c.time.substeps as f64;
+        let k_max = c.nip.stiffness.iter().cloned().fold(0.0, f64::max);
+        let b_max = c.nip.damping.iter().cloned().fold(0.0, f64::max);
+        let lambda = plant.max_eigenvalue_bound(k_max, b_max);
+        if lambda * h > RK4_STABILITY {
+            let needed = (lambda * c.time.sample_time / RK4_STABILITY).ceil();
+            return Err(CoreError::Unstable(format!(
+                "time.substeps: {} gives a plant step of {:.3e} s, beyond the RK4 stability \
+                 limit for the stiffest element (|λ| ≤ {:.3e} rad/s); allowed range [{}, 1000]",
+                c.time.substeps, h, lambda, needed
+            )));
+        }
+        let mut schedule = c.schedule.clone();
+        schedule.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let set_points = SetPoints {
+            force_set: c.drive.force_set,
+            damping_constant: c.drive.damping_constant,
+            damping_enabled: c.drive.damping_enabled,
+        };
+        let state = if c.initial.equilibrium {
+            plant.equilibrium(set_points.force_set)
+        } else {
+            [0.0; N_STATE]
+        };
+        let params = drive_params(c);
+        let count = c.drive.count;
+        let x_act = state[XS] - state[XP];
+        let retreat = plant.winding.radius_rate(t0);
+        let drives = (0..count)
+            .map(|_| {
+                let mut d = DriveController::new(params);
+                d.reset(x_act, retreat, set_points.force_set / count as f64);
+                d
+            })
+            .collect::<Vec<_>>();
+        let span = c.time.end - t0;
+        let n_samples = (span / c.time.sample_time).round() as u64;
+        let mut plant = plant;
+        plant.force_command = [state[F1], state[F1 + 1]];
+        let delta = plant.event(t0, &state, &plant.input(t0));
+        let recorder = Recorder::new(&c.record, t0, c.time.sample_time, n_samples);
+        let first_touch = if delta >= -BOUNCE_TOLERANCE {
+            Some(t0)
+        } else {
+            None
+        };
+        Ok(Simulation {
+            plant,
+            drives,
+            set_points,
+            state,
+            equilibrium_state: state,
+            t: t0,
+            sample: 0,
+            n_samples,
+            sample_time: c.time.sample_time,
+            substeps: c.time.substeps,
+            schedule,
+            next_schedule: 0,
+            last_outputs: vec![DriveOutputs::default(); count],
+            stats: Stats {
+                delta_min: delta,
+                delta_max: delta,
+                first_touch,
+                ..Stats::default()
+            },
+            events: Vec::new(),
+            open_event: None,
+            delta,
+            recorder,
+        })
+    }
+
+    fn apply_schedule(&mut self) {
+        while let Some(e) = self.schedule.get(self.next_schedule) {
+            if e.time > self.t + 1e-9 * self.sample_time {
+                break;
+            }
+            if let Some(f) = e.force_set {
+                self.set_points.force_set = f;
+            }
+            if let Some(b) = e.damping_constant {
+                self.set_points.damping_constant = b;
+            }
+            if let Some(on) = e.damping_enabled {
+                self.set_points.damping_enabled = on;
+            }
+            self.next_schedule += 1;
+        }
+    }
+
+    fn on_crossing(&mut self, time: f64, rising: bool) {
+        if rising {
+            if self.stats.first_touch.is_none() {
+                self.stats.first_touch = Some(time);
+            }
+            if let Some(mut ev) = self.open_event.take() {
+                ev.t_end = time;
+                ev.open = false;
+                if ev.min_delta < -BOUNCE_TOLERANCE {
+                    self.events.push(ev);
+                }
+            }
+        } else if self.stats.first_touch.is_some() && self.open_event.is_none() {
+            self.open_event = Some(BounceEvent {
+                t_start: time,
+                t_end: f64::NAN,
+                min_delta: 0.0,
+                open: true,
+            });
+        }
+    }
+
+    fn track_delta(&mut self, delta: f64) {
+        self.stats.delta_min = self.stats.delta_min.min(delta);
+        self.stats.delta_max = self.stats.delta_max.max(delta);
+        if let Some(ev) = &mut self.open_event {
+            ev.min_delta = ev.min_delta.min(delta);
+        }
+    }
+
+    /// One controller sample: schedule, controllers, record, then integrate the plant over
+    /// the sample with the commands held.
+    pub fn step_sample(&mut self) -> Result<(), CoreError> {
+        self.apply_schedule();
+        self.plant.on_sample(self.t);
+        let count = self.drives.len();
+        let x_act = self.state[XS] - self.state[XP];
+        let inputs = DriveInputs {
+            position: x_act,
+            force_set: self.set_points.force_set / count as f64,
+            damping_constant: self.set_points.damping_constant / count as f64,
+            damping_enabled: self.set_points.damping_enabled as u8,
+        };
+        for i in 0..count {
+            let out = self.drives[i].step(&inputs);
+            self.plant.force_command[i] = out.force_command;
+            self.last_outputs[i] = out;
+        }
+        if self.plant.ideal_current_loop() {
+            for i in 0..count {
+                self.state[F1 + i] = self.plant.force_command[i];
+            }
+        }
+        if self.last_outputs.iter().any(|o| o.limited != 0) {
+            self.stats.force_limited_time += self.sample_time;
+        }
+        if self.recorder.wants(self.sample) {
+            self.record();
+        }
+
+        let h = self.sample_time / self.substeps as f64;
+        let t_start = self.t;
+        let mut u = self.plant.input(t_start);
+        for s in 0..self.substeps {
+            let t = t_start + s as f64 * h;
+            let (y, g, u1, crossing) = step_located(&self.plant, t, &self.state, self.delta, &u, h);
+            u = u1;
+            if let Some(c) = crossing {
+                self.track_delta(0.0);
+                self.on_crossing(c.time, c.rising);
+            }
+            self.state = y;
+            self.delta = g;
+            self.track_delta(g);
+        }
+        self.sample += 1;
+        // Recompute t from the sample count so hours of winding carry no drift.
+        self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
+        if !self.state.iter().all(|v| v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                time: self.t,
+                state: format!("{:?}", self.state),
+            });
+        }
+        self.stats.n_samples = self.sample;
+        Ok(())
+    }
+
+    fn record(&mut self) {
+        let y = &self.state;
+        let y0 = &self.equilibrium_state;
+        let e = self.plant.excitation(self.t);
+        let (delta, rate) = self.plant.penetration(self.t, y, &e);
+        let f_nip = nip_force(delta, rate, self.plant.k_cw, self.plant.b_cw);
+        let outs = &self.last_outputs;
+        let f_d: f64 = outs.iter().map(|o| o.damping_force).sum();
+        let f_set: f64 = outs.iter().map(|o| o.force_set_ramped).sum();
+        let limited = outs.iter().any(|o| o.limited != 0) as u8 as f64;
+        let row: [f64; COLUMNS.len()] = [
+            self.t,
+            y[0] - y0[0],
+            y[1] - y0[1],
+            y[2] - y0[2],
+            y[3] - y0[3],
+            y[4],
+            y[5],
+            y[6],
+            y[7],
+            delta,
+            f_nip,
+            self.plant.motor_force(y),
+            f_d,
+            e.force.iter().sum(),
+            f_set,
+            e.surface,
+            self.plant.winding.radius(self.t),
+            outs[0].speed_act,
+            outs[0].diff_speed,
+            limited,
+        ];
+        self.recorder.push(&row);
+    }
+
+    /// Run to the end. `progress(fraction)` is called about 100 times; returning false aborts.
+    pub fn run(&mut self, mut progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
+        let chunk = (self.n_samples / 100).max(1);
+        while self.sample < self.n_samples {
+            self.step_sample()?;
+            if self.sample.is_multiple_of(chunk)
+                && !progress(self.sample as f64 / self.n_samples as f64)
+            {
+                return Err(CoreError::Config("interrupted".into()));
+            }
+        }
+        self.finish();
+        Ok(())
+    }
+
+    /// Close an open bounce event at the end of the run.
+    pub fn finish(&mut self) {
+        if let Some(mut ev) = self.open_event.take() {
+            if ev.min_delta < -BOUNCE_TOLERANCE {
+                ev.t_end = self.t;
+                self.events.push(ev);
+            }
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! Thin PyO3 bindings of the contactroll core: no logic here.
+// pyo3 0.22's create_exception! tests a cfg this crate does not declare.
+#![allow(unexpected_cfgs)]
+// pyo3 0.22's #[pymethods] expansion converts PyErr into itself.
+#![allow(clippy::useless_conversion)]
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, ToPyArray};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use contactroll_dynamics::recorder::COLUMNS;
+use contactroll_dynamics::{Config, CoreError, Simulation};
+
+create_exception!(_core, NumericalError, pyo3::exceptions::PyArithmeticError);
+
+fn to_py_err(e: CoreError) -> PyErr {
+    match e {
+        CoreError::Config(m) | CoreError::Unstable(m) => PyValueError::new_err(m),
+        e @ CoreError::NonFinite { .. } => NumericalError::new_err(e.to_string()),
+    }
+}
+
+/// A compiled scenario: build once from the core config (JSON), run, linearise.
+#[pyclass]
+struct Simulator {
+    config: Config,
+}
+
+#[pymethods]
+impl Simulator {
+    #[new]
+    fn new(config_json: &str) -> PyResult<Self> {
+        let config = Config::from_json(config_json).map_err(to_py_err)?;
+        // Build once to surface stability errors at construction.
+        Simulation::new(&config).map_err(to_py_err)?;
+        Ok(Simulator { config })
+    }
+
+    /// Run the whole span. `progress(fraction)` is called about 100 times.
+    #[pyo3(signature = (progress=None))]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        progress: Option<PyObject>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut sim = Simulation::new(&self.config).map_err(to_py_err)?;
+        let started = std::time::Instant::now();
+        let mut callback_error: Option<PyErr> = None;
+        let result = sim.run(|fraction| {
+            if let Err(e) = py.check_signals() {
+                callback_error = Some(e);
+                return false;
+            }
+            if let Some(cb) = &progress {
+                if let Err(e) = cb.call1(py, (fraction,)) {
+                    callback_error = Some(e);
+                    return false;
+                }
+            }
+            true
+        });
+        if let Some(e) = callback_error {
+            return Err(e);
+        }
+        result.map_err(to_py_err)?;
+        let wall = started.elapsed().as_secs_f64();
+
+        let out = PyDict::new_bound(py);
+        let columns = PyDict::new_bound(py);
+        for (name, data) in COLUMNS.iter().zip(&sim.recorder.data) {
+            columns.set_item(*name, PyArray1::from_slice_bound(py, data))?;
+        }
+        out.set_item("columns", columns)?;
+        let events = PyList::empty_bound(py);
+        for ev in &sim.events {
+            let d = PyDict::new_bound(py);
+            d.set_item("t_start", ev.t_start)?;
+            d.set_item("t_end", ev.t_end)?;
+            d.set_item("min_delta", ev.min_delta)?;
+            d.set_item("open", ev.open)?;
+            events.append(d)?;
+        }
+        out.set_item("events", events)?;
+        let stats = PyDict::new_bound(py);
+        stats.set_item("delta_min", sim.stats.delta_min)?;
+        stats.set_item("delta_max", sim.stats.delta_max)?;
+        stats.set_item("first_touch", sim.stats.first_touch)?;
+        stats.set_item("n_samples", sim.stats.n_samples)?;
+        stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
+        stats.set_item("wall_time_s", wall)?;
+        out.set_item("stats", stats)?;
+        Ok(out)
+    }
+
+    /// Continuous state matrix (8×8) at time `t`, contact closed; with `damping` the
+    /// electronic damper as ideal velocity feedback with the scenario's B_L at t.
+    #[pyo3(signature = (t, damping=true, damping_constant=None))]
+    fn linearised<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        damping: bool,
+        damping_constant: Option<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let sim = Simulation::new(&self.config).map_err(to_py_err)?;
+        let mut b = self.config.drive.damping_constant;
+        for e in &self.config.schedule {
+            if e.time <= t {
+                if let Some(v) = e.damping_constant {
+                    b = v;
+                }
+            }
+        }
+        let b = damping_constant.unwrap_or(b);
+        let a = sim.plant.state_matrix(t, if damping { b } else { 0.0 });
+        let flat: Vec<f64> = a.iter().flatten().copied().collect();
+        flat.to_pyarray_bound(py).reshape([8, 8])
+    }
+
+    /// Names of the recorded columns, in order.
+    #[staticmethod]
+    fn columns() -> Vec<&'static str> {
+        COLUMNS.to_vec()
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Simulator>()?;
+    m.add("NumericalError", m.py().get_type_bound::<NumericalError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

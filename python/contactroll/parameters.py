@@ -1,0 +1,867 @@
+"""The parameter table: one record per scenario parameter.
+
+This table is the single source of the scenario schema (:mod:`contactroll.scenario`), of the
+generated reference ``docs/parameters.md`` (:func:`parameters_markdown`) and, later, of the
+OPC UA nodes and HMI forms. Every record carries a dotted name (``"drive.damping_constant"``),
+the SI unit, the allowed range, the default, a one-line description and whether an operator may
+change it while the drive runs.
+
+Excitation parameters are named ``excitation.<key>`` and apply to the kinds listed in
+:attr:`Parameter.kinds`; their amplitude-like values take the unit of the excitation target
+(``N`` for a force on a mass, ``m`` for a displacement of the wound-roll surface), written
+``"N|m"`` in the table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "REQUIRED",
+    "Range",
+    "Parameter",
+    "PARAMETERS",
+    "EXCITATION_KINDS",
+    "FORCE_TARGETS",
+    "TARGETS",
+    "SECTIONS",
+    "parameter",
+    "section_parameters",
+    "excitation_parameters",
+    "runtime_writable",
+    "parameters_markdown",
+]
+
+inf = math.inf
+
+
+class _Required:
+    """Marker of a parameter without a default: the scenario file must give it."""
+
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Any = _Required()
+
+#: Masses an excitation force may act on.
+FORCE_TARGETS = ("mill_roll", "contact_roll", "slider", "frame")
+#: All excitation targets: the force targets and the wound-roll surface (a displacement).
+TARGETS = FORCE_TARGETS + ("surface",)
+#: Excitation kinds, as in docs/scenario-format.md.
+EXCITATION_KINDS = (
+    "sine",
+    "sweep",
+    "multisine",
+    "noise",
+    "rectangle",
+    "triangle",
+    "step",
+    "impulse",
+    "film_stack",
+    "runout",
+)
+#: Kinds that always act on the wound-roll surface.
+SURFACE_ONLY_KINDS = ("film_stack", "runout")
+
+#: Table sections in file order (``excitation`` and ``schedule`` are arrays of tables).
+SECTIONS = (
+    "",
+    "time",
+    "record",
+    "winding",
+    "nip",
+    "plant",
+    "drive",
+    "initial",
+    "excitation",
+    "schedule",
+)
+
+
+@dataclass(frozen=True)
+class Range:
+    """An interval of allowed values, each end open or closed.
+
+    ``Range(0, inf, min_closed=False)`` is ``(0, inf)``: positive and finite. A closed end at
+    infinity, ``Range(0, inf, max_closed=True)`` = ``[0, inf]``, lets ``inf`` itself through
+    (the "ideal" setting of a limit).
+    """
+
+    min: float = -inf
+    max: float = inf
+    min_closed: bool = True
+    max_closed: bool = False
+
+    @property
+    def unbounded(self) -> bool:
+        """Whether every finite number is allowed."""
+        return self.min == -inf and self.max == inf
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` lies inside the interval (NaN never does)."""
+        if math.isnan(value):
+            return False
+        lo_ok = value >= self.min if self.min_closed else value > self.min
+        hi_ok = value <= self.max if self.max_closed else value < self.max
+        return lo_ok and hi_ok
+
+    def __str__(self) -> str:
+        return (
+            f"{'[' if self.min_closed else '('}{_fmt(self.min)}, "
+            f"{_fmt(self.max)}{']' if self.max_closed else ')'}"
+        )
+
+
+def _fmt(x: float) -> str:
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if float(x).is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return f"{x:g}"
+
+
+def closed(lo: float, hi: float) -> Range:
+    """``[lo, hi]``."""
+    return Range(lo, hi, True, True)
+
+
+def positive(hi: float = inf, hi_closed: bool = False) -> Range:
+    """``(0, hi)`` or ``(0, hi]``."""
+    return Range(0.0, hi, False, hi_closed)
+
+
+def nonneg(hi: float = inf, hi_closed: bool = False) -> Range:
+    """``[0, hi)`` or ``[0, hi]``."""
+    return Range(0.0, hi, True, hi_closed)
+
+
+ANY = Range(-inf, inf, False, False)
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One scenario parameter.
+
+    Attributes
+    ----------
+    name : str
+        Dotted name, ``section.key`` (top-level keys have no section).
+    unit : str
+        SI unit as pint reads it (``"N*s/m"``, ``"1"`` for a pure number, ``"N|m"`` for the
+        unit of the excitation target); empty for non-quantities.
+    kind : str
+        Value type: ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"choice"``,
+        ``"float_list"`` (a table column), ``"window"`` (``[t0, t1]``), ``"windows"`` (a list
+        of windows), ``"band"`` (``[f_lo, f_hi]``).
+    range : Range or None
+        Allowed values (of each element for lists).
+    default : Any
+        Default value in SI, or :data:`REQUIRED`.
+    description : str
+        One line.
+    runtime_writable : bool
+        An operator may change it while the drive runs (OPC UA, HMI, schedule).
+    choices : tuple of str
+        Allowed strings of a ``"choice"``.
+    kinds : tuple of str
+        For excitation parameters: the kinds that take this key.
+    required_for : tuple of str
+        For excitation parameters: the kinds for which the key is required.
+    """
+
+    name: str
+    unit: str
+    kind: str
+    range: Range | None
+    default: Any
+    description: str
+    runtime_writable: bool = False
+    choices: tuple[str, ...] = ()
+    kinds: tuple[str, ...] = ()
+    required_for: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def section(self) -> str:
+        """The table the key lives in (``""`` for top-level keys)."""
+        return self.name.rpartition(".")[0]
+
+    @property
+    def key(self) -> str:
+        """The key inside its table."""
+        return self.name.rpartition(".")[2]
+
+    @property
+    def required(self) -> bool:
+        """Whether the file must give the key (for excitation: for some kind)."""
+        return self.default is REQUIRED or bool(self.required_for)
+
+
+P = Parameter
+_AMPLITUDE_KINDS = ("sine", "sweep", "noise", "rectangle", "triangle", "step", "runout")
+_EXC_COMMON = EXCITATION_KINDS
+
+PARAMETERS: tuple[Parameter, ...] = (
+    # -- top level ------------------------------------------------------------------------
+    P("name", "", "str", None, "", "short name of the scenario (defaults to the file stem)"),
+    P("description", "", "str", None, "", "one line shown by `contactroll scenarios`"),
+    P("model", "", "choice", None, "lumped", "plant model (paper Fig. 9)", choices=("lumped",)),
+    # -- time -----------------------------------------------------------------------------
+    P("time.start", "s", "float", nonneg(), 0.0, "simulation start on the winding clock"),
+    P("time.end", "s", "float", positive(), REQUIRED, "simulation end, after `time.start`"),
+    P(
+        "time.sample_time",
+        "s",
+        "float",
+        closed(1e-6, 0.01),
+        125e-6,
+        "controller sample time (inverter rate)",
+    ),
+    P("time.substeps", "1", "int", closed(1, 1000), 4, "RK4 plant steps per controller sample"),
+    P(
+        "time.analysis_window",
+        "s",
+        "window",
+        nonneg(),
+        None,
+        "window of spectra and dominant frequencies, inside [start, end] (default: whole span)",
+    ),
+    # -- record ---------------------------------------------------------------------------
+    P("record.every", "1", "int", Range(1, inf), 1, "record every N-th controller sample"),
+    P(
+        "record.windows",
+        "s",
+        "windows",
+        nonneg(),
+        (),
+        "record only inside these [t0, t1] windows (empty: everything)",
+    ),
+    # -- winding --------------------------------------------------------------------------
+    P(
+        "winding.frozen",
+        "",
+        "bool",
+        None,
+        False,
+        "radius, mass and film stiffness stay at their values at `time.start`",
+    ),
+    P("winding.core_radius", "m", "float", positive(2.0, True), REQUIRED, "radius of the core"),
+    P("winding.film_thickness", "m", "float", closed(1e-7, 1e-3), REQUIRED, "film thickness h"),
+    P("winding.speed", "m/s", "float", closed(0.0, 20.0), REQUIRED, "web speed v"),
+    P("winding.width", "m", "float", positive(12.0, True), REQUIRED, "film width w"),
+    P(
+        "winding.film_density",
+        "kg/m^3",
+        "float",
+        positive(5000.0, True),
+        REQUIRED,
+        "film density, adds the wound-film mass to M_W",
+    ),
+    # -- nip ------------------------------------------------------------------------------
+    P(
+        "nip.radius",
+        "m",
+        "float_list",
+        positive(),
+        REQUIRED,
+        "table abscissa: wound-roll radius R_W, strictly increasing",
+    ),
+    P(
+        "nip.stiffness",
+        "N/m",
+        "float_list",
+        positive(),
+        REQUIRED,
+        "C_CW(R_W): stiffness of the wound film in the nip",
+    ),
+    P(
+        "nip.damping",
+        "N*s/m",
+        "float_list",
+        nonneg(),
+        REQUIRED,
+        "b_CW(R_W): damping of the wound film in the nip",
+    ),
+    # -- plant ----------------------------------------------------------------------------
+    P(
+        "plant.mill_roll_mass",
+        "kg",
+        "float",
+        positive(),
+        REQUIRED,
+        "M_W without the wound film (mill roll, core, shaft)",
+    ),
+    P("plant.contact_roll_mass", "kg", "float", positive(), REQUIRED, "M_CW, the contact roll"),
+    P(
+        "plant.slider_mass",
+        "kg",
+        "float",
+        positive(),
+        REQUIRED,
+        "M_S, slider incl. motor primary",
+    ),
+    P("plant.frame_mass", "kg", "float", positive(), REQUIRED, "M_P, the C-frame"),
+    P(
+        "plant.mill_roll_stiffness",
+        "N/m",
+        "float",
+        positive(),
+        REQUIRED,
+        "C_W, mill roll and bearing to ground",
+    ),
+    P(
+        "plant.mill_roll_damping",
+        "N*s/m",
+        "float",
+        nonneg(),
+        REQUIRED,
+        "b_W, mill roll and bearing to ground",
+    ),
+    P(
+        "plant.slider_stiffness",
+        "N/m",
+        "float",
+        positive(),
+        REQUIRED,
+        "C_S, slider to contact roll",
+    ),
+    P("plant.slider_damping", "N*s/m", "float", nonneg(), REQUIRED, "b_S, slider to contact roll"),
+    P("plant.frame_stiffness", "N/m", "float", positive(), REQUIRED, "C_P, C-frame to ground"),
+    P("plant.frame_damping", "N*s/m", "float", nonneg(), REQUIRED, "b_P, C-frame to ground"),
+    P(
+        "plant.contact_roll_radius",
+        "m",
+        "float",
+        positive(2.0, True),
+        REQUIRED,
+        "R_CW, radius of the contact roll",
+    ),
+    # -- drive ----------------------------------------------------------------------------
+    P("drive.count", "1", "int", closed(1, 2), 2, "number of drives acting on the slider"),
+    P(
+        "drive.force_set",
+        "N",
+        "float",
+        nonneg(),
+        0.0,
+        "total nip-force set point (Force_set)",
+        runtime_writable=True,
+    ),
+    P(
+        "drive.force_ramp",
+        "N/s",
+        "float",
+        positive(inf, True),
+        inf,
+        "ramp rate of the force set point (inf: a step)",
+        runtime_writable=True,
+    ),
+    P(
+        "drive.damping_constant",
+        "N*s/m",
+        "float",
+        nonneg(),
+        0.0,
+        "total damping constant B_L of the speed controller",
+        runtime_writable=True,
+    ),
+    P(
+        "drive.damping_enabled",
+        "",
+        "bool",
+        None,
+        True,
+        "speed controller (electronic damping) on",
+        runtime_writable=True,
+    ),
+    P(
+        "drive.integral_time",
+        "s",
+        "float",
+        nonneg(),
+        0.0,
+        "I part of the speed controller (0: off; anti-windup by clamping)",
+    ),
+    P(
+        "drive.encoder_resolution",
+        "m",
+        "float",
+        nonneg(1e-3, True),
+        1e-6,
+        "quantisation of the measured position x_act (0: ideal)",
+    ),
+    P(
+        "drive.speed_filter_time_constant",
+        "s",
+        "float",
+        nonneg(1.0, True),
+        0.5e-3,
+        "first-order filter on the differenced position (0: none)",
+    ),
+    P(
+        "drive.suppression_time_constant",
+        "s",
+        "float",
+        nonneg(),
+        2.0,
+        "low-pass estimate of the retreat speed, subtracted (0: no suppression)",
+    ),
+    P(
+        "drive.peak_force",
+        "N",
+        "float",
+        positive(inf, True),
+        inf,
+        "per-drive peak force limit (inf: none)",
+    ),
+    P(
+        "drive.continuous_force",
+        "N",
+        "float",
+        positive(inf, True),
+        inf,
+        "per-drive continuous (thermal) force limit (inf: none)",
+    ),
+    P(
+        "drive.thermal_time_constant",
+        "s",
+        "float",
+        positive(),
+        30.0,
+        "time constant of the RMS-force estimate compared with the continuous limit",
+    ),
+    P(
+        "drive.standstill_derating",
+        "1",
+        "float",
+        positive(1.0, True),
+        0.7,
+        "fraction of the continuous force available near standstill (1: none)",
+    ),
+    P(
+        "drive.standstill_speed",
+        "m/s",
+        "float",
+        nonneg(),
+        0.01,
+        "below this speed magnitude the standstill derating applies",
+    ),
+    P(
+        "drive.velocity_limit",
+        "m/s",
+        "float",
+        positive(inf, True),
+        inf,
+        "speed limit of the slider under force control (MC_TorqueControl; inf: none)",
+    ),
+    P(
+        "drive.current_loop_bandwidth",
+        "Hz",
+        "float",
+        positive(inf, True),
+        1000.0,
+        "first-order lag from force command to motor force (inf: ideal)",
+    ),
+    P(
+        "drive.computation_delay",
+        "",
+        "bool",
+        None,
+        True,
+        "one controller sample of delay",
+    ),
+    P(
+        "drive.force_ripple",
+        "1",
+        "float",
+        closed(0.0, 1.0),
+        0.0,
+        "relative amplitude of the cogging/ripple force",
+    ),
+    P(
+        "drive.ripple_period",
+        "m",
+        "float",
+        positive(),
+        0.032,
+        "spatial period (pole pitch) of the ripple",
+    ),
+    # -- initial --------------------------------------------------------------------------
+    P(
+        "initial.equilibrium",
+        "",
+        "bool",
+        None,
+        True,
+        "start in static equilibrium under the initial set points",
+    ),
+    # -- excitation -----------------------------------------------------------------------
+    P(
+        "excitation.kind",
+        "",
+        "choice",
+        None,
+        REQUIRED,
+        "signal shape",
+        choices=EXCITATION_KINDS,
+        kinds=_EXC_COMMON,
+    ),
+    P(
+        "excitation.target",
+        "",
+        "choice",
+        None,
+        "contact_roll",
+        "mass the force acts on, or `surface` (film_stack, runout: always `surface`)",
+        choices=TARGETS,
+        kinds=_EXC_COMMON,
+    ),
+    P(
+        "excitation.start",
+        "s",
+        "float",
+        nonneg(),
+        0.0,
+        "time the excitation starts",
+        kinds=_EXC_COMMON,
+    ),
+    P(
+        "excitation.stop",
+        "s",
+        "float",
+        nonneg(inf, True),
+        inf,
+        "time the excitation stops (finite for sweep)",
+        kinds=tuple(k for k in EXCITATION_KINDS if k != "impulse"),
+    ),
+    P(
+        "excitation.amplitude",
+        "N|m",
+        "float",
+        ANY,
+        REQUIRED,
+        "amplitude, N on a mass or m on the surface (noise: RMS value, >= 0)",
+        kinds=_AMPLITUDE_KINDS,
+        required_for=_AMPLITUDE_KINDS,
+    ),
+    P(
+        "excitation.frequency",
+        "Hz",
+        "float",
+        positive(),
+        REQUIRED,
+        "frequency",
+        kinds=("sine", "rectangle", "triangle"),
+        required_for=("sine", "rectangle", "triangle"),
+    ),
+    P("excitation.phase", "rad", "float", ANY, 0.0, "phase", kinds=("sine",)),
+    P(
+        "excitation.duty",
+        "1",
+        "float",
+        Range(0.0, 1.0, False, False),
+        0.5,
+        "fraction of the period at +amplitude",
+        kinds=("rectangle",),
+    ),
+    P(
+        "excitation.f_start",
+        "Hz",
+        "float",
+        positive(),
+        REQUIRED,
+        "sweep frequency at `start`",
+        kinds=("sweep",),
+        required_for=("sweep",),
+    ),
+    P(
+        "excitation.f_stop",
+        "Hz",
+        "float",
+        positive(),
+        REQUIRED,
+        "sweep frequency at `stop`",
+        kinds=("sweep",),
+        required_for=("sweep",),
+    ),
+    P(
+        "excitation.law",
+        "",
+        "choice",
+        None,
+        "linear",
+        "sweep law of the frequency over time",
+        choices=("linear", "log"),
+        kinds=("sweep",),
+    ),
+    P(
+        "excitation.frequencies",
+        "Hz",
+        "float_list",
+        positive(),
+        REQUIRED,
+        "frequencies of the components",
+        kinds=("multisine",),
+        required_for=("multisine",),
+    ),
+    P(
+        "excitation.amplitudes",
+        "N|m",
+        "float_list",
+        ANY,
+        REQUIRED,
+        "amplitudes of the components, as many as frequencies",
+        kinds=("multisine",),
+        required_for=("multisine",),
+    ),
+    P(
+        "excitation.phases",
+        "rad",
+        "float_list",
+        ANY,
+        None,
+        "phases of the components (default: all 0)",
+        kinds=("multisine",),
+    ),
+    P(
+        "excitation.band",
+        "Hz",
+        "band",
+        positive(),
+        REQUIRED,
+        "[f_lo, f_hi] of the band-limited Gaussian noise",
+        kinds=("noise",),
+        required_for=("noise",),
+    ),
+    P(
+        "excitation.seed",
+        "1",
+        "int",
+        closed(0, 2**63 - 1),
+        0,
+        "seed of the noise generator (reproducible)",
+        kinds=("noise",),
+    ),
+    P(
+        "excitation.impulse",
+        "N*s|m*s",
+        "float",
+        ANY,
+        REQUIRED,
+        "area of the impulse, N·s on a mass (m·s on the surface)",
+        kinds=("impulse",),
+        required_for=("impulse",),
+    ),
+    P(
+        "excitation.duration",
+        "s",
+        "float",
+        positive(),
+        None,
+        "width of the impulse rectangle (default: one controller sample)",
+        kinds=("impulse",),
+    ),
+    P(
+        "excitation.height",
+        "m",
+        "float",
+        positive(),
+        REQUIRED,
+        "height of the film-stack bump",
+        kinds=("film_stack",),
+        required_for=("film_stack",),
+    ),
+    P(
+        "excitation.arc_length",
+        "m",
+        "float",
+        positive(),
+        REQUIRED,
+        "arc length of the film-stack bump on the roll surface",
+        kinds=("film_stack",),
+        required_for=("film_stack",),
+    ),
+    P(
+        "excitation.harmonic",
+        "1",
+        "int",
+        closed(1, 1000),
+        1,
+        "order of the runout per revolution: amplitude·sin(harmonic·θ)",
+        kinds=("runout",),
+    ),
+    # -- schedule -------------------------------------------------------------------------
+    P("schedule.time", "s", "float", nonneg(), REQUIRED, "time of the set-point change"),
+    P(
+        "schedule.force_set",
+        "N",
+        "float",
+        nonneg(),
+        None,
+        "new total force set point",
+        runtime_writable=True,
+    ),
+    P(
+        "schedule.damping_constant",
+        "N*s/m",
+        "float",
+        nonneg(),
+        None,
+        "new total damping constant B_L",
+        runtime_writable=True,
+    ),
+    P(
+        "schedule.damping_enabled",
+        "",
+        "bool",
+        None,
+        None,
+        "switch the electronic damping on or off",
+        runtime_writable=True,
+    ),
+)
+
+_BY_NAME = {p.name: p for p in PARAMETERS}
+if len(_BY_NAME) != len(PARAMETERS):  # pragma: no cover - guards the table itself
+    raise RuntimeError("duplicate parameter names in PARAMETERS")
+
+
+def parameter(name: str) -> Parameter:
+    """The record of a dotted parameter name.
+
+    Raises
+    ------
+    KeyError
+        If there is no such parameter.
+    """
+    return _BY_NAME[name]
+
+
+def section_parameters(section: str) -> tuple[Parameter, ...]:
+    """Records of one table, in table order (``""`` for the top level)."""
+    return tuple(p for p in PARAMETERS if p.section == section)
+
+
+def excitation_parameters(kind: str) -> tuple[Parameter, ...]:
+    """Records that an excitation of ``kind`` accepts."""
+    return tuple(p for p in section_parameters("excitation") if kind in p.kinds)
+
+
+def runtime_writable() -> tuple[Parameter, ...]:
+    """Records of the ``drive`` parameters an operator may change while running."""
+    return tuple(p for p in section_parameters("drive") if p.runtime_writable)
+
+
+# -- the generated reference --------------------------------------------------------------
+
+_UNIT_DISPLAY = {"N*s/m": "N·s/m", "N*s|m*s": "N·s or m·s", "N|m": "N or m", "kg/m^3": "kg/m³"}
+
+
+def display_unit(unit: str) -> str:
+    """Unit as written in docs and reports (``"N*s/m"`` -> ``"N·s/m"``)."""
+    return _UNIT_DISPLAY.get(unit, unit)
+
+
+def _display_default(p: Parameter) -> str:
+    d = p.default
+    if d is REQUIRED:
+        return "required"
+    if d is None:
+        return "—"
+    if isinstance(d, bool):
+        return "true" if d else "false"
+    if isinstance(d, str):
+        return f'"{d}"' if d else '""'
+    if isinstance(d, (tuple, list)):
+        return "[]"
+    if isinstance(d, float):
+        if math.isinf(d):
+            return "inf"
+        return f"{d:g}"
+    return str(d)
+
+
+def _display_range(p: Parameter) -> str:
+    if p.choices:
+        return ", ".join(f"`{c}`" for c in p.choices)
+    if p.kind == "bool":
+        return "true, false"
+    if p.range is None:
+        return ""
+    return str(p.range)
+
+
+_SECTION_TITLES = {
+    "": "Top level",
+    "time": "`[time]`",
+    "record": "`[record]`",
+    "winding": "`[winding]`",
+    "nip": "`[nip]` (look-up tables over the wound-roll radius)",
+    "plant": "`[plant]` (lumped model, paper Fig. 9)",
+    "drive": "`[drive]` (totals on the contact roll, shared by `count` drives)",
+    "initial": "`[initial]`",
+    "excitation": "`[[excitation]]`",
+    "schedule": "`[[schedule]]`",
+}
+
+
+def parameters_markdown() -> str:
+    """The reference table of all scenario parameters, as Markdown.
+
+    ``docs/parameters.md`` is this text; a test keeps them equal. Regenerate with
+    ``python -c "import contactroll.parameters as p; print(p.parameters_markdown(), end='')"
+    > docs/parameters.md``.
+
+    Returns
+    -------
+    str
+        The Markdown document, ending in a newline.
+    """
+    lines = [
+        "# Scenario parameters",
+        "",
+        "<!-- Generated from python/contactroll/parameters.py by parameters_markdown(). "
+        "Do not edit. -->",
+        "",
+        "Every quantity is a plain number in the SI unit shown or a unit string parsed by pint "
+        '(`"3 kN"`, `"500 m/min"`). Ranges: `[` `]` include the end, `(` `)` exclude it; '
+        "`inf` is accepted only where the range includes it. *Run time*: an operator may change "
+        "the value while the drive runs (schedule, OPC UA, HMI). See docs/scenario-format.md "
+        "for the meaning of each table.",
+        "",
+    ]
+    for section in SECTIONS:
+        params = section_parameters(section)
+        lines.append(f"## {_SECTION_TITLES[section]}")
+        lines.append("")
+        if section == "excitation":
+            lines += ["| key | SI unit | range | default | kinds | run time | meaning |"]
+            lines += ["|---|---|---|---|---|---|---|"]
+        else:
+            lines += ["| key | SI unit | range | default | run time | meaning |"]
+            lines += ["|---|---|---|---|---|---|"]
+        for p in params:
+            cells = [
+                f"`{p.name}`",
+                display_unit(p.unit) if p.unit else "",
+                _display_range(p),
+                _display_default(p),
+            ]
+            if section == "excitation":
+                if p.kinds == EXCITATION_KINDS:
+                    kinds = "all"
+                else:
+                    kinds = ", ".join(f"{k}{'*' if k in p.required_for else ''}" for k in p.kinds)
+                cells.append(kinds)
+                if p.required_for:
+                    cells[3] = "required*" if p.default is REQUIRED else cells[3]
+            cells.append("yes" if p.runtime_writable else "")
+            cells.append(p.description.replace("|", "\\|"))
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+        if section == "excitation":
+            lines.append("\\* required for that kind.")
+            lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,831 @@
+"""Scenarios: a TOML file validated into SI, and the core config handed to the native core.
+
+The models here are generated from the parameter table in :mod:`contactroll.parameters`, so the
+schema, the docs and the checks cannot drift apart. Every value is converted to SI once, on
+load (:mod:`contactroll.units`); a :class:`Scenario` holds plain floats.
+
+Every problem with a scenario is a :class:`ScenarioError`, whose text is one line naming the
+field, the value and what is allowed::
+
+    plant.contact_roll_mass: -5 is outside the allowed range (0, inf) kg
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    create_model,
+    model_validator,
+)
+
+from .parameters import (
+    EXCITATION_KINDS,
+    FORCE_TARGETS,
+    REQUIRED,
+    SURFACE_ONLY_KINDS,
+    Parameter,
+    display_unit,
+    excitation_parameters,
+    section_parameters,
+)
+from .units import UnitError, show, to_si, to_si_list
+
+__all__ = [
+    "ScenarioError",
+    "Scenario",
+    "load_scenario",
+    "JSON_INF",
+    "json_safe",
+    "from_json_safe",
+]
+
+#: Stand-in for infinity in JSON (which has no inf): the core reads values >= 1e300 as inf.
+JSON_INF = 1e300
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used; ``str()`` is one line naming field, value and range.
+
+    Attributes
+    ----------
+    field : str
+        Dotted name of the offending field (``"excitation[0].amplitude"``), or the file path
+        for errors of the file as a whole.
+    reason : str
+        What is wrong and what is allowed.
+    source : str or None
+        The scenario file, when known.
+    """
+
+    def __init__(self, field: str, reason: str, source: str | None = None) -> None:
+        self.field = field
+        self.reason = reason
+        self.source = source
+        super().__init__(f"{field}: {reason}" if field else reason)
+
+
+class _FieldError(ValueError):
+    """Raised inside validators; ``sub`` is appended to pydantic's location of the error."""
+
+    def __init__(self, reason: str, sub: str = "") -> None:
+        self.reason = reason
+        self.sub = sub
+        super().__init__(reason)
+
+
+# -- value validators built from parameter records ----------------------------------------
+
+
+def _unit_text(unit: str) -> str:
+    return "" if unit in ("", "1") else f" {display_unit(unit)}"
+
+
+def _check_range(p: Parameter, raw: Any, value: float, unit: str, sub: str = "") -> None:
+    if p.range is not None and not p.range.contains(value):
+        extra = ""
+        if isinstance(raw, str):
+            extra = f" (= {value:g}{_unit_text(unit)})"
+        raise _FieldError(
+            f"{show(raw)}{extra} is outside the allowed range {p.range}{_unit_text(unit)}", sub
+        )
+
+
+def _to_float(p: Parameter, raw: Any, unit: str, sub: str = "") -> float:
+    try:
+        value = to_si(raw, unit)
+    except UnitError as exc:
+        raise _FieldError(exc.reason + _range_hint(p, unit), sub) from None
+    _check_range(p, raw, value, unit, sub)
+    return value
+
+
+def _range_hint(p: Parameter, unit: str) -> str:
+    if p.range is None or p.range.unbounded:
+        return ""
+    return f"; allowed range {p.range}{_unit_text(unit)}"
+
+
+def _float_validator(p: Parameter, unit: str | None = None):
+    u = p.unit if unit is None else unit
+
+    def check(raw: Any) -> Any:
+        if raw is None and p.default is None:
+            return None
+        return _to_float(p, raw, u)
+
+    return check
+
+
+def _preconverted_validator(p: Parameter):
+    """For target-dependent units: the model validator has already converted the value."""
+
+    def check(raw: Any) -> Any:
+        if raw is None and p.default is None:
+            return None
+        if p.kind == "float_list":
+            if isinstance(raw, (list, tuple)) and all(
+                isinstance(v, float) and not isinstance(v, bool) for v in raw
+            ):
+                return list(raw)
+        elif isinstance(raw, float):
+            return raw
+        raise _FieldError(f"{show(raw)} cannot be checked without a valid target")
+
+    return check
+
+
+def _int_validator(p: Parameter):
+    def check(raw: Any) -> Any:
+        if isinstance(raw, float) and raw.is_integer():
+            raw = int(raw)
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise _FieldError(f"{show(raw)} is not an integer (allowed range {p.range})")
+        _check_range(p, raw, float(raw), "1")
+        return raw
+
+    return check
+
+
+def _bool_validator(p: Parameter):
+    def check(raw: Any) -> Any:
+        if raw is None and p.default is None:
+            return None
+        if not isinstance(raw, bool):
+            raise _FieldError(f"{show(raw)} is not true or false")
+        return raw
+
+    return check
+
+
+def _str_validator(p: Parameter):
+    def check(raw: Any) -> Any:
+        if not isinstance(raw, str):
+            raise _FieldError(f"{show(raw)} is not a string")
+        return raw
+
+    return check
+
+
+def _choice_validator(p: Parameter, choices: tuple[str, ...] | None = None):
+    allowed = p.choices if choices is None else choices
+
+    def check(raw: Any) -> Any:
+        if raw not in allowed:
+            raise _FieldError(f"{show(raw)} is not one of {', '.join(allowed)}")
+        return raw
+
+    return check
+
+
+def _list_validator(p: Parameter):
+    def check(raw: Any) -> Any:
+        if raw is None and p.default is None:
+            return None
+        try:
+            values = to_si_list(raw, p.unit)
+        except UnitError as exc:
+            raise _FieldError(exc.reason + _range_hint(p, p.unit), exc.field) from None
+        if not values:
+            raise _FieldError("is empty (give at least one value)")
+        for i, (r, v) in enumerate(zip(raw, values, strict=True)):
+            _check_range(p, r, v, p.unit, f"[{i}]")
+        return values
+
+    return check
+
+
+def _pair(p: Parameter, raw: Any, sub: str = "") -> tuple[float, float]:
+    if isinstance(raw, (str, bytes)) or not isinstance(raw, (list, tuple)) or len(raw) != 2:
+        raise _FieldError(f"{show(raw)} is not a pair [lo, hi] in {display_unit(p.unit)}", sub)
+    lo = _to_float(p, raw[0], p.unit, f"{sub}[0]")
+    hi = _to_float(p, raw[1], p.unit, f"{sub}[1]")
+    if not hi > lo:
+        raise _FieldError(
+            f"[{lo:g}, {hi:g}] {display_unit(p.unit)} is empty (the second value must be larger)",
+            sub,
+        )
+    return (lo, hi)
+
+
+def _window_validator(p: Parameter):
+    def check(raw: Any) -> Any:
+        if raw is None and p.default is None:
+            return None
+        return _pair(p, raw)
+
+    return check
+
+
+def _windows_validator(p: Parameter):
+    def check(raw: Any) -> Any:
+        if isinstance(raw, (str, bytes)) or not isinstance(raw, (list, tuple)):
+            raise _FieldError(f"{show(raw)} is not a list of [t0, t1] windows")
+        return [_pair(p, w, f"[{i}]") for i, w in enumerate(raw)]
+
+    return check
+
+
+_TYPES = {
+    "float": float,
+    "int": int,
+    "bool": bool,
+    "str": str,
+    "choice": str,
+    "float_list": list[float],
+    "window": tuple[float, float],
+    "windows": list[tuple[float, float]],
+    "band": tuple[float, float],
+}
+
+
+def _field(p: Parameter, *, validator=None, annotation=None, required: bool | None = None):
+    """(annotation, default) for ``create_model`` from a parameter record."""
+    if validator is None:
+        validator = {
+            "float": _float_validator,
+            "int": _int_validator,
+            "bool": _bool_validator,
+            "str": _str_validator,
+            "choice": _choice_validator,
+            "float_list": _list_validator,
+            "window": _window_validator,
+            "band": _window_validator,
+            "windows": _windows_validator,
+        }[p.kind](p)
+    ann = annotation if annotation is not None else _TYPES[p.kind]
+    if p.default is None:
+        ann = ann | None
+    is_required = (p.default is REQUIRED) if required is None else required
+    default: Any = ... if is_required else p.default
+    if isinstance(default, tuple) and p.kind == "windows":
+        default = []
+    return (
+        Annotated[ann, BeforeValidator(validator), Field(description=p.description)],
+        default,
+    )
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _section_model(section: str, base: type[BaseModel] = _Section) -> type[BaseModel]:
+    fields = {p.key: _field(p) for p in section_parameters(section)}
+    return create_model(f"{section.capitalize()}Section", __base__=base, **fields)
+
+
+TimeSection = _section_model("time")
+RecordSection = _section_model("record")
+WindingSection = _section_model("winding")
+PlantSection = _section_model("plant")
+DriveSection = _section_model("drive")
+InitialSection = _section_model("initial")
+
+
+class _NipBase(_Section):
+    @model_validator(mode="after")
+    def _tables_consistent(self):
+        radius = self.radius
+        for i in range(1, len(radius)):
+            if not radius[i] > radius[i - 1]:
+                raise _FieldError(
+                    f"{radius[i]:g} m after {radius[i - 1]:g} m: the radii must be strictly "
+                    "increasing",
+                    f"radius[{i}]",
+                )
+        for key in ("stiffness", "damping"):
+            n = len(getattr(self, key))
+            if n != len(radius):
+                raise _FieldError(
+                    f"{n} values, but nip.radius has {len(radius)} (tables must have equal "
+                    "lengths)",
+                    key,
+                )
+        return self
+
+
+NipSection = _section_model("nip", _NipBase)
+
+
+class _ScheduleBase(_Section):
+    @model_validator(mode="after")
+    def _changes_something(self):
+        if (
+            self.force_set is None
+            and self.damping_constant is None
+            and (self.damping_enabled is None)
+        ):
+            raise _FieldError(
+                "changes nothing (give force_set, damping_constant or damping_enabled)"
+            )
+        return self
+
+
+ScheduleEntry = _section_model("schedule", _ScheduleBase)
+
+
+# -- excitations: a discriminated union over `kind` ---------------------------------------
+
+_TARGET_UNITS = {"N|m": ("N", "m"), "N*s|m*s": ("N*s", "m*s")}
+
+
+class _ExcitationBase(_Section):
+    @model_validator(mode="before")
+    @classmethod
+    def _convert_target_units(cls, data: Any) -> Any:
+        # Amplitudes take the unit of the target (N on a mass, m on the surface), so they are
+        # converted here, where the target is known, before the fields are validated.
+        if not isinstance(data, dict):
+            return data
+        kind = data.get("kind")
+        target = data.get("target", "surface" if kind in SURFACE_ONLY_KINDS else "contact_roll")
+        if target not in FORCE_TARGETS + ("surface",) or (
+            kind in SURFACE_ONLY_KINDS and target != "surface"
+        ):
+            return data  # the target's own check reports it
+        data = dict(data)
+        for p in excitation_parameters(kind):
+            if p.unit not in _TARGET_UNITS or p.key not in data or data[p.key] is None:
+                continue
+            force_unit, surface_unit = _TARGET_UNITS[p.unit]
+            unit = surface_unit if target == "surface" else force_unit
+            raw = data[p.key]
+            if isinstance(raw, float) or (
+                p.kind == "float_list"
+                and isinstance(raw, list)
+                and all(isinstance(v, float) for v in raw)
+            ):
+                continue  # already SI (a dump being re-validated)
+            if p.kind == "float_list":
+                try:
+                    values = to_si_list(raw, unit)
+                except UnitError as exc:
+                    raise _FieldError(
+                        f"{exc.reason} for target {target}", p.key + exc.field
+                    ) from None
+                for i, (r, v) in enumerate(zip(raw, values, strict=True)):
+                    _check_range(p, r, v, unit, f"{p.key}[{i}]")
+                data[p.key] = values
+            else:
+                try:
+                    value = to_si(raw, unit)
+                except UnitError as exc:
+                    raise _FieldError(f"{exc.reason} for target {target}", p.key) from None
+                _check_range(p, raw, value, unit, p.key)
+                data[p.key] = value
+        return data
+
+    @model_validator(mode="after")
+    def _kind_consistent(self):
+        if self.kind != "impulse" and not self.stop > self.start:
+            raise _FieldError(
+                f"{self.stop:g} s is not after excitation start {self.start:g} s", "stop"
+            )
+        kind = self.kind
+        if kind == "sweep" and math.isinf(self.stop):
+            raise _FieldError("inf: a sweep needs a finite stop time (s)", "stop")
+        if kind == "noise" and self.amplitude < 0:
+            raise _FieldError(
+                f"{self.amplitude:g} is a negative RMS value (allowed range [0, inf))",
+                "amplitude",
+            )
+        if kind == "multisine":
+            n = len(self.frequencies)
+            if len(self.amplitudes) != n:
+                raise _FieldError(
+                    f"{len(self.amplitudes)} values, but frequencies has {n}", "amplitudes"
+                )
+            if self.phases is not None and len(self.phases) != n:
+                raise _FieldError(f"{len(self.phases)} values, but frequencies has {n}", "phases")
+        return self
+
+
+def _excitation_model(kind: str) -> type[BaseModel]:
+    fields: dict[str, Any] = {}
+    for p in excitation_parameters(kind):
+        if p.key == "kind":
+            fields["kind"] = (Literal[kind], ...)
+        elif p.key == "target":
+            if kind in SURFACE_ONLY_KINDS:
+                fields["target"] = _field(
+                    p,
+                    validator=_choice_validator(p, ("surface",)),
+                    annotation=Literal["surface"],
+                    required=False,
+                )
+                fields["target"] = (fields["target"][0], "surface")
+            else:
+                fields["target"] = _field(p)
+        elif p.unit in _TARGET_UNITS:
+            fields[p.key] = _field(
+                p, validator=_preconverted_validator(p), required=kind in p.required_for
+            )
+        else:
+            fields[p.key] = _field(p, required=kind in p.required_for)
+    name = "".join(w.capitalize() for w in kind.split("_")) + "Excitation"
+    return create_model(name, __base__=_ExcitationBase, **fields)
+
+
+EXCITATION_MODELS: dict[str, type[BaseModel]] = {k: _excitation_model(k) for k in EXCITATION_KINDS}
+
+Excitation = Annotated[
+    Union[tuple(EXCITATION_MODELS.values())],  # noqa: UP007 - a runtime-built union
+    Field(discriminator="kind"),
+]
+
+
+# -- the scenario -------------------------------------------------------------------------
+
+
+def _top(key: str):
+    return _field(next(p for p in section_parameters("") if p.key == key))[0]
+
+
+_Name = _top("name")
+_Description = _top("description")
+_Model = _top("model")
+
+
+class Scenario(BaseModel):
+    """A validated scenario, every quantity an SI float.
+
+    Build one with :func:`load_scenario` or :meth:`from_dict`; derive variants with
+    :meth:`with_changes`; hand it to the core with :meth:`to_core_config`.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: _Name = ""
+    description: _Description = ""
+    model: _Model = "lumped"
+    time: TimeSection  # type: ignore[valid-type]
+    record: RecordSection = Field(default_factory=RecordSection)  # type: ignore[valid-type]
+    winding: WindingSection  # type: ignore[valid-type]
+    nip: NipSection  # type: ignore[valid-type]
+    plant: PlantSection  # type: ignore[valid-type]
+    drive: DriveSection = Field(default_factory=DriveSection)  # type: ignore[valid-type]
+    initial: InitialSection = Field(default_factory=InitialSection)  # type: ignore[valid-type]
+    excitation: list[Excitation] = Field(default_factory=list)
+    schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
+
+    _source: str | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _cross_checks(self):
+        t = self.time
+        if not t.end > t.start:
+            raise _FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
+        span = t.end - t.start
+        if not t.sample_time < span:
+            raise _FieldError(
+                f"{t.sample_time:g} s is not smaller than the simulated span {span:g} s "
+                "(time.end - time.start)",
+                "time.sample_time",
+            )
+        if t.analysis_window is not None:
+            _inside(t.analysis_window, t.start, t.end, "time.analysis_window")
+        for i, w in enumerate(self.record.windows):
+            _inside(w, t.start, t.end, f"record.windows[{i}]")
+        nyquist = 0.5 / t.sample_time
+        for i, e in enumerate(self.excitation):
+            if e.kind == "noise" and e.band[1] > nyquist:
+                raise _FieldError(
+                    f"{e.band[1]:g} Hz is above the controller Nyquist frequency {nyquist:g} Hz "
+                    "(1 / (2 time.sample_time))",
+                    f"excitation[{i}].band[1]",
+                )
+        return self
+
+    # -- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str | None = None) -> Scenario:
+        """Validate a scenario tree (as read from TOML) into SI.
+
+        Parameters
+        ----------
+        data : dict
+            The tree of tables; quantities as numbers or unit strings.
+        source : str, optional
+            File the tree came from, kept for messages.
+
+        Raises
+        ------
+        ScenarioError
+            On the first problem found, with a one-line message.
+        """
+        if not isinstance(data, dict):
+            raise ScenarioError(source or "scenario", "is not a table of sections", source)
+        try:
+            scenario = cls.model_validate(data)
+        except ValidationError as exc:
+            raise _scenario_error(exc, data, source) from None
+        scenario._source = source
+        return scenario
+
+    @property
+    def source(self) -> str | None:
+        """The file the scenario was loaded from, if any."""
+        return self._source
+
+    def with_changes(self, changes: dict[str, Any]) -> Scenario:
+        """A copy with some parameters replaced, validated again.
+
+        Parameters
+        ----------
+        changes : dict
+            Dotted names to new values (numbers or unit strings), e.g.
+            ``{"drive.damping_constant": "5000 N*s/m", "excitation[0].amplitude": 6000}``.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ScenarioError
+            If a name does not exist or a value is not allowed.
+        """
+        data = self.model_dump(mode="python")
+        for dotted, value in changes.items():
+            _set_dotted(data, dotted, value)
+        return Scenario.from_dict(data, self._source)
+
+    # -- output ---------------------------------------------------------------------------
+
+    def to_si_dict(self) -> dict[str, Any]:
+        """The scenario with every default filled in, in SI (``inf`` kept as float inf)."""
+        data = self.model_dump(mode="python")
+        t = data["time"]
+        if t["analysis_window"] is None:
+            t["analysis_window"] = [t["start"], t["end"]]
+        for e in data["excitation"]:
+            if e["kind"] == "impulse" and e.get("duration") is None:
+                e["duration"] = t["sample_time"]
+            if e["kind"] == "multisine" and e.get("phases") is None:
+                e["phases"] = [0.0] * len(e["frequencies"])
+        data["schedule"] = [
+            {k: v for k, v in entry.items() if v is not None}
+            for entry in sorted(data["schedule"], key=lambda s: s["time"])
+        ]
+        return _lists(data)
+
+    def to_core_config(self) -> dict[str, Any]:
+        """The JSON tree for ``contactroll._core.Simulator``: SI floats, inf as 1e300.
+
+        Returns
+        -------
+        dict
+            Same field names as the scenario file (docs/scenario-format.md), every default
+            filled in; safe for ``json.dumps(..., allow_nan=False)``.
+        """
+        return json_safe(self.to_si_dict())
+
+    @property
+    def analysis_window(self) -> tuple[float, float]:
+        """The analysis window, defaulting to the whole span."""
+        t = self.time
+        return tuple(t.analysis_window) if t.analysis_window else (t.start, t.end)
+
+
+def _inside(w: tuple[float, float], start: float, end: float, field: str) -> None:
+    if w[0] < start or w[1] > end:
+        raise _FieldError(
+            f"[{w[0]:g}, {w[1]:g}] s is not inside [time.start, time.end] = [{start:g}, {end:g}] s",
+            field,
+        )
+
+
+def _lists(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _lists(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_lists(v) for v in x]
+    return x
+
+
+def json_safe(x: Any) -> Any:
+    """Replace infinities by ±:data:`JSON_INF` throughout a tree (JSON has no inf)."""
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_safe(v) for v in x]
+    if isinstance(x, float) and math.isinf(x):
+        return JSON_INF if x > 0 else -JSON_INF
+    return x
+
+
+def from_json_safe(x: Any) -> Any:
+    """Inverse of :func:`json_safe`: values of magnitude >= 1e300 become ±inf."""
+    if isinstance(x, dict):
+        return {k: from_json_safe(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [from_json_safe(v) for v in x]
+    if isinstance(x, float) and abs(x) >= JSON_INF:
+        return math.copysign(math.inf, x)
+    return x
+
+
+_PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def _parse_dotted(dotted: str) -> list[str | int]:
+    parts: list[str | int] = []
+    for piece in dotted.split("."):
+        if piece.isdigit():
+            parts.append(int(piece))
+            continue
+        pos = 0
+        for m in _PATH_PART.finditer(piece):
+            if m.start() != pos:
+                raise ScenarioError(dotted, "is not a parameter name")
+            parts.append(m.group(1) if m.group(1) else int(m.group(2)))
+            pos = m.end()
+        if pos != len(piece) or not piece:
+            raise ScenarioError(dotted, "is not a parameter name")
+    return parts
+
+
+def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    parts = _parse_dotted(dotted)
+    node: Any = data
+    for i, part in enumerate(parts[:-1]):
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            where = dotted if i == len(parts) - 2 else str(part)
+            raise ScenarioError(dotted, f"no such parameter ({where} does not exist)") from None
+    last = parts[-1]
+    if isinstance(node, dict):
+        if last not in node:
+            allowed = ", ".join(sorted(k for k in node))
+            raise ScenarioError(dotted, f"no such parameter (allowed here: {allowed})")
+        node[last] = copy.deepcopy(value)
+    elif isinstance(node, list) and isinstance(last, int) and last < len(node):
+        node[last] = copy.deepcopy(value)
+    else:
+        raise ScenarioError(dotted, "no such parameter")
+
+
+# -- ValidationError -> one line ----------------------------------------------------------
+
+
+def _dotted(loc: tuple[Any, ...]) -> str:
+    out = ""
+    prev_index = False
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+            prev_index = True
+            continue
+        if prev_index and part in EXCITATION_KINDS:
+            prev_index = False  # the discriminator's own level in pydantic's location
+            continue
+        prev_index = False
+        out += f".{part}" if out else str(part)
+    return out
+
+
+def _join(field: str, sub: str) -> str:
+    if not sub:
+        return field
+    if sub.startswith("[") or not field:
+        return field + sub
+    return f"{field}.{sub}"
+
+
+def _lookup(data: Any, loc: tuple[Any, ...]) -> Any:
+    node = data
+    for part in loc:
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            continue  # the discriminator level
+    return node
+
+
+def _param_for(field: str) -> Parameter | None:
+    name = re.sub(r"\[\d+\]", "", field)
+    for p in section_parameters(name.rpartition(".")[0]):
+        if p.name == name:
+            return p
+    return None
+
+
+def _allowed_keys(field: str, data: Any, loc: tuple[Any, ...]) -> str:
+    section = re.sub(r"\[\d+\]", "", field).rpartition(".")[0]
+    if section == "excitation":
+        entry = _lookup(data, loc[:2])
+        kind = entry.get("kind") if isinstance(entry, dict) else None
+        if kind in EXCITATION_MODELS:
+            keys = list(EXCITATION_MODELS[kind].model_fields)
+            return f"unknown key for kind {kind} (allowed: {', '.join(keys)})"
+    model = {
+        "": Scenario,
+        "time": TimeSection,
+        "record": RecordSection,
+        "winding": WindingSection,
+        "nip": NipSection,
+        "plant": PlantSection,
+        "drive": DriveSection,
+        "initial": InitialSection,
+        "schedule": ScheduleEntry,
+    }.get(section)
+    if model is None:
+        return "unknown key"
+    return f"unknown key (allowed: {', '.join(model.model_fields)})"
+
+
+def _scenario_error(exc: ValidationError, data: Any, source: str | None) -> ScenarioError:
+    err = exc.errors()[0]
+    loc = tuple(err["loc"])
+    field = _dotted(loc)
+    kind = err["type"]
+    given = err.get("input")
+    if kind == "value_error":
+        cause = err.get("ctx", {}).get("error")
+        if isinstance(cause, _FieldError):
+            return ScenarioError(_join(field, cause.sub), cause.reason, source)
+        return ScenarioError(field or "scenario", str(cause), source)
+    if kind == "missing":
+        p = _param_for(field)
+        if p is not None:
+            unit = f" in {display_unit(p.unit)}" if p.unit not in ("", "1") else ""
+            rng = (
+                f", allowed range {p.range}"
+                if p.range is not None and not p.range.unbounded
+                else ""
+            )
+            choices = f", one of {', '.join(p.choices)}" if p.choices else ""
+            return ScenarioError(field, f"missing (required{unit}{rng}{choices})", source)
+        return ScenarioError(field, f"missing (the [{field}] table is required)", source)
+    if kind == "extra_forbidden":
+        return ScenarioError(field, _allowed_keys(field, data, loc), source)
+    if kind == "union_tag_not_found":
+        return ScenarioError(
+            _join(field, "kind"), f"missing (one of {', '.join(EXCITATION_KINDS)})", source
+        )
+    if kind == "union_tag_invalid":
+        tag = err.get("ctx", {}).get("tag")
+        return ScenarioError(
+            _join(field, "kind"),
+            f"{show(tag)} is not one of {', '.join(EXCITATION_KINDS)}",
+            source,
+        )
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return ScenarioError(field, f"{show(given)} is not a table", source)
+    if kind == "list_type":
+        return ScenarioError(
+            field, f"{show(given)} is not an array of tables (write [[{field}]])", source
+        )
+    if kind == "literal_error":
+        return ScenarioError(field, f"{show(given)} is not allowed ({err['msg']})", source)
+    return ScenarioError(field or "scenario", f"{show(given)}: {err['msg']}", source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML scenario file (docs/scenario-format.md).
+
+    Returns
+    -------
+    Scenario
+        Validated, in SI; ``name`` defaults to the file stem.
+
+    Raises
+    ------
+    ScenarioError
+        For a missing or unreadable file, a TOML syntax error (with its line) or any invalid
+        value, with a one-line message.
+    """
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        what = "is a directory, not a scenario file" if path.is_dir() else "no such file"
+        raise ScenarioError(src, what, src)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(src, f"cannot be read ({exc})", src) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(src, f"TOML syntax error: {exc}", src) from None
+    data.setdefault("name", path.stem)
+    return Scenario.from_dict(data, src)

@@ -1,0 +1,179 @@
+"""Unit strings in, SI floats out.
+
+A scenario quantity is a plain number (already SI) or a unit string read by pint
+(``"500 m/min"``, ``"3 kN"``, ``"125 us"``). Each is converted once, when the file loads, into
+an SI float of the expected dimension. Errors are :class:`UnitError` with one line naming the
+field, the value and the expected unit::
+
+    drive.force_set: "3 kg" is not a force (expected N)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import cache
+from typing import Any
+
+import pint
+
+__all__ = ["UnitError", "to_si", "to_si_list", "dimension_name", "ureg"]
+
+ureg = pint.UnitRegistry()
+
+# Names used in messages: "is not a force (expected N)".
+_DIMENSION_NAMES = {
+    "N": "a force",
+    "m": "a length",
+    "s": "a time",
+    "Hz": "a frequency",
+    "kg": "a mass",
+    "m/s": "a speed",
+    "kg/m^3": "a density",
+    "N/m": "a stiffness",
+    "N*s/m": "a damping constant",
+    "N/s": "a force rate",
+    "N*s": "an impulse",
+    "m*s": "a displacement impulse",
+    "rad": "an angle",
+    "1": "a pure number",
+}
+
+
+class UnitError(ValueError):
+    """A value that is not a number of the expected dimension.
+
+    Attributes
+    ----------
+    field : str
+        Dotted name of the field (may be empty when the caller adds it).
+    value : Any
+        The value as given.
+    reason : str
+        What is wrong, without the field name.
+    """
+
+    def __init__(self, field: str, value: Any, reason: str) -> None:
+        self.field = field
+        self.value = value
+        self.reason = reason
+        super().__init__(f"{field}: {reason}" if field else reason)
+
+
+def dimension_name(unit: str) -> str:
+    """Human name of the dimension of an SI unit string (``"N"`` -> ``"a force"``)."""
+    return _DIMENSION_NAMES.get(unit, f"in {unit}")
+
+
+def show(value: Any) -> str:
+    """A value as it would be written in the scenario file."""
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
+
+
+@cache
+def _expected(unit: str) -> pint.Unit:
+    return ureg.parse_units("dimensionless" if unit == "1" else unit)
+
+
+def _has_angle(q: pint.Quantity) -> bool:
+    # pint treats the radian as 1, so "rad/s" and "rpm" would pass as Hz with a factor 2*pi
+    # missing; detect angle units so frequencies can be divided by 2*pi.
+    return any("radian" in str(ureg.get_root_units(name)[1]) for name, _ in q.unit_items())
+
+
+def to_si(value: Any, unit: str, field: str = "") -> float:
+    """Convert a number or a unit string into an SI float of the expected unit.
+
+    Parameters
+    ----------
+    value : float, int or str
+        A plain number (taken as SI) or a string such as ``"3 kN"``. A string with a bare
+        number (``"3"``) is taken as SI too. ``inf``/``"inf"`` pass through (range checks are
+        the caller's); booleans are refused.
+    unit : str
+        Expected SI unit as pint reads it (``"N*s/m"``; ``"1"`` for a pure number).
+    field : str, optional
+        Dotted field name used in error messages.
+
+    Returns
+    -------
+    float
+        The value in ``unit``.
+
+    Raises
+    ------
+    UnitError
+        If the value is not a number, cannot be parsed, has the wrong dimension or is NaN.
+
+    Notes
+    -----
+    Angular frequencies are converted to frequencies: ``"60 rpm"`` and ``"6.283 rad/s"`` are
+    both 1 Hz for a field in Hz.
+    """
+    expected = _expected(unit)
+    shown_unit = "1 (a pure number)" if unit == "1" else unit.replace("*", "·")
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise UnitError(
+            field, value, f"{show(value)} is not a number or a unit string (expected {shown_unit})"
+        )
+    if isinstance(value, (int, float)):
+        result = float(value)
+    else:
+        text = value.strip()
+        try:
+            q = ureg.Quantity(text)
+        except Exception as exc:  # pint raises many kinds for bad strings
+            reason = str(exc).strip() or "cannot be read"
+            raise UnitError(
+                field,
+                value,
+                f"{show(value)} is not a quantity ({reason}; expected {shown_unit})",
+            ) from None
+        if not isinstance(q, pint.Quantity):  # a bare number
+            q = ureg.Quantity(q)
+        if q.unitless and not list(q.unit_items()):
+            result = float(q.magnitude)  # a number given as text: SI
+        elif unit == "Hz" and _has_angle(q) and q.check("1/[time]"):
+            result = float(q.to("rad/s").magnitude) / (2.0 * math.pi)
+        else:
+            try:
+                result = float(q.to(expected).magnitude)
+            except pint.DimensionalityError:
+                raise UnitError(
+                    field,
+                    value,
+                    f"{show(value)} is not {dimension_name(unit)} (expected {shown_unit})",
+                ) from None
+    if math.isnan(result):
+        raise UnitError(field, value, f"{show(value)} is not a number (expected {shown_unit})")
+    return result
+
+
+def to_si_list(values: Any, unit: str, field: str = "") -> list[float]:
+    """Convert a list of numbers or unit strings element by element.
+
+    Parameters
+    ----------
+    values : sequence
+        Numbers or unit strings; each is converted with :func:`to_si`.
+    unit : str
+        Expected SI unit.
+    field : str, optional
+        Dotted field name; elements are reported as ``field[i]``.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    UnitError
+        If ``values`` is not a list or an element fails.
+    """
+    if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
+        raise UnitError(field, values, f"{show(values)} is not a list (expected a list in {unit})")
+    return [to_si(v, unit, f"{field}[{i}]" if field else f"[{i}]") for i, v in enumerate(values)]

@@ -1,0 +1,193 @@
+"""Spectra of recorded signals: amplitude spectrum, Welch PSD, dominant peaks.
+
+Small pure functions over scipy.signal, in the style of scipy.signal itself. Times in s,
+frequencies in Hz; amplitudes in the unit of the signal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+
+__all__ = ["sample_rate", "amplitude_spectrum", "welch_psd", "dominant_peaks", "window_slice"]
+
+
+def sample_rate(t: np.ndarray, rtol: float = 1e-3) -> float:
+    """Sample rate of uniformly sampled times.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, increasing.
+    rtol : float, optional
+        Allowed relative deviation of any step from the median step.
+
+    Returns
+    -------
+    float
+        ``1 / dt``, Hz.
+
+    Raises
+    ------
+    ValueError
+        If fewer than two samples are given or the sampling is not uniform (a gap between
+        recording windows, say).
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        raise ValueError("need at least two samples for a spectrum")
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    if step <= 0 or np.max(np.abs(dt - step)) > rtol * step + 1e-12:
+        raise ValueError("samples are not uniformly spaced in time")
+    return 1.0 / step
+
+
+def window_slice(t: np.ndarray, t0: float, t1: float) -> slice:
+    """Index slice of the samples with ``t0 <= t <= t1`` (``t`` sorted)."""
+    t = np.asarray(t)
+    lo = int(np.searchsorted(t, t0, side="left"))
+    hi = int(np.searchsorted(t, t1, side="right"))
+    return slice(lo, hi)
+
+
+def amplitude_spectrum(
+    t: np.ndarray,
+    x: np.ndarray,
+    window: str | tuple = "hann",
+    detrend: str | bool = "linear",
+    nfft: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided amplitude spectrum, scaled so a sine of amplitude A shows a peak of A.
+
+    Parameters
+    ----------
+    t : array_like
+        Uniform sample times, s.
+    x : array_like
+        Signal samples.
+    window : str or tuple, optional
+        Window passed to :func:`scipy.signal.get_window`. ``"hann"`` separates close peaks;
+        ``"flattop"`` reads amplitudes between bins to a fraction of a percent.
+    detrend : {"linear", "constant", False}, optional
+        Trend removed before the transform; ``"linear"`` also removes the slow retreat of the
+        contact roll as the wound roll grows.
+    nfft : int, optional
+        Length of the transform (zero padding interpolates the spectrum).
+
+    Returns
+    -------
+    freqs : ndarray
+        Frequencies, Hz.
+    amplitudes : ndarray
+        Peak amplitudes, unit of ``x``.
+
+    Notes
+    -----
+    ``scipy.signal.periodogram`` with ``scaling="spectrum"`` divides by the coherent gain of
+    the window squared and doubles the one-sided bins, so a sine gives ``A**2 / 2`` at its bin;
+    the amplitude is the square root of twice that (DC and Nyquist are not doubled).
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.shape != x.shape:
+        raise ValueError("t and x must have the same shape")
+    fs = sample_rate(t)
+    freqs, power = signal.periodogram(
+        x, fs=fs, window=window, nfft=nfft, detrend=detrend, scaling="spectrum"
+    )
+    amps = np.sqrt(power)
+    n = x.size if nfft is None else nfft
+    last = amps.size if n % 2 else amps.size - 1  # Nyquist bin exists only for even n
+    amps[1:last] *= math.sqrt(2.0)
+    return freqs, amps
+
+
+def welch_psd(
+    t: np.ndarray,
+    x: np.ndarray,
+    nperseg: int | None = None,
+    window: str = "hann",
+    detrend: str | bool = "constant",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Power spectral density by Welch's method.
+
+    Parameters
+    ----------
+    t : array_like
+        Uniform sample times, s.
+    x : array_like
+        Signal samples.
+    nperseg : int, optional
+        Segment length; default a quarter of the signal (at least 16 samples).
+    window : str, optional
+        Window of each segment.
+    detrend : {"constant", "linear", False}, optional
+        Trend removed from each segment.
+
+    Returns
+    -------
+    freqs : ndarray
+        Frequencies, Hz.
+    psd : ndarray
+        One-sided PSD, unit of ``x`` squared per Hz; integrates to the variance of ``x``.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    fs = sample_rate(t)
+    if nperseg is None:
+        nperseg = max(16, x.size // 4)
+    return signal.welch(
+        x, fs=fs, window=window, nperseg=min(nperseg, x.size), detrend=detrend, scaling="density"
+    )
+
+
+def dominant_peaks(
+    freqs: np.ndarray,
+    amps: np.ndarray,
+    n: int = 5,
+    min_separation_hz: float = 0.0,
+    fmin: float = 0.0,
+    fmax: float = math.inf,
+    rel_height: float = 0.01,
+) -> list[tuple[float, float]]:
+    """The strongest local maxima of a spectrum, strongest first.
+
+    Parameters
+    ----------
+    freqs, amps : array_like
+        A spectrum, e.g. from :func:`amplitude_spectrum`.
+    n : int, optional
+        At most this many peaks.
+    min_separation_hz : float, optional
+        Peaks closer than this to a stronger one are dropped (keep it above the window's
+        main-lobe half width, about two bins for Hann, so a lobe is not counted twice).
+    fmin, fmax : float, optional
+        Only peaks with ``fmin <= f <= fmax``, Hz (use ``fmin`` to skip the leakage of a
+        removed trend near 0 Hz).
+    rel_height : float, optional
+        Only peaks above this fraction of the strongest one.
+
+    Returns
+    -------
+    list of (float, float)
+        ``(frequency_hz, amplitude)`` pairs, strongest first.
+    """
+    freqs = np.asarray(freqs, dtype=float)
+    amps = np.asarray(amps, dtype=float)
+    if freqs.size < 3:
+        return []
+    df = float(freqs[1] - freqs[0])
+    distance = max(1, int(math.ceil(min_separation_hz / df))) if df > 0 else 1
+    band = (freqs >= fmin) & (freqs <= fmax)
+    masked = np.where(band, amps, 0.0)
+    idx, _ = signal.find_peaks(masked, distance=distance)
+    idx = idx[band[idx]]
+    if idx.size == 0:
+        return []
+    top = float(masked[idx].max())
+    idx = idx[masked[idx] >= rel_height * top]
+    order = idx[np.argsort(masked[idx])[::-1]][:n]
+    return [(float(freqs[i]), float(amps[i])) for i in order]

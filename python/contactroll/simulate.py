@@ -1,0 +1,107 @@
+"""Run a scenario on the native core and collect a :class:`~contactroll.result.Result`.
+
+Python owns no hot loop: the whole run is one call into ``contactroll._core``. This module
+turns the scenario into the core config, maps the core's errors onto contactroll's, and builds
+the summary (which needs the compiled model for the eigenvalues).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .result import Result
+from .scenario import Scenario, ScenarioError, load_scenario
+from .summary import build_summary
+
+__all__ = ["simulate", "SimulationError", "compile_scenario"]
+
+
+class SimulationError(RuntimeError):
+    """The core could not finish a run (a non-finite state, say); ``str()`` is one line."""
+
+
+def _core():
+    try:
+        from . import _core
+    except ImportError as exc:  # pragma: no cover - depends on the build
+        raise SimulationError(
+            "the native core contactroll._core is not built "
+            f"(run `maturin develop --release`): {exc}"
+        ) from None
+    return _core
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def compile_scenario(scenario: Scenario):
+    """Build the native simulator for a scenario (``contactroll._core.Simulator``).
+
+    Raises
+    ------
+    ScenarioError
+        If the core rejects the config (its ``ValueError("field: reason")``).
+    """
+    core = _core()
+    config = json.dumps(scenario.to_core_config(), allow_nan=False)
+    try:
+        return core.Simulator(config)
+    except ValueError as exc:
+        field, sep, reason = _one_line(str(exc)).partition(": ")
+        if not sep:
+            field, reason = "scenario", field
+        raise ScenarioError(field, reason, scenario.source) from None
+
+
+def simulate(
+    scenario: Scenario | str | os.PathLike[str],
+    progress: Callable[[float], Any] | None = None,
+) -> Result:
+    """Simulate a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario or path
+        A validated scenario, or a scenario file to load.
+    progress : callable, optional
+        ``progress(fraction)`` called about 100 times during the run.
+
+    Returns
+    -------
+    Result
+        Columns, bounce events, statistics, the scenario in SI and the summary.
+
+    Raises
+    ------
+    ScenarioError
+        If the scenario is invalid (here or in the core's own checks).
+    SimulationError
+        If the run fails numerically (``contactroll._core.NumericalError``).
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    core = _core()
+    sim = compile_scenario(scenario)
+    numerical = getattr(core, "NumericalError", ())
+    try:
+        out = sim.run(progress)
+    except numerical as exc:  # type: ignore[misc]
+        raise SimulationError(f"numerical failure: {_one_line(str(exc))}") from None
+    except ValueError as exc:
+        raise SimulationError(f"the core refused to run: {_one_line(str(exc))}") from None
+    columns = {k: np.asarray(v) for k, v in out["columns"].items()}
+    events = [dict(e) for e in out.get("events", [])]
+    stats = dict(out.get("stats", {}))
+    echo = scenario.to_si_dict()
+
+    def linearised(t: float, damping: bool) -> np.ndarray:
+        return np.asarray(sim.linearised(t, damping))
+
+    summary = build_summary(columns, events, stats, echo, linearised)
+    return Result(columns=columns, events=events, stats=stats, scenario=echo, summary=summary)

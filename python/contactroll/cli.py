@@ -1,0 +1,292 @@
+"""The ``contactroll`` command line (typer).
+
+Bad input ends with exit code 2 and one line ``error: <reason>`` on stderr, no traceback, and
+nothing written; a run that fails numerically ends with exit code 1 the same way.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+__all__ = ["app", "main", "scenario_dirs", "shipped_scenarios", "resolve_scenario"]
+
+
+class _App(typer.Typer):
+    """A Typer app that, called as the console script, goes through :func:`main`, so usage
+    errors are one line too (``contactroll = "contactroll.cli:app"`` in pyproject.toml)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        if args or kwargs:
+            return super().__call__(*args, **kwargs)
+        sys.exit(main())
+
+
+app = _App(
+    name="contactroll",
+    help="Simulate, analyse and tune the mechatronic feeding drive of a winder's contact roll.",
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+EXIT_BAD_INPUT = 2
+EXIT_FAILED = 1
+
+
+class _Fail(Exception):
+    def __init__(self, message: str, code: int = EXIT_BAD_INPUT) -> None:
+        self.message = " ".join(str(message).split())
+        self.code = code
+        super().__init__(self.message)
+
+
+def _fail(message: str, code: int = EXIT_BAD_INPUT):
+    typer.echo(f"error: {' '.join(str(message).split())}", err=True)
+    raise typer.Exit(code)
+
+
+# -- shipped scenarios --------------------------------------------------------------------
+
+
+def scenario_dirs() -> list[Path]:
+    """Where shipped scenarios are looked for: ``$CONTACTROLL_SCENARIOS`` (a path list),
+    then the repository's ``scenarios/`` beside ``python/``."""
+    dirs = []
+    env = os.environ.get("CONTACTROLL_SCENARIOS")
+    if env:
+        dirs += [Path(p) for p in env.split(os.pathsep) if p]
+    dirs.append(Path(__file__).resolve().parents[2] / "scenarios")
+    return dirs
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """Shipped scenario names (file stems) to their files, first directory winning."""
+    found: dict[str, Path] = {}
+    for d in scenario_dirs():
+        if d.is_dir():
+            for f in sorted(d.glob("*.toml")):
+                found.setdefault(f.stem, f)
+    return found
+
+
+def resolve_scenario(arg: str) -> Path:
+    """A scenario argument as a file: an existing path, or a shipped name like
+    ``paper-winder``."""
+    p = Path(arg)
+    if p.exists() or p.suffix == ".toml" or os.sep in arg:
+        return p
+    shipped = shipped_scenarios()
+    if arg in shipped:
+        return shipped[arg]
+    names = ", ".join(shipped) or "none found"
+    raise _Fail(f"{arg}: no such file and no shipped scenario of that name (shipped: {names})")
+
+
+def _description(path: Path) -> str:
+    import tomllib
+
+    try:
+        with open(path, "rb") as fh:
+            return str(tomllib.load(fh).get("description", "")).strip()
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        return f"(unreadable: {' '.join(str(exc).split())})"
+
+
+# -- progress -----------------------------------------------------------------------------
+
+
+class _Progress:
+    """A rich progress bar that appears only once a run has taken more than a second."""
+
+    def __init__(self, label: str, enabled: bool) -> None:
+        self.label = label
+        self.enabled = enabled and sys.stderr.isatty()
+        self.t0 = time.monotonic()
+        self.bar: Any = None
+        self.task: Any = None
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:
+            if time.monotonic() - self.t0 < 1.0:
+                return
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+            self.bar = Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TextColumn("{task.percentage:>3.0f} %"),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+                transient=False,
+            )
+            self.bar.start()
+            self.task = self.bar.add_task(self.label, total=1.0)
+        self.bar.update(self.task, completed=min(max(float(fraction), 0.0), 1.0))
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, completed=1.0)
+            self.bar.stop()
+            self.bar = None
+            self.enabled = False
+
+
+# -- commands -----------------------------------------------------------------------------
+
+
+@app.command()
+def simulate(
+    scenario: Annotated[
+        str, typer.Argument(help="Scenario file (TOML) or a shipped name like paper-winder.")
+    ],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Result directory (default: runs/<name>)."),
+    ] = None,
+    report: Annotated[
+        bool, typer.Option("--report/--no-report", help="Write report.html with its PNGs.")
+    ] = True,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Simulate SCENARIO and write timeseries.parquet, summary.json and report.html to DIR.
+
+    The directory appears only when complete; a failed run leaves nothing behind.
+    """
+    from .result import ResultDirError
+    from .scenario import ScenarioError, load_scenario
+    from .simulate import SimulationError
+    from .simulate import simulate as run
+
+    try:
+        path = resolve_scenario(scenario)
+        sc = load_scenario(path)
+    except _Fail as exc:
+        _fail(exc.message)
+    except ScenarioError as exc:
+        _fail(_located(exc, path))
+    target = out if out is not None else Path("runs") / sc.name
+    _check_target(target)
+    progress = _Progress(f"simulating {sc.name}", enabled=not quiet)
+    try:
+        result = run(sc, progress=progress)
+    except ScenarioError as exc:
+        progress.close()
+        _fail(_located(exc, path))
+    except SimulationError as exc:
+        progress.close()
+        _fail(f"simulation failed: {' '.join(str(exc).split())}", EXIT_FAILED)
+    finally:
+        progress.close()
+    writers = []
+    if report:
+        from .report import write_report
+
+        writers.append(write_report)
+    try:
+        result.save(target, extra_writers=writers)
+    except ResultDirError as exc:
+        _fail(str(exc), EXIT_FAILED)
+    s = result.summary
+    typer.echo(
+        f"{sc.name}: {'BOUNCING' if s.get('bouncing') else 'no bouncing'}, "
+        f"delta min {_mm(s.get('delta_min'))} mm, dominant frequencies "
+        f"{', '.join(f'{f:.3g}' for f in s.get('dominant_frequencies_hz', [])) or '-'} Hz"
+    )
+    typer.echo(f"results: {target}")
+    if report:
+        typer.echo(f"report:  {target / 'report.html'}")
+
+
+def _mm(x: Any) -> str:
+    return "-" if x is None else f"{1e3 * float(x):.4g}"
+
+
+def _located(exc: Exception, path: Path | None) -> str:
+    src = getattr(exc, "source", None)
+    text = str(exc)
+    if src and not text.startswith(str(src)):
+        return f"{src}: {text}"
+    return text
+
+
+def _check_target(target: Path) -> None:
+    """Refuse an output place that the atomic save would refuse, before running."""
+    from .result import _RESULT_MARKERS
+
+    if target.exists():
+        if not target.is_dir():
+            _fail(f"{target}: exists and is not a directory")
+        if any(target.iterdir()) and not any((target / m).exists() for m in _RESULT_MARKERS):
+            _fail(f"{target}: exists and is not a contactroll result; refusing to replace it")
+
+
+@app.command()
+def report(
+    directory: Annotated[Path, typer.Argument(help="A result directory written by simulate.")],
+) -> None:
+    """Rebuild report.html (and its PNGs) from a result DIR."""
+    from .report import write_report
+    from .result import Result, ResultDirError
+
+    try:
+        result = Result.load(directory)
+    except ResultDirError as exc:
+        _fail(str(exc))
+    path = write_report(result, directory)
+    typer.echo(f"report:  {path}")
+
+
+@app.command()
+def scenarios() -> None:
+    """List the shipped scenarios: name and description, one line each."""
+    shipped = shipped_scenarios()
+    if not shipped:
+        dirs = ", ".join(str(d) for d in scenario_dirs())
+        _fail(f"no scenarios found (looked in {dirs}; set CONTACTROLL_SCENARIOS)", EXIT_FAILED)
+    width = max(len(n) for n in shipped)
+    for name, path in shipped.items():
+        typer.echo(f"{name:<{width}}  {_description(path)}")
+
+
+@app.command()
+def parameters() -> None:
+    """Print the reference table of all scenario parameters (Markdown)."""
+    from .parameters import parameters_markdown
+
+    typer.echo(parameters_markdown(), nl=False)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``contactroll`` script; usage errors become one line too.
+
+    Returns
+    -------
+    int
+        The exit code: 0 success, 1 a failed run, 2 bad input or usage.
+    """
+    try:
+        code = app(args=argv, prog_name="contactroll", standalone_mode=False)
+    except typer.TyperException as exc:  # click's usage errors, vendored by typer
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            typer.echo(exc.format_message())
+            return 0
+        typer.echo(f"error: {' '.join(exc.format_message().split())}", err=True)
+        return int(getattr(exc, "exit_code", EXIT_BAD_INPUT))
+    except typer.Abort:
+        typer.echo("error: aborted", err=True)
+        return 130
+    return code if isinstance(code, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,201 @@
+"""The report's figures, drawn with matplotlib's Agg backend into PNG bytes.
+
+Displacements are shown in mm and forces in kN, as in the paper's figures; the bouncing
+intervals (``delta < 0`` after first touch, as located by the stepper) are shaded.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..analysis.spectrum import amplitude_spectrum, window_slice  # noqa: E402
+from ..result import Result  # noqa: E402
+
+__all__ = ["displacement_figure", "force_figure", "spectrum_figure", "plot_envelope"]
+
+_BOUNCE_COLOR = "#d62728"
+_MAX_POINTS = 20000
+
+
+def plot_envelope(t: np.ndarray, x: np.ndarray, max_points: int = _MAX_POINTS):
+    """Reduce a long signal for plotting while keeping its envelope.
+
+    Each bucket of samples is replaced by its minimum and maximum, so peaks survive; gaps in
+    time (between recording windows) become NaN so no line is drawn across them.
+
+    Returns
+    -------
+    t, x : ndarray
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.size > 2:
+        dt = np.diff(t)
+        step = np.median(dt)
+        gaps = np.nonzero(dt > 1.5 * step)[0]
+        if gaps.size:
+            t = np.insert(t, gaps + 1, np.nan)
+            x = np.insert(x, gaps + 1, np.nan)
+    if t.size <= max_points:
+        return t, x
+    k = int(np.ceil(2 * t.size / max_points))
+    n = (t.size // k) * k
+    tb = t[:n].reshape(-1, k)
+    xb = x[:n].reshape(-1, k)
+    with np.errstate(all="ignore"), _quiet():
+        lo = np.nanargmin(np.where(np.isnan(xb), np.inf, xb), axis=1)
+        hi = np.nanargmax(np.where(np.isnan(xb), -np.inf, xb), axis=1)
+    rows = np.arange(tb.shape[0])
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    t_out = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
+    x_out = np.column_stack([xb[rows, first], xb[rows, second]]).ravel()
+    return t_out, x_out
+
+
+class _quiet:
+    def __enter__(self):
+        import warnings
+
+        self._w = warnings.catch_warnings()
+        self._w.__enter__()
+        warnings.simplefilter("ignore", RuntimeWarning)
+
+    def __exit__(self, *exc):
+        self._w.__exit__(*exc)
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _shade_bounces(ax, events: Sequence[dict], label: bool) -> None:
+    for i, e in enumerate(events):
+        ax.axvspan(
+            e["t_start"],
+            e["t_end"],
+            color=_BOUNCE_COLOR,
+            alpha=0.18,
+            lw=0,
+            label="bouncing (delta < 0)" if (label and i == 0) else None,
+        )
+
+
+def _shade_window(ax, result: Result) -> None:
+    w = result.summary.get("analysis_window")
+    if w and result.t.size and (w[0] > result.t[0] or w[1] < result.t[-1]):
+        ax.axvspan(w[0], w[1], color="0.5", alpha=0.08, lw=0, label="analysis window")
+
+
+def displacement_figure(result: Result) -> bytes:
+    """Displacements ``x_w``, ``x_cw`` and penetration ``delta`` over time, in mm (PNG)."""
+    c = result.columns
+    events = result.summary.get("bounce_events", result.events)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.2), sharex=True)
+    for name, label, color in (
+        ("x_w", "x_w wound roll", "tab:blue"),
+        ("x_cw", "x_cw contact roll", "tab:orange"),
+    ):
+        if name in c:
+            t, x = plot_envelope(c["t"], c[name])
+            ax1.plot(t, x * 1e3, lw=0.8, color=color, label=label)
+    _shade_bounces(ax1, events, label=True)
+    _shade_window(ax1, result)
+    ax1.set_ylabel("displacement [mm]")
+    ax1.set_title("Displacements from the initial equilibrium")
+    ax1.grid(True, alpha=0.3)
+    ax1.legend(loc="best", fontsize=8)
+    if "delta" in c:
+        t, x = plot_envelope(c["t"], c["delta"])
+        ax2.plot(t, x * 1e3, lw=0.8, color="tab:green", label="delta penetration")
+    ax2.axhline(0.0, color="k", lw=0.8, ls="--", label="delta = 0 (touching)")
+    _shade_bounces(ax2, events, label=True)
+    ax2.set_ylabel("delta [mm]")
+    ax2.set_xlabel("time t [s]")
+    ax2.set_title("Penetration delta = (R_W + R_CW) - A_d  (> 0 pressing, < 0 bouncing)")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(loc="best", fontsize=8)
+    ax2.ticklabel_format(axis="x", useOffset=False)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def force_figure(result: Result) -> bytes:
+    """Motor force, nip force, damping and excitation force over time, in kN (PNG)."""
+    c = result.columns
+    events = result.summary.get("bounce_events", result.events)
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    for name, label, color, lw in (
+        ("f_nip", "f_nip nip force", "tab:purple", 1.0),
+        ("f_mot", "f_mot motor force (total)", "tab:red", 0.9),
+        ("f_d", "f_d damping force", "tab:cyan", 0.7),
+        ("f_exc", "f_exc excitation", "0.45", 0.7),
+    ):
+        if name in c:
+            t, x = plot_envelope(c["t"], c[name])
+            ax.plot(t, x * 1e-3, lw=lw, color=color, label=label)
+    _shade_bounces(ax, events, label=True)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("force [kN]")
+    ax.set_title("Forces")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8, ncol=2)
+    ax.ticklabel_format(axis="x", useOffset=False)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def spectrum_figure(result: Result, fmax: float | None = None) -> bytes | None:
+    """Amplitude spectrum of ``x_cw`` in the analysis window, in mm (as paper Fig. 6).
+
+    Returns ``None`` when the window holds too few uniformly spaced samples.
+    """
+    c = result.columns
+    w = result.summary.get("analysis_window") or [float(result.t[0]), float(result.t[-1])]
+    sl = window_slice(c["t"], w[0], w[1])
+    if "x_cw" not in c or c["t"][sl].size < 16:
+        return None
+    try:
+        f, a = amplitude_spectrum(c["t"][sl], c["x_cw"][sl])
+    except ValueError:
+        return None
+    peaks = result.summary.get("dominant_frequencies_hz", [])
+    if fmax is None:
+        fmax = max(50.0, 2.0 * max(peaks)) if peaks else 50.0
+    fmax = min(fmax, float(f[-1]))
+    keep = f <= fmax
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    ax.plot(f[keep], a[keep] * 1e3, lw=1.0, color="tab:orange", label="x_cw amplitude")
+    amps = result.summary.get("dominant_amplitudes_m", [])
+    for fp, ap in zip(peaks, amps, strict=False):
+        if fp <= fmax:
+            ax.plot(fp, ap * 1e3, "v", color="k", ms=5)
+            ax.annotate(
+                f"{fp:.2f} Hz",
+                (fp, ap * 1e3),
+                textcoords="offset points",
+                xytext=(4, 6),
+                fontsize=8,
+            )
+    ax.set_xlim(0.0, fmax)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("frequency f [Hz]")
+    ax.set_ylabel("amplitude of x_cw [mm]")
+    ax.set_title(
+        f"Amplitude spectrum of the contact-roll displacement, window {w[0]:g} to {w[1]:g} s "
+        f"(Hann, resolution {f[1] - f[0]:.3g} Hz)"
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return _png(fig)

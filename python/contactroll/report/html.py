@@ -1,0 +1,233 @@
+"""``report.html``: one self-contained page (figures embedded as base64, PNGs also beside it)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from ..parameters import PARAMETERS, display_unit
+from ..result import Result
+from .figures import displacement_figure, force_figure, spectrum_figure
+
+__all__ = ["write_report", "REPORT"]
+
+REPORT = "report.html"
+_UNITS = {p.name: p.unit for p in PARAMETERS}
+
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1150px; color: #222; }
+h1 { font-size: 1.5em; margin-bottom: 0.2em; } h2 { font-size: 1.15em; margin-top: 1.6em; }
+.sub { color: #666; margin-top: 0; }
+.verdict { display: inline-block; padding: 0.3em 0.8em; border-radius: 4px; font-weight: 600; }
+.bounce { background: #fde0e0; color: #a00; } .contact { background: #e0f5e0; color: #060; }
+table { border-collapse: collapse; font-size: 0.9em; margin: 0.5em 0; }
+td, th { border-bottom: 1px solid #ddd; padding: 0.25em 0.8em; text-align: left; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+.grid { display: flex; flex-wrap: wrap; gap: 2em; } img { max-width: 100%; }
+"""
+
+
+def _num(x: Any, scale: float = 1.0, digits: int = 4) -> str:
+    if x is None:
+        return "—"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float)):
+        x = float(x) * scale
+        if math.isinf(x):
+            return "inf"
+        return f"{x:.{digits}g}"
+    return html.escape(str(x))
+
+
+def _flatten(tree: Any, prefix: str = "") -> list[tuple[str, Any]]:
+    out: list[tuple[str, Any]] = []
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            out += _flatten(v, f"{prefix}.{k}" if prefix else k)
+    elif isinstance(tree, list) and tree and all(isinstance(v, dict) for v in tree):
+        for i, v in enumerate(tree):
+            out += _flatten(v, f"{prefix}[{i}]")
+    else:
+        out.append((prefix, tree))
+    return out
+
+
+def _unit_of(name: str, scenario: dict[str, Any]) -> str:
+    import re
+
+    base = re.sub(r"\[\d+\]", "", name)
+    unit = _UNITS.get(base, "")
+    if "|" in unit:  # excitation amplitude: the unit of its target
+        m = re.match(r"(excitation\[\d+\])", name)
+        target = None
+        if m:
+            idx = int(m.group(1)[len("excitation[") : -1])
+            exc = scenario.get("excitation", [])
+            target = exc[idx].get("target") if idx < len(exc) else None
+        unit = unit.split("|")[1 if target == "surface" else 0]
+    return "" if unit == "1" else display_unit(unit)
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return _num(v, digits=6)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return html.escape(str(v))
+
+
+def _summary_html(result: Result) -> str:
+    s = result.summary
+    bouncing = bool(s.get("bouncing"))
+    verdict = (
+        f'<span class="verdict bounce">bouncing: contact lost '
+        f"{len(s.get('bounce_events', []))} time(s)</span>"
+        if bouncing
+        else '<span class="verdict contact">no bouncing: contact held</span>'
+    )
+    rows = [
+        (
+            "delta min / max",
+            f"{_num(s.get('delta_min'), 1e3)} / {_num(s.get('delta_max'), 1e3)}",
+            "mm",
+        ),
+        ("first touch", _num(s.get("first_touch"), digits=8), "s"),
+        (
+            "analysis window",
+            " – ".join(_num(x, digits=8) for x in s.get("analysis_window", [])),
+            "s",
+        ),
+        (
+            "dominant frequencies of x_cw",
+            ", ".join(
+                f"{_num(f)} ({_num(a, 1e3, 3)} mm)"
+                for f, a in zip(
+                    s.get("dominant_frequencies_hz", []),
+                    s.get("dominant_amplitudes_m", []),
+                    strict=False,
+                )
+            )
+            or "—",
+            "Hz",
+        ),
+        (
+            f"eigenfrequencies (damped, at t = {_num(s.get('eigen_time'), digits=8)} s)",
+            ", ".join(
+                f"{_num(f)} (ζ = {_num(z, digits=3)})"
+                for f, z in zip(
+                    s.get("eigenfrequencies_hz", []), s.get("damping_ratios", []), strict=False
+                )
+            )
+            or html.escape(s.get("eigen_error", "—")),
+            "Hz",
+        ),
+        ("time with the force limited", _num(s.get("force_limited_time")), "s"),
+        ("wall time of the run", _num(result.stats.get("wall_time_s"), digits=3), "s"),
+    ]
+    body = "".join(
+        f"<tr><th>{html.escape(k)}</th><td>{v}</td><td>{u}</td></tr>" for k, v, u in rows
+    )
+    sig_rows = []
+    for name in s.get("peak", {}):
+        unit, scale = ("mm", 1e3) if name.startswith("x_") or name == "delta" else ("N", 1.0)
+        if name in ("speed_act", "diff_speed"):
+            unit, scale = "mm/s", 1e3
+        sig_rows.append(
+            f"<tr><td>{name}</td><td class=num>{_num(s['peak'][name], scale)}</td>"
+            f"<td class=num>{_num(s['peak_to_peak'].get(name), scale)}</td>"
+            f"<td class=num>{_num(s['rms'].get(name), scale)}</td><td>{unit}</td></tr>"
+        )
+    events = "".join(
+        f"<tr><td class=num>{_num(e['t_start'], digits=9)}</td>"
+        f"<td class=num>{_num(e['t_end'], digits=9)}</td>"
+        f"<td class=num>{_num(e['min_delta'], 1e3)}</td></tr>"
+        for e in s.get("bounce_events", [])[:50]
+    )
+    more = len(s.get("bounce_events", [])) - 50
+    events_html = (
+        "<h2>Bounce events</h2><table><tr><th>t_start [s]</th><th>t_end [s]</th>"
+        f"<th>min delta [mm]</th></tr>{events}</table>"
+        + (f"<p>… and {more} more (summary.json lists all).</p>" if more > 0 else "")
+        if events
+        else ""
+    )
+    return (
+        f"<p>{verdict}</p><div class=grid><table>{body}</table>"
+        "<table><tr><th>signal (analysis window)</th><th>peak</th><th>peak-to-peak</th>"
+        f"<th>RMS</th><th></th></tr>{''.join(sig_rows)}</table></div>{events_html}"
+    )
+
+
+def _scenario_html(scenario: dict[str, Any]) -> str:
+    rows = "".join(
+        f"<tr><td><code>{html.escape(k)}</code></td><td class=num>{_value(v)}</td>"
+        f"<td>{_unit_of(k, scenario)}</td></tr>"
+        for k, v in _flatten(scenario)
+    )
+    return f"<table><tr><th>parameter</th><th>value (SI)</th><th>unit</th></tr>{rows}</table>"
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
+    """Write ``report.html`` and its PNGs into a directory.
+
+    Parameters
+    ----------
+    result : Result
+        A result with its summary.
+    directory : path
+        Existing directory (a result directory, or the temporary one of an atomic save).
+
+    Returns
+    -------
+    Path
+        The path of ``report.html``.
+    """
+    d = Path(directory)
+    figures = [
+        ("displacements.png", "Displacements and penetration", displacement_figure(result)),
+        ("forces.png", "Forces", force_figure(result)),
+        ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure(result)),
+    ]
+    blocks = []
+    for name, title, png in figures:
+        if png is None:
+            blocks.append(f"<h2>{title}</h2><p>No spectrum: too few uniform samples.</p>")
+            continue
+        _atomic_write(d / name, png)
+        b64 = base64.b64encode(png).decode("ascii")
+        blocks.append(
+            f'<h2>{title}</h2><img alt="{title}" title="{name}" src="data:image/png;base64,{b64}">'
+        )
+    sc = result.scenario
+    name = html.escape(str(sc.get("name", "scenario")))
+    desc = html.escape(str(sc.get("description", "")))
+    page = (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f"<title>contactroll — {name}</title><style>{_CSS}</style></head><body>"
+        f"<h1>contactroll report: {name}</h1><p class=sub>{desc}</p>"
+        f"<h2>Summary</h2>{_summary_html(result)}"
+        + "".join(blocks)
+        + f"<h2>Scenario (SI)</h2>{_scenario_html(sc)}</body></html>\n"
+    )
+    out = d / REPORT
+    _atomic_write(out, page.encode("utf-8"))
+    return out

@@ -1,0 +1,110 @@
+"""Runs on the native core: the Python side collects, summarises and maps errors."""
+
+import importlib
+import json
+import math
+
+import numpy as np
+import pytest
+from contactroll import Result, ScenarioError, SimulationError, simulate
+from contactroll.simulate import compile_scenario
+
+# `contactroll.simulate` is the function; the module is reached through importlib.
+simulate_module = importlib.import_module("contactroll.simulate")
+
+REQUIRED_COLUMNS = [
+    "t",
+    "x_w",
+    "x_cw",
+    "x_s",
+    "x_p",
+    "delta",
+    "f_nip",
+    "f_mot",
+    "f_d",
+    "f_exc",
+    "radius",
+    "speed_act",
+    "diff_speed",
+]
+
+
+def test_simulate_returns_columns_stats_and_summary(small_scenario):
+    calls = []
+    r = simulate(small_scenario, progress=calls.append)
+    for c in REQUIRED_COLUMNS:
+        assert c in r.columns and r.columns[c].shape == r.t.shape
+    assert calls and 0.0 <= min(calls) and max(calls) <= 1.0
+    s = r.summary
+    assert s["bouncing"] is False
+    assert s["delta_min"] > 0
+    assert s["eigenfrequencies_hz"] and s["eigenfrequencies_hz"] == sorted(s["eigenfrequencies_hz"])
+    assert all(0 < z < 1 for z in s["damping_ratios"])
+    assert r.scenario["drive"]["force_ramp"] == math.inf
+    assert r.scenario["time"]["analysis_window"] == [3500.1, 3500.5]
+
+
+def test_a_large_excitation_bounces_with_located_events(small_scenario):
+    sc = small_scenario.with_changes({"excitation[0].amplitude": "8 kN"})
+    r = simulate(sc)
+    s = r.summary
+    assert s["bouncing"] is True and s["bounce_events"]
+    assert s["delta_min"] < 0
+    for e in s["bounce_events"]:
+        assert e["t_end"] >= e["t_start"] and e["min_delta"] < 0
+
+
+def test_a_real_result_round_trips(tmp_path, small_scenario):
+    r = simulate(small_scenario)
+    back = Result.load(r.save(tmp_path / "run"))
+    np.testing.assert_array_equal(back.columns["x_cw"], r.columns["x_cw"])
+    assert back.summary["eigenfrequencies_hz"] == pytest.approx(r.summary["eigenfrequencies_hz"])
+
+
+def test_simulate_accepts_a_path(small_toml):
+    assert simulate(small_toml).summary["bouncing"] is False
+
+
+class _FakeCore:
+    """Stands in for contactroll._core to drive the error mapping."""
+
+    class NumericalError(ArithmeticError):
+        pass
+
+    def __init__(self, on_new=None, on_run=None):
+        self.on_new, self.on_run = on_new, on_run
+
+    def Simulator(self, config_json):  # noqa: N802 - mirrors the class of the core
+        json.loads(config_json)
+        if self.on_new:
+            raise self.on_new
+        core = self
+
+        class Sim:
+            def run(self, progress=None):
+                raise core.on_run
+
+        return Sim()
+
+
+def test_core_value_errors_become_scenario_errors(monkeypatch, small_scenario):
+    fake = _FakeCore(on_new=ValueError("drive.peak_force: 0 is outside the allowed\nrange"))
+    monkeypatch.setattr(simulate_module, "_core", lambda: fake)
+    with pytest.raises(ScenarioError) as info:
+        compile_scenario(small_scenario)
+    assert info.value.field == "drive.peak_force"
+    assert str(info.value) == "drive.peak_force: 0 is outside the allowed range"
+
+
+def test_core_numerical_errors_become_simulation_errors(monkeypatch, small_scenario):
+    fake = _FakeCore(on_run=_FakeCore.NumericalError("non-finite state at t = 3500.2 s"))
+    monkeypatch.setattr(simulate_module, "_core", lambda: fake)
+    with pytest.raises(SimulationError, match="numerical failure: non-finite state"):
+        simulate(small_scenario)
+
+
+def test_invalid_scenarios_are_refused_before_the_core(small_toml, tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text(small_toml.read_text().replace('mill_roll_mass = "3 t"', "mill_roll_mass = 0"))
+    with pytest.raises(ScenarioError, match="plant.mill_roll_mass"):
+        simulate(p)

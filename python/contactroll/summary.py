@@ -155,6 +155,8 @@ def build_summary(
         p2p[name] = float(np.ptp(x))
         rms[name] = float(np.sqrt(np.mean(x * x)))
 
+    # Peaks closer than 3 bins are one Hann lobe; below 4 bins sits the leakage of the removed
+    # trend (the retreat of the growing roll), not a vibration.
     freqs_hz: list[float] = []
     amps_m: list[float] = []
     tw = t[sl]
@@ -166,7 +168,7 @@ def build_summary(
         if f is not None:
             df = float(f[1] - f[0])
             peaks = dominant_peaks(
-                f, a, n=N_DOMINANT, min_separation_hz=3 * df, fmin=2 * df, rel_height=0.02
+                f, a, n=N_DOMINANT, min_separation_hz=3 * df, fmin=4 * df, rel_height=0.02
             )
             freqs_hz = [p[0] for p in peaks]
             amps_m = [p[1] for p in peaks]

@@ -173,3 +173,27 @@ def test_a_shipped_name_resolves_via_the_scenarios_dir(tmp_path, small_toml):
 def test_report_of_a_non_result_exits_2(tmp_path):
     proc = run("report", tmp_path)
     assert proc.returncode == 2 and proc.stderr.startswith("error: ")
+
+
+SHIPPED = [
+    "paper-winder",
+    "paper-table1-a-2500",
+    "paper-table1-a-5000",
+    "paper-table1-b-2500",
+    "paper-table1-b-5000",
+    "test-stand",
+    "film-stack",
+]
+
+
+def test_the_shipped_scenarios_of_the_design_are_listed_and_load():
+    from contactroll import load_scenario
+    from contactroll.cli import shipped_scenarios
+
+    proc = run("scenarios", env={"CONTACTROLL_SCENARIOS": ""})
+    assert proc.returncode == 0, proc.stderr
+    listed = {ln.split()[0]: ln for ln in proc.stdout.splitlines()}
+    shipped = shipped_scenarios()
+    for name in SHIPPED:
+        assert name in listed and len(listed[name].split()) > 1  # with a description
+        load_scenario(shipped[name])

@@ -3,6 +3,7 @@
 import re
 
 import pytest
+
 from contactroll import simulate
 from contactroll.report import write_report
 
@@ -12,6 +13,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def bouncing_result(tmp_path_factory):
     from conftest import DATA
+
     from contactroll import load_scenario
 
     sc = load_scenario(DATA / "small-winder.toml").with_changes({"excitation[0].amplitude": "8 kN"})

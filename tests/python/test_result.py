@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+
 from contactroll import Result
 from contactroll.result import ResultDirError
 

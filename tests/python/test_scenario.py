@@ -6,6 +6,7 @@ import math
 import tomllib
 
 import pytest
+
 from contactroll import ScenarioError, load_scenario
 from contactroll.scenario import JSON_INF, Scenario
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from contactroll import Result, ScenarioError, SimulationError, simulate
 from contactroll.simulate import compile_scenario
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from contactroll.analysis.spectrum import (
     amplitude_spectrum,
     dominant_peaks,

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from contactroll.summary import bounce_events_after_touch, build_summary, modal_summary
 
 

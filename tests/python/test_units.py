@@ -3,6 +3,7 @@
 import math
 
 import pytest
+
 from contactroll.units import UnitError, to_si, to_si_list
 
 

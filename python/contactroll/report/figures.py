@@ -7,6 +7,7 @@ intervals (``delta < 0`` after first touch, as located by the stepper) are shade
 from __future__ import annotations
 
 import io
+import math
 from collections.abc import Sequence
 
 import matplotlib
@@ -109,6 +110,9 @@ def displacement_figure(result: Result) -> bytes:
         if name in c:
             t, x = plot_envelope(c["t"], c[name])
             ax1.plot(t, x * 1e3, lw=0.8, color=color, label=label)
+    if "u_surface" in c and np.any(c["u_surface"] != 0.0):
+        t, x = plot_envelope(c["t"], c["u_surface"])
+        ax1.plot(t, x * 1e3, lw=0.7, color="0.45", label="u_surface roll-surface input")
     _shade_bounces(ax1, events, label=True)
     _shade_window(ax1, result)
     ax1.set_ylabel("displacement [mm]")
@@ -170,8 +174,8 @@ def spectrum_figure(result: Result, fmax: float | None = None) -> bytes | None:
     except ValueError:
         return None
     peaks = result.summary.get("dominant_frequencies_hz", [])
-    if fmax is None:
-        fmax = max(50.0, 2.0 * max(peaks)) if peaks else 50.0
+    if fmax is None:  # the band of the peaks, with room on the right, in steps of 5 Hz
+        fmax = 5.0 * math.ceil(max(25.0, 2.0 * max(peaks, default=0.0)) / 5.0)
     fmax = min(fmax, float(f[-1]))
     keep = f <= fmax
     fig, ax = plt.subplots(figsize=(10, 4.2))

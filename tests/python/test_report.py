@@ -37,3 +37,16 @@ def test_report_shows_summary_and_scenario(tmp_path, bouncing_result):
     assert "<code>drive.damping_constant</code>" in html and "N·s/m" in html
     assert "<code>excitation[0].amplitude</code>" in html
     assert "eigenfrequencies" in html
+
+
+def test_a_short_analysis_window_of_a_long_run_gets_its_own_figure(tmp_path):
+    import numpy as np
+
+    from contactroll import Result
+
+    t = np.arange(0.0, 100.0, 1e-2)
+    cols = {"t": t, "x_cw": 1e-4 * np.sin(2 * np.pi * 10 * t), "delta": 2e-5 + 0 * t}
+    summary = {"analysis_window": [10.0, 14.0], "bounce_events": []}
+    write_report(Result(cols, summary=summary, scenario={"name": "long"}), tmp_path)
+    assert (tmp_path / "window.png").read_bytes().startswith(PNG_MAGIC)
+    write_report(Result(cols, summary={"analysis_window": [0.0, 100.0]}), tmp_path / "")

@@ -19,7 +19,13 @@ import numpy as np  # noqa: E402
 from ..analysis.spectrum import amplitude_spectrum, window_slice  # noqa: E402
 from ..result import Result  # noqa: E402
 
-__all__ = ["displacement_figure", "force_figure", "spectrum_figure", "plot_envelope"]
+__all__ = [
+    "displacement_figure",
+    "window_figure",
+    "force_figure",
+    "spectrum_figure",
+    "plot_envelope",
+]
 
 _BOUNCE_COLOR = "#d62728"
 _MAX_POINTS = 20000
@@ -73,6 +79,11 @@ class _quiet:
         self._w.__exit__(*exc)
 
 
+def _legend(ax, **kwargs) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kwargs)
+
+
 def _png(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
@@ -118,7 +129,7 @@ def displacement_figure(result: Result) -> bytes:
     ax1.set_ylabel("displacement [mm]")
     ax1.set_title("Displacements from the initial equilibrium")
     ax1.grid(True, alpha=0.3)
-    ax1.legend(loc="best", fontsize=8)
+    _legend(ax1, loc="best", fontsize=8)
     if "delta" in c:
         t, x = plot_envelope(c["t"], c["delta"])
         ax2.plot(t, x * 1e3, lw=0.8, color="tab:green", label="delta penetration")
@@ -128,8 +139,49 @@ def displacement_figure(result: Result) -> bytes:
     ax2.set_xlabel("time t [s]")
     ax2.set_title("Penetration delta = (R_W + R_CW) - A_d  (> 0 pressing, < 0 bouncing)")
     ax2.grid(True, alpha=0.3)
-    ax2.legend(loc="best", fontsize=8)
+    _legend(ax2, loc="best", fontsize=8)
     ax2.ticklabel_format(axis="x", useOffset=False)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def window_figure(result: Result) -> bytes | None:
+    """``x_cw`` and ``delta`` inside the analysis window, in mm (PNG), as paper Fig. 6.
+
+    Drawn only when the window is a small part of the recorded span (a long winding), where the
+    overview hides the oscillation; returns ``None`` otherwise.
+    """
+    c = result.columns
+    w = result.summary.get("analysis_window")
+    t_all = c["t"]
+    if not w or t_all.size < 2 or "x_cw" not in c:
+        return None
+    if (w[1] - w[0]) > 0.6 * (t_all[-1] - t_all[0]):
+        return None
+    sl = window_slice(t_all, w[0], w[1])
+    if t_all[sl].size < 2:
+        return None
+    t = t_all[sl]
+    events = [
+        e
+        for e in result.summary.get("bounce_events", result.events)
+        if e["t_end"] >= w[0] and e["t_start"] <= w[1]
+    ]
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    ax.plot(t, c["x_cw"][sl] * 1e3, lw=0.9, color="tab:orange", label="x_cw contact roll")
+    if "x_w" in c:
+        ax.plot(t, c["x_w"][sl] * 1e3, lw=0.9, color="tab:blue", label="x_w wound roll")
+    if "delta" in c:
+        ax.plot(t, c["delta"][sl] * 1e3, lw=0.9, color="tab:green", label="delta penetration")
+    ax.axhline(0.0, color="k", lw=0.8, ls="--")
+    _shade_bounces(ax, events, label=True)
+    ax.set_xlim(w[0], w[1])
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("displacement [mm]")
+    ax.set_title(f"Analysis window {w[0]:g} to {w[1]:g} s")
+    ax.grid(True, alpha=0.3)
+    _legend(ax, loc="best", fontsize=8)
+    ax.ticklabel_format(axis="x", useOffset=False)
     fig.tight_layout()
     return _png(fig)
 
@@ -153,7 +205,7 @@ def force_figure(result: Result) -> bytes:
     ax.set_ylabel("force [kN]")
     ax.set_title("Forces")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8, ncol=2)
+    _legend(ax, loc="best", fontsize=8, ncol=2)
     ax.ticklabel_format(axis="x", useOffset=False)
     fig.tight_layout()
     return _png(fig)
@@ -200,6 +252,6 @@ def spectrum_figure(result: Result, fmax: float | None = None) -> bytes | None:
         f"(Hann, resolution {f[1] - f[0]:.3g} Hz)"
     )
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+    _legend(ax, loc="upper right", fontsize=8)
     fig.tight_layout()
     return _png(fig)

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..parameters import PARAMETERS, display_unit
 from ..result import Result
-from .figures import displacement_figure, force_figure, spectrum_figure
+from .figures import displacement_figure, force_figure, spectrum_figure, window_figure
 
 __all__ = ["write_report", "REPORT"]
 
@@ -204,13 +204,15 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
     d = Path(directory)
     figures = [
         ("displacements.png", "Displacements and penetration", displacement_figure(result)),
+        ("window.png", "The analysis window", window_figure(result)),
         ("forces.png", "Forces", force_figure(result)),
         ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure(result)),
     ]
     blocks = []
     for name, title, png in figures:
         if png is None:
-            blocks.append(f"<h2>{title}</h2><p>No spectrum: too few uniform samples.</p>")
+            if name == "spectrum.png":
+                blocks.append(f"<h2>{title}</h2><p>No spectrum: too few uniform samples.</p>")
             continue
         _atomic_write(d / name, png)
         b64 = base64.b64encode(png).decode("ascii")

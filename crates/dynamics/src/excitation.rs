@@ -71,6 +71,13 @@ pub struct Excitation {
     /// (film stack, runout): the angle is advanced linearly within a sample.
     angle_sample: f64,
     angle_rate_sample: f64,
+    sample_time: f64,
+    /// Sine only: sin/cos of the phase at the last sample, and cos/sin of ω·j·h/2 for the
+    /// RK4 stage offsets j·h/2 within a sample: stage values by rotation, one sin_cos per
+    /// sample instead of two per plant step.
+    sample_sin_cos: (f64, f64),
+    half_step: f64,
+    stage_rotation: Vec<(f64, f64)>,
 }
 
 /// Seeded Gaussian noise, band-limited by 2nd-order Butterworth high- and low-pass sections at
@@ -174,7 +181,8 @@ impl Noise {
 }
 
 impl Excitation {
-    pub fn new(c: &ExcitationConfig, sample_time: f64) -> Self {
+    /// `plant_step` is the RK4 step h (sample time / substeps).
+    pub fn new(c: &ExcitationConfig, sample_time: f64, plant_step: f64) -> Self {
         use ExcitationConfig as E;
         let (target, start, stop, shape) = match c {
             E::Sine {
@@ -365,7 +373,25 @@ impl Excitation {
             period,
             angle_sample: f64::NAN,
             angle_rate_sample: 0.0,
+            sample_time,
+            sample_sin_cos: (0.0, 1.0),
+            half_step: 0.5 * plant_step,
+            stage_rotation: Vec::new(),
         }
+        .with_stage_rotation()
+    }
+
+    fn with_stage_rotation(mut self) -> Self {
+        if let Shape::Sine { omega, .. } = self.shape {
+            let stages = (self.sample_time / self.half_step).round() as usize;
+            self.stage_rotation = (0..=stages)
+                .map(|j| {
+                    let (s, c) = (omega * j as f64 * self.half_step).sin_cos();
+                    (c, s)
+                })
+                .collect();
+        }
+        self
     }
 
     /// Called once per controller sample (advances the seeded noise, reduces phases).
@@ -381,8 +407,20 @@ impl Excitation {
             }
         }
         if self.period.is_finite() {
+            let next = self.t_sample + self.sample_time;
+            if (t - next).abs() < 1e-9 * self.sample_time && self.tau_sample >= 0.0 {
+                // Advance by one sample (no fmod at 8 kHz); exact reduction is the fallback.
+                self.tau_sample += self.sample_time;
+                if self.tau_sample >= self.period {
+                    self.tau_sample -= self.period;
+                }
+            } else {
+                self.tau_sample = (t - self.start).rem_euclid(self.period);
+            }
             self.t_sample = t;
-            self.tau_sample = (t - self.start).rem_euclid(self.period);
+            if let Shape::Sine { omega, phase, .. } = self.shape {
+                self.sample_sin_cos = (omega * self.tau_sample + phase).sin_cos();
+            }
         }
     }
 
@@ -413,9 +451,29 @@ impl Excitation {
                 omega,
                 phase,
             } => {
-                let (s, c) = (omega * tau + phase).sin_cos();
+                let d = t - self.t_sample;
+                let j = (d / self.half_step).round();
+                let (s, c) = match self.stage_rotation.get(j as usize) {
+                    Some(&(cos_d, sin_d))
+                        if j >= 0.0 && (d - j * self.half_step).abs() <= 1e-9 * self.half_step =>
+                    {
+                        let (s0, c0) = self.sample_sin_cos;
+                        (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
+                    }
+                    _ => (omega * tau + phase).sin_cos(),
+                };
                 (amplitude * s, amplitude * omega * c)
             }
+            _ => self.eval_other(tau, t, winding),
+        }
+    }
+
+    /// The shapes other than the sine, out of line so the hot sine path stays small
+    /// (LLVM otherwise hoists their arithmetic above the match).
+    #[inline(never)]
+    fn eval_other(&self, tau: f64, t: f64, winding: &Winding) -> (f64, f64) {
+        match &self.shape {
+            Shape::Sine { .. } => unreachable!(),
             Shape::Sweep {
                 amplitude,
                 f0,
@@ -541,6 +599,7 @@ mod tests {
         let e = Excitation::new(
             &parse(r#"{"kind":"sine","amplitude":2.0,"frequency":10.0,"start":1.0,"stop":2.0}"#),
             1e-4,
+            1e-4,
         );
         let w = winding();
         assert_eq!(e.eval(0.99, &w).0, 0.0);
@@ -550,12 +609,39 @@ mod tests {
     }
 
     #[test]
+    fn sine_by_stage_rotation_stays_exact_over_long_runs() {
+        let ts = 125e-6;
+        let h = ts / 4.0;
+        let mut e = Excitation::new(
+            &parse(r#"{"kind":"sine","amplitude":1.0,"frequency":13.7,"phase":0.3,"start":0.5}"#),
+            ts,
+            h,
+        );
+        let w = winding();
+        let omega = 2.0 * PI * 13.7;
+        let mut worst: f64 = 0.0;
+        for k in 0..2_000_000u64 {
+            let t_k = k as f64 * ts;
+            e.on_sample(t_k, &w);
+            if k % 997 == 0 && t_k > 0.5 {
+                for j in 0..=8 {
+                    let t = t_k + j as f64 * 0.5 * h;
+                    let exact = (omega * (t - 0.5) + 0.3).sin();
+                    worst = worst.max((e.eval(t, &w).0 - exact).abs());
+                }
+            }
+        }
+        assert!(worst < 1e-9, "{worst}");
+    }
+
+    #[test]
     fn sweeps_reach_their_end_frequency() {
         for law in ["linear", "log"] {
             let e = Excitation::new(
                 &parse(&format!(
                     r#"{{"kind":"sweep","amplitude":1.0,"f_start":5.0,"f_stop":50.0,"law":"{law}","start":0.0,"stop":10.0}}"#
                 )),
+                1e-4,
                 1e-4,
             );
             check_rate(&e, &[0.5, 3.0, 9.9]);
@@ -573,6 +659,7 @@ mod tests {
         let tri = Excitation::new(
             &parse(r#"{"kind":"triangle","amplitude":3.0,"frequency":2.0}"#),
             1e-4,
+            1e-4,
         );
         assert!(tri.eval(0.0, &w).0.abs() < 1e-12);
         assert!((tri.eval(0.125, &w).0 - 3.0).abs() < 1e-9);
@@ -580,6 +667,7 @@ mod tests {
         check_rate(&tri, &[0.05, 0.2, 0.3]);
         let rect = Excitation::new(
             &parse(r#"{"kind":"rectangle","amplitude":3.0,"frequency":2.0,"duty":0.25}"#),
+            1e-4,
             1e-4,
         );
         assert_eq!(rect.eval(0.1, &w).0, 3.0);
@@ -592,6 +680,7 @@ mod tests {
         let e = Excitation::new(
             &parse(r#"{"kind":"impulse","impulse":5.0,"duration":0.01,"start":1.0}"#),
             1e-4,
+            1e-4,
         );
         let dt = 1e-5;
         let area: f64 = (0..300_000).map(|i| e.eval(i as f64 * dt, &w).0 * dt).sum();
@@ -603,6 +692,7 @@ mod tests {
         let w = winding();
         let e = Excitation::new(
             &parse(r#"{"kind":"film_stack","height":5e-4,"arc_length":0.05}"#),
+            1e-4,
             1e-4,
         );
         let (t0, t1) = (3500.0, 3502.0);
@@ -630,7 +720,7 @@ mod tests {
         let cfg = parse(r#"{"kind":"noise","amplitude":2.0,"band":[5.0,50.0],"seed":7}"#);
         let ts = 1e-3;
         let run = || {
-            let mut e = Excitation::new(&cfg, ts);
+            let mut e = Excitation::new(&cfg, ts, ts);
             let w = winding();
             (0..200_000)
                 .map(|k| {

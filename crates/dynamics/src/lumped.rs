@@ -76,6 +76,7 @@ pub struct Lumped {
     pub radius_rate_sample: f64,
     pub k_cw: f64,
     pub b_cw: f64,
+    table_hint: usize,
     /// Force commands of the drives, held over the sample (zero-order hold).
     pub force_command: [f64; 2],
 }
@@ -105,7 +106,10 @@ impl Lumped {
             excitations: c
                 .excitation
                 .iter()
-                .map(|e| Excitation::new(e, c.time.sample_time))
+                .map(|e| {
+                    let h = c.time.sample_time / c.time.substeps as f64;
+                    Excitation::new(e, c.time.sample_time, h)
+                })
                 .collect(),
             drive_count: c.drive.count,
             current_loop_omega: 2.0 * core::f64::consts::PI * bandwidth,
@@ -123,6 +127,7 @@ impl Lumped {
             radius_rate_sample: 0.0,
             k_cw: 0.0,
             b_cw: 0.0,
+            table_hint: 0,
             force_command: [0.0; 2],
         };
         plant.on_sample(t0);
@@ -137,8 +142,8 @@ impl Lumped {
         self.radius_rate_sample = self.winding.radius_rate(t);
         self.m_w = self.mill_roll_mass0 + self.winding.film_mass(t);
         self.inverse_mass[0] = 1.0 / self.m_w;
-        self.k_cw = self.nip_stiffness.eval(r);
-        self.b_cw = self.nip_damping.eval(r);
+        self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);
+        self.b_cw = self.nip_damping.eval_from(r, &mut self.table_hint);
         for e in &mut self.excitations {
             e.on_sample(t, &self.winding);
         }

@@ -208,7 +208,10 @@ def simulate(
 
 
 def _mm(x: Any) -> str:
-    return "-" if x is None else f"{1e3 * float(x):.4g}"
+    if x is None:
+        return "-"
+    # Below 1 pm the rolls touch within round-off (the core's bounce tolerance).
+    return "0" if abs(float(x)) < 1e-12 else f"{1e3 * float(x):.4g}"
 
 
 def _located(exc: Exception, path: Path | None) -> str:

@@ -209,8 +209,16 @@ PARAMETERS: tuple[Parameter, ...] = (
     P("description", "", "str", None, "", "one line shown by `contactroll scenarios`"),
     P("model", "", "choice", None, "lumped", "plant model (paper Fig. 9)", choices=("lumped",)),
     # -- time -----------------------------------------------------------------------------
-    P("time.start", "s", "float", nonneg(), 0.0, "simulation start on the winding clock"),
-    P("time.end", "s", "float", positive(), REQUIRED, "simulation end, after `time.start`"),
+    P(
+        "time.start",
+        "s",
+        "float",
+        ANY,
+        0.0,
+        "simulation start on the winding clock (t = 0: empty core); < 0 only if the winding"
+        " is frozen (a test stand switching on at t = 0)",
+    ),
+    P("time.end", "s", "float", ANY, REQUIRED, "simulation end, after `time.start`"),
     P(
         "time.sample_time",
         "s",
@@ -224,7 +232,7 @@ PARAMETERS: tuple[Parameter, ...] = (
         "time.analysis_window",
         "s",
         "window",
-        nonneg(),
+        ANY,
         None,
         "window of spectra and dominant frequencies, inside [start, end] (default: whole span)",
     ),
@@ -234,7 +242,7 @@ PARAMETERS: tuple[Parameter, ...] = (
         "record.windows",
         "s",
         "windows",
-        nonneg(),
+        ANY,
         (),
         "record only inside these [t0, t1] windows (empty: everything)",
     ),
@@ -522,7 +530,7 @@ PARAMETERS: tuple[Parameter, ...] = (
         "excitation.start",
         "s",
         "float",
-        nonneg(),
+        ANY,
         0.0,
         "time the excitation starts",
         kinds=_EXC_COMMON,
@@ -693,7 +701,7 @@ PARAMETERS: tuple[Parameter, ...] = (
         kinds=("runout",),
     ),
     # -- schedule -------------------------------------------------------------------------
-    P("schedule.time", "s", "float", nonneg(), REQUIRED, "time of the set-point change"),
+    P("schedule.time", "s", "float", ANY, REQUIRED, "time of the set-point change"),
     P(
         "schedule.force_set",
         "N",

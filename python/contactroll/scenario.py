@@ -485,6 +485,12 @@ class Scenario(BaseModel):
     @model_validator(mode="after")
     def _cross_checks(self):
         t = self.time
+        if t.start < 0 and not self.winding.frozen:
+            raise _FieldError(
+                f"{t.start:g} s is before the empty core (t = 0 on the winding clock); allowed "
+                "range [0, inf) s unless winding.frozen = true",
+                "time.start",
+            )
         if not t.end > t.start:
             raise _FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
         span = t.end - t.start

@@ -439,7 +439,12 @@ impl Config {
                 self.model
             )));
         }
-        non_negative("time.start", t.start)?;
+        check(
+            t.start.is_finite() && (t.start >= 0.0 || self.winding.frozen),
+            "time.start",
+            t.start,
+            "[0, inf) s (negative only with winding.frozen)",
+        )?;
         check(
             t.end > t.start && t.end.is_finite(),
             "time.end",

@@ -5,8 +5,10 @@ VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 OUT ?= out/paper-winder
+# maturin (the build backend) and the tools run from the venv.
+export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: run test install lint rust-test py-test bench clean
+.PHONY: run test install lint rust-test c-test py-test bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -29,10 +31,17 @@ lint: install
 rust-test:
 	cargo test --workspace -q
 
+# The controller through its C ABI, compiled and linked as a drive's firmware would.
+c-test:
+	cargo build --release -q -p contactroll-control-ffi
+	gcc -std=c11 -O2 -Wall -Wextra -Werror -Icrates/control/include tests/c/test_controller.c \
+	  target/release/libcontactroll_control.a -lm -lpthread -ldl -o target/test_controller_c
+	./target/test_controller_c
+
 py-test: install
 	$(VENV)/bin/pytest -q
 
-test: lint rust-test py-test
+test: lint rust-test c-test py-test
 
 bench: install
 	$(PY) benchmarks/run.py

@@ -12,6 +12,9 @@ use rand_pcg::Pcg64Mcg;
 use crate::config::{ExcitationConfig, SweepLaw, Target};
 use crate::winding::Winding;
 
+/// Samples between exact evaluations of a sine's phase (rotation in between).
+const RESYNC: u32 = 1024;
+
 #[derive(Clone, Debug)]
 enum Shape {
     Sine {
@@ -76,7 +79,11 @@ pub struct Excitation {
     /// RK4 stage offsets j·h/2 within a sample: stage values by rotation, one sin_cos per
     /// sample instead of two per plant step.
     sample_sin_cos: (f64, f64),
+    /// Samples since the last exact sin_cos; the rotation by ω·T is re-synchronised every
+    /// `RESYNC` samples, keeping round-off below 1e-13.
+    since_exact: u32,
     half_step: f64,
+    inverse_half_step: f64,
     stage_rotation: Vec<(f64, f64)>,
 }
 
@@ -375,7 +382,9 @@ impl Excitation {
             angle_rate_sample: 0.0,
             sample_time,
             sample_sin_cos: (0.0, 1.0),
+            since_exact: 0,
             half_step: 0.5 * plant_step,
+            inverse_half_step: 2.0 / plant_step,
             stage_rotation: Vec::new(),
         }
         .with_stage_rotation()
@@ -408,7 +417,8 @@ impl Excitation {
         }
         if self.period.is_finite() {
             let next = self.t_sample + self.sample_time;
-            if (t - next).abs() < 1e-9 * self.sample_time && self.tau_sample >= 0.0 {
+            let advanced = (t - next).abs() < 1e-9 * self.sample_time;
+            if advanced {
                 // Advance by one sample (no fmod at 8 kHz); exact reduction is the fallback.
                 self.tau_sample += self.sample_time;
                 if self.tau_sample >= self.period {
@@ -419,7 +429,18 @@ impl Excitation {
             }
             self.t_sample = t;
             if let Shape::Sine { omega, phase, .. } = self.shape {
-                self.sample_sin_cos = (omega * self.tau_sample + phase).sin_cos();
+                let full = self.stage_rotation.last().copied();
+                match full {
+                    Some((cos_t, sin_t)) if advanced && self.since_exact < RESYNC => {
+                        let (s0, c0) = self.sample_sin_cos;
+                        self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
+                        self.since_exact += 1;
+                    }
+                    _ => {
+                        self.sample_sin_cos = (omega * self.tau_sample + phase).sin_cos();
+                        self.since_exact = 0;
+                    }
+                }
             }
         }
     }
@@ -452,10 +473,12 @@ impl Excitation {
                 phase,
             } => {
                 let d = t - self.t_sample;
-                let j = (d / self.half_step).round();
+                // At a stage time (t = t_k + j·h/2 up to the round-off of t, ~1e-12 s at hours
+                // of winding) the rotated value is the exact one.
+                let j = (d * self.inverse_half_step + 0.5).floor();
                 let (s, c) = match self.stage_rotation.get(j as usize) {
                     Some(&(cos_d, sin_d))
-                        if j >= 0.0 && (d - j * self.half_step).abs() <= 1e-9 * self.half_step =>
+                        if j >= 0.0 && (d - j * self.half_step).abs() <= 1e-6 * self.half_step =>
                     {
                         let (s0, c0) = self.sample_sin_cos;
                         (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)

@@ -5,6 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 OUT ?= out/paper-winder
+PY_DIRS := $(wildcard python tests benchmarks tools)
 # maturin (the build backend) and the tools run from the venv.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
@@ -25,8 +26,8 @@ run: install
 lint: install
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -q -- -D warnings
-	$(VENV)/bin/ruff check python tests benchmarks tools
-	$(VENV)/bin/ruff format --check python tests benchmarks tools
+	$(VENV)/bin/ruff check $(PY_DIRS)
+	$(VENV)/bin/ruff format --check $(PY_DIRS)
 
 rust-test:
 	cargo test --workspace -q

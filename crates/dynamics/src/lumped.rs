@@ -215,7 +215,9 @@ impl Lumped {
         y[XW] = -force / self.c_w;
         let delta = force.max(0.0) / self.k_cw;
         y[XCW] = y[XW] - delta;
-        y[XS] = y[XCW] + force / self.c_s;
+        // The slider pushes the contact roll toward the mill roll through C_S:
+        // C_S·(x_cw − x_s) = F, the slider sits F/C_S further toward the mill roll.
+        y[XS] = y[XCW] - force / self.c_s;
         let retreat = self.winding.radius_rate(self.t0);
         y[VCW] = retreat;
         y[VS] = retreat;
@@ -332,5 +334,51 @@ impl System<N_STATE> for Lumped {
     #[inline]
     fn event(&self, t: f64, y: &State, e: &ExcitationValues) -> f64 {
         self.penetration(t, y, e).0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    fn config(force: f64) -> Config {
+        let json = format!(
+            r#"{{
+            "time": {{"start": 3500.0, "end": 3501.0}},
+            "winding": {{"core_radius": 0.15, "film_thickness": 14.8e-6, "speed": 8.33,
+                         "width": 10.0, "film_density": 1390.0}},
+            "nip": {{"radius": [0.15, 0.8], "stiffness": [8e6, 9e6], "damping": [5e3, 5e3]}},
+            "plant": {{"mill_roll_mass": 2500.0, "contact_roll_mass": 1200.0,
+                       "slider_mass": 600.0, "frame_mass": 4000.0,
+                       "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 2e4,
+                       "slider_stiffness": 5e8, "slider_damping": 4e4,
+                       "frame_stiffness": 1.4e8, "frame_damping": 3e4,
+                       "contact_roll_radius": 0.15}},
+            "drive": {{"force_set": {force}}}
+        }}"#
+        );
+        Config::from_json(&json).unwrap()
+    }
+
+    #[test]
+    fn equilibrium_has_no_acceleration_and_presses_with_the_set_force() {
+        for force in [0.0, 3000.0] {
+            let c = config(force);
+            let mut plant = Lumped::new(&c);
+            let y = plant.equilibrium(force);
+            plant.force_command = [y[F1], y[F1 + 1]];
+            let t = c.time.start;
+            let u = plant.input(t);
+            let dy = plant.rhs(t, &y, &u);
+            for (i, a) in dy[VW..=VP].iter().enumerate() {
+                // Accelerations vanish up to round-off of forces of order `force`.
+                assert!(a.abs() < 1e-9, "force {force}: acceleration {i} = {a}");
+            }
+            assert!((plant.nip(t, &y) - force).abs() < 1e-6 * force.max(1.0));
+            // The contact-roll side retreats with the growing roll, the rest stands.
+            assert_eq!(dy[XCW], plant.winding.radius_rate(t));
+            assert_eq!(dy[XW], 0.0);
+        }
     }
 }

@@ -290,15 +290,17 @@ def main() -> None:
         print(f"  baseline {method} rtol {rtol:g}: {wall:.2f} s, error {entry['error']}")
 
     # (c), (e): full winding and memory, each run in its own process.
-    full = run_child(winding_config(full_end, every), "full")
-    same_rows = run_child(winding_config(full_end / 100, every // 100), "same_rows")
-    few_rows = run_child(winding_config(full_end / 100, every), "few_rows")
-    sub1 = run_child(winding_config(full_end / 10, every, substeps=1), "sub1")
+    # The whole winding runs with one RK4 step per sample, as the C floor does: on the window
+    # that step gives 2.5e-9 m error in x_cw, a thousandth of the encoder resolution.
+    full = run_child(winding_config(full_end, every, substeps=1), "full")
+    same_rows = run_child(winding_config(full_end / 100, every // 100, substeps=1), "same_rows")
+    few_rows = run_child(winding_config(full_end / 100, every, substeps=1), "few_rows")
+    sub_default = run_child(winding_config(full_end / 10, every), "sub_default")
     res["winding"] = {
         "span_s": full_end,
         "excitation": "sine 1000 N, 10 Hz, on the contact roll, whole winding",
         "record_every": every,
-        "substeps": substeps,
+        "substeps": 1,
         **full,
         "x_real_time": full_end / full["core_wall_s"],
         "ns_per_sample": full["core_wall_s"] * 1e9 / full["n_samples"],
@@ -309,10 +311,12 @@ def main() -> None:
         "few_rows_short": {"span_s": full_end / 100, "every": every, **few_rows},
         "bytes_per_row_recorded": 8 * full["columns"],
     }
-    res["core_substeps_1"] = {
+    # Same quantity measured for the scenario's default substeps on a tenth of the winding.
+    res["core_default_substeps"] = {
+        "substeps": substeps,
         "span_s": full_end / 10,
-        **sub1,
-        "ns_per_sample": sub1["core_wall_s"] * 1e9 / sub1["n_samples"],
+        **sub_default,
+        "ns_per_sample": sub_default["core_wall_s"] * 1e9 / sub_default["n_samples"],
     }
     print(
         f"winding {full_end:g} s: {full['core_wall_s']:.2f} s, "
@@ -347,10 +351,10 @@ def main() -> None:
         "winding_x_real_time": res["winding"]["x_real_time"],
         "winding_wall_s_for_7200s": res["winding"]["core_wall_s"] * 7200.0 / full_end,
         "ns_per_sample_core": res["winding"]["ns_per_sample"],
-        "ns_per_sample_core_substeps_1": res["core_substeps_1"]["ns_per_sample"],
+        "ns_per_sample_core_default_substeps": res["core_default_substeps"]["ns_per_sample"],
         "ns_per_sample_c_floor": floor_full["ns_per_sample"],
         "core_vs_floor": res["winding"]["ns_per_sample"] / floor_full["ns_per_sample"],
-        "core_substeps_1_vs_floor": res["core_substeps_1"]["ns_per_sample"]
+        "core_default_substeps_vs_floor": res["core_default_substeps"]["ns_per_sample"]
         / floor_full["ns_per_sample"],
         "c_floor_x_real_time": full_end / floor_full["wall_s"],
     }
@@ -389,15 +393,16 @@ def print_table(res: dict) -> None:
         ),
         ("speed-up vs baseline, loose rtol", f"{r['speedup_vs_baseline_loose']:.0f}x", ""),
         (
-            f"winding {res['winding']['span_s']:g} s, every {res['winding']['record_every']}",
+            f"winding {res['winding']['span_s']:g} s, 1 substep, "
+            f"every {res['winding']['record_every']}",
             f"{res['winding']['core_wall_s']:.2f} s ({r['winding_x_real_time']:.0f}x real time)",
             "target < 6 s, >= 1200x",
         ),
         (
-            "ns per sample: core / core 1 substep / C floor",
-            f"{r['ns_per_sample_core']:.0f} / {r['ns_per_sample_core_substeps_1']:.0f} / "
+            "ns per sample: core 1 substep / core default substeps / C floor",
+            f"{r['ns_per_sample_core']:.0f} / {r['ns_per_sample_core_default_substeps']:.0f} / "
             f"{r['ns_per_sample_c_floor']:.0f}",
-            f"{r['core_vs_floor']:.1f}x / {r['core_substeps_1_vs_floor']:.1f}x floor",
+            f"{r['core_vs_floor']:.1f}x / {r['core_default_substeps_vs_floor']:.1f}x floor",
         ),
         (
             "maxrss: winding / same rows short / few rows short",

@@ -170,6 +170,14 @@ class Result:
         return cls(columns=columns, events=events, stats=stats, scenario=scenario, summary=doc)
 
 
+def default_mode(base: int) -> int:
+    """``base`` (0o777 for directories, 0o666 for files) less the process umask: the mode a
+    plain ``mkdir``/``open`` would give, which mkdtemp/mkstemp (0o700/0o600) do not."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return base & ~umask
+
+
 def atomic_directory(target: Path, write: Callable[[Path], None]) -> None:
     """Create ``target`` by filling a temporary sibling with ``write(tmp)`` and renaming it.
 
@@ -198,6 +206,7 @@ def atomic_directory(target: Path, write: Callable[[Path], None]) -> None:
         raise ResultDirError(f"{parent}: cannot be created ({exc})") from None
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
     try:
+        os.chmod(tmp, default_mode(0o777))
         write(tmp)
         if target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ..parameters import PARAMETERS, display_unit
-from ..result import Result
+from ..result import Result, default_mode
 from .figures import displacement_figure, force_figure, spectrum_figure, window_figure
 
 __all__ = ["write_report", "REPORT"]
@@ -178,6 +178,7 @@ def _scenario_html(scenario: dict[str, Any]) -> str:
 def _atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
+        os.fchmod(fd, default_mode(0o666))
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, path)

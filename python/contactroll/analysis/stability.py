@@ -30,6 +30,14 @@ __all__ = [
     "closed_loop_matrix",
     "spectral_radius",
     "critical_damping_constant",
+    "Controller",
+    "controller",
+    "plant_transfer",
+    "controller_transfer",
+    "loop_transfer",
+    "margins",
+    "phase_margin_limit",
+    "critical_damping_constant_table",
 ]
 
 # State indices of the 8-state linear plant: [x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p].
@@ -146,8 +154,19 @@ def closed_loop_matrix(loop: SampledLoop, damping_constant: float) -> np.ndarray
 
 
 def spectral_radius(loop: SampledLoop, damping_constant: float) -> float:
-    """Largest eigenvalue magnitude of the closed loop (< 1: stable)."""
-    return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(loop, damping_constant)))))
+    """Largest eigenvalue magnitude of the closed loop (< 1: stable).
+
+    With an I part the loop has one structural eigenvalue at exactly z = 1: the integral of
+    the measured speed is a position the controller cannot observe absolutely, so any
+    constant integral state balanced by a static deflection is an equilibrium (the drive's
+    anti-windup bounds it). That eigenvalue is left out; it does not grow.
+    """
+    ev = np.linalg.eigvals(closed_loop_matrix(loop, damping_constant))
+    if loop.integral_time > 0:
+        i = int(np.argmin(np.abs(ev - 1.0)))
+        if abs(ev[i] - 1.0) < 1e-9:
+            ev = np.delete(ev, i)
+    return float(np.max(np.abs(ev)))
 
 
 def critical_damping_constant(
@@ -166,3 +185,297 @@ def critical_damping_constant(
     return float(
         brentq(lambda g: spectral_radius(loop, g) - 1.0, gains[j - 1], gains[j], xtol=1e-6)
     )
+
+
+# -- the open loop, broken at the force command -------------------------------------------
+
+
+@dataclass(frozen=True)
+class Controller:
+    """The sampled controller as a discrete state-space system from the encoder position
+    ``x_act[k]`` (m) to the force command applied to the current loop ``u[k]`` (N).
+
+    ``c[k+1] = a·c[k] + b·x_act[k]``, ``u[k] = c_out·c[k] + d·x_act[k]``, with the state
+    ``c = [x[k−1], v_f[k−1], lp[k−1], I[k−1], u_delayed]`` of :func:`closed_loop_matrix`.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c_out: np.ndarray
+    d: float
+
+
+def controller(loop: SampledLoop, damping_constant: float) -> Controller:
+    """The controller of ``crates/control`` as a linear state-space system (see
+    :class:`Controller`); the same recursion as :func:`closed_loop_matrix`."""
+    # Row vectors over [x_prev, v_f, lp, I, u_d, x_act]: the controller state and its input.
+    size = 6
+    i_xprev, i_vf, i_lp, i_int, i_u, i_in = range(size)
+    T = loop.sample_time
+
+    def unit(i: int) -> np.ndarray:
+        r = np.zeros(size)
+        r[i] = 1.0
+        return r
+
+    v_raw = (unit(i_in) - unit(i_xprev)) / T
+    v_f = unit(i_vf) + loop.speed_gain * (v_raw - unit(i_vf))
+    if loop.suppression_gain is None:
+        lp = np.zeros(size)
+    else:
+        lp = unit(i_lp) + loop.suppression_gain * (v_f - unit(i_lp))
+    diff = v_f - lp
+    if loop.integral_time > 0:
+        integral = unit(i_int) + damping_constant * T / loop.integral_time * diff
+    else:
+        integral = np.zeros(size)
+    command = damping_constant * diff + integral
+    applied = unit(i_u) if loop.delay else command
+    new_state = np.vstack([unit(i_in), v_f, lp, integral, command])
+    return Controller(a=new_state[:, :5], b=new_state[:, 5], c_out=applied[:5], d=float(applied[5]))
+
+
+def _unit_circle(freqs: np.ndarray, sample_time: float) -> np.ndarray:
+    return np.exp(1j * 2 * np.pi * np.asarray(freqs, dtype=float) * sample_time)
+
+
+def plant_transfer(loop: SampledLoop, freqs) -> np.ndarray:
+    """Pulse transfer ``P_d(z)`` of the ZOH plant (current loop included) from the held force
+    command (N) to the encoder position ``x_act = x_s − x_p`` (m), at ``z = e^{jωT}``.
+
+    Exact at the sample instants. A positive command presses (slider toward the mill roll),
+    so ``P_d`` is negative at low frequency.
+    """
+    z = _unit_circle(freqs, loop.sample_time)
+    n = loop.phi.shape[0]
+    lam, vec = np.linalg.eig(loop.phi)
+    if np.linalg.cond(vec) < 1e8:
+        # Modal sum: P(z) = Σ (c·v_i)(w_i·Γ) / (z − λ_i), O(n) per frequency.
+        residues = (loop.measure @ vec) * np.linalg.solve(vec, loop.gamma)
+        return (residues[None, :] / (z[:, None] - lam[None, :])).sum(axis=1)
+    resolvent = z[:, None, None] * np.eye(n) - loop.phi[None]
+    x = np.linalg.solve(resolvent, np.broadcast_to(loop.gamma, (z.size, n))[..., None])
+    return x[..., 0] @ loop.measure
+
+
+def controller_transfer(loop: SampledLoop, damping_constant: float, freqs) -> np.ndarray:
+    """Pulse transfer ``C(z)`` of the controller from encoder position (m) to the applied
+    force command (N), computation delay included."""
+    ctl = controller(loop, damping_constant)
+    z = _unit_circle(freqs, loop.sample_time)
+    resolvent = z[:, None, None] * np.eye(5) - ctl.a[None]
+    x = np.linalg.solve(resolvent, np.broadcast_to(ctl.b, (z.size, 5))[..., None])
+    return x[..., 0] @ ctl.c_out + ctl.d
+
+
+def loop_transfer(loop: SampledLoop, damping_constant: float, freqs) -> np.ndarray:
+    """Open loop of the damping loop broken at the force command, ``L = −P_d(z)·C(z)``.
+
+    The closed loop of :func:`closed_loop_matrix` has the characteristic equation
+    ``1 + L(z) = 0``, so the usual Nyquist reading applies (the open loop is stable: the
+    plant is passive, the controller's filters are stable). At low frequency the loop is a
+    velocity feedback, ``L ≈ B_L·jω/k``: phase +90°.
+
+    Parameters
+    ----------
+    loop : SampledLoop
+        The discretised plant and controller constants (:func:`sampled_loop`).
+    damping_constant : float
+        Total damping constant B_L, N·s/m.
+    freqs : array_like
+        Frequencies, Hz, in (0, 1/(2T)].
+
+    Returns
+    -------
+    ndarray of complex
+        ``L(e^{j2πfT})``, dimensionless.
+    """
+    freqs = np.atleast_1d(np.asarray(freqs, dtype=float))
+    return -plant_transfer(loop, freqs) * controller_transfer(loop, damping_constant, freqs)
+
+
+def _frequency_grid(loop: SampledLoop, points: int = 6000, f_min: float = 0.01) -> np.ndarray:
+    nyquist = 0.5 / loop.sample_time
+    return np.concatenate([np.geomspace(f_min, nyquist * (1 - 1e-9), points - 1), [nyquist]])
+
+
+def _refine(fun, f0: float, f1: float) -> float:
+    try:
+        return float(brentq(fun, f0, f1, xtol=1e-9, rtol=1e-12))
+    except ValueError:
+        return 0.5 * (f0 + f1)
+
+
+def margins(loop: SampledLoop, damping_constant: float, points: int = 6000) -> dict:
+    """Gain and phase margin of the damping loop at a damping constant.
+
+    The loop gain is proportional to B_L (the whole speed controller, I part included, is
+    scaled by it), so the gain margin is the factor by which B_L may grow before the sampled
+    loop turns unstable: ``gain_margin_db = 20·log10(B_crit/B_L)``.
+
+    Parameters
+    ----------
+    loop : SampledLoop
+        The discretised plant and controller constants (:func:`sampled_loop`).
+    damping_constant : float
+        Total damping constant B_L, N·s/m (> 0).
+    points : int
+        Frequency grid from 0.01 Hz to Nyquist on which crossings are located before each is
+        refined by root finding.
+
+    Returns
+    -------
+    dict
+        ``gain_margin_db`` (dB; ``inf`` if the loop never reaches −180°),
+        ``gain_margin_frequency_hz`` (Hz, the −180° crossing that sets it),
+        ``phase_margin_deg`` (deg; ``inf`` if |L| < 1 everywhere),
+        ``phase_margin_frequency_hz`` (Hz, the gain crossover that sets it),
+        ``damping_constant`` (N·s/m) and ``sample_time`` (s).
+    """
+    if not damping_constant > 0:
+        raise ValueError(f"damping_constant: {damping_constant!r} must be > 0 N·s/m")
+    f = _frequency_grid(loop, points)
+
+    def L(x):
+        return loop_transfer(loop, damping_constant, x)
+
+    values = L(f)
+    gm, f_gm = np.inf, np.nan
+    # −180° crossings: Im L changes sign where Re L < 0 (and Nyquist, where L is real).
+    im = values.imag
+    idx = np.nonzero(np.sign(im[:-1]) != np.sign(im[1:]))[0]
+    candidates = [_refine(lambda x: L(x)[0].imag, f[i], f[i + 1]) for i in idx]
+    candidates.append(float(f[-1]))
+    for fc in candidates:
+        lc = L(fc)[0]
+        if lc.real < 0 and abs(lc.imag) <= 1e-6 * abs(lc) + 1e-300:
+            g = 1.0 / abs(lc)
+            if g < gm:
+                gm, f_gm = g, fc
+    pm, f_pm = np.inf, np.nan
+    mag = np.abs(values) - 1.0
+    idx = np.nonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))[0]
+    for i in idx:
+        fc = _refine(lambda x: abs(L(x)[0]) - 1.0, f[i], f[i + 1])
+        p = 180.0 - abs(np.degrees(np.angle(L(fc)[0])))
+        if p < pm:
+            pm, f_pm = p, fc
+    return {
+        "damping_constant": float(damping_constant),
+        "sample_time": loop.sample_time,
+        "gain_margin_db": float(20 * np.log10(gm)) if np.isfinite(gm) else float("inf"),
+        "gain_margin_frequency_hz": float(f_gm),
+        "phase_margin_deg": float(pm),
+        "phase_margin_frequency_hz": float(f_pm),
+    }
+
+
+def phase_margin_limit(
+    loop: SampledLoop, min_phase_margin_deg: float = 45.0, points: int = 6000
+) -> float:
+    """Largest total damping constant (N·s/m) whose phase margin is at least the minimum.
+
+    The phase of ``L`` does not depend on B_L (the loop gain is proportional to it), so the
+    frequencies where the phase is within ``min_phase_margin_deg`` of −180° are fixed; the
+    phase margin stays above the minimum while ``|L| < 1`` on all of them, i.e. up to
+    ``B_L = 1 / max |L₁|`` over those frequencies, with ``L₁`` the loop at B_L = 1 N·s/m.
+    Returns ``inf`` if the phase never comes that close to −180°.
+    """
+    f = _frequency_grid(loop, points)
+
+    def distance(x):  # degrees from −180°, minus the required margin
+        return (
+            180.0
+            - np.abs(np.degrees(np.angle(loop_transfer(loop, 1.0, x))))
+            - (min_phase_margin_deg)
+        )
+
+    d = distance(f)
+    mag = np.abs(loop_transfer(loop, 1.0, f))
+    peak = float(np.max(mag[d < 0], initial=0.0))
+    # The zone's edges (phase exactly at the margin), located by root finding.
+    for i in np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]:
+        fc = _refine(lambda x: float(distance(x)[0]), f[i], f[i + 1])
+        peak = max(peak, float(np.abs(loop_transfer(loop, 1.0, fc))[0]))
+    return 1.0 / peak if peak > 0 else float("inf")
+
+
+# -- the limit versus sample time, delay and current-loop bandwidth -----------------------
+
+
+def _drive_variant(core_config: dict, sample_time: float, delay: int, bandwidth: float) -> dict:
+    if delay not in (0, 1):
+        raise ValueError(f"delays: {delay!r} is not 0 or 1 (the controller delays one sample)")
+    if not sample_time > 0:
+        raise ValueError(f"sample_times: {sample_time!r} must be > 0 s")
+    if not bandwidth > 0:
+        raise ValueError(f"bandwidths: {bandwidth!r} must be > 0 Hz")
+    cfg = json.loads(json.dumps(core_config))
+    cfg["time"]["sample_time"] = float(sample_time)
+    cfg["drive"]["computation_delay"] = bool(delay)
+    cfg["drive"]["current_loop_bandwidth"] = float(min(bandwidth, 1e300))
+    return cfg
+
+
+def critical_damping_constant_table(
+    core_config: dict,
+    t: float,
+    sample_times=(62.5e-6, 125e-6, 250e-6),
+    delays=(0, 1),
+    bandwidths=(500.0, 1000.0, 2000.0, float("inf")),
+) -> dict:
+    """Critical total damping constant versus sample time, computation delay and current-loop
+    bandwidth, from the discrete-time closed-loop eigenvalues (slider resonance included).
+
+    Answers the paper's Q&A "can a higher gain drive the system unstable?": yes, above this
+    B_L, and the limit depends "on the resolution in time inside the inverter and the
+    resonances in the system".
+
+    Parameters
+    ----------
+    core_config : dict
+        Core config (:meth:`Scenario.to_core_config`); its drive gives the filters.
+    t : float
+        Winding time of the operating point, s.
+    sample_times : sequence of float
+        Controller sample times, s.
+    delays : sequence of int
+        Computation delay in samples, 0 or 1.
+    bandwidths : sequence of float
+        Current-loop bandwidths, Hz (``inf``: ideal current loop).
+
+    Returns
+    -------
+    dict
+        ``sample_time``, ``delay``, ``bandwidth`` (the axes as lists) and
+        ``critical_damping_constant``: ndarray of shape
+        ``(len(sample_times), len(delays), len(bandwidths))``, N·s/m; plus ``rows``, the same
+        as a list of ``{sample_time, delay, bandwidth, critical_damping_constant}``.
+    """
+    from contactroll import _core
+
+    a_plant = np.asarray(_core.Simulator(json.dumps(core_config)).linearised(t, False))
+    table = np.empty((len(sample_times), len(delays), len(bandwidths)))
+    rows = []
+    for i, T in enumerate(sample_times):
+        for j, d in enumerate(delays):
+            for k, bw in enumerate(bandwidths):
+                cfg = _drive_variant(core_config, T, d, bw)
+                b = critical_damping_constant(sampled_loop(cfg, t, a_plant))
+                table[i, j, k] = b
+                rows.append(
+                    {
+                        "sample_time": float(T),
+                        "delay": int(d),
+                        "bandwidth": float(bw),
+                        "critical_damping_constant": float(b),
+                    }
+                )
+    return {
+        "t": float(t),
+        "sample_time": [float(x) for x in sample_times],
+        "delay": [int(x) for x in delays],
+        "bandwidth": [float(x) for x in bandwidths],
+        "critical_damping_constant": table,
+        "rows": rows,
+    }

@@ -1,0 +1,573 @@
+"""The stable operating range: how large a disturbance the nip survives without bouncing.
+
+Every answer here comes from time simulations on the native core (the nonlinear plant with
+the unilateral nip, the sampled controller, force limits and encoder): a case is "bouncing"
+when the stepper located a lift-off (``delta < 0``) after the rolls first touched, exactly the
+``bouncing`` of ``summary.json``. Boundaries are found by bisection on the excitation
+amplitude (or on B_L), each step one core call. A linear shortcut (the steady nip-force ratio
+of the linearised model, times the switch-on transient factor) only seeds the bracket.
+
+The Table-1 set-up of the shipped paper winder is assumed for sine disturbances: pressing force
+ramped up at 3500 s, sine from 3502 s, window to 3506 s (docs/paper-winder.md §8); any scenario
+with a ``sine`` excitation works. Per-revolution disturbances (``film_stack``) are scanned
+over the winding: web speed and wound-roll radius, at the winding time where the roll has that
+radius.
+
+Many independent cases run in a :class:`concurrent.futures.ProcessPoolExecutor`
+(``workers``); each case is a whole bisection, Python only steers it.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from ..scenario import Scenario
+from ..summary import bounce_events_after_touch
+
+__all__ = [
+    "TRANSIENT_FACTOR",
+    "bounces",
+    "nip_force_ratio",
+    "max_amplitude_without_bouncing",
+    "operating_range_map",
+    "min_damping_for_contact",
+    "winding_time",
+    "at_winding_time",
+    "max_film_stack_height",
+    "film_stack_range",
+]
+
+#: Peak over steady dynamic nip force when a zero-phase sine switches on: the free modes beat
+#: against the excitation, and at high B_L the contact roll's mean position shifts by
+#: A/(B_L·ω) in the first half cycle. PW §8 gives 2.1 kN in the first cycles against 0.63 kN
+#: steady at 1000 N (3.3); the simulated boundaries of the paper winder at 10 Hz give 3.1 at
+#: B_L = 5000 and 3.3 at 3e5 N·s/m. Used only to seed brackets.
+TRANSIENT_FACTOR = 3.0
+
+#: Record so sparsely that a bisection step costs only the stepping (events are located by the
+#: stepper, not from the recorded samples).
+_SPARSE_RECORD = 1_000_000
+
+
+def _config(scenario: Scenario | dict) -> dict:
+    cfg = scenario.to_core_config() if isinstance(scenario, Scenario) else copy.deepcopy(scenario)
+    cfg["record"] = {"every": _SPARSE_RECORD, "windows": []}
+    return cfg
+
+
+def bounces(core_config: dict) -> bool:
+    """Whether one time simulation bounces: a located lift-off after the first touch.
+
+    Parameters
+    ----------
+    core_config : dict
+        Core config (:meth:`Scenario.to_core_config`).
+
+    Returns
+    -------
+    bool
+        ``summary.json``'s ``bouncing`` for this run.
+    """
+    from contactroll import _core
+
+    out = _core.Simulator(json.dumps(core_config, allow_nan=False)).run()
+    touch = out["stats"].get("first_touch")
+    return bool(bounce_events_after_touch(out["events"], touch))
+
+
+def _sine_index(cfg: dict, excitation: int | None, kinds=("sine",)) -> int:
+    exc = cfg["excitation"]
+    if excitation is None:
+        for i, e in enumerate(exc):
+            if e["kind"] in kinds:
+                return i
+        raise ValueError(f"excitation: the scenario has no {' or '.join(kinds)} excitation")
+    if not 0 <= excitation < len(exc) or exc[excitation]["kind"] not in kinds:
+        raise ValueError(f"excitation[{excitation}]: is not a {' or '.join(kinds)} excitation")
+    return excitation
+
+
+def _pressing_force(cfg: dict) -> float:
+    """The total pressing force at the end of the schedule, N."""
+    force = float(cfg["drive"]["force_set"])
+    for entry in sorted(cfg["schedule"], key=lambda s: s["time"]):
+        force = float(entry.get("force_set", force))
+    return force
+
+
+def _damping_constant(cfg: dict) -> float:
+    b = float(cfg["drive"]["damping_constant"])
+    for entry in sorted(cfg["schedule"], key=lambda s: s["time"]):
+        b = float(entry.get("damping_constant", b))
+    return b
+
+
+def _set_damping(cfg: dict, damping_constant: float) -> None:
+    """B_L for the whole run: the drive's initial value and every scheduled one."""
+    cfg["drive"]["damping_constant"] = float(damping_constant)
+    for entry in cfg["schedule"]:
+        if "damping_constant" in entry:
+            entry["damping_constant"] = float(damping_constant)
+
+
+def nip_force_ratio(
+    core_config: dict,
+    t: float,
+    frequency: float,
+    damping_constant: float,
+    target: str = "contact_roll",
+) -> float:
+    """Steady dynamic nip force per unit excitation of the linearised winder (in contact,
+    ideal velocity feedback): N/N for a force target, N/m for ``surface``.
+
+    Parameters
+    ----------
+    core_config : dict
+        Core config.
+    t : float
+        Winding time, s.
+    frequency : float
+        Excitation frequency, Hz.
+    damping_constant : float
+        Total B_L, N·s/m.
+    target : str
+        ``contact_roll``, ``mill_roll``, ``slider``, ``frame`` or ``surface``.
+    """
+    from contactroll import _core
+
+    sim = _core.Simulator(json.dumps(core_config, allow_nan=False))
+    a = np.asarray(sim.linearised(t, True, float(damping_constant)))
+    plant = core_config["plant"]
+    m_cw = plant["contact_roll_mass"]
+    # Row of the contact-roll acceleration: C_CW/M_CW and b_CW/M_CW on the mill-roll states.
+    c_cw, b_cw = a[5, 0] * m_cw, a[5, 4] * m_cw
+    m_w = c_cw / a[4, 1]
+    w = 2 * np.pi * frequency
+    b = np.zeros(8, dtype=complex)
+    if target == "surface":
+        k = c_cw + 1j * w * b_cw
+        b[5], b[4] = k / m_cw, -k / m_w
+    else:
+        index = {"mill_roll": 4, "contact_roll": 5, "slider": 6, "frame": 7}[target]
+        mass = {
+            "mill_roll": m_w,
+            "contact_roll": m_cw,
+            "slider": plant["slider_mass"],
+            "frame": plant["frame_mass"],
+        }[target]
+        b[index] = 1.0 / mass
+    x = np.linalg.solve(1j * w * np.eye(8) - a, b)
+    nip = (c_cw + 1j * w * b_cw) * (x[0] - x[1])
+    if target == "surface":
+        nip += c_cw + 1j * w * b_cw
+    return float(abs(nip))
+
+
+def _bisect(is_bad, low: float, high: float, rel_tol: float, limit: float) -> dict:
+    """Geometric bisection of a monotone predicate: ``is_bad(low)`` False, ``is_bad(high)``
+    True; the bracket is widened first if the seed is wrong."""
+    runs = 0
+
+    def bad(x):
+        nonlocal runs
+        runs += 1
+        return is_bad(x)
+
+    while bad(low):
+        high = low
+        low /= 4.0
+        if low < limit * 1e-12:
+            return {"low": 0.0, "high": high, "simulations": runs}
+    while not bad(high):
+        low = high
+        high *= 4.0
+        if high > limit:
+            return {"low": low, "high": math.inf, "simulations": runs}
+    while high / low - 1.0 > rel_tol:
+        mid = math.sqrt(low * high)
+        if bad(mid):
+            high = mid
+        else:
+            low = mid
+    return {"low": low, "high": high, "simulations": runs}
+
+
+def _amplitude_case(cfg: dict, index: int, seed: float, rel_tol: float, limit: float) -> dict:
+    def is_bad(amplitude: float) -> bool:
+        cfg["excitation"][index]["amplitude"] = float(amplitude)
+        return bounces(cfg)
+
+    cfg = copy.deepcopy(cfg)
+    cfg["excitation"][index]["amplitude"] = 0.0
+    if bounces(cfg):  # the set-up bounces without the disturbance
+        return {"low": 0.0, "high": 0.0, "simulations": 1}
+    out = _bisect(is_bad, seed / 1.5, seed * 1.5, rel_tol, limit)
+    out["simulations"] += 1
+    return out
+
+
+def max_amplitude_without_bouncing(
+    scenario: Scenario | dict,
+    frequency: float | None = None,
+    damping_constant: float | None = None,
+    *,
+    excitation: int | None = None,
+    rel_tol: float = 0.01,
+    max_amplitude: float = 1e7,
+) -> dict:
+    """Largest amplitude of a sine disturbance that keeps the rolls in contact.
+
+    Parameters
+    ----------
+    scenario : Scenario or dict
+        A scenario (or core config) with a ``sine`` excitation, e.g. ``paper-winder.toml``
+        (the Table-1 set-up).
+    frequency : float, optional
+        Excitation frequency, Hz (default: the scenario's).
+    damping_constant : float, optional
+        Total B_L, N·s/m, for the whole run (default: the scenario's).
+    excitation : int, optional
+        Index of the sine excitation to scale (default: the first sine).
+    rel_tol : float
+        Relative width of the final bracket.
+    max_amplitude : float
+        Give up (``inf``) above this amplitude (N, or m on the surface).
+
+    Returns
+    -------
+    dict
+        ``amplitude``: the largest simulated amplitude without bouncing (N or m);
+        ``bouncing_amplitude``: the smallest simulated one that bounces (within ``rel_tol``);
+        ``seed``: the linear estimate that seeded the bracket; ``frequency``,
+        ``damping_constant``, ``simulations``.
+    """
+    cfg = _config(scenario)
+    index = _sine_index(cfg, excitation)
+    exc = cfg["excitation"][index]
+    if frequency is not None:
+        exc["frequency"] = float(frequency)
+    if damping_constant is not None:
+        _set_damping(cfg, damping_constant)
+    b = _damping_constant(cfg)
+    ratio = nip_force_ratio(cfg, float(exc["start"]), exc["frequency"], b, exc["target"])
+    seed = _pressing_force(cfg) / (TRANSIENT_FACTOR * ratio)
+    out = _amplitude_case(cfg, index, seed, rel_tol, max_amplitude)
+    return {
+        "frequency": float(exc["frequency"]),
+        "damping_constant": b,
+        "amplitude": out["low"],
+        "bouncing_amplitude": out["high"],
+        "seed": float(seed),
+        "simulations": out["simulations"],
+    }
+
+
+def _map_case(args) -> dict:
+    cfg, frequency, damping_constant, rel_tol = args
+    return max_amplitude_without_bouncing(cfg, frequency, damping_constant, rel_tol=rel_tol)
+
+
+def _pool_map(fun, cases: list, workers: int) -> list:
+    if workers <= 1 or len(cases) <= 1:
+        return [fun(c) for c in cases]
+    with ProcessPoolExecutor(max_workers=min(workers, len(cases))) as pool:
+        return list(pool.map(fun, cases))
+
+
+def operating_range_map(
+    scenario: Scenario | dict,
+    frequencies: Sequence[float],
+    damping_constants: Sequence[float],
+    *,
+    rel_tol: float = 0.02,
+    workers: int = 2,
+) -> dict:
+    """The largest sine amplitude without bouncing over frequency, for several B_L.
+
+    Parameters
+    ----------
+    scenario : Scenario or dict
+        A scenario with a ``sine`` excitation (the Table-1 set-up, ``paper-winder.toml``).
+    frequencies : sequence of float
+        Excitation frequencies, Hz.
+    damping_constants : sequence of float
+        Total B_L values, N·s/m.
+    rel_tol : float
+        Relative width of each bisection bracket.
+    workers : int
+        Processes running the cases (1: in this process).
+
+    Returns
+    -------
+    dict
+        ``frequency`` (Hz), ``damping_constant`` (N·s/m), ``amplitude``: ndarray of shape
+        ``(len(damping_constants), len(frequencies))`` (N, or m on the surface), the largest
+        amplitude that kept contact; ``bouncing_amplitude``, same shape, the smallest that
+        bounced; ``target`` of the excitation; ``simulations`` in all.
+    """
+    cfg = _config(scenario)
+    index = _sine_index(cfg, None)
+    cases = [(cfg, float(f), float(b), rel_tol) for b in damping_constants for f in frequencies]
+    results = _pool_map(_map_case, cases, workers)
+    shape = (len(damping_constants), len(frequencies))
+    return {
+        "frequency": [float(f) for f in frequencies],
+        "damping_constant": [float(b) for b in damping_constants],
+        "amplitude": np.array([r["amplitude"] for r in results]).reshape(shape),
+        "bouncing_amplitude": np.array([r["bouncing_amplitude"] for r in results]).reshape(shape),
+        "target": cfg["excitation"][index]["target"],
+        "pressing_force": _pressing_force(cfg),
+        "simulations": int(sum(r["simulations"] for r in results)),
+    }
+
+
+def min_damping_for_contact(
+    scenario: Scenario | dict,
+    amplitude: float | None = None,
+    frequency: float | None = None,
+    *,
+    excitation: int | None = None,
+    low: float = 100.0,
+    high: float | None = None,
+    rel_tol: float = 0.01,
+) -> dict:
+    """Smallest total damping constant that keeps contact against a sine disturbance.
+
+    Parameters
+    ----------
+    scenario : Scenario or dict
+        A scenario with a ``sine`` excitation (the Table-1 set-up).
+    amplitude, frequency : float, optional
+        The disturbance (N or m; Hz); default: the scenario's.
+    excitation : int, optional
+        Index of the sine excitation (default: the first sine).
+    low : float
+        Start of the search, N·s/m.
+    high : float, optional
+        Upper end, N·s/m; default: half the sampled loop's critical B_L (6 dB gain margin).
+        Above it the loop is too close to instability to count.
+    rel_tol : float
+        Relative width of the final bracket.
+
+    Returns
+    -------
+    dict
+        ``damping_constant``: the smallest simulated B_L that kept contact (N·s/m; ``inf`` if
+        even ``high`` bounces); ``bouncing_damping_constant``: the largest that bounced
+        (``nan`` if ``low`` already keeps contact);
+        ``upper_limit`` used; ``simulations``.
+    """
+    from .stability import critical_damping_constant, sampled_loop
+
+    cfg = _config(scenario)
+    index = _sine_index(cfg, excitation)
+    exc = cfg["excitation"][index]
+    if amplitude is not None:
+        exc["amplitude"] = float(amplitude)
+    if frequency is not None:
+        exc["frequency"] = float(frequency)
+    if high is None:
+        high = 0.5 * critical_damping_constant(sampled_loop(cfg, float(exc["start"])))
+
+    def bad(b: float) -> bool:
+        _set_damping(cfg, b)
+        return bounces(cfg)
+
+    runs = 2
+    if not bad(low):
+        result = {"low": math.nan, "high": low}  # nothing tested bounces
+    elif bad(high):
+        result = {"low": high, "high": math.inf}
+    else:
+        # Here "bad" (bouncing) is at small B_L: bisect on the inverted predicate.
+        lo, hi = low, high
+        while hi / lo - 1.0 > rel_tol:
+            mid = math.sqrt(lo * hi)
+            runs += 1
+            if bad(mid):
+                lo = mid
+            else:
+                hi = mid
+        result = {"low": lo, "high": hi}
+    return {
+        "amplitude": float(exc["amplitude"]),
+        "frequency": float(exc["frequency"]),
+        "damping_constant": float(result["high"]),
+        "bouncing_damping_constant": float(result["low"]),
+        "upper_limit": float(high),
+        "simulations": runs,
+    }
+
+
+# -- per-revolution disturbances over the winding -----------------------------------------
+
+
+def winding_time(core_config: dict, radius: float, speed: float | None = None) -> float:
+    """Winding time at which the wound roll has ``radius`` (m), from
+    ``R² = R_core² + h·v·t/π``; ``speed`` (m/s) defaults to the scenario's."""
+    w = core_config["winding"]
+    v = float(w["speed"] if speed is None else speed)
+    r0 = float(w["core_radius"])
+    if radius < r0:
+        raise ValueError(f"radius: {radius:g} m is below the core radius {r0:g} m")
+    if radius > r0 and v <= 0:
+        raise ValueError("winding.speed: 0 m/s never winds the roll up to the radius")
+    return 0.0 if radius == r0 else math.pi * (radius**2 - r0**2) / (w["film_thickness"] * v)
+
+
+def at_winding_time(core_config: dict, start: float, span: float) -> dict:
+    """The config moved to start at winding time ``start`` and run for ``span`` s: the
+    time span, analysis window, record windows, excitations and schedule all shifted."""
+    cfg = copy.deepcopy(core_config)
+    t = cfg["time"]
+    shift = start - t["start"]
+    t["start"], t["end"] = start, start + span
+
+    def moved(x: float) -> float:
+        return x + shift if x < 1e299 else x
+
+    def clamp(w):
+        lo, hi = max(moved(w[0]), t["start"]), min(moved(w[1]), t["end"])
+        return [lo, hi] if hi > lo else [t["start"], t["end"]]
+
+    if t.get("analysis_window"):
+        t["analysis_window"] = clamp(t["analysis_window"])
+    cfg["record"]["windows"] = [clamp(w) for w in cfg["record"].get("windows", [])]
+    for e in cfg["excitation"]:
+        e["start"] = max(moved(e["start"]), start)
+        if "stop" in e:
+            e["stop"] = moved(e["stop"]) if e["stop"] < 1e299 else e["stop"]
+    for s in cfg["schedule"]:
+        s["time"] = moved(s["time"])
+    return cfg
+
+
+def _film_stack_config(
+    cfg: dict, speed: float, radius: float, damping_constant: float | None, revolutions: float
+) -> tuple[dict, int]:
+    index = _sine_index(cfg, None, kinds=("film_stack",))
+    cfg = copy.deepcopy(cfg)
+    cfg["winding"]["speed"] = float(speed)
+    cfg["winding"]["frozen"] = False
+    if damping_constant is not None:
+        _set_damping(cfg, damping_constant)
+    period = 2 * math.pi * radius / speed
+    span = max(2.0, revolutions * period)
+    t0 = winding_time(cfg, radius, speed)
+    return at_winding_time(cfg, t0, span), index
+
+
+def _height_case(args) -> dict:
+    cfg, speed, radius, damping_constant, revolutions, rel_tol = args
+    return max_film_stack_height(
+        cfg, speed, radius, damping_constant, revolutions=revolutions, rel_tol=rel_tol
+    )
+
+
+def max_film_stack_height(
+    scenario: Scenario | dict,
+    speed: float,
+    radius: float,
+    damping_constant: float | None = None,
+    *,
+    revolutions: float = 6.0,
+    rel_tol: float = 0.02,
+    max_height: float = 0.05,
+) -> dict:
+    """Largest film-stack height (one bump per revolution) that keeps contact, at a web
+    speed and a wound-roll radius.
+
+    Parameters
+    ----------
+    scenario : Scenario or dict
+        A scenario with a ``film_stack`` excitation (``film-stack.toml``); its arc length,
+        pressing force and drive are kept.
+    speed : float
+        Web speed, m/s (the revolution frequency is ``v/(2πR)``).
+    radius : float
+        Wound-roll radius, m; the run starts at the winding time of this radius.
+    damping_constant : float, optional
+        Total B_L, N·s/m (default: the scenario's).
+    revolutions : float
+        Simulated revolutions (at least 2 s).
+    rel_tol : float
+        Relative width of the final bracket.
+    max_height : float
+        Give up (``inf``) above this height, m.
+
+    Returns
+    -------
+    dict
+        ``height`` (m, largest without bouncing), ``bouncing_height`` (m), ``speed``,
+        ``radius``, ``revolution_frequency`` (Hz), ``damping_constant``, ``simulations``.
+    """
+    cfg, index = _film_stack_config(_config(scenario), speed, radius, damping_constant, revolutions)
+
+    def is_bad(height: float) -> bool:
+        cfg["excitation"][index]["height"] = float(height)
+        return bounces(cfg)
+
+    seed = float(cfg["excitation"][index]["height"])
+    cfg["excitation"][index]["height"] = 0.0
+    out = {"low": 0.0, "high": 0.0, "simulations": 1}
+    if not bounces(cfg):
+        out = _bisect(is_bad, seed / 1.5, seed * 1.5, rel_tol, max_height)
+        out["simulations"] += 1
+    return {
+        "speed": float(speed),
+        "radius": float(radius),
+        "revolution_frequency": speed / (2 * math.pi * radius),
+        "damping_constant": _damping_constant(cfg),
+        "height": out["low"],
+        "bouncing_height": out["high"],
+        "simulations": out["simulations"],
+    }
+
+
+def film_stack_range(
+    scenario: Scenario | dict,
+    speeds: Sequence[float],
+    radii: Sequence[float],
+    damping_constant: float | None = None,
+    *,
+    revolutions: float = 6.0,
+    rel_tol: float = 0.03,
+    workers: int = 2,
+) -> dict:
+    """Largest film-stack height without bouncing versus web speed, at several radii of the
+    winding (per-revolution disturbance).
+
+    Returns
+    -------
+    dict
+        ``speed`` (m/s), ``radius`` (m), ``height``: ndarray ``(len(radii), len(speeds))``
+        (m), ``bouncing_height`` (same shape), ``revolution_frequency`` (Hz, same shape),
+        ``damping_constant`` (N·s/m), ``simulations``.
+    """
+    cfg = _config(scenario)
+    cases = [
+        (cfg, float(v), float(r), damping_constant, revolutions, rel_tol)
+        for r in radii
+        for v in speeds
+    ]
+    results = _pool_map(_height_case, cases, workers)
+    shape = (len(radii), len(speeds))
+
+    def grid(key):
+        return np.array([r[key] for r in results]).reshape(shape)
+
+    return {
+        "speed": [float(v) for v in speeds],
+        "radius": [float(r) for r in radii],
+        "height": grid("height"),
+        "bouncing_height": grid("bouncing_height"),
+        "revolution_frequency": grid("revolution_frequency"),
+        "damping_constant": results[0]["damping_constant"] if results else None,
+        "simulations": int(sum(r["simulations"] for r in results)),
+    }

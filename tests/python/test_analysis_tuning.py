@@ -1,0 +1,87 @@
+"""Tuning: the recommended B_L keeps GM ≥ 6 dB and PM ≥ 45° at every diameter of the
+winding, a B_L just above the binding limit breaks one of them, and among the admissible
+values the recommendation has the largest bouncing margin."""
+
+import pytest
+
+from contactroll import load_scenario
+from contactroll.analysis.operating_range import winding_time
+from contactroll.analysis.plots_stability import tuning_figure
+from contactroll.analysis.stability import margins, sampled_loop
+from contactroll.analysis.tuning import (
+    admissible_damping_limit,
+    bouncing_margin,
+    margins_over_damping,
+    recommend_damping_constant,
+)
+
+DIAMETERS = [0.3, 0.8, 1.6]  # empty core, half and full diameter of the paper winder
+
+
+@pytest.fixture(scope="module")
+def winder():
+    return load_scenario("scenarios/paper-winder.toml")
+
+
+@pytest.fixture(scope="module")
+def recommendation(winder):
+    return recommend_damping_constant(
+        winder, {"amplitude": 6000.0}, DIAMETERS, candidates=5, rel_tol=0.02, workers=2
+    )
+
+
+def _margins_at(winder, diameter, b):
+    cfg = winder.to_core_config()
+    return margins(sampled_loop(cfg, winding_time(cfg, diameter / 2)), b)
+
+
+def test_recommendation_meets_the_margins_at_every_diameter(winder, recommendation):
+    b = recommendation["recommended_damping_constant"]
+    assert b <= recommendation["admissible_limit"]
+    assert [r["diameter"] for r in recommendation["margins"]] == pytest.approx(DIAMETERS)
+    for row in recommendation["margins"]:
+        assert row["gain_margin_db"] >= 6.0
+        assert row["phase_margin_deg"] >= 45.0
+        # Recomputed independently of the function's own table.
+        again = _margins_at(winder, row["diameter"], b)
+        assert again["gain_margin_db"] >= 6.0 and again["phase_margin_deg"] >= 45.0
+
+
+def test_just_above_the_binding_limit_a_margin_is_violated(winder, recommendation):
+    above = 1.02 * recommendation["admissible_limit"]
+    m = _margins_at(winder, recommendation["binding_diameter"], above)
+    if recommendation["binding"] == "phase margin":
+        assert m["phase_margin_deg"] < 45.0
+    else:
+        assert m["gain_margin_db"] < 6.0
+    # ... while just below it both hold at every diameter.
+    below = 0.98 * recommendation["admissible_limit"]
+    for d in DIAMETERS:
+        m = _margins_at(winder, d, below)
+        assert m["gain_margin_db"] >= 6.0 and m["phase_margin_deg"] >= 45.0
+
+
+def test_recommendation_has_the_largest_bouncing_margin_and_keeps_contact(recommendation):
+    scores = [c["bouncing_margin"] for c in recommendation["candidates"]]
+    assert recommendation["bouncing_margin"] == max(scores)
+    # 6000 N at 10 Hz needs about 3e5 N·s/m (docs/paper-winder.md §8); the margins allow it.
+    assert recommendation["bouncing_margin"] > 1.0
+    assert 2.5e5 < recommendation["recommended_damping_constant"] < 8e5
+    assert recommendation["binding"] in recommendation["reasoning"]
+
+
+def test_bouncing_margin_at_table_one_damping_is_below_one_for_6000_newton(winder):
+    # Table 1 b: 6000 N bounces at 5000 N·s/m.
+    assert bouncing_margin(winder, 5000.0, {"amplitude": 6000.0}, rel_tol=0.02) < 1.0
+
+
+def test_limits_cover_the_winding_by_default(winder):
+    out = admissible_damping_limit(winder)
+    radii = [r["radius"] for r in out["rows"]]
+    assert radii[0] == pytest.approx(0.15) and radii[-1] == pytest.approx(0.8)
+    assert out["limit"] == min(r["limit"] for r in out["rows"])
+
+
+def test_tuning_chart_renders(winder, recommendation):
+    over = margins_over_damping(winder, recommendation["binding_diameter"], [1e3, 1e5, 1e6])
+    assert tuning_figure(recommendation, over)[:8] == b"\x89PNG\r\n\x1a\n"

@@ -269,6 +269,15 @@ def parameters() -> None:
     typer.echo(parameters_markdown(), nl=False)
 
 
+def _register_analyse() -> None:
+    from .cli_analyse import analyse_app
+
+    app.add_typer(analyse_app, name="analyse")
+
+
+_register_analyse()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``contactroll`` script; usage errors become one line too.
 

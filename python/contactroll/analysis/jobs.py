@@ -1,0 +1,481 @@
+"""The analyses behind ``contactroll analyse``: each takes a scenario (or a result) and returns
+an :class:`Analysis` — the numbers for ``<name>.json``, the figures, and the summary lines of
+the report. Writing is the CLI's business (atomic, like ``simulate``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..result import Result
+from ..scenario import Scenario
+from .plots_transfer_modal import figure_png
+
+__all__ = [
+    "Analysis",
+    "analysis_time",
+    "spectrum",
+    "transfer",
+    "modal",
+    "stability",
+    "operating_range",
+    "tune",
+    "reduction",
+]
+
+
+@dataclass
+class Analysis:
+    """What one analysis found."""
+
+    name: str
+    numbers: dict[str, Any]
+    figures: list[tuple[str, str, bytes]] = field(default_factory=list)
+    summary: list[tuple[str, str]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def analysis_time(core_config: dict) -> float:
+    """Winding time (s) an analysis of a scenario refers to: the middle of its analysis window
+    (the whole span if none), or the start of a frozen winding."""
+    tc = core_config["time"]
+    if core_config["winding"].get("frozen"):
+        return float(tc.get("start", 0.0))
+    window = tc.get("analysis_window") or [tc.get("start", 0.0), tc["end"]]
+    return 0.5 * (float(window[0]) + float(window[1]))
+
+
+def _hz(x: float) -> str:
+    return f"{x:.3g} Hz"
+
+
+# -- spectrum ------------------------------------------------------------------------------
+
+
+def spectrum(result: Result, signal: str = "x_cw", n_peaks: int = 5) -> Analysis:
+    """Amplitude spectrum of a recorded signal over the analysis window (paper Fig. 6) and its
+    dominant peaks."""
+    import matplotlib.pyplot as plt
+
+    from .spectrum import amplitude_spectrum, dominant_peaks
+
+    if signal not in result.columns:
+        raise ValueError(
+            f"signal: '{signal}' is not a recorded column ({', '.join(result.columns)})"
+        )
+    t = result.columns["t"]
+    window = result.summary.get("analysis_window") or [float(t[0]), float(t[-1])]
+    keep = (t >= window[0]) & (t <= window[1])
+    f, amp = amplitude_spectrum(t[keep], result.columns[signal][keep])
+    df = float(f[1] - f[0]) if f.size > 1 else math.inf
+    peaks = dominant_peaks(f, amp, n=n_peaks, min_separation_hz=3 * df, fmin=4 * df)
+    unit, scale = ("mm", 1e3) if signal.startswith(("x_", "delta", "u_")) else ("", 1.0)
+    fig, ax = plt.subplots(figsize=(9, 3.8))
+    shown = f <= max(30.0, 2.0 * max((p[0] for p in peaks), default=15.0))
+    ax.plot(f[shown], scale * amp[shown], color="C1", lw=1.2, label=f"{signal} amplitude")
+    for fp, ap in peaks:
+        ax.plot(fp, scale * ap, "v", color="k")
+        ax.annotate(f"{fp:.2f} Hz", (fp, scale * ap), textcoords="offset points", xytext=(4, 4))
+    ax.set_xlabel("frequency f [Hz]")
+    ax.set_ylabel(f"amplitude of {signal} [{unit or 'SI'}]")
+    ax.set_title(f"Amplitude spectrum, window {window[0]:g} to {window[1]:g} s (Hann)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    png = figure_png(fig)
+    plt.close(fig)
+    numbers = {
+        "signal": signal,
+        "window_s": list(window),
+        "resolution_hz": df,
+        "peaks": [{"frequency_hz": fp, "amplitude": ap} for fp, ap in peaks],
+        "frequency_hz": f.tolist(),
+        "amplitude": amp.tolist(),
+    }
+    summary = [("signal", signal), ("window", f"{window[0]:g} – {window[1]:g} s")]
+    summary += [
+        (f"peak {i + 1}", f"{fp:.3f} Hz, {scale * ap:.4g} {unit}")
+        for i, (fp, ap) in enumerate(peaks)
+    ]
+    return Analysis(
+        "spectrum", numbers, [("spectrum.png", "Amplitude spectrum (paper Fig. 6)", png)], summary
+    )
+
+
+# -- transfer function ---------------------------------------------------------------------
+
+
+def transfer(
+    scenario: Scenario,
+    output: str = "x_cw",
+    target: str = "contact_roll",
+    band_hz: tuple[float, float] = (3.0, 45.0),
+    amplitude: float | None = None,
+    periods: int = 5,
+    period_s: float = 10.0,
+    t: float | None = None,
+) -> Analysis:
+    """H1 estimate from a simulated periodic log sweep against the linearised model's exact
+    frequency response (sampled controller), on one Bode plot.
+
+    The winding is frozen at ``t`` (default :func:`analysis_time`), the pressing force of the
+    scenario at that time is applied from the start, and the sweep replaces the scenario's
+    excitations; the first sweep period is the run-in, the others are averaged.
+    """
+    from ..simulate import simulate
+    from .plots_transfer_modal import bode_figure
+    from .transfer import core_config_of, damping_constant_at, estimate_frf, linear_frf
+
+    cfg = core_config_of(scenario)
+    t = analysis_time(cfg) if t is None else float(t)
+    force = float(cfg["drive"].get("force_set", 0.0))
+    for entry in sorted(cfg.get("schedule", []), key=lambda e: e["time"]):
+        if entry["time"] <= t and entry.get("force_set") is not None:
+            force = float(entry["force_set"])
+    if amplitude is None:
+        amplitude = 1e-4 if target == "surface" else 0.1 * max(force, 1000.0)
+    sweeps = [
+        {
+            "kind": "sweep",
+            "target": target,
+            "amplitude": amplitude,
+            "f_start": band_hz[0],
+            "f_stop": band_hz[1],
+            "law": "log",
+            "start": t + i * period_s,
+            "stop": t + (i + 1) * period_s,
+        }
+        for i in range(periods)
+    ]
+    every = max(1, int(round(1.0 / (float(cfg["time"]["sample_time"]) * 20 * band_hz[1]))))
+    sc = scenario.with_changes(
+        {
+            "winding.frozen": True,
+            "time.start": t,
+            "time.end": t + periods * period_s,
+            "time.analysis_window": None,
+            "record.every": every,
+            "record.windows": [],
+            "drive.force_set": force,
+            "drive.damping_constant": damping_constant_at(cfg, t),
+            "schedule": [],
+            "excitation": sweeps,
+        }
+    )
+    result = simulate(sc)
+    fs = 1.0 / (float(cfg["time"]["sample_time"]) * every)
+    est = estimate_frf(
+        result,
+        "f_exc" if target != "surface" else "u_surface",
+        output,
+        window="boxcar",
+        nperseg=int(round(period_s * fs)),
+        noverlap=0,
+        t_range=(t + period_s, t + periods * period_s),
+        detrend=False,
+    )
+    h_lin = linear_frf(sc, t, est.frequency, target, output, sampled=True)
+    inside = (est.frequency >= band_hz[0]) & (est.frequency <= band_hz[1])
+    good = inside & (est.coherence > 0.95)
+    ratio = est.h1[good] / h_lin[good]
+    db = np.abs(20 * np.log10(np.abs(ratio))) if ratio.size else np.array([np.nan])
+    deg = np.abs(np.degrees(np.angle(ratio))) if ratio.size else np.array([np.nan])
+    fig = bode_figure(
+        est, linear=[(est.frequency, h_lin, "linearised model, sampled loop")], band=band_hz
+    )
+    png = figure_png(fig)
+    numbers = {
+        "input": est.input,
+        "output": output,
+        "target": target,
+        "time_s": t,
+        "band_hz": list(band_hz),
+        "sweep_amplitude": amplitude,
+        "bouncing_during_sweep": bool(result.summary.get("bouncing")),
+        "coherent_fraction": float(good.sum() / max(inside.sum(), 1)),
+        "max_deviation_db": float(np.nanmax(db)),
+        "max_deviation_deg": float(np.nanmax(deg)),
+        "frequency_hz": est.frequency.tolist(),
+        "h1_magnitude": np.abs(est.h1).tolist(),
+        "h1_phase_deg": np.degrees(np.angle(est.h1)).tolist(),
+        "coherence": est.coherence.tolist(),
+        "linear_magnitude": np.abs(h_lin).tolist(),
+        "linear_phase_deg": np.degrees(np.angle(h_lin)).tolist(),
+    }
+    summary = [
+        ("transfer", f"{est.input} → {output} at t = {t:g} s"),
+        (
+            "H1 vs linear model (coherence > 0.95)",
+            f"{numbers['max_deviation_db']:.2f} dB, {numbers['max_deviation_deg']:.1f}°",
+        ),
+        ("coherent part of the band", f"{100 * numbers['coherent_fraction']:.0f} %"),
+    ]
+    if numbers["bouncing_during_sweep"]:
+        summary.append(("warning", "contact was lost during the sweep: lower the amplitude"))
+    return Analysis(
+        "transfer", numbers, [("transfer.png", "Transfer function (Bode)", png)], summary
+    )
+
+
+# -- modal analysis over the winding ----------------------------------------------------
+
+
+def modal(
+    scenario: Scenario, points: int = 40, harmonics: tuple[int, ...] = (1, 2, 3, 4)
+) -> Analysis:
+    """Closed-loop eigenfrequencies and damping ratios over the wound-roll diameter (core to
+    the end of the table), with the revolution-frequency harmonics and their crossings."""
+    from .modal import crossings, modal_over_winding, modes_at
+    from .plots_transfer_modal import campbell_figure
+    from .transfer import core_config_of
+
+    cfg = core_config_of(scenario)
+    r_core = float(cfg["winding"]["core_radius"])
+    r_end = max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
+    diameters = np.linspace(2 * r_core * 1.02, 2 * r_end, points)
+    sweep = modal_over_winding(scenario, diameters, by="diameter")
+    found = crossings(scenario, diameters, harmonics=harmonics, sweep=sweep)
+    t = analysis_time(cfg)
+    at = modes_at(scenario, t)
+    png = figure_png(campbell_figure(sweep, found, harmonics=harmonics))
+    numbers = {
+        "time_s": t,
+        "modes_at_time": [
+            {"name": n, "frequency_hz": float(f), "damping_ratio": float(z)}
+            for n, f, z in zip(at.name, at.frequency, at.damping_ratio, strict=False)
+        ],
+        "diameter_m": diameters.tolist(),
+        "frequency_hz": np.asarray(sweep.frequency).tolist(),
+        "damping_ratio": np.asarray(sweep.damping_ratio).tolist(),
+        "crossings": found,
+    }
+    summary = [
+        (f"{n} mode at t = {t:g} s", f"{f:.3f} Hz, ζ = {100 * z:.2f} %")
+        for n, f, z in zip(at.name, at.frequency, at.damping_ratio, strict=False)
+    ]
+    summary += [
+        (
+            f"{c['harmonic']}× revolution crosses {c['mode']}",
+            f"D = {c['diameter_m']:.3f} m, t = {c['time_s']:.0f} s, {c['frequency_hz']:.2f} Hz",
+        )
+        for c in found
+    ]
+    return Analysis(
+        "modal",
+        numbers,
+        [("campbell.png", "Eigenfrequencies over the winding (Campbell chart)", png)],
+        summary,
+    )
+
+
+# -- gain limit of the sampled damping loop ---------------------------------------------
+
+
+def stability(scenario: Scenario, t: float | None = None) -> Analysis:
+    """Critical damping constant of the sampled loop at the scenario's sample time, delay and
+    current-loop bandwidth (discrete-time closed-loop eigenvalues, the stiff slider resonance
+    included), gain and phase margins at the scenario's B_L, and the limit versus sample time,
+    delay and current-loop bandwidth (paper Q&A: "can a higher gain drive the system
+    unstable?")."""
+    from .plots_stability import critical_damping_figure
+    from .stability import (
+        critical_damping_constant,
+        critical_damping_constant_table,
+        margins,
+        phase_margin_limit,
+        sampled_loop,
+    )
+    from .transfer import core_config_of, damping_constant_at
+
+    cfg = core_config_of(scenario)
+    t = analysis_time(cfg) if t is None else float(t)
+    loop = sampled_loop(cfg, t)
+    b_crit = critical_damping_constant(loop)
+    b = damping_constant_at(cfg, t) or float(cfg["drive"].get("damping_constant", 0.0))
+    m = margins(loop, b) if b > 0 else {}
+    b_pm45 = phase_margin_limit(loop, 45.0)
+    table = critical_damping_constant_table(cfg, t)
+    drive = cfg["drive"]
+    bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
+    shipped = (
+        float(cfg["time"]["sample_time"]),
+        int(bool(drive.get("computation_delay", True))),
+        bandwidth if bandwidth < 1e299 else math.inf,
+    )
+    png = critical_damping_figure(
+        table, marks={"scenario B_L": b} if b > 0 else None, shipped=shipped
+    )
+    numbers = {
+        "time_s": t,
+        "critical_damping_constant": b_crit,
+        "damping_constant": b,
+        "margins": m,
+        "phase_margin_45_limit": b_pm45,
+        "sample_time_s": shipped[0],
+        "computation_delay": bool(shipped[1]),
+        "current_loop_bandwidth_hz": shipped[2],
+        "table": table["rows"],
+    }
+    gm, pm = m.get("gain_margin_db"), m.get("phase_margin_deg")
+    summary = [
+        ("critical damping constant", f"{b_crit:.4g} N·s/m"),
+        ("scenario damping constant", f"{b:.4g} N·s/m"),
+        ("gain margin", "-" if gm is None else f"{gm:.1f} dB"),
+        (
+            "phase margin",
+            "-" if pm is None else ("no gain crossover" if math.isinf(pm) else f"{pm:.1f}°"),
+        ),
+        ("largest B_L with phase margin ≥ 45°", f"{b_pm45:.4g} N·s/m"),
+        (
+            "sample time, delay, current loop",
+            f"{1e6 * shipped[0]:.1f} µs, {'1 sample' if shipped[1] else 'none'}, {shipped[2]:g} Hz",
+        ),
+    ]
+    notes = [
+        "Yes, a higher gain drives the loop unstable: above the critical damping constant the "
+        "sampled loop (zero-order hold, computation delay, current loop, speed filter) has an "
+        "eigenvalue outside the unit circle. The limit falls with a longer sample time, a "
+        "computation delay and a slower current loop (chart below)."
+    ]
+    return Analysis(
+        "stability",
+        numbers,
+        [
+            (
+                "stability.png",
+                "Critical damping constant versus sample time, delay and current loop",
+                png,
+            )
+        ],
+        summary,
+        notes,
+    )
+
+
+# -- operating range -------------------------------------------------------------------
+
+
+def operating_range(
+    scenario: Scenario,
+    frequencies: tuple[float, ...] = (6.0, 8.0, 8.5, 9.0, 10.0, 11.0, 12.0, 13.5, 15.0, 20.0),
+    damping_constants: tuple[float, ...] | None = None,
+    workers: int = 2,
+) -> Analysis:
+    """Largest excitation amplitude without bouncing versus frequency for several B_L (time
+    simulations, bisection on the amplitude), and the smallest B_L that keeps contact against
+    the scenario's own disturbance."""
+    from .operating_range import min_damping_for_contact, operating_range_map
+    from .plots_stability import operating_range_figure
+    from .transfer import core_config_of
+
+    cfg = core_config_of(scenario)
+    b0 = float(cfg["drive"].get("damping_constant", 0.0)) or 5000.0
+    if damping_constants is None:
+        damping_constants = (b0 / 2, b0, 20 * b0, 60 * b0)
+    rng = operating_range_map(scenario, list(frequencies), list(damping_constants), workers=workers)
+    need = min_damping_for_contact(scenario)
+    exc = next(e for e in cfg["excitation"] if e["kind"] == "sine")
+    png = operating_range_figure(
+        rng, marks=[(float(exc["frequency"]), float(exc["amplitude"]), "scenario disturbance")]
+    )
+    amp = np.asarray(rng["amplitude"])
+    unit = "m" if rng["target"] == "surface" else "N"
+    numbers = {
+        "frequency_hz": rng["frequency"],
+        "damping_constant": rng["damping_constant"],
+        "max_amplitude": amp.tolist(),
+        "bouncing_amplitude": np.asarray(rng["bouncing_amplitude"]).tolist(),
+        "target": rng["target"],
+        "pressing_force": rng["pressing_force"],
+        "simulations": rng["simulations"],
+        "min_damping_for_contact": need,
+    }
+    summary = [
+        (
+            f"B_L = {b:.3g} N·s/m",
+            "largest amplitude without bouncing "
+            + ", ".join(
+                f"{a:.4g} {unit} at {f:g} Hz"
+                for f, a in zip(rng["frequency"], row, strict=True)
+                if f in (min(rng["frequency"]), 10.0, max(rng["frequency"]))
+            ),
+        )
+        for b, row in zip(rng["damping_constant"], amp, strict=True)
+    ]
+    b_min = need.get("damping_constant")
+    summary.insert(
+        0,
+        (
+            "smallest B_L keeping contact against the scenario's disturbance",
+            "-" if b_min is None else f"{b_min:.4g} N·s/m",
+        ),
+    )
+    summary.append(("time simulations", str(rng["simulations"] + need.get("simulations", 0))))
+    return Analysis(
+        "operating_range",
+        numbers,
+        [("operating_range.png", "Operating range: largest excitation without bouncing", png)],
+        summary,
+    )
+
+
+# -- tuning ----------------------------------------------------------------------------
+
+
+def tune(scenario: Scenario, workers: int = 2) -> Analysis:
+    """Recommended B_L: the largest bouncing margin against the scenario's disturbance while
+    gain margin ≥ 6 dB and phase margin ≥ 45° hold at every diameter of the winding."""
+    from .plots_stability import tuning_figure
+    from .tuning import margins_over_damping, recommend_damping_constant
+
+    rec = recommend_damping_constant(scenario, workers=workers)
+    b = rec["recommended_damping_constant"]
+    curve = margins_over_damping(
+        scenario, rec["binding_diameter"], np.geomspace(b / 100, rec["admissible_limit"] * 3, 40)
+    )
+    png = tuning_figure(rec, curve)
+    summary = [
+        ("recommended damping constant", f"{b:.4g} N·s/m"),
+        ("bouncing margin there", f"{rec['bouncing_margin']:.3g} × the disturbance"),
+        (
+            "admissible limit",
+            f"{rec['admissible_limit']:.4g} N·s/m ({rec['binding']} at "
+            f"D = {rec['binding_diameter']:.2f} m)",
+        ),
+    ]
+    worst = min(rec["margins"], key=lambda r: r["phase_margin_deg"])
+    summary.append(
+        (
+            "worst margins over the winding",
+            f"{min(r['gain_margin_db'] for r in rec['margins']):.1f} dB, "
+            f"{worst['phase_margin_deg']:.1f}°",
+        )
+    )
+    return Analysis(
+        "tune",
+        rec,
+        [("tune.png", "Tuning: bouncing margin and admissible B_L", png)],
+        summary,
+        [rec.get("reasoning", "")],
+    )
+
+
+def reduction(scenario: Scenario, ratio: float = 10.0) -> Analysis:
+    """Vibration reduction undamped/damped of the contact roll under the scenario's
+    disturbance, and the B_L that reaches 1:``ratio`` (paper: "1-10 or more")."""
+    from .reduction import damping_for_reduction, vibration_reduction
+
+    now = vibration_reduction(scenario)
+    target = damping_for_reduction(scenario, ratio=ratio)
+    numbers = {"at_scenario_damping": now, "for_ratio": target, "ratio": ratio}
+    summary = [
+        ("undamped amplitude", f"{1e3 * now['undamped_amplitude']:.4g} mm"),
+        (
+            f"damped amplitude at {now['damping_constant']:.4g} N·s/m",
+            f"{1e3 * now['damped_amplitude']:.4g} mm (1:{now['ratio']:.3g})",
+        ),
+        (f"B_L for 1:{ratio:g}", f"{target['damping_constant']:.4g} N·s/m"),
+    ]
+    return Analysis("reduction", numbers, [], summary)

@@ -1,0 +1,81 @@
+"""`contactroll analyse ...`: each command writes its JSON (and figures, and report.html with
+--report) atomically, with the numbers of the analysis functions; bad input exits 2."""
+
+import json
+import math
+
+import pytest
+
+from contactroll.cli import main
+
+
+def analyse(tmp_path, *args):
+    out = tmp_path / "out"
+    code = main(["analyse", *args, "--out", str(out)])
+    return code, out
+
+
+def test_stability_writes_the_critical_damping_constant_and_a_report(tmp_path):
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--report")
+    assert code == 0
+    data = json.loads((out / "stability.json").read_text())
+    assert 1e6 < data["critical_damping_constant"] < 3e6
+    assert data["margins"]["gain_margin_db"] == pytest.approx(
+        20 * math.log10(data["critical_damping_constant"] / 5000.0), abs=0.05
+    )
+    assert data["phase_margin_45_limit"] < data["critical_damping_constant"]
+    assert len(data["table"]) == 3 * 2 * 4
+    assert (out / "stability.png").stat().st_size > 10_000
+    html = (out / "report.html").read_text()
+    assert "critical damping constant" in html and "data:image/png;base64," in html
+
+
+def test_spectrum_of_the_paper_winder_peaks_at_the_excitation(tmp_path):
+    code, out = analyse(tmp_path, "spectrum", "paper-winder")
+    assert code == 0
+    data = json.loads((out / "spectrum.json").read_text())
+    assert data["peaks"][0]["frequency_hz"] == pytest.approx(10.0, abs=0.25)
+    assert not (out / "report.html").exists()
+
+
+def test_transfer_h1_agrees_with_the_linear_model(tmp_path):
+    code, out = analyse(tmp_path, "transfer", "paper-winder")
+    assert code == 0
+    data = json.loads((out / "transfer.json").read_text())
+    assert data["coherent_fraction"] > 0.95
+    assert data["max_deviation_db"] < 1.0 and data["max_deviation_deg"] < 5.0
+
+
+def test_modal_lists_the_winder_modes_and_the_crossings(tmp_path):
+    code, out = analyse(tmp_path, "modal", "paper-winder", "--points", "12")
+    assert code == 0
+    data = json.loads((out / "modal.json").read_text())
+    freqs = sorted(m["frequency_hz"] for m in data["modes_at_time"])
+    assert freqs[0] == pytest.approx(8.5, abs=0.05) and freqs[1] == pytest.approx(13.5, abs=0.05)
+    assert data["crossings"], "harmonics of the revolution cross the modes during the winding"
+
+
+def test_reduction_on_the_test_stand_reaches_1_to_10(tmp_path):
+    code, out = analyse(tmp_path, "reduction", "test-stand")
+    assert code == 0
+    data = json.loads((out / "reduction.json").read_text())
+    assert data["at_scenario_damping"]["undamped_amplitude"] == pytest.approx(1e-3, rel=0.1)
+    assert data["for_ratio"]["ratio"] >= 10.0
+    assert data["for_ratio"]["damping_constant"] == pytest.approx(9.7e3, rel=0.05)
+
+
+def test_tune_recommends_a_damping_constant_within_the_margins(tmp_path):
+    code, out = analyse(tmp_path, "tune", "paper-table1-b-5000")
+    assert code == 0
+    data = json.loads((out / "tune.json").read_text())
+    b = data["recommended_damping_constant"]
+    assert 1e5 < b <= data["admissible_limit"]
+    assert all(r["gain_margin_db"] >= 6 and r["phase_margin_deg"] >= 45 for r in data["margins"])
+
+
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
+    code, out = analyse(tmp_path, "stability", "no-such-scenario")
+    assert code == 2
+    assert not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:")

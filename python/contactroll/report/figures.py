@@ -23,6 +23,7 @@ __all__ = [
     "displacement_figure",
     "window_figure",
     "force_figure",
+    "drive_figure",
     "spectrum_figure",
     "plot_envelope",
 ]
@@ -207,6 +208,63 @@ def force_figure(result: Result) -> bytes:
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="best", fontsize=8, ncol=2)
     ax.ticklabel_format(axis="x", useOffset=False)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _mark_schedule(axes, result: Result) -> None:
+    """Vertical lines at the set-point changes of the schedule (force, B_L, damping on/off)."""
+    t = result.columns["t"]
+    for entry in result.scenario.get("schedule", []) or []:
+        when = entry.get("time")
+        if when is None or not (t[0] < when <= t[-1]):
+            continue
+        what = []
+        if entry.get("damping_enabled") is not None:
+            what.append("damping " + ("ON" if entry["damping_enabled"] else "OFF"))
+        if entry.get("damping_constant") is not None:
+            what.append(f"B_L {entry['damping_constant']:.3g} N·s/m")
+        if entry.get("force_set") is not None:
+            what.append(f"F_set {entry['force_set']:.4g} N")
+        for i, ax in enumerate(axes):
+            ax.axvline(when, color="k", lw=0.8, ls=":")
+            if i == 0 and what:
+                ax.annotate(
+                    ", ".join(what),
+                    (when, 1.0),
+                    xycoords=("data", "axes fraction"),
+                    xytext=(3, -12),
+                    textcoords="offset points",
+                    fontsize=8,
+                )
+
+
+def drive_figure(result: Result) -> bytes:
+    """What the drive sees, as paper Fig. 12 and 14: contact-roll displacement (mm), speed of
+    the slider against the frame (m/s) and motor force (N) over time, set-point changes marked."""
+    c = result.columns
+    events = result.summary.get("bounce_events", result.events)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7.2), sharex=True)
+    panels = (
+        ("x_cw", 1e3, "displacement x_cw [mm]", "tab:orange", "contact roll"),
+        ("speed_act", 1.0, "speed [m/s]", "tab:blue", "speed_act (encoder, filtered)"),
+        ("f_mot", 1.0, "force [N]", "tab:red", "f_mot motor force (total)"),
+    )
+    for ax, (name, scale, ylabel, color, label) in zip(axes, panels, strict=True):
+        if name in c:
+            t, x = plot_envelope(c["t"], c[name])
+            ax.plot(t, x * scale, lw=0.8, color=color, label=label)
+        if name == "speed_act" and "diff_speed" in c:
+            t, x = plot_envelope(c["t"], c["diff_speed"])
+            ax.plot(t, x, lw=0.6, color="tab:cyan", label="diff_speed (continuous part removed)")
+        _shade_bounces(ax, events, label=False)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        _legend(ax, loc="upper right", fontsize=8)
+    _mark_schedule(axes, result)
+    axes[0].set_title("Drive signals: displacement, speed, force (paper Fig. 12, 14)")
+    axes[-1].set_xlabel("time t [s]")
+    axes[-1].ticklabel_format(axis="x", useOffset=False)
     fig.tight_layout()
     return _png(fig)
 

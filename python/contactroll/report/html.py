@@ -12,7 +12,13 @@ from typing import Any
 
 from ..parameters import PARAMETERS, display_unit
 from ..result import Result, default_mode
-from .figures import displacement_figure, force_figure, spectrum_figure, window_figure
+from .figures import (
+    displacement_figure,
+    drive_figure,
+    force_figure,
+    spectrum_figure,
+    window_figure,
+)
 
 __all__ = ["write_report", "REPORT"]
 
@@ -207,6 +213,7 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
         ("displacements.png", "Displacements and penetration", displacement_figure(result)),
         ("window.png", "The analysis window", window_figure(result)),
         ("forces.png", "Forces", force_figure(result)),
+        ("drive.png", "Drive signals: displacement, speed, force", drive_figure(result)),
         ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure(result)),
     ]
     blocks = []

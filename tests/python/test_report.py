@@ -23,10 +23,10 @@ def bouncing_result(tmp_path_factory):
 def test_report_is_self_contained_with_pngs_beside_it(tmp_path, bouncing_result):
     path = write_report(bouncing_result, tmp_path)
     html = path.read_text(encoding="utf-8")
-    for name in ("displacements.png", "forces.png", "spectrum.png"):
+    for name in ("displacements.png", "forces.png", "drive.png", "spectrum.png"):
         assert (tmp_path / name).read_bytes().startswith(PNG_MAGIC)
     srcs = re.findall(r'src="([^"]*)"', html)
-    assert len(srcs) == 3 and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert len(srcs) == 4 and all(s.startswith("data:image/png;base64,") for s in srcs)
     assert not re.search(r'(href|src)="(https?:|//)', html)  # nothing fetched from outside
 
 

@@ -146,6 +146,12 @@ def bode_figure(
         ax_c.set_ylabel("coherence (1)")
         ax_c.legend(loc="lower right", fontsize=8)
         ax_c.grid(True, alpha=0.3)
+    # Scale the magnitude axis to the band shown, not to the far end of the linear response.
+    in_band = [20 * np.log10(np.abs(h[(f >= band[0]) & (f <= band[1])])) for f, h, _ in linear]
+    in_band = np.concatenate([v[np.isfinite(v)] for v in in_band]) if in_band else np.array([])
+    if in_band.size:
+        pad = 0.08 * max(float(np.ptp(in_band)), 6.0)
+        ax_mag.set_ylim(float(in_band.min()) - pad, float(in_band.max()) + pad)
     ax_mag.set_ylabel(f"|{output}/{input}| (dB re 1 {unit})")
     ax_ph.set_ylabel("phase (deg)")
     axes[-1].set_xlabel("frequency (Hz)")

@@ -40,6 +40,33 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def damping_loop_summary(
+    scenario: Scenario, t: float, linearised: Callable[[float, bool], np.ndarray]
+) -> dict[str, Any]:
+    """Stability of the sampled damping loop at winding time ``t``: the critical damping
+    constant and the gain and phase margins at the scenario's B_L there (see
+    :mod:`contactroll.analysis.stability`). A failure is reported, not raised: the run stays."""
+    from .analysis.stability import critical_damping_constant, margins, sampled_loop
+    from .analysis.transfer import damping_constant_at
+
+    try:
+        cfg = scenario.to_core_config()
+        loop = sampled_loop(cfg, t, np.asarray(linearised(t, False)))
+        b = damping_constant_at(cfg, t)
+        out: dict[str, Any] = {
+            "time": t,
+            "damping_constant": b,
+            "critical_damping_constant": critical_damping_constant(loop),
+        }
+        if b > 0:
+            m = margins(loop, b)
+            out["gain_margin_db"] = m["gain_margin_db"]
+            out["phase_margin_deg"] = m["phase_margin_deg"]
+        return out
+    except Exception as exc:  # noqa: BLE001 - keep the run; say why the margins are missing
+        return {"error": _one_line(f"{type(exc).__name__}: {exc}")}
+
+
 def compile_scenario(scenario: Scenario):
     """Build the native simulator for a scenario (``contactroll._core.Simulator``).
 
@@ -104,4 +131,5 @@ def simulate(
         return np.asarray(sim.linearised(t, damping))
 
     summary = build_summary(columns, events, stats, echo, linearised)
+    summary["damping_loop"] = damping_loop_summary(scenario, summary["eigen_time"], linearised)
     return Result(columns=columns, events=events, stats=stats, scenario=echo, summary=summary)

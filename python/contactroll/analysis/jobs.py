@@ -371,6 +371,14 @@ def operating_range(
     from .transfer import core_config_of
 
     cfg = core_config_of(scenario)
+    kinds = {e["kind"] for e in cfg["excitation"]}
+    if "sine" not in kinds and "film_stack" in kinds:
+        return _film_stack_operating_range(scenario, cfg, workers)
+    if "sine" not in kinds:
+        raise ValueError(
+            "excitation: the operating range needs a 'sine' (force map over frequency) or a "
+            "'film_stack' (height map over speed and diameter) excitation in the scenario"
+        )
     b0 = float(cfg["drive"].get("damping_constant", 0.0)) or 5000.0
     if damping_constants is None:
         damping_constants = (b0 / 2, b0, 20 * b0, 60 * b0)
@@ -417,6 +425,46 @@ def operating_range(
         "operating_range",
         numbers,
         [("operating_range.png", "Operating range: largest excitation without bouncing", png)],
+        summary,
+    )
+
+
+def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> Analysis:
+    """Per-revolution disturbance: the largest film-stack height without bouncing versus web
+    speed at several wound-roll diameters over the winding."""
+    from .operating_range import film_stack_range
+    from .plots_stability import film_stack_range_figure
+
+    v0 = float(cfg["winding"]["speed"])
+    r_core = float(cfg["winding"]["core_radius"])
+    r_end = max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
+    speeds = [v0 * k for k in (0.4, 0.6, 0.8, 1.0, 1.2)]
+    radii = list(np.linspace(1.5 * r_core, r_end, 4))
+    rng = film_stack_range(scenario, speeds, radii, workers=workers)
+    png = film_stack_range_figure(rng)
+    h = np.asarray(rng["height"])
+    numbers = {
+        "speed_m_per_s": rng["speed"],
+        "radius_m": rng["radius"],
+        "max_height_m": h.tolist(),
+        "damping_constant": rng.get("damping_constant"),
+        "simulations": rng.get("simulations"),
+    }
+    summary = [
+        (
+            f"D = {2 * r:.2f} m",
+            "largest film stack without bouncing "
+            + ", ".join(
+                f"{1e3 * hh:.3g} mm at {60 * v:.0f} m/min"
+                for v, hh in zip(rng["speed"], row, strict=True)
+            ),
+        )
+        for r, row in zip(rng["radius"], h, strict=True)
+    ]
+    return Analysis(
+        "operating_range",
+        numbers,
+        [("operating_range.png", "Operating range: film stack over speed and diameter", png)],
         summary,
     )
 

@@ -90,6 +90,21 @@ def _value(v: Any) -> str:
     return html.escape(str(v))
 
 
+def _loop_row(loop: dict[str, Any]) -> tuple[str, str, str]:
+    """Summary row of the sampled damping loop's stability."""
+    if "critical_damping_constant" not in loop:
+        return ("damping loop", html.escape(loop.get("error", "—")), "")
+    text = (
+        f"B_L {_num(loop.get('damping_constant'))} of critical "
+        f"{_num(loop['critical_damping_constant'])} N·s/m"
+    )
+    gm, pm = loop.get("gain_margin_db"), loop.get("phase_margin_deg")
+    if gm is not None:
+        pm_text = "no gain crossover" if pm is None or math.isinf(pm) else f"{_num(pm, digits=3)}°"
+        text += f"; gain margin {_num(gm, digits=3)} dB, phase margin {pm_text}"
+    return (f"damping loop at t = {_num(loop.get('time'), digits=8)} s", text, "")
+
+
 def _summary_html(result: Result) -> str:
     s = result.summary
     bouncing = bool(s.get("bouncing"))
@@ -135,6 +150,7 @@ def _summary_html(result: Result) -> str:
             or html.escape(s.get("eigen_error", "—")),
             "Hz",
         ),
+        _loop_row(s.get("damping_loop", {})),
         ("time with the force limited", _num(s.get("force_limited_time")), "s"),
         ("wall time of the run", _num(result.stats.get("wall_time_s"), digits=3), "s"),
     ]

@@ -79,3 +79,26 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error:")
+
+
+def test_operating_range_of_a_film_stack_maps_height_over_speed_and_diameter(tmp_path):
+    code, out = analyse(tmp_path, "operating-range", "film-stack")
+    assert code == 0
+    data = json.loads((out / "operating_range.json").read_text())
+    heights = data["max_height_m"]
+    assert len(heights) == len(data["radius_m"]) and len(heights[0]) == len(data["speed_m_per_s"])
+    # The shipped 0.5 mm stack at 500 m/min keeps contact (film-stack.toml, paper Fig. 14).
+    i = data["speed_m_per_s"].index(min(data["speed_m_per_s"], key=lambda v: abs(v - 500 / 60)))
+    assert all(row[i] > 0.5e-3 for row in heights)
+
+
+def test_simulate_summary_reports_the_damping_loop_margins():
+    from contactroll import load_scenario, simulate
+    from contactroll.cli import resolve_scenario
+
+    s = simulate(load_scenario(resolve_scenario("paper-table1-a-5000"))).summary
+    loop = s["damping_loop"]
+    assert loop["damping_constant"] == 5000.0
+    assert loop["gain_margin_db"] == pytest.approx(
+        20 * math.log10(loop["critical_damping_constant"] / 5000.0), abs=0.05
+    )

@@ -9,7 +9,7 @@ from contactroll import load_scenario
 from contactroll.analysis.plots_stability import critical_damping_figure
 from contactroll.analysis.stability import (
     closed_loop_matrix,
-    controller,
+    controller_transfer,
     critical_damping_constant,
     critical_damping_constant_table,
     loop_transfer,
@@ -33,19 +33,25 @@ def b_crit(loop):
 
 
 @pytest.mark.parametrize("integral_time", [0.0, 0.05])
-def test_controller_and_plant_close_to_the_same_loop_as_closed_loop_matrix(integral_time):
-    loop = sampled_loop(winder(integral_time=integral_time), T_OP)
+def test_controller_state_space_matches_the_independent_transfer_function(integral_time):
+    """Two derivations of the controller of crates/control: the state space of stability.py
+    (closed into the loop matrix) and the polynomials of transfer.py give the same C(z)."""
+    from contactroll.analysis.transfer import controller_polynomials
+
+    cfg = winder(integral_time=integral_time)
+    loop = sampled_loop(cfg, T_OP)
     b = 2e5
-    c = controller(loop, b)
-    m = np.block(
-        [
-            [loop.phi + c.d * np.outer(loop.gamma, loop.measure), np.outer(loop.gamma, c.c_out)],
-            [np.outer(c.b, loop.measure), c.a],
-        ]
-    )
-    ours = np.sort_complex(np.linalg.eigvals(m))
-    reference = np.sort_complex(np.linalg.eigvals(closed_loop_matrix(loop, b)))
-    np.testing.assert_allclose(ours, reference, atol=1e-9)
+    # From 1 Hz: nearer z = 1 the poles of differencing, suppression and I part nearly cancel
+    # and both evaluations lose digits to that, not to a difference of the recursions.
+    f = np.geomspace(1.0, 0.45 / loop.sample_time, 60)
+    z_inv = np.exp(-2j * np.pi * f * loop.sample_time)
+    num, den = controller_polynomials(cfg, b)
+    c_poly = np.polyval(num[::-1], z_inv) / np.polyval(den[::-1], z_inv)
+    np.testing.assert_allclose(controller_transfer(loop, b, f), c_poly, rtol=1e-6)
+    # The closed-loop matrix carries the plant and that controller: its eigenvalues are the
+    # roots of 1 + L(z) = 0 (here: |1 + L| vanishes at an eigenvalue on the unit circle at
+    # the limit, checked in test_gain_margin_is_the_factor_to_the_eigenvalue_limit).
+    assert closed_loop_matrix(loop, b).shape == (loop.phi.shape[0] + 5,) * 2
 
 
 def test_plant_pulse_transfer_equals_the_resolvent(loop):

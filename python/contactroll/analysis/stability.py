@@ -113,43 +113,17 @@ def sampled_loop(core_config: dict, t: float, a_plant: np.ndarray | None = None)
 def closed_loop_matrix(loop: SampledLoop, damping_constant: float) -> np.ndarray:
     """One-sample transition of plant + controller for a total damping constant (N·s/m).
 
-    State: [plant (n), x[k−1], v_f[k−1], lp[k−1], I[k−1], u_delayed].
+    State: [plant (n), x[k−1], v_f[k−1], lp[k−1], I[k−1], u_delayed]; the controller is
+    :func:`controller` closed around the ZOH plant: ``w[k+1] = Φ·w + Γ·u``,
+    ``u = c_out·c + d·x_act``, ``x_act = measure·w``.
     """
+    ctrl = controller(loop, damping_constant)
     n = loop.phi.shape[0]
-    i_xprev, i_vf, i_lp, i_int, i_u = n, n + 1, n + 2, n + 3, n + 4
-    size = n + 5
-    T = loop.sample_time
-
-    def unit(i: int) -> np.ndarray:
-        r = np.zeros(size)
-        r[i] = 1.0
-        return r
-
-    x_now = np.zeros(size)
-    x_now[:n] = loop.measure
-    v_raw = (x_now - unit(i_xprev)) / T
-    v_f = unit(i_vf) + loop.speed_gain * (v_raw - unit(i_vf))
-    if loop.suppression_gain is None:
-        lp = np.zeros(size)
-    else:
-        lp = unit(i_lp) + loop.suppression_gain * (v_f - unit(i_lp))
-    diff = v_f - lp
-    integral = unit(i_int)
-    if loop.integral_time > 0:
-        integral = integral + damping_constant * T / loop.integral_time * diff
-    else:
-        integral = np.zeros(size)
-    command = damping_constant * diff + integral
-    applied = unit(i_u) if loop.delay else command
-
-    m = np.zeros((size, size))
-    m[:n, :n] = loop.phi
-    m[:n] += np.outer(loop.gamma, applied)
-    m[i_xprev] = x_now
-    m[i_vf] = v_f
-    m[i_lp] = lp
-    m[i_int] = integral
-    m[i_u] = command
+    m = np.zeros((n + 5, n + 5))
+    m[:n, :n] = loop.phi + ctrl.d * np.outer(loop.gamma, loop.measure)
+    m[:n, n:] = np.outer(loop.gamma, ctrl.c_out)
+    m[n:, :n] = np.outer(ctrl.b, loop.measure)
+    m[n:, n:] = ctrl.a
     return m
 
 
@@ -207,7 +181,12 @@ class Controller:
 
 def controller(loop: SampledLoop, damping_constant: float) -> Controller:
     """The controller of ``crates/control`` as a linear state-space system (see
-    :class:`Controller`); the same recursion as :func:`closed_loop_matrix`."""
+    :class:`Controller`), written out as its recursion:
+
+        v_raw[k] = (x[k] − x[k−1]) / T,   v_f[k] = v_f[k−1] + a·(v_raw[k] − v_f[k−1]),
+        lp[k] = lp[k−1] + b·(v_f[k] − lp[k−1]),   F_d[k] = B_L·(v_f[k] − lp[k]) (+ I part),
+        u[k] = F_d[k−1] with computation delay, else F_d[k].
+    """
     # Row vectors over [x_prev, v_f, lp, I, u_d, x_act]: the controller state and its input.
     size = 6
     i_xprev, i_vf, i_lp, i_int, i_u, i_in = range(size)

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from .stability import _lag_gain
+
 __all__ = [
     "FRFEstimate",
     "estimate_frf",
@@ -158,11 +160,6 @@ def _plant_matrix(core_config: dict, t: float) -> np.ndarray:
 
 
 # -- the sampled controller ---------------------------------------------------------------
-
-
-def _lag_gain(sample_time: float, time_constant: float) -> float:
-    # Same as crates/control first_order_gain: exact discretisation of a first-order lag.
-    return 1.0 if time_constant <= 0 else float(-np.expm1(-sample_time / time_constant))
 
 
 def controller_polynomials(

@@ -201,6 +201,7 @@ impl DriveController {
     }
 
     /// One controller sample.
+    #[inline]
     pub fn step(&mut self, input: &DriveInputs) -> DriveOutputs {
         if !self.started {
             self.reset(input.position, 0.0, 0.0);

@@ -297,7 +297,21 @@ InitialSection = _section_model("initial")
 class _NipBase(_Section):
     @model_validator(mode="after")
     def _tables_consistent(self):
-        radius = self.radius
+        if self.stiffness is None or self.damping is None:
+            if self.material is None:
+                missing = "stiffness" if self.stiffness is None else "damping"
+                raise _FieldError(
+                    "missing: give the tables nip.radius, nip.stiffness and nip.damping, or "
+                    "nip.material (one of ['PET']) to derive them",
+                    missing,
+                )
+            if (self.stiffness is None) != (self.damping is None):
+                raise _FieldError(
+                    "give both nip.stiffness and nip.damping, or neither with nip.material",
+                    "damping" if self.damping is None else "stiffness",
+                )
+            return self  # derived by the scenario, which knows the geometry and the force
+        radius = self.radius or []
         for i in range(1, len(radius)):
             if not radius[i] > radius[i - 1]:
                 raise _FieldError(
@@ -481,6 +495,45 @@ class Scenario(BaseModel):
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _derive_nip_tables(self):
+        """``nip.material`` without tables: derive them (film.nip_table) from the winding
+        width, the contact-roll radius and the pressing force."""
+        nip = self.nip
+        if nip.stiffness is not None:
+            return self
+        from .film import nip_table
+
+        radii = nip.radius
+        if not radii:
+            r0 = self.winding.core_radius
+            r1 = max(1.0, 2 * r0)
+            radii = [r0 + (r1 - r0) * i / 17 for i in range(18)]
+        force = nip.pressing_force
+        if force is None:
+            forces = [self.drive.force_set] + [
+                e.force_set for e in self.schedule if e.force_set is not None
+            ]
+            force = max(forces)
+            if not force > 0:
+                raise _FieldError(
+                    "no positive force set point to derive the table at: set nip.pressing_force",
+                    "nip.pressing_force",
+                )
+        r, k, b = nip_table(
+            nip.material,
+            radii,
+            width=self.winding.width,
+            contact_roll_radius=self.plant.contact_roll_radius,
+            pressing_force=force,
+            depth=nip.depth,
+        )
+        derived = nip.model_copy(
+            update={"radius": r, "stiffness": k, "damping": b, "pressing_force": force}
+        )
+        object.__setattr__(self, "nip", derived)  # frozen model: set once, while validating
+        return self
 
     @model_validator(mode="after")
     def _cross_checks(self):

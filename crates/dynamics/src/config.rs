@@ -107,6 +107,14 @@ pub struct NipConfig {
     pub radius: Vec<f64>,
     pub stiffness: Vec<f64>,
     pub damping: Vec<f64>,
+    /// Provenance of tables derived from a stack-test law (Python's `contactroll.film`);
+    /// the core uses the tables only.
+    #[serde(default)]
+    pub material: Option<String>,
+    #[serde(default)]
+    pub depth: Option<f64>,
+    #[serde(default)]
+    pub pressing_force: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -1,0 +1,69 @@
+"""Nip tables derived from a film's stack-test law (`nip.material`)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from contactroll import ScenarioError, load_scenario
+from contactroll.film import MATERIALS, nip_contact, nip_table, radial_modulus, stack_stress
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_radial_modulus_is_the_derivative_of_the_stack_test_law():
+    law = MATERIALS["PET"]
+    eps = np.linspace(0.0, 0.03, 7)
+    h = 1e-7
+    numeric = (stack_stress(eps + h, law) - stack_stress(eps - h, law)) / (2 * h)
+    np.testing.assert_allclose(radial_modulus(stack_stress(eps, law), law), numeric, rtol=1e-6)
+
+
+def test_contact_half_width_is_the_winkler_hertz_fixed_point():
+    law = MATERIALS["PET"]
+    q, r_eff, depth = 300.0, 0.1, law.depth
+    a, p, er, k = nip_contact(q, r_eff, law, depth)
+    assert p == pytest.approx(q / (2 * a))
+    assert a == pytest.approx((1.5 * q * r_eff / (er / depth)) ** (1 / 3), rel=1e-9)
+    assert k == pytest.approx(2 * a * er / depth)
+
+
+def test_pet_table_reproduces_the_calibrated_paper_winder():
+    """The shipped paper winder carries the table derived in docs/paper-winder.md §4."""
+    shipped = load_scenario(ROOT / "scenarios" / "paper-winder.toml").nip
+    r, k, b = nip_table(
+        "PET", shipped.radius, width=10.0, contact_roll_radius=0.15, pressing_force=3000.0
+    )
+    np.testing.assert_allclose(k, shipped.stiffness, rtol=1e-5)
+    np.testing.assert_allclose(b, shipped.damping, rtol=1e-4)
+
+
+def test_scenario_with_a_material_derives_its_tables(tmp_path):
+    text = (ROOT / "scenarios" / "paper-winder.toml").read_text()
+    start = text.index("[nip]")
+    end = text.index("[plant]")
+    path = tmp_path / "pet.toml"
+    path.write_text(text[:start] + '[nip]\nmaterial = "PET"\n\n' + text[end:])
+    nip = load_scenario(path).nip
+    assert nip.material == "PET" and nip.pressing_force == 3000.0  # the scheduled set point
+    assert len(nip.radius) == 18 and nip.radius[0] == pytest.approx(0.15)
+    i = int(np.argmin(np.abs(np.array(nip.radius) - 0.4)))
+    assert np.interp(0.4, nip.radius, nip.stiffness) == pytest.approx(8.398e6, rel=2e-3), i
+    # A stiffer film (smaller compressed depth) gives a stiffer nip.
+    stiff = (
+        load_scenario(path)
+        .with_changes(
+            {"nip.depth": 0.03, "nip.stiffness": None, "nip.damping": None, "nip.radius": None}
+        )
+        .nip
+    )
+    assert np.interp(0.4, stiff.radius, stiff.stiffness) > 1.5 * 8.398e6
+
+
+def test_missing_tables_without_material_is_an_error_naming_the_field(tmp_path):
+    text = (ROOT / "scenarios" / "paper-winder.toml").read_text()
+    start, end = text.index("[nip]"), text.index("[plant]")
+    path = tmp_path / "none.toml"
+    path.write_text(text[:start] + "[nip]\nradius = [0.2]\n\n" + text[end:])
+    with pytest.raises(ScenarioError, match=r"nip\.stiffness: missing.*nip\.material"):
+        load_scenario(path)

@@ -182,6 +182,8 @@ def _choice_validator(p: Parameter, choices: tuple[str, ...] | None = None):
     allowed = p.choices if choices is None else choices
 
     def check(raw: Any) -> Any:
+        if raw is None and p.default is None:
+            return None
         if raw not in allowed:
             raise _FieldError(f"{show(raw)} is not one of {', '.join(allowed)}")
         return raw

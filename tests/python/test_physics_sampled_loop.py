@@ -53,3 +53,20 @@ def test_simulation_decays_below_and_grows_above_the_eigenvalue_limit(critical, 
     _, b_crit = critical
     g = _growth(factor * b_crit)
     assert (g > 2.0) if grows else (g < 0.5), g
+
+
+def test_a_diverging_loop_stops_with_the_time_and_the_last_state(critical):
+    """Above the limit the oscillation grows; the core stops when the state leaves any
+    winder's range and names when and where, instead of integrating to 1e300 or NaN."""
+    from contactroll import _core
+
+    _, b_crit = critical
+    cfg = winder(damping_constant=3 * b_crit)
+    cfg["time"]["end"] = 3520.0
+    cfg["excitation"] = [
+        {"kind": "impulse", "target": "slider", "impulse": 1.0, "start": 3500.01, "duration": 1e-3}
+    ]
+    with pytest.raises(
+        _core.NumericalError, match=r"diverged .* after t = 35\d\d\.\d+ s; last state: x_w = "
+    ):
+        run(cfg)

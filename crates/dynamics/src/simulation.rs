@@ -15,6 +15,11 @@ use crate::stepper::{step_located, System};
 /// round-off (1 pm, far below encoder resolution and film roughness).
 pub const BOUNCE_TOLERANCE: f64 = 1e-12;
 
+/// Magnitudes past which a state counts as diverged: displacements and speeds of 1 km and
+/// 1 km/s, drive forces of 1 GN (no winder gets near; NaN fails the comparison too).
+const DIVERGENCE_MOTION: f64 = 1e3;
+const DIVERGENCE_FORCE: f64 = 1e9;
+
 /// RK4 is stable on the imaginary axis up to |λ|h = 2√2; keep a margin.
 const RK4_STABILITY: f64 = 2.5;
 
@@ -83,6 +88,24 @@ fn drive_params(c: &Config) -> DriveParams {
         velocity_limit: d.velocity_limit,
         computation_delay: d.computation_delay as u8,
     }
+}
+
+/// The last finite state, named, for the error message of a diverging run.
+fn describe_state(y: &State, outputs: &[DriveOutputs]) -> String {
+    const NAMES: [&str; N_STATE] = [
+        "x_w", "x_cw", "x_s", "x_p", "v_w", "v_cw", "v_s", "v_p", "f_1", "f_2",
+    ];
+    let mut text = NAMES
+        .iter()
+        .zip(y)
+        .map(|(n, v)| format!("{n} = {v:.4e}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if let Some(o) = outputs.first() {
+        text += &format!(", force command = {:.4e} N", o.force_command);
+    }
+    text += " (a growing oscillation: is the damping constant above the stability limit?)";
+    text
 }
 
 impl Simulation {
@@ -242,6 +265,7 @@ impl Simulation {
 
         let h = self.sample_time / self.substeps as f64;
         let t_start = self.t;
+        let before = self.state;
         let mut u = self.plant.input(t_start);
         for s in 0..self.substeps {
             let t = t_start + s as f64 * h;
@@ -258,10 +282,14 @@ impl Simulation {
         self.sample += 1;
         // Recompute t from the sample count so hours of winding carry no drift.
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
-        if !self.state.iter().all(|v| v.is_finite()) {
+        // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
+        // state instead of integrating to 1e300.
+        let motion_ok = self.state[..F1].iter().all(|v| v.abs() < DIVERGENCE_MOTION);
+        let force_ok = self.state[F1..].iter().all(|v| v.abs() < DIVERGENCE_FORCE);
+        if !(motion_ok && force_ok) {
             return Err(CoreError::NonFinite {
-                time: self.t,
-                state: format!("{:?}", self.state),
+                time: t_start,
+                state: describe_state(&before, &self.last_outputs),
             });
         }
         self.stats.n_samples = self.sample;

@@ -557,6 +557,7 @@ class Scenario(BaseModel):
             )
         if t.analysis_window is not None:
             _inside(t.analysis_window, t.start, t.end, "time.analysis_window")
+        _check_recording_size(self)
         for i, w in enumerate(self.record.windows):
             _inside(w, t.start, t.end, f"record.windows[{i}]")
         nyquist = 0.5 / t.sample_time
@@ -659,6 +660,29 @@ class Scenario(BaseModel):
         """The analysis window, defaulting to the whole span."""
         t = self.time
         return tuple(t.analysis_window) if t.analysis_window else (t.start, t.end)
+
+
+# Recorded columns of the core (crates/dynamics/src/recorder.rs) and the most a run may record.
+RECORDED_COLUMNS = 20
+MAX_RECORDED_BYTES = 4 * 1024**3
+
+
+def _check_recording_size(s: Scenario) -> None:
+    """Refuse a recording that would not fit in memory (a whole winding at every sample)."""
+    t, r = s.time, s.record
+    samples = (t.end - t.start) / t.sample_time
+    if r.windows:
+        samples = sum(min(w[1], t.end) - max(w[0], t.start) for w in r.windows) / t.sample_time
+    rows = samples / r.every
+    size = rows * RECORDED_COLUMNS * 8
+    if size > MAX_RECORDED_BYTES:
+        need = math.ceil(samples * RECORDED_COLUMNS * 8 / MAX_RECORDED_BYTES)
+        raise _FieldError(
+            f"{r.every} records {rows:.3g} rows ({size / 1e9:.3g} GB), more than the "
+            f"{MAX_RECORDED_BYTES / 1e9:.3g} GB allowed: record every >= {need} samples or "
+            "give record.windows",
+            "record.every",
+        )
 
 
 def _inside(w: tuple[float, float], start: float, end: float, field: str) -> None:

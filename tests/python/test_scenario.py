@@ -238,3 +238,19 @@ def test_toml_syntax_error_names_the_line(tmp_path):
         load_scenario(p)
     assert "TOML syntax error" in str(info.value) and "line 3" in str(info.value)
     assert "\n" not in str(info.value)
+
+
+def test_a_recording_that_would_not_fit_in_memory_is_refused(base):
+    """A two-hour winding recorded at every 8 kHz sample is 9 GB: refused at load time, with
+    the decimation that would fit; decimated or windowed it loads."""
+    d = copy.deepcopy(base)
+    d["time"].update(start=0.0, end=7200.0, sample_time=125e-6)
+    d["time"].pop("analysis_window", None)
+    d["record"] = {"every": 1}
+    err = error_of(d)
+    assert str(err).startswith("record.every: 1 records 5.76e+07 rows")
+    assert "record every >= 3 samples" in str(err)
+    d["record"] = {"every": 800}
+    Scenario.from_dict(d)
+    d["record"] = {"every": 1, "windows": [[3500.0, 3504.0]]}
+    Scenario.from_dict(d)

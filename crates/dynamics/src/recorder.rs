@@ -51,7 +51,8 @@ impl Recorder {
                 .map(|(a, b)| (b.saturating_sub(*a)) / every + 1)
                 .sum()
         };
-        let cap = expected.min(50_000_000) as usize;
+        // Reserve what is expected up to a million rows (160 MB); beyond, the columns grow.
+        let cap = expected.min(1_000_000) as usize;
         Recorder {
             every,
             windows,

@@ -157,6 +157,9 @@ def simulate(
         bool, typer.Option("--report/--no-report", help="Write report.html with its PNGs.")
     ] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    tune: Annotated[
+        bool, typer.Option("--tune", help="Also recommend B_L (adds a few seconds).")
+    ] = False,
 ) -> None:
     """Simulate SCENARIO and write timeseries.parquet, summary.json and report.html to DIR.
 
@@ -187,6 +190,10 @@ def simulate(
         _fail(f"simulation failed: {' '.join(str(exc).split())}", EXIT_FAILED)
     finally:
         progress.close()
+    if tune:
+        from .simulate import tuning_summary
+
+        result.summary["tuning"] = tuning_summary(sc)
     writers = []
     if report:
         from .report import write_report
@@ -236,6 +243,10 @@ def _check_target(target: Path) -> None:
 @app.command()
 def report(
     directory: Annotated[Path, typer.Argument(help="A result directory written by simulate.")],
+    tune: Annotated[
+        bool,
+        typer.Option("--tune", help="Also recommend B_L and add it to summary.json and report."),
+    ] = False,
 ) -> None:
     """Rebuild report.html (and its PNGs) from a result DIR."""
     from .report import write_report
@@ -245,6 +256,16 @@ def report(
         result = Result.load(directory)
     except ResultDirError as exc:
         _fail(str(exc))
+    if tune:
+        from .scenario import Scenario, ScenarioError
+        from .simulate import tuning_summary
+
+        try:
+            scenario = Scenario.from_dict(result.scenario, str(directory))
+        except ScenarioError as exc:
+            _fail(str(exc))
+        result.summary["tuning"] = tuning_summary(scenario)
+        result.write_summary(directory)
     path = write_report(result, directory)
     typer.echo(f"report:  {path}")
 

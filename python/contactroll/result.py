@@ -133,6 +133,22 @@ class Result:
         atomic_directory(target, write)
         return target
 
+    def write_summary(self, directory: str | os.PathLike[str]) -> Path:
+        """Rewrite ``summary.json`` of an existing result directory (atomically: a temporary
+        file renamed over it), e.g. after adding a tuning."""
+        path = Path(directory) / SUMMARY
+        fd, tmp = tempfile.mkstemp(prefix=f".{SUMMARY}.", dir=path.parent)
+        try:
+            os.fchmod(fd, default_mode(0o666))
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                json.dump(self.summary_document(), fh, indent=2, allow_nan=False)
+                fh.write("\n")
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
     def _write_timeseries(self, path: Path) -> None:
         import pyarrow as pa
         import pyarrow.parquet as pq

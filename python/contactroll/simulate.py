@@ -67,6 +67,27 @@ def damping_loop_summary(
         return {"error": _one_line(f"{type(exc).__name__}: {exc}")}
 
 
+def tuning_summary(scenario: Scenario, workers: int = 2) -> dict[str, Any]:
+    """The recommended damping constant for the scenario's disturbance (gain margin ≥ 6 dB,
+    phase margin ≥ 45° over the winding; :func:`contactroll.analysis.tuning.
+    recommend_damping_constant`), compact for the summary. A failure (no sine or film-stack
+    disturbance, say) is reported, not raised."""
+    from .analysis.tuning import recommend_damping_constant
+
+    try:
+        rec = recommend_damping_constant(scenario, workers=workers)
+    except Exception as exc:  # noqa: BLE001 - the run stands; say why there is no tuning
+        return {"error": _one_line(f"{type(exc).__name__}: {exc}")}
+    return {
+        "recommended_damping_constant": rec["recommended_damping_constant"],
+        "bouncing_margin": rec["bouncing_margin"],
+        "admissible_limit": rec["admissible_limit"],
+        "binding": rec["binding"],
+        "binding_diameter": rec["binding_diameter"],
+        "reasoning": rec.get("reasoning", ""),
+    }
+
+
 def compile_scenario(scenario: Scenario):
     """Build the native simulator for a scenario (``contactroll._core.Simulator``).
 

@@ -102,3 +102,16 @@ def test_simulate_summary_reports_the_damping_loop_margins():
     assert loop["gain_margin_db"] == pytest.approx(
         20 * math.log10(loop["critical_damping_constant"] / 5000.0), abs=0.05
     )
+
+
+def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
+    out = tmp_path / "run"
+    assert main(["simulate", "paper-table1-b-5000", "--out", str(out), "-q", "--tune"]) == 0
+    tuning = json.loads((out / "summary.json").read_text())["tuning"]
+    assert 1e5 < tuning["recommended_damping_constant"] <= tuning["admissible_limit"]
+    assert "recommended damping constant" in (out / "report.html").read_text()
+    # Rebuilding the report of a run that cannot be tuned says why, in the summary.
+    stand = tmp_path / "stand"
+    assert main(["simulate", "test-stand", "--out", str(stand), "-q"]) == 0
+    assert main(["report", str(stand), "--tune"]) == 0
+    assert "error" in json.loads((stand / "summary.json").read_text())["tuning"]

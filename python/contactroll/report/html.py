@@ -105,6 +105,21 @@ def _loop_row(loop: dict[str, Any]) -> tuple[str, str, str]:
     return (f"damping loop at t = {_num(loop.get('time'), digits=8)} s", text, "")
 
 
+def _tuning_rows(tuning: dict[str, Any] | None) -> list[tuple[str, str, str]]:
+    """Summary row of the recommended damping constant, if the run was tuned."""
+    if not tuning:
+        return []
+    if "recommended_damping_constant" not in tuning:
+        return [("recommended damping constant", html.escape(tuning.get("error", "—")), "")]
+    text = (
+        f"{_num(tuning['recommended_damping_constant'])} "
+        f"(bouncing margin {_num(tuning.get('bouncing_margin'), digits=3)}; limit "
+        f"{_num(tuning.get('admissible_limit'))} N·s/m by {html.escape(str(tuning.get('binding')))}"
+        f" at D = {_num(tuning.get('binding_diameter'), digits=3)} m)"
+    )
+    return [("recommended damping constant", text, "N·s/m")]
+
+
 def _summary_html(result: Result) -> str:
     s = result.summary
     bouncing = bool(s.get("bouncing"))
@@ -151,6 +166,7 @@ def _summary_html(result: Result) -> str:
             "Hz",
         ),
         _loop_row(s.get("damping_loop", {})),
+        *_tuning_rows(s.get("tuning")),
         ("time with the force limited", _num(s.get("force_limited_time")), "s"),
         ("wall time of the run", _num(result.stats.get("wall_time_s"), digits=3), "s"),
     ]

@@ -29,6 +29,7 @@ pub const COLUMNS: [&str; 20] = [
 
 pub struct Recorder {
     every: u64,
+    countdown: u64,
     /// Sample-index ranges [first, last] to record; empty = all.
     windows: Vec<(u64, u64)>,
     pub data: Vec<Vec<f64>>,
@@ -55,19 +56,28 @@ impl Recorder {
         let cap = expected.min(1_000_000) as usize;
         Recorder {
             every,
+            countdown: 0,
             windows,
             data: COLUMNS.iter().map(|_| Vec::with_capacity(cap)).collect(),
         }
     }
 
+    /// Whether sample `sample` is recorded. Called once per sample with increasing `sample`:
+    /// a countdown replaces the 64-bit division of `sample % every`.
     #[inline]
-    pub fn wants(&self, sample: u64) -> bool {
-        sample.is_multiple_of(self.every)
-            && (self.windows.is_empty()
-                || self
-                    .windows
-                    .iter()
-                    .any(|(a, b)| sample >= *a && sample <= *b))
+    pub fn wants(&mut self, sample: u64) -> bool {
+        let due = self.countdown == 0;
+        self.countdown = if due {
+            self.every - 1
+        } else {
+            self.countdown - 1
+        };
+        debug_assert_eq!(due, sample.is_multiple_of(self.every));
+        due && (self.windows.is_empty()
+            || self
+                .windows
+                .iter()
+                .any(|(a, b)| sample >= *a && sample <= *b))
     }
 
     pub fn push(&mut self, row: &[f64; COLUMNS.len()]) {

@@ -334,11 +334,13 @@ impl Simulation {
     /// Run to the end. `progress(fraction)` is called about 100 times; returning false aborts.
     pub fn run(&mut self, mut progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
         let chunk = (self.n_samples / 100).max(1);
+        // Report in chunks: a countdown, not a 64-bit division per sample.
         while self.sample < self.n_samples {
-            self.step_sample()?;
-            if self.sample.is_multiple_of(chunk)
-                && !progress(self.sample as f64 / self.n_samples as f64)
-            {
+            let until = (self.sample + chunk).min(self.n_samples);
+            while self.sample < until {
+                self.step_sample()?;
+            }
+            if !progress(self.sample as f64 / self.n_samples as f64) {
                 return Err(CoreError::Config("interrupted".into()));
             }
         }

@@ -63,6 +63,8 @@ pub struct Lumped {
     pub drive_count: usize,
     /// Current-loop corner (rad/s); infinite = ideal (force = command).
     pub current_loop_omega: f64,
+    /// The corner as used by the right-hand side: 0 for an ideal current loop.
+    current_loop_rate: f64,
     pub force_ripple: f64,
     pub ripple_period: f64,
     // Parameters refreshed once per controller sample (the winding changes over hours).
@@ -113,6 +115,11 @@ impl Lumped {
                 .collect(),
             drive_count: c.drive.count,
             current_loop_omega: 2.0 * core::f64::consts::PI * bandwidth,
+            current_loop_rate: if bandwidth.is_finite() {
+                2.0 * core::f64::consts::PI * bandwidth
+            } else {
+                0.0
+            },
             force_ripple: c.drive.force_ripple,
             ripple_period: c.drive.ripple_period,
             m_w: 0.0,
@@ -185,12 +192,9 @@ impl Lumped {
     /// Total motor force (N) acting on the slider toward the mill roll, ripple included.
     #[inline]
     pub fn motor_force(&self, y: &State) -> f64 {
-        let forces = if self.ideal_current_loop() {
-            self.force_command
-        } else {
-            [y[F1], y[F1 + 1]]
-        };
-        let total = forces[0] + if self.drive_count > 1 { forces[1] } else { 0.0 };
+        // The force states hold the commands themselves with an ideal current loop (set at
+        // each sample, zero rate), and stay 0 for a missing second drive.
+        let total = y[F1] + y[F1 + 1];
         if self.force_ripple > 0.0 {
             let x_act = y[XS] - y[XP];
             let phase = 2.0 * core::f64::consts::PI * x_act / self.ripple_period;
@@ -308,8 +312,7 @@ impl System<N_STATE> for Lumped {
 
     #[inline]
     fn rhs(&self, t: f64, y: &State, e: &ExcitationValues) -> State {
-        let e = *e;
-        let (delta, delta_rate) = self.penetration(t, y, &e);
+        let (delta, delta_rate) = self.penetration(t, y, e);
         let f_nip = nip_force(delta, delta_rate, self.k_cw, self.b_cw);
         let f_s = self.c_s * (y[XCW] - y[XS]) + self.b_s * (y[VCW] - y[VS]);
         let f_mot = self.motor_force(y);
@@ -323,11 +326,10 @@ impl System<N_STATE> for Lumped {
         dy[VCW] = (f_nip - f_s + e.force[1]) * inv[1];
         dy[VS] = (f_s - f_mot + e.force[2]) * inv[2];
         dy[VP] = (-self.c_p * y[XP] - self.b_p * y[VP] + f_mot + e.force[3]) * inv[3];
-        if !self.ideal_current_loop() {
-            for i in 0..self.drive_count {
-                dy[F1 + i] = self.current_loop_omega * (self.force_command[i] - y[F1 + i]);
-            }
-        }
+        // First-order current loop; rate 0 when ideal (the state is the command).
+        let w = self.current_loop_rate;
+        dy[F1] = w * (self.force_command[0] - y[F1]);
+        dy[F1 + 1] = w * (self.force_command[1] - y[F1 + 1]);
         dy
     }
 

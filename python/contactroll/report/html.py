@@ -225,6 +225,34 @@ def _atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
+def figure_block(directory: Path, name: str, caption: str, png: bytes) -> str:
+    """Write one figure beside the page and return its embedded ``<h2>``/``<img>`` block."""
+    _atomic_write(directory / name, png)
+    b64 = base64.b64encode(png).decode("ascii")
+    cap = html.escape(caption)
+    return f'<h2>{cap}</h2><img alt="{cap}" title="{name}" src="data:image/png;base64,{b64}">'
+
+
+def write_page(
+    directory: Path, kind: str, scenario: dict[str, Any], summary_html: str, blocks: list[str]
+) -> Path:
+    """``report.html``: title, summary on top, the figure blocks, the scenario table (SI)."""
+    name = html.escape(str(scenario.get("name", "scenario")))
+    desc = html.escape(str(scenario.get("description", "")))
+    kind = html.escape(kind)
+    page = (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f"<title>contactroll {kind} — {name}</title><style>{_CSS}</style></head><body>"
+        f"<h1>contactroll {kind}: {name}</h1><p class=sub>{desc}</p>"
+        f"<h2>Summary</h2>{summary_html}"
+        + "".join(blocks)
+        + f"<h2>Scenario (SI)</h2>{_scenario_html(scenario)}</body></html>\n"
+    )
+    out = directory / REPORT
+    _atomic_write(out, page.encode("utf-8"))
+    return out
+
+
 def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
     """Write ``report.html`` and its PNGs into a directory.
 
@@ -254,22 +282,5 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
             if name == "spectrum.png":
                 blocks.append(f"<h2>{title}</h2><p>No spectrum: too few uniform samples.</p>")
             continue
-        _atomic_write(d / name, png)
-        b64 = base64.b64encode(png).decode("ascii")
-        blocks.append(
-            f'<h2>{title}</h2><img alt="{title}" title="{name}" src="data:image/png;base64,{b64}">'
-        )
-    sc = result.scenario
-    name = html.escape(str(sc.get("name", "scenario")))
-    desc = html.escape(str(sc.get("description", "")))
-    page = (
-        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-        f"<title>contactroll — {name}</title><style>{_CSS}</style></head><body>"
-        f"<h1>contactroll report: {name}</h1><p class=sub>{desc}</p>"
-        f"<h2>Summary</h2>{_summary_html(result)}"
-        + "".join(blocks)
-        + f"<h2>Scenario (SI)</h2>{_scenario_html(sc)}</body></html>\n"
-    )
-    out = d / REPORT
-    _atomic_write(out, page.encode("utf-8"))
-    return out
+        blocks.append(figure_block(d, name, title, png))
+    return write_page(d, "report", result.scenario, _summary_html(result), blocks)

@@ -3,6 +3,7 @@
 
 pub mod config;
 pub mod contact;
+pub mod denormals;
 pub mod error;
 pub mod excitation;
 pub mod lumped;

@@ -6,6 +6,7 @@ use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParam
 
 use crate::config::{Config, ScheduleEntry};
 use crate::contact::nip_force;
+use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::lumped::{Lumped, State, F1, N_STATE, XP, XS};
 use crate::recorder::{Recorder, COLUMNS};
@@ -337,8 +338,11 @@ impl Simulation {
         // Report in chunks: a countdown, not a 64-bit division per sample.
         while self.sample < self.n_samples {
             let until = (self.sample + chunk).min(self.n_samples);
-            while self.sample < until {
-                self.step_sample()?;
+            {
+                let _ftz = FlushToZero::enable();
+                while self.sample < until {
+                    self.step_sample()?;
+                }
             }
             if !progress(self.sample as f64 / self.n_samples as f64) {
                 return Err(CoreError::Config("interrupted".into()));

@@ -362,3 +362,143 @@ impl Simulation {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recorder::COLUMNS;
+
+    /// A small winder (frozen unless `growing`), pressing 3 kN from the start; `extra` is
+    /// spliced into the top level of the JSON (excitation, schedule, record).
+    fn config(extra: &str, drive: &str) -> Config {
+        let json = format!(
+            r#"{{
+            "time": {{"start": 10.0, "end": 11.0, "sample_time": 125e-6, "substeps": 2}},
+            "winding": {{"frozen": true, "core_radius": 0.15, "film_thickness": 14.8e-6,
+                         "speed": 8.33, "width": 10.0, "film_density": 1390.0}},
+            "nip": {{"radius": [0.15], "stiffness": [8e6], "damping": [5e3]}},
+            "plant": {{"mill_roll_mass": 8000.0, "contact_roll_mass": 1200.0,
+                       "slider_mass": 600.0, "frame_mass": 4000.0,
+                       "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 2e4,
+                       "slider_stiffness": 5e8, "slider_damping": 4e4,
+                       "frame_stiffness": 1.4e8, "frame_damping": 3e4,
+                       "contact_roll_radius": 0.15}},
+            "drive": {{"force_set": 3000.0, "damping_constant": 5000.0 {drive}}}
+            {extra}
+        }}"#
+        );
+        Config::from_json(&json).unwrap()
+    }
+
+    fn run(c: &Config) -> Simulation {
+        let mut sim = Simulation::new(c).unwrap();
+        sim.run(|_| true).unwrap();
+        sim
+    }
+
+    fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
+        let i = COLUMNS.iter().position(|c| *c == name).unwrap();
+        &sim.recorder.data[i]
+    }
+
+    #[test]
+    fn recording_is_decimated_and_windowed_on_sample_times() {
+        let c = config(
+            r#", "record": {"every": 10, "windows": [[10.2, 10.3], [10.8, 11.0]]}"#,
+            "",
+        );
+        let sim = run(&c);
+        let t = column(&sim, "t");
+        assert!(!t.is_empty());
+        for &x in t {
+            let k = ((x - 10.0) / 125e-6).round();
+            assert!(
+                (x - (10.0 + k * 125e-6)).abs() < 1e-9,
+                "{x} is a sample time"
+            );
+            assert_eq!(k as u64 % 10, 0, "every 10th sample");
+            assert!(
+                (10.2 - 1e-9..=10.3 + 1e-9).contains(&x) || x >= 10.8 - 1e-9,
+                "{x}"
+            );
+        }
+        // 0.1 s and 0.2 s of windows at 8 kHz / 10: 81 + 160 rows (the last sample, 11.0 s, is
+        // the end state, not a recorded start of a sample).
+        assert_eq!(t.len(), 81 + 160);
+    }
+
+    #[test]
+    fn schedule_acts_at_the_first_sample_at_or_after_its_time() {
+        let c = config(
+            r#", "schedule": [{"time": 10.5, "force_set": 4000.0},
+                              {"time": 10.70001, "damping_enabled": false}]"#,
+            "",
+        );
+        let sim = run(&c);
+        let (t, f_set, f_d) = (
+            column(&sim, "t"),
+            column(&sim, "f_set"),
+            column(&sim, "f_d"),
+        );
+        let k = t.iter().position(|&x| x >= 10.5 - 1e-9).unwrap();
+        assert_eq!(f_set[k - 1], 3000.0);
+        assert_eq!(f_set[k], 4000.0); // ideal ramp: a step
+        let off = t.iter().position(|&x| x > 10.70001).unwrap();
+        assert!(
+            f_d[off - 1] != 0.0,
+            "damping acts before it is switched off"
+        );
+        assert!(f_d[off..].iter().all(|&x| x == 0.0), "and not after");
+    }
+
+    #[test]
+    fn two_drives_sharing_the_load_act_like_one_drive_with_the_total() {
+        // Each drive gets half of force and damping; with identical controllers the total
+        // force, and so the motion, is the one drive's up to round-off.
+        let exc = r#", "excitation": [{"kind": "sine", "target": "contact_roll",
+                       "amplitude": 2000.0, "frequency": 10.0}]"#;
+        let one = run(&config(exc, r#", "count": 1"#));
+        let two = run(&config(exc, r#", "count": 2"#));
+        for name in ["x_cw", "f_mot", "delta"] {
+            let (a, b) = (column(&one, name), column(&two, name));
+            let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let worst = a
+                .iter()
+                .zip(b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(worst <= 1e-9 * scale, "{name}: {worst} of {scale}");
+        }
+    }
+
+    #[test]
+    fn contact_lost_until_the_end_is_an_open_event() {
+        // A step pulls the contact roll away for good (far more than the pressing force).
+        let c = config(
+            r#", "excitation": [{"kind": "step", "target": "contact_roll",
+                               "amplitude": 20000.0, "start": 10.5}]"#,
+            "",
+        );
+        let sim = run(&c);
+        let last = sim.events.last().expect("a bounce event");
+        assert!(last.open, "contact not regained");
+        assert_eq!(last.t_end, 11.0);
+        assert!(last.t_start > 10.5 && last.t_start < 10.6);
+        assert!(last.min_delta < -1e-4);
+    }
+
+    #[test]
+    fn frozen_winding_keeps_the_radius_and_a_growing_one_retreats() {
+        let frozen = run(&config("", ""));
+        let r = column(&frozen, "radius");
+        assert!(r.iter().all(|&x| x == r[0]));
+        let mut c = config("", "");
+        c.winding.frozen = false;
+        let growing = run(&c);
+        let (r, x_cw) = (column(&growing, "radius"), column(&growing, "x_cw"));
+        let grown = r[r.len() - 1] - r[0];
+        assert!(grown > 0.0);
+        // The contact roll follows the growing radius (delta stays near its static value).
+        let moved = x_cw[x_cw.len() - 1] - x_cw[0];
+        assert!((moved - grown).abs() < 0.05 * grown, "{moved} vs {grown}");
+    }
+}

@@ -548,6 +548,12 @@ class Scenario(BaseModel):
             )
         if not t.end > t.start:
             raise _FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
+        if t.end - t.start > MAX_SPAN:
+            raise _FieldError(
+                f"{t.end:g} s is more than {MAX_SPAN:g} s after time.start = {t.start:g} s "
+                "(allowed span (0, 1e6] s)",
+                "time.end",
+            )
         span = t.end - t.start
         if not t.sample_time < span:
             raise _FieldError(
@@ -662,6 +668,8 @@ class Scenario(BaseModel):
         return tuple(t.analysis_window) if t.analysis_window else (t.start, t.end)
 
 
+# The longest span the core simulates (crates/dynamics/src/config.rs MAX_SPAN), s.
+MAX_SPAN = 1e6
 # Recorded columns of the core (crates/dynamics/src/recorder.rs) and the most a run may record.
 RECORDED_COLUMNS = 20
 MAX_RECORDED_BYTES = 4 * 1024**3

@@ -6,6 +6,11 @@ use serde::Deserialize;
 
 use crate::error::CoreError;
 
+/// Longest simulated span (s) and largest recording (bytes) the core accepts.
+pub const MAX_SPAN: f64 = 1e6;
+pub const MAX_RECORDED_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+const RECORDED_COLUMNS: usize = crate::recorder::COLUMNS.len();
+
 /// JSON has no infinity: values at or above this are read as +inf.
 pub const JSON_INFINITY: f64 = 1e300;
 
@@ -472,6 +477,28 @@ impl Config {
             "below the simulated span",
         )?;
         check(
+            t.end - t.start <= MAX_SPAN,
+            "time.end",
+            t.end,
+            "at most 1e6 s after time.start (11.6 days: hours of winding fit many times)",
+        )?;
+        let samples = (t.end - t.start) / t.sample_time;
+        let rows = if self.record.windows.is_empty() {
+            samples
+        } else {
+            self.record
+                .windows
+                .iter()
+                .map(|w| (w[1].min(t.end) - w[0].max(t.start)).max(0.0) / t.sample_time)
+                .sum()
+        } / self.record.every.max(1) as f64;
+        check(
+            rows * (RECORDED_COLUMNS as f64) * 8.0 <= MAX_RECORDED_BYTES,
+            "record.every",
+            self.record.every as f64,
+            "large enough to record at most 4 GiB (or give record.windows)",
+        )?;
+        check(
             (1..=1000).contains(&t.substeps),
             "time.substeps",
             t.substeps as f64,
@@ -483,12 +510,38 @@ impl Config {
             self.record.every as f64,
             "[1, inf)",
         )?;
+        // The ranges of python/contactroll/parameters.py: the core guards itself too.
         let w = &self.winding;
-        positive("winding.core_radius", w.core_radius)?;
-        positive("winding.film_thickness", w.film_thickness)?;
-        non_negative("winding.speed", w.speed)?;
-        positive("winding.width", w.width)?;
-        positive("winding.film_density", w.film_density)?;
+        let within = |field: &str, v: f64, lo: f64, hi: f64, range: &str| {
+            check(
+                v >= lo && v <= hi && !(lo == 0.0 && v == 0.0),
+                field,
+                v,
+                range,
+            )
+        };
+        within("winding.core_radius", w.core_radius, 0.0, 2.0, "(0, 2] m")?;
+        within(
+            "winding.film_thickness",
+            w.film_thickness,
+            1e-7,
+            1e-3,
+            "[1e-7, 1e-3] m",
+        )?;
+        check(
+            (0.0..=20.0).contains(&w.speed),
+            "winding.speed",
+            w.speed,
+            "[0, 20] m/s",
+        )?;
+        within("winding.width", w.width, 0.0, 12.0, "(0, 12] m")?;
+        within(
+            "winding.film_density",
+            w.film_density,
+            0.0,
+            5000.0,
+            "(0, 5000] kg/m^3",
+        )?;
         let n = &self.nip;
         check(
             !n.radius.is_empty()

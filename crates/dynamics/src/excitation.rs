@@ -89,17 +89,25 @@ pub struct Excitation {
 
 /// Seeded Gaussian noise, band-limited by 2nd-order Butterworth high- and low-pass sections at
 /// the controller rate, scaled to the requested RMS, linearly interpolated between samples.
+///
+/// The white sample k is a pure function of (seed, k), so the noise is the same function of
+/// time whichever window is simulated: a run starting long after the excitation's start skips
+/// ahead and only replays the filters' memory (20/f_low s, after which the skipped past has
+/// decayed below e^-80), instead of drawing every sample since the start.
 #[derive(Clone, Debug)]
 struct Noise {
-    rng: Pcg64Mcg,
+    seed: u64,
     sections: [Biquad; 2],
     scale: f64,
     sample_time: f64,
-    t_prev: f64,
+    start: f64,
+    /// The current interval j: t in [start + j·T, start + (j+1)·T); u_prev = v_j and
+    /// u_next = v_(j+1), with v_0 = 0 and v_k = filtered white sample k for k ≥ 1.
+    interval: u64,
+    memory: u64,
     u_prev: f64,
     u_next: f64,
 }
-
 #[derive(Clone, Copy, Debug)]
 struct Biquad {
     b: [f64; 3],
@@ -144,8 +152,8 @@ impl Noise {
         // RMS of unit white noise through the filters: sqrt(Σ h[n]²) of the impulse response.
         let mut probe = sections;
         let mut energy = 0.0;
-        let n = ((20.0 / band[0]) * fs).clamp(1000.0, 4e6) as usize;
-        for i in 0..n {
+        let memory = ((20.0 / band[0]) * fs).clamp(1000.0, 4e6) as u64;
+        for i in 0..memory {
             let mut y = if i == 0 { 1.0 } else { 0.0 };
             for s in probe.iter_mut() {
                 y = s.process(y);
@@ -153,20 +161,29 @@ impl Noise {
             energy += y * y;
         }
         let mut noise = Noise {
-            rng: Pcg64Mcg::seed_from_u64(seed),
+            seed,
             sections,
             scale: rms / energy.sqrt().max(1e-300),
             sample_time,
-            t_prev: start,
+            start,
+            interval: 0,
+            memory,
             u_prev: 0.0,
             u_next: 0.0,
         };
-        noise.u_next = noise.draw();
+        noise.u_next = noise.draw(1);
         noise
     }
 
-    fn draw(&mut self) -> f64 {
-        let mut y: f64 = StandardNormal.sample(&mut self.rng);
+    /// White Gaussian sample k of this seed.
+    fn white(&self, k: u64) -> f64 {
+        let key = self.seed ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        StandardNormal.sample(&mut Pcg64Mcg::seed_from_u64(key))
+    }
+
+    /// Filter the white sample k (the filter state holds samples before k).
+    fn draw(&mut self, k: u64) -> f64 {
+        let mut y = self.white(k);
         for s in self.sections.iter_mut() {
             y = s.process(y);
         }
@@ -174,16 +191,33 @@ impl Noise {
     }
 
     fn advance_to(&mut self, t: f64) {
-        while t >= self.t_prev + self.sample_time * (1.0 - 1e-9) {
-            self.t_prev += self.sample_time;
+        let target = ((t - self.start) / self.sample_time + 1e-9).floor();
+        if target.is_nan() || target < 1.0 {
+            return;
+        }
+        let target = target as u64;
+        if target > self.interval + self.memory {
+            // Skip ahead: restart the filters from rest one memory before, as if never paused.
+            for s in self.sections.iter_mut() {
+                s.z = [0.0; 2];
+            }
+            for k in target - self.memory..=target {
+                self.u_prev = self.draw(k);
+            }
+            self.interval = target;
+            self.u_next = self.draw(target + 1);
+        }
+        while self.interval < target {
+            self.interval += 1;
             self.u_prev = self.u_next;
-            self.u_next = self.draw();
+            self.u_next = self.draw(self.interval + 1);
         }
     }
 
     fn eval(&self, t: f64) -> (f64, f64) {
         let rate = (self.u_next - self.u_prev) / self.sample_time;
-        (self.u_prev + rate * (t - self.t_prev), rate)
+        let t_j = self.start + self.interval as f64 * self.sample_time;
+        (self.u_prev + rate * (t - t_j), rate)
     }
 }
 
@@ -736,6 +770,28 @@ mod tests {
         assert!((bumps as f64 - revs).abs() <= 1.0, "{bumps} vs {revs}");
         assert!((peak - 5e-4).abs() < 1e-6);
         check_rate(&e, &[3500.0 + 0.3 * 0.05 / w.speed]);
+    }
+
+    #[test]
+    fn noise_is_the_same_function_of_time_whatever_window_is_simulated() {
+        let cfg = parse(r#"{"kind":"noise","amplitude":1.0,"band":[5.0,50.0],"seed":11}"#);
+        let ts = 1e-3;
+        let w = winding();
+        let values = |from: u64, to: u64| {
+            let mut e = Excitation::new(&cfg, ts, ts);
+            (from..to)
+                .map(|k| {
+                    let t = k as f64 * ts;
+                    e.on_sample(t, &w);
+                    e.eval(t + 0.3 * ts, &w).0
+                })
+                .collect::<Vec<_>>()
+        };
+        let whole = values(0, 30_000);
+        let late = values(25_000, 30_000); // starts 25 s after the noise: skips ahead
+        for (a, b) in whole[25_000..].iter().zip(&late) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
     }
 
     #[test]

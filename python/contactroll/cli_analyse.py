@@ -130,12 +130,31 @@ def spectrum(
     out: Out = None,
     report: Report = False,
     signal: Annotated[str, typer.Option(help="Recorded column, e.g. x_cw, delta, f_nip.")] = "x_cw",
+    window: Annotated[
+        str, typer.Option(help="Window function: hann, flattop (amplitudes), boxcar.")
+    ] = "hann",
+    t_from: Annotated[
+        float | None,
+        typer.Option("--from", help="Start of the span, s (default: analysis window)."),
+    ] = None,
+    t_to: Annotated[float | None, typer.Option("--to", help="End of the span, s.")] = None,
 ) -> None:
     """Amplitude spectrum of SIGNAL over the analysis window, dominant peaks (paper Fig. 6)."""
     from .analysis import jobs
 
+    if window not in ("hann", "flattop", "boxcar", "hamming", "blackman"):
+        from .cli import _fail
+
+        _fail(f"--window: '{window}' is not one of hann, flattop, boxcar, hamming, blackman")
     scenario, result = _load(source, need_result=True)
-    _run(lambda: jobs.spectrum(result, signal), scenario, out, report)
+    t = result.columns["t"]
+    span = None
+    if t_from is not None or t_to is not None:
+        span = (
+            t_from if t_from is not None else float(t[0]),
+            t_to if t_to is not None else float(t[-1]),
+        )
+    _run(lambda: jobs.spectrum(result, signal, window=window, span=span), scenario, out, report)
 
 
 @analyse_app.command()

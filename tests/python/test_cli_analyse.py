@@ -115,3 +115,23 @@ def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
     assert main(["simulate", "test-stand", "--out", str(stand), "-q"]) == 0
     assert main(["report", str(stand), "--tune"]) == 0
     assert "error" in json.loads((stand / "summary.json").read_text())["tuning"]
+
+
+def test_spectrum_window_function_and_span_are_chosen(tmp_path):
+    code, out = analyse(
+        tmp_path,
+        "spectrum",
+        "paper-winder",
+        "--window",
+        "flattop",
+        "--from",
+        "3503",
+        "--to",
+        "3506",
+    )
+    assert code == 0
+    data = json.loads((out / "spectrum.json").read_text())
+    assert data["window_function"] == "flattop" and data["window_s"] == [3503.0, 3506.0]
+    # The forced response at 10 Hz after the switch-on transient: the excitation dominates.
+    assert data["peaks"][0]["frequency_hz"] == pytest.approx(10.0, abs=0.4)
+    assert data["peaks"][0]["amplitude"] > 5 * data["peaks"][1]["amplitude"]

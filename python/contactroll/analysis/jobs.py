@@ -55,9 +55,16 @@ def _hz(x: float) -> str:
 # -- spectrum ------------------------------------------------------------------------------
 
 
-def spectrum(result: Result, signal: str = "x_cw", n_peaks: int = 5) -> Analysis:
-    """Amplitude spectrum of a recorded signal over the analysis window (paper Fig. 6) and its
-    dominant peaks."""
+def spectrum(
+    result: Result,
+    signal: str = "x_cw",
+    n_peaks: int = 5,
+    window: str = "hann",
+    span: tuple[float, float] | None = None,
+) -> Analysis:
+    """Amplitude spectrum of a recorded signal over the analysis window (or ``span``, s) with
+    the given window function (``hann``; ``flattop`` for amplitudes between bins; ``boxcar``
+    for periodic signals), and its dominant peaks (paper Fig. 6)."""
     import matplotlib.pyplot as plt
 
     from .spectrum import amplitude_spectrum, dominant_peaks
@@ -67,9 +74,18 @@ def spectrum(result: Result, signal: str = "x_cw", n_peaks: int = 5) -> Analysis
             f"signal: '{signal}' is not a recorded column ({', '.join(result.columns)})"
         )
     t = result.columns["t"]
-    window = result.summary.get("analysis_window") or [float(t[0]), float(t[-1])]
+    taper = window
+    window = (
+        list(span)
+        if span
+        else (result.summary.get("analysis_window") or [float(t[0]), float(t[-1])])
+    )
     keep = (t >= window[0]) & (t <= window[1])
-    f, amp = amplitude_spectrum(t[keep], result.columns[signal][keep])
+    if keep.sum() < 16:
+        raise ValueError(
+            f"window: [{window[0]:g}, {window[1]:g}] s holds fewer than 16 recorded samples"
+        )
+    f, amp = amplitude_spectrum(t[keep], result.columns[signal][keep], window=taper)
     df = float(f[1] - f[0]) if f.size > 1 else math.inf
     peaks = dominant_peaks(f, amp, n=n_peaks, min_separation_hz=3 * df, fmin=4 * df)
     unit, scale = ("mm", 1e3) if signal.startswith(("x_", "delta", "u_")) else ("", 1.0)
@@ -81,7 +97,7 @@ def spectrum(result: Result, signal: str = "x_cw", n_peaks: int = 5) -> Analysis
         ax.annotate(f"{fp:.2f} Hz", (fp, scale * ap), textcoords="offset points", xytext=(4, 4))
     ax.set_xlabel("frequency f [Hz]")
     ax.set_ylabel(f"amplitude of {signal} [{unit or 'SI'}]")
-    ax.set_title(f"Amplitude spectrum, window {window[0]:g} to {window[1]:g} s (Hann)")
+    ax.set_title(f"Amplitude spectrum, {window[0]:g} to {window[1]:g} s ({taper} window)")
     ax.grid(alpha=0.3)
     ax.legend()
     png = figure_png(fig)
@@ -89,6 +105,7 @@ def spectrum(result: Result, signal: str = "x_cw", n_peaks: int = 5) -> Analysis
     numbers = {
         "signal": signal,
         "window_s": list(window),
+        "window_function": taper,
         "resolution_hz": df,
         "peaks": [{"frequency_hz": fp, "amplitude": ap} for fp, ap in peaks],
         "frequency_hz": f.tolist(),

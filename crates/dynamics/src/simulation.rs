@@ -8,7 +8,7 @@ use crate::config::{Config, ScheduleEntry};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
-use crate::lumped::{Lumped, State, F1, N_STATE, XP, XS};
+use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, System};
 
@@ -68,6 +68,8 @@ pub struct Simulation {
     pub events: Vec<BounceEvent>,
     open_event: Option<BounceEvent>,
     delta: f64,
+    /// Excitation at the end of the last sample, i.e. at the next sample instant.
+    input_at_sample: Option<ExcitationValues>,
     pub recorder: Recorder,
 }
 
@@ -182,6 +184,7 @@ impl Simulation {
             events: Vec::new(),
             open_event: None,
             delta,
+            input_at_sample: None,
             recorder,
         })
     }
@@ -260,17 +263,31 @@ impl Simulation {
         if self.last_outputs.iter().any(|o| o.limited != 0) {
             self.stats.force_limited_time += self.sample_time;
         }
+        // The excitation at the sample instant: the last substep of the previous sample ended
+        // here (up to the round-off of t), so its input is reused.
+        let u_start = match self.input_at_sample.take() {
+            Some(u) => u,
+            None => self.plant.input(self.t),
+        };
         if self.recorder.wants(self.sample) {
-            self.record();
+            self.record(&u_start);
         }
 
         let h = self.sample_time / self.substeps as f64;
         let t_start = self.t;
         let before = self.state;
-        let mut u = self.plant.input(t_start);
+        let mut u = u_start;
+        // The last substep ends exactly on the next sample instant (no drift over hours).
+        let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
         for s in 0..self.substeps {
             let t = t_start + s as f64 * h;
-            let (y, g, u1, crossing) = step_located(&self.plant, t, &self.state, self.delta, &u, h);
+            let t_end = if s + 1 == self.substeps {
+                t_next
+            } else {
+                t_start + (s + 1) as f64 * h
+            };
+            let (y, g, u1, crossing) =
+                step_located(&self.plant, t, &self.state, self.delta, &u, t_end);
             u = u1;
             if let Some(c) = crossing {
                 self.track_delta(0.0);
@@ -280,6 +297,7 @@ impl Simulation {
             self.delta = g;
             self.track_delta(g);
         }
+        self.input_at_sample = Some(u);
         self.sample += 1;
         // Recompute t from the sample count so hours of winding carry no drift.
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
@@ -297,11 +315,10 @@ impl Simulation {
         Ok(())
     }
 
-    fn record(&mut self) {
+    fn record(&mut self, e: &ExcitationValues) {
         let y = &self.state;
         let y0 = &self.equilibrium_state;
-        let e = self.plant.excitation(self.t);
-        let (delta, rate) = self.plant.penetration(self.t, y, &e);
+        let (delta, rate) = self.plant.penetration(self.t, y, e);
         let f_nip = nip_force(delta, rate, self.plant.k_cw, self.plant.b_cw);
         let outs = &self.last_outputs;
         let f_d: f64 = outs.iter().map(|o| o.damping_force).sum();

@@ -64,21 +64,22 @@ pub struct Crossing {
     pub rising: bool,
 }
 
-/// Step from `(t, y)` over `h`, splitting the step at a sign change of the event function.
+/// Step from `(t, y)` to `t_end`, splitting the step at a sign change of the event function.
 /// `g0` is the event value at `(t, y)`, `u0` the input at t. Returns the new state, its event
-/// value, the input at t+h (for the next step) and the crossing, if any.
+/// value, the input at exactly `t_end` (for the next step) and the crossing, if any.
 pub fn step_located<const N: usize, S: System<N>>(
     sys: &S,
     t: f64,
     y: &[f64; N],
     g0: f64,
     u0: &S::Input,
-    h: f64,
+    t_end: f64,
 ) -> ([f64; N], f64, S::Input, Option<Crossing>) {
+    let h = t_end - t;
     let u_half = sys.input(t + 0.5 * h);
-    let u1 = sys.input(t + h);
+    let u1 = sys.input(t_end);
     let y1 = rk4_with(sys, t, y, h, [u0, &u_half, &u1]);
-    let g1 = sys.event(t + h, &y1, &u1);
+    let g1 = sys.event(t_end, &y1, &u1);
     if (g0 > 0.0) == (g1 > 0.0) {
         return (y1, g1, u1, None);
     }
@@ -120,7 +121,7 @@ pub fn step_located<const N: usize, S: System<N>>(
         return (yc, g1, u1, Some(crossing));
     }
     let y2 = rk4(sys, t + theta, &yc, h - theta);
-    let g2 = sys.event(t + h, &y2, &u1);
+    let g2 = sys.event(t_end, &y2, &u1);
     (y2, g2, u1, Some(crossing))
 }
 
@@ -170,7 +171,7 @@ mod tests {
         let mut t = 0.0;
         let mut found = None;
         while t < 2.0 {
-            let (y1, g1, _, c) = step_located(&Oscillator, t, &y, g, &(), h);
+            let (y1, g1, _, c) = step_located(&Oscillator, t, &y, g, &(), t + h);
             if c.is_some() {
                 found = c;
             }

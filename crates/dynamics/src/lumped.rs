@@ -146,7 +146,7 @@ impl Lumped {
         let r = self.winding.radius(t);
         self.t_sample = t;
         self.radius_sample = r;
-        self.radius_rate_sample = self.winding.radius_rate(t);
+        self.radius_rate_sample = self.winding.radius_rate_at(r);
         self.m_w = self.mill_roll_mass0 + self.winding.film_mass(t);
         self.inverse_mass[0] = 1.0 / self.m_w;
         self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);

@@ -47,6 +47,16 @@ impl Winding {
         }
     }
 
+    /// dR_W/dt (m/s) given the radius at t: h·v/(2π R), without a second square root.
+    #[inline]
+    pub fn radius_rate_at(&self, radius: f64) -> f64 {
+        if self.frozen_at.is_some() {
+            0.0
+        } else {
+            self.growth / (2.0 * radius)
+        }
+    }
+
     /// Mass of the wound film (kg).
     pub fn film_mass(&self, t: f64) -> f64 {
         self.mass_per_r2 * self.growth * self.clock(t)

@@ -58,7 +58,15 @@ static double quantise(double x, double res) {
 
 static double gain(double T, double tau) { return tau <= 0.0 ? 1.0 : -expm1(-T / tau); }
 
-static void rhs(const Params *p, const Sample *s, double tau, const double *y, double *dy) {
+/* Excitation force at local time tau, evaluated once per distinct RK4 stage time (tau = 0,
+ * T/2, T): three sin() per sample, as a careful hand-written RK4 would. */
+static void excitation(const Params *p, const Sample *s, double tau, double *e) {
+    e[0] = e[1] = e[2] = e[3] = 0.0;
+    if (!isnan(s->sine_phase0)) e[(int)p->sine_target] = p->sine_amp * sin(s->sine_phase0 + p->sine_omega * tau);
+}
+
+static void rhs(const Params *p, const Sample *s, double tau, const double *e, const double *y,
+                double *dy) {
     double delta = s->growth0 + s->r_rate * tau + y[0] - y[1];
     double rate = s->r_rate + y[4] - y[5];
     double f_nip = 0.0;
@@ -70,8 +78,6 @@ static void rhs(const Params *p, const Sample *s, double tau, const double *y, d
     }
     double f_s = p->c_s * (y[1] - y[2]) + p->b_s * (y[5] - y[6]);
     double f_mot = y[8] + y[9];
-    double e[4] = {0, 0, 0, 0};
-    if (!isnan(s->sine_phase0)) e[(int)p->sine_target] = p->sine_amp * sin(s->sine_phase0 + p->sine_omega * tau);
     dy[0] = y[4];
     dy[1] = y[5];
     dy[2] = y[6];
@@ -198,14 +204,17 @@ int main(int argc, char **argv) {
             k_rec++;
         }
         /* one RK4 step over the sample, local time tau in [0, T] */
-        double k1[10], k2[10], k3[10], k4[10], yt[10];
-        rhs(&p, &s, 0.0, y, k1);
+        double k1[10], k2[10], k3[10], k4[10], yt[10], e0[4], eh[4], e1[4];
+        excitation(&p, &s, 0.0, e0);
+        excitation(&p, &s, 0.5 * T, eh);
+        excitation(&p, &s, T, e1);
+        rhs(&p, &s, 0.0, e0, y, k1);
         for (int j = 0; j < 10; j++) yt[j] = y[j] + 0.5 * T * k1[j];
-        rhs(&p, &s, 0.5 * T, yt, k2);
+        rhs(&p, &s, 0.5 * T, eh, yt, k2);
         for (int j = 0; j < 10; j++) yt[j] = y[j] + 0.5 * T * k2[j];
-        rhs(&p, &s, 0.5 * T, yt, k3);
+        rhs(&p, &s, 0.5 * T, eh, yt, k3);
         for (int j = 0; j < 10; j++) yt[j] = y[j] + T * k3[j];
-        rhs(&p, &s, T, yt, k4);
+        rhs(&p, &s, T, e1, yt, k4);
         for (int j = 0; j < 10; j++) y[j] += T / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
     }
     clock_gettime(CLOCK_MONOTONIC, &b);

@@ -27,6 +27,8 @@ Source = Annotated[
 ]
 Out = Annotated[Path | None, typer.Option("--out", "-o", help="Output directory.")]
 Report = Annotated[bool, typer.Option("--report/--no-report", help="Also write report.html.")]
+Workers = Annotated[int, typer.Option(help="Processes for the time simulations.", min=1)]
+Time = Annotated[float | None, typer.Option(help="Winding time to analyse, s.")]
 
 
 def _load(source: str, need_result: bool = False):
@@ -169,7 +171,7 @@ def transfer(
     ] = "contact_roll",
     f_start: Annotated[float, typer.Option(help="Sweep start frequency, Hz.")] = 3.0,
     f_stop: Annotated[float, typer.Option(help="Sweep stop frequency, Hz.")] = 45.0,
-    time: Annotated[float | None, typer.Option(help="Winding time to analyse, s.")] = None,
+    time: Time = None,
 ) -> None:
     """H1 transfer function from a simulated sweep against the linearised model (Bode)."""
     from .analysis import jobs
@@ -202,7 +204,7 @@ def stability(
     source: Source,
     out: Out = None,
     report: Report = False,
-    time: Annotated[float | None, typer.Option(help="Winding time to analyse, s.")] = None,
+    time: Time = None,
 ) -> None:
     """Critical damping constant of the sampled loop (discrete-time eigenvalues)."""
     from .analysis import jobs
@@ -216,7 +218,7 @@ def operating_range(
     source: Source,
     out: Out = None,
     report: Report = False,
-    workers: Annotated[int, typer.Option(help="Processes for the time simulations.", min=1)] = 2,
+    workers: Workers = 2,
 ) -> None:
     """Largest excitation without bouncing versus frequency for several B_L; smallest B_L
     keeping contact against the scenario's sine disturbance (time simulations)."""
@@ -231,7 +233,7 @@ def tune(
     source: Source,
     out: Out = None,
     report: Report = False,
-    workers: Annotated[int, typer.Option(help="Processes for the time simulations.", min=1)] = 2,
+    workers: Workers = 2,
 ) -> None:
     """Recommend B_L: largest bouncing margin with gain margin ≥ 6 dB and phase margin ≥ 45°
     at every diameter of the winding."""

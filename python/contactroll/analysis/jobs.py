@@ -143,14 +143,17 @@ def transfer(
     """
     from ..simulate import simulate
     from .plots_transfer_modal import bode_figure
-    from .transfer import core_config_of, damping_constant_at, estimate_frf, linear_frf
+    from .transfer import (
+        core_config_of,
+        damping_constant_at,
+        estimate_frf,
+        linear_frf,
+        set_point_at,
+    )
 
     cfg = core_config_of(scenario)
     t = analysis_time(cfg) if t is None else float(t)
-    force = float(cfg["drive"].get("force_set", 0.0))
-    for entry in sorted(cfg.get("schedule", []), key=lambda e: e["time"]):
-        if entry["time"] <= t and entry.get("force_set") is not None:
-            force = float(entry["force_set"])
+    force = float(set_point_at(cfg, "force_set", t))
     if amplitude is None:
         amplitude = 1e-4 if target == "surface" else 0.1 * max(force, 1000.0)
     sweeps = [

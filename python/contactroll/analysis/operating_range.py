@@ -29,6 +29,7 @@ import numpy as np
 
 from ..scenario import Scenario
 from ..summary import bounce_events_after_touch
+from .transfer import set_point_at
 
 __all__ = [
     "TRANSIENT_FACTOR",
@@ -95,17 +96,12 @@ def _sine_index(cfg: dict, excitation: int | None, kinds=("sine",)) -> int:
 
 def _pressing_force(cfg: dict) -> float:
     """The total pressing force at the end of the schedule, N."""
-    force = float(cfg["drive"]["force_set"])
-    for entry in sorted(cfg["schedule"], key=lambda s: s["time"]):
-        force = float(entry.get("force_set", force))
-    return force
+    return float(set_point_at(cfg, "force_set"))
 
 
 def _damping_constant(cfg: dict) -> float:
-    b = float(cfg["drive"]["damping_constant"])
-    for entry in sorted(cfg["schedule"], key=lambda s: s["time"]):
-        b = float(entry.get("damping_constant", b))
-    return b
+    """The total damping constant at the end of the schedule, N·s/m."""
+    return float(set_point_at(cfg, "damping_constant"))
 
 
 def _set_damping(cfg: dict, damping_constant: float) -> None:

@@ -18,6 +18,7 @@ frame +z.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -139,16 +140,22 @@ def nip_coefficients(core_config: dict, t: float) -> tuple[float, float]:
     )
 
 
+def set_point_at(core_config: dict, key: str, t: float = math.inf, default: Any = 0.0) -> Any:
+    """The value of ``drive.<key>`` (``force_set``, ``damping_constant``, ``damping_enabled``)
+    in force at time ``t`` (default: after the whole schedule): the drive's initial value,
+    then every schedule entry with ``time <= t`` that sets it, in time order."""
+    value = core_config["drive"].get(key, default)
+    for entry in sorted(core_config.get("schedule", []), key=lambda e: e["time"]):
+        if entry["time"] <= t and entry.get(key) is not None:
+            value = entry[key]
+    return value
+
+
 def damping_constant_at(core_config: dict, t: float) -> float:
     """Total damping constant B_L (N·s/m) in force at time ``t``: the initial value, then the
     schedule entries with ``time <= t``; 0 while the damping is disabled."""
-    drive = core_config["drive"]
-    value = float(drive.get("damping_constant", 0.0))
-    enabled = bool(drive.get("damping_enabled", True))
-    for entry in sorted(core_config.get("schedule", []), key=lambda e: e["time"]):
-        if entry["time"] <= t:
-            value = float(entry.get("damping_constant", value))
-            enabled = bool(entry.get("damping_enabled", enabled))
+    value = float(set_point_at(core_config, "damping_constant", t))
+    enabled = bool(set_point_at(core_config, "damping_enabled", t, True))
     return value if enabled else 0.0
 
 

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..result import Result
-from ..scenario import Scenario
+from ..scenario import JSON_INF, Scenario
 from .plots_transfer_modal import figure_png
 
 __all__ = [
@@ -322,7 +322,7 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     shipped = (
         float(cfg["time"]["sample_time"]),
         int(bool(drive.get("computation_delay", True))),
-        bandwidth if bandwidth < 1e299 else math.inf,
+        bandwidth if bandwidth < JSON_INF else math.inf,
     )
     png = critical_damping_figure(
         table, marks={"scenario B_L": b} if b > 0 else None, shipped=shipped

@@ -25,7 +25,13 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from .transfer import core_config_of, damping_constant_at, nip_coefficients, plant_masses
+from .transfer import (
+    core_config_of,
+    damping_constant_at,
+    nip_coefficients,
+    plant_masses,
+    winding_growth,
+)
 
 __all__ = [
     "MODE_NAMES",
@@ -121,8 +127,7 @@ def _winding_config(scenario: Any) -> dict:
 
 
 def _growth(cfg: dict) -> float:
-    w = cfg["winding"]
-    growth = w["film_thickness"] * w["speed"] / np.pi
+    growth = winding_growth(cfg)
     if growth <= 0:
         raise ValueError("winding.speed: must be > 0 for a modal analysis over the winding")
     return growth
@@ -142,10 +147,8 @@ def time_at_diameter(scenario: Any, diameter: float | np.ndarray) -> np.ndarray:
 def diameter_at_time(scenario: Any, t: float | np.ndarray) -> np.ndarray:
     """Wound-roll diameter (m) at winding time ``t`` (s), the winding running."""
     cfg = core_config_of(scenario)
-    w = cfg["winding"]
-    growth = w["film_thickness"] * w["speed"] / np.pi
     t = np.maximum(np.asarray(t, dtype=float), 0.0)
-    return 2.0 * np.sqrt(w["core_radius"] ** 2 + growth * t)
+    return 2.0 * np.sqrt(cfg["winding"]["core_radius"] ** 2 + winding_growth(cfg) * t)
 
 
 def revolution_frequency(scenario: Any, t: float | np.ndarray) -> np.ndarray:

@@ -27,9 +27,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from ..scenario import Scenario
+from ..scenario import JSON_INF, Scenario
 from ..summary import bounce_events_after_touch
-from .transfer import set_point_at
+from .transfer import set_point_at, winding_growth
 
 __all__ = [
     "TRANSIENT_FACTOR",
@@ -414,7 +414,7 @@ def winding_time(core_config: dict, radius: float, speed: float | None = None) -
         raise ValueError(f"radius: {radius:g} m is below the core radius {r0:g} m")
     if radius > r0 and v <= 0:
         raise ValueError("winding.speed: 0 m/s never winds the roll up to the radius")
-    return 0.0 if radius == r0 else math.pi * (radius**2 - r0**2) / (w["film_thickness"] * v)
+    return 0.0 if radius == r0 else (radius**2 - r0**2) / winding_growth(core_config, v)
 
 
 def at_winding_time(core_config: dict, start: float, span: float) -> dict:
@@ -426,7 +426,7 @@ def at_winding_time(core_config: dict, start: float, span: float) -> dict:
     t["start"], t["end"] = start, start + span
 
     def moved(x: float) -> float:
-        return x + shift if x < 1e299 else x
+        return x + shift if x < JSON_INF else x
 
     def clamp(w):
         lo, hi = max(moved(w[0]), t["start"]), min(moved(w[1]), t["end"])
@@ -438,7 +438,7 @@ def at_winding_time(core_config: dict, start: float, span: float) -> dict:
     for e in cfg["excitation"]:
         e["start"] = max(moved(e["start"]), start)
         if "stop" in e:
-            e["stop"] = moved(e["stop"]) if e["stop"] < 1e299 else e["stop"]
+            e["stop"] = moved(e["stop"])
     for s in cfg["schedule"]:
         s["time"] = moved(s["time"])
     return cfg

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..scenario import JSON_INF  # noqa: E402
+
 __all__ = [
     "critical_damping_figure",
     "operating_range_figure",
@@ -28,7 +30,7 @@ def _png(fig) -> bytes:
 
 
 def _bandwidth_label(bw: float) -> str:
-    return "ideal current loop" if not math.isfinite(bw) or bw >= 1e299 else f"{bw:g} Hz"
+    return "ideal current loop" if not math.isfinite(bw) or bw >= JSON_INF else f"{bw:g} Hz"
 
 
 def critical_damping_figure(

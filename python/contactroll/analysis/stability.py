@@ -24,6 +24,8 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
+from ..scenario import JSON_INF
+
 __all__ = [
     "SampledLoop",
     "sampled_loop",
@@ -79,7 +81,7 @@ def sampled_loop(core_config: dict, t: float, a_plant: np.ndarray | None = None)
     b_force[_VS] = -1.0 / plant["slider_mass"]
     b_force[_VP] = 1.0 / plant["frame_mass"]
     bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
-    if bandwidth < 1e299:
+    if bandwidth < JSON_INF:
         wc = 2 * np.pi * bandwidth
         a = np.zeros((9, 9))
         a[:8, :8] = a_plant

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from ..scenario import JSON_INF
 from .stability import _lag_gain
 
 __all__ = [
@@ -56,7 +57,6 @@ OUTPUTS = (
     "f_mot",
     "f_d",
 )
-_INF = 1e299  # the core config writes inf as 1e300
 
 
 @dataclass(frozen=True)
@@ -105,11 +105,18 @@ def _winding_clock(core_config: dict, t: float) -> float:
     return max(float(core_config["time"]["start"]) if frozen else float(t), 0.0)
 
 
+def winding_growth(core_config: dict, speed: float | None = None) -> float:
+    """Growth rate of R_W² (m²/s): ``h·v/π`` (one film layer per revolution); ``speed``
+    (m/s) defaults to the scenario's."""
+    w = core_config["winding"]
+    return w["film_thickness"] * (w["speed"] if speed is None else speed) / np.pi
+
+
 def wound_radius(core_config: dict, t: float) -> float:
     """Wound-roll radius R_W(t) (m): ``R_W² = R_core² + h·v·t/π`` (frozen: at ``time.start``)."""
-    w = core_config["winding"]
-    growth = w["film_thickness"] * w["speed"] / np.pi
-    return float(np.sqrt(w["core_radius"] ** 2 + growth * _winding_clock(core_config, t)))
+    r_core = core_config["winding"]["core_radius"]
+    clock = _winding_clock(core_config, t)
+    return float(np.sqrt(r_core**2 + winding_growth(core_config) * clock))
 
 
 def plant_masses(core_config: dict, t: float) -> np.ndarray:
@@ -268,7 +275,7 @@ def controller_frf(
     # (1 − e^{−jωT})/(jωT), written to stay finite at ω = 0.
     zoh = np.exp(-0.5j * wt) * np.sinc(wt / (2 * np.pi))
     bandwidth = float(core_config["drive"].get("current_loop_bandwidth", 1000.0))
-    lag = 1.0 if bandwidth >= _INF else 1.0 / (1.0 + 1j * f / bandwidth)
+    lag = 1.0 if bandwidth >= JSON_INF else 1.0 / (1.0 + 1j * f / bandwidth)
     return c * zoh * lag
 
 

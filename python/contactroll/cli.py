@@ -166,17 +166,11 @@ def simulate(
     The directory appears only when complete; a failed run leaves nothing behind.
     """
     from .result import ResultDirError
-    from .scenario import ScenarioError, load_scenario
+    from .scenario import ScenarioError
     from .simulate import SimulationError
     from .simulate import simulate as run
 
-    try:
-        path = resolve_scenario(scenario)
-        sc = load_scenario(path)
-    except _Fail as exc:
-        _fail(exc.message)
-    except ScenarioError as exc:
-        _fail(_located(exc, path))
+    sc = load_scenario_arg(scenario)
     target = out if out is not None else Path("runs") / sc.name
     _check_target(target)
     progress = _Progress(f"simulating {sc.name}", enabled=not quiet)
@@ -184,7 +178,7 @@ def simulate(
         result = run(sc, progress=progress)
     except ScenarioError as exc:
         progress.close()
-        _fail(_located(exc, path))
+        _fail(_located(exc, sc.source))
     except SimulationError as exc:
         progress.close()
         _fail(f"simulation failed: {' '.join(str(exc).split())}", EXIT_FAILED)
@@ -219,6 +213,21 @@ def _mm(x: Any) -> str:
         return "-"
     # Below 1 pm the rolls touch within round-off (the core's bounce tolerance).
     return "0" if abs(float(x)) < 1e-12 else f"{1e3 * float(x):.4g}"
+
+
+def load_scenario_arg(arg: str):
+    """The Scenario named on the command line (a file or a shipped name); bad input ends the
+    command with exit code 2 and one line."""
+    from .scenario import ScenarioError, load_scenario
+
+    try:
+        path = resolve_scenario(arg)
+    except _Fail as exc:
+        _fail(exc.message)
+    try:
+        return load_scenario(path)
+    except ScenarioError as exc:
+        _fail(_located(exc, path))
 
 
 def _located(exc: Exception, path: Path | None) -> str:

@@ -34,9 +34,9 @@ Time = Annotated[float | None, typer.Option(help="Winding time to analyse, s.")]
 def _load(source: str, need_result: bool = False):
     """(scenario, result): a result DIR gives both (scenario rebuilt from its SI echo); a
     scenario is simulated only if a result is needed."""
-    from .cli import _Fail, _fail, _located, resolve_scenario
+    from .cli import _fail, load_scenario_arg
     from .result import Result, ResultDirError
-    from .scenario import Scenario, ScenarioError, load_scenario
+    from .scenario import Scenario, ScenarioError
     from .simulate import SimulationError, simulate
 
     path = Path(source)
@@ -47,13 +47,7 @@ def _load(source: str, need_result: bool = False):
         except (ResultDirError, ScenarioError) as exc:
             _fail(str(exc))
         return scenario, result
-    try:
-        p = resolve_scenario(source)
-        scenario = load_scenario(p)
-    except _Fail as exc:
-        _fail(exc.message)
-    except ScenarioError as exc:
-        _fail(_located(exc, p))
+    scenario = load_scenario_arg(source)
     result = None
     if need_result:
         try:

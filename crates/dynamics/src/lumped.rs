@@ -61,10 +61,9 @@ pub struct Lumped {
     pub nip_damping: Table,
     pub excitations: Vec<Excitation>,
     pub drive_count: usize,
-    /// Current-loop corner (rad/s); infinite = ideal (force = command).
-    pub current_loop_omega: f64,
-    /// The corner as used by the right-hand side: 0 for an ideal current loop.
-    current_loop_rate: f64,
+    /// Current-loop corner (rad/s); 0 = ideal: the force state is the command itself
+    /// (set at each sample) and has zero rate.
+    pub current_loop_rate: f64,
     pub force_ripple: f64,
     pub ripple_period: f64,
     // Parameters refreshed once per controller sample (the winding changes over hours).
@@ -114,7 +113,6 @@ impl Lumped {
                 })
                 .collect(),
             drive_count: c.drive.count,
-            current_loop_omega: 2.0 * core::f64::consts::PI * bandwidth,
             current_loop_rate: if bandwidth.is_finite() {
                 2.0 * core::f64::consts::PI * bandwidth
             } else {
@@ -157,7 +155,7 @@ impl Lumped {
     }
 
     pub fn ideal_current_loop(&self) -> bool {
-        !self.current_loop_omega.is_finite()
+        self.current_loop_rate == 0.0
     }
 
     #[inline]
@@ -251,11 +249,7 @@ impl Lumped {
         ];
         let w = k.iter().cloned().fold(0.0, f64::max).sqrt();
         let d = c.iter().cloned().fold(0.0, f64::max);
-        let mut bound = w + d;
-        if !self.ideal_current_loop() {
-            bound = bound.max(self.current_loop_omega);
-        }
-        bound
+        (w + d).max(self.current_loop_rate)
     }
 
     /// Continuous state matrix (8×8, states [x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p]) at

@@ -40,11 +40,7 @@ impl Winding {
     /// dR_W/dt (m/s): the slow retreat speed of the contact roll.
     #[inline]
     pub fn radius_rate(&self, t: f64) -> f64 {
-        if self.frozen_at.is_some() {
-            0.0
-        } else {
-            self.growth / (2.0 * self.radius(t))
-        }
+        self.radius_rate_at(self.radius(t))
     }
 
     /// dR_W/dt (m/s) given the radius at t: h·v/(2π R), without a second square root.

@@ -10,6 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use contactroll_dynamics::lumped::Lumped;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::{Config, CoreError, Simulation};
 
@@ -26,6 +27,8 @@ fn to_py_err(e: CoreError) -> PyErr {
 #[pyclass]
 struct Simulator {
     config: Config,
+    /// The plant built (and checked) at construction, for `linearised`.
+    plant: Lumped,
 }
 
 #[pymethods]
@@ -33,9 +36,9 @@ impl Simulator {
     #[new]
     fn new(config_json: &str) -> PyResult<Self> {
         let config = Config::from_json(config_json).map_err(to_py_err)?;
-        // Build once to surface stability errors at construction.
-        Simulation::new(&config).map_err(to_py_err)?;
-        Ok(Simulator { config })
+        // Build once to surface stability errors at construction; keep the plant.
+        let plant = Simulation::new(&config).map_err(to_py_err)?.plant;
+        Ok(Simulator { config, plant })
     }
 
     /// Run the whole span. `progress(fraction)` is called about 100 times.
@@ -104,17 +107,17 @@ impl Simulator {
         damping: bool,
         damping_constant: Option<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let sim = Simulation::new(&self.config).map_err(to_py_err)?;
-        let mut b = self.config.drive.damping_constant;
+        // The scheduled B_L in force at t: the latest entry at or before t that sets it.
+        let mut b = (f64::NEG_INFINITY, self.config.drive.damping_constant);
         for e in &self.config.schedule {
-            if e.time <= t {
-                if let Some(v) = e.damping_constant {
-                    b = v;
+            if let Some(v) = e.damping_constant {
+                if e.time <= t && e.time >= b.0 {
+                    b = (e.time, v);
                 }
             }
         }
-        let b = damping_constant.unwrap_or(b);
-        let a = sim.plant.state_matrix(t, if damping { b } else { 0.0 });
+        let b = damping_constant.unwrap_or(b.1);
+        let a = self.plant.state_matrix(t, if damping { b } else { 0.0 });
         let flat: Vec<f64> = a.iter().flatten().copied().collect();
         flat.to_pyarray_bound(py).reshape([8, 8])
     }

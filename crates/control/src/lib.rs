@@ -15,64 +15,11 @@
 pub mod ffi;
 mod filter;
 mod limits;
+mod params;
 
 pub use filter::{first_order_gain, quantise};
 pub use limits::ForceLimiter;
-
-/// Parameters of one drive controller. SI units. An "ideal" value switches each element off.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DriveParams {
-    /// Controller sample time T (s), > 0.
-    pub sample_time: f64,
-    /// Encoder resolution (m); 0 = ideal (no quantisation).
-    pub encoder_resolution: f64,
-    /// Time constant of the first-order speed filter (s); 0 = ideal (raw difference).
-    pub speed_filter_time_constant: f64,
-    /// Time constant of the low-pass estimate of the continuous (retreat) speed (s);
-    /// 0 = no suppression (diff_speed = speed_act).
-    pub suppression_time_constant: f64,
-    /// Integral time of the speed controller (s); 0 = P only.
-    pub integral_time: f64,
-    /// Ramp rate of the force set point (N/s); infinite = step.
-    pub force_ramp: f64,
-    /// Peak force limit of this drive (N); infinite = ideal.
-    pub peak_force: f64,
-    /// Continuous (thermal) force limit of this drive (N); infinite = ideal.
-    pub continuous_force: f64,
-    /// Time constant of the mean-square force estimate for the continuous limit (s).
-    pub thermal_time_constant: f64,
-    /// Fraction of the continuous force available near standstill (PM linear motors held
-    /// energised at standstill), 1 = ideal.
-    pub standstill_derating: f64,
-    /// Below this |speed_act| (m/s) the standstill derating applies.
-    pub standstill_speed: f64,
-    /// Speed magnitude (m/s) above which the drive trips into its error state; infinite = off.
-    pub velocity_limit: f64,
-    /// 1 = the command computed at sample k is applied at sample k+1 (computation delay).
-    pub computation_delay: u8,
-}
-
-impl DriveParams {
-    /// Parameters with every non-ideal element switched off.
-    pub const fn ideal(sample_time: f64) -> Self {
-        DriveParams {
-            sample_time,
-            encoder_resolution: 0.0,
-            speed_filter_time_constant: 0.0,
-            suppression_time_constant: 0.0,
-            integral_time: 0.0,
-            force_ramp: f64::INFINITY,
-            peak_force: f64::INFINITY,
-            continuous_force: f64::INFINITY,
-            thermal_time_constant: 30.0,
-            standstill_derating: 1.0,
-            standstill_speed: 0.0,
-            velocity_limit: f64::INFINITY,
-            computation_delay: 0,
-        }
-    }
-}
+pub use params::{DriveParams, ParamError};
 
 /// Inputs of one sample.
 #[repr(C)]
@@ -108,6 +55,29 @@ pub struct DriveOutputs {
     pub in_force: u8,
     /// 1 = error state: command 0 until `acknowledge`.
     pub error: u8,
+    /// Why the drive is in its error state (`ErrorReason` as u8; 0 = none).
+    pub error_code: u8,
+}
+
+/// Why the drive entered its error state (the first cause since the last acknowledge).
+/// The discriminant is `DriveOutputs::error_code` and the `CR_REASON_*` code of the C header.
+#[repr(u8)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ErrorReason {
+    #[default]
+    None = 0,
+    /// |speed_act| above `velocity_limit`.
+    VelocityLimit = 1,
+    /// Encoder position NaN or infinite (or its quantisation overflowed).
+    NonFinitePosition = 2,
+    /// Force set point NaN or infinite.
+    NonFiniteSetPoint = 3,
+    /// Damping constant NaN, infinite or negative.
+    InvalidDampingConstant = 4,
+    /// Speed overflowed (a position jump beyond the range of f64), or a non-finite reset speed.
+    NonFiniteSpeed = 5,
+    /// Demanded force overflowed (huge damping constant times speed with unlimited force).
+    NonFiniteForce = 6,
 }
 
 /// State of one drive controller. All mutable state lives here.
@@ -126,6 +96,7 @@ pub struct DriveController {
     delayed_command: f64,
     limiter: ForceLimiter,
     error: bool,
+    error_reason: ErrorReason,
     started: bool,
 }
 
@@ -136,6 +107,8 @@ struct Gains {
     suppression: f64,
     thermal: f64,
     inverse_sample_time: f64,
+    /// T / T_i of the I part (0 = P only).
+    integral: f64,
 }
 
 impl Gains {
@@ -145,13 +118,27 @@ impl Gains {
             suppression: first_order_gain(p.sample_time, p.suppression_time_constant),
             thermal: first_order_gain(p.sample_time, p.thermal_time_constant),
             inverse_sample_time: 1.0 / p.sample_time,
+            integral: if p.integral_time > 0.0 {
+                p.sample_time / p.integral_time
+            } else {
+                0.0
+            },
         }
     }
 }
 
+/// `x` within ±`limit` without `f64::clamp` (which panics on a NaN bound); `limit` > 0 is
+/// validated, a NaN `x` gives −`limit`. Callers pass only finite or infinite `x`.
+#[inline]
+fn within(x: f64, limit: f64) -> f64 {
+    x.max(-limit).min(limit)
+}
+
 impl DriveController {
-    pub fn new(params: DriveParams) -> Self {
-        DriveController {
+    /// A controller with `params`, or the first parameter outside its range.
+    pub fn new(params: DriveParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(DriveController {
             gains: Gains::new(&params),
             params,
             position_prev: 0.0,
@@ -162,14 +149,27 @@ impl DriveController {
             delayed_command: 0.0,
             limiter: ForceLimiter::new(),
             error: false,
+            error_reason: ErrorReason::None,
             started: false,
-        }
+        })
     }
 
     /// Start in a steady state: at `position`, moving with the continuous speed `speed`
-    /// (the retreat of the growing roll), pressing with `force` (N).
+    /// (the retreat of the growing roll), pressing with `force` (N, held within the peak
+    /// force). Leaves the error state; a non-finite argument enters it again with its reason
+    /// (the state then starts from 0 instead).
     pub fn reset(&mut self, position: f64, speed: f64, force: f64) {
-        self.position_prev = quantise(position, self.params.encoder_resolution);
+        self.error = false;
+        self.error_reason = ErrorReason::None;
+        self.started = true;
+        let x = quantise(position, self.params.encoder_resolution);
+        let (x, speed, force) = match (x.is_finite(), speed.is_finite(), force.is_finite()) {
+            (true, true, true) => (x, speed, within(force, self.params.peak_force)),
+            (false, _, _) => (self.trip(ErrorReason::NonFinitePosition), 0.0, 0.0),
+            (_, false, _) => (0.0, self.trip(ErrorReason::NonFiniteSpeed), 0.0),
+            (_, _, false) => (0.0, 0.0, self.trip(ErrorReason::NonFiniteSetPoint)),
+        };
+        self.position_prev = x;
         self.speed_filtered = speed;
         self.speed_continuous = if self.params.suppression_time_constant > 0.0 {
             speed
@@ -180,96 +180,142 @@ impl DriveController {
         self.force_set_ramped = force;
         self.delayed_command = force;
         self.limiter.reset(force);
-        self.error = false;
-        self.started = true;
     }
 
     pub fn params(&self) -> &DriveParams {
         &self.params
     }
 
-    /// Replace the parameters (e.g. a new sample time), keeping the state.
-    pub fn set_params(&mut self, params: DriveParams) {
-        self.gains = Gains::new(&params);
-        self.params = params;
+    /// Why the drive is in its error state (`ErrorReason::None` when it is not).
+    pub fn error_reason(&self) -> ErrorReason {
+        self.error_reason
     }
 
-    /// Leave the error state.
+    /// Replace the parameters (e.g. a new sample time), keeping the state; refused, with the
+    /// old parameters kept, when one is outside its range.
+    pub fn set_params(&mut self, params: DriveParams) -> Result<(), ParamError> {
+        params.validate()?;
+        self.gains = Gains::new(&params);
+        self.params = params;
+        // The command held for the next sample must respect a lowered peak force too.
+        self.delayed_command = within(self.delayed_command, params.peak_force);
+        Ok(())
+    }
+
+    /// Leave the error state. The output was 0 in the error state and the ramped set point
+    /// was held there, so the force ramps up from 0 at `force_ramp`.
     pub fn acknowledge(&mut self) {
         self.error = false;
+        self.error_reason = ErrorReason::None;
         self.integral_force = 0.0;
     }
 
-    /// One controller sample.
+    /// Enter the error state, keeping the first reason; returns 0.0 (the value substituted
+    /// for the offending quantity).
+    fn trip(&mut self, reason: ErrorReason) -> f64 {
+        if !self.error {
+            self.error = true;
+            self.error_reason = reason;
+        }
+        self.integral_force = 0.0;
+        self.force_set_ramped = 0.0;
+        0.0
+    }
+
+    /// One controller sample. Every output is finite whatever the inputs: a non-finite input
+    /// (or an overflow) trips the error state and never reaches the controller state.
     #[inline]
     pub fn step(&mut self, input: &DriveInputs) -> DriveOutputs {
         if !self.started {
             self.reset(input.position, 0.0, 0.0);
         }
         let p = self.params;
-        let t = p.sample_time;
         let x = quantise(input.position, p.encoder_resolution);
         let speed_raw = (x - self.position_prev) * self.gains.inverse_sample_time;
-        self.position_prev = x;
-        self.speed_filtered += self.gains.speed_filter * (speed_raw - self.speed_filtered);
-        let speed_act = self.speed_filtered;
-
+        let speed_act =
+            self.speed_filtered + self.gains.speed_filter * (speed_raw - self.speed_filtered);
         // Suppression of the continuous part: diff_speed = speed_act − LP(speed_act).
-        let diff_speed = if p.suppression_time_constant > 0.0 {
-            self.speed_continuous += self.gains.suppression * (speed_act - self.speed_continuous);
-            speed_act - self.speed_continuous
+        let speed_continuous = if p.suppression_time_constant > 0.0 {
+            self.speed_continuous + self.gains.suppression * (speed_act - self.speed_continuous)
         } else {
-            speed_act
+            0.0
         };
-
-        if libm::fabs(speed_act) > p.velocity_limit {
-            self.error = true;
+        let b = input.damping_constant;
+        let fault = if !x.is_finite() {
+            ErrorReason::NonFinitePosition
+        } else if !input.force_set.is_finite() {
+            ErrorReason::NonFiniteSetPoint
+        } else if !(b >= 0.0 && b.is_finite()) {
+            ErrorReason::InvalidDampingConstant
+        } else if !(speed_act.is_finite() && (speed_act - speed_continuous).is_finite()) {
+            ErrorReason::NonFiniteSpeed
+        } else {
+            self.position_prev = x;
+            self.speed_filtered = speed_act;
+            self.speed_continuous = speed_continuous;
+            if libm::fabs(speed_act) > p.velocity_limit {
+                ErrorReason::VelocityLimit
+            } else {
+                ErrorReason::None
+            }
+        };
+        if fault != ErrorReason::None {
+            self.trip(fault);
         }
+        // Only finite values from here on.
+        let speed_act = self.speed_filtered;
+        let diff_speed = speed_act - self.speed_continuous;
 
-        // Ramp of the force set point (MC_TorqueControl TorqueRamp).
-        let max_change = p.force_ramp * t;
-        let change = input.force_set - self.force_set_ramped;
-        self.force_set_ramped += change.clamp(-max_change, max_change);
+        // Ramp of the force set point (MC_TorqueControl TorqueRamp); held at the output (0)
+        // in the error state so that acknowledge ramps up from there.
+        if !self.error {
+            let max_change = p.force_ramp * p.sample_time;
+            let change = input.force_set - self.force_set_ramped;
+            if libm::fabs(change) <= max_change {
+                self.force_set_ramped = input.force_set;
+            } else {
+                self.force_set_ramped += libm::copysign(max_change, change);
+            }
+        }
 
         // Speed controller, set point 0: F_d = B_L·diff_speed (+ I part). Moving away from the
         // mill roll (diff_speed > 0) adds pressing force: the damper opposes the motion.
-        let enabled = input.damping_enabled != 0 && !self.error;
+        let limit = self.limiter.limit(&p, speed_act);
         let mut damping_force = 0.0;
-        if enabled {
-            damping_force = input.damping_constant * diff_speed;
-            if p.integral_time > 0.0 {
-                self.integral_force += input.damping_constant * diff_speed * t / p.integral_time;
-                damping_force += self.integral_force;
+        if input.damping_enabled != 0 && !self.error {
+            let proportional = b * diff_speed;
+            if self.gains.integral > 0.0 {
+                self.integral_force =
+                    self.integrate(proportional, self.gains.integral * proportional, limit);
             }
+            damping_force = proportional + self.integral_force;
         } else {
             self.integral_force = 0.0;
         }
 
-        let demanded = if self.error {
+        let mut demanded = if self.error {
             0.0
         } else {
             self.force_set_ramped + damping_force
         };
-        let limit = self.limiter.limit(&p, speed_act);
-        let command = demanded.clamp(-limit, limit);
-        let limited = command != demanded;
-        if limited && p.integral_time > 0.0 {
-            // Anti-windup: keep the integral where the limit leaves it.
-            self.integral_force -= demanded - command;
+        if !demanded.is_finite() {
+            self.trip(ErrorReason::NonFiniteForce);
+            demanded = 0.0;
+            damping_force = 0.0;
         }
+        let command = within(demanded, limit);
+        let limited = libm::fabs(demanded) > limit;
         self.limiter.update(self.gains.thermal, command);
 
-        let applied = if p.computation_delay != 0 {
-            let previous = self.delayed_command;
-            self.delayed_command = command;
-            previous
+        let applied = if self.error {
+            0.0
+        } else if p.computation_delay != 0 {
+            self.delayed_command
         } else {
             command
         };
-        let in_force = !limited
-            && !self.error
-            && libm::fabs(self.force_set_ramped - input.force_set)
-                <= 1e-9 * libm::fabs(input.force_set).max(1.0);
+        self.delayed_command = command;
+        let in_force = !limited && !self.error && self.force_set_ramped == input.force_set;
         DriveOutputs {
             force_command: applied,
             speed_act,
@@ -279,7 +325,27 @@ impl DriveController {
             limited: limited as u8,
             in_force: in_force as u8,
             error: self.error as u8,
+            error_code: self.error_reason as u8,
         }
+    }
+
+    /// Anti-windup by clamping (conditional integration): the I part does not integrate
+    /// further in the direction that drives the demand deeper into the force limit, and on
+    /// its own it never exceeds the limit, so it cannot hold the output there.
+    #[inline]
+    fn integrate(&self, proportional: f64, increment: f64, limit: f64) -> f64 {
+        let candidate = self.integral_force + increment;
+        let demanded = self.force_set_ramped + proportional + candidate;
+        let deeper =
+            (demanded > limit && increment > 0.0) || (demanded < -limit && increment < 0.0);
+        within(
+            if deeper {
+                self.integral_force
+            } else {
+                candidate
+            },
+            limit,
+        )
     }
 }
 

@@ -25,7 +25,7 @@ impl ForceLimiter {
 
     /// Steady state at a constant force.
     pub fn reset(&mut self, force: f64) {
-        self.mean_square_force = force * force;
+        self.mean_square_force = square(force);
     }
 
     /// The continuous force available at this speed (N).
@@ -52,6 +52,12 @@ impl ForceLimiter {
     /// `gain` = `first_order_gain(T, thermal_time_constant)`.
     pub fn update(&mut self, gain: f64, force: f64) {
         let g = gain;
-        self.mean_square_force += g * (force * force - self.mean_square_force);
+        self.mean_square_force += g * (square(force) - self.mean_square_force);
     }
+}
+
+/// F², saturating at `f64::MAX` so that the estimate stays finite for any finite force
+/// (an infinite square would turn the next update into inf − inf = NaN).
+fn square(force: f64) -> f64 {
+    (force * force).min(f64::MAX)
 }

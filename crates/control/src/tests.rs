@@ -13,7 +13,7 @@ fn inputs(position: f64, force_set: f64, b: f64) -> DriveInputs {
 
 #[test]
 fn ideal_damping_force_is_gain_times_speed_plus_set_point() {
-    let mut c = DriveController::new(DriveParams::ideal(T));
+    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let v = 0.02;
     let mut out = DriveOutputs::default();
@@ -29,7 +29,7 @@ fn ideal_damping_force_is_gain_times_speed_plus_set_point() {
 fn suppression_removes_constant_retreat_speed_but_passes_vibration() {
     let mut p = DriveParams::ideal(T);
     p.suppression_time_constant = 0.5;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let v = 1e-3;
     let n = (5.0 / T) as usize; // 10 time constants
@@ -63,7 +63,7 @@ fn suppression_removes_constant_retreat_speed_but_passes_vibration() {
 fn reset_to_retreat_speed_starts_without_damping_transient() {
     let mut p = DriveParams::ideal(T);
     p.suppression_time_constant = 2.0;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     let v = 5e-5;
     c.reset(0.0, v, 3000.0);
     let out = c.step(&inputs(v * T, 3000.0, 1e5));
@@ -78,7 +78,7 @@ fn encoder_quantisation_rounds_to_resolution() {
     assert_eq!(quantise(1.234e-6, 0.0), 1.234e-6);
     let mut p = DriveParams::ideal(T);
     p.encoder_resolution = 1e-6;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     // 0.3 µm per sample: the quantised speed is a pulse train whose mean is right.
     let mut sum = 0.0;
@@ -94,7 +94,7 @@ fn encoder_quantisation_rounds_to_resolution() {
 fn speed_filter_is_first_order_lag() {
     let mut p = DriveParams::ideal(T);
     p.speed_filter_time_constant = 1e-3;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let v = 0.01;
     let n = (1e-3 / T) as usize; // one time constant
@@ -110,7 +110,7 @@ fn speed_filter_is_first_order_lag() {
 fn force_set_point_ramps_at_the_given_rate() {
     let mut p = DriveParams::ideal(T);
     p.force_ramp = 1e5;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let mut out = c.step(&inputs(0.0, 3000.0, 0.0));
     assert!((out.force_command - 1e5 * T).abs() < 1e-9);
@@ -126,7 +126,7 @@ fn force_set_point_ramps_at_the_given_rate() {
 fn peak_limit_clamps_and_reports() {
     let mut p = DriveParams::ideal(T);
     p.peak_force = 4000.0;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let out = c.step(&inputs(1.0 * T, 3000.0, 5000.0)); // 3000 + 5000 N demanded
     assert_eq!(out.force_command, 4000.0);
@@ -144,7 +144,7 @@ fn continuous_limit_with_standstill_derating_after_thermal_build_up() {
     p.standstill_derating = 0.7;
     p.standstill_speed = 0.01;
     p.thermal_time_constant = 0.1;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let first = c.step(&inputs(0.0, 8000.0, 0.0));
     assert_eq!(first.force_command, 8000.0); // peak available while cold
@@ -164,7 +164,7 @@ fn continuous_limit_with_standstill_derating_after_thermal_build_up() {
 fn computation_delay_shifts_command_by_one_sample() {
     let mut p = DriveParams::ideal(T);
     p.computation_delay = 1;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 100.0);
     let a = c.step(&inputs(0.0, 200.0, 0.0));
     let b = c.step(&inputs(0.0, 300.0, 0.0));
@@ -176,7 +176,7 @@ fn computation_delay_shifts_command_by_one_sample() {
 fn velocity_limit_trips_error_until_acknowledged() {
     let mut p = DriveParams::ideal(T);
     p.velocity_limit = 0.5;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let out = c.step(&inputs(1.0 * T, 1000.0, 0.0)); // 1 m/s
     assert_eq!(out.error, 1);
@@ -195,7 +195,7 @@ fn integral_part_has_anti_windup() {
     let mut p = DriveParams::ideal(T);
     p.integral_time = 0.01;
     p.peak_force = 1000.0;
-    let mut c = DriveController::new(p);
+    let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     // Constant speed 0.1 m/s for 1 s with B_L 1e4: the I part would grow to 1e5 N unlimited.
     let mut x = 0.0;
@@ -210,7 +210,7 @@ fn integral_part_has_anti_windup() {
 
 #[test]
 fn c_abi_round_trip() {
-    let p = DriveParams::ideal(T);
+    let p = ffi::CrDriveParams::new(DriveParams::ideal(T));
     let mut storage = core::mem::MaybeUninit::<DriveController>::uninit();
     let ctrl = storage.as_mut_ptr();
     unsafe {
@@ -221,11 +221,169 @@ fn c_abi_round_trip() {
         assert_eq!(ffi::cr_drive_step(ctrl, &inp, &mut out), 0);
         assert!((out.force_command - 510.0).abs() < 1e-9);
         assert_eq!(ffi::cr_drive_init(core::ptr::null_mut(), &p), -1);
-        let bad = DriveParams::ideal(0.0);
-        assert_eq!(ffi::cr_drive_init(ctrl, &bad), -1);
+        let bad = ffi::CrDriveParams::new(DriveParams::ideal(0.0));
+        assert_eq!(
+            ffi::cr_drive_init(ctrl, &bad),
+            ParamError::SampleTime.code()
+        );
     }
     assert_eq!(
         ffi::cr_drive_controller_size(),
         core::mem::size_of::<DriveController>()
     );
+}
+
+// ---- issue 7: written before the fixes ----
+
+fn ramped_params(limit: f64) -> DriveParams {
+    let mut p = DriveParams::ideal(T);
+    p.force_ramp = 1e4; // 1.25 N per sample
+    p.peak_force = limit;
+    p
+}
+
+#[test]
+fn init_refuses_negative_or_nan_force_ramp_and_peak_force() {
+    for (field, value) in [
+        ("force_ramp", -1.0),
+        ("force_ramp", f64::NAN),
+        ("peak_force", -1.0),
+        ("peak_force", f64::NAN),
+    ] {
+        let mut p = DriveParams::ideal(T);
+        match field {
+            "force_ramp" => p.force_ramp = value,
+            _ => p.peak_force = value,
+        }
+        let mut storage = core::mem::MaybeUninit::<DriveController>::uninit();
+        let code = unsafe { ffi::cr_drive_init(storage.as_mut_ptr(), &ffi::CrDriveParams::new(p)) };
+        assert!(code < 0, "{field} = {value} accepted");
+    }
+}
+
+#[test]
+fn nan_position_trips_the_error_state_and_keeps_the_command_finite() {
+    let mut p = DriveParams::ideal(T);
+    p.speed_filter_time_constant = 1e-3;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 1000.0);
+    let out = c.step(&inputs(f64::NAN, 1000.0, 5000.0));
+    assert_eq!(out.error, 1);
+    assert_eq!(out.force_command, 0.0);
+    for _ in 0..10 {
+        let out = c.step(&inputs(0.0, 1000.0, 5000.0));
+        assert!(out.force_command.is_finite() && out.speed_act.is_finite());
+    }
+    c.acknowledge();
+    let out = c.step(&inputs(0.0, 1000.0, 5000.0));
+    assert_eq!(out.error, 0);
+    assert_eq!(out.force_command, 1000.0);
+}
+
+#[test]
+fn nan_set_point_trips_and_does_not_stick_after_acknowledge() {
+    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    let out = c.step(&inputs(0.0, f64::NAN, 0.0));
+    assert_eq!(out.error, 1);
+    assert_eq!(out.force_command, 0.0);
+    c.acknowledge();
+    let out = c.step(&inputs(0.0, 800.0, 0.0));
+    assert_eq!(out.error, 0);
+    assert_eq!(out.force_command, 800.0);
+    assert_eq!(out.force_set_ramped, 800.0);
+}
+
+#[test]
+fn infinite_damping_constant_trips_and_keeps_the_command_finite() {
+    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    let out = c.step(&inputs(1e-6, 500.0, f64::INFINITY));
+    assert_eq!(out.error, 1);
+    assert_eq!(out.force_command, 0.0);
+}
+
+#[test]
+fn after_acknowledge_the_force_ramps_up_from_zero() {
+    let mut p = ramped_params(f64::INFINITY);
+    p.velocity_limit = 0.5;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 1500.0);
+    assert_eq!(c.step(&inputs(1.0 * T, 1500.0, 0.0)).error, 1); // 1 m/s
+    for _ in 0..1000 {
+        c.step(&inputs(1.0 * T, 1500.0, 0.0));
+    }
+    c.acknowledge();
+    let out = c.step(&inputs(1.0 * T, 1500.0, 0.0));
+    assert_eq!(out.error, 0);
+    assert!(
+        (out.force_command - 1.25).abs() < 1e-9,
+        "{}",
+        out.force_command
+    );
+    let out = c.step(&inputs(1.0 * T, 1500.0, 0.0));
+    assert!((out.force_command - 2.5).abs() < 1e-9);
+}
+
+#[test]
+fn lowering_the_set_point_below_the_limit_gives_the_set_point_with_integral_part() {
+    let mut p = DriveParams::ideal(T);
+    p.integral_time = 0.01;
+    p.peak_force = 1000.0;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    let mut out = DriveOutputs::default();
+    for _ in 0..1000 {
+        out = c.step(&inputs(0.0, 1500.0, 1e4));
+    }
+    assert_eq!(out.force_command, 1000.0);
+    assert_eq!(out.limited, 1, "1000 of 1500 N delivered without the flag");
+    assert_eq!(out.in_force, 0);
+    for _ in 0..(0.1 / T) as usize {
+        out = c.step(&inputs(0.0, 800.0, 1e4));
+    }
+    assert!(
+        (out.force_command - 800.0).abs() < 1e-9,
+        "{}",
+        out.force_command
+    );
+    assert_eq!(out.limited, 0);
+    assert_eq!(out.in_force, 1);
+}
+
+#[test]
+fn integral_part_does_not_act_while_damping_is_disabled() {
+    let mut p = DriveParams::ideal(T);
+    p.integral_time = 0.01;
+    p.peak_force = 1000.0;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    let mut off = inputs(0.0, 1500.0, 1e4);
+    off.damping_enabled = 0;
+    for _ in 0..100 {
+        c.step(&off);
+    }
+    // Switching damping on at standstill with the set point lowered: no stored I part.
+    let out = c.step(&inputs(0.0, 800.0, 1e4));
+    assert_eq!(out.force_command, 800.0);
+    assert_eq!(out.damping_force, 0.0);
+}
+
+#[test]
+fn integral_part_integrates_back_out_of_the_limit_at_once() {
+    // Saturated by a moving roll: the I part freezes instead of growing, so it unwinds as soon
+    // as the speed reverses.
+    let mut p = DriveParams::ideal(T);
+    p.integral_time = 0.01;
+    p.peak_force = 1000.0;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    let mut x = 0.0;
+    for _ in 0..(1.0 / T) as usize {
+        x += 0.2 * T; // P part alone 2000 N: saturated throughout
+        c.step(&inputs(x, 0.0, 1e4));
+    }
+    x -= 0.01 * T;
+    let out = c.step(&inputs(x, 0.0, 1e4)); // -0.01 m/s: P part -100 N
+    assert!(out.force_command < 0.0, "{}", out.force_command);
 }

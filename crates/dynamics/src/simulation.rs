@@ -140,12 +140,20 @@ impl Simulation {
             [0.0; N_STATE]
         };
         let params = drive_params(c);
+        let drive = DriveController::new(params).map_err(|e| {
+            CoreError::Config(format!(
+                "drive controller {}: {} is outside the allowed range {}",
+                e.name(),
+                e.value(&params),
+                e.allowed()
+            ))
+        })?;
         let count = c.drive.count;
         let x_act = state[XS] - state[XP];
         let retreat = plant.winding.radius_rate(t0);
         let drives = (0..count)
             .map(|_| {
-                let mut d = DriveController::new(params);
+                let mut d = drive;
                 d.reset(x_act, retreat, set_points.force_set / count as f64);
                 d
             })

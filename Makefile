@@ -32,12 +32,16 @@ lint: install
 rust-test:
 	cargo test --workspace -q
 
-# The controller through its C ABI, compiled and linked as a drive's firmware would.
+# The controller through its C ABI, compiled and linked as a drive's firmware would; then
+# fuzzed through the same ABI.
+C_TESTS := test_controller fuzz_controller
 c-test:
 	cargo build --release -q -p contactroll-control-ffi
-	gcc -std=c11 -O2 -Wall -Wextra -Werror -Icrates/control/include tests/c/test_controller.c \
-	  target/release/libcontactroll_control.a -lm -lpthread -ldl -o target/test_controller_c
-	./target/test_controller_c
+	for t in $(C_TESTS); do \
+	  gcc -std=c11 -O2 -Wall -Wextra -Werror -Icrates/control/include tests/c/$$t.c \
+	    target/release/libcontactroll_control.a -lm -lpthread -ldl -o target/$${t}_c \
+	  && ./target/$${t}_c || exit 1; \
+	done
 
 py-test: install
 	$(VENV)/bin/pytest -q

@@ -387,3 +387,388 @@ fn integral_part_integrates_back_out_of_the_limit_at_once() {
     let out = c.step(&inputs(x, 0.0, 1e4)); // -0.01 m/s: P part -100 N
     assert!(out.force_command < 0.0, "{}", out.force_command);
 }
+
+#[test]
+fn c_abi_layout_matches_the_header() {
+    use core::mem::offset_of;
+    use ffi::CrDriveParams;
+    // The same offsets are asserted at compile time in tests/c/test_controller.c.
+    assert_eq!(offset_of!(CrDriveParams, struct_size), 0);
+    assert_eq!(offset_of!(CrDriveParams, reserved), 4);
+    let params = offset_of!(CrDriveParams, params);
+    let p = [
+        offset_of!(DriveParams, sample_time),
+        offset_of!(DriveParams, encoder_resolution),
+        offset_of!(DriveParams, speed_filter_time_constant),
+        offset_of!(DriveParams, suppression_time_constant),
+        offset_of!(DriveParams, integral_time),
+        offset_of!(DriveParams, force_ramp),
+        offset_of!(DriveParams, peak_force),
+        offset_of!(DriveParams, continuous_force),
+        offset_of!(DriveParams, thermal_time_constant),
+        offset_of!(DriveParams, standstill_derating),
+        offset_of!(DriveParams, standstill_speed),
+        offset_of!(DriveParams, velocity_limit),
+        offset_of!(DriveParams, computation_delay),
+    ];
+    for (i, offset) in p.iter().enumerate() {
+        assert_eq!(params + offset, 8 + 8 * i, "parameter {i}");
+    }
+    assert_eq!(core::mem::size_of::<CrDriveParams>(), 112);
+    assert_eq!(offset_of!(DriveInputs, damping_enabled), 24);
+    assert_eq!(core::mem::size_of::<DriveInputs>(), 32);
+    assert_eq!(offset_of!(DriveOutputs, force_set_ramped), 32);
+    assert_eq!(offset_of!(DriveOutputs, limited), 40);
+    assert_eq!(offset_of!(DriveOutputs, in_force), 41);
+    assert_eq!(offset_of!(DriveOutputs, error), 42);
+    assert_eq!(offset_of!(DriveOutputs, error_code), 43);
+    assert_eq!(core::mem::size_of::<DriveOutputs>(), 48);
+}
+
+#[test]
+fn every_parameter_outside_its_range_is_refused_by_name() {
+    type Set = fn(&mut DriveParams, f64);
+    let cases: [(Set, &[f64], ParamError); 12] = [
+        (
+            |p, v| p.sample_time = v,
+            &[0.0, -T, f64::INFINITY, 1e-320],
+            ParamError::SampleTime,
+        ),
+        (
+            |p, v| p.encoder_resolution = v,
+            &[-1e-6, f64::INFINITY],
+            ParamError::EncoderResolution,
+        ),
+        (
+            |p, v| p.speed_filter_time_constant = v,
+            &[-1.0, f64::INFINITY],
+            ParamError::SpeedFilterTimeConstant,
+        ),
+        (
+            |p, v| p.suppression_time_constant = v,
+            &[-1.0, f64::INFINITY],
+            ParamError::SuppressionTimeConstant,
+        ),
+        (
+            |p, v| p.integral_time = v,
+            &[-1.0, f64::INFINITY, 5e-324],
+            ParamError::IntegralTime,
+        ),
+        (
+            |p, v| p.force_ramp = v,
+            &[0.0, -1.0, f64::NEG_INFINITY],
+            ParamError::ForceRamp,
+        ),
+        (|p, v| p.peak_force = v, &[0.0, -1.0], ParamError::PeakForce),
+        (
+            |p, v| p.continuous_force = v,
+            &[0.0, -1.0],
+            ParamError::ContinuousForce,
+        ),
+        (
+            |p, v| p.thermal_time_constant = v,
+            &[0.0, -1.0],
+            ParamError::ThermalTimeConstant,
+        ),
+        (
+            |p, v| p.standstill_derating = v,
+            &[0.0, 1.5, f64::INFINITY],
+            ParamError::StandstillDerating,
+        ),
+        (
+            |p, v| p.standstill_speed = v,
+            &[-1.0, f64::INFINITY],
+            ParamError::StandstillSpeed,
+        ),
+        (
+            |p, v| p.velocity_limit = v,
+            &[0.0, -1.0],
+            ParamError::VelocityLimit,
+        ),
+    ];
+    let good = DriveParams::ideal(T);
+    for (set, values, error) in cases {
+        for &v in values.iter().chain(&[f64::NAN]) {
+            let mut p = good;
+            set(&mut p, v);
+            assert_eq!(
+                DriveController::new(p),
+                Err(error),
+                "{} = {v}",
+                error.name()
+            );
+            let mut c = DriveController::new(good).unwrap();
+            assert_eq!(c.set_params(p), Err(error));
+            assert_eq!(*c.params(), good, "old parameters kept");
+            let mut storage = core::mem::MaybeUninit::<DriveController>::uninit();
+            let code =
+                unsafe { ffi::cr_drive_init(storage.as_mut_ptr(), &ffi::CrDriveParams::new(p)) };
+            assert_eq!(code, error.code());
+        }
+    }
+    let mut p = good;
+    p.computation_delay = 2;
+    assert_eq!(DriveController::new(p), Err(ParamError::ComputationDelay));
+    assert_eq!(ParamError::ComputationDelay.value(&p), 2.0);
+}
+
+#[test]
+fn set_params_lowering_the_peak_force_limits_the_delayed_command() {
+    let mut p = DriveParams::ideal(T);
+    p.computation_delay = 1;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 3000.0);
+    c.step(&inputs(0.0, 3000.0, 0.0));
+    p.peak_force = 1000.0;
+    c.set_params(p).unwrap();
+    let out = c.step(&inputs(0.0, 3000.0, 0.0));
+    assert_eq!(out.force_command, 1000.0);
+}
+
+#[test]
+fn older_params_struct_takes_ideal_values_for_the_missing_tail() {
+    let mut p = DriveParams::ideal(T);
+    p.computation_delay = 1;
+    let mut cp = ffi::CrDriveParams::new(p);
+    cp.struct_size = core::mem::offset_of!(ffi::CrDriveParams, params.computation_delay) as u32;
+    let mut storage = core::mem::MaybeUninit::<DriveController>::uninit();
+    unsafe {
+        assert_eq!(ffi::cr_drive_init(storage.as_mut_ptr(), &cp), ffi::CR_OK);
+        assert_eq!(storage.assume_init_ref().params().computation_delay, 0);
+        for size in [0, 8, 12, 20, 113, 120] {
+            cp.struct_size = size;
+            assert_eq!(
+                ffi::cr_drive_init(storage.as_mut_ptr(), &cp),
+                ffi::CR_ERR_STRUCT_SIZE,
+                "{size}"
+            );
+        }
+    }
+}
+
+#[test]
+fn error_reason_names_the_cause() {
+    let mut p = DriveParams::ideal(T);
+    p.velocity_limit = 0.5;
+    let cases = [
+        (inputs(1.0 * T, 0.0, 0.0), ErrorReason::VelocityLimit),
+        (
+            inputs(f64::INFINITY, 0.0, 0.0),
+            ErrorReason::NonFinitePosition,
+        ),
+        (
+            inputs(0.0, f64::NEG_INFINITY, 0.0),
+            ErrorReason::NonFiniteSetPoint,
+        ),
+        (inputs(0.0, 0.0, -1.0), ErrorReason::InvalidDampingConstant),
+        (
+            inputs(0.0, 0.0, f64::NAN),
+            ErrorReason::InvalidDampingConstant,
+        ),
+    ];
+    for (input, reason) in cases {
+        let mut c = DriveController::new(p).unwrap();
+        c.reset(0.0, 0.0, 0.0);
+        let out = c.step(&input);
+        assert_eq!((out.error, out.error_code), (1, reason as u8), "{reason:?}");
+        assert_eq!(c.error_reason(), reason);
+        c.acknowledge();
+        assert_eq!(c.error_reason(), ErrorReason::None);
+    }
+}
+
+#[test]
+fn huge_finite_inputs_trip_instead_of_overflowing() {
+    // A position jump of 2e308 m overflows the speed.
+    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
+    c.reset(1e308, 0.0, 0.0);
+    let out = c.step(&inputs(-1e308, 0.0, 0.0));
+    assert_eq!(out.error_code, ErrorReason::NonFiniteSpeed as u8);
+    assert!(out.speed_act.is_finite() && out.diff_speed.is_finite());
+    // B_L·v beyond f64 with no force limit.
+    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    let out = c.step(&inputs(1e10 * T, 0.0, 1e300));
+    assert_eq!(out.error_code, ErrorReason::NonFiniteForce as u8);
+    assert_eq!(out.force_command, 0.0);
+    assert_eq!(out.damping_force, 0.0);
+    // A huge reset force is held within the peak force, also through the delay.
+    let mut p = DriveParams::ideal(T);
+    p.peak_force = 1000.0;
+    p.computation_delay = 1;
+    p.continuous_force = 500.0;
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 1e300);
+    for _ in 0..10 {
+        let out = c.step(&inputs(0.0, 1e300, 0.0));
+        assert!(out.force_command.abs() <= 1000.0, "{}", out.force_command);
+    }
+}
+
+/// xorshift64*: a seeded generator, so a failing case reproduces.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(2685821657736338717)
+    }
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Mostly plausible around `typical`, often pathological.
+    fn value(&mut self, typical: f64) -> f64 {
+        const SPECIAL: [f64; 10] = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -1.0,
+            0.0,
+            1e300,
+            -1e300,
+            5e-324,
+            1.0,
+            f64::MAX,
+        ];
+        if self.uniform() < 0.15 {
+            SPECIAL[(self.next() % SPECIAL.len() as u64) as usize]
+        } else {
+            typical * libm::pow(10.0, 6.0 * self.uniform() - 3.0)
+        }
+    }
+    fn params(&mut self) -> DriveParams {
+        let mut p = DriveParams::ideal(if self.uniform() < 0.9 {
+            T
+        } else {
+            self.value(T)
+        });
+        p.encoder_resolution = if self.uniform() < 0.3 {
+            self.value(1e-6)
+        } else {
+            0.0
+        };
+        p.speed_filter_time_constant = if self.uniform() < 0.3 {
+            self.value(1e-3)
+        } else {
+            0.0
+        };
+        p.suppression_time_constant = if self.uniform() < 0.3 {
+            self.value(1.0)
+        } else {
+            0.0
+        };
+        p.integral_time = if self.uniform() < 0.4 {
+            self.value(0.01)
+        } else {
+            0.0
+        };
+        if self.uniform() < 0.5 {
+            p.force_ramp = self.value(1e4);
+        }
+        if self.uniform() < 0.7 {
+            p.peak_force = self.value(2000.0);
+        }
+        if self.uniform() < 0.4 {
+            p.continuous_force = self.value(1000.0);
+        }
+        if self.uniform() < 0.3 {
+            p.standstill_derating = self.uniform();
+            p.standstill_speed = self.value(0.01);
+        }
+        if self.uniform() < 0.3 {
+            p.velocity_limit = self.value(0.5);
+        }
+        p.computation_delay = (self.uniform() < 0.3) as u8;
+        p
+    }
+}
+
+#[test]
+fn random_parameters_and_inputs_give_finite_commands_within_the_peak_force() {
+    let mut rng = Rng(0x2545F4914F6CDD1D);
+    let (mut accepted, mut limited, mut tripped) = (0, 0, 0);
+    for _ in 0..3000 {
+        let Ok(mut c) = DriveController::new(rng.params()) else {
+            continue;
+        };
+        accepted += 1;
+        c.reset(rng.value(0.01), rng.value(1e-3), rng.value(1000.0));
+        let (mut x, mut force_set, mut b) = (0.0, rng.value(1000.0), rng.value(1e4));
+        for _ in 0..300 {
+            x += 1e-4 * (rng.uniform() - 0.5);
+            if rng.uniform() < 0.02 {
+                force_set = rng.value(1000.0);
+            }
+            if rng.uniform() < 0.02 {
+                b = rng.value(1e4);
+            }
+            let input = DriveInputs {
+                position: if rng.uniform() < 0.01 {
+                    rng.value(1.0)
+                } else {
+                    x
+                },
+                force_set,
+                damping_constant: b,
+                damping_enabled: (rng.uniform() < 0.9) as u8,
+            };
+            let out = c.step(&input);
+            let peak = c.params().peak_force;
+            assert!(out.force_command.is_finite() && out.force_command.abs() <= peak);
+            for v in [
+                out.speed_act,
+                out.diff_speed,
+                out.damping_force,
+                out.force_set_ramped,
+            ] {
+                assert!(v.is_finite(), "{out:?}");
+            }
+            let bad = !(input.position.is_finite()
+                && input.force_set.is_finite()
+                && input.damping_constant >= 0.0
+                && input.damping_constant.is_finite());
+            assert!(!bad || out.error == 1, "{input:?} → {out:?}");
+            assert_eq!(out.error == 0, out.error_code == 0);
+            if out.error != 0 {
+                assert_eq!(out.force_command, 0.0);
+                tripped += 1;
+            }
+            limited += out.limited as usize;
+            if rng.uniform() < 0.03 {
+                c.acknowledge();
+            }
+            if rng.uniform() < 0.005 {
+                let old = *c.params();
+                let new = rng.params();
+                match c.set_params(new) {
+                    Ok(()) => assert_eq!(*c.params(), new),
+                    Err(_) => assert_eq!(*c.params(), old),
+                }
+            }
+        }
+    }
+    // The generator reaches every branch: valid and refused sets, limits and trips.
+    assert!(accepted > 1000 && accepted < 3000, "{accepted}");
+    assert!(limited > 1000 && tripped > 1000, "{limited} {tripped}");
+}
+
+#[test]
+fn integral_part_never_exceeds_the_force_limit() {
+    let mut rng = Rng(7);
+    for _ in 0..200 {
+        let mut p = DriveParams::ideal(T);
+        p.integral_time = 1e-3 * libm::pow(10.0, 2.0 * rng.uniform());
+        p.peak_force = 500.0 + 2000.0 * rng.uniform();
+        let mut c = DriveController::new(p).unwrap();
+        c.reset(0.0, 0.0, 0.0);
+        let mut x = 0.0;
+        let force_set = 3000.0 * (rng.uniform() - 0.5);
+        for _ in 0..2000 {
+            x += 0.2 * T * (rng.uniform() - 0.45);
+            let out = c.step(&inputs(x, force_set, 1e4));
+            let integral = out.damping_force - 1e4 * out.diff_speed;
+            assert!(integral.abs() <= p.peak_force * (1.0 + 1e-12), "{integral}");
+        }
+    }
+}

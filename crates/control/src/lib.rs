@@ -212,6 +212,7 @@ impl DriveController {
 
     /// Enter the error state, keeping the first reason; returns 0.0 (the value substituted
     /// for the offending quantity).
+    #[cold]
     fn trip(&mut self, reason: ErrorReason) -> f64 {
         if !self.error {
             self.error = true;
@@ -241,26 +242,31 @@ impl DriveController {
             0.0
         };
         let b = input.damping_constant;
-        let fault = if !x.is_finite() {
-            ErrorReason::NonFinitePosition
-        } else if !input.force_set.is_finite() {
-            ErrorReason::NonFiniteSetPoint
-        } else if !(b >= 0.0 && b.is_finite()) {
-            ErrorReason::InvalidDampingConstant
-        } else if !(speed_act.is_finite() && (speed_act - speed_continuous).is_finite()) {
-            ErrorReason::NonFiniteSpeed
-        } else {
+        // One branch on the hot path; the reason is sorted out only when something is wrong.
+        let inputs_ok = x.is_finite()
+            & input.force_set.is_finite()
+            & (b >= 0.0)
+            & b.is_finite()
+            & speed_act.is_finite()
+            & (speed_act - speed_continuous).is_finite();
+        if inputs_ok {
             self.position_prev = x;
             self.speed_filtered = speed_act;
             self.speed_continuous = speed_continuous;
             if libm::fabs(speed_act) > p.velocity_limit {
-                ErrorReason::VelocityLimit
-            } else {
-                ErrorReason::None
+                self.trip(ErrorReason::VelocityLimit);
             }
-        };
-        if fault != ErrorReason::None {
-            self.trip(fault);
+        } else {
+            let reason = if !x.is_finite() {
+                ErrorReason::NonFinitePosition
+            } else if !input.force_set.is_finite() {
+                ErrorReason::NonFiniteSetPoint
+            } else if !(b >= 0.0 && b.is_finite()) {
+                ErrorReason::InvalidDampingConstant
+            } else {
+                ErrorReason::NonFiniteSpeed
+            };
+            self.trip(reason);
         }
         // Only finite values from here on.
         let speed_act = self.speed_filtered;

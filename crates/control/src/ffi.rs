@@ -54,28 +54,39 @@ macro_rules! field_end {
         offset_of!(CrDriveParams, params) + offset_of!(DriveParams, $field) + size_of::<$t>()
     };
 }
-const PARAM_FIELD_ENDS: [usize; 13] = [
-    field_end!(sample_time, f64),
-    field_end!(encoder_resolution, f64),
-    field_end!(speed_filter_time_constant, f64),
-    field_end!(suppression_time_constant, f64),
-    field_end!(integral_time, f64),
-    field_end!(force_ramp, f64),
-    field_end!(peak_force, f64),
-    field_end!(continuous_force, f64),
-    field_end!(thermal_time_constant, f64),
-    field_end!(standstill_derating, f64),
-    field_end!(standstill_speed, f64),
-    field_end!(velocity_limit, f64),
-    field_end!(computation_delay, u8),
-];
+
+/// sizeof of every version of `CrDriveParams`: each field end rounded up to the struct's
+/// alignment (the trailing padding a C compiler adds). Computed at compile time.
+// Const evaluation: an overflow or a bad index fails the build.
+#[allow(clippy::arithmetic_side_effects, clippy::indexing_slicing)]
+const KNOWN_PARAM_SIZES: [usize; 13] = {
+    let mut sizes = [
+        field_end!(sample_time, f64),
+        field_end!(encoder_resolution, f64),
+        field_end!(speed_filter_time_constant, f64),
+        field_end!(suppression_time_constant, f64),
+        field_end!(integral_time, f64),
+        field_end!(force_ramp, f64),
+        field_end!(peak_force, f64),
+        field_end!(continuous_force, f64),
+        field_end!(thermal_time_constant, f64),
+        field_end!(standstill_derating, f64),
+        field_end!(standstill_speed, f64),
+        field_end!(velocity_limit, f64),
+        field_end!(computation_delay, u8),
+    ];
+    let align = align_of::<CrDriveParams>();
+    let mut i = 0;
+    while i < sizes.len() {
+        sizes[i] = sizes[i].div_ceil(align) * align;
+        i += 1;
+    }
+    sizes
+};
 
 /// Is `size` the sizeof of a version of `CrDriveParams` (a prefix ending on a field)?
 fn known_params_size(size: usize) -> bool {
-    let align = align_of::<CrDriveParams>();
-    PARAM_FIELD_ENDS
-        .iter()
-        .any(|&end| size == end.div_ceil(align) * align)
+    KNOWN_PARAM_SIZES.contains(&size)
 }
 
 /// The parameters of a caller's struct of any known version, the missing tail ideal.

@@ -11,6 +11,21 @@
 //! the real-time twin and in a drive through the C ABI (`ffi`, header `include/contactroll_control.h`).
 //! Not a safety function.
 #![no_std]
+// No panic may reach the C ABI (a panic there aborts the host): none of the panicking
+// constructs in the controller's code.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::panic,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::arithmetic_side_effects
+    )
+)]
 
 pub mod ffi;
 mod filter;

@@ -2,6 +2,21 @@ use super::*;
 
 const T: f64 = 125e-6;
 
+/// A controller with `p`, started at rest at 0 with no force.
+fn started(p: DriveParams) -> DriveController {
+    let mut c = DriveController::new(p).unwrap();
+    c.reset(0.0, 0.0, 0.0);
+    c
+}
+
+/// PI speed controller (T_i = 10 ms) against a 1000 N peak force.
+fn with_integral_part() -> DriveParams {
+    let mut p = DriveParams::ideal(T);
+    p.integral_time = 0.01;
+    p.peak_force = 1000.0;
+    p
+}
+
 fn inputs(position: f64, force_set: f64, b: f64) -> DriveInputs {
     DriveInputs {
         position,
@@ -13,8 +28,7 @@ fn inputs(position: f64, force_set: f64, b: f64) -> DriveInputs {
 
 #[test]
 fn ideal_damping_force_is_gain_times_speed_plus_set_point() {
-    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(DriveParams::ideal(T));
     let v = 0.02;
     let mut out = DriveOutputs::default();
     for k in 1..=10 {
@@ -29,8 +43,7 @@ fn ideal_damping_force_is_gain_times_speed_plus_set_point() {
 fn suppression_removes_constant_retreat_speed_but_passes_vibration() {
     let mut p = DriveParams::ideal(T);
     p.suppression_time_constant = 0.5;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     let v = 1e-3;
     let n = (5.0 / T) as usize; // 10 time constants
     let mut out = DriveOutputs::default();
@@ -78,8 +91,7 @@ fn encoder_quantisation_rounds_to_resolution() {
     assert_eq!(quantise(1.234e-6, 0.0), 1.234e-6);
     let mut p = DriveParams::ideal(T);
     p.encoder_resolution = 1e-6;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     // 0.3 µm per sample: the quantised speed is a pulse train whose mean is right.
     let mut sum = 0.0;
     let n = 1000;
@@ -94,8 +106,7 @@ fn encoder_quantisation_rounds_to_resolution() {
 fn speed_filter_is_first_order_lag() {
     let mut p = DriveParams::ideal(T);
     p.speed_filter_time_constant = 1e-3;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     let v = 0.01;
     let n = (1e-3 / T) as usize; // one time constant
     let mut out = DriveOutputs::default();
@@ -110,8 +121,7 @@ fn speed_filter_is_first_order_lag() {
 fn force_set_point_ramps_at_the_given_rate() {
     let mut p = DriveParams::ideal(T);
     p.force_ramp = 1e5;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     let mut out = c.step(&inputs(0.0, 3000.0, 0.0));
     assert!((out.force_command - 1e5 * T).abs() < 1e-9);
     assert_eq!(out.in_force, 0);
@@ -126,8 +136,7 @@ fn force_set_point_ramps_at_the_given_rate() {
 fn peak_limit_clamps_and_reports() {
     let mut p = DriveParams::ideal(T);
     p.peak_force = 4000.0;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     let out = c.step(&inputs(1.0 * T, 3000.0, 5000.0)); // 3000 + 5000 N demanded
     assert_eq!(out.force_command, 4000.0);
     assert_eq!(out.limited, 1);
@@ -144,8 +153,7 @@ fn continuous_limit_with_standstill_derating_after_thermal_build_up() {
     p.standstill_derating = 0.7;
     p.standstill_speed = 0.01;
     p.thermal_time_constant = 0.1;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     let first = c.step(&inputs(0.0, 8000.0, 0.0));
     assert_eq!(first.force_command, 8000.0); // peak available while cold
     let mut out = first;
@@ -176,8 +184,7 @@ fn computation_delay_shifts_command_by_one_sample() {
 fn velocity_limit_trips_error_until_acknowledged() {
     let mut p = DriveParams::ideal(T);
     p.velocity_limit = 0.5;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(p);
     let out = c.step(&inputs(1.0 * T, 1000.0, 0.0)); // 1 m/s
     assert_eq!(out.error, 1);
     assert_eq!(out.force_command, 0.0);
@@ -192,11 +199,7 @@ fn velocity_limit_trips_error_until_acknowledged() {
 
 #[test]
 fn integral_part_has_anti_windup() {
-    let mut p = DriveParams::ideal(T);
-    p.integral_time = 0.01;
-    p.peak_force = 1000.0;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(with_integral_part());
     // Constant speed 0.1 m/s for 1 s with B_L 1e4: the I part would grow to 1e5 N unlimited.
     let mut x = 0.0;
     for _ in 0..(1.0 / T) as usize {
@@ -282,8 +285,7 @@ fn nan_position_trips_the_error_state_and_keeps_the_command_finite() {
 
 #[test]
 fn nan_set_point_trips_and_does_not_stick_after_acknowledge() {
-    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(DriveParams::ideal(T));
     let out = c.step(&inputs(0.0, f64::NAN, 0.0));
     assert_eq!(out.error, 1);
     assert_eq!(out.force_command, 0.0);
@@ -296,8 +298,7 @@ fn nan_set_point_trips_and_does_not_stick_after_acknowledge() {
 
 #[test]
 fn infinite_damping_constant_trips_and_keeps_the_command_finite() {
-    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(DriveParams::ideal(T));
     let out = c.step(&inputs(1e-6, 500.0, f64::INFINITY));
     assert_eq!(out.error, 1);
     assert_eq!(out.force_command, 0.0);
@@ -327,11 +328,7 @@ fn after_acknowledge_the_force_ramps_up_from_zero() {
 
 #[test]
 fn lowering_the_set_point_below_the_limit_gives_the_set_point_with_integral_part() {
-    let mut p = DriveParams::ideal(T);
-    p.integral_time = 0.01;
-    p.peak_force = 1000.0;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(with_integral_part());
     let mut out = DriveOutputs::default();
     for _ in 0..1000 {
         out = c.step(&inputs(0.0, 1500.0, 1e4));
@@ -353,11 +350,7 @@ fn lowering_the_set_point_below_the_limit_gives_the_set_point_with_integral_part
 
 #[test]
 fn integral_part_does_not_act_while_damping_is_disabled() {
-    let mut p = DriveParams::ideal(T);
-    p.integral_time = 0.01;
-    p.peak_force = 1000.0;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(with_integral_part());
     let mut off = inputs(0.0, 1500.0, 1e4);
     off.damping_enabled = 0;
     for _ in 0..100 {
@@ -373,11 +366,7 @@ fn integral_part_does_not_act_while_damping_is_disabled() {
 fn integral_part_integrates_back_out_of_the_limit_at_once() {
     // Saturated by a moving roll: the I part freezes instead of growing, so it unwinds as soon
     // as the speed reverses.
-    let mut p = DriveParams::ideal(T);
-    p.integral_time = 0.01;
-    p.peak_force = 1000.0;
-    let mut c = DriveController::new(p).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(with_integral_part());
     let mut x = 0.0;
     for _ in 0..(1.0 / T) as usize {
         x += 0.2 * T; // P part alone 2000 N: saturated throughout
@@ -567,8 +556,7 @@ fn error_reason_names_the_cause() {
         ),
     ];
     for (input, reason) in cases {
-        let mut c = DriveController::new(p).unwrap();
-        c.reset(0.0, 0.0, 0.0);
+        let mut c = started(p);
         let out = c.step(&input);
         assert_eq!((out.error, out.error_code), (1, reason as u8), "{reason:?}");
         assert_eq!(c.error_reason(), reason);
@@ -586,8 +574,7 @@ fn huge_finite_inputs_trip_instead_of_overflowing() {
     assert_eq!(out.error_code, ErrorReason::NonFiniteSpeed as u8);
     assert!(out.speed_act.is_finite() && out.diff_speed.is_finite());
     // B_L·v beyond f64 with no force limit.
-    let mut c = DriveController::new(DriveParams::ideal(T)).unwrap();
-    c.reset(0.0, 0.0, 0.0);
+    let mut c = started(DriveParams::ideal(T));
     let out = c.step(&inputs(1e10 * T, 0.0, 1e300));
     assert_eq!(out.error_code, ErrorReason::NonFiniteForce as u8);
     assert_eq!(out.force_command, 0.0);
@@ -760,8 +747,7 @@ fn integral_part_never_exceeds_the_force_limit() {
         let mut p = DriveParams::ideal(T);
         p.integral_time = 1e-3 * libm::pow(10.0, 2.0 * rng.uniform());
         p.peak_force = 500.0 + 2000.0 * rng.uniform();
-        let mut c = DriveController::new(p).unwrap();
-        c.reset(0.0, 0.0, 0.0);
+        let mut c = started(p);
         let mut x = 0.0;
         let force_set = 3000.0 * (rng.uniform() - 0.5);
         for _ in 0..2000 {

@@ -10,6 +10,10 @@
 //! `no_std`, no allocation; plain `#[repr(C)]` structs so the same code runs in simulation, in
 //! the real-time twin and in a drive through the C ABI (`ffi`, header `include/contactroll_control.h`).
 //! Not a safety function.
+//!
+//! Parameters are validated once (`DriveController::new`, `set_params`: `ParamError`); per
+//! sample only cheap `is_finite` checks run: a non-finite input trips the error state with its
+//! `ErrorReason` and never reaches the state, so every output is finite (`docs/controller.md`).
 #![no_std]
 // No panic may reach the C ABI (a panic there aborts the host): none of the panicking
 // constructs in the controller's code.

@@ -14,6 +14,8 @@ from typing import Annotated, Any
 
 import typer
 
+from .cli_common import EXIT_BAD_INPUT, EXIT_FAILED, fail, out_folder, replacing_note
+
 __all__ = ["app", "main", "scenario_dirs", "shipped_scenarios", "resolve_scenario"]
 
 
@@ -36,9 +38,6 @@ app = _App(
     rich_markup_mode=None,
 )
 
-EXIT_BAD_INPUT = 2
-EXIT_FAILED = 1
-
 
 class _Fail(Exception):
     def __init__(self, message: str, code: int = EXIT_BAD_INPUT) -> None:
@@ -47,9 +46,7 @@ class _Fail(Exception):
         super().__init__(self.message)
 
 
-def _fail(message: str, code: int = EXIT_BAD_INPUT):
-    typer.echo(f"error: {' '.join(str(message).split())}", err=True)
-    raise typer.Exit(code)
+_fail = fail
 
 
 # -- shipped scenarios --------------------------------------------------------------------
@@ -151,7 +148,13 @@ def simulate(
     ],
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Result directory (default: runs/<name>)."),
+        typer.Option(
+            "--out",
+            "-o",
+            help="Result directory (default: runs/<name>). An earlier result there is "
+            "replaced: only the files contactroll wrote (contactroll-manifest.json); your "
+            "own files stay.",
+        ),
     ] = None,
     report: Annotated[
         bool, typer.Option("--report/--no-report", help="Write report.html with its PNGs.")
@@ -163,16 +166,18 @@ def simulate(
 ) -> None:
     """Simulate SCENARIO and write timeseries.parquet, summary.json and report.html to DIR.
 
-    The directory appears only when complete; a failed run leaves nothing behind.
+    A new directory appears only when complete; a failed run leaves nothing behind. Onto an
+    earlier result, only the files contactroll wrote there are replaced (listed in
+    contactroll-manifest.json); other files stay. Into another command's folder, the result
+    goes to its subfolder simulate/.
     """
-    from .result import ResultDirError
+    from .result import SIMULATE, ResultDirError
     from .scenario import ScenarioError
     from .simulate import SimulationError
     from .simulate import simulate as run
 
     sc = load_scenario_arg(scenario)
-    target = out if out is not None else Path("runs") / sc.name
-    _check_target(target)
+    target = out_folder(out if out is not None else Path("runs") / sc.name, SIMULATE)
     progress = _Progress(f"simulating {sc.name}", enabled=not quiet)
     try:
         result = run(sc, progress=progress)
@@ -193,6 +198,7 @@ def simulate(
         from .report import write_report
 
         writers.append(write_report)
+    note = replacing_note(target)
     try:
         result.save(target, extra_writers=writers)
     except ResultDirError as exc:
@@ -203,7 +209,9 @@ def simulate(
         f"delta min {_mm(s.get('delta_min'))} mm, dominant frequencies "
         f"{', '.join(f'{f:.3g}' for f in s.get('dominant_frequencies_hz', [])) or '-'} Hz"
     )
-    typer.echo(f"results: {target}")
+    for w in s.get("warnings", []):
+        typer.echo(f"warning: {w}", err=True)
+    typer.echo(f"results: {target}{note}")
     if report:
         typer.echo(f"report:  {target / 'report.html'}")
 
@@ -238,17 +246,6 @@ def _located(exc: Exception, path: Path | None) -> str:
     return text
 
 
-def _check_target(target: Path) -> None:
-    """Refuse an output place that the atomic save would refuse, before running."""
-    from .result import _RESULT_MARKERS
-
-    if target.exists():
-        if not target.is_dir():
-            _fail(f"{target}: exists and is not a directory")
-        if any(target.iterdir()) and not any((target / m).exists() for m in _RESULT_MARKERS):
-            _fail(f"{target}: exists and is not a contactroll result; refusing to replace it")
-
-
 @app.command()
 def report(
     directory: Annotated[Path, typer.Argument(help="A result directory written by simulate.")],
@@ -257,8 +254,8 @@ def report(
         typer.Option("--tune", help="Also recommend B_L and add it to summary.json and report."),
     ] = False,
 ) -> None:
-    """Rebuild report.html (and its PNGs) from a result DIR."""
-    from .report import write_report
+    """Rebuild report.html (and its PNGs) from a result DIR; the other files stay."""
+    from .report import REPORT, write_report
     from .result import Result, ResultDirError
 
     try:
@@ -274,9 +271,11 @@ def report(
         except ScenarioError as exc:
             _fail(str(exc))
         result.summary["tuning"] = tuning_summary(scenario)
-        result.write_summary(directory)
-    path = write_report(result, directory)
-    typer.echo(f"report:  {path}")
+    try:
+        result.update(directory, summary=tune, extra_writers=[write_report])
+    except ResultDirError as exc:
+        _fail(str(exc), EXIT_FAILED)
+    typer.echo(f"report:  {Path(directory) / REPORT}")
 
 
 @app.command()

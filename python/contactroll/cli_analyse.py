@@ -6,12 +6,14 @@ Each writes ``<name>.json`` with its numbers and its figures into DIR, atomicall
 
 from __future__ import annotations
 
-import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+
+from .cli_common import EXIT_FAILED, fail, out_folder, replacing_note
 
 __all__ = ["analyse_app"]
 
@@ -31,13 +33,12 @@ Workers = Annotated[int, typer.Option(help="Processes for the time simulations."
 Time = Annotated[float | None, typer.Option(help="Winding time to analyse, s.")]
 
 
-def _load(source: str, need_result: bool = False):
-    """(scenario, result): a result DIR gives both (scenario rebuilt from its SI echo); a
-    scenario is simulated only if a result is needed."""
-    from .cli import _fail, load_scenario_arg
+def _load(source: str):
+    """(scenario, result): a result DIR gives both (scenario rebuilt from its SI echo), a
+    scenario file or name gives (scenario, None)."""
+    from .cli import load_scenario_arg
     from .result import Result, ResultDirError
     from .scenario import Scenario, ScenarioError
-    from .simulate import SimulationError, simulate
 
     path = Path(source)
     if path.is_dir():
@@ -45,43 +46,50 @@ def _load(source: str, need_result: bool = False):
             result = Result.load(path)
             scenario = Scenario.from_dict(result.scenario, str(path))
         except (ResultDirError, ScenarioError) as exc:
-            _fail(str(exc))
+            fail(str(exc))
         return scenario, result
-    scenario = load_scenario_arg(source)
-    result = None
-    if need_result:
-        try:
+    return load_scenario_arg(source), None
+
+
+def _run(
+    name: str,
+    source: str,
+    out: Path | None,
+    report: bool,
+    job: Callable[[Any, Any], Any],
+    need_result: bool = False,
+) -> None:
+    """Load SOURCE, check the output folder (before any computing), run ``job(scenario,
+    result)`` (a scenario is simulated first if ``need_result``) and write what it found."""
+    from .scenario import ScenarioError
+    from .simulate import SimulationError, simulate
+
+    scenario, result = _load(source)
+    command = f"analyse {name}"
+    asked = out if out is not None else Path("runs") / f"{scenario.name}-{name}"
+    target = out_folder(asked, command)
+    try:
+        if need_result and result is None:
             result = simulate(scenario)
-        except SimulationError as exc:
-            _fail(f"simulation failed: {exc}", 1)
-    return scenario, result
+        analysis = job(scenario, result)
+    except (ScenarioError, ValueError) as exc:
+        fail(str(exc))
+    except (SimulationError, ArithmeticError) as exc:
+        fail(f"simulation failed: {exc}", EXIT_FAILED)
+    _write(analysis, scenario, target, command, report)
 
 
-def _json_safe(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _json_safe(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_json_safe(v) for v in x]
-    if hasattr(x, "item") and callable(x.item):
-        x = x.item()
-    if isinstance(x, float) and (x != x or x in (float("inf"), float("-inf"))):
-        return None if x != x else ("inf" if x > 0 else "-inf")
-    return x
-
-
-def _write(analysis, scenario, out: Path | None, report: bool) -> None:
-    from .cli import _check_target, _fail
+def _write(analysis, scenario, target: Path, command: str, report: bool) -> None:
     from .report.analysis_html import write_analysis_report
-    from .result import ResultDirError, atomic_directory
+    from .result_dir import ResultDirError, write_folder
+    from .scenario import json_safe, json_text
 
-    target = out if out is not None else Path("runs") / f"{scenario.name}-{analysis.name}"
-    _check_target(target)
     si = scenario.to_si_dict()
+    note = replacing_note(target)
 
     def write(tmp: Path) -> None:
         numbers = {"analysis": analysis.name, **analysis.numbers, "scenario": si}
-        text = json.dumps(_json_safe(numbers), indent=2, allow_nan=False)
-        (tmp / f"{analysis.name}.json").write_text(text + "\n", encoding="utf-8")
+        (tmp / f"{analysis.name}.json").write_text(json_text(numbers), encoding="utf-8")
         for name, _, png in analysis.figures:
             (tmp / name).write_bytes(png)
         if report:
@@ -90,34 +98,22 @@ def _write(analysis, scenario, out: Path | None, report: bool) -> None:
                 analysis.name,
                 analysis.summary,
                 analysis.figures,
-                _json_safe(si),
+                json_safe(si),
                 analysis.notes,
             )
 
     try:
-        atomic_directory(target, write)
+        write_folder(target, command, {analysis.name: write}, legacy=(f"{analysis.name}.json",))
     except ResultDirError as exc:
-        _fail(str(exc), 1)
+        fail(str(exc), EXIT_FAILED)
     width = max((len(k) for k, _ in analysis.summary), default=0)
     for k, v in analysis.summary:
         typer.echo(f"{k:<{width}}  {v}")
-    typer.echo(f"results: {target / (analysis.name + '.json')}")
+    for w in analysis.warnings:
+        typer.echo(f"warning: {w}", err=True)
+    typer.echo(f"results: {target / (analysis.name + '.json')}{note}")
     if report:
         typer.echo(f"report:  {target / 'report.html'}")
-
-
-def _run(job: Callable[[], Any], scenario, out, report) -> None:
-    from .cli import _fail
-    from .scenario import ScenarioError
-    from .simulate import SimulationError
-
-    try:
-        analysis = job()
-    except (ScenarioError, ValueError) as exc:
-        _fail(str(exc))
-    except SimulationError as exc:
-        _fail(f"simulation failed: {exc}", 1)
-    _write(analysis, scenario, out, report)
 
 
 @analyse_app.command()
@@ -139,18 +135,19 @@ def spectrum(
     from .analysis import jobs
 
     if window not in ("hann", "flattop", "boxcar", "hamming", "blackman"):
-        from .cli import _fail
+        fail(f"--window: '{window}' is not one of hann, flattop, boxcar, hamming, blackman")
 
-        _fail(f"--window: '{window}' is not one of hann, flattop, boxcar, hamming, blackman")
-    scenario, result = _load(source, need_result=True)
-    t = result.columns["t"]
-    span = None
-    if t_from is not None or t_to is not None:
-        span = (
-            t_from if t_from is not None else float(t[0]),
-            t_to if t_to is not None else float(t[-1]),
-        )
-    _run(lambda: jobs.spectrum(result, signal, window=window, span=span), scenario, out, report)
+    def job(scenario, result):
+        t = result.columns["t"]
+        span = None
+        if t_from is not None or t_to is not None:
+            span = (
+                t_from if t_from is not None else float(t[0]),
+                t_to if t_to is not None else float(t[-1]),
+            )
+        return jobs.spectrum(result, signal, window=window, span=span)
+
+    _run("spectrum", source, out, report, job, need_result=True)
 
 
 @analyse_app.command()
@@ -170,12 +167,12 @@ def transfer(
     """H1 transfer function from a simulated sweep against the linearised model (Bode)."""
     from .analysis import jobs
 
-    scenario, _ = _load(source)
     _run(
-        lambda: jobs.transfer(scenario, output, target, (f_start, f_stop), t=time),
-        scenario,
+        "transfer",
+        source,
         out,
         report,
+        lambda sc, _: jobs.transfer(sc, output, target, (f_start, f_stop), t=time),
     )
 
 
@@ -189,8 +186,7 @@ def modal(
     """Eigenfrequencies and damping over the winding, Campbell chart, harmonic crossings."""
     from .analysis import jobs
 
-    scenario, _ = _load(source)
-    _run(lambda: jobs.modal(scenario, points), scenario, out, report)
+    _run("modal", source, out, report, lambda sc, _: jobs.modal(sc, points))
 
 
 @analyse_app.command()
@@ -203,8 +199,7 @@ def stability(
     """Critical damping constant of the sampled loop (discrete-time eigenvalues)."""
     from .analysis import jobs
 
-    scenario, _ = _load(source)
-    _run(lambda: jobs.stability(scenario, time), scenario, out, report)
+    _run("stability", source, out, report, lambda sc, _: jobs.stability(sc, time))
 
 
 @analyse_app.command("operating-range")
@@ -213,13 +208,37 @@ def operating_range(
     out: Out = None,
     report: Report = False,
     workers: Workers = 2,
+    frequencies: Annotated[
+        str | None,
+        typer.Option(
+            help="Excitation frequencies, Hz, comma-separated (default: dense around the "
+            "scenario's eigenfrequencies and its excitation)."
+        ),
+    ] = None,
+    damping_constants: Annotated[
+        str | None,
+        typer.Option(
+            help="Total B_L values, N·s/m, comma-separated (default: from the scenario's B_L, "
+            "below the critical B_L of the sampled loop)."
+        ),
+    ] = None,
 ) -> None:
     """Largest excitation without bouncing versus frequency for several B_L; smallest B_L
-    keeping contact against the scenario's sine disturbance (time simulations)."""
+    keeping contact against the scenario's sine disturbance (time simulations). A case whose
+    run diverges (B_L above the critical one) is reported as unstable."""
     from .analysis import jobs
 
-    scenario, _ = _load(source)
-    _run(lambda: jobs.operating_range(scenario, workers=workers), scenario, out, report)
+    freqs = _numbers("--frequencies", frequencies, "Hz")
+    bls = _numbers("--damping-constants", damping_constants, "N·s/m")
+    _run(
+        "operating_range",
+        source,
+        out,
+        report,
+        lambda sc, _: jobs.operating_range(
+            sc, frequencies=freqs, damping_constants=bls, workers=workers
+        ),
+    )
 
 
 @analyse_app.command()
@@ -233,8 +252,7 @@ def tune(
     at every diameter of the winding."""
     from .analysis import jobs
 
-    scenario, _ = _load(source)
-    _run(lambda: jobs.tune(scenario, workers=workers), scenario, out, report)
+    _run("tune", source, out, report, lambda sc, _: jobs.tune(sc, workers=workers))
 
 
 @analyse_app.command()
@@ -247,5 +265,17 @@ def reduction(
     """Vibration reduction undamped/damped of the contact roll and the B_L for 1:RATIO."""
     from .analysis import jobs
 
-    scenario, _ = _load(source)
-    _run(lambda: jobs.reduction(scenario, ratio), scenario, out, report)
+    _run("reduction", source, out, report, lambda sc, _: jobs.reduction(sc, ratio))
+
+
+def _numbers(option: str, text: str | None, unit: str) -> tuple[float, ...] | None:
+    """A comma-separated list of positive numbers; None if not given."""
+    if text is None:
+        return None
+    try:
+        values = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        fail(f"{option}: '{text}' is not a comma-separated list of numbers ({unit})")
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        fail(f"{option}: '{text}' must list numbers > 0 ({unit})")
+    return values

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,18 +17,26 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import from_json_safe, json_safe
+from .result_dir import ResultDirError, check_complete, default_mode, write_folder
+from .scenario import from_json_safe, json_safe, json_text
+from .signals import SIGNALS
 
-__all__ = ["Result", "ResultDirError", "TIMESERIES", "SUMMARY", "atomic_directory"]
+__all__ = [
+    "Result",
+    "ResultDirError",
+    "TIMESERIES",
+    "SUMMARY",
+    "SIMULATE",
+    "RESULT_FILES",
+    "default_mode",
+]
 
 TIMESERIES = "timeseries.parquet"
 SUMMARY = "summary.json"
-# Files that mark a directory as a contactroll result (so it may be replaced by a new one).
-_RESULT_MARKERS = (TIMESERIES, SUMMARY)
-
-
-class ResultDirError(OSError):
-    """A result directory that cannot be written or read."""
+#: The command that owns a result folder (contactroll-manifest.json, docs/results.md).
+SIMULATE = "simulate"
+#: Files that mark a result written before manifests existed.
+LEGACY_MARKERS = (TIMESERIES, SUMMARY)
 
 
 @dataclass
@@ -88,27 +94,27 @@ class Result:
         doc.setdefault("bounce_events", self.events)
         doc["stats"] = self.stats
         doc["scenario"] = self.scenario
-        return json_safe(_plain(doc))
+        return json_safe(doc)
 
     def save(
         self,
         directory: str | os.PathLike[str],
         extra_writers: Iterable[Callable[[Result, Path], None]] = (),
     ) -> Path:
-        """Write ``timeseries.parquet`` and ``summary.json`` into a directory, atomically.
+        """Write the result files (:data:`RESULT_FILES`) into a directory, crash-safe.
 
-        Everything is written into a temporary sibling directory which is renamed to
-        ``directory`` only when complete; a failure leaves no half-written directory (and an
-        earlier result at that place untouched).
+        A new directory appears only when complete; an earlier result there is replaced
+        file by file (:mod:`contactroll.result_dir`): every file it wrote is replaced or
+        removed, anything else in the directory (a user's notes, an analysis subfolder) is
+        kept, and an interruption leaves the old or the new complete result.
 
         Parameters
         ----------
         directory : path
-            The result directory. It may exist if it is empty or holds an earlier result,
-            which is replaced.
+            The result directory. It may exist if it is empty or holds an earlier result.
         extra_writers : iterable of callables, optional
-            ``writer(result, tmpdir)`` called before the rename, for files that belong to the
-            same atomic unit (the report).
+            ``writer(result, tmpdir)`` for files that belong to the same unit (the report,
+            recorded as the manifest's ``report`` part).
 
         Returns
         -------
@@ -120,34 +126,45 @@ class Result:
         ResultDirError
             If ``directory`` exists and is not an earlier result, or writing fails.
         """
-        target = Path(directory)
+        return self._write(directory, summary_only=False, extra_writers=extra_writers)
 
-        def write(tmp: Path) -> None:
-            self._write_timeseries(tmp / TIMESERIES)
-            with open(tmp / SUMMARY, "w", encoding="utf-8") as fh:
-                json.dump(self.summary_document(), fh, indent=2, allow_nan=False)
-                fh.write("\n")
-            for writer in extra_writers:
-                writer(self, tmp)
+    def update(
+        self,
+        directory: str | os.PathLike[str],
+        *,
+        summary: bool = False,
+        extra_writers: Iterable[Callable[[Result, Path], None]] = (),
+    ) -> Path:
+        """Rewrite ``summary.json`` (if ``summary``) and the report of an existing result
+        directory, keeping its other files (``contactroll report``).
 
-        atomic_directory(target, write)
-        return target
+        Raises
+        ------
+        ResultDirError
+            If the directory is not a result, or writing fails.
+        """
+        return self._write(
+            directory, summary_only=True, extra_writers=extra_writers, summary=summary
+        )
 
-    def write_summary(self, directory: str | os.PathLike[str]) -> Path:
-        """Rewrite ``summary.json`` of an existing result directory (atomically: a temporary
-        file renamed over it), e.g. after adding a tuning."""
-        path = Path(directory) / SUMMARY
-        fd, tmp = tempfile.mkstemp(prefix=f".{SUMMARY}.", dir=path.parent)
-        try:
-            os.fchmod(fd, default_mode(0o666))
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(self.summary_document(), fh, indent=2, allow_nan=False)
-                fh.write("\n")
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+    def _write(self, directory, *, summary_only, extra_writers, summary=True) -> Path:
+        writers: dict[str, Callable[[Path], None]] = {}
+        if summary:
+            names = (SUMMARY,) if summary_only else tuple(RESULT_FILES)
+            writers["result"] = lambda d: [RESULT_FILES[n](self, d / n) for n in names]
+        extra = list(extra_writers)
+        if extra:
+            writers["report"] = lambda d: [w(self, d) for w in extra]
+        return write_folder(
+            Path(directory),
+            SIMULATE,
+            writers,
+            replace_parts={"report"} if summary_only else None,
+            legacy=LEGACY_MARKERS,
+        )
+
+    def _write_summary(self, path: Path) -> None:
+        path.write_text(json_text(self.summary_document()), encoding="utf-8")
 
     def _write_timeseries(self, path: Path) -> None:
         import pyarrow as pa
@@ -171,6 +188,8 @@ class Result:
         import pyarrow.parquet as pq
 
         d = Path(directory)
+        if d.is_dir():
+            check_complete(d, {"result"})
         if not (d / TIMESERIES).is_file() or not (d / SUMMARY).is_file():
             raise ResultDirError(f"{d}: not a contactroll result (needs {TIMESERIES}, {SUMMARY})")
         try:
@@ -186,95 +205,14 @@ class Result:
         return cls(columns=columns, events=events, stats=stats, scenario=scenario, summary=doc)
 
 
-def default_mode(base: int) -> int:
-    """``base`` (0o777 for directories, 0o666 for files) less the process umask: the mode a
-    plain ``mkdir``/``open`` would give, which mkdtemp/mkstemp (0o700/0o600) do not."""
-    umask = os.umask(0)
-    os.umask(umask)
-    return base & ~umask
-
-
-def atomic_directory(target: Path, write: Callable[[Path], None]) -> None:
-    """Create ``target`` by filling a temporary sibling with ``write(tmp)`` and renaming it.
-
-    An existing ``target`` that is empty or an earlier result is replaced only after the new
-    one is complete; anything else there is refused.
-
-    Raises
-    ------
-    ResultDirError
-        If ``target`` holds something other than a result, or the rename fails. Exceptions of
-        ``write`` propagate after the temporary directory is removed.
-    """
-    target = Path(target)
-    if target.exists():
-        if not target.is_dir():
-            raise ResultDirError(f"{target}: exists and is not a directory")
-        entries = list(target.iterdir())
-        if entries and not any((target / m).exists() for m in _RESULT_MARKERS):
-            raise ResultDirError(
-                f"{target}: exists and is not a contactroll result; refusing to replace it"
-            )
-    parent = target.parent if str(target.parent) else Path(".")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ResultDirError(f"{parent}: cannot be created ({exc})") from None
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
-    try:
-        os.chmod(tmp, default_mode(0o777))
-        write(tmp)
-        if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
-            os.replace(target, old / "prev")
-            try:
-                os.replace(tmp, target)
-            except OSError:
-                os.replace(old / "prev", target)  # put the earlier result back
-                raise
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-_COLUMN_UNITS = {
-    "t": "s",
-    "radius": "m",
-    "delta": "m",
-    "u_surface": "m",
-    "limited": "1",
+#: The files of a result and the function writing each one: the one list to extend when a
+#: result gains a file (save, update and the manifest take their names from here).
+RESULT_FILES: dict[str, Callable[[Result, Path], None]] = {
+    TIMESERIES: Result._write_timeseries,
+    SUMMARY: Result._write_summary,
 }
 
 
 def _units(names: Iterable[str]) -> dict[str, str]:
-    out = {}
-    for n in names:
-        if n in _COLUMN_UNITS:
-            out[n] = _COLUMN_UNITS[n]
-        elif n.startswith("x_"):
-            out[n] = "m"
-        elif n.startswith("v_") or n in ("speed_act", "diff_speed"):
-            out[n] = "m/s"
-        elif n.startswith("f_"):
-            out[n] = "N"
-    return out
-
-
-def _plain(x: Any) -> Any:
-    """NumPy scalars and arrays to plain Python for JSON."""
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return None if np.isnan(x) else float(x)  # JSON has no NaN
-    return x
+    """SI unit of each recorded column (the signal table), for the parquet metadata."""
+    return {n: SIGNALS[n].unit for n in names if n in SIGNALS}

@@ -48,10 +48,12 @@ __all__ = [
     "load_scenario",
     "JSON_INF",
     "json_safe",
+    "json_text",
     "from_json_safe",
 ]
 
-#: Stand-in for infinity in JSON (which has no inf): the core reads values >= 1e300 as inf.
+#: Infinity in every JSON file contactroll writes (JSON has no inf): the core reads values of
+#: magnitude >= 1e300 as inf, and so does :func:`from_json_safe`.
 JSON_INF = 1e300
 
 
@@ -710,14 +712,30 @@ def _lists(x: Any) -> Any:
 
 
 def json_safe(x: Any) -> Any:
-    """Replace infinities by ±:data:`JSON_INF` throughout a tree (JSON has no inf)."""
+    """A tree made safe for JSON, the one encoding of every file contactroll writes
+    (docs/results.md): ±inf as ±:data:`JSON_INF` (1e300, which the core reads as inf), NaN as
+    ``null``; NumPy scalars and arrays as plain numbers and lists; keys as strings."""
     if isinstance(x, dict):
-        return {k: json_safe(v) for k, v in x.items()}
+        return {str(k): json_safe(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
         return [json_safe(v) for v in x]
-    if isinstance(x, float) and math.isinf(x):
-        return JSON_INF if x > 0 else -JSON_INF
+    if hasattr(x, "tolist") and callable(x.tolist):  # NumPy arrays and scalars
+        x = x.tolist()
+        if isinstance(x, list):
+            return json_safe(x)
+    if isinstance(x, float):
+        if math.isnan(x):
+            return None
+        if math.isinf(x):
+            return JSON_INF if x > 0 else -JSON_INF
     return x
+
+
+def json_text(x: Any) -> str:
+    """``x`` as the JSON text contactroll writes: :func:`json_safe`, indented, one newline."""
+    import json
+
+    return json.dumps(json_safe(x), indent=2, allow_nan=False) + "\n"
 
 
 def from_json_safe(x: Any) -> Any:

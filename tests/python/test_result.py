@@ -29,7 +29,11 @@ def fake_result() -> Result:
 def test_save_load_round_trip(tmp_path):
     r = fake_result()
     out = r.save(tmp_path / "run")
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "contactroll-manifest.json",
+        "summary.json",
+        "timeseries.parquet",
+    ]
     back = Result.load(out)
     assert set(back.columns) == set(r.columns)
     for k in r.columns:

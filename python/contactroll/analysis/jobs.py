@@ -36,6 +36,7 @@ class Analysis:
     figures: list[tuple[str, str, bytes]] = field(default_factory=list)
     summary: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
 
 def analysis_time(core_config: dict) -> float:

@@ -1,0 +1,59 @@
+"""What the commands of :mod:`contactroll.cli` and :mod:`contactroll.cli_analyse` share: the
+one-line failure and the output folder, checked before anything is computed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_FAILED",
+    "fail",
+    "out_folder",
+    "legacy_markers",
+    "replacing_note",
+]
+
+EXIT_BAD_INPUT = 2
+EXIT_FAILED = 1
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT):
+    """End the command: ``error: <message>`` on one line of stderr, exit ``code``."""
+    typer.echo(f"error: {' '.join(str(message).split())}", err=True)
+    raise typer.Exit(code)
+
+
+def legacy_markers(command: str) -> dict[str, tuple[str, ...]]:
+    """Files that mark the output of ``simulate`` and of ``command`` written before
+    manifests (contactroll-manifest.json) existed."""
+    from .result import LEGACY_MARKERS, SIMULATE
+
+    out = {SIMULATE: LEGACY_MARKERS}
+    if command.startswith("analyse "):
+        out[command] = (f"{command.split()[-1]}.json",)
+    return out
+
+
+def out_folder(target: Path, command: str) -> Path:
+    """The folder ``command`` writes for ``--out target``, checked before computing (see
+    :func:`contactroll.result_dir.place`): ``target``, or its subfolder named after the
+    command if another contactroll command wrote ``target``. Bad input ends the command."""
+    from .result_dir import ResultDirError, place
+
+    try:
+        return place(Path(target), command, legacy_markers(command))
+    except ResultDirError as exc:
+        fail(str(exc))
+
+
+def replacing_note(folder: Path) -> str:
+    """`` (replaced ...)`` for the ``results:`` line when ``folder`` holds earlier output."""
+    from .result_dir import MANIFEST, read_manifest
+
+    if not Path(folder).is_dir() or not any(Path(folder).iterdir()):
+        return ""
+    what = "earlier result" if read_manifest(folder) is None else f"files listed in {MANIFEST}"
+    return f" (replaced the {what}; files contactroll did not write are kept)"

@@ -499,6 +499,10 @@ class Scenario(BaseModel):
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
+    # The nip fields derived from nip.material (the tables, and the radii and pressing force
+    # when not given): with_changes derives them again, so they follow the changed force,
+    # width and radii.
+    _nip_derived: tuple[str, ...] = PrivateAttr(default=())
 
     @model_validator(mode="after")
     def _derive_nip_tables(self):
@@ -603,6 +607,11 @@ class Scenario(BaseModel):
         except ValidationError as exc:
             raise _scenario_error(exc, data, source) from None
         scenario._source = source
+        nip = data.get("nip")
+        if isinstance(nip, dict) and nip.get("stiffness") is None:
+            scenario._nip_derived = ("stiffness", "damping") + tuple(
+                k for k in ("radius", "pressing_force") if nip.get(k) is None
+            )
         return scenario
 
     @property
@@ -611,7 +620,9 @@ class Scenario(BaseModel):
         return self._source
 
     def with_changes(self, changes: dict[str, Any]) -> Scenario:
-        """A copy with some parameters replaced, validated again.
+        """A copy with some parameters replaced, validated again; what is derived (the nip
+        tables of ``nip.material``, from force, width and contact-roll radius) is derived
+        again from the changed values.
 
         Parameters
         ----------
@@ -629,6 +640,8 @@ class Scenario(BaseModel):
             If a name does not exist or a value is not allowed.
         """
         data = self.model_dump(mode="python")
+        for key in self._nip_derived:
+            data["nip"][key] = None
         for dotted, value in changes.items():
             _set_dotted(data, dotted, value)
         return Scenario.from_dict(data, self._source)

@@ -67,3 +67,63 @@ def test_missing_tables_without_material_is_an_error_naming_the_field(tmp_path):
     path.write_text(text[:start] + "[nip]\nradius = [0.2]\n\n" + text[end:])
     with pytest.raises(ScenarioError, match=r"nip\.stiffness: missing.*nip\.material"):
         load_scenario(path)
+
+
+def _pet_winder(**nip):
+    """The shipped paper winder with its nip table derived from `nip.material` instead."""
+    import tomllib
+
+    from contactroll.scenario import Scenario
+
+    with open(ROOT / "scenarios" / "paper-winder.toml", "rb") as fh:
+        data = tomllib.load(fh)
+    data["nip"] = {"radius": data["nip"]["radius"], "material": "PET", **nip}
+    return Scenario.from_dict(data)
+
+
+@pytest.mark.parametrize(
+    ("change", "force", "width", "roll_radius"),
+    [
+        ({"schedule[0].force_set": 6000.0}, 6000.0, 10.0, 0.15),
+        ({"winding.width": 5.0}, 3000.0, 5.0, 0.15),
+        ({"plant.contact_roll_radius": 0.3}, 3000.0, 10.0, 0.3),
+    ],
+)
+def test_with_changes_rederives_the_nip_table_from_the_material(change, force, width, roll_radius):
+    sc = _pet_winder()
+    assert sc.nip.stiffness[0] == pytest.approx(8.23e6, rel=2e-3)
+    changed = sc.with_changes(change)
+    _, k, b = nip_table(
+        "PET",
+        sc.nip.radius,
+        width=width,
+        contact_roll_radius=roll_radius,
+        pressing_force=force,
+    )
+    np.testing.assert_allclose(changed.nip.stiffness, k, rtol=1e-12)
+    np.testing.assert_allclose(changed.nip.damping, b, rtol=1e-12)
+    assert changed.nip.pressing_force == force
+    # A second change starts from the changed scenario, not from the first derivation.
+    again = changed.with_changes({"drive.damping_constant": 6000.0})
+    np.testing.assert_allclose(again.nip.stiffness, k, rtol=1e-12)
+
+
+def test_with_changes_equals_the_changed_file_and_keeps_a_given_pressing_force():
+    from contactroll.simulate import compile_scenario
+    from contactroll.summary import modal_summary
+
+    pinned = _pet_winder(pressing_force=3000.0).with_changes({"schedule[0].force_set": 6000.0})
+    assert pinned.nip.stiffness[0] == pytest.approx(8.23e6, rel=2e-3)
+    changed = _pet_winder().with_changes({"schedule[0].force_set": 6000.0})
+    assert changed.nip.stiffness[0] == pytest.approx(1.56e7, rel=5e-3)
+    data = _pet_winder().model_dump()
+    data["nip"] = {"radius": data["nip"]["radius"], "material": "PET"}
+    data["schedule"][0]["force_set"] = 6000.0
+    written = type(changed).from_dict(data)  # the scenario file with 6000 N written in it
+
+    def first_mode(sc):
+        a = compile_scenario(sc).linearised(3503.0, True)
+        return modal_summary(a)["eigenfrequencies_hz"][0]
+
+    assert first_mode(changed) == pytest.approx(first_mode(written), rel=1e-12)
+    assert first_mode(changed) == pytest.approx(9.13, abs=0.01)  # 8.50 Hz at 3000 N

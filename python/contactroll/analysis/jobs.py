@@ -180,6 +180,8 @@ def transfer(
             "record.every": every,
             "record.windows": [],
             "drive.force_set": force,
+            # The nip of the scenario as simulated (a material's tables stay at its force).
+            "nip.pressing_force": scenario.nip.pressing_force,
             "drive.damping_constant": damping_constant_at(cfg, t),
             "schedule": [],
             "excitation": sweeps,

@@ -118,3 +118,69 @@ def test_film_stack_range_over_speed_and_diameter(film_stack):
         ],
     )
     assert film_stack_range_figure(r)[:8] == PNG
+
+
+@pytest.fixture(scope="module")
+def stand():
+    return load_scenario("scenarios/test-stand.toml")
+
+
+def test_the_numerical_error_of_the_core_pickles_for_the_worker_pool():
+    import pickle
+
+    from contactroll import _core
+
+    err = pickle.loads(pickle.dumps(_core.NumericalError("t = 1 s: x_cw is NaN")))
+    assert type(err) is _core.NumericalError and "x_cw" in str(err)
+
+
+def test_a_diverging_case_is_unstable_and_the_finished_cases_are_kept(stand):
+    from contactroll.analysis.stability import critical_damping_constant, sampled_loop
+    from contactroll.analysis.transfer import core_config_of
+
+    cfg = core_config_of(stand)
+    b_crit = critical_damping_constant(sampled_loop(cfg, 0.0))
+    rng = operating_range_map(stand, [7.95], [5500.0, 3.0 * b_crit], workers=2)
+    assert rng["unstable"].tolist() == [[False], [True]]
+    assert rng["amplitude"][0, 0] > 0.3e-3  # the shipped 0.3 mm keeps contact
+    assert rng["failed"] == []
+
+
+def test_the_default_damping_grid_stays_below_the_critical_damping_constant(stand, winder):
+    from contactroll.analysis.operating_range import damping_grid
+    from contactroll.analysis.stability import critical_damping_constant, sampled_loop
+    from contactroll.analysis.transfer import core_config_of
+
+    for sc, t in ((stand, -3.0), (winder, 3502.0)):
+        cfg = core_config_of(sc)
+        grid = damping_grid(cfg)
+        assert len(grid) >= 3
+        assert max(grid) <= 0.5 * critical_damping_constant(sampled_loop(cfg, t))
+    assert damping_grid(core_config_of(winder)) == [2500.0, 5000.0, 1e5, 3e5]  # docs/analyses
+
+
+def test_the_frequency_grid_is_dense_around_the_scenarios_own_modes(winder):
+    """A stiffer mill roll puts the contact-roll mode at ~16.8 Hz, between the paper's 15 and
+    20 Hz grid points."""
+    from contactroll.analysis.operating_range import frequency_grid
+    from contactroll.analysis.transfer import core_config_of
+    from contactroll.simulate import compile_scenario
+    from contactroll.summary import modal_summary
+
+    light = winder.with_changes({"plant.mill_roll_stiffness": 8.0e7})
+    cfg = core_config_of(light)
+    grid = np.array(frequency_grid(cfg))
+    modes = modal_summary(compile_scenario(light).linearised(3502.0, True))["eigenfrequencies_hz"]
+    assert 16.5 < modes[1] < 17.0
+    for f in [10.0, *modes[:2]]:
+        assert np.min(np.abs(grid - f)) < 1e-3 * f, (f, grid)
+        assert np.any((grid < f) & (grid > 0.94 * f)) and np.any((grid > f) & (grid < 1.06 * f))
+
+
+def test_contact_kept_without_damping_is_said_so_not_the_search_floor(winder):
+    from contactroll.analysis.jobs import _need
+
+    need = min_damping_for_contact(winder, amplitude=300.0)
+    assert need["kept_without_damping"] and need["damping_constant"] == 0.0
+    assert _need(need) == "contact is kept even without damping (B_L = 0)"
+    assert "100" not in _need(need)

@@ -85,3 +85,16 @@ def test_limits_cover_the_winding_by_default(winder):
 def test_tuning_chart_renders(winder, recommendation):
     over = margins_over_damping(winder, recommendation["binding_diameter"], [1e3, 1e5, 1e6])
     assert tuning_figure(recommendation, over)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_frozen_winding_is_tuned_at_its_one_diameter():
+    """The test stand (speed 0, winding frozen) used to fail: `0 m/s never winds the roll up`."""
+    from contactroll.analysis.tuning import recommend_damping_constant
+
+    stand = load_scenario("scenarios/test-stand.toml")
+    rec = recommend_damping_constant(stand, candidates=4, workers=1)
+    assert [r["diameter"] for r in rec["limits"]] == [pytest.approx(0.3)]
+    b = rec["recommended_damping_constant"]
+    assert 0 < b <= rec["admissible_limit"]
+    assert rec["margins"][0]["gain_margin_db"] >= 6 and rec["margins"][0]["phase_margin_deg"] >= 45
+    assert "frozen winding" in rec["reasoning"]

@@ -3,10 +3,13 @@
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
 from contactroll.cli import main
+
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def analyse(tmp_path, *args):
@@ -110,11 +113,14 @@ def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
     tuning = json.loads((out / "summary.json").read_text())["tuning"]
     assert 1e5 < tuning["recommended_damping_constant"] <= tuning["admissible_limit"]
     assert "recommended damping constant" in (out / "report.html").read_text()
-    # Rebuilding the report of a run that cannot be tuned says why, in the summary.
-    stand = tmp_path / "stand"
-    assert main(["simulate", "test-stand", "--out", str(stand), "-q"]) == 0
-    assert main(["report", str(stand), "--tune"]) == 0
-    assert "error" in json.loads((stand / "summary.json").read_text())["tuning"]
+    # Rebuilding the report of a run that cannot be tuned (no disturbance) says why.
+    small = (DATA / "small-winder.toml").read_text()
+    calm = tmp_path / "calm.toml"
+    calm.write_text(small[: small.index("[[excitation]]")] + small[small.index("[[schedule]]") :])
+    quiet = tmp_path / "quiet"
+    assert main(["simulate", str(calm), "--out", str(quiet), "-q"]) == 0
+    assert main(["report", str(quiet), "--tune"]) == 0
+    assert "error" in json.loads((quiet / "summary.json").read_text())["tuning"]
 
 
 def test_spectrum_window_function_and_span_are_chosen(tmp_path):
@@ -135,3 +141,45 @@ def test_spectrum_window_function_and_span_are_chosen(tmp_path):
     # The forced response at 10 Hz after the switch-on transient: the excitation dominates.
     assert data["peaks"][0]["frequency_hz"] == pytest.approx(10.0, abs=0.4)
     assert data["peaks"][0]["amplitude"] > 5 * data["peaks"][1]["amplitude"]
+
+
+def test_operating_range_of_the_test_stand_with_default_damping_constants_completes(tmp_path):
+    """The default B_L grid used to reach above the critical B_L: the run diverged and the
+    NumericalError (unpicklable from a worker) ended the command with every case lost."""
+    code, out = analyse(tmp_path, "operating-range", "test-stand", "--frequencies", "7.95,9")
+    assert code == 0
+    data = json.loads((out / "operating_range.json").read_text())
+    assert data["frequency_hz"] == [7.95, 9.0]
+    assert data["failed"] == [] and not any(any(row) for row in data["unstable"])
+    assert all(a > 0 for row in data["max_amplitude"] for a in row)
+
+
+def test_operating_range_takes_the_damping_constants_and_reports_unstable_ones(tmp_path, capsys):
+    code, out = analyse(
+        tmp_path,
+        "operating-range",
+        "test-stand",
+        "--frequencies",
+        "7.95",
+        "--damping-constants",
+        "5500,7e5",
+    )
+    assert code == 0
+    data = json.loads((out / "operating_range.json").read_text())
+    assert data["damping_constant"] == [5500.0, 7e5]
+    assert data["unstable"] == [[False], [True]]
+    assert "unstable" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bad", ["7.95,x", "-3", ""])
+def test_operating_range_refuses_a_bad_frequency_list(tmp_path, capsys, bad):
+    code, out = analyse(tmp_path, "operating-range", "test-stand", "--frequencies", bad)
+    assert code == 2 and not out.exists()
+    assert capsys.readouterr().err.startswith("error: --frequencies")
+
+
+def test_tune_of_the_test_stand_works_at_its_one_diameter(tmp_path):
+    code, out = analyse(tmp_path, "tune", "test-stand")
+    assert code == 0
+    data = json.loads((out / "tune.json").read_text())
+    assert len(data["limits"]) == 1 and data["limits"][0]["diameter"] == pytest.approx(0.3)

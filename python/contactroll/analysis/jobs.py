@@ -382,14 +382,26 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
 
 def operating_range(
     scenario: Scenario,
-    frequencies: tuple[float, ...] = (6.0, 8.0, 8.5, 9.0, 10.0, 11.0, 12.0, 13.5, 15.0, 20.0),
+    frequencies: tuple[float, ...] | None = None,
     damping_constants: tuple[float, ...] | None = None,
     workers: int = 2,
 ) -> Analysis:
     """Largest excitation amplitude without bouncing versus frequency for several B_L (time
     simulations, bisection on the amplitude), and the smallest B_L that keeps contact against
-    the scenario's own disturbance."""
-    from .operating_range import min_damping_for_contact, operating_range_map
+    the scenario's own disturbance.
+
+    ``frequencies`` (Hz) default to :func:`.operating_range.frequency_grid` (dense around the
+    scenario's eigenfrequencies and its excitation), ``damping_constants`` (N·s/m) to
+    :func:`.operating_range.damping_grid` (below half the critical B_L). A case whose run
+    diverges is reported as unstable, a case that fails is left out with its reason; neither
+    loses the others.
+    """
+    from .operating_range import (
+        damping_grid,
+        frequency_grid,
+        min_damping_for_contact,
+        operating_range_map,
+    )
     from .plots_stability import operating_range_figure
     from .transfer import core_config_of
 
@@ -402,54 +414,75 @@ def operating_range(
             "excitation: the operating range needs a 'sine' (force map over frequency) or a "
             "'film_stack' (height map over speed and diameter) excitation in the scenario"
         )
-    b0 = float(cfg["drive"].get("damping_constant", 0.0)) or 5000.0
+    if frequencies is None:
+        frequencies = tuple(frequency_grid(cfg))
     if damping_constants is None:
-        damping_constants = (b0 / 2, b0, 20 * b0, 60 * b0)
+        damping_constants = tuple(damping_grid(cfg))
     rng = operating_range_map(scenario, list(frequencies), list(damping_constants), workers=workers)
     need = min_damping_for_contact(scenario)
     exc = next(e for e in cfg["excitation"] if e["kind"] == "sine")
+    f_exc = float(exc["frequency"])
     png = operating_range_figure(
-        rng, marks=[(float(exc["frequency"]), float(exc["amplitude"]), "scenario disturbance")]
+        rng, marks=[(f_exc, float(exc["amplitude"]), "scenario disturbance")]
     )
     amp = np.asarray(rng["amplitude"])
+    unstable = np.asarray(rng["unstable"])
     unit = "m" if rng["target"] == "surface" else "N"
     numbers = {
         "frequency_hz": rng["frequency"],
         "damping_constant": rng["damping_constant"],
         "max_amplitude": amp.tolist(),
         "bouncing_amplitude": np.asarray(rng["bouncing_amplitude"]).tolist(),
+        "unstable": unstable.tolist(),
+        "failed": rng["failed"],
         "target": rng["target"],
         "pressing_force": rng["pressing_force"],
         "simulations": rng["simulations"],
         "min_damping_for_contact": need,
     }
-    summary = [
-        (
-            f"B_L = {b:.3g} N·s/m",
-            "largest amplitude without bouncing "
-            + ", ".join(
-                f"{a:.4g} {unit} at {f:g} Hz"
-                for f, a in zip(rng["frequency"], row, strict=True)
-                if f in (min(rng["frequency"]), 10.0, max(rng["frequency"]))
-            ),
-        )
-        for b, row in zip(rng["damping_constant"], amp, strict=True)
-    ]
-    b_min = need.get("damping_constant")
-    summary.insert(
-        0,
-        (
-            "smallest B_L keeping contact against the scenario's disturbance",
-            "-" if b_min is None else f"{b_min:.4g} N·s/m",
-        ),
-    )
+    freqs = rng["frequency"]
+    summary = [("smallest B_L keeping contact against the scenario's disturbance", _need(need))]
+    for b, row, bad in zip(rng["damping_constant"], amp, unstable, strict=True):
+        summary.append((f"B_L = {b:.3g} N·s/m", _range_line(freqs, row, bad, f_exc, unit)))
     summary.append(("time simulations", str(rng["simulations"] + need.get("simulations", 0))))
+    warnings = [f"a case failed and is left out: {f}" for f in rng["failed"]]
     return Analysis(
         "operating_range",
         numbers,
         [("operating_range.png", "Operating range: largest excitation without bouncing", png)],
         summary,
+        warnings=warnings,
     )
+
+
+def _need(need: dict) -> str:
+    """The smallest B_L keeping contact, in words: never the search floor as if a result."""
+    b = need.get("damping_constant")
+    if need.get("kept_without_damping"):
+        return "contact is kept even without damping (B_L = 0)"
+    if b is None or not math.isfinite(b):
+        return f"none up to {need.get('upper_limit', math.nan):.4g} N·s/m (half the critical B_L)"
+    if need.get("bouncing_damping_constant") == 0.0:
+        return f"≤ {b:.4g} N·s/m (the search floor; without damping the rolls bounce)"
+    return f"{b:.4g} N·s/m"
+
+
+def _range_line(freqs, row, unstable, f_exc: float, unit: str) -> str:
+    """One B_L's row of the map: unstable, or the amplitude at the excitation frequency and
+    the smallest over the grid (the dip at a mode)."""
+    if np.all(unstable):
+        return "unstable: the run diverges (B_L above the loop's limit)"
+    row = np.asarray(row, dtype=float)
+    parts = []
+    if f_exc in freqs:
+        parts.append(f"{row[freqs.index(f_exc)]:.4g} {unit} at {f_exc:g} Hz")
+    if np.any(np.isfinite(row)):
+        i = int(np.nanargmin(row))
+        if freqs[i] == f_exc:
+            parts.append("the smallest over the frequencies")
+        else:
+            parts.append(f"smallest {row[i]:.4g} {unit} at {freqs[i]:g} Hz")
+    return "largest amplitude without bouncing " + ", ".join(parts)
 
 
 def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> Analysis:

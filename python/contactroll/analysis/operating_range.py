@@ -37,6 +37,9 @@ __all__ = [
     "nip_force_ratio",
     "max_amplitude_without_bouncing",
     "operating_range_map",
+    "frequency_grid",
+    "damping_grid",
+    "verdict",
     "min_damping_for_contact",
     "winding_time",
     "at_winding_time",
@@ -62,24 +65,33 @@ def _config(scenario: Scenario | dict) -> dict:
     return cfg
 
 
-def bounces(core_config: dict) -> bool:
-    """Whether one time simulation bounces: a located lift-off after the first touch.
+#: What one time simulation gives: contact kept, lift-off after the first touch, or a run that
+#: diverged (a non-finite state: the damping loop is unstable, e.g. B_L above the critical one).
+CONTACT, BOUNCING, UNSTABLE = "contact", "bouncing", "unstable"
+
+
+def verdict(core_config: dict) -> str:
+    """:data:`CONTACT`, :data:`BOUNCING` or :data:`UNSTABLE` for one time simulation.
 
     Parameters
     ----------
     core_config : dict
         Core config (:meth:`Scenario.to_core_config`).
-
-    Returns
-    -------
-    bool
-        ``summary.json``'s ``bouncing`` for this run.
     """
     from contactroll import _core
 
-    out = _core.Simulator(json.dumps(core_config, allow_nan=False)).run()
+    try:
+        out = _core.Simulator(json.dumps(core_config, allow_nan=False)).run()
+    except _core.NumericalError:
+        return UNSTABLE
     touch = out["stats"].get("first_touch")
-    return bool(bounce_events_after_touch(out["events"], touch))
+    return BOUNCING if bounce_events_after_touch(out["events"], touch) else CONTACT
+
+
+def bounces(core_config: dict) -> bool:
+    """Whether one time simulation loses contact: ``summary.json``'s ``bouncing`` (a located
+    lift-off after the first touch), or a run that diverged."""
+    return verdict(core_config) != CONTACT
 
 
 def _sine_index(cfg: dict, excitation: int | None, kinds=("sine",)) -> int:
@@ -195,16 +207,25 @@ def _bisect(is_bad, low: float, high: float, rel_tol: float, limit: float) -> di
 
 
 def _amplitude_case(cfg: dict, index: int, seed: float, rel_tol: float, limit: float) -> dict:
+    """Bisection on the amplitude. A run that diverges makes the case unstable: the loop is
+    (B_L above the critical one), so any disturbance grows; its amplitudes are 0."""
+    diverged = False
+
     def is_bad(amplitude: float) -> bool:
+        nonlocal diverged
         cfg["excitation"][index]["amplitude"] = float(amplitude)
-        return bounces(cfg)
+        v = verdict(cfg)
+        diverged = diverged or v == UNSTABLE
+        return v != CONTACT
 
     cfg = copy.deepcopy(cfg)
-    cfg["excitation"][index]["amplitude"] = 0.0
-    if bounces(cfg):  # the set-up bounces without the disturbance
-        return {"low": 0.0, "high": 0.0, "simulations": 1}
+    if is_bad(0.0):  # the set-up bounces (or diverges) without the disturbance
+        return {"low": 0.0, "high": 0.0, "simulations": 1, "unstable": diverged}
     out = _bisect(is_bad, seed / 1.5, seed * 1.5, rel_tol, limit)
     out["simulations"] += 1
+    out["unstable"] = diverged
+    if diverged:
+        out["low"] = out["high"] = 0.0
     return out
 
 
@@ -241,7 +262,8 @@ def max_amplitude_without_bouncing(
         ``amplitude``: the largest simulated amplitude without bouncing (N or m);
         ``bouncing_amplitude``: the smallest simulated one that bounces (within ``rel_tol``);
         ``seed``: the linear estimate that seeded the bracket; ``frequency``,
-        ``damping_constant``, ``simulations``.
+        ``damping_constant``, ``simulations``; ``unstable``: a run diverged (the damping loop
+        is unstable at this B_L: any disturbance grows; amplitudes 0).
     """
     cfg = _config(scenario)
     index = _sine_index(cfg, excitation)
@@ -259,9 +281,70 @@ def max_amplitude_without_bouncing(
         "damping_constant": b,
         "amplitude": out["low"],
         "bouncing_amplitude": out["high"],
+        "unstable": out["unstable"],
         "seed": float(seed),
         "simulations": out["simulations"],
     }
+
+
+def frequency_grid(
+    core_config: dict,
+    t: float | None = None,
+    *,
+    around: Sequence[float] = (0.96, 1.0, 1.04),
+    coarse: int = 4,
+) -> list[float]:
+    """Excitation frequencies (Hz) for the operating-range map of a scenario: dense around
+    each eigenfrequency of the linearised winder (damping loop closed, at ``t``, default the
+    sine's start) up to 2.5× the excitation frequency (at least the two lowest modes), the
+    excitation frequency itself, and ``coarse`` log-spaced ones from 0.6× the lowest to 1.3×
+    the highest of these. The nip-force dips sit at the modes (ζ of a few %, so ±4 % spans the
+    half-power band); frequencies closer than 1.5 % are merged.
+    """
+    from contactroll import _core
+
+    from ..summary import modal_summary
+
+    cfg = _config(core_config)
+    exc = cfg["excitation"][_sine_index(cfg, None)]
+    f_exc = float(exc["frequency"])
+    t = float(exc["start"]) if t is None else float(t)
+    a = _core.Simulator(json.dumps(cfg, allow_nan=False)).linearised(t, True)
+    modes = modal_summary(np.asarray(a))["eigenfrequencies_hz"]
+    relevant = [f for i, f in enumerate(modes) if f <= 2.5 * f_exc or i < 2]
+    points = [f_exc] + [f * k for f in relevant for k in around]
+    lo, hi = 0.6 * min(points), 1.3 * max(points)
+    points += list(np.geomspace(lo, hi, coarse)) if coarse > 1 else []
+    grid: list[float] = []
+    for f in sorted(points):
+        if grid and f < grid[-1] * 1.015:
+            if abs(f - f_exc) < 1e-12 or any(abs(f - m) < 1e-12 for m in relevant):
+                grid[-1] = f  # keep the excitation and the modes themselves
+            continue
+        grid.append(float(f))
+    return [round(f, 4) for f in grid]
+
+
+def damping_grid(core_config: dict, damping_constant: float | None = None) -> list[float]:
+    """Total B_L values (N·s/m) for the operating-range map: ½, 1, 20 and 60 times the
+    scenario's B_L (5000 N·s/m if it has none), kept below half the critical B_L of the
+    sampled loop at the sine's start (6 dB gain margin), which replaces those above it."""
+    from .stability import critical_damping_constant, sampled_loop
+
+    cfg = _config(core_config)
+    exc = cfg["excitation"][_sine_index(cfg, None)]
+    b0 = float(damping_constant or _damping_constant(cfg) or 5000.0)
+    upper = 0.5 * critical_damping_constant(sampled_loop(cfg, float(exc["start"])))
+    grid = sorted({min(k * b0, upper) for k in (0.5, 1.0, 20.0, 60.0)})
+    return sorted({round_down(b, 3) for b in grid})
+
+
+def round_down(x: float, digits: int = 2) -> float:
+    """``x`` rounded down to ``digits`` significant digits (a value one types into an HMI)."""
+    if not (x > 0 and math.isfinite(x)):
+        return x
+    scale = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.floor(x / scale * (1 + 1e-12)) * scale
 
 
 def _map_case(args) -> dict:
@@ -270,10 +353,33 @@ def _map_case(args) -> dict:
 
 
 def _pool_map(fun, cases: list, workers: int) -> list:
+    """``fun`` of every case, in order, in ``workers`` processes. A case that raises gives
+    its exception in its place; the finished cases are kept."""
+
+    def one(case):
+        try:
+            return fun(case)
+        except Exception as exc:  # noqa: BLE001 - one failed case must not lose the others
+            return exc
+
     if workers <= 1 or len(cases) <= 1:
-        return [fun(c) for c in cases]
+        return [one(c) for c in cases]
     with ProcessPoolExecutor(max_workers=min(workers, len(cases))) as pool:
-        return list(pool.map(fun, cases))
+        futures = [pool.submit(fun, c) for c in cases]
+        out = []
+        for f in futures:
+            try:
+                out.append(f.result())
+            except Exception as exc:  # noqa: BLE001 - as above; also a broken worker
+                out.append(exc)
+        return out
+
+
+def _failed(results: list) -> list[str]:
+    """One line per case that raised."""
+    return [
+        " ".join(f"{type(r).__name__}: {r}".split()) for r in results if isinstance(r, Exception)
+    ]
 
 
 def operating_range_map(
@@ -304,22 +410,32 @@ def operating_range_map(
     dict
         ``frequency`` (Hz), ``damping_constant`` (N·s/m), ``amplitude``: ndarray of shape
         ``(len(damping_constants), len(frequencies))`` (N, or m on the surface), the largest
-        amplitude that kept contact; ``bouncing_amplitude``, same shape, the smallest that
-        bounced; ``target`` of the excitation; ``simulations`` in all.
+        amplitude that kept contact (NaN for a case that failed); ``bouncing_amplitude``, same
+        shape, the smallest that bounced; ``unstable``, same shape: the run diverged at that
+        B_L; ``failed``: one line per case that raised (the others are kept); ``target`` of
+        the excitation; ``simulations`` in all.
     """
     cfg = _config(scenario)
     index = _sine_index(cfg, None)
     cases = [(cfg, float(f), float(b), rel_tol) for b in damping_constants for f in frequencies]
     results = _pool_map(_map_case, cases, workers)
     shape = (len(damping_constants), len(frequencies))
+
+    def grid(key, failed):
+        return np.array([failed if isinstance(r, Exception) else r[key] for r in results]).reshape(
+            shape
+        )
+
     return {
         "frequency": [float(f) for f in frequencies],
         "damping_constant": [float(b) for b in damping_constants],
-        "amplitude": np.array([r["amplitude"] for r in results]).reshape(shape),
-        "bouncing_amplitude": np.array([r["bouncing_amplitude"] for r in results]).reshape(shape),
+        "amplitude": grid("amplitude", math.nan),
+        "bouncing_amplitude": grid("bouncing_amplitude", math.nan),
+        "unstable": grid("unstable", False).astype(bool),
+        "failed": _failed(results),
         "target": cfg["excitation"][index]["target"],
         "pressing_force": _pressing_force(cfg),
-        "simulations": int(sum(r["simulations"] for r in results)),
+        "simulations": int(sum(r["simulations"] for r in results if isinstance(r, dict))),
     }
 
 
@@ -354,10 +470,11 @@ def min_damping_for_contact(
     Returns
     -------
     dict
-        ``damping_constant``: the smallest simulated B_L that kept contact (N·s/m; ``inf`` if
-        even ``high`` bounces); ``bouncing_damping_constant``: the largest that bounced
-        (``nan`` if ``low`` already keeps contact);
-        ``upper_limit`` used; ``simulations``.
+        ``damping_constant``: the smallest simulated B_L that kept contact (N·s/m; 0 if
+        contact is kept even without damping, ``low`` if it is kept at the search floor but
+        not without damping, ``inf`` if even ``high`` bounces); ``bouncing_damping_constant``:
+        the largest that bounced (``nan`` if contact is kept without damping);
+        ``kept_without_damping`` (bool); ``upper_limit`` used; ``simulations``.
     """
     from .stability import critical_damping_constant, sampled_loop
 
@@ -371,13 +488,18 @@ def min_damping_for_contact(
     if high is None:
         high = 0.5 * critical_damping_constant(sampled_loop(cfg, float(exc["start"])))
 
+    runs = 0
+
     def bad(b: float) -> bool:
+        nonlocal runs
+        runs += 1
         _set_damping(cfg, b)
         return bounces(cfg)
 
-    runs = 2
-    if not bad(low):
-        result = {"low": math.nan, "high": low}  # nothing tested bounces
+    if not bad(0.0):
+        result = {"low": math.nan, "high": 0.0}  # contact is kept even without damping
+    elif not bad(low):
+        result = {"low": 0.0, "high": low}  # kept at the search floor, lost without damping
     elif bad(high):
         result = {"low": high, "high": math.inf}
     else:
@@ -385,7 +507,6 @@ def min_damping_for_contact(
         lo, hi = low, high
         while hi / lo - 1.0 > rel_tol:
             mid = math.sqrt(lo * hi)
-            runs += 1
             if bad(mid):
                 lo = mid
             else:
@@ -396,6 +517,7 @@ def min_damping_for_contact(
         "frequency": float(exc["frequency"]),
         "damping_constant": float(result["high"]),
         "bouncing_damping_constant": float(result["low"]),
+        "kept_without_damping": result["high"] == 0.0,
         "upper_limit": float(high),
         "simulations": runs,
     }
@@ -556,7 +678,9 @@ def film_stack_range(
     shape = (len(radii), len(speeds))
 
     def grid(key):
-        return np.array([r[key] for r in results]).reshape(shape)
+        return np.array(
+            [math.nan if isinstance(r, Exception) else r[key] for r in results]
+        ).reshape(shape)
 
     return {
         "speed": [float(v) for v in speeds],
@@ -564,6 +688,9 @@ def film_stack_range(
         "height": grid("height"),
         "bouncing_height": grid("bouncing_height"),
         "revolution_frequency": grid("revolution_frequency"),
-        "damping_constant": results[0]["damping_constant"] if results else None,
-        "simulations": int(sum(r["simulations"] for r in results)),
+        "damping_constant": next(
+            (r["damping_constant"] for r in results if isinstance(r, dict)), None
+        ),
+        "failed": _failed(results),
+        "simulations": int(sum(r["simulations"] for r in results if isinstance(r, dict))),
     }

@@ -28,6 +28,7 @@ from .operating_range import (
     _pool_map,
     max_amplitude_without_bouncing,
     max_film_stack_height,
+    round_down,
     winding_time,
 )
 from .stability import critical_damping_constant, margins, phase_margin_limit, sampled_loop
@@ -40,17 +41,31 @@ __all__ = [
 ]
 
 
-def _round_down(x: float, digits: int = 2) -> float:
-    if not (x > 0 and math.isfinite(x)):
-        return x
-    scale = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
-    return math.floor(x / scale * (1 + 1e-12)) * scale
+def _frozen_radius(cfg: dict) -> float | None:
+    """The one wound-roll radius (m) of a frozen winding (a test stand), else None."""
+    from .transfer import wound_radius
+
+    if not cfg["winding"].get("frozen"):
+        return None
+    return wound_radius(cfg, float(cfg["time"]["start"]))
+
+
+def _time_at_radius(cfg: dict, radius: float) -> float:
+    """Winding time (s) of a radius; a frozen winding has one radius, at ``time.start``."""
+    frozen = _frozen_radius(cfg)
+    if frozen is None:
+        return winding_time(cfg, radius)
+    if not math.isclose(radius, frozen, rel_tol=1e-9):
+        raise ValueError(
+            f"diameter: {2 * radius:g} m, but the winding is frozen at D = {2 * frozen:g} m"
+        )
+    return float(cfg["time"]["start"])
 
 
 def _loop_at(cfg: dict, radius: float):
     from contactroll import _core
 
-    t = winding_time(cfg, radius)
+    t = _time_at_radius(cfg, radius)
     a = np.asarray(_core.Simulator(json.dumps(cfg, allow_nan=False)).linearised(t, False))
     return t, sampled_loop(cfg, t, a)
 
@@ -69,7 +84,8 @@ def admissible_damping_limit(
     scenario : Scenario or dict
         Scenario (or core config) of the winder; its drive sets the loop.
     radii : sequence of float, optional
-        Wound-roll radii, m; default 8 radii from the core radius to the end of the nip table.
+        Wound-roll radii, m; default 8 radii from the core radius to the end of the nip table,
+        or the one radius of a frozen winding.
     min_gain_margin_db, min_phase_margin_deg : float
         Required margins, dB and degrees.
 
@@ -82,6 +98,8 @@ def admissible_damping_limit(
         ``binding_diameter`` (m).
     """
     cfg = _config(scenario)
+    if radii is None and _frozen_radius(cfg) is not None:
+        radii = [_frozen_radius(cfg)]
     if radii is None:
         r0 = float(cfg["winding"]["core_radius"])
         r1 = max(max(cfg["nip"]["radius"]), r0)
@@ -198,7 +216,8 @@ def recommend_damping_constant(
         ``height`` and ``arc_length`` of a film stack, e.g. ``{"amplitude": 6000.0}``.
     diameters : sequence of float, optional
         Wound-roll diameters, m, at which the margins must hold; default: 8 from the core to
-        the end of the nip table (the whole winding; radius 0.15 → 0.8 m for the paper winder).
+        the end of the nip table (the whole winding; radius 0.15 → 0.8 m for the paper winder),
+        or the one diameter of a frozen winding (a test stand).
     min_gain_margin_db, min_phase_margin_deg : float
         Required margins at every diameter.
     candidates : int
@@ -233,10 +252,13 @@ def recommend_damping_constant(
         raise ValueError("no B_L > 0 meets the margins at every diameter")
     lo = limit / 300.0 if lowest is None else float(lowest)
     grid = np.geomspace(lo, limit, candidates) if candidates > 1 else np.array([limit])
-    grid = [_round_down(float(b)) for b in grid]
+    grid = [round_down(float(b)) for b in grid]
     cases = [(cfg, kind, index, size, b, rel_tol) for b in grid]
-    scores = _pool_map(_margin_case, cases, workers)
-    best = int(np.argmax(scores))
+    results = _pool_map(_margin_case, cases, workers)
+    scores = [math.nan if isinstance(r, Exception) else float(r) for r in results]
+    if all(math.isnan(x) for x in scores):
+        raise ValueError(f"no candidate B_L could be simulated: {results[0]}")
+    best = int(np.nanargmax(scores))
     recommended = grid[best]
     rows = []
     for row in limits["rows"]:
@@ -264,11 +286,17 @@ def recommend_damping_constant(
     worst_gm = min(rows, key=lambda r: r["gain_margin_db"])
     worst_pm = min(rows, key=lambda r: r["phase_margin_deg"])
     at_limit = best == len(grid) - 1
+    where = (
+        f"all {len(rows)} diameters up to B_L = {limit:.4g} N·s/m; the {limits['binding']} "
+        f"binds first, at diameter {limits['binding_diameter']:.3g} m (the limit varies by "
+        f"{100 * spread:.2g} % over the winding)"
+        if len(rows) > 1
+        else f"the one diameter {rows[0]['diameter']:.3g} m of the frozen winding up to B_L = "
+        f"{limit:.4g} N·s/m, where the {limits['binding']} binds"
+    )
     reasoning = (
-        f"Margins (GM ≥ {min_gain_margin_db:g} dB, PM ≥ {min_phase_margin_deg:g}°) hold at all "
-        f"{len(rows)} diameters up to B_L = {limit:.4g} N·s/m; the {limits['binding']} binds "
-        f"first, at diameter {limits['binding_diameter']:.3g} m (the limit varies by "
-        f"{100 * spread:.2g} % over the winding). Against the {described}, the "
+        f"Margins (GM ≥ {min_gain_margin_db:g} dB, PM ≥ {min_phase_margin_deg:g}°) hold at "
+        f"{where}. Against the {described}, the "
         f"bouncing margin over {len(grid)} candidates is largest at {recommended:.3g} N·s/m "
         f"(factor {scores[best]:.3g} on the disturbance"
         + (", contact kept)" if scores[best] > 1 else ", the rolls still bounce)")

@@ -14,7 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from .analysis.spectrum import amplitude_spectrum, dominant_peaks, window_slice
+from .analysis.spectrum import (
+    aliased_excitations,
+    amplitude_spectrum,
+    dominant_peaks,
+    window_slice,
+)
 
 __all__ = ["MAIN_SIGNALS", "build_summary", "bounce_events_after_touch", "modal_summary"]
 
@@ -102,6 +107,14 @@ def _analysis_window(scenario: dict[str, Any], t: np.ndarray) -> tuple[float, fl
     return (float(t[0]), float(t[-1])) if t.size else (0.0, 0.0)
 
 
+def _record_rate(scenario: dict[str, Any]) -> float:
+    """Sample rate of the recording, Hz: 1 / (record.every · time.sample_time)."""
+    try:
+        return 1.0 / (float(scenario["time"]["sample_time"]) * int(scenario["record"]["every"]))
+    except (KeyError, TypeError, ValueError, ZeroDivisionError):
+        return math.inf
+
+
 def build_summary(
     columns: dict[str, np.ndarray],
     events: Sequence[dict[str, float]],
@@ -133,7 +146,8 @@ def build_summary(
         analysis window, SI), ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
         ``x_cw`` in the analysis window, strongest first), ``eigenfrequencies_hz``,
         ``damping_ratios``, ``natural_frequencies_hz``, ``eigen_time`` (s),
-        ``force_limited_time`` (s).
+        ``force_limited_time`` (s), ``warnings`` (lines: an excitation aliased by the
+        recording leaves the dominant frequencies empty and says so here).
     """
     t = np.asarray(columns.get("t", np.empty(0)), dtype=float)
     first_touch = stats.get("first_touch")
@@ -160,7 +174,10 @@ def build_summary(
     freqs_hz: list[float] = []
     amps_m: list[float] = []
     tw = t[sl]
-    if "x_cw" in columns and tw.size >= 16:
+    # An excitation above the recording's Nyquist frequency folds into a false peak: no
+    # dominant frequencies then, and a warning that says why.
+    warnings = aliased_excitations(scenario.get("excitation", []), _record_rate(scenario), (t0, t1))
+    if "x_cw" in columns and tw.size >= 16 and not warnings:
         try:
             f, a = amplitude_spectrum(tw, np.asarray(columns["x_cw"], dtype=float)[sl])
         except ValueError:
@@ -190,6 +207,7 @@ def build_summary(
         "natural_frequencies_hz": [],
         "eigen_time": 0.5 * (t0 + t1),
         "force_limited_time": stats.get("force_limited_time"),
+        "warnings": warnings,
     }
     if linearised is not None:
         try:

@@ -183,3 +183,108 @@ def test_tune_of_the_test_stand_works_at_its_one_diameter(tmp_path):
     assert code == 0
     data = json.loads((out / "tune.json").read_text())
     assert len(data["limits"]) == 1 and data["limits"][0]["diameter"] == pytest.approx(0.3)
+
+
+def _aliasing_scenario(tmp_path):
+    """10 s recorded at 8 Hz (every 1000th sample) with a 9 Hz sine: it folds to 1 Hz."""
+    text = (DATA / "small-winder.toml").read_text()
+    for old, new in (
+        ("end = 3500.5", "end = 3510.0"),
+        ("analysis_window = [3500.1, 3500.5]", "analysis_window = [3500.0, 3510.0]"),
+        ("every = 2", "every = 1000"),
+        ('frequency = "10 Hz"', 'frequency = "9 Hz"'),
+    ):
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    p = tmp_path / "aliasing.toml"
+    p.write_text(text)
+    return p
+
+
+def test_an_aliased_excitation_gives_no_dominant_frequency_but_a_warning(tmp_path, capsys):
+    from contactroll import load_scenario, simulate
+
+    s = simulate(load_scenario(_aliasing_scenario(tmp_path))).summary
+    assert s["dominant_frequencies_hz"] == []  # not the false 1 Hz
+    assert any("9 Hz" in w and "1 Hz" in w for w in s["warnings"]), s["warnings"]
+    out = tmp_path / "run"
+    assert main(["simulate", str(_aliasing_scenario(tmp_path)), "--out", str(out), "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: record.every" in err
+
+
+def test_the_spectrum_of_an_aliased_recording_is_refused_in_one_line(tmp_path, capsys):
+    code, out = analyse(tmp_path, "spectrum", str(_aliasing_scenario(tmp_path)))
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: record.every:") and "9 Hz" in err[0]
+
+
+@pytest.mark.parametrize("time", ["-5", "1e6", "nan"])
+def test_stability_at_a_time_outside_the_winding_is_a_one_line_error(tmp_path, capsys, time):
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--time", time)
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --time:") and "outside the winding" in err[0]
+
+
+def test_infinity_is_written_as_1e300_in_analysis_files_as_in_summary_json(tmp_path):
+    from contactroll.scenario import JSON_INF
+
+    code, out = analyse(tmp_path, "stability", "paper-winder")
+    assert code == 0
+    text = (out / "stability.json").read_text()
+    assert '"inf"' not in text and "Infinity" not in text
+    data = json.loads(text)
+    assert data["margins"]["phase_margin_deg"] == JSON_INF  # no gain crossover
+    assert data["scenario"]["drive"]["force_ramp"] != "inf"
+
+
+@pytest.mark.parametrize(
+    ("command", "heavy"),
+    [
+        (["tune", "paper-winder"], "contactroll.analysis.jobs.tune"),
+        (["spectrum", "paper-winder"], "contactroll.simulate.simulate"),
+    ],
+)
+def test_a_bad_out_is_refused_before_anything_is_computed(
+    tmp_path, monkeypatch, capsys, command, heavy
+):
+    import importlib
+
+    module, name = heavy.rsplit(".", 1)
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError(f"{heavy} ran before --out was checked")
+
+    monkeypatch.setattr(importlib.import_module(module), name, forbidden)
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "thesis.tex").write_text("precious")
+    assert main(["analyse", *command, "--out", str(home)]) == 2
+    assert "not a contactroll result" in capsys.readouterr().err
+    assert [p.name for p in home.iterdir()] == ["thesis.tex"]
+
+
+def test_the_spectrum_of_a_force_names_its_unit(tmp_path, capsys):
+    code, out = analyse(tmp_path, "spectrum", str(DATA / "small-winder.toml"), "--signal", "f_nip")
+    assert code == 0
+    data = json.loads((out / "spectrum.json").read_text())
+    assert data["unit"] == "N" and data["description"].startswith("nip force")
+    printed = capsys.readouterr().out
+    assert "f_nip (nip force, total) [N]" in printed and " N" in printed.split("peak 1")[1]
+    assert "[SI]" not in printed
+
+
+def test_every_recorded_column_has_its_unit_in_the_one_table(tmp_path):
+    import pyarrow.parquet as pq
+
+    from contactroll.signals import SIGNALS
+
+    run = tmp_path / "run"
+    assert main(["simulate", str(DATA / "small-winder.toml"), "--out", str(run), "-q"]) == 0
+    meta = pq.read_schema(run / "timeseries.parquet").metadata[b"contactroll.units"]
+    units = json.loads(meta)
+    columns = pq.read_schema(run / "timeseries.parquet").names
+    assert set(columns) == set(SIGNALS)
+    assert units == {n: SIGNALS[n].unit for n in columns}

@@ -49,6 +49,34 @@ def analysis_time(core_config: dict) -> float:
     return 0.5 * (float(window[0]) + float(window[1]))
 
 
+def winding_time_arg(core_config: dict, t: float | None, option: str = "--time") -> float:
+    """The winding time an analysis is asked for (default :func:`analysis_time`), checked:
+    on a winding (not frozen) it must lie between the empty core (t = 0) and the time the
+    roll reaches the last radius of the nip table (the end of the winding the scenario
+    describes).
+
+    Raises
+    ------
+    ValueError
+        One line naming the option, the value and the allowed range.
+    """
+    from .operating_range import winding_time
+
+    if t is None:
+        return analysis_time(core_config)
+    t = float(t)
+    if core_config["winding"].get("frozen") or float(core_config["winding"]["speed"]) <= 0:
+        return t
+    r_end = float(max(core_config["nip"]["radius"]))
+    t_end = winding_time(core_config, r_end)
+    if not (math.isfinite(t) and 0.0 <= t <= t_end):
+        raise ValueError(
+            f"{option}: {t:g} s is outside the winding: allowed [0, {t_end:.6g}] s (from the "
+            f"empty core to the last nip-table radius {r_end:g} m, D = {2 * r_end:g} m)"
+        )
+    return t
+
+
 def _hz(x: float) -> str:
     return f"{x:.3g} Hz"
 
@@ -68,7 +96,8 @@ def spectrum(
     for periodic signals), and its dominant peaks (paper Fig. 6)."""
     import matplotlib.pyplot as plt
 
-    from .spectrum import amplitude_spectrum, dominant_peaks
+    from ..signals import signal as signal_row
+    from .spectrum import aliased_excitations, amplitude_spectrum, dominant_peaks, sample_rate
 
     if signal not in result.columns:
         raise ValueError(
@@ -86,10 +115,16 @@ def spectrum(
         raise ValueError(
             f"window: [{window[0]:g}, {window[1]:g}] s holds fewer than 16 recorded samples"
         )
+    aliased = aliased_excitations(
+        result.scenario.get("excitation", []), sample_rate(t[keep]), tuple(window)
+    )
+    if aliased:
+        raise ValueError(aliased[0])
     f, amp = amplitude_spectrum(t[keep], result.columns[signal][keep], window=taper)
     df = float(f[1] - f[0]) if f.size > 1 else math.inf
     peaks = dominant_peaks(f, amp, n=n_peaks, min_separation_hz=3 * df, fmin=4 * df)
-    unit, scale = ("mm", 1e3) if signal.startswith(("x_", "delta", "u_")) else ("", 1.0)
+    row = signal_row(signal)
+    unit, scale = row.shown, row.scale
     fig, ax = plt.subplots(figsize=(9, 3.8))
     shown = f <= max(30.0, 2.0 * max((p[0] for p in peaks), default=15.0))
     ax.plot(f[shown], scale * amp[shown], color="C1", lw=1.2, label=f"{signal} amplitude")
@@ -97,7 +132,7 @@ def spectrum(
         ax.plot(fp, scale * ap, "v", color="k")
         ax.annotate(f"{fp:.2f} Hz", (fp, scale * ap), textcoords="offset points", xytext=(4, 4))
     ax.set_xlabel("frequency f [Hz]")
-    ax.set_ylabel(f"amplitude of {signal} [{unit or 'SI'}]")
+    ax.set_ylabel(f"amplitude of {signal} [{unit}]")
     ax.set_title(f"Amplitude spectrum, {window[0]:g} to {window[1]:g} s ({taper} window)")
     ax.grid(alpha=0.3)
     ax.legend()
@@ -105,6 +140,8 @@ def spectrum(
     plt.close(fig)
     numbers = {
         "signal": signal,
+        "unit": row.unit,
+        "description": row.description,
         "window_s": list(window),
         "window_function": taper,
         "resolution_hz": df,
@@ -112,7 +149,10 @@ def spectrum(
         "frequency_hz": f.tolist(),
         "amplitude": amp.tolist(),
     }
-    summary = [("signal", signal), ("window", f"{window[0]:g} – {window[1]:g} s")]
+    summary = [
+        ("signal", f"{signal} ({row.description}) [{unit}]"),
+        ("window", f"{window[0]:g} – {window[1]:g} s"),
+    ]
     summary += [
         (f"peak {i + 1}", f"{fp:.3f} Hz, {scale * ap:.4g} {unit}")
         for i, (fp, ap) in enumerate(peaks)
@@ -153,7 +193,7 @@ def transfer(
     )
 
     cfg = core_config_of(scenario)
-    t = analysis_time(cfg) if t is None else float(t)
+    t = winding_time_arg(cfg, t)
     force = float(set_point_at(cfg, "force_set", t))
     if amplitude is None:
         amplitude = 1e-4 if target == "surface" else 0.1 * max(force, 1000.0)
@@ -313,7 +353,7 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     from .transfer import core_config_of, damping_constant_at
 
     cfg = core_config_of(scenario)
-    t = analysis_time(cfg) if t is None else float(t)
+    t = winding_time_arg(cfg, t)
     loop = sampled_loop(cfg, t)
     b_crit = critical_damping_constant(loop)
     b = damping_constant_at(cfg, t) or float(cfg["drive"].get("damping_constant", 0.0))

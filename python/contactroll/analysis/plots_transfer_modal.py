@@ -20,27 +20,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..signals import SIGNALS  # noqa: E402
 from .modal import MODE_NAMES, ModalSweep  # noqa: E402
 from .transfer import FRFEstimate  # noqa: E402
 
-__all__ = ["bode_figure", "campbell_figure", "figure_png", "SIGNAL_UNITS"]
+__all__ = ["bode_figure", "campbell_figure", "figure_png"]
 
-SIGNAL_UNITS = {
-    "x_w": "m",
-    "x_cw": "m",
-    "x_s": "m",
-    "x_p": "m",
-    "delta": "m",
-    "u_surface": "m",
-    "v_w": "m/s",
-    "v_cw": "m/s",
-    "v_s": "m/s",
-    "v_p": "m/s",
-    "f_nip": "N",
-    "f_mot": "N",
-    "f_d": "N",
-    "f_exc": "N",
-}
 _MODE_COLORS = dict(zip(MODE_NAMES, ("#1f77b4", "#d62728", "#9467bd", "#2ca02c"), strict=True))
 
 
@@ -53,7 +38,8 @@ def figure_png(fig, dpi: int = 110) -> bytes:
 
 
 def _unit_ratio(output: str, input: str) -> str:
-    out, inp = SIGNAL_UNITS.get(output, "1"), SIGNAL_UNITS.get(input, "1")
+    units = {n: row.unit for n, row in SIGNALS.items()}
+    out, inp = units.get(output, "1"), units.get(input, "1")
     return "1" if out == inp else f"{out}/{inp}"
 
 

@@ -11,7 +11,14 @@ import math
 import numpy as np
 from scipy import signal
 
-__all__ = ["sample_rate", "amplitude_spectrum", "welch_psd", "dominant_peaks", "window_slice"]
+__all__ = [
+    "sample_rate",
+    "amplitude_spectrum",
+    "welch_psd",
+    "dominant_peaks",
+    "window_slice",
+    "aliased_excitations",
+]
 
 
 def sample_rate(t: np.ndarray, rtol: float = 1e-3) -> float:
@@ -191,3 +198,47 @@ def dominant_peaks(
     idx = idx[masked[idx] >= rel_height * top]
     order = idx[np.argsort(masked[idx])[::-1]][:n]
     return [(float(freqs[i]), float(amps[i])) for i in order]
+
+
+def _highest_frequency(e: dict) -> float | None:
+    """The highest frequency (Hz) an excitation puts in, where it has one: the fundamental of
+    periodic ones, the top of a sweep, a multisine or a noise band."""
+    kind = e.get("kind")
+    if kind in ("sine", "rectangle", "triangle"):
+        return float(e["frequency"])
+    if kind == "multisine":
+        return float(max(e["frequencies"]))
+    if kind == "sweep":
+        return float(max(e["f_start"], e["f_stop"]))
+    if kind == "noise":
+        return float(e["band"][1])
+    return None
+
+
+def aliased_excitations(
+    excitations, sample_rate_hz: float, window: tuple[float, float]
+) -> list[str]:
+    """Why a spectrum of the recorded signals would lie: the excitations acting in ``window``
+    (s) whose frequency is at or above the Nyquist frequency of the recording (half of
+    ``sample_rate_hz``, the rate ``1/(record.every · time.sample_time)``). Such a frequency
+    folds to ``|f − k·fs|`` (a 9 Hz sine recorded at 8 Hz shows at 1 Hz).
+
+    Returns
+    -------
+    list of str
+        One line per aliased excitation (empty if none).
+    """
+    nyquist = 0.5 * sample_rate_hz
+    out = []
+    for i, e in enumerate(excitations):
+        f = _highest_frequency(e)
+        start, stop = float(e.get("start", -math.inf)), float(e.get("stop", math.inf))
+        if f is None or start > window[1] or stop < window[0] or f < nyquist:
+            continue
+        folded = abs(f - sample_rate_hz * round(f / sample_rate_hz))
+        out.append(
+            f"record.every: the recording at {sample_rate_hz:.4g} Hz cannot show "
+            f"excitation[{i}] at {f:.4g} Hz (above the Nyquist frequency {nyquist:.4g} Hz; it "
+            f"would appear at {folded:.4g} Hz): record more often for a spectrum"
+        )
+    return out

@@ -12,6 +12,7 @@ from typing import Any
 
 from ..parameters import PARAMETERS, display_unit
 from ..result import Result, default_mode
+from ..signals import SIGNALS
 from .figures import (
     displacement_figure,
     drive_figure,
@@ -167,6 +168,7 @@ def _summary_html(result: Result) -> str:
         ),
         _loop_row(s.get("damping_loop", {})),
         *_tuning_rows(s.get("tuning")),
+        *(("warning", html.escape(w), "") for w in s.get("warnings", [])),
         ("time with the force limited", _num(s.get("force_limited_time")), "s"),
         ("wall time of the run", _num(result.stats.get("wall_time_s"), digits=3), "s"),
     ]
@@ -175,9 +177,8 @@ def _summary_html(result: Result) -> str:
     )
     sig_rows = []
     for name in s.get("peak", {}):
-        unit, scale = ("mm", 1e3) if name.startswith("x_") or name == "delta" else ("N", 1.0)
-        if name in ("speed_act", "diff_speed"):
-            unit, scale = "mm/s", 1e3
+        row = SIGNALS.get(name)
+        unit, scale = (row.shown, row.scale) if row else ("", 1.0)
         sig_rows.append(
             f"<tr><td>{name}</td><td class=num>{_num(s['peak'][name], scale)}</td>"
             f"<td class=num>{_num(s['peak_to_peak'].get(name), scale)}</td>"

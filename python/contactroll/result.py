@@ -33,7 +33,7 @@ __all__ = [
 
 TIMESERIES = "timeseries.parquet"
 SUMMARY = "summary.json"
-#: The command that owns a result folder (contactroll-manifest.json, docs/results.md).
+#: The command that owns a result folder (contactroll-manifest.json, docs/scenario-format.md).
 SIMULATE = "simulate"
 #: Files that mark a result written before manifests existed.
 LEGACY_MARKERS = (TIMESERIES, SUMMARY)

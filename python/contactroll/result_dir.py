@@ -1,7 +1,8 @@
 """The folder a contactroll command writes (``simulate``, ``report``, ``analyse ...``).
 
 Every such folder carries ``contactroll-manifest.json``: the command that owns it and every
-file that command wrote there (name, size, part). The rules (docs/results.md):
+file that command wrote there (name, size, part). The rules (docs/scenario-format.md, "Files
+contactroll writes"):
 
 - A new folder appears complete: it is filled as a temporary sibling, fsynced and renamed into
   place.

@@ -726,8 +726,9 @@ def _lists(x: Any) -> Any:
 
 def json_safe(x: Any) -> Any:
     """A tree made safe for JSON, the one encoding of every file contactroll writes
-    (docs/results.md): ±inf as ±:data:`JSON_INF` (1e300, which the core reads as inf), NaN as
-    ``null``; NumPy scalars and arrays as plain numbers and lists; keys as strings."""
+    (docs/scenario-format.md, "Files contactroll writes"): ±inf as ±:data:`JSON_INF` (1e300,
+    which the core reads as inf), NaN as ``null``; NumPy scalars and arrays as plain numbers
+    and lists; keys as strings."""
     if isinstance(x, dict):
         return {str(k): json_safe(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

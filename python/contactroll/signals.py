@@ -55,8 +55,8 @@ SIGNALS: dict[str, Signal] = {
         _n("f_set", "ramped pressing-force set point, total"),
         _m("u_surface", "surface excitation of the wound roll (runout, film stack, ...)"),
         Signal("radius", "m", "wound-roll radius R_W", "m"),
-        _ms("speed_act", "measured speed of the tending-side drive"),
-        _ms("diff_speed", "speed difference tending side − drive side"),
+        _ms("speed_act", "measured speed of the tending-side drive (encoder, filtered)"),
+        _ms("diff_speed", "speed_act less its continuous part, the input of F_d = B_L·diff_speed"),
         Signal("limited", "1", "1 while a force limit was active", "1"),
     )
 }

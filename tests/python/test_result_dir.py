@@ -1,6 +1,6 @@
 """Result folders: rerunning a command replaces only what contactroll wrote, an analysis into a
 result folder keeps the result, and an interrupted replacement leaves the old or the new
-complete result (contactroll-manifest.json, docs/results.md)."""
+complete result (contactroll-manifest.json, docs/scenario-format.md)."""
 
 import json
 import os

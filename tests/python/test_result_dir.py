@@ -171,3 +171,12 @@ def test_a_kill_at_any_step_of_a_replacement_leaves_the_old_or_the_new_result(tm
     else:
         pytest.fail("the writer never completed")
     assert seen["old"] > 0 and seen["new"] > 1, seen
+
+
+def test_simulate_into_an_analysis_folder_writes_its_subfolder(tmp_path):
+    out = tmp_path / "study"
+    assert main(["analyse", "stability", str(SMALL), "--out", str(out)]) == 0
+    before = files(out)
+    simulate(out, "--no-report")
+    assert {k: v for k, v in files(out).items() if not k.startswith("simulate/")} == before
+    assert Result.load(out / "simulate").summary["analysis_window"] == [3500.1, 3500.5]

@@ -14,7 +14,11 @@ use contactroll_dynamics::lumped::Lumped;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::{Config, CoreError, Simulation};
 
-create_exception!(contactroll._core, NumericalError, pyo3::exceptions::PyArithmeticError);
+create_exception!(
+    contactroll._core,
+    NumericalError,
+    pyo3::exceptions::PyArithmeticError
+);
 
 fn to_py_err(e: CoreError) -> PyErr {
     match e {

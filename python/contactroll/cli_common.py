@@ -44,9 +44,16 @@ def out_folder(target: Path, command: str) -> Path:
     from .result_dir import ResultDirError, place
 
     try:
-        return place(Path(target), command, legacy_markers(command))
+        folder = place(Path(target), command, legacy_markers(command))
     except ResultDirError as exc:
         fail(str(exc))
+    if folder != Path(target):
+        typer.echo(
+            f"note: {target} holds the output of another contactroll command; writing into "
+            f"its subfolder {folder.relative_to(target)}/ instead",
+            err=True,
+        )
+    return folder
 
 
 def replacing_note(folder: Path) -> str:

@@ -48,10 +48,12 @@ __all__ = [
     "load_scenario",
     "JSON_INF",
     "json_safe",
+    "json_text",
     "from_json_safe",
 ]
 
-#: Stand-in for infinity in JSON (which has no inf): the core reads values >= 1e300 as inf.
+#: Infinity in every JSON file contactroll writes (JSON has no inf): the core reads values of
+#: magnitude >= 1e300 as inf, and so does :func:`from_json_safe`.
 JSON_INF = 1e300
 
 
@@ -497,6 +499,10 @@ class Scenario(BaseModel):
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
+    # The nip fields derived from nip.material (the tables, and the radii and pressing force
+    # when not given): with_changes derives them again, so they follow the changed force,
+    # width and radii.
+    _nip_derived: tuple[str, ...] = PrivateAttr(default=())
 
     @model_validator(mode="after")
     def _derive_nip_tables(self):
@@ -601,6 +607,11 @@ class Scenario(BaseModel):
         except ValidationError as exc:
             raise _scenario_error(exc, data, source) from None
         scenario._source = source
+        nip = data.get("nip")
+        if isinstance(nip, dict) and nip.get("stiffness") is None:
+            scenario._nip_derived = ("stiffness", "damping") + tuple(
+                k for k in ("radius", "pressing_force") if nip.get(k) is None
+            )
         return scenario
 
     @property
@@ -609,7 +620,9 @@ class Scenario(BaseModel):
         return self._source
 
     def with_changes(self, changes: dict[str, Any]) -> Scenario:
-        """A copy with some parameters replaced, validated again.
+        """A copy with some parameters replaced, validated again; what is derived (the nip
+        tables of ``nip.material``, from force, width and contact-roll radius) is derived
+        again from the changed values.
 
         Parameters
         ----------
@@ -627,6 +640,8 @@ class Scenario(BaseModel):
             If a name does not exist or a value is not allowed.
         """
         data = self.model_dump(mode="python")
+        for key in self._nip_derived:
+            data["nip"][key] = None
         for dotted, value in changes.items():
             _set_dotted(data, dotted, value)
         return Scenario.from_dict(data, self._source)
@@ -710,14 +725,31 @@ def _lists(x: Any) -> Any:
 
 
 def json_safe(x: Any) -> Any:
-    """Replace infinities by ±:data:`JSON_INF` throughout a tree (JSON has no inf)."""
+    """A tree made safe for JSON, the one encoding of every file contactroll writes
+    (docs/scenario-format.md, "Files contactroll writes"): ±inf as ±:data:`JSON_INF` (1e300,
+    which the core reads as inf), NaN as ``null``; NumPy scalars and arrays as plain numbers
+    and lists; keys as strings."""
     if isinstance(x, dict):
-        return {k: json_safe(v) for k, v in x.items()}
+        return {str(k): json_safe(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
         return [json_safe(v) for v in x]
-    if isinstance(x, float) and math.isinf(x):
-        return JSON_INF if x > 0 else -JSON_INF
+    if hasattr(x, "tolist") and callable(x.tolist):  # NumPy arrays and scalars
+        x = x.tolist()
+        if isinstance(x, list):
+            return json_safe(x)
+    if isinstance(x, float):
+        if math.isnan(x):
+            return None
+        if math.isinf(x):
+            return JSON_INF if x > 0 else -JSON_INF
     return x
+
+
+def json_text(x: Any) -> str:
+    """``x`` as the JSON text contactroll writes: :func:`json_safe`, indented, one newline."""
+    import json
+
+    return json.dumps(json_safe(x), indent=2, allow_nan=False) + "\n"
 
 
 def from_json_safe(x: Any) -> Any:

@@ -3,10 +3,13 @@
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
 from contactroll.cli import main
+
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def analyse(tmp_path, *args):
@@ -110,11 +113,14 @@ def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
     tuning = json.loads((out / "summary.json").read_text())["tuning"]
     assert 1e5 < tuning["recommended_damping_constant"] <= tuning["admissible_limit"]
     assert "recommended damping constant" in (out / "report.html").read_text()
-    # Rebuilding the report of a run that cannot be tuned says why, in the summary.
-    stand = tmp_path / "stand"
-    assert main(["simulate", "test-stand", "--out", str(stand), "-q"]) == 0
-    assert main(["report", str(stand), "--tune"]) == 0
-    assert "error" in json.loads((stand / "summary.json").read_text())["tuning"]
+    # Rebuilding the report of a run that cannot be tuned (no disturbance) says why.
+    small = (DATA / "small-winder.toml").read_text()
+    calm = tmp_path / "calm.toml"
+    calm.write_text(small[: small.index("[[excitation]]")] + small[small.index("[[schedule]]") :])
+    quiet = tmp_path / "quiet"
+    assert main(["simulate", str(calm), "--out", str(quiet), "-q"]) == 0
+    assert main(["report", str(quiet), "--tune"]) == 0
+    assert "error" in json.loads((quiet / "summary.json").read_text())["tuning"]
 
 
 def test_spectrum_window_function_and_span_are_chosen(tmp_path):
@@ -135,3 +141,150 @@ def test_spectrum_window_function_and_span_are_chosen(tmp_path):
     # The forced response at 10 Hz after the switch-on transient: the excitation dominates.
     assert data["peaks"][0]["frequency_hz"] == pytest.approx(10.0, abs=0.4)
     assert data["peaks"][0]["amplitude"] > 5 * data["peaks"][1]["amplitude"]
+
+
+def test_operating_range_of_the_test_stand_with_default_damping_constants_completes(tmp_path):
+    """The default B_L grid used to reach above the critical B_L: the run diverged and the
+    NumericalError (unpicklable from a worker) ended the command with every case lost."""
+    code, out = analyse(tmp_path, "operating-range", "test-stand", "--frequencies", "7.95,9")
+    assert code == 0
+    data = json.loads((out / "operating_range.json").read_text())
+    assert data["frequency_hz"] == [7.95, 9.0]
+    assert data["failed"] == [] and not any(any(row) for row in data["unstable"])
+    assert all(a > 0 for row in data["max_amplitude"] for a in row)
+
+
+def test_operating_range_takes_the_damping_constants_and_reports_unstable_ones(tmp_path, capsys):
+    code, out = analyse(
+        tmp_path,
+        "operating-range",
+        "test-stand",
+        "--frequencies",
+        "7.95",
+        "--damping-constants",
+        "5500,7e5",
+    )
+    assert code == 0
+    data = json.loads((out / "operating_range.json").read_text())
+    assert data["damping_constant"] == [5500.0, 7e5]
+    assert data["unstable"] == [[False], [True]]
+    assert "unstable" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bad", ["7.95,x", "-3", ""])
+def test_operating_range_refuses_a_bad_frequency_list(tmp_path, capsys, bad):
+    code, out = analyse(tmp_path, "operating-range", "test-stand", "--frequencies", bad)
+    assert code == 2 and not out.exists()
+    assert capsys.readouterr().err.startswith("error: --frequencies")
+
+
+def test_tune_of_the_test_stand_works_at_its_one_diameter(tmp_path):
+    code, out = analyse(tmp_path, "tune", "test-stand")
+    assert code == 0
+    data = json.loads((out / "tune.json").read_text())
+    assert len(data["limits"]) == 1 and data["limits"][0]["diameter"] == pytest.approx(0.3)
+
+
+def _aliasing_scenario(tmp_path):
+    """10 s recorded at 8 Hz (every 1000th sample) with a 9 Hz sine: it folds to 1 Hz."""
+    text = (DATA / "small-winder.toml").read_text()
+    for old, new in (
+        ("end = 3500.5", "end = 3510.0"),
+        ("analysis_window = [3500.1, 3500.5]", "analysis_window = [3500.0, 3510.0]"),
+        ("every = 2", "every = 1000"),
+        ('frequency = "10 Hz"', 'frequency = "9 Hz"'),
+    ):
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    p = tmp_path / "aliasing.toml"
+    p.write_text(text)
+    return p
+
+
+def test_an_aliased_excitation_gives_no_dominant_frequency_but_a_warning(tmp_path, capsys):
+    from contactroll import load_scenario, simulate
+
+    s = simulate(load_scenario(_aliasing_scenario(tmp_path))).summary
+    assert s["dominant_frequencies_hz"] == []  # not the false 1 Hz
+    assert any("9 Hz" in w and "1 Hz" in w for w in s["warnings"]), s["warnings"]
+    out = tmp_path / "run"
+    assert main(["simulate", str(_aliasing_scenario(tmp_path)), "--out", str(out), "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: record.every" in err
+
+
+def test_the_spectrum_of_an_aliased_recording_is_refused_in_one_line(tmp_path, capsys):
+    code, out = analyse(tmp_path, "spectrum", str(_aliasing_scenario(tmp_path)))
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: record.every:") and "9 Hz" in err[0]
+
+
+@pytest.mark.parametrize("time", ["-5", "1e6", "nan"])
+def test_stability_at_a_time_outside_the_winding_is_a_one_line_error(tmp_path, capsys, time):
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--time", time)
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --time:") and "outside the winding" in err[0]
+
+
+def test_infinity_is_written_as_1e300_in_analysis_files_as_in_summary_json(tmp_path):
+    from contactroll.scenario import JSON_INF
+
+    code, out = analyse(tmp_path, "stability", "paper-winder")
+    assert code == 0
+    text = (out / "stability.json").read_text()
+    assert '"inf"' not in text and "Infinity" not in text
+    data = json.loads(text)
+    assert data["margins"]["phase_margin_deg"] == JSON_INF  # no gain crossover
+    assert data["scenario"]["drive"]["force_ramp"] != "inf"
+
+
+@pytest.mark.parametrize(
+    ("command", "heavy"),
+    [
+        (["tune", "paper-winder"], "contactroll.analysis.jobs.tune"),
+        (["spectrum", "paper-winder"], "contactroll.simulate.simulate"),
+    ],
+)
+def test_a_bad_out_is_refused_before_anything_is_computed(
+    tmp_path, monkeypatch, capsys, command, heavy
+):
+    import importlib
+
+    module, name = heavy.rsplit(".", 1)
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError(f"{heavy} ran before --out was checked")
+
+    monkeypatch.setattr(importlib.import_module(module), name, forbidden)
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "thesis.tex").write_text("precious")
+    assert main(["analyse", *command, "--out", str(home)]) == 2
+    assert "not a contactroll result" in capsys.readouterr().err
+    assert [p.name for p in home.iterdir()] == ["thesis.tex"]
+
+
+def test_the_spectrum_of_a_force_names_its_unit(tmp_path, capsys):
+    code, out = analyse(tmp_path, "spectrum", str(DATA / "small-winder.toml"), "--signal", "f_nip")
+    assert code == 0
+    data = json.loads((out / "spectrum.json").read_text())
+    assert data["unit"] == "N" and data["description"].startswith("nip force")
+    printed = capsys.readouterr().out
+    assert "f_nip (nip force, total) [N]" in printed and " N" in printed.split("peak 1")[1]
+    assert "[SI]" not in printed
+
+
+def test_every_recorded_column_has_its_unit_in_the_one_table(tmp_path):
+    import pyarrow.parquet as pq
+
+    from contactroll.signals import SIGNALS
+
+    run = tmp_path / "run"
+    assert main(["simulate", str(DATA / "small-winder.toml"), "--out", str(run), "-q"]) == 0
+    meta = pq.read_schema(run / "timeseries.parquet").metadata[b"contactroll.units"]
+    units = json.loads(meta)
+    columns = pq.read_schema(run / "timeseries.parquet").names
+    assert set(columns) == set(SIGNALS)
+    assert units == {n: SIGNALS[n].unit for n in columns}

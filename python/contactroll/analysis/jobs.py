@@ -36,6 +36,7 @@ class Analysis:
     figures: list[tuple[str, str, bytes]] = field(default_factory=list)
     summary: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
 
 def analysis_time(core_config: dict) -> float:
@@ -46,6 +47,34 @@ def analysis_time(core_config: dict) -> float:
         return float(tc.get("start", 0.0))
     window = tc.get("analysis_window") or [tc.get("start", 0.0), tc["end"]]
     return 0.5 * (float(window[0]) + float(window[1]))
+
+
+def winding_time_arg(core_config: dict, t: float | None, option: str = "--time") -> float:
+    """The winding time an analysis is asked for (default :func:`analysis_time`), checked:
+    on a winding (not frozen) it must lie between the empty core (t = 0) and the time the
+    roll reaches the last radius of the nip table (the end of the winding the scenario
+    describes).
+
+    Raises
+    ------
+    ValueError
+        One line naming the option, the value and the allowed range.
+    """
+    from .operating_range import winding_time
+
+    if t is None:
+        return analysis_time(core_config)
+    t = float(t)
+    if core_config["winding"].get("frozen") or float(core_config["winding"]["speed"]) <= 0:
+        return t
+    r_end = float(max(core_config["nip"]["radius"]))
+    t_end = winding_time(core_config, r_end)
+    if not (math.isfinite(t) and 0.0 <= t <= t_end):
+        raise ValueError(
+            f"{option}: {t:g} s is outside the winding: allowed [0, {t_end:.6g}] s (from the "
+            f"empty core to the last nip-table radius {r_end:g} m, D = {2 * r_end:g} m)"
+        )
+    return t
 
 
 def _hz(x: float) -> str:
@@ -67,7 +96,8 @@ def spectrum(
     for periodic signals), and its dominant peaks (paper Fig. 6)."""
     import matplotlib.pyplot as plt
 
-    from .spectrum import amplitude_spectrum, dominant_peaks
+    from ..signals import signal as signal_row
+    from .spectrum import aliased_excitations, amplitude_spectrum, dominant_peaks, sample_rate
 
     if signal not in result.columns:
         raise ValueError(
@@ -85,10 +115,16 @@ def spectrum(
         raise ValueError(
             f"window: [{window[0]:g}, {window[1]:g}] s holds fewer than 16 recorded samples"
         )
+    aliased = aliased_excitations(
+        result.scenario.get("excitation", []), sample_rate(t[keep]), tuple(window)
+    )
+    if aliased:
+        raise ValueError(aliased[0])
     f, amp = amplitude_spectrum(t[keep], result.columns[signal][keep], window=taper)
     df = float(f[1] - f[0]) if f.size > 1 else math.inf
     peaks = dominant_peaks(f, amp, n=n_peaks, min_separation_hz=3 * df, fmin=4 * df)
-    unit, scale = ("mm", 1e3) if signal.startswith(("x_", "delta", "u_")) else ("", 1.0)
+    row = signal_row(signal)
+    unit, scale = row.shown, row.scale
     fig, ax = plt.subplots(figsize=(9, 3.8))
     shown = f <= max(30.0, 2.0 * max((p[0] for p in peaks), default=15.0))
     ax.plot(f[shown], scale * amp[shown], color="C1", lw=1.2, label=f"{signal} amplitude")
@@ -96,7 +132,7 @@ def spectrum(
         ax.plot(fp, scale * ap, "v", color="k")
         ax.annotate(f"{fp:.2f} Hz", (fp, scale * ap), textcoords="offset points", xytext=(4, 4))
     ax.set_xlabel("frequency f [Hz]")
-    ax.set_ylabel(f"amplitude of {signal} [{unit or 'SI'}]")
+    ax.set_ylabel(f"amplitude of {signal} [{unit}]")
     ax.set_title(f"Amplitude spectrum, {window[0]:g} to {window[1]:g} s ({taper} window)")
     ax.grid(alpha=0.3)
     ax.legend()
@@ -104,6 +140,8 @@ def spectrum(
     plt.close(fig)
     numbers = {
         "signal": signal,
+        "unit": row.unit,
+        "description": row.description,
         "window_s": list(window),
         "window_function": taper,
         "resolution_hz": df,
@@ -111,7 +149,10 @@ def spectrum(
         "frequency_hz": f.tolist(),
         "amplitude": amp.tolist(),
     }
-    summary = [("signal", signal), ("window", f"{window[0]:g} – {window[1]:g} s")]
+    summary = [
+        ("signal", f"{signal} ({row.description}) [{unit}]"),
+        ("window", f"{window[0]:g} – {window[1]:g} s"),
+    ]
     summary += [
         (f"peak {i + 1}", f"{fp:.3f} Hz, {scale * ap:.4g} {unit}")
         for i, (fp, ap) in enumerate(peaks)
@@ -152,7 +193,7 @@ def transfer(
     )
 
     cfg = core_config_of(scenario)
-    t = analysis_time(cfg) if t is None else float(t)
+    t = winding_time_arg(cfg, t)
     force = float(set_point_at(cfg, "force_set", t))
     if amplitude is None:
         amplitude = 1e-4 if target == "surface" else 0.1 * max(force, 1000.0)
@@ -179,6 +220,8 @@ def transfer(
             "record.every": every,
             "record.windows": [],
             "drive.force_set": force,
+            # The nip of the scenario as simulated (a material's tables stay at its force).
+            "nip.pressing_force": scenario.nip.pressing_force,
             "drive.damping_constant": damping_constant_at(cfg, t),
             "schedule": [],
             "excitation": sweeps,
@@ -310,7 +353,7 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     from .transfer import core_config_of, damping_constant_at
 
     cfg = core_config_of(scenario)
-    t = analysis_time(cfg) if t is None else float(t)
+    t = winding_time_arg(cfg, t)
     loop = sampled_loop(cfg, t)
     b_crit = critical_damping_constant(loop)
     b = damping_constant_at(cfg, t) or float(cfg["drive"].get("damping_constant", 0.0))
@@ -379,14 +422,26 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
 
 def operating_range(
     scenario: Scenario,
-    frequencies: tuple[float, ...] = (6.0, 8.0, 8.5, 9.0, 10.0, 11.0, 12.0, 13.5, 15.0, 20.0),
+    frequencies: tuple[float, ...] | None = None,
     damping_constants: tuple[float, ...] | None = None,
     workers: int = 2,
 ) -> Analysis:
     """Largest excitation amplitude without bouncing versus frequency for several B_L (time
     simulations, bisection on the amplitude), and the smallest B_L that keeps contact against
-    the scenario's own disturbance."""
-    from .operating_range import min_damping_for_contact, operating_range_map
+    the scenario's own disturbance.
+
+    ``frequencies`` (Hz) default to :func:`.operating_range.frequency_grid` (dense around the
+    scenario's eigenfrequencies and its excitation), ``damping_constants`` (N·s/m) to
+    :func:`.operating_range.damping_grid` (below half the critical B_L). A case whose run
+    diverges is reported as unstable, a case that fails is left out with its reason; neither
+    loses the others.
+    """
+    from .operating_range import (
+        damping_grid,
+        frequency_grid,
+        min_damping_for_contact,
+        operating_range_map,
+    )
     from .plots_stability import operating_range_figure
     from .transfer import core_config_of
 
@@ -399,54 +454,75 @@ def operating_range(
             "excitation: the operating range needs a 'sine' (force map over frequency) or a "
             "'film_stack' (height map over speed and diameter) excitation in the scenario"
         )
-    b0 = float(cfg["drive"].get("damping_constant", 0.0)) or 5000.0
+    if frequencies is None:
+        frequencies = tuple(frequency_grid(cfg))
     if damping_constants is None:
-        damping_constants = (b0 / 2, b0, 20 * b0, 60 * b0)
+        damping_constants = tuple(damping_grid(cfg))
     rng = operating_range_map(scenario, list(frequencies), list(damping_constants), workers=workers)
     need = min_damping_for_contact(scenario)
     exc = next(e for e in cfg["excitation"] if e["kind"] == "sine")
+    f_exc = float(exc["frequency"])
     png = operating_range_figure(
-        rng, marks=[(float(exc["frequency"]), float(exc["amplitude"]), "scenario disturbance")]
+        rng, marks=[(f_exc, float(exc["amplitude"]), "scenario disturbance")]
     )
     amp = np.asarray(rng["amplitude"])
+    unstable = np.asarray(rng["unstable"])
     unit = "m" if rng["target"] == "surface" else "N"
     numbers = {
         "frequency_hz": rng["frequency"],
         "damping_constant": rng["damping_constant"],
         "max_amplitude": amp.tolist(),
         "bouncing_amplitude": np.asarray(rng["bouncing_amplitude"]).tolist(),
+        "unstable": unstable.tolist(),
+        "failed": rng["failed"],
         "target": rng["target"],
         "pressing_force": rng["pressing_force"],
         "simulations": rng["simulations"],
         "min_damping_for_contact": need,
     }
-    summary = [
-        (
-            f"B_L = {b:.3g} N·s/m",
-            "largest amplitude without bouncing "
-            + ", ".join(
-                f"{a:.4g} {unit} at {f:g} Hz"
-                for f, a in zip(rng["frequency"], row, strict=True)
-                if f in (min(rng["frequency"]), 10.0, max(rng["frequency"]))
-            ),
-        )
-        for b, row in zip(rng["damping_constant"], amp, strict=True)
-    ]
-    b_min = need.get("damping_constant")
-    summary.insert(
-        0,
-        (
-            "smallest B_L keeping contact against the scenario's disturbance",
-            "-" if b_min is None else f"{b_min:.4g} N·s/m",
-        ),
-    )
+    freqs = rng["frequency"]
+    summary = [("smallest B_L keeping contact against the scenario's disturbance", _need(need))]
+    for b, row, bad in zip(rng["damping_constant"], amp, unstable, strict=True):
+        summary.append((f"B_L = {b:.3g} N·s/m", _range_line(freqs, row, bad, f_exc, unit)))
     summary.append(("time simulations", str(rng["simulations"] + need.get("simulations", 0))))
+    warnings = [f"a case failed and is left out: {f}" for f in rng["failed"]]
     return Analysis(
         "operating_range",
         numbers,
         [("operating_range.png", "Operating range: largest excitation without bouncing", png)],
         summary,
+        warnings=warnings,
     )
+
+
+def _need(need: dict) -> str:
+    """The smallest B_L keeping contact, in words: never the search floor as if a result."""
+    b = need.get("damping_constant")
+    if need.get("kept_without_damping"):
+        return "contact is kept even without damping (B_L = 0)"
+    if b is None or not math.isfinite(b):
+        return f"none up to {need.get('upper_limit', math.nan):.4g} N·s/m (half the critical B_L)"
+    if need.get("bouncing_damping_constant") == 0.0:
+        return f"≤ {b:.4g} N·s/m (the search floor; without damping the rolls bounce)"
+    return f"{b:.4g} N·s/m"
+
+
+def _range_line(freqs, row, unstable, f_exc: float, unit: str) -> str:
+    """One B_L's row of the map: unstable, or the amplitude at the excitation frequency and
+    the smallest over the grid (the dip at a mode)."""
+    if np.all(unstable):
+        return "unstable: the run diverges (B_L above the loop's limit)"
+    row = np.asarray(row, dtype=float)
+    parts = []
+    if f_exc in freqs:
+        parts.append(f"{row[freqs.index(f_exc)]:.4g} {unit} at {f_exc:g} Hz")
+    if np.any(np.isfinite(row)):
+        i = int(np.nanargmin(row))
+        if freqs[i] == f_exc:
+            parts.append("the smallest over the frequencies")
+        else:
+            parts.append(f"smallest {row[i]:.4g} {unit} at {freqs[i]:g} Hz")
+    return "largest amplitude without bouncing " + ", ".join(parts)
 
 
 def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> Analysis:

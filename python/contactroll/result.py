@@ -9,6 +9,7 @@ directory atomically; ``load`` reads one back.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -21,10 +22,15 @@ import numpy as np
 
 from .scenario import from_json_safe, json_safe
 
-__all__ = ["Result", "ResultDirError", "TIMESERIES", "SUMMARY", "atomic_directory"]
+__all__ = ["Result", "ResultDirError", "TIMESERIES", "SUMMARY", "EVENTS", "atomic_directory"]
 
 TIMESERIES = "timeseries.parquet"
 SUMMARY = "summary.json"
+#: Every bounce event (summary.json lists the first 100): t_start, t_end, min_delta, radius,
+#: diameter (s, s, m, m, m).
+EVENTS = "events.parquet"
+_EVENT_COLUMNS = ("t_start", "t_end", "min_delta", "radius", "diameter")
+_LISTED_EVENTS = 100  # summary.MAX_LISTED_EVENTS (result does not import the summary)
 # Files that mark a directory as a contactroll result (so it may be replaced by a new one).
 _RESULT_MARKERS = (TIMESERIES, SUMMARY)
 
@@ -42,7 +48,9 @@ class Result:
     columns : dict of str to ndarray
         Recorded signals, SI, all of the same length; ``t`` is time in s.
     events : list of dict
-        Bounce events ``{"t_start", "t_end", "min_delta"}`` (s, s, m) located by the stepper.
+        Bounce events ``{"t_start", "t_end", "min_delta"}`` (s, s, m) located by the stepper;
+        :func:`contactroll.simulate` keeps those after first touch and adds ``radius`` and
+        ``diameter`` (m) at lift-off. All of them are written to ``events.parquet``.
     stats : dict
         The core's statistics (``delta_min``, ``delta_max``, ``first_touch``, ``n_samples``,
         ``force_limited_time``, ``wall_time_s``).
@@ -85,7 +93,7 @@ class Result:
     def summary_document(self) -> dict[str, Any]:
         """The JSON document of summary.json: the summary plus events, stats and scenario."""
         doc = dict(self.summary)
-        doc.setdefault("bounce_events", self.events)
+        doc.setdefault("bounce_events", self.events[:_LISTED_EVENTS])
         doc["stats"] = self.stats
         doc["scenario"] = self.scenario
         return json_safe(_plain(doc))
@@ -124,6 +132,7 @@ class Result:
 
         def write(tmp: Path) -> None:
             self._write_timeseries(tmp / TIMESERIES)
+            self._write_events(tmp / EVENTS)
             with open(tmp / SUMMARY, "w", encoding="utf-8") as fh:
                 json.dump(self.summary_document(), fh, indent=2, allow_nan=False)
                 fh.write("\n")
@@ -159,6 +168,19 @@ class Result:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
         pq.write_table(table, path)
 
+    def _write_events(self, path: Path) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        # The documented columns first (NaN where an event lacks one), then any other key.
+        names = list(_EVENT_COLUMNS)
+        names += sorted({k for e in self.events for k in e} - set(names))
+        cols = {
+            k: pa.array([e.get(k, math.nan) for e in self.events], type=_event_type(k, self.events))
+            for k in names
+        }
+        pq.write_table(pa.table(cols), path)
+
     @classmethod
     def load(cls, directory: str | os.PathLike[str]) -> Result:
         """Read a result directory written by :meth:`save`.
@@ -183,7 +205,22 @@ class Result:
         stats = doc.pop("stats", {})
         scenario = doc.pop("scenario", {})
         events = doc.get("bounce_events", [])
+        if (d / EVENTS).is_file():  # every event; an older result has only the summary's list
+            try:
+                ev = pq.read_table(d / EVENTS).to_pydict()
+            except (OSError, ValueError) as exc:
+                raise ResultDirError(f"{d / EVENTS}: cannot be read ({exc})") from None
+            events = [dict(zip(ev, row, strict=True)) for row in zip(*ev.values(), strict=True)]
         return cls(columns=columns, events=events, stats=stats, scenario=scenario, summary=doc)
+
+
+def _event_type(key: str, events: list[dict[str, Any]]):
+    """Arrow type of an event column: bool if every event has a bool there, else float64."""
+    import pyarrow as pa
+
+    if events and all(isinstance(e.get(key), bool) for e in events):
+        return pa.bool_()
+    return pa.float64()
 
 
 def default_mode(base: int) -> int:

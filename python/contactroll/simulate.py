@@ -16,7 +16,7 @@ import numpy as np
 
 from .result import Result
 from .scenario import Scenario, ScenarioError, load_scenario
-from .summary import build_summary
+from .summary import bounce_event_table, build_summary
 
 __all__ = ["simulate", "SimulationError", "compile_scenario"]
 
@@ -144,9 +144,10 @@ def simulate(
     except ValueError as exc:
         raise SimulationError(f"the core refused to run: {_one_line(str(exc))}") from None
     columns = {k: np.asarray(v) for k, v in out["columns"].items()}
-    events = [dict(e) for e in out.get("events", [])]
     stats = dict(out.get("stats", {}))
     echo = scenario.to_si_dict()
+    # The bounce events after first touch, with the radius at lift-off (events.parquet).
+    events = bounce_event_table(out.get("events", []), stats.get("first_touch"), echo)
 
     def linearised(t: float, damping: bool) -> np.ndarray:
         return np.asarray(sim.linearised(t, damping))

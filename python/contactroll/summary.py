@@ -1,7 +1,10 @@
 """The summary of a run: the keys of ``summary.json`` (DESIGN.md §4).
 
 ``bouncing`` and ``bounce_events`` come from the stepper's located bounce events (not from the
-recorded samples, which may miss a short lift-off); peaks, RMS and the dominant frequencies are
+recorded samples, which may miss a short lift-off). The full list goes to ``events.parquet``;
+summary.json keeps the first :data:`MAX_LISTED_EVENTS` and a digest (count, time lost, largest
+gap, last event, bouncing per diameter band) so it stays a few kB for any run length (see
+docs/scenario-format.md, "The result directory"). Peaks, RMS and the dominant frequencies are
 taken over the analysis window; the eigenfrequencies are those of the linearised winder with
 the damping loop closed at the middle of the analysis window.
 """
@@ -16,7 +19,16 @@ import numpy as np
 
 from .analysis.spectrum import amplitude_spectrum, dominant_peaks, window_slice
 
-__all__ = ["MAIN_SIGNALS", "build_summary", "bounce_events_after_touch", "modal_summary"]
+__all__ = [
+    "MAIN_SIGNALS",
+    "MAX_LISTED_EVENTS",
+    "build_summary",
+    "bounce_events_after_touch",
+    "bounce_event_table",
+    "bounce_digest",
+    "bouncing_by_diameter",
+    "modal_summary",
+]
 
 #: Signals whose peak, peak-to-peak and RMS the summary reports (those recorded).
 MAIN_SIGNALS = (
@@ -35,6 +47,15 @@ MAIN_SIGNALS = (
 
 #: How many dominant frequencies the summary lists.
 N_DOMINANT = 5
+
+#: How many bounce events summary.json lists (events.parquet holds all of them).
+MAX_LISTED_EVENTS = 100
+
+#: Diameter bands of the bouncing digest, from the run's start to its end diameter.
+N_DIAMETER_BANDS = 10
+
+#: Columns of events.parquet (SI: s, s, m, m, m); radius and diameter at lift-off.
+EVENT_COLUMNS = ("t_start", "t_end", "min_delta", "radius", "diameter")
 
 
 def bounce_events_after_touch(
@@ -68,6 +89,137 @@ def bounce_events_after_touch(
                 }
             )
     return out
+
+
+def wound_radius_at(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
+    """Wound-roll radius R_W (m) at times ``t`` (s): ``R_W² = R_core² + h·v·t/π`` on the
+    winding clock (frozen: at ``time.start``), as the core computes it (docs/scenario-format.md
+    ``[winding]``). NaN without a winding section."""
+    t = np.asarray(t, dtype=float)
+    w = scenario.get("winding") or {}
+    if "core_radius" not in w:
+        return np.full(t.shape, np.nan)
+    if w.get("frozen", False):
+        t = np.full(t.shape, float((scenario.get("time") or {}).get("start", 0.0)))
+    growth = float(w["film_thickness"]) * float(w["speed"]) / math.pi  # winding_growth()
+    return np.sqrt(float(w["core_radius"]) ** 2 + growth * np.maximum(t, 0.0))
+
+
+def bounce_event_table(
+    events: Sequence[dict[str, float]], first_touch: float | None, scenario: dict[str, Any]
+) -> list[dict[str, float]]:
+    """The bounce events after first touch (:func:`bounce_events_after_touch`) with the
+    wound-roll ``radius`` and ``diameter`` (m) at lift-off: the rows of events.parquet."""
+    out = bounce_events_after_touch(events, first_touch)
+    if out:
+        r = wound_radius_at(scenario, np.array([e["t_start"] for e in out]))
+        for e, ri in zip(out, r.tolist(), strict=True):
+            e["radius"] = ri
+            e["diameter"] = 2.0 * ri
+    return out
+
+
+def bouncing_by_diameter(
+    t_start: np.ndarray,
+    t_end: np.ndarray,
+    time_edges: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fraction of time bouncing and number of lift-offs in each band of a run.
+
+    Parameters
+    ----------
+    t_start, t_end : ndarray
+        Lift-off and touch-down times of the bounce events, s.
+    time_edges : ndarray, shape (n + 1,)
+        Increasing band edges in time, s (the times of the band's diameters).
+
+    Returns
+    -------
+    fraction : ndarray, shape (n,)
+        Time with ``delta < 0`` inside the band over the band's duration (0 for an empty band).
+    count : ndarray of int, shape (n,)
+        Events lifting off inside the band (the last band includes its end).
+    """
+    edges = np.asarray(time_edges, dtype=float)
+    a = np.asarray(t_start, dtype=float)
+    b = np.asarray(t_end, dtype=float)
+    lo, hi = edges[:-1], edges[1:]
+    # Time lost in a band: the overlap of the events with it (10⁵ events: a cumulative sum,
+    # not a loop).
+    order = np.argsort(a)
+    a, b = a[order], b[order]
+    cum = np.concatenate([[0.0], np.cumsum(b - a)])
+
+    def lost_before(x: np.ndarray) -> np.ndarray:
+        # Bouncing time before x: the events lifting off before x are whole but for the last
+        # one, which may still be open at x (events do not overlap).
+        i = np.searchsorted(a, x, side="right")
+        k = np.maximum(i - 1, 0)
+        last = np.clip(np.minimum(b[k], x) - a[k], 0.0, None)
+        return np.where(i > 0, cum[k] + last, 0.0)
+
+    lost = lost_before(hi) - lost_before(lo) if a.size else np.zeros(lo.shape)
+    span = hi - lo
+    fraction = np.divide(lost, span, out=np.zeros_like(span), where=span > 0)
+    count = np.histogram(a, bins=edges)[0] if edges.size > 1 else np.zeros(0, dtype=int)
+    return fraction, count
+
+
+def bounce_digest(
+    bounces: Sequence[dict[str, float]],
+    t: np.ndarray,
+    scenario: dict[str, Any],
+    bands: int = N_DIAMETER_BANDS,
+) -> dict[str, Any]:
+    """The compact account of the bounce events kept in summary.json.
+
+    Parameters
+    ----------
+    bounces : sequence of dict
+        All bounce events (:func:`bounce_event_table`), in time order.
+    t : ndarray
+        Recorded times, s (the span of the run).
+    scenario : dict
+        The scenario in SI (winding, for the diameter bands).
+    bands : int
+        Number of diameter bands between the start and end diameter.
+
+    Returns
+    -------
+    dict
+        ``bounce_count``, ``bounce_time_lost`` (s, sum of the durations),
+        ``bounce_largest_gap`` (the event with the most negative ``min_delta``, or None),
+        ``bounce_last_event`` (or None) and ``bouncing_by_diameter`` (``diameter_edges`` (m),
+        ``time_edges`` (s), ``fraction`` of time bouncing and ``count`` of lift-offs per band).
+    """
+    a = np.array([e["t_start"] for e in bounces], dtype=float)
+    b = np.array([e["t_end"] for e in bounces], dtype=float)
+    gaps = np.array([e["min_delta"] for e in bounces], dtype=float)
+    t0, t1 = (float(t[0]), float(t[-1])) if t.size else (0.0, 0.0)
+    d0, d1 = 2.0 * wound_radius_at(scenario, np.array([t0, t1]))
+    if np.isfinite(d0) and np.isfinite(d1) and d1 > d0 * (1 + 1e-9):
+        # Equal steps in diameter; the times from R² = R_core² + h·v·t/π (linear in R²).
+        d_edges = np.linspace(d0, d1, bands + 1)
+        frac = ((d_edges / 2) ** 2 - (d0 / 2) ** 2) / ((d1 / 2) ** 2 - (d0 / 2) ** 2)
+        t_edges = t0 + frac * (t1 - t0)
+        t_edges[-1] = np.nextafter(t1, math.inf)  # an event at the very end counts
+    else:  # a frozen winding: one band, the whole run
+        d_edges = np.array([d0, d1])
+        t_edges = np.array([t0, np.nextafter(t1, math.inf)])
+    fraction, count = bouncing_by_diameter(a, b, t_edges)
+    t_edges[-1] = t1
+    return {
+        "bounce_count": len(bounces),
+        "bounce_time_lost": float(np.sum(b - a)),
+        "bounce_largest_gap": dict(bounces[int(np.argmin(gaps))]) if gaps.size else None,
+        "bounce_last_event": dict(bounces[-1]) if bounces else None,
+        "bouncing_by_diameter": {
+            "diameter_edges": d_edges.tolist(),
+            "time_edges": t_edges.tolist(),
+            "fraction": fraction.tolist(),
+            "count": [int(c) for c in count],
+        },
+    }
 
 
 def modal_summary(a: np.ndarray) -> dict[str, list[float]]:
@@ -128,7 +280,8 @@ def build_summary(
     Returns
     -------
     dict
-        ``bouncing``, ``bounce_events``, ``first_touch``, ``delta_min``, ``delta_max`` (m),
+        ``bouncing``, ``bounce_events`` (the first :data:`MAX_LISTED_EVENTS`), the keys of
+        :func:`bounce_digest`, ``first_touch``, ``delta_min``, ``delta_max`` (m),
         ``analysis_window`` (s), ``peak``, ``peak_to_peak``, ``rms`` (per signal, in the
         analysis window, SI), ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
         ``x_cw`` in the analysis window, strongest first), ``eigenfrequencies_hz``,
@@ -137,7 +290,7 @@ def build_summary(
     """
     t = np.asarray(columns.get("t", np.empty(0)), dtype=float)
     first_touch = stats.get("first_touch")
-    bounces = bounce_events_after_touch(events, first_touch)
+    bounces = bounce_event_table(events, first_touch, scenario)
     delta = np.asarray(columns.get("delta", np.empty(0)), dtype=float)
     delta_min = stats.get("delta_min", float(delta.min()) if delta.size else None)
     delta_max = stats.get("delta_max", float(delta.max()) if delta.size else None)
@@ -175,7 +328,12 @@ def build_summary(
 
     summary: dict[str, Any] = {
         "bouncing": bool(bounces),
-        "bounce_events": bounces,
+        # The first events as DESIGN.md §4 lists them; radius and diameter are in events.parquet.
+        "bounce_events": [
+            {k: e[k] for k in ("t_start", "t_end", "min_delta")}
+            for e in bounces[:MAX_LISTED_EVENTS]
+        ],
+        **bounce_digest(bounces, t, scenario),
         "first_touch": first_touch,
         "delta_min": delta_min,
         "delta_max": delta_max,

@@ -19,7 +19,16 @@ def fake_result() -> Result:
         "delta": 2e-5 + 1e-5 * np.cos(2 * np.pi * 10 * t),
         "f_nip": 3000.0 + 100 * np.sin(t),
     }
-    events = [{"t_start": 0.2, "t_end": 0.25, "min_delta": -1e-6, "open": False}]
+    events = [
+        {
+            "t_start": 0.2,
+            "t_end": 0.25,
+            "min_delta": -1e-6,
+            "radius": 0.4,
+            "diameter": 0.8,
+            "open": False,
+        }
+    ]
     stats = {"delta_min": -1e-6, "delta_max": 3e-5, "first_touch": 0.0, "n_samples": 1001}
     scenario = {"name": "fake", "drive": {"peak_force": math.inf, "force_set": 3000.0}}
     summary = {"bouncing": True, "bounce_events": events, "dominant_frequencies_hz": [10.0]}
@@ -29,7 +38,11 @@ def fake_result() -> Result:
 def test_save_load_round_trip(tmp_path):
     r = fake_result()
     out = r.save(tmp_path / "run")
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "events.parquet",
+        "summary.json",
+        "timeseries.parquet",
+    ]
     back = Result.load(out)
     assert set(back.columns) == set(r.columns)
     for k in r.columns:
@@ -91,3 +104,32 @@ def test_a_directory_that_is_not_a_result_is_not_replaced(tmp_path):
 def test_load_of_a_non_result_is_a_clear_error(tmp_path):
     with pytest.raises(ResultDirError, match="not a contactroll result"):
         Result.load(tmp_path)
+
+
+def test_a_result_without_events_parquet_still_loads_with_the_summary_events(tmp_path):
+    out = fake_result().save(tmp_path / "run")
+    (out / "events.parquet").unlink()  # a result written before events.parquet existed
+    back = Result.load(out)
+    assert [e["t_start"] for e in back.events] == [0.2]
+
+
+def test_events_parquet_holds_every_event_with_si_columns(tmp_path):
+    import pyarrow.parquet as pq
+
+    r = fake_result()
+    r.events = [
+        {
+            "t_start": 0.1 * i,
+            "t_end": 0.1 * i + 0.01,
+            "min_delta": -1e-6 * i,
+            "radius": 0.4,
+            "diameter": 0.8,
+        }
+        for i in range(1, 501)
+    ]
+    out = r.save(tmp_path / "run")
+    table = pq.read_table(out / "events.parquet")
+    assert table.column_names[:5] == ["t_start", "t_end", "min_delta", "radius", "diameter"]
+    assert table.num_rows == 500
+    assert len(json.loads((out / "summary.json").read_text())["bounce_events"]) == 1
+    assert Result.load(out).events == r.events

@@ -66,3 +66,89 @@ def test_a_failing_linearisation_keeps_the_summary():
 
     s = build_summary({"t": t, "x_cw": 0 * t}, [], {}, {}, linearised=broken)
     assert s["eigenfrequencies_hz"] == [] and "not linearisable" in s["eigen_error"]
+
+
+def _winding_scenario(t_end: float) -> dict:
+    return {
+        "time": {"start": 0.0, "end": t_end, "analysis_window": [0.0, t_end]},
+        "winding": {
+            "frozen": False,
+            "core_radius": 0.15,
+            "film_thickness": 14.8104e-6,
+            "speed": 8.333333333,
+        },
+    }
+
+
+def _bouncing_run(n_events: int, t_end: float = 7200.0):
+    """A two-hour winding that bounces in its first half: ``n_events`` lift-offs of 10 ms."""
+    t = np.linspace(0.0, t_end, 72001)
+    cols = {"t": t, "x_cw": 1e-5 * np.sin(2 * np.pi * 10 * t), "delta": 2e-5 + 0 * t}
+    starts = np.linspace(1.0, 0.5 * t_end, n_events)
+    events = [
+        {"t_start": float(a), "t_end": float(a) + 0.01, "min_delta": -1e-6 * (1 + (i % 7))}
+        for i, a in enumerate(starts)
+    ]
+    return cols, events
+
+
+def test_summary_of_thousands_of_bounce_events_stays_a_few_kb_and_events_parquet_holds_all(
+    tmp_path,
+):
+    import json
+
+    import pyarrow.parquet as pq
+
+    from contactroll import Result
+    from contactroll.summary import MAX_LISTED_EVENTS, bounce_event_table
+
+    sizes = {}
+    for n in (150, 20000):
+        cols, raw = _bouncing_run(n)
+        scenario = _winding_scenario(7200.0)
+        stats = {"first_touch": 0.0}
+        events = bounce_event_table(raw, 0.0, scenario)
+        s = build_summary(cols, events, stats, scenario)
+        out = Result(cols, events, stats, scenario, s).save(tmp_path / f"run{n}")
+        doc = json.loads((out / "summary.json").read_text())
+        sizes[n] = (out / "summary.json").stat().st_size
+        assert len(doc["bounce_events"]) == MAX_LISTED_EVENTS
+        assert doc["bounce_count"] == n
+        assert doc["bounce_time_lost"] == pytest.approx(0.01 * n, rel=1e-9)
+        assert doc["bounce_last_event"]["t_start"] == raw[-1]["t_start"]
+        assert doc["bounce_largest_gap"]["min_delta"] == pytest.approx(-7e-6)
+        table = pq.read_table(out / "events.parquet")
+        assert table.num_rows == n
+        assert table.column("t_start").to_pylist() == [e["t_start"] for e in raw]
+        # radius at lift-off from R² = R_core² + h·v·t/π
+        r = np.sqrt(0.15**2 + 14.8104e-6 * 8.333333333 / np.pi * np.array([raw[-1]["t_start"]]))
+        assert table.column("radius").to_pylist()[-1] == pytest.approx(r[0], rel=1e-12)
+        assert len(Result.load(out).events) == n
+    assert sizes[20000] < 16_000  # 100 events listed, about 110 bytes each
+    assert abs(sizes[20000] - sizes[150]) < 200  # does not grow with the number of events
+
+
+def test_bouncing_per_diameter_band_adds_up_to_the_time_lost():
+    cols, raw = _bouncing_run(3000)
+    scenario = _winding_scenario(7200.0)
+    s = build_summary(cols, raw, {"first_touch": 0.0}, scenario)
+    band = s["bouncing_by_diameter"]
+    edges = np.array(band["time_edges"])
+    d = np.array(band["diameter_edges"])
+    assert len(band["fraction"]) == len(band["count"]) == 10 and sum(band["count"]) == 3000
+    assert d[0] == pytest.approx(0.3) and d[-1] == pytest.approx(1.10518, rel=1e-4)
+    assert np.diff(d) == pytest.approx(np.full(10, (d[-1] - d[0]) / 10))
+    lost = float(np.sum(np.array(band["fraction"]) * np.diff(edges)))
+    assert lost == pytest.approx(s["bounce_time_lost"], rel=1e-9)
+    # Bouncing stops at half time (D = 0.81 m): the bands above hold none.
+    assert all(f == 0.0 for f, lo in zip(band["fraction"], d[:-1], strict=True) if lo > 0.82)
+
+
+def test_bouncing_by_diameter_splits_an_event_across_two_bands():
+    from contactroll.summary import bouncing_by_diameter
+
+    frac, count = bouncing_by_diameter(
+        np.array([0.5, 1.8]), np.array([0.7, 2.4]), np.array([0.0, 1.0, 2.0, 3.0])
+    )
+    assert frac == pytest.approx([0.2, 0.2, 0.4])
+    assert list(count) == [1, 1, 0]

@@ -50,3 +50,88 @@ def test_a_short_analysis_window_of_a_long_run_gets_its_own_figure(tmp_path):
     write_report(Result(cols, summary=summary, scenario={"name": "long"}), tmp_path)
     assert (tmp_path / "window.png").read_bytes().startswith(PNG_MAGIC)
     write_report(Result(cols, summary={"analysis_window": [0.0, 100.0]}), tmp_path / "")
+
+
+def test_binned_envelope_keeps_every_min_and_max_of_the_raw_data():
+    import numpy as np
+
+    from contactroll.report.envelope import bin_starts, minmax_bins, plot_envelope
+
+    rng = np.random.default_rng(7)
+    for n in (10_001, 123_457):
+        t = np.arange(n) * 0.01
+        t[n // 3 :] += 50.0  # a gap between two recording windows
+        x = rng.standard_normal(n)
+        x[-1] = 9.0  # the very last sample is the largest
+        x[0] = -9.0
+        breaks = np.array([n // 3])
+        starts = bin_starts(n, 997, breaks)
+        lo, hi = minmax_bins(x, starts)
+        bounds = np.append(starts, n)
+        for i in range(len(starts)):
+            chunk = x[bounds[i] : bounds[i + 1]]
+            assert lo[i] == chunk.min() and hi[i] == chunk.max()
+        assert n // 3 in starts  # no bin spans the gap
+        tp, xp = plot_envelope(t, x, bins=997)
+        assert xp.size <= 2 * 997 + 4
+        assert np.nanmax(xp) == 9.0 and np.nanmin(xp) == -9.0
+        assert np.isnan(xp).sum() == 1  # the line breaks once, at the gap
+        # the drawn line is the bins' minima and maxima, in order
+        assert np.array_equal(xp[~np.isnan(xp)], np.column_stack([lo, hi]).ravel())
+
+
+def test_thousands_of_bounce_events_shade_as_a_few_merged_bands():
+    import numpy as np
+
+    from contactroll.report.envelope import merge_intervals
+
+    a = np.arange(0.0, 100.0, 0.1)
+    b = a + 0.05
+    s, e = merge_intervals(a, b, min_gap=0.06)  # gaps of 0.05 are below a pixel
+    assert list(s) == [0.0] and e[0] == pytest.approx(99.95)
+    s, e = merge_intervals(a, b, min_gap=0.0)
+    assert s.size == 1000
+
+
+@pytest.fixture(scope="module")
+def winding_result():
+    """A fast-growing roll: 8 s from the empty core, D 0.30 -> 0.54 m."""
+    from conftest import DATA
+
+    from contactroll import load_scenario
+
+    sc = load_scenario(DATA / "small-winder.toml").with_changes(
+        {
+            "time.start": 0.0,
+            "time.end": 8.0,
+            "time.analysis_window": [4.0, 8.0],
+            "winding.film_thickness": "1 mm",
+            "winding.speed": "20 m/s",
+            "excitation[0].start": 0.0,
+            "excitation[0].amplitude": "9 kN",
+            "schedule[0].time": 4.0,
+        }
+    )
+    return simulate(sc)
+
+
+def test_report_of_a_run_spanning_a_diameter_change_draws_it_over_the_diameter(
+    tmp_path, winding_result
+):
+    from contactroll.report.winding import spans_winding
+
+    assert spans_winding(winding_result)
+    assert winding_result.summary["bounce_count"] > 0
+    html = write_report(winding_result, tmp_path).read_text(encoding="utf-8")
+    for name in ("winding_envelope.png", "winding_bouncing.png", "winding_spectrogram.png"):
+        assert (tmp_path / name).read_bytes().startswith(PNG_MAGIC), name
+        assert f'title="{name}"' in html
+    assert "no modal sweep" not in html
+
+
+def test_a_run_at_one_diameter_has_no_winding_figures(tmp_path, bouncing_result):
+    from contactroll.report.winding import spans_winding
+
+    assert not spans_winding(bouncing_result)
+    write_report(bouncing_result, tmp_path)
+    assert not (tmp_path / "winding_envelope.png").exists()

@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 
 from ..analysis.spectrum import amplitude_spectrum, window_slice  # noqa: E402
 from ..result import Result  # noqa: E402
+from .envelope import PIXELS, merge_intervals, plot_envelope  # noqa: E402
 
 __all__ = [
     "displacement_figure",
@@ -29,55 +30,6 @@ __all__ = [
 ]
 
 _BOUNCE_COLOR = "#d62728"
-_MAX_POINTS = 20000
-
-
-def plot_envelope(t: np.ndarray, x: np.ndarray, max_points: int = _MAX_POINTS):
-    """Reduce a long signal for plotting while keeping its envelope.
-
-    Each bucket of samples is replaced by its minimum and maximum, so peaks survive; gaps in
-    time (between recording windows) become NaN so no line is drawn across them.
-
-    Returns
-    -------
-    t, x : ndarray
-    """
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
-    if t.size > 2:
-        dt = np.diff(t)
-        step = np.median(dt)
-        gaps = np.nonzero(dt > 1.5 * step)[0]
-        if gaps.size:
-            t = np.insert(t, gaps + 1, np.nan)
-            x = np.insert(x, gaps + 1, np.nan)
-    if t.size <= max_points:
-        return t, x
-    k = int(np.ceil(2 * t.size / max_points))
-    n = (t.size // k) * k
-    tb = t[:n].reshape(-1, k)
-    xb = x[:n].reshape(-1, k)
-    with np.errstate(all="ignore"), _quiet():
-        lo = np.nanargmin(np.where(np.isnan(xb), np.inf, xb), axis=1)
-        hi = np.nanargmax(np.where(np.isnan(xb), -np.inf, xb), axis=1)
-    rows = np.arange(tb.shape[0])
-    first = np.minimum(lo, hi)
-    second = np.maximum(lo, hi)
-    t_out = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
-    x_out = np.column_stack([xb[rows, first], xb[rows, second]]).ravel()
-    return t_out, x_out
-
-
-class _quiet:
-    def __enter__(self):
-        import warnings
-
-        self._w = warnings.catch_warnings()
-        self._w.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc):
-        self._w.__exit__(*exc)
 
 
 def _legend(ax, **kwargs) -> None:
@@ -92,16 +44,36 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
-def _shade_bounces(ax, events: Sequence[dict], label: bool) -> None:
-    for i, e in enumerate(events):
-        ax.axvspan(
-            e["t_start"],
-            e["t_end"],
-            color=_BOUNCE_COLOR,
-            alpha=0.18,
-            lw=0,
-            label="bouncing (delta < 0)" if (label and i == 0) else None,
-        )
+def bounce_events_of(result: Result) -> list[dict]:
+    """Every bounce event of a result (events.parquet), else the summary's list."""
+    return result.events or result.summary.get("bounce_events", [])
+
+
+def _shade_bounces(ax, events: Sequence[dict], label: bool, span: float | None = None) -> None:
+    """Shade the bouncing intervals as one collection, events closer than a pixel of the axis
+    joined (a winding has 10⁴ of them)."""
+    if not events:
+        return
+    a = np.array([e["t_start"] for e in events], dtype=float)
+    b = np.array([e["t_end"] for e in events], dtype=float)
+    shade_intervals(ax, a, b, label="bouncing (delta < 0)" if label else None, span=span)
+
+
+def shade_intervals(ax, a: np.ndarray, b: np.ndarray, label: str | None, span=None) -> None:
+    """Shade x-intervals ``[a, b]`` over the full height of ``ax`` (merged to pixel size)."""
+    if span is None:
+        lo, hi = ax.get_xlim() if ax.has_data() else (float(np.min(a)), float(np.max(b)))
+        span = hi - lo
+    a, b = merge_intervals(a, b, min_gap=span / PIXELS)
+    ax.broken_barh(
+        list(zip(a, b - a, strict=True)),
+        (0.0, 1.0),
+        transform=ax.get_xaxis_transform(),
+        color=_BOUNCE_COLOR,
+        alpha=0.18,
+        lw=0,
+        label=label,
+    )
 
 
 def _shade_window(ax, result: Result) -> None:
@@ -113,7 +85,7 @@ def _shade_window(ax, result: Result) -> None:
 def displacement_figure(result: Result) -> bytes:
     """Displacements ``x_w``, ``x_cw`` and penetration ``delta`` over time, in mm (PNG)."""
     c = result.columns
-    events = result.summary.get("bounce_events", result.events)
+    events = bounce_events_of(result)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.2), sharex=True)
     for name, label, color in (
         ("x_w", "x_w wound roll", "tab:blue"),
@@ -163,17 +135,16 @@ def window_figure(result: Result) -> bytes | None:
     if t_all[sl].size < 2:
         return None
     t = t_all[sl]
-    events = [
-        e
-        for e in result.summary.get("bounce_events", result.events)
-        if e["t_end"] >= w[0] and e["t_start"] <= w[1]
-    ]
+    events = [e for e in bounce_events_of(result) if e["t_end"] >= w[0] and e["t_start"] <= w[1]]
     fig, ax = plt.subplots(figsize=(10, 4.2))
-    ax.plot(t, c["x_cw"][sl] * 1e3, lw=0.9, color="tab:orange", label="x_cw contact roll")
-    if "x_w" in c:
-        ax.plot(t, c["x_w"][sl] * 1e3, lw=0.9, color="tab:blue", label="x_w wound roll")
-    if "delta" in c:
-        ax.plot(t, c["delta"][sl] * 1e3, lw=0.9, color="tab:green", label="delta penetration")
+    for name, label, color in (
+        ("x_cw", "x_cw contact roll", "tab:orange"),
+        ("x_w", "x_w wound roll", "tab:blue"),
+        ("delta", "delta penetration", "tab:green"),
+    ):
+        if name in c:
+            tt, x = plot_envelope(t, c[name][sl])
+            ax.plot(tt, x * 1e3, lw=0.9, color=color, label=label)
     ax.axhline(0.0, color="k", lw=0.8, ls="--")
     _shade_bounces(ax, events, label=True)
     ax.set_xlim(w[0], w[1])
@@ -190,7 +161,7 @@ def window_figure(result: Result) -> bytes | None:
 def force_figure(result: Result) -> bytes:
     """Motor force, nip force, damping and excitation force over time, in kN (PNG)."""
     c = result.columns
-    events = result.summary.get("bounce_events", result.events)
+    events = bounce_events_of(result)
     fig, ax = plt.subplots(figsize=(10, 4.2))
     for name, label, color, lw in (
         ("f_nip", "f_nip nip force", "tab:purple", 1.0),
@@ -243,7 +214,7 @@ def drive_figure(result: Result) -> bytes:
     """What the drive sees, as paper Fig. 12 and 14: contact-roll displacement (mm), speed of
     the slider against the frame (m/s) and motor force (N) over time, set-point changes marked."""
     c = result.columns
-    events = result.summary.get("bounce_events", result.events)
+    events = bounce_events_of(result)
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.2), sharex=True)
     panels = (
         ("x_cw", 1e3, "displacement x_cw [mm]", "tab:orange", "contact roll"),

@@ -19,6 +19,12 @@ from .figures import (
     spectrum_figure,
     window_figure,
 )
+from .winding import (
+    bouncing_band_figure,
+    spans_winding,
+    spectrogram_figure,
+    winding_envelope_figure,
+)
 
 __all__ = ["write_report", "REPORT"]
 
@@ -123,9 +129,10 @@ def _tuning_rows(tuning: dict[str, Any] | None) -> list[tuple[str, str, str]]:
 def _summary_html(result: Result) -> str:
     s = result.summary
     bouncing = bool(s.get("bouncing"))
+    n_bounces = s.get("bounce_count", len(s.get("bounce_events", [])))
     verdict = (
-        f'<span class="verdict bounce">bouncing: contact lost '
-        f"{len(s.get('bounce_events', []))} time(s)</span>"
+        f'<span class="verdict bounce">bouncing: contact lost {n_bounces} time(s), '
+        f"{_num(s.get('bounce_time_lost'), digits=3)} s in all</span>"
         if bouncing
         else '<span class="verdict contact">no bouncing: contact held</span>'
     )
@@ -189,11 +196,11 @@ def _summary_html(result: Result) -> str:
         f"<td class=num>{_num(e['min_delta'], 1e3)}</td></tr>"
         for e in s.get("bounce_events", [])[:50]
     )
-    more = len(s.get("bounce_events", [])) - 50
+    more = n_bounces - min(50, len(s.get("bounce_events", [])))
     events_html = (
         "<h2>Bounce events</h2><table><tr><th>t_start [s]</th><th>t_end [s]</th>"
         f"<th>min delta [mm]</th></tr>{events}</table>"
-        + (f"<p>… and {more} more (summary.json lists all).</p>" if more > 0 else "")
+        + (f"<p>… and {more} more (events.parquet lists all).</p>" if more > 0 else "")
         if events
         else ""
     )
@@ -276,6 +283,24 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
         ("drive.png", "Drive signals: displacement, speed, force", drive_figure(result)),
         ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure(result)),
     ]
+    if spans_winding(result):  # over the diameter, the winder engineer's axis
+        figures += [
+            (
+                "winding_envelope.png",
+                "Over the winding: envelope of delta, nip force, x_cw",
+                winding_envelope_figure(result),
+            ),
+            (
+                "winding_bouncing.png",
+                "Over the winding: time bouncing per diameter band",
+                bouncing_band_figure(result),
+            ),
+            (
+                "winding_spectrogram.png",
+                "Over the winding: spectrogram of x_cw against the eigenfrequencies (Campbell)",
+                spectrogram_figure(result),
+            ),
+        ]
     blocks = []
     for name, title, png in figures:
         if png is None:

@@ -46,20 +46,36 @@ def damping_loop_summary(
     """Stability of the sampled damping loop at winding time ``t``: the critical damping
     constant and the gain and phase margins at the scenario's B_L there (see
     :mod:`contactroll.analysis.stability`). A failure is reported, not raised: the run stays."""
-    from .analysis.stability import critical_damping_constant, margins, sampled_loop
+    from .analysis.stability import (
+        critical_damping_constant,
+        margins,
+        sampled_loop,
+        spectral_radius,
+    )
     from .analysis.transfer import damping_constant_at
 
     try:
         cfg = scenario.to_core_config()
         loop = sampled_loop(cfg, t, np.asarray(linearised(t, False)))
         b = damping_constant_at(cfg, t)
+        m = margins(loop, b if b > 0 else 1.0)
+        # The loop gain is proportional to B_L, so the gain margin gives the critical B_L
+        # (stability.margins). Two eigenvalue checks confirm it is the stability boundary;
+        # else (several crossings, say) it is bisected as before, ~200 eigenvalue problems.
+        crit = (b if b > 0 else 1.0) * 10 ** (m["gain_margin_db"] / 20)
+        if not (
+            np.isfinite(crit)
+            and spectral_radius(loop, crit * (1 - 1e-6))
+            < 1.0
+            <= spectral_radius(loop, crit * (1 + 1e-6))
+        ):
+            crit = critical_damping_constant(loop)
         out: dict[str, Any] = {
             "time": t,
             "damping_constant": b,
-            "critical_damping_constant": critical_damping_constant(loop),
+            "critical_damping_constant": crit,
         }
         if b > 0:
-            m = margins(loop, b)
             out["gain_margin_db"] = m["gain_margin_db"]
             out["phase_margin_deg"] = m["phase_margin_deg"]
         return out

@@ -13,13 +13,27 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pint
+if TYPE_CHECKING:
+    import pint
 
-__all__ = ["UnitError", "to_si", "to_si_list", "dimension_name", "ureg"]
+__all__ = ["UnitError", "to_si", "to_si_list", "dimension_name"]
 
-ureg = pint.UnitRegistry()
+
+@cache
+def _registry() -> pint.UnitRegistry:
+    # pint takes ~0.3 s to import and build its registry: only unit strings need it, so a
+    # scenario in plain SI numbers (every shipped one) never loads it.
+    import pint
+
+    return pint.UnitRegistry()
+
+
+def __getattr__(name: str) -> Any:
+    if name == "ureg":  # the registry, built on first use
+        return _registry()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 # Names used in messages: "is not a force (expected N)".
 _DIMENSION_NAMES = {
@@ -76,12 +90,13 @@ def show(value: Any) -> str:
 
 @cache
 def _expected(unit: str) -> pint.Unit:
-    return ureg.parse_units("dimensionless" if unit == "1" else unit)
+    return _registry().parse_units("dimensionless" if unit == "1" else unit)
 
 
 def _has_angle(q: pint.Quantity) -> bool:
     # pint treats the radian as 1, so "rad/s" and "rpm" would pass as Hz with a factor 2*pi
     # missing; detect angle units so frequencies can be divided by 2*pi.
+    ureg = _registry()
     return any("radian" in str(ureg.get_root_units(name)[1]) for name, _ in q.unit_items())
 
 
@@ -114,7 +129,6 @@ def to_si(value: Any, unit: str, field: str = "") -> float:
     Angular frequencies are converted to frequencies: ``"60 rpm"`` and ``"6.283 rad/s"`` are
     both 1 Hz for a field in Hz.
     """
-    expected = _expected(unit)
     shown_unit = "1 (a pure number)" if unit == "1" else unit.replace("*", "·")
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise UnitError(
@@ -123,6 +137,10 @@ def to_si(value: Any, unit: str, field: str = "") -> float:
     if isinstance(value, (int, float)):
         result = float(value)
     else:
+        import pint
+
+        ureg = _registry()
+        expected = _expected(unit)
         text = value.strip()
         try:
             q = ureg.Quantity(text)

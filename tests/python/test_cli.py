@@ -183,6 +183,7 @@ SHIPPED = [
     "paper-table1-b-5000",
     "test-stand",
     "film-stack",
+    "paper-winder-full",
 ]
 
 
@@ -197,3 +198,20 @@ def test_the_shipped_scenarios_of_the_design_are_listed_and_load():
     for name in SHIPPED:
         assert name in listed and len(listed[name].split()) > 1  # with a description
         load_scenario(shipped[name])
+
+
+def test_the_full_winding_scenario_runs_from_the_empty_core_with_the_disturbance_throughout():
+    from contactroll import load_scenario
+    from contactroll.cli import shipped_scenarios
+
+    sc = load_scenario(shipped_scenarios()["paper-winder-full"]).to_core_config()
+    paper = load_scenario(shipped_scenarios()["paper-winder"]).to_core_config()
+    assert sc["time"]["start"] == 0.0 and sc["time"]["end"] == 7200.0
+    assert sc["plant"] == paper["plant"] and sc["nip"] == paper["nip"]
+    assert sc["winding"] == paper["winding"] and not sc["winding"]["frozen"]
+    (exc,) = sc["excitation"]
+    assert (exc["kind"], exc["frequency"], exc["start"]) == ("sine", 10.0, 0.0)
+    assert exc["amplitude"] == paper["excitation"][0]["amplitude"]
+    assert sc["schedule"][0]["time"] == 0.0 and sc["schedule"][0]["force_set"] == 3000.0
+    rows = (sc["time"]["end"] - sc["time"]["start"]) / sc["time"]["sample_time"]
+    assert rows / sc["record"]["every"] <= 1e6  # recording decimated for the report

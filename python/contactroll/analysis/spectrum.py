@@ -2,6 +2,11 @@
 
 Small pure functions over scipy.signal, in the style of scipy.signal itself. Times in s,
 frequencies in Hz; amplitudes in the unit of the signal.
+
+The summary of every run takes a Hann spectrum and its peaks: that path is plain NumPy (the
+same numbers as ``scipy.signal.periodogram`` and ``find_peaks(distance=...)``), because
+importing scipy.signal costs about 0.6 s, more than simulating the default scenario. Other
+windows and the Welch PSD import it when called.
 """
 
 from __future__ import annotations
@@ -9,7 +14,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 __all__ = ["sample_rate", "amplitude_spectrum", "welch_psd", "dominant_peaks", "window_slice"]
 
@@ -95,14 +99,36 @@ def amplitude_spectrum(
     if t.shape != x.shape:
         raise ValueError("t and x must have the same shape")
     fs = sample_rate(t)
+    n = x.size if nfft is None else nfft
+    if window == "hann" and n >= x.size and detrend in ("linear", "constant", False):
+        return _hann_amplitude_spectrum(x, fs, n, detrend)
+    from scipy import signal
+
     freqs, power = signal.periodogram(
         x, fs=fs, window=window, nfft=nfft, detrend=detrend, scaling="spectrum"
     )
     amps = np.sqrt(power)
-    n = x.size if nfft is None else nfft
     last = amps.size if n % 2 else amps.size - 1  # Nyquist bin exists only for even n
     amps[1:last] *= math.sqrt(2.0)
     return freqs, amps
+
+
+def _hann_amplitude_spectrum(
+    x: np.ndarray, fs: float, nfft: int, detrend: str | bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """``periodogram(x, fs, "hann", nfft, detrend, scaling="spectrum")`` as amplitudes, in
+    NumPy: periodic Hann window, amplitude ``2·|X|/Σw`` (``|X|/Σw`` at DC and Nyquist)."""
+    if detrend == "linear":
+        k = np.arange(x.size) - 0.5 * (x.size - 1)
+        x = x - x.mean() - k * (np.dot(x, k) / max(np.dot(k, k), 1e-300))
+    elif detrend == "constant":
+        x = x - x.mean()
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(x.size) / x.size)
+    amps = np.abs(np.fft.rfft(x * w, n=nfft)) * (2.0 / w.sum())
+    amps[0] *= 0.5
+    if nfft % 2 == 0:
+        amps[-1] *= 0.5  # the Nyquist bin is not doubled
+    return np.fft.rfftfreq(nfft, 1.0 / fs), amps
 
 
 def welch_psd(
@@ -139,6 +165,8 @@ def welch_psd(
     fs = sample_rate(t)
     if nperseg is None:
         nperseg = max(16, x.size // 4)
+    from scipy import signal
+
     return signal.welch(
         x, fs=fs, window=window, nperseg=min(nperseg, x.size), detrend=detrend, scaling="density"
     )
@@ -183,11 +211,30 @@ def dominant_peaks(
     distance = max(1, int(math.ceil(min_separation_hz / df))) if df > 0 else 1
     band = (freqs >= fmin) & (freqs <= fmax)
     masked = np.where(band, amps, 0.0)
-    idx, _ = signal.find_peaks(masked, distance=distance)
+    idx = _local_maxima(masked)
     idx = idx[band[idx]]
     if idx.size == 0:
         return []
-    top = float(masked[idx].max())
-    idx = idx[masked[idx] >= rel_height * top]
-    order = idx[np.argsort(masked[idx])[::-1]][:n]
-    return [(float(freqs[i]), float(amps[i])) for i in order]
+    # find_peaks' distance rule: strongest first, a peak closer than `distance` bins to a
+    # stronger kept one is dropped; the n strongest kept are the first n so found.
+    floor = rel_height * float(masked[idx].max())
+    kept: list[int] = []
+    for i in idx[np.argsort(masked[idx], kind="stable")[::-1]]:
+        if len(kept) == n or masked[i] < floor:
+            break
+        if all(abs(int(i) - j) >= distance for j in kept):
+            kept.append(int(i))
+    return [(float(freqs[i]), float(amps[i])) for i in kept]
+
+
+def _local_maxima(x: np.ndarray) -> np.ndarray:
+    """Indices of the local maxima of ``x`` as ``scipy.signal.find_peaks`` finds them: a rise
+    then a fall, the middle (rounded down) of a flat top; not at the ends."""
+    change = np.nonzero(np.diff(x))[0]  # x[i] != x[i + 1]
+    if change.size < 2:
+        return np.empty(0, dtype=np.int64)
+    rise = np.diff(x)[change] > 0
+    top = rise[:-1] & ~rise[1:]
+    left = change[:-1][top] + 1
+    right = change[1:][top]
+    return (left + right) // 2

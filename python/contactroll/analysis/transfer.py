@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from ..scenario import JSON_INF
 from .stability import _lag_gain
@@ -262,6 +261,8 @@ def controller_frf(
     w = 2 * np.pi * f
     if not sampled:
         return 1j * w * float(damping_constant)
+    from scipy import signal  # ~0.6 s to import: not on the path of every run's summary
+
     T = float(core_config["time"].get("sample_time", 125e-6))
     if stage == "damping_force":
         b, a = controller_polynomials(core_config, damping_constant, delay=False)
@@ -344,6 +345,8 @@ def estimate_frf(
     noverlap = nperseg // 2 if noverlap is None else int(noverlap)
     window = "hann" if window is None else window
     kw = dict(fs=fs, window=window, nperseg=nperseg, noverlap=noverlap, detrend=detrend)
+    from scipy import signal
+
     f, pxx = signal.welch(x, **kw)
     _, pxy = signal.csd(x, y, **kw)
     _, coh = signal.coherence(x, y, **kw)

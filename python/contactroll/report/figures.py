@@ -39,7 +39,8 @@ def _legend(ax, **kwargs) -> None:
 
 def _png(fig) -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    # zlib level 1: a third of the encoding time of the default 6, files ~25 % larger.
+    fig.savefig(buf, format="png", dpi=110, pil_kwargs={"compress_level": 1})
     plt.close(fig)
     return buf.getvalue()
 

@@ -109,3 +109,40 @@ def test_invalid_scenarios_are_refused_before_the_core(small_toml, tmp_path):
     p.write_text(small_toml.read_text().replace('mill_roll_mass = "3 t"', "mill_roll_mass = 0"))
     with pytest.raises(ScenarioError, match="plant.mill_roll_mass"):
         simulate(p)
+
+
+def test_a_run_of_a_scenario_in_si_numbers_imports_neither_scipy_signal_nor_pint():
+    """Import time is a third of a short run: the summary's spectrum is NumPy and pint reads
+    only unit strings (the shipped scenarios are plain SI)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, contactroll.cli\n"
+        "from contactroll import simulate\n"
+        "from contactroll.cli import resolve_scenario\n"
+        "s = simulate(resolve_scenario('paper-winder')).summary\n"
+        "assert s['dominant_frequencies_hz'] and 'critical_damping_constant' in s['damping_loop']\n"
+        "print(sorted(m for m in ('scipy.signal', 'pint', 'matplotlib') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_the_summary_critical_damping_constant_is_the_stability_boundary():
+    import numpy as np
+
+    from contactroll import load_scenario
+    from contactroll.analysis.stability import critical_damping_constant, sampled_loop
+    from contactroll.cli import resolve_scenario
+    from contactroll.simulate import compile_scenario, damping_loop_summary
+
+    for name in ("paper-winder", "test-stand"):
+        sc = load_scenario(resolve_scenario(name))
+        sim = compile_scenario(sc)
+        t = sc.to_core_config()["time"]["start"] + 1.0
+        loop = damping_loop_summary(sc, t, lambda t, d, sim=sim: np.asarray(sim.linearised(t, d)))
+        bisected = critical_damping_constant(
+            sampled_loop(sc.to_core_config(), t, np.asarray(sim.linearised(t, False)))
+        )
+        assert loop["critical_damping_constant"] == pytest.approx(bisected, rel=1e-9)

@@ -66,3 +66,38 @@ def test_dominant_peaks_respects_separation_and_threshold():
     a[42] = 0.9  # a side lobe 0.5 Hz from the main peak
     peaks = dominant_peaks(f, a, n=5, min_separation_hz=1.0, rel_height=0.01)
     assert [p[0] for p in peaks] == [10.0, 15.0]
+
+
+def test_the_numpy_hann_spectrum_and_its_peaks_equal_scipy_signal():
+    import math
+
+    from scipy import signal
+
+    rng = np.random.default_rng(3)
+    for n, nfft in ((4001, None), (4096, 5000), (17, None)):
+        t = np.arange(n) * 1e-3
+        x = rng.standard_normal(n) + 3 * np.sin(2 * np.pi * 97.0 * t) + 1e-2 * t
+        for detrend in ("linear", "constant", False):
+            f, a = amplitude_spectrum(t, x, detrend=detrend, nfft=nfft)
+            f_ref, p = signal.periodogram(
+                x, fs=1e3, window="hann", nfft=nfft, detrend=detrend, scaling="spectrum"
+            )
+            a_ref = np.sqrt(p)
+            m = n if nfft is None else nfft
+            a_ref[1 : a_ref.size if m % 2 else a_ref.size - 1] *= math.sqrt(2.0)
+            np.testing.assert_allclose(f, f_ref)
+            np.testing.assert_allclose(a, a_ref, rtol=1e-9, atol=1e-12 * a_ref.max())
+    for _ in range(200):
+        x = np.abs(rng.standard_normal(int(rng.integers(3, 400))))
+        x[rng.integers(0, x.size, x.size // 5)] = 0.5  # flat tops
+        ref, _ = signal.find_peaks(x)
+        from contactroll.analysis.spectrum import _local_maxima
+
+        np.testing.assert_array_equal(_local_maxima(x), ref)
+        x += 1e-9 * rng.standard_normal(x.size)  # no ties: the order is defined
+        f = np.arange(x.size) * 0.1
+        for sep in (0.0, 0.35, 3.0):
+            idx, _ = signal.find_peaks(x, distance=max(1, math.ceil(sep / 0.1 - 1e-9)))
+            idx = idx[x[idx] >= 0.01 * x[idx].max()] if idx.size else idx
+            want = [(float(f[i]), float(x[i])) for i in idx[np.argsort(x[idx])[::-1]][:4]]
+            assert dominant_peaks(f, x, n=4, min_separation_hz=sep) == want

@@ -166,7 +166,9 @@ class Result:
         table = pa.table({k: np.ascontiguousarray(self.columns[k]) for k in names})
         meta = {b"contactroll.units": json.dumps(_units(names)).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-        pq.write_table(table, path)
+        # No dictionary encoding: float signals hardly repeat, and trying it makes writing and
+        # reading 2.5x slower (720 000 rows x 20: 0.86 -> 0.34 s each way).
+        pq.write_table(table, path, use_dictionary=False)
 
     def _write_events(self, path: Path) -> None:
         import pyarrow as pa
@@ -196,7 +198,8 @@ class Result:
         if not (d / TIMESERIES).is_file() or not (d / SUMMARY).is_file():
             raise ResultDirError(f"{d}: not a contactroll result (needs {TIMESERIES}, {SUMMARY})")
         try:
-            table = pq.read_table(d / TIMESERIES)
+            # ParquetFile, not read_table: the same table without importing pyarrow.dataset
+            table = pq.ParquetFile(d / TIMESERIES).read()
             with open(d / SUMMARY, encoding="utf-8") as fh:
                 doc = from_json_safe(json.load(fh))
         except (OSError, ValueError) as exc:
@@ -207,7 +210,7 @@ class Result:
         events = doc.get("bounce_events", [])
         if (d / EVENTS).is_file():  # every event; an older result has only the summary's list
             try:
-                ev = pq.read_table(d / EVENTS).to_pydict()
+                ev = pq.ParquetFile(d / EVENTS).read().to_pydict()
             except (OSError, ValueError) as exc:
                 raise ResultDirError(f"{d / EVENTS}: cannot be read ({exc})") from None
             events = [dict(zip(ev, row, strict=True)) for row in zip(*ev.values(), strict=True)]

@@ -35,6 +35,7 @@ def __getattr__(name: str) -> Any:
         return _registry()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
 # Names used in messages: "is not a force (expected N)".
 _DIMENSION_NAMES = {
     "N": "a force",

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .transfer import (
     core_config_of,
@@ -352,6 +351,8 @@ def crossings(
         ``speed_m_per_s`` (web speed), ``frequency_hz`` (the eigenfrequency there),
         ``revolution_frequency_hz``, ``damping_ratio``.
     """
+    from scipy.optimize import brentq  # imported where used: the report draws modes only
+
     cfg = _winding_config(scenario)
     d = np.asarray(diameters, dtype=float)
     if d.ndim != 1 or d.size < 2 or np.any(np.diff(d) <= 0):

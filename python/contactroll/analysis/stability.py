@@ -21,8 +21,6 @@ import json
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq
 
 from ..scenario import JSON_INF
 
@@ -96,6 +94,8 @@ def sampled_loop(core_config: dict, t: float, a_plant: np.ndarray | None = None)
     aug = np.zeros((n + 1, n + 1))
     aug[:n, :n] = a
     aug[:n, n] = b
+    from scipy.linalg import expm  # scipy loads where used (report and summary import this)
+
     e = expm(aug * T)
     measure = np.zeros(n)
     measure[_XS], measure[_XP] = 1.0, -1.0
@@ -158,6 +158,8 @@ def critical_damping_constant(
     j = int(unstable[0])
     if j == 0:
         return float(gains[0])
+    from scipy.optimize import brentq
+
     return float(
         brentq(lambda g: spectral_radius(loop, g) - 1.0, gains[j - 1], gains[j], xtol=1e-6)
     )
@@ -281,6 +283,8 @@ def _frequency_grid(loop: SampledLoop, points: int = 6000, f_min: float = 0.01) 
 
 
 def _refine(fun, f0: float, f1: float) -> float:
+    from scipy.optimize import brentq
+
     try:
         return float(brentq(fun, f0, f1, xtol=1e-9, rtol=1e-12))
     except ValueError:

@@ -37,6 +37,29 @@ def _legend(ax, **kwargs) -> None:
         ax.legend(**kwargs)
 
 
+def fit_margins(
+    fig,
+    top: float = 0.35,
+    bottom: float = 0.55,
+    left: float = 0.85,
+    right: float = 0.2,
+    gap: float = 0.15,
+) -> None:
+    """Place the axes with fixed margins in inches (title, tick labels and axis labels of the
+    report's figures fit in them) instead of ``tight_layout``, which measures every text and
+    took 40 % of the drawing time of a report. ``gap`` separates stacked panels."""
+    w, h = fig.get_size_inches()
+    rows = fig.axes[0].get_subplotspec().get_gridspec().nrows if fig.axes else 1
+    height = (h - top - bottom - (rows - 1) * gap) / rows
+    fig.subplots_adjust(
+        left=left / w,
+        right=1 - right / w,
+        bottom=bottom / h,
+        top=1 - top / h,
+        hspace=gap / height if rows > 1 else 0.2,
+    )
+
+
 def _png(fig) -> bytes:
     buf = io.BytesIO()
     # zlib level 1: a third of the encoding time of the default 6, files ~25 % larger.
@@ -60,8 +83,11 @@ def _shade_bounces(ax, events: Sequence[dict], label: bool, span: float | None =
     shade_intervals(ax, a, b, label="bouncing (delta < 0)" if label else None, span=span)
 
 
-def shade_intervals(ax, a: np.ndarray, b: np.ndarray, label: str | None, span=None) -> None:
-    """Shade x-intervals ``[a, b]`` over the full height of ``ax`` (merged to pixel size)."""
+def shade_intervals(
+    ax, a: np.ndarray, b: np.ndarray, label: str | None, span: float | None = None
+) -> None:
+    """Shade x-intervals ``[a, b]`` over the full height of ``ax``, those closer than a pixel
+    of ``span`` (default: the x range drawn) joined."""
     if span is None:
         lo, hi = ax.get_xlim() if ax.has_data() else (float(np.min(a)), float(np.max(b)))
         span = hi - lo
@@ -115,7 +141,7 @@ def displacement_figure(result: Result) -> bytes:
     ax2.grid(True, alpha=0.3)
     _legend(ax2, loc="best", fontsize=8)
     ax2.ticklabel_format(axis="x", useOffset=False)
-    fig.tight_layout()
+    fit_margins(fig, gap=0.45)  # the lower panel has a title
     return _png(fig)
 
 
@@ -155,7 +181,7 @@ def window_figure(result: Result) -> bytes | None:
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="best", fontsize=8)
     ax.ticklabel_format(axis="x", useOffset=False)
-    fig.tight_layout()
+    fit_margins(fig)
     return _png(fig)
 
 
@@ -180,7 +206,7 @@ def force_figure(result: Result) -> bytes:
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="best", fontsize=8, ncol=2)
     ax.ticklabel_format(axis="x", useOffset=False)
-    fig.tight_layout()
+    fit_margins(fig)
     return _png(fig)
 
 
@@ -237,7 +263,7 @@ def drive_figure(result: Result) -> bytes:
     axes[0].set_title("Drive signals: displacement, speed, force (paper Fig. 12, 14)")
     axes[-1].set_xlabel("time t [s]")
     axes[-1].ticklabel_format(axis="x", useOffset=False)
-    fig.tight_layout()
+    fit_margins(fig)
     return _png(fig)
 
 
@@ -283,5 +309,5 @@ def spectrum_figure(result: Result, fmax: float | None = None) -> bytes | None:
     )
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="upper right", fontsize=8)
-    fig.tight_layout()
+    fit_margins(fig)
     return _png(fig)

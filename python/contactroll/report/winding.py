@@ -20,7 +20,15 @@ import numpy as np
 from ..result import Result
 from ..summary import bounce_digest, wound_radius_at
 from .envelope import PIXELS, bin_starts, merge_intervals, minmax_bins
-from .figures import _BOUNCE_COLOR, _legend, _png, bounce_events_of, plt
+from .figures import (
+    _BOUNCE_COLOR,
+    _legend,
+    _png,
+    bounce_events_of,
+    fit_margins,
+    plt,
+    shade_intervals,
+)
 
 __all__ = [
     "MIN_DIAMETER_CHANGE",
@@ -76,7 +84,8 @@ def _time_axis(ax, d: np.ndarray, t: np.ndarray) -> None:
 
 
 def _bands_in_diameter(result: Result, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The bouncing intervals mapped to diameter, joined where closer than a pixel."""
+    """The bouncing intervals mapped to diameter, joined where closer than a pixel (once here,
+    not per panel)."""
     events = bounce_events_of(result)
     if not events:
         return np.empty(0), np.empty(0)
@@ -126,15 +135,7 @@ def winding_envelope_figure(result: Result) -> bytes:
         if name == "delta":
             ax.axhline(0.0, color="k", lw=0.8, ls="--", label="delta = 0 (touching)")
         if a.size:
-            ax.broken_barh(
-                list(zip(a, b - a, strict=True)),
-                (0.0, 1.0),
-                transform=ax.get_xaxis_transform(),
-                color=_BOUNCE_COLOR,
-                alpha=0.18,
-                lw=0,
-                label="bouncing (delta < 0)",
-            )
+            shade_intervals(ax, a, b, label="bouncing (delta < 0)", span=d[-1] - d[0])
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         _legend(ax, loc="upper right", fontsize=8)
@@ -142,7 +143,7 @@ def winding_envelope_figure(result: Result) -> bytes:
     _time_axis(axes[0], d, c["t"])
     axes[0].set_title("Envelope over the winding (min/max per diameter bin)", fontsize=10)
     axes[-1].set_xlabel("wound-roll diameter D [m]")
-    fig.tight_layout()
+    fit_margins(fig, top=0.8)  # title above the time axis
     return _png(fig)
 
 
@@ -184,7 +185,7 @@ def bouncing_band_figure(result: Result) -> bytes:
         _time_axis(ax, edges, t)
     ax.set_title("Fraction of time bouncing per diameter band", fontsize=10)
     ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
+    fit_margins(fig, top=0.8)
     return _png(fig)
 
 
@@ -298,7 +299,7 @@ def spectrogram_figure(result: Result, signal: str = "x_cw") -> bytes | None:
         fontsize=10,
     )
     _legend(ax, loc="upper right", fontsize=8, framealpha=0.8)
-    fig.tight_layout()
+    fit_margins(fig, top=0.8, right=0.25)  # the colour bar takes its room from the axes
     return _png(fig)
 
 

@@ -37,6 +37,12 @@ def _legend(ax, **kwargs) -> None:
         ax.legend(**kwargs)
 
 
+def title_above(fig, text: str) -> None:
+    """A figure title in the top margin: above a secondary (time) axis, where an axes title
+    would be placed by measuring every tick label of that axis on each draw."""
+    fig.suptitle(text, fontsize=10, y=1.0 - 0.08 / fig.get_figheight(), va="top")
+
+
 def fit_margins(
     fig,
     top: float = 0.35,
@@ -127,7 +133,7 @@ def displacement_figure(result: Result) -> bytes:
     _shade_bounces(ax1, events, label=True)
     _shade_window(ax1, result)
     ax1.set_ylabel("displacement [mm]")
-    ax1.set_title("Displacements from the initial equilibrium")
+    ax1.set_title("Displacements from the initial equilibrium", y=1.0)
     ax1.grid(True, alpha=0.3)
     _legend(ax1, loc="best", fontsize=8)
     if "delta" in c:
@@ -137,7 +143,7 @@ def displacement_figure(result: Result) -> bytes:
     _shade_bounces(ax2, events, label=True)
     ax2.set_ylabel("delta [mm]")
     ax2.set_xlabel("time t [s]")
-    ax2.set_title("Penetration delta = (R_W + R_CW) - A_d  (> 0 pressing, < 0 bouncing)")
+    ax2.set_title("Penetration delta = (R_W + R_CW) - A_d  (> 0 pressing, < 0 bouncing)", y=1.0)
     ax2.grid(True, alpha=0.3)
     _legend(ax2, loc="best", fontsize=8)
     ax2.ticklabel_format(axis="x", useOffset=False)
@@ -177,7 +183,7 @@ def window_figure(result: Result) -> bytes | None:
     ax.set_xlim(w[0], w[1])
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("displacement [mm]")
-    ax.set_title(f"Analysis window {w[0]:g} to {w[1]:g} s")
+    ax.set_title(f"Analysis window {w[0]:g} to {w[1]:g} s", y=1.0)
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="best", fontsize=8)
     ax.ticklabel_format(axis="x", useOffset=False)
@@ -202,7 +208,7 @@ def force_figure(result: Result) -> bytes:
     _shade_bounces(ax, events, label=True)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("force [kN]")
-    ax.set_title("Forces")
+    ax.set_title("Forces", y=1.0)
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="best", fontsize=8, ncol=2)
     ax.ticklabel_format(axis="x", useOffset=False)
@@ -260,7 +266,7 @@ def drive_figure(result: Result) -> bytes:
         ax.grid(True, alpha=0.3)
         _legend(ax, loc="upper right", fontsize=8)
     _mark_schedule(axes, result)
-    axes[0].set_title("Drive signals: displacement, speed, force (paper Fig. 12, 14)")
+    axes[0].set_title("Drive signals: displacement, speed, force (paper Fig. 12, 14)", y=1.0)
     axes[-1].set_xlabel("time t [s]")
     axes[-1].ticklabel_format(axis="x", useOffset=False)
     fit_margins(fig)
@@ -305,7 +311,8 @@ def spectrum_figure(result: Result, fmax: float | None = None) -> bytes | None:
     ax.set_ylabel("amplitude of x_cw [mm]")
     ax.set_title(
         f"Amplitude spectrum of the contact-roll displacement, window {w[0]:g} to {w[1]:g} s "
-        f"(Hann, resolution {f[1] - f[0]:.3g} Hz)"
+        f"(Hann, resolution {f[1] - f[0]:.3g} Hz)",
+        y=1.0,
     )
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="upper right", fontsize=8)

@@ -28,6 +28,7 @@ from .figures import (
     fit_margins,
     plt,
     shade_intervals,
+    title_above,
 )
 
 __all__ = [
@@ -141,7 +142,7 @@ def winding_envelope_figure(result: Result) -> bytes:
         _legend(ax, loc="upper right", fontsize=8)
     axes[0].set_xlim(d[0], d[-1])
     _time_axis(axes[0], d, c["t"])
-    axes[0].set_title("Envelope over the winding (min/max per diameter bin)", fontsize=10)
+    title_above(fig, "Envelope over the winding (min/max per diameter bin)")
     axes[-1].set_xlabel("wound-roll diameter D [m]")
     fit_margins(fig, top=0.8)  # title above the time axis
     return _png(fig)
@@ -183,7 +184,7 @@ def bouncing_band_figure(result: Result) -> bytes:
     t = np.asarray(band["time_edges"], dtype=float)
     if np.all(np.diff(edges) > 0):
         _time_axis(ax, edges, t)
-    ax.set_title("Fraction of time bouncing per diameter band", fontsize=10)
+    title_above(fig, "Fraction of time bouncing per diameter band")
     ax.grid(True, axis="y", alpha=0.3)
     fit_margins(fig, top=0.8)
     return _png(fig)
@@ -293,10 +294,10 @@ def spectrogram_figure(result: Result, signal: str = "x_cw") -> bytes | None:
     ax.set_xlabel("wound-roll diameter D [m]")
     ax.set_ylabel("frequency f [Hz]")
     _time_axis(ax, d, t)
-    ax.set_title(
+    title_above(
+        fig,
         f"Spectrogram of {signal} ({segment / fs:.3g} s segments, Hann) against the "
         f"linearised model's eigenfrequencies{note}",
-        fontsize=10,
     )
     _legend(ax, loc="upper right", fontsize=8, framealpha=0.8)
     fit_margins(fig, top=0.8, right=0.25)  # the colour bar takes its room from the axes

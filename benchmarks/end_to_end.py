@@ -8,6 +8,7 @@ machine shared with other work the CPU time is the steadier figure.
 
     .venv/bin/python benchmarks/end_to_end.py                       # both scenarios, 3 runs
     .venv/bin/python benchmarks/end_to_end.py paper-winder --runs 5
+    .venv/bin/python benchmarks/end_to_end.py paper-winder-full --phases   # CPU per phase
 """
 
 from __future__ import annotations
@@ -68,11 +69,57 @@ def measure(scenario: str, runs: int) -> dict:
     }
 
 
+def phases(scenario: str) -> dict[str, float]:
+    """CPU seconds of each phase of ``simulate`` in this process (imports included where
+    they happen), as the command runs them."""
+
+    def cpu() -> float:
+        u = resource.getrusage(resource.RUSAGE_SELF)
+        return u.ru_utime + u.ru_stime
+
+    out: dict[str, float] = {}
+    c = cpu()
+
+    def mark(name: str) -> None:
+        nonlocal c
+        now = cpu()
+        out[name] = now - c
+        c = now
+
+    import contactroll.cli as cli
+
+    mark("import contactroll")
+    from contactroll.scenario import load_scenario
+    from contactroll.simulate import simulate
+
+    result = simulate(load_scenario(cli.resolve_scenario(scenario)))
+    mark("simulate (core, summary, damping loop)")
+    out["of which the core (wall)"] = result.stats["wall_time_s"]
+    work = Path(tempfile.mkdtemp(prefix="contactroll-e2e-"))
+    try:
+        result.save(work / "run")
+        mark("files (parquet, summary.json)")
+        from contactroll.report import write_report
+
+        mark("import the report (matplotlib)")
+        write_report(result, work / "run")
+        mark("report (every figure)")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenarios", nargs="*", default=["paper-winder", "paper-winder-full"])
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--phases", action="store_true", help="CPU time per phase, in process")
     args = ap.parse_args()
+    if args.phases:
+        for sc in args.scenarios:
+            for name, sec in phases(sc).items():
+                print(f"{sc}: {name:40s} {sec:6.2f} s")
+        return
     for sc in args.scenarios:
         m = measure(sc, args.runs)
         print(

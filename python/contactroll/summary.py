@@ -54,9 +54,6 @@ MAX_LISTED_EVENTS = 100
 #: Diameter bands of the bouncing digest, from the run's start to its end diameter.
 N_DIAMETER_BANDS = 10
 
-#: Columns of events.parquet (SI: s, s, m, m, m); radius and diameter at lift-off.
-EVENT_COLUMNS = ("t_start", "t_end", "min_delta", "radius", "diameter")
-
 
 def bounce_events_after_touch(
     events: Sequence[dict[str, float]], first_touch: float | None

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .analysis.spectrum import amplitude_spectrum, dominant_peaks, window_slice
+from .analysis.transfer import winding_growth
 
 __all__ = [
     "MAIN_SIGNALS",
@@ -98,7 +99,7 @@ def wound_radius_at(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
         return np.full(t.shape, np.nan)
     if w.get("frozen", False):
         t = np.full(t.shape, float((scenario.get("time") or {}).get("start", 0.0)))
-    growth = float(w["film_thickness"]) * float(w["speed"]) / math.pi  # winding_growth()
+    growth = winding_growth(scenario)
     return np.sqrt(float(w["core_radius"]) ** 2 + growth * np.maximum(t, 0.0))
 
 

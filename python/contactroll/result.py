@@ -9,6 +9,7 @@ directory atomically; ``load`` reads one back.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ __all__ = [
     "ResultDirError",
     "TIMESERIES",
     "SUMMARY",
+    "EVENTS",
     "SIMULATE",
     "RESULT_FILES",
     "default_mode",
@@ -33,6 +35,11 @@ __all__ = [
 
 TIMESERIES = "timeseries.parquet"
 SUMMARY = "summary.json"
+#: Every bounce event (summary.json lists the first 100): t_start, t_end, min_delta, radius,
+#: diameter (s, s, m, m, m).
+EVENTS = "events.parquet"
+_EVENT_COLUMNS = ("t_start", "t_end", "min_delta", "radius", "diameter")
+_LISTED_EVENTS = 100  # summary.MAX_LISTED_EVENTS (result does not import the summary)
 #: The command that owns a result folder (contactroll-manifest.json, docs/scenario-format.md).
 SIMULATE = "simulate"
 #: Files that mark a result written before manifests existed.
@@ -91,7 +98,7 @@ class Result:
     def summary_document(self) -> dict[str, Any]:
         """The JSON document of summary.json: the summary plus events, stats and scenario."""
         doc = dict(self.summary)
-        doc.setdefault("bounce_events", self.events)
+        doc.setdefault("bounce_events", self.events[:_LISTED_EVENTS])
         doc["stats"] = self.stats
         doc["scenario"] = self.scenario
         return json_safe(doc)
@@ -174,7 +181,22 @@ class Result:
         table = pa.table({k: np.ascontiguousarray(self.columns[k]) for k in names})
         meta = {b"contactroll.units": json.dumps(_units(names)).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-        pq.write_table(table, path)
+        # No dictionary encoding: float signals hardly repeat, and trying it makes writing and
+        # reading 2.5x slower (720 000 rows x 20: 0.86 -> 0.34 s each way).
+        pq.write_table(table, path, use_dictionary=False)
+
+    def _write_events(self, path: Path) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        # The documented columns first (NaN where an event lacks one), then any other key.
+        names = list(_EVENT_COLUMNS)
+        names += sorted({k for e in self.events for k in e} - set(names))
+        cols = {
+            k: pa.array([e.get(k, math.nan) for e in self.events], type=_event_type(k, self.events))
+            for k in names
+        }
+        pq.write_table(pa.table(cols), path)
 
     @classmethod
     def load(cls, directory: str | os.PathLike[str]) -> Result:
@@ -193,7 +215,8 @@ class Result:
         if not (d / TIMESERIES).is_file() or not (d / SUMMARY).is_file():
             raise ResultDirError(f"{d}: not a contactroll result (needs {TIMESERIES}, {SUMMARY})")
         try:
-            table = pq.read_table(d / TIMESERIES)
+            # ParquetFile, not read_table: the same table without importing pyarrow.dataset
+            table = pq.ParquetFile(d / TIMESERIES).read()
             with open(d / SUMMARY, encoding="utf-8") as fh:
                 doc = from_json_safe(json.load(fh))
         except (OSError, ValueError) as exc:
@@ -202,6 +225,12 @@ class Result:
         stats = doc.pop("stats", {})
         scenario = doc.pop("scenario", {})
         events = doc.get("bounce_events", [])
+        if (d / EVENTS).is_file():  # every event; an older result has only the summary's list
+            try:
+                ev = pq.ParquetFile(d / EVENTS).read().to_pydict()
+            except (OSError, ValueError) as exc:
+                raise ResultDirError(f"{d / EVENTS}: cannot be read ({exc})") from None
+            events = [dict(zip(ev, row, strict=True)) for row in zip(*ev.values(), strict=True)]
         return cls(columns=columns, events=events, stats=stats, scenario=scenario, summary=doc)
 
 
@@ -209,8 +238,18 @@ class Result:
 #: result gains a file (save, update and the manifest take their names from here).
 RESULT_FILES: dict[str, Callable[[Result, Path], None]] = {
     TIMESERIES: Result._write_timeseries,
+    EVENTS: Result._write_events,
     SUMMARY: Result._write_summary,
 }
+
+
+def _event_type(key: str, events: list[dict[str, Any]]):
+    """Arrow type of an event column: bool if every event has a bool there, else float64."""
+    import pyarrow as pa
+
+    if events and all(isinstance(e.get(key), bool) for e in events):
+        return pa.bool_()
+    return pa.float64()
 
 
 def _units(names: Iterable[str]) -> dict[str, str]:

@@ -69,7 +69,7 @@ def test_simulate_onto_an_earlier_result_keeps_the_users_files(tmp_path, capsys)
     assert (run / "mine" / "plot.py").read_text() == "print(1)"
     assert not (run / "report.html").exists()  # the old report went with the old result
     assert "files contactroll did not write are kept" in capsys.readouterr().out
-    assert set(read_manifest(run).files) == {"timeseries.parquet", "summary.json"}
+    assert set(read_manifest(run).files) == {"timeseries.parquet", "events.parquet", "summary.json"}
 
 
 def test_a_user_file_in_the_way_of_a_new_file_is_refused_and_nothing_changes(tmp_path, capsys):

@@ -511,7 +511,7 @@ PARAMETERS: tuple[Parameter, ...] = (
         "drive.force_ripple",
         "1",
         "float",
-        closed(0.0, 1.0),
+        nonneg(1.0),
         0.0,
         "relative amplitude of the cogging/ripple force",
     ),

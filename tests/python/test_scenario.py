@@ -254,3 +254,34 @@ def test_a_recording_that_would_not_fit_in_memory_is_refused(base):
     Scenario.from_dict(d)
     d["record"] = {"every": 1, "windows": [[3500.0, 3504.0]]}
     Scenario.from_dict(d)
+
+
+def test_force_ripple_of_one_is_refused_naming_the_field(base):
+    # One range, from the parameter table, for Python and the core: [0, 1).
+    base["drive"]["force_ripple"] = 1.0
+    err = error_of(base)
+    assert err.field == "drive.force_ripple"
+    assert "[0, 1)" in str(err)
+
+
+@pytest.mark.parametrize("section", ["winding", "plant", "drive"])
+def test_every_closed_end_python_accepts_the_core_accepts(base, section):
+    # A value at a closed end of a table range passes Python; the core must take it too.
+    from contactroll.parameters import section_parameters
+    from contactroll.simulate import compile_scenario
+
+    for p in section_parameters(section):
+        if p.kind != "float" or p.range is None:
+            continue
+        ends = [
+            v
+            for v, is_closed in (
+                (p.range.min, p.range.min_closed),
+                (p.range.max, p.range.max_closed),
+            )
+            if is_closed and math.isfinite(v)
+        ]
+        for v in ends:
+            data = copy.deepcopy(base)
+            data.setdefault(section, {})[p.key] = v
+            compile_scenario(Scenario.from_dict(data))  # raises ScenarioError if refused

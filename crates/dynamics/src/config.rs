@@ -380,6 +380,9 @@ pub struct ScheduleEntry {
     pub damping_constant: Option<f64>,
     #[serde(default)]
     pub damping_enabled: Option<bool>,
+    /// true: acknowledge the drives' error state (leave a trip) at this entry.
+    #[serde(default)]
+    pub acknowledge: Option<bool>,
 }
 
 fn fix_inf(x: &mut f64) {

@@ -15,6 +15,10 @@ use crate::winding::Winding;
 /// Samples between exact evaluations of a sine's phase (rotation in between).
 const RESYNC: u32 = 1024;
 
+/// An instant within this fraction of a sample of a sample instant is that instant (the rule
+/// of schedule entries and of the noise intervals, docs/scenario-format.md).
+pub const SAMPLE_SNAP: f64 = 1e-6;
+
 #[derive(Clone, Debug)]
 enum Shape {
     Sine {
@@ -68,6 +72,9 @@ pub struct Excitation {
     /// Time of the last sample and `τ = t − start` reduced there: periodic shapes evaluate
     /// `f·(τ_k + (t − t_k))` with a small argument, exact to round-off over hours of winding.
     t_sample: f64,
+    /// Index of the sample after the last one seen (counted by the simulation, never derived
+    /// from a time); `u64::MAX` before the first.
+    next_sample: u64,
     tau_sample: f64,
     period: f64,
     /// Mill-roll angle reduced to [0, 2π) at the last sample and its rate v/R there
@@ -104,6 +111,9 @@ struct Noise {
     /// The current interval j: t in [start + j·T, start + (j+1)·T); u_prev = v_j and
     /// u_next = v_(j+1), with v_0 = 0 and v_k = filtered white sample k for k ≥ 1.
     interval: u64,
+    /// Interval of simulation sample 0, fixed at the first sample: interval j = k + offset
+    /// at sample k, in integers (a float `(t − start)/T` drifts by a sample past ~1000 s).
+    offset: Option<i64>,
     memory: u64,
     u_prev: f64,
     u_next: f64,
@@ -167,6 +177,7 @@ impl Noise {
             sample_time,
             start,
             interval: 0,
+            offset: None,
             memory,
             u_prev: 0.0,
             u_next: 0.0,
@@ -190,9 +201,15 @@ impl Noise {
         y * self.scale
     }
 
-    fn advance_to(&mut self, t: f64) {
-        let target = ((t - self.start) / self.sample_time + 1e-9).floor();
-        if target.is_nan() || target < 1.0 {
+    /// Advance to the interval holding simulation sample `sample` (at time `t`).
+    fn advance_to(&mut self, t: f64, sample: u64) {
+        // The one float index, taken once at the first sample (within SAMPLE_SNAP of a
+        // sample, the noise starts there); later intervals are counted.
+        let offset = *self.offset.get_or_insert_with(|| {
+            ((t - self.start) / self.sample_time + SAMPLE_SNAP).floor() as i64 - sample as i64
+        });
+        let target = sample as i64 + offset;
+        if target < 1 {
             return;
         }
         let target = target as u64;
@@ -415,6 +432,7 @@ impl Excitation {
             angle_sample: f64::NAN,
             angle_rate_sample: 0.0,
             sample_time,
+            next_sample: u64::MAX,
             sample_sin_cos: (0.0, 1.0),
             since_exact: 0,
             half_step: 0.5 * plant_step,
@@ -437,8 +455,25 @@ impl Excitation {
         self
     }
 
-    /// Called once per controller sample (advances the seeded noise, reduces phases).
-    pub fn on_sample(&mut self, t: f64, winding: &Winding) {
+    /// Whether `on_sample` can change what the plant takes at the sample instant itself: the
+    /// roll angle re-synchronised (film stack, runout), the noise's interpolation slope (a
+    /// rate, used only for the surface). An input evaluated at that instant before the
+    /// refresh is then stale.
+    pub fn refresh_changes_input(&self) -> bool {
+        match self.shape {
+            Shape::FilmStack { .. } | Shape::Runout { .. } => true,
+            Shape::Noise(_) => self.target == Target::Surface,
+            _ => false,
+        }
+    }
+
+    /// Called once per controller sample `sample` (counted from the simulation start) at its
+    /// instant `t`: advances the seeded noise, reduces phases.
+    pub fn on_sample(&mut self, t: f64, sample: u64, winding: &Winding) {
+        // The next sample by count, not by comparing float times (ulp(t) exceeds any
+        // fixed fraction of a sample after hours).
+        let advanced = sample == self.next_sample;
+        self.next_sample = sample.saturating_add(1);
         if matches!(self.shape, Shape::FilmStack { .. } | Shape::Runout { .. }) {
             self.t_sample = t;
             self.angle_sample = winding.angle(t).rem_euclid(2.0 * PI);
@@ -446,12 +481,10 @@ impl Excitation {
         }
         if let Shape::Noise(n) = &mut self.shape {
             if t >= self.start {
-                n.advance_to(t);
+                n.advance_to(t, sample);
             }
         }
         if self.period.is_finite() {
-            let next = self.t_sample + self.sample_time;
-            let advanced = (t - next).abs() < 1e-9 * self.sample_time;
             if advanced {
                 // Advance by one sample (no fmod at 8 kHz); exact reduction is the fallback.
                 self.tau_sample += self.sample_time;
@@ -479,13 +512,19 @@ impl Excitation {
         }
     }
 
-    /// Mill-roll angle in [0, 2π) (up to the advance within one sample).
+    /// Mill-roll angle in [0, 2π): advanced linearly within a sample and wrapped, so a new
+    /// revolution (the film-stack bump) starts inside the sample, not at the next one.
     #[inline]
     fn angle(&self, t: f64, winding: &Winding) -> f64 {
         if self.angle_sample.is_nan() {
             winding.angle(t).rem_euclid(2.0 * PI)
         } else {
-            self.angle_sample + self.angle_rate_sample * (t - self.t_sample)
+            let a = self.angle_sample + self.angle_rate_sample * (t - self.t_sample);
+            if a >= 2.0 * PI {
+                a - 2.0 * PI
+            } else {
+                a
+            }
         }
     }
 
@@ -679,7 +718,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in 0..2_000_000u64 {
             let t_k = k as f64 * ts;
-            e.on_sample(t_k, &w);
+            e.on_sample(t_k, k, &w);
             if k % 997 == 0 && t_k > 0.5 {
                 for j in 0..=8 {
                     let t = t_k + j as f64 * 0.5 * h;
@@ -782,7 +821,7 @@ mod tests {
             (from..to)
                 .map(|k| {
                     let t = k as f64 * ts;
-                    e.on_sample(t, &w);
+                    e.on_sample(t, k, &w);
                     e.eval(t + 0.3 * ts, &w).0
                 })
                 .collect::<Vec<_>>()
@@ -804,7 +843,7 @@ mod tests {
             (0..200_000)
                 .map(|k| {
                     let t = k as f64 * ts;
-                    e.on_sample(t, &w);
+                    e.on_sample(t, k, &w);
                     e.eval(t, &w).0
                 })
                 .collect::<Vec<_>>()
@@ -815,5 +854,78 @@ mod tests {
         assert!((rms / 2.0 - 1.0).abs() < 0.05, "{rms}");
         let mean = a.iter().sum::<f64>() / a.len() as f64;
         assert!(mean.abs() < 0.05);
+    }
+
+    #[test]
+    fn noise_late_in_a_winding_is_the_noise_of_its_samples() {
+        // The same noise started at 0 s and at 3500 s, sampled the way the simulation does
+        // (t = start + k·T as a float): the values at sample k agree, whatever the round-off
+        // of t (past ~1000 s it exceeds 1e-9 of a sample).
+        let ts = 125e-6;
+        let w = winding();
+        let values = |start: f64| {
+            let cfg = parse(&format!(
+                r#"{{"kind":"noise","amplitude":1.0,"band":[5.0,500.0],"seed":3,"start":{start}}}"#
+            ));
+            let mut e = Excitation::new(&cfg, ts, ts / 4.0);
+            (0..200_000u64)
+                .map(|k| {
+                    let t = start + k as f64 * ts;
+                    e.on_sample(t, k, &w);
+                    e.eval(t, &w).0
+                })
+                .collect::<Vec<_>>()
+        };
+        let (early, late) = (values(0.0), values(3500.0));
+        let wrong = early
+            .iter()
+            .zip(&late)
+            .filter(|(a, b)| (*a - *b).abs() > 1e-9)
+            .count();
+        assert_eq!(wrong, 0, "{wrong} of {} samples differ", early.len());
+    }
+
+    #[test]
+    fn film_stack_bump_starts_inside_the_sample_where_the_revolution_starts() {
+        // At every RK4 stage time the film-stack surface and its rate are the bump of the
+        // exact roll angle (the angle advanced within a sample wraps at 2π).
+        let ts = 125e-6;
+        let h = ts / 4.0;
+        let w = winding();
+        let (height, arc_length) = (5e-4, 0.05);
+        let mut e = Excitation::new(
+            &parse(r#"{"kind":"film_stack","height":5e-4,"arc_length":0.05}"#),
+            ts,
+            h,
+        );
+        let exact = |t: f64| {
+            let r = w.radius(t);
+            let arc = w.angle(t).rem_euclid(2.0 * PI) * r;
+            if arc < arc_length {
+                let k = 2.0 * PI / arc_length;
+                let (s, c) = (k * arc).sin_cos();
+                (0.5 * height * (1.0 - c), 0.5 * height * k * s * w.speed)
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let peak_rate = 0.5 * height * 2.0 * PI / arc_length * w.speed;
+        let (t0, mut worst, mut worst_rate) = (3500.0, 0.0f64, 0.0f64);
+        for k in 0..40_000u64 {
+            let t_k = t0 + k as f64 * ts;
+            e.on_sample(t_k, k, &w);
+            for j in 0..=8 {
+                let t = t_k + j as f64 * 0.5 * h;
+                let (u, r) = e.eval(t, &w);
+                let (u_x, r_x) = exact(t);
+                worst = worst.max((u - u_x).abs());
+                worst_rate = worst_rate.max((r - r_x).abs());
+            }
+        }
+        assert!(worst < 1e-8 * height, "surface off by {worst} m");
+        assert!(
+            worst_rate < 1e-6 * peak_rate,
+            "rate off by {worst_rate} m/s"
+        );
     }
 }

@@ -135,12 +135,21 @@ impl Lumped {
             table_hint: 0,
             force_command: [0.0; 2],
         };
-        plant.on_sample(t0);
+        plant.on_sample(t0, 0);
         plant
     }
 
-    /// Refresh the slowly varying parameters of the winding at sample time `t`.
-    pub fn on_sample(&mut self, t: f64) {
+    /// Whether the per-sample refresh can change the excitation at the sample instant itself
+    /// (then an input evaluated there before the refresh must not be reused).
+    pub fn refresh_changes_input(&self) -> bool {
+        self.excitations
+            .iter()
+            .any(Excitation::refresh_changes_input)
+    }
+
+    /// Refresh the slowly varying parameters of the winding at sample `sample` (counted from
+    /// `t0`), at its instant `t`.
+    pub fn on_sample(&mut self, t: f64, sample: u64) {
         let r = self.winding.radius(t);
         self.t_sample = t;
         self.radius_sample = r;
@@ -150,7 +159,7 @@ impl Lumped {
         self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);
         self.b_cw = self.nip_damping.eval_from(r, &mut self.table_hint);
         for e in &mut self.excitations {
-            e.on_sample(t, &self.winding);
+            e.on_sample(t, sample, &self.winding);
         }
     }
 
@@ -232,8 +241,11 @@ impl Lumped {
     }
 
     /// A bound on the magnitude of the plant's eigenvalues (rad/s), from Gershgorin discs of
-    /// M⁻¹K and M⁻¹C with the stiffest nip of the table and the lightest wound roll.
+    /// M⁻¹K and M⁻¹C with the stiffest nip of the table and the lightest wound roll. Closing
+    /// fast, the ElastoGap clamp makes the nip force 2·C·delta (contact.rs): the effective
+    /// nip stiffness is up to twice the table's, so the bound takes 2·C.
     pub fn max_eigenvalue_bound(&self, k_nip_max: f64, b_nip_max: f64) -> f64 {
+        let k_nip_max = 2.0 * k_nip_max;
         let m_w = self.mill_roll_mass0.min(self.m_w);
         let k = [
             (2.0 * k_nip_max + self.c_w) / m_w,
@@ -376,5 +388,27 @@ mod tests {
             assert_eq!(dy[XCW], plant.winding.radius_rate(t));
             assert_eq!(dy[XW], 0.0);
         }
+    }
+
+    #[test]
+    fn stability_bound_covers_the_nip_stiffened_by_the_clamp() {
+        // Two equal masses on a dominant nip, the rest soft: while the clamp acts the nip is
+        // a spring 2·C, so the pair vibrates at ω = sqrt(2·C·(1/m + 1/m)) = 2·sqrt(C/m).
+        let mut c = config(3000.0);
+        c.plant.mill_roll_mass = 1000.0;
+        c.plant.contact_roll_mass = 1000.0;
+        c.winding.frozen = true;
+        c.time.start = 0.0;
+        c.plant.mill_roll_stiffness = 1.0;
+        c.plant.slider_stiffness = 1.0;
+        c.plant.frame_stiffness = 1.0;
+        let plant = Lumped::new(&c);
+        let k_nip: f64 = 1e10;
+        let clamped = (2.0 * k_nip * (2.0 / 1000.0)).sqrt();
+        let bound = plant.max_eigenvalue_bound(k_nip, 0.0);
+        assert!(
+            bound >= clamped,
+            "bound {bound} below the clamped nip's {clamped} rad/s"
+        );
     }
 }

@@ -4,7 +4,7 @@
 use crate::config::RecordConfig;
 
 /// Recorded columns, in order (docs/scenario-format.md).
-pub const COLUMNS: [&str; 20] = [
+pub const COLUMNS: [&str; 21] = [
     "t",
     "x_w",
     "x_cw",
@@ -25,6 +25,7 @@ pub const COLUMNS: [&str; 20] = [
     "speed_act",
     "diff_speed",
     "limited",
+    "drive_error",
 ];
 
 pub struct Recorder {

@@ -8,13 +8,30 @@ use crate::config::{Config, ScheduleEntry};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
+use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
 use crate::recorder::{Recorder, COLUMNS};
-use crate::stepper::{step_located, System};
+use crate::stepper::{step_located, Crossings, System};
 
-/// Below this penetration (m) a lift-off counts as bouncing; above it is touching within
-/// round-off (1 pm, far below encoder resolution and film roughness).
+/// Round-off band of the penetration (m, 1 pm, far below encoder resolution and film
+/// roughness). Three states: pressing (delta > tol), touching (|delta| ≤ tol), open
+/// (delta < −tol). Bouncing is open after the first touch; the stepper locates the passages
+/// through −tol, so a lift-off from exact touching (delta = 0 → negative) is an event too.
 pub const BOUNCE_TOLERANCE: f64 = 1e-12;
+
+/// Sample at which a schedule entry at `time` acts: the first sample instant at or after it,
+/// an entry within `SAMPLE_SNAP` of a sample acting at that sample. Integer, computed once per
+/// entry (a float time compared per sample drifts past ulp(t) after ~1000 s). Python's
+/// `contactroll.scenario.set_point_at` applies the same rule.
+pub fn schedule_sample(time: f64, start: f64, sample_time: f64) -> i64 {
+    ((time - start) / sample_time - SAMPLE_SNAP).ceil() as i64
+}
+
+/// The last sample at or before `t` (within `SAMPLE_SNAP`): its set points are those in force
+/// at t.
+pub fn sample_in_force(t: f64, start: f64, sample_time: f64) -> i64 {
+    ((t - start) / sample_time + SAMPLE_SNAP).floor() as i64
+}
 
 /// Magnitudes past which a state counts as diverged: displacements and speeds of 1 km and
 /// 1 km/s, drive forces of 1 GN (no winder gets near; NaN fails the comparison too).
@@ -35,11 +52,17 @@ pub struct BounceEvent {
 
 #[derive(Clone, Debug, Default)]
 pub struct Stats {
+    /// Extremes of the penetration (m) once the rolls touch and the pressing force is applied
+    /// (the ramped set point has reached the set point): the gap before the first touch and
+    /// the load ramp from touching are not the margin against bouncing. Over the whole run if
+    /// that never happens; within `BOUNCE_TOLERANCE` of 0 they read 0 after `finish`.
     pub delta_min: f64,
     pub delta_max: f64,
     pub first_touch: Option<f64>,
     pub n_samples: u64,
     pub force_limited_time: f64,
+    /// First sample instant (s) at which a drive was in its error state (a trip).
+    pub drive_trip_time: Option<f64>,
 }
 
 /// Set points an operator (or the schedule) may change while running.
@@ -48,6 +71,49 @@ pub struct SetPoints {
     pub force_set: f64,
     pub damping_constant: f64,
     pub damping_enabled: bool,
+}
+
+impl SetPoints {
+    fn apply(&mut self, e: &ScheduleEntry) {
+        if let Some(f) = e.force_set {
+            self.force_set = f;
+        }
+        if let Some(b) = e.damping_constant {
+            self.damping_constant = b;
+        }
+        if let Some(on) = e.damping_enabled {
+            self.damping_enabled = on;
+        }
+    }
+
+    /// The set points in force at time `t`: the drive's, then every schedule entry acting at
+    /// or before the sample of t, in time order (the rule of `schedule_sample`).
+    pub fn at(c: &Config, t: f64) -> SetPoints {
+        let mut sp = SetPoints {
+            force_set: c.drive.force_set,
+            damping_constant: c.drive.damping_constant,
+            damping_enabled: c.drive.damping_enabled,
+        };
+        let (start, ts) = (c.time.start, c.time.sample_time);
+        let k = sample_in_force(t, start, ts);
+        let mut schedule: Vec<&ScheduleEntry> = c.schedule.iter().collect();
+        schedule.sort_by(|a, b| a.time.total_cmp(&b.time));
+        for e in schedule {
+            if schedule_sample(e.time, start, ts).max(0) <= k {
+                sp.apply(e);
+            }
+        }
+        sp
+    }
+
+    /// The total damping constant B_L (N·s/m) acting: 0 while the damping is disabled.
+    pub fn damping_in_force(&self) -> f64 {
+        if self.damping_enabled {
+            self.damping_constant
+        } else {
+            0.0
+        }
+    }
 }
 
 pub struct Simulation {
@@ -61,15 +127,24 @@ pub struct Simulation {
     pub n_samples: u64,
     sample_time: f64,
     substeps: usize,
-    schedule: Vec<ScheduleEntry>,
+    /// Schedule entries in time order with the sample at which each acts.
+    schedule: Vec<(u64, ScheduleEntry)>,
     next_schedule: usize,
     pub last_outputs: Vec<DriveOutputs>,
     pub stats: Stats,
     pub events: Vec<BounceEvent>,
     open_event: Option<BounceEvent>,
     delta: f64,
+    /// Whether the pressing force is applied (the ramped set point has reached the set
+    /// point once): from then on `Stats.delta_min` is the margin against bouncing.
+    loaded: bool,
     /// Excitation at the end of the last sample, i.e. at the next sample instant.
     input_at_sample: Option<ExcitationValues>,
+    /// The per-sample refresh can change the excitation at the sample instant (noise slope,
+    /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
+    refresh_changes_input: bool,
+    /// The stepper's buffer of located crossings, through −BOUNCE_TOLERANCE.
+    crossings: Crossings,
     pub recorder: Recorder,
 }
 
@@ -127,8 +202,16 @@ impl Simulation {
                 c.time.substeps, h, lambda, needed
             )));
         }
-        let mut schedule = c.schedule.clone();
-        schedule.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let mut schedule: Vec<(u64, ScheduleEntry)> = c
+            .schedule
+            .iter()
+            .map(|e| {
+                let k = schedule_sample(e.time, t0, c.time.sample_time).max(0) as u64;
+                (k, e.clone())
+            })
+            .collect();
+        // Stable: entries of equal time keep their file order.
+        schedule.sort_by(|a, b| a.1.time.total_cmp(&b.1.time));
         let set_points = SetPoints {
             force_set: c.drive.force_set,
             damping_constant: c.drive.damping_constant,
@@ -161,6 +244,7 @@ impl Simulation {
         } else {
             None
         };
+        let refresh_changes_input = plant.refresh_changes_input();
         Ok(Simulation {
             plant,
             drives,
@@ -184,24 +268,24 @@ impl Simulation {
             events: Vec::new(),
             open_event: None,
             delta,
+            loaded: false,
             input_at_sample: None,
+            refresh_changes_input,
+            crossings: Crossings::through(-BOUNCE_TOLERANCE),
             recorder,
         })
     }
 
     fn apply_schedule(&mut self) {
-        while let Some(e) = self.schedule.get(self.next_schedule) {
-            if e.time > self.t + 1e-9 * self.sample_time {
+        while let Some((k, e)) = self.schedule.get(self.next_schedule) {
+            if *k > self.sample {
                 break;
             }
-            if let Some(f) = e.force_set {
-                self.set_points.force_set = f;
-            }
-            if let Some(b) = e.damping_constant {
-                self.set_points.damping_constant = b;
-            }
-            if let Some(on) = e.damping_enabled {
-                self.set_points.damping_enabled = on;
+            self.set_points.apply(e);
+            if e.acknowledge == Some(true) {
+                for d in &mut self.drives {
+                    d.acknowledge();
+                }
             }
             self.next_schedule += 1;
         }
@@ -229,6 +313,20 @@ impl Simulation {
         }
     }
 
+    /// The drive force is applied once every drive's ramped set point has reached the set
+    /// point (a new start of the extremes of delta, see `Stats.delta_min`).
+    fn check_loaded(&mut self, force_set: f64) {
+        let reached = self
+            .last_outputs
+            .iter()
+            .all(|o| (o.force_set_ramped - force_set).abs() <= 1e-9 * force_set.abs().max(1.0));
+        if reached && self.stats.first_touch.is_some() {
+            self.loaded = true;
+            self.stats.delta_min = self.delta;
+            self.stats.delta_max = self.delta;
+        }
+    }
+
     fn track_delta(&mut self, delta: f64) {
         self.stats.delta_min = self.stats.delta_min.min(delta);
         self.stats.delta_max = self.stats.delta_max.max(delta);
@@ -241,7 +339,7 @@ impl Simulation {
     /// the sample with the commands held.
     pub fn step_sample(&mut self) -> Result<(), CoreError> {
         self.apply_schedule();
-        self.plant.on_sample(self.t);
+        self.plant.on_sample(self.t, self.sample);
         let count = self.drives.len();
         let x_act = self.state[XS] - self.state[XP];
         let inputs = DriveInputs {
@@ -254,6 +352,12 @@ impl Simulation {
             let out = self.drives[i].step(&inputs);
             self.plant.force_command[i] = out.force_command;
             self.last_outputs[i] = out;
+            if out.error != 0 && self.stats.drive_trip_time.is_none() {
+                self.stats.drive_trip_time = Some(self.t);
+            }
+        }
+        if !self.loaded {
+            self.check_loaded(inputs.force_set);
         }
         if self.plant.ideal_current_loop() {
             for i in 0..count {
@@ -264,10 +368,11 @@ impl Simulation {
             self.stats.force_limited_time += self.sample_time;
         }
         // The excitation at the sample instant: the last substep of the previous sample ended
-        // here (up to the round-off of t), so its input is reused.
+        // here (up to the round-off of t), so its input is reused, unless the refresh above
+        // changed it (a stale film-stack angle or noise slope).
         let u_start = match self.input_at_sample.take() {
-            Some(u) => u,
-            None => self.plant.input(self.t),
+            Some(u) if !self.refresh_changes_input => u,
+            _ => self.plant.input(self.t),
         };
         if self.recorder.wants(self.sample) {
             self.record(&u_start);
@@ -286,12 +391,22 @@ impl Simulation {
             } else {
                 t_start + (s + 1) as f64 * h
             };
-            let (y, g, u1, crossing) =
-                step_located(&self.plant, t, &self.state, self.delta, &u, t_end);
+            let (y, g, u1) = step_located(
+                &self.plant,
+                t,
+                &self.state,
+                self.delta,
+                &u,
+                t_end,
+                &mut self.crossings,
+            );
             u = u1;
-            if let Some(c) = crossing {
-                self.track_delta(0.0);
-                self.on_crossing(c.time, c.rising);
+            if !self.crossings.is_empty() {
+                let crossings = self.crossings;
+                for c in crossings.iter() {
+                    self.track_delta(-BOUNCE_TOLERANCE);
+                    self.on_crossing(c.time, c.rising);
+                }
             }
             self.state = y;
             self.delta = g;
@@ -324,6 +439,7 @@ impl Simulation {
         let f_d: f64 = outs.iter().map(|o| o.damping_force).sum();
         let f_set: f64 = outs.iter().map(|o| o.force_set_ramped).sum();
         let limited = outs.iter().any(|o| o.limited != 0) as u8 as f64;
+        let drive_error = outs.iter().any(|o| o.error != 0) as u8 as f64;
         let row: [f64; COLUMNS.len()] = [
             self.t,
             y[0] - y0[0],
@@ -345,6 +461,7 @@ impl Simulation {
             outs[0].speed_act,
             outs[0].diff_speed,
             limited,
+            drive_error,
         ];
         self.recorder.push(&row);
     }
@@ -369,12 +486,18 @@ impl Simulation {
         Ok(())
     }
 
-    /// Close an open bounce event at the end of the run.
+    /// Close an open bounce event at the end of the run; extremes of delta within round-off
+    /// of touching read 0 (not −9e-23 m).
     pub fn finish(&mut self) {
         if let Some(mut ev) = self.open_event.take() {
             if ev.min_delta < -BOUNCE_TOLERANCE {
                 ev.t_end = self.t;
                 self.events.push(ev);
+            }
+        }
+        for x in [&mut self.stats.delta_min, &mut self.stats.delta_max] {
+            if x.abs() <= BOUNCE_TOLERANCE {
+                *x = 0.0;
             }
         }
     }
@@ -517,5 +640,134 @@ mod tests {
         // The contact roll follows the growing radius (delta stays near its static value).
         let moved = x_cw[x_cw.len() - 1] - x_cw[0];
         assert!((moved - grown).abs() < 0.05 * grown, "{moved} vs {grown}");
+    }
+
+    #[test]
+    fn a_lift_off_from_exact_touching_is_a_bounce_event() {
+        // No pressing force: the run starts at delta = 0 exactly; a pull on the contact roll
+        // from 10.2 s opens the nip without a sign change of delta (0 → negative).
+        let mut c = config(
+            r#", "excitation": [{"kind": "step", "target": "contact_roll",
+                               "amplitude": 500.0, "start": 10.2, "stop": 10.4}]"#,
+            "",
+        );
+        c.drive.force_set = 0.0;
+        let mut sim = Simulation::new(&c).unwrap();
+        assert_eq!(sim.delta, 0.0, "the run starts exactly touching");
+        sim.run(|_| true).unwrap();
+        let ev = sim.events.first().expect("the lift-off is a bounce event");
+        assert!((ev.t_start - 10.2).abs() <= 125e-6, "{ev:?}");
+        assert!(ev.min_delta < -1e-6, "{ev:?}");
+        assert!(sim.stats.delta_min <= ev.min_delta);
+    }
+
+    #[test]
+    fn touching_without_a_lift_off_is_no_bounce_and_reads_zero() {
+        // Touching within round-off all along: no event, and the extremes read exactly 0.
+        let mut c = config("", "");
+        c.drive.force_set = 0.0;
+        let sim = run(&c);
+        assert!(sim.events.is_empty(), "{:?}", sim.events);
+        assert_eq!(sim.stats.delta_min, 0.0);
+    }
+
+    #[test]
+    fn delta_min_is_the_margin_once_pressed_not_the_gap_before_first_touch() {
+        // The rolls start 1 mm apart (no equilibrium), the drive closes the gap and presses
+        // 3 kN: the minimum reported is that under load, not the initial −1 mm gap.
+        let mut c = config("", "");
+        c.initial.equilibrium = false;
+        let mut sim = Simulation::new(&c).unwrap();
+        sim.state[1] = 1e-3; // x_cw: the contact roll 1 mm away
+        sim.delta = -1e-3;
+        sim.stats.first_touch = None;
+        sim.stats.delta_min = -1e-3;
+        sim.run(|_| true).unwrap();
+        assert!(sim.stats.first_touch.is_some());
+        // The roll strikes and bounces a little: the deepest of those bounces is the minimum.
+        let deepest = sim.events.iter().map(|e| e.min_delta).fold(0.0, f64::min);
+        assert!(sim.stats.delta_min > -0.5e-3, "{}", sim.stats.delta_min);
+        assert!(sim.stats.delta_min <= deepest);
+    }
+
+    #[test]
+    fn a_schedule_entry_acts_at_its_sample_late_in_a_winding() {
+        // 5128.008875 s is sample 13 024 071 after 3500 s; as a float t = 3500 + k·T is
+        // 5128.0088749999995, below the entry by more than 1e-9 of a sample.
+        let c = config(
+            r#", "schedule": [{"time": 5128.008875, "force_set": 4000.0}],
+                 "record": {"windows": [[3500.0, 3500.001]]}"#,
+            "",
+        );
+        let mut c = c;
+        c.time.start = 3500.0;
+        c.time.end = 5200.0;
+        let mut sim = Simulation::new(&c).unwrap();
+        let k = 13_024_071u64;
+        sim.sample = k - 1;
+        sim.t = sim.plant.t0 + sim.sample as f64 * 125e-6;
+        sim.step_sample().unwrap();
+        assert_eq!(sim.set_points.force_set, 3000.0, "not before its sample");
+        sim.step_sample().unwrap();
+        assert_eq!(sim.set_points.force_set, 4000.0, "at sample {k}");
+        let sp = SetPoints::at(&c, sim.plant.t0 + k as f64 * 125e-6);
+        assert_eq!(sp.force_set, 4000.0, "the set points in force agree");
+    }
+
+    #[test]
+    fn the_recorded_film_stack_input_is_the_bump_at_the_sample_instant() {
+        // The input recorded (and taken by the first RK4 stage) at each sample instant is the
+        // bump of the roll angle there, also in the sample where a revolution starts.
+        let (height, arc_length) = (5e-4, 0.05);
+        let c = config(
+            r#", "excitation": [{"kind": "film_stack", "height": 5e-4, "arc_length": 0.05}]"#,
+            "",
+        );
+        let sim = run(&c);
+        let w = &sim.plant.winding;
+        let (t, u_s) = (column(&sim, "t"), column(&sim, "u_surface"));
+        let mut worst = 0.0f64;
+        for (&t, &u) in t.iter().zip(u_s) {
+            let arc = w.angle(t).rem_euclid(2.0 * core::f64::consts::PI) * w.radius(t);
+            let exact = if arc < arc_length {
+                0.5 * height * (1.0 - (2.0 * core::f64::consts::PI * arc / arc_length).cos())
+            } else {
+                0.0
+            };
+            worst = worst.max((u - exact).abs());
+        }
+        assert!(u_s.iter().any(|&x| x > 0.0));
+        assert!(worst < 1e-8 * height, "surface off by {worst} m");
+    }
+
+    #[test]
+    fn a_drive_trip_is_recorded_and_a_schedule_entry_acknowledges_it() {
+        // An 80 kN pull for 50 ms flings the contact roll away at ~2 m/s, past the velocity
+        // limit of 1 m/s: the drives trip (force 0). An equal push stops it; the entry at
+        // 10.6 s acknowledges, and the drives press again.
+        let c = config(
+            r#", "excitation": [{"kind": "step", "target": "contact_roll",
+                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
+                              {"kind": "step", "target": "contact_roll",
+                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3}],
+                 "schedule": [{"time": 10.6, "acknowledge": true}]"#,
+            r#", "velocity_limit": 1.0"#,
+        );
+        let sim = run(&c);
+        let trip = sim.stats.drive_trip_time.expect("the drive tripped");
+        assert!(trip > 10.2 && trip < 10.3, "{trip}");
+        let (t, err) = (column(&sim, "t"), column(&sim, "drive_error"));
+        let k = t.iter().position(|&x| x >= trip).unwrap();
+        assert_eq!((err[k - 1], err[k]), (0.0, 1.0));
+        let ack = t.iter().position(|&x| x >= 10.6 - 1e-9).unwrap();
+        assert_eq!(
+            (err[ack - 1], err[ack]),
+            (1.0, 0.0),
+            "acknowledged at 10.6 s"
+        );
+        assert!(err[ack..].iter().all(|&e| e == 0.0));
+        let f_mot = column(&sim, "f_mot");
+        assert!(f_mot[ack - 1].abs() < 1e-6, "no force while tripped");
+        assert!(f_mot.last().unwrap().abs() > 1000.0, "pressing again");
     }
 }

@@ -56,45 +56,78 @@ fn event_after<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], thet
     sys.event(t + theta, &rk4(sys, t, y, theta), &sys.input(t + theta))
 }
 
-/// A located sign change of the event function.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A located passage of the event function through its level.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Crossing {
     pub time: f64,
-    /// true: from ≤ 0 to > 0 (touch-down); false: from > 0 to ≤ 0 (lift-off).
+    /// true: from ≤ level to > level (touch-down); false: from > level to ≤ level (lift-off).
     pub rising: bool,
 }
 
-/// Step from `(t, y)` to `t_end`, splitting the step at a sign change of the event function.
-/// `g0` is the event value at `(t, y)`, `u0` the input at t. Returns the new state, its event
-/// value, the input at exactly `t_end` (for the next step) and the crossing, if any.
-pub fn step_located<const N: usize, S: System<N>>(
+/// Most crossings located in one step; past them the rest of the step is taken whole.
+pub const MAX_CROSSINGS: usize = 4;
+
+/// The passages of the event function through `level` located in one step, in time order:
+/// a buffer the caller keeps (no allocation or zeroing per step).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Crossings {
+    pub level: f64,
+    list: [Crossing; MAX_CROSSINGS],
+    len: usize,
+}
+
+impl Crossings {
+    /// An empty buffer for passages through `level`.
+    pub fn through(level: f64) -> Self {
+        Crossings {
+            level,
+            ..Crossings::default()
+        }
+    }
+
+    fn push(&mut self, c: Crossing) {
+        self.list[self.len] = c;
+        self.len += 1;
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = Crossing> + '_ {
+        self.list[..self.len].iter().copied()
+    }
+}
+
+/// Illinois regula falsi on θ ↦ event(rk4(y, θ)) − level, θ ∈ (0, h), from `g0` at 0 and `g1`
+/// at h on opposite sides of `level`. Returns the first θ found on the far side and the
+/// event value there.
+fn locate<const N: usize, S: System<N>>(
     sys: &S,
     t: f64,
     y: &[f64; N],
-    g0: f64,
-    u0: &S::Input,
-    t_end: f64,
-) -> ([f64; N], f64, S::Input, Option<Crossing>) {
-    let h = t_end - t;
-    let u_half = sys.input(t + 0.5 * h);
-    let u1 = sys.input(t_end);
-    let y1 = rk4_with(sys, t, y, h, [u0, &u_half, &u1]);
-    let g1 = sys.event(t_end, &y1, &u1);
-    if (g0 > 0.0) == (g1 > 0.0) {
-        return (y1, g1, u1, None);
-    }
-    // Illinois regula falsi on θ ↦ event(rk4(y, θ)), θ ∈ (0, h).
-    let (mut a, mut ga, mut b, mut gb) = (0.0, g0, h, g1);
+    (g0, g1): (f64, f64),
+    h: f64,
+    level: f64,
+) -> (f64, f64) {
+    let (mut a, mut ga, mut b, mut gb) = (0.0, g0 - level, h, g1 - level);
+    let mut g_b = g1;
     let mut side = 0i8;
     for _ in 0..60 {
         let mut theta = (a * gb - b * ga) / (gb - ga);
         if !(theta > a && theta < b) {
             theta = 0.5 * (a + b);
         }
-        let g = event_after(sys, t, y, theta);
+        let g_theta = event_after(sys, t, y, theta);
+        let g = g_theta - level;
         if (g > 0.0) == (gb > 0.0) {
             b = theta;
             gb = g;
+            g_b = g_theta;
             if side == -1 {
                 ga *= 0.5;
             }
@@ -111,18 +144,72 @@ pub fn step_located<const N: usize, S: System<N>>(
             break;
         }
     }
-    let theta = b; // first point on the far side of the crossing
-    let crossing = Crossing {
-        time: t + theta,
-        rising: g1 > 0.0,
-    };
-    let yc = rk4(sys, t, y, theta);
-    if h - theta <= 1e-15 * h {
-        return (yc, g1, u1, Some(crossing));
+    (b, g_b)
+}
+
+/// Step from `(t, y)` to `t_end`, splitting the step where the event function passes through
+/// `crossings.level` (the sides are `> level` and `≤ level`). `g0` is the event value at `(t, y)`, `u0`
+/// the input at t. After a located crossing the rest of the step is stepped and checked
+/// again, so a touch-down after a lift-off in the same step is located too (up to
+/// `MAX_CROSSINGS`; an even number of passages inside one RK4 step between located points
+/// is not seen). Returns the new state, its event value and the input at exactly `t_end`
+/// (for the next step); the crossings are written to `crossings`.
+#[inline]
+pub fn step_located<const N: usize, S: System<N>>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    g0: f64,
+    u0: &S::Input,
+    t_end: f64,
+    crossings: &mut Crossings,
+) -> ([f64; N], f64, S::Input) {
+    crossings.len = 0;
+    let level = crossings.level;
+    let h = t_end - t;
+    let u_half = sys.input(t + 0.5 * h);
+    let u1 = sys.input(t_end);
+    let y1 = rk4_with(sys, t, y, h, [u0, &u_half, &u1]);
+    let g1 = sys.event(t_end, &y1, &u1);
+    if (g0 > level) == (g1 > level) {
+        return (y1, g1, u1);
     }
-    let y2 = rk4(sys, t + theta, &yc, h - theta);
-    let g2 = sys.event(t_end, &y2, &u1);
-    (y2, g2, u1, Some(crossing))
+    let (y, g) = split_at_crossings(sys, (t, *y, g0), (t_end, g1, &u1), crossings);
+    (y, g, u1)
+}
+
+/// The rest of `step_located` once the whole step has changed sides: locate, step to the
+/// crossing, and step the rest from there, checking it again.
+#[cold]
+fn split_at_crossings<const N: usize, S: System<N>>(
+    sys: &S,
+    (mut t, mut y, mut g0): (f64, [f64; N], f64),
+    (t_end, mut g1, u1): (f64, f64, &S::Input),
+    crossings: &mut Crossings,
+) -> ([f64; N], f64) {
+    let level = crossings.level;
+    loop {
+        let h = t_end - t;
+        let (theta, g_theta) = locate(sys, t, &y, (g0, g1), h, level);
+        crossings.push(Crossing {
+            time: t + theta,
+            rising: g1 > level,
+        });
+        if h - theta <= 1e-15 * h {
+            return (rk4(sys, t, &y, theta), g1);
+        }
+        // The rest of the step, from the far side of the crossing.
+        y = rk4(sys, t, &y, theta);
+        t += theta;
+        g0 = g_theta;
+        let rest = t_end - t;
+        let u = [sys.input(t), sys.input(t + 0.5 * rest)];
+        let y1 = rk4_with(sys, t, &y, rest, [&u[0], &u[1], u1]);
+        g1 = sys.event(t_end, &y1, u1);
+        if (g0 > level) == (g1 > level) || crossings.len() == MAX_CROSSINGS {
+            return (y1, g1);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -171,9 +258,10 @@ mod tests {
         let mut t = 0.0;
         let mut found = None;
         while t < 2.0 {
-            let (y1, g1, _, c) = step_located(&Oscillator, t, &y, g, &(), t + h);
-            if c.is_some() {
-                found = c;
+            let mut c = Crossings::through(0.0);
+            let (y1, g1, _) = step_located(&Oscillator, t, &y, g, &(), t + h, &mut c);
+            if let Some(c) = c.iter().next() {
+                found = Some(c);
             }
             y = y1;
             g = g1;
@@ -187,5 +275,46 @@ mod tests {
             "{}",
             c.time
         );
+    }
+
+    /// A ball moving down onto a floor that pushes it back: x' = v; v' = A below the floor or
+    /// on the way up (x ≤ 0 or v > 0), 0 on the way down above it. Event x. The right-hand
+    /// side jumps at the first passage only; the way back is one smooth parabola.
+    struct Floor;
+    const FLOOR_PUSH: f64 = 2.5;
+    impl System<2> for Floor {
+        type Input = ();
+        fn input(&self, _t: f64) {}
+        fn rhs(&self, _t: f64, y: &[f64; 2], _u: &()) -> [f64; 2] {
+            let pushed = y[0] <= 0.0 || y[1] > 0.0;
+            [y[1], if pushed { FLOOR_PUSH } else { 0.0 }]
+        }
+        fn event(&self, _t: f64, y: &[f64; 2], _u: &()) -> f64 {
+            y[0]
+        }
+    }
+
+    #[test]
+    fn a_touch_down_after_a_lift_off_in_the_same_step_is_located() {
+        // From x = 0.01 at speed −1: through the floor at t = 0.01, back through it
+        // 2·1/A = 0.8 s later (t = 0.81), x = −0.99 + A·0.99²/2 = 0.2351 at t = 1. One RK4
+        // step over [0, 1] ends below the floor (x0 − 1 + A/3 = −0.157): the lift-off is
+        // located; the rest of the step ends above it, so the touch-down inside must be too.
+        // (The last stage of the part up to the lift-off sees the push: v there is off by
+        // A·θ/6, which moves the touch-down by 0.006 s; a real nip force has no jump.)
+        let mut crossings = Crossings::through(0.0);
+        let (y, g, _) = step_located(&Floor, 0.0, &[0.01, -1.0], 0.01, &(), 1.0, &mut crossings);
+        let found: Vec<Crossing> = crossings.iter().collect();
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(
+            !found[0].rising && (found[0].time - 0.01).abs() < 1e-12,
+            "{found:?}"
+        );
+        assert!(
+            found[1].rising && (found[1].time - 0.81).abs() < 0.01,
+            "{found:?}"
+        );
+        let exact = -0.99 + 0.5 * FLOOR_PUSH * 0.99 * 0.99;
+        assert!(g > 0.0 && (y[0] - exact).abs() < 0.01, "{y:?}");
     }
 }

@@ -12,6 +12,7 @@ use pyo3::types::{PyDict, PyList};
 
 use contactroll_dynamics::lumped::Lumped;
 use contactroll_dynamics::recorder::COLUMNS;
+use contactroll_dynamics::simulation::SetPoints;
 use contactroll_dynamics::{Config, CoreError, Simulation};
 
 create_exception!(_core, NumericalError, pyo3::exceptions::PyArithmeticError);
@@ -92,13 +93,15 @@ impl Simulator {
         stats.set_item("first_touch", sim.stats.first_touch)?;
         stats.set_item("n_samples", sim.stats.n_samples)?;
         stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
+        stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
         stats.set_item("wall_time_s", wall)?;
         out.set_item("stats", stats)?;
         Ok(out)
     }
 
     /// Continuous state matrix (8×8) at time `t`, contact closed; with `damping` the
-    /// electronic damper as ideal velocity feedback with the scenario's B_L at t.
+    /// electronic damper as ideal velocity feedback with the B_L in force at t (0 while the
+    /// damping is disabled there), or with `damping_constant` if given.
     #[pyo3(signature = (t, damping=true, damping_constant=None))]
     fn linearised<'py>(
         &self,
@@ -107,19 +110,22 @@ impl Simulator {
         damping: bool,
         damping_constant: Option<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        // The scheduled B_L in force at t: the latest entry at or before t that sets it.
-        let mut b = (f64::NEG_INFINITY, self.config.drive.damping_constant);
-        for e in &self.config.schedule {
-            if let Some(v) = e.damping_constant {
-                if e.time <= t && e.time >= b.0 {
-                    b = (e.time, v);
-                }
-            }
-        }
-        let b = damping_constant.unwrap_or(b.1);
+        let b =
+            damping_constant.unwrap_or_else(|| SetPoints::at(&self.config, t).damping_in_force());
         let a = self.plant.state_matrix(t, if damping { b } else { 0.0 });
         let flat: Vec<f64> = a.iter().flatten().copied().collect();
         flat.to_pyarray_bound(py).reshape([8, 8])
+    }
+
+    /// The set points in force at time `t` (the schedule rule of the core:
+    /// `contactroll.scenario.set_point_at` applies the same).
+    fn set_points<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyDict>> {
+        let sp = SetPoints::at(&self.config, t);
+        let d = PyDict::new_bound(py);
+        d.set_item("force_set", sp.force_set)?;
+        d.set_item("damping_constant", sp.damping_constant)?;
+        d.set_item("damping_enabled", sp.damping_enabled)?;
+        Ok(d)
     }
 
     /// Names of the recorded columns, in order.

@@ -756,6 +756,15 @@ PARAMETERS: tuple[Parameter, ...] = (
         "switch the electronic damping on or off",
         runtime_writable=True,
     ),
+    P(
+        "schedule.acknowledge",
+        "",
+        "bool",
+        None,
+        None,
+        "true: acknowledge the drives' error state (a trip; they press again from there)",
+        runtime_writable=True,
+    ),
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}

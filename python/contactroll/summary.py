@@ -2,8 +2,8 @@
 
 ``bouncing`` and ``bounce_events`` come from the stepper's located bounce events (not from the
 recorded samples, which may miss a short lift-off); peaks, RMS and the dominant frequencies are
-taken over the analysis window; the eigenfrequencies are those of the linearised winder with
-the damping loop closed at the middle of the analysis window.
+taken over the analysis window; the eigenfrequencies are those of the linearised winder at the
+middle of the analysis window with the damping in force there (none while it is disabled).
 """
 
 from __future__ import annotations
@@ -133,7 +133,8 @@ def build_summary(
         analysis window, SI), ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
         ``x_cw`` in the analysis window, strongest first), ``eigenfrequencies_hz``,
         ``damping_ratios``, ``natural_frequencies_hz``, ``eigen_time`` (s),
-        ``force_limited_time`` (s).
+        ``force_limited_time`` (s), ``drive_tripped`` (a drive went into its error state) and
+        ``drive_trip_time`` (s, its first sample there; ``None`` without a trip).
     """
     t = np.asarray(columns.get("t", np.empty(0)), dtype=float)
     first_touch = stats.get("first_touch")
@@ -190,6 +191,9 @@ def build_summary(
         "natural_frequencies_hz": [],
         "eigen_time": 0.5 * (t0 + t1),
         "force_limited_time": stats.get("force_limited_time"),
+        # A drive in its error state delivers no force: the run is a trip, not a bounce.
+        "drive_tripped": stats.get("drive_trip_time") is not None,
+        "drive_trip_time": stats.get("drive_trip_time"),
     }
     if linearised is not None:
         try:

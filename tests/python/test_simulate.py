@@ -109,3 +109,35 @@ def test_invalid_scenarios_are_refused_before_the_core(small_toml, tmp_path):
     p.write_text(small_toml.read_text().replace('mill_roll_mass = "3 t"', "mill_roll_mass = 0"))
     with pytest.raises(ScenarioError, match="plant.mill_roll_mass"):
         simulate(p)
+
+
+def test_delta_min_of_the_default_scenario_is_the_margin_under_load():
+    # The paper winder starts just touching (delta = 0 up to round-off) and ramps the
+    # pressing force up: delta_min is the smallest penetration once pressed, not 0 or -9e-23.
+    r = simulate("scenarios/paper-winder.toml")
+    assert r.summary["bouncing"] is False
+    assert 0.1e-3 < r.summary["delta_min"] < 0.2e-3
+
+
+def test_a_drive_trip_is_visible_and_a_schedule_entry_acknowledges_it(small_toml):
+    # An 80 kN pull for 50 ms flings the contact roll past the velocity limit: the drives
+    # trip (no force); an equal push stops the roll, the entry at 3500.35 s acknowledges.
+    import tomllib
+
+    from contactroll.scenario import Scenario
+
+    with open(small_toml, "rb") as fh:
+        data = tomllib.load(fh)
+    data["drive"]["velocity_limit"] = "1 m/s"
+    data["excitation"] = [
+        {"kind": "step", "amplitude": "80 kN", "start": 3500.2, "stop": 3500.25},
+        {"kind": "step", "amplitude": "-80 kN", "start": 3500.25, "stop": 3500.3},
+    ]
+    data["schedule"] = [{"time": 3500.35, "acknowledge": True}]
+    r = simulate(Scenario.from_dict(data))
+    s = r.summary
+    assert s["drive_tripped"] is True and 3500.2 < s["drive_trip_time"] < 3500.3
+    err, t = r.columns["drive_error"], r.columns["t"]
+    assert err[t < s["drive_trip_time"]].max() == 0.0
+    assert err[(t > s["drive_trip_time"]) & (t < 3500.35 - 1e-9)].min() == 1.0
+    assert err[t >= 3500.35 - 1e-9].max() == 0.0

@@ -66,3 +66,27 @@ def test_a_failing_linearisation_keeps_the_summary():
 
     s = build_summary({"t": t, "x_cw": 0 * t}, [], {}, {}, linearised=broken)
     assert s["eigenfrequencies_hz"] == [] and "not linearisable" in s["eigen_error"]
+
+
+def test_modes_before_the_damping_switch_on_are_those_without_the_damper():
+    # The test stand runs undamped until the schedule switches the damping on at 0 s: the
+    # linearised winder (and so the summary's modes) has no damper before, B_L after.
+    from contactroll import load_scenario
+    from contactroll.simulate import compile_scenario
+
+    sim = compile_scenario(load_scenario("scenarios/test-stand.toml"))
+    before, undamped = sim.linearised(-1.0, True), sim.linearised(-1.0, False)
+    np.testing.assert_array_equal(before, undamped)
+    assert not np.array_equal(sim.linearised(1.0, True), sim.linearised(1.0, False))
+    zeta_before = modal_summary(before)["damping_ratios"]
+    zeta_after = modal_summary(sim.linearised(1.0, True))["damping_ratios"]
+    assert max(zeta_before) < max(zeta_after)
+
+
+def test_a_drive_trip_is_a_summary_key():
+    t = np.arange(0.0, 1.0, 1e-3)
+    cols = {"t": t, "x_cw": 0 * t}
+    tripped = build_summary(cols, [], {"drive_trip_time": 0.25}, {})
+    assert tripped["drive_tripped"] is True and tripped["drive_trip_time"] == 0.25
+    normal = build_summary(cols, [], {"drive_trip_time": None}, {})
+    assert normal["drive_tripped"] is False and normal["drive_trip_time"] is None

@@ -18,14 +18,13 @@ frame +z.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy import signal
 
-from ..scenario import JSON_INF
+from ..scenario import JSON_INF, set_point_at  # set_point_at: re-exported for callers
 from .stability import _lag_gain
 
 __all__ = [
@@ -147,20 +146,10 @@ def nip_coefficients(core_config: dict, t: float) -> tuple[float, float]:
     )
 
 
-def set_point_at(core_config: dict, key: str, t: float = math.inf, default: Any = 0.0) -> Any:
-    """The value of ``drive.<key>`` (``force_set``, ``damping_constant``, ``damping_enabled``)
-    in force at time ``t`` (default: after the whole schedule): the drive's initial value,
-    then every schedule entry with ``time <= t`` that sets it, in time order."""
-    value = core_config["drive"].get(key, default)
-    for entry in sorted(core_config.get("schedule", []), key=lambda e: e["time"]):
-        if entry["time"] <= t and entry.get(key) is not None:
-            value = entry[key]
-    return value
-
-
 def damping_constant_at(core_config: dict, t: float) -> float:
     """Total damping constant B_L (N·s/m) in force at time ``t``: the initial value, then the
-    schedule entries with ``time <= t``; 0 while the damping is disabled."""
+    schedule entries acting at or before t (:func:`contactroll.scenario.set_point_at`); 0
+    while the damping is disabled."""
     value = float(set_point_at(core_config, "damping_constant", t))
     enabled = bool(set_point_at(core_config, "damping_enabled", t, True))
     return value if enabled else 0.0

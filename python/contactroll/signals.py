@@ -58,6 +58,7 @@ SIGNALS: dict[str, Signal] = {
         _ms("speed_act", "measured speed of the tending-side drive (encoder, filtered)"),
         _ms("diff_speed", "speed_act less its continuous part, the input of F_d = B_L·diff_speed"),
         Signal("limited", "1", "1 while a force limit was active", "1"),
+        Signal("drive_error", "1", "1 while a drive is in its error state (a trip: no force)", "1"),
     )
 }
 

@@ -5,8 +5,8 @@ recorded samples, which may miss a short lift-off). The full list goes to ``even
 summary.json keeps the first :data:`MAX_LISTED_EVENTS` and a digest (count, time lost, largest
 gap, last event, bouncing per diameter band) so it stays a few kB for any run length (see
 docs/scenario-format.md, "The result directory"). Peaks, RMS and the dominant frequencies are
-taken over the analysis window; the eigenfrequencies are those of the linearised winder with
-the damping loop closed at the middle of the analysis window.
+taken over the analysis window; the eigenfrequencies are those of the linearised winder at the
+middle of the analysis window with the damping in force there (none while it is disabled).
 """
 
 from __future__ import annotations
@@ -298,7 +298,9 @@ def build_summary(
         ``x_cw`` in the analysis window, strongest first), ``eigenfrequencies_hz``,
         ``damping_ratios``, ``natural_frequencies_hz``, ``eigen_time`` (s),
         ``force_limited_time`` (s), ``warnings`` (lines: an excitation aliased by the
-        recording leaves the dominant frequencies empty and says so here).
+        recording leaves the dominant frequencies empty and says so here), ``drive_tripped``
+        (a drive went into its error state) and ``drive_trip_time`` (s, its first sample
+        there; ``None`` without a trip).
     """
     t = np.asarray(columns.get("t", np.empty(0)), dtype=float)
     first_touch = stats.get("first_touch")
@@ -364,6 +366,9 @@ def build_summary(
         "eigen_time": 0.5 * (t0 + t1),
         "force_limited_time": stats.get("force_limited_time"),
         "warnings": warnings,
+        # A drive in its error state delivers no force: the run is a trip, not a bounce.
+        "drive_tripped": stats.get("drive_trip_time") is not None,
+        "drive_trip_time": stats.get("drive_trip_time"),
     }
     if linearised is not None:
         try:

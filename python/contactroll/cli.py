@@ -225,9 +225,25 @@ def load_scenario_arg(arg: str):
     except _Fail as exc:
         _fail(exc.message)
     try:
-        return load_scenario(path)
+        scenario = load_scenario(path)
     except ScenarioError as exc:
-        _fail(_located(exc, path))
+        _fail_scenario(exc, path)
+    for line in scenario.warnings:
+        typer.echo(f"warning: {path}: {line}", err=True)
+    return scenario
+
+
+def _fail_scenario(exc: Any, path: Path) -> None:
+    """Every problem of a scenario file, one ``error:`` line each, then exit code 2."""
+    for e in exc.errors:
+        line = f"{e.field}: {e.reason}" if e.field else e.reason
+        src = e.source or path
+        if not line.startswith(str(src)):
+            line = f"{src}: {line}"
+        typer.echo(f"error: {' '.join(line.split())}", err=True)
+    if exc.omitted:
+        typer.echo(f"error: {path}: ... and {exc.omitted} more", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def _located(exc: Exception, path: Path | None) -> str:

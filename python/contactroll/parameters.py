@@ -24,6 +24,7 @@ __all__ = [
     "Parameter",
     "PARAMETERS",
     "EXCITATION_KINDS",
+    "MATERIAL_NAMES",
     "FORCE_TARGETS",
     "TARGETS",
     "SECTIONS",
@@ -63,6 +64,8 @@ EXCITATION_KINDS = (
     "film_stack",
     "runout",
 )
+#: Films with a stack-test law in contactroll.film.MATERIALS (``nip.material``, any case).
+MATERIAL_NAMES = ("PET", "BOPP", "PP", "PE", "PA", "PAPER")
 #: Kinds that always act on the wound-roll surface.
 SURFACE_ONLY_KINDS = ("film_stack", "runout")
 
@@ -220,6 +223,23 @@ PARAMETERS: tuple[Parameter, ...] = (
     ),
     P("time.end", "s", "float", ANY, REQUIRED, "simulation end, after `time.start`"),
     P(
+        "time.start_diameter",
+        "m",
+        "float",
+        positive(4.0, True),
+        None,
+        "diameter first: start where the wound roll has this diameter (instead of `time.start`);"
+        " then `time.duration`, and every other time of the file, counts from there",
+    ),
+    P(
+        "time.duration",
+        "s",
+        "float",
+        positive(),
+        None,
+        "length of the run (instead of `time.end`; required with `time.start_diameter`)",
+    ),
+    P(
         "time.sample_time",
         "s",
         "float",
@@ -264,8 +284,18 @@ PARAMETERS: tuple[Parameter, ...] = (
         "kg/m^3",
         "float",
         positive(5000.0, True),
-        REQUIRED,
-        "film density, adds the wound-film mass to M_W",
+        None,
+        "film density, adds the wound-film mass to M_W (default: the `nip.material`'s;"
+        " required without one)",
+    ),
+    P(
+        "winding.final_diameter",
+        "m",
+        "float",
+        positive(4.0, True),
+        None,
+        "diameter of the full roll: analyses over the winding stop there, a run beyond it is"
+        " warned of (default: the end of the nip table)",
     ),
     # -- nip ------------------------------------------------------------------------------
     P(
@@ -300,8 +330,8 @@ PARAMETERS: tuple[Parameter, ...] = (
         None,
         None,
         "derive the stiffness and damping tables from this film's stack-test law"
-        " (docs/paper-winder.md §4-5), instead of giving them",
-        choices=("PET",),
+        " (docs/scenario-format.md, Film materials; any case), instead of giving them",
+        choices=MATERIAL_NAMES,
     ),
     P(
         "nip.depth",
@@ -318,6 +348,39 @@ PARAMETERS: tuple[Parameter, ...] = (
         positive(),
         None,
         "line load of the derived table, total (default: the largest force set point)",
+    ),
+    P(
+        "nip.stack_k1",
+        "Pa",
+        "float",
+        positive(),
+        None,
+        "your film's stack test σ = K1·(exp(K2·ε) − 1): K1 (default: the material's)",
+    ),
+    P(
+        "nip.stack_k2",
+        "1",
+        "float",
+        positive(),
+        None,
+        "your film's stack test: K2 (default: the material's)",
+    ),
+    P(
+        "nip.loss_factor",
+        "1",
+        "float",
+        nonneg(1.0, True),
+        None,
+        "loss factor η of the wound film, b_CW = η·C_CW/(2π f_ref) (default: the material's,"
+        " else 0.04)",
+    ),
+    P(
+        "nip.loss_reference_frequency",
+        "Hz",
+        "float",
+        positive(),
+        None,
+        "f_ref where the viscous damping matches η (default: the material's, else 10 Hz)",
     ),
     # -- plant ----------------------------------------------------------------------------
     P(
@@ -383,6 +446,15 @@ PARAMETERS: tuple[Parameter, ...] = (
         0.0,
         "total nip-force set point (Force_set)",
         runtime_writable=True,
+    ),
+    P(
+        "drive.line_load",
+        "N/m",
+        "float",
+        nonneg(),
+        None,
+        "initial nip force per film width, instead of `drive.force_set` (= line_load ×"
+        " winding.width)",
     ),
     P(
         "drive.force_ramp",

@@ -4,15 +4,18 @@ The models here are generated from the parameter table in :mod:`contactroll.para
 schema, the docs and the checks cannot drift apart. Every value is converted to SI once, on
 load (:mod:`contactroll.units`); a :class:`Scenario` holds plain floats.
 
-Every problem with a scenario is a :class:`ScenarioError`, whose text is one line naming the
-field, the value and what is allowed::
+Every problem with a scenario is a :class:`ScenarioError`, whose text is one line per problem
+naming the field, the value and what is allowed; all problems of a file are reported at once
+(up to :data:`MAX_ERRORS`), and a misspelt key names the closest valid one::
 
     plant.contact_roll_mass: -5 is outside the allowed range (0, inf) kg
+    plant.slider_mas: unknown key; did you mean slider_mass?
 """
 
 from __future__ import annotations
 
 import copy
+import difflib
 import math
 import re
 import tomllib
@@ -33,6 +36,7 @@ from pydantic import (
 from .parameters import (
     EXCITATION_KINDS,
     FORCE_TARGETS,
+    MATERIAL_NAMES,
     REQUIRED,
     SURFACE_ONLY_KINDS,
     Parameter,
@@ -46,6 +50,7 @@ __all__ = [
     "ScenarioError",
     "Scenario",
     "load_scenario",
+    "final_radius",
     "JSON_INF",
     "json_safe",
     "from_json_safe",
@@ -69,11 +74,45 @@ class ScenarioError(ValueError):
         The scenario file, when known.
     """
 
-    def __init__(self, field: str, reason: str, source: str | None = None) -> None:
+    def __init__(
+        self,
+        field: str,
+        reason: str,
+        source: str | None = None,
+        *,
+        more: tuple[ScenarioError, ...] = (),
+        omitted: int = 0,
+    ) -> None:
         self.field = field
         self.reason = reason
         self.source = source
-        super().__init__(f"{field}: {reason}" if field else reason)
+        #: Every problem found in the file, this one first (one line each in ``str()``).
+        self.errors: tuple[ScenarioError, ...] = (self, *more)
+        #: Problems found but not listed (beyond :data:`MAX_ERRORS`).
+        self.omitted = omitted
+        lines = [f"{e.field}: {e.reason}" if e.field else e.reason for e in self.errors]
+        if omitted:
+            lines.append(f"... and {omitted} more")
+        super().__init__("\n".join(lines))
+
+    @classmethod
+    def of(cls, errors: list[ScenarioError]) -> ScenarioError:
+        """One error carrying several: the first names the field, ``errors`` holds all (at
+        most :data:`MAX_ERRORS`; ``str()`` has one line per error)."""
+        if len(errors) == 1:
+            return errors[0]
+        first, shown = errors[0], errors[:MAX_ERRORS]
+        return cls(
+            first.field,
+            first.reason,
+            first.source,
+            more=tuple(shown[1:]),
+            omitted=len(errors) - len(shown),
+        )
+
+
+#: The most problems of one file listed at once.
+MAX_ERRORS = 20
 
 
 class _FieldError(ValueError):
@@ -141,7 +180,7 @@ def _preconverted_validator(p: Parameter):
                 return list(raw)
         elif isinstance(raw, float):
             return raw
-        raise _FieldError(f"{show(raw)} cannot be checked without a valid target")
+        raise _FieldError(f"{show(raw)} {_NO_TARGET}")
 
     return check
 
@@ -297,14 +336,32 @@ InitialSection = _section_model("initial")
 
 
 class _NipBase(_Section):
+    @model_validator(mode="before")
+    @classmethod
+    def _material_in_any_case(cls, data: Any) -> Any:
+        # "pet" is PET: film names are matched without regard to case.
+        if isinstance(data, dict) and isinstance(data.get("material"), str):
+            canonical = {m.lower(): m for m in MATERIAL_NAMES}.get(data["material"].lower())
+            if canonical is not None:
+                data = dict(data, material=canonical)
+        return data
+
     @model_validator(mode="after")
     def _tables_consistent(self):
+        own_law = self.stack_k1 is not None and self.stack_k2 is not None
+        if self.material is None and (self.stack_k1 is None) != (self.stack_k2 is None):
+            raise _FieldError(
+                "give both nip.stack_k1 and nip.stack_k2 for your own film's stack test (or "
+                f"nip.material, one of {', '.join(MATERIAL_NAMES)})",
+                "stack_k2" if self.stack_k2 is None else "stack_k1",
+            )
         if self.stiffness is None or self.damping is None:
-            if self.material is None:
+            if self.material is None and not own_law:
                 missing = "stiffness" if self.stiffness is None else "damping"
                 raise _FieldError(
                     "missing: give the tables nip.radius, nip.stiffness and nip.damping, or "
-                    "nip.material (one of ['PET']) to derive them",
+                    f"nip.material (one of {', '.join(MATERIAL_NAMES)}) or nip.stack_k1 and "
+                    "nip.stack_k2 to derive them",
                     missing,
                 )
             if (self.stiffness is None) != (self.damping is None):
@@ -498,6 +555,41 @@ class Scenario(BaseModel):
 
     _source: str | None = PrivateAttr(default=None)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _in_engineer_terms(cls, data: Any) -> Any:
+        """Line load and diameter first, rewritten into the total force and the winding-clock
+        times the core takes (the validated scenario holds only those)."""
+        if not isinstance(data, dict):
+            return data
+        return _resolve_start_diameter(_resolve_line_load(data))
+
+    @model_validator(mode="after")
+    def _film_density_from_material(self):
+        w = self.winding
+        if w.film_density is None:
+            from .film import material_law
+
+            if self.nip.material is None:
+                raise _FieldError(
+                    "missing (required in kg/m³, range (0, 5000], unless nip.material gives it)",
+                    "winding.film_density",
+                )
+            density = material_law(self.nip.material).density
+            object.__setattr__(self, "winding", w.model_copy(update={"film_density": density}))
+        return self
+
+    @model_validator(mode="after")
+    def _final_diameter_beyond_core(self):
+        w = self.winding
+        if w.final_diameter is not None and not w.final_diameter > 2 * w.core_radius:
+            raise _FieldError(
+                f"{w.final_diameter:g} m is not larger than the core diameter "
+                f"{2 * w.core_radius:g} m (2 winding.core_radius)",
+                "winding.final_diameter",
+            )
+        return self
+
     @model_validator(mode="after")
     def _derive_nip_tables(self):
         """``nip.material`` without tables: derive them (film.nip_table) from the winding
@@ -505,12 +597,14 @@ class Scenario(BaseModel):
         nip = self.nip
         if nip.stiffness is not None:
             return self
-        from .film import nip_table
+        from .film import custom_law, material_law, nip_table
 
         radii = nip.radius
         if not radii:
             r0 = self.winding.core_radius
             r1 = max(1.0, 2 * r0)
+            if self.winding.final_diameter is not None:
+                r1 = max(0.5 * self.winding.final_diameter, r0 * (1 + 1e-6))
             radii = [r0 + (r1 - r0) * i / 17 for i in range(18)]
         force = nip.pressing_force
         if force is None:
@@ -523,8 +617,15 @@ class Scenario(BaseModel):
                     "no positive force set point to derive the table at: set nip.pressing_force",
                     "nip.pressing_force",
                 )
+        law = custom_law(
+            None if nip.material is None else material_law(nip.material),
+            k1=nip.stack_k1,
+            k2=nip.stack_k2,
+            loss_factor=nip.loss_factor,
+            loss_reference_hz=nip.loss_reference_frequency,
+        )
         r, k, b = nip_table(
-            nip.material,
+            law,
             radii,
             width=self.winding.width,
             contact_roll_radius=self.plant.contact_roll_radius,
@@ -659,7 +760,18 @@ class Scenario(BaseModel):
             Same field names as the scenario file (docs/scenario-format.md), every default
             filled in; safe for ``json.dumps(..., allow_nan=False)``.
         """
-        return json_safe(self.to_si_dict())
+        data = self.to_si_dict()
+        for dotted in PYTHON_ONLY:
+            section, _, key = dotted.partition(".")
+            data[section].pop(key, None)
+        return json_safe(data)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Things that are allowed but probably not meant, one line each (the CLI prints
+        them as ``warning: ...``): excitations and schedule entries outside the simulated
+        span, a run beyond ``winding.final_diameter``."""
+        return _span_warnings(self)
 
     @property
     def analysis_window(self) -> tuple[float, float]:
@@ -668,11 +780,181 @@ class Scenario(BaseModel):
         return tuple(t.analysis_window) if t.analysis_window else (t.start, t.end)
 
 
+#: Scenario keys the core does not take: resolved on load (line load, diameter first) or
+#: provenance of derived nip tables; :meth:`Scenario.to_core_config` leaves them out.
+PYTHON_ONLY = (
+    "time.start_diameter",
+    "time.duration",
+    "drive.line_load",
+    "nip.stack_k1",
+    "nip.stack_k2",
+    "nip.loss_factor",
+    "nip.loss_reference_frequency",
+)
+
+
+def final_radius(core_config: dict[str, Any]) -> float | None:
+    """Radius (m) of the full roll, ``winding.final_diameter / 2``, or None when not given;
+    analyses "over the winding" stop there."""
+    d = core_config["winding"].get("final_diameter")
+    return None if d is None else 0.5 * float(d)
+
+
+def _resolve_line_load(data: dict[str, Any]) -> dict[str, Any]:
+    """``drive.line_load`` (N/m) into ``drive.force_set`` = line load × ``winding.width``."""
+    drive = data.get("drive")
+    if not isinstance(drive, dict) or drive.get("line_load") is None:
+        return data
+    if drive.get("force_set") is not None:
+        raise _FieldError(
+            "give drive.force_set (total, N) or drive.line_load (N/m), not both",
+            "drive.line_load",
+        )
+    try:
+        q = to_si(drive["line_load"], "N/m")
+        width = to_si(data["winding"]["width"], "m")
+    except (UnitError, KeyError, TypeError):
+        return data  # the fields' own checks name the problem
+    if not (0 <= q < math.inf and 0 < width < math.inf):
+        return data
+    return dict(data, drive=dict(drive, force_set=q * width, line_load=None))
+
+
+def _seconds(raw: Any) -> float | None:
+    try:
+        return to_si(raw, "s")
+    except UnitError:
+        return None  # left as given: the field's own check reports it
+
+
+def _shifted(raw: Any, offset: float) -> Any:
+    t = _seconds(raw)
+    return raw if t is None else t + offset
+
+
+def _resolve_start_diameter(data: dict[str, Any]) -> dict[str, Any]:
+    """``time.duration`` into ``time.end``; with ``time.start_diameter`` also the start on the
+    winding clock, ``t0 = π((D0/2)² − R_core²)/(h·v)``, and every other time of the file
+    (analysis and record windows, excitation start and stop, schedule times) from t0 on."""
+    t = data.get("time")
+    if not isinstance(t, dict) or (t.get("duration") is None and t.get("start_diameter") is None):
+        return data
+    if t.get("start_diameter") is None:
+        if t.get("end") is not None:
+            raise _FieldError("give time.end or time.duration, not both", "time.duration")
+        start, duration = _seconds(t.get("start", 0.0)), _seconds(t["duration"])
+        if start is None or duration is None:
+            return data
+        return dict(data, time=dict(t, end=start + duration, duration=None))
+    for key in ("start", "end"):
+        if t.get(key) is not None:
+            raise _FieldError(
+                f"give time.start_diameter and time.duration, not time.{key} (diameter first: "
+                "every time of the file counts from the start)",
+                f"time.{key}",
+            )
+    if t.get("duration") is None:
+        raise _FieldError("missing (required with time.start_diameter, in s)", "time.duration")
+    duration = _seconds(t["duration"])
+    t0 = _time_at_start_diameter(t["start_diameter"], data.get("winding"))
+    if duration is None or t0 is None:
+        return data
+    data = dict(data, time=dict(t, start=t0, end=t0 + duration, start_diameter=None, duration=None))
+    time = data["time"]
+    if isinstance(time.get("analysis_window"), (list, tuple)):
+        time["analysis_window"] = [_shifted(v, t0) for v in time["analysis_window"]]
+    record = data.get("record")
+    if isinstance(record, dict) and isinstance(record.get("windows"), (list, tuple)):
+        windows = [
+            [_shifted(v, t0) for v in w] if isinstance(w, (list, tuple)) else w
+            for w in record["windows"]
+        ]
+        data["record"] = dict(record, windows=windows)
+    if isinstance(data.get("excitation"), list):
+        data["excitation"] = [
+            dict(e, start=_shifted(e.get("start", 0.0), t0))
+            | ({"stop": _shifted(e["stop"], t0)} if e.get("stop") is not None else {})
+            if isinstance(e, dict)
+            else e
+            for e in data["excitation"]
+        ]
+    if isinstance(data.get("schedule"), list):
+        data["schedule"] = [
+            dict(e, time=_shifted(e["time"], t0)) if isinstance(e, dict) and "time" in e else e
+            for e in data["schedule"]
+        ]
+    return data
+
+
+def _time_at_start_diameter(raw: Any, winding: Any) -> float | None:
+    """Winding time (s) at which the roll reaches diameter ``raw``; None if the winding's own
+    values are unreadable (their checks report that)."""
+    try:
+        d0 = to_si(raw, "m")
+    except UnitError:
+        return None
+    try:
+        r_core = to_si(winding["core_radius"], "m")
+        h = to_si(winding["film_thickness"], "m")
+        v = to_si(winding["speed"], "m/s")
+    except (UnitError, KeyError, TypeError):
+        return None
+    if not (h > 0 and v > 0):
+        raise _FieldError(
+            f"{show(raw)} cannot be placed on the winding clock: it needs winding.speed and "
+            "winding.film_thickness > 0 (give time.start instead)",
+            "time.start_diameter",
+        )
+    if d0 < 2 * r_core:
+        raise _FieldError(
+            f"{show(raw)} is smaller than the core diameter {2 * r_core:g} m "
+            "(2 winding.core_radius)",
+            "time.start_diameter",
+        )
+    return math.pi * (0.25 * d0**2 - r_core**2) / (h * v)
+
+
 # The longest span the core simulates (crates/dynamics/src/config.rs MAX_SPAN), s.
 MAX_SPAN = 1e6
 # Recorded columns of the core (crates/dynamics/src/recorder.rs) and the most a run may record.
 RECORDED_COLUMNS = 20
 MAX_RECORDED_BYTES = 4 * 1024**3
+
+
+def _span_warnings(s: Scenario) -> list[str]:
+    """Excitations and schedule entries that never act inside [time.start, time.end)."""
+    t0, t1 = s.time.start, s.time.end
+    span = f"the simulated span [{t0:g}, {t1:g}] s"
+    out = []
+    w = s.winding
+    if w.final_diameter is not None and not w.frozen:
+        d_end = 2.0 * math.sqrt(w.core_radius**2 + w.film_thickness * w.speed * t1 / math.pi)
+        if d_end > w.final_diameter * (1 + 1e-9):
+            t_full = (
+                math.pi
+                * (0.25 * w.final_diameter**2 - w.core_radius**2)
+                / (w.film_thickness * w.speed)
+            )
+            out.append(
+                f"time.end: at {t1:g} s the wound roll is D = {d_end:.4g} m, beyond "
+                f"winding.final_diameter = {w.final_diameter:g} m (reached at {t_full:.6g} s)"
+            )
+    for i, e in enumerate(s.excitation):
+        stop = e.start + (e.duration or s.time.sample_time) if e.kind == "impulse" else e.stop
+        if e.start >= t1:
+            out.append(f"excitation[{i}].start: {e.start:g} s is after {span}; it never acts")
+        elif stop <= t0:
+            field = "start" if e.kind == "impulse" else "stop"
+            out.append(f"excitation[{i}].{field}: it ends at {stop:g} s, before {span}")
+    for i, entry in enumerate(s.schedule):
+        if entry.time >= t1:
+            out.append(f"schedule[{i}].time: {entry.time:g} s is after {span}; never applied")
+        elif entry.time < t0:
+            out.append(
+                f"schedule[{i}].time: {entry.time:g} s is before {span}; applied at the first "
+                "sample"
+            )
+    return out
 
 
 def _check_recording_size(s: Scenario) -> None:
@@ -817,14 +1099,14 @@ def _param_for(field: str) -> Parameter | None:
     return None
 
 
-def _allowed_keys(field: str, data: Any, loc: tuple[Any, ...]) -> str:
+def _section_keys(field: str, data: Any, loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
+    """(what the table is, its valid keys) for the table holding ``field``, or None."""
     section = re.sub(r"\[\d+\]", "", field).rpartition(".")[0]
     if section == "excitation":
         entry = _lookup(data, loc[:2])
         kind = entry.get("kind") if isinstance(entry, dict) else None
         if kind in EXCITATION_MODELS:
-            keys = list(EXCITATION_MODELS[kind].model_fields)
-            return f"unknown key for kind {kind} (allowed: {', '.join(keys)})"
+            return f" for kind {kind}", list(EXCITATION_MODELS[kind].model_fields)
     model = {
         "": Scenario,
         "time": TimeSection,
@@ -836,13 +1118,69 @@ def _allowed_keys(field: str, data: Any, loc: tuple[Any, ...]) -> str:
         "initial": InitialSection,
         "schedule": ScheduleEntry,
     }.get(section)
-    if model is None:
+    return None if model is None else ("", list(model.model_fields))
+
+
+def _allowed_keys(field: str, data: Any, loc: tuple[Any, ...]) -> str:
+    found = _section_keys(field, data, loc)
+    if found is None:
         return "unknown key"
-    return f"unknown key (allowed: {', '.join(model.model_fields)})"
+    what, keys = found
+    return f"unknown key{what} (allowed: {', '.join(keys)})"
+
+
+def _misspelt(field: str, data: Any, loc: tuple[Any, ...], missing: set[str]) -> str | None:
+    """The valid key an unknown key was probably meant to be: a missing one of its table
+    first, else any key of the table not given (difflib's closest match), or None."""
+    found = _section_keys(field, data, loc)
+    if found is None:
+        return None
+    table, _, key = field.rpartition(".")
+    keys = found[1]
+    wanted = [k for k in keys if _join(table, k) in missing]
+    given = _lookup(data, loc[:-1])
+    unused = [k for k in keys if not (isinstance(given, dict) and k in given)]
+    for pool in (wanted, unused):
+        match = difflib.get_close_matches(key, pool, n=1, cutoff=0.75)
+        if match:
+            return match[0]
+    return None
 
 
 def _scenario_error(exc: ValidationError, data: Any, source: str | None) -> ScenarioError:
-    err = exc.errors()[0]
+    """Every problem pydantic found, one :class:`ScenarioError` each, combined (file order).
+
+    An unknown key close to a valid one is reported as a misspelling of it, and the missing
+    key it was meant to be is then not reported again."""
+    errs = exc.errors()
+    missing = {_dotted(tuple(e["loc"])) for e in errs if e["type"] == "missing"}
+    found: list[ScenarioError] = []
+    meant: set[str] = set()
+    for err in errs:
+        loc = tuple(err["loc"])
+        if err["type"] == "extra_forbidden":
+            field = _dotted(loc)
+            match = _misspelt(field, data, loc, missing)
+            if match is not None:
+                meant.add(_join(field.rpartition(".")[0], match))
+                found.append(ScenarioError(field, f"unknown key; did you mean {match}?", source))
+                continue
+        found.append(_one_error(err, data, source))
+    found = [e for e in found if not (e.field in meant and e.reason.startswith("missing"))]
+    # An amplitude cannot be checked while its target is wrong: the target's error says it.
+    entries = [e.field.partition(".")[0] for e in found if not e.reason.endswith(_NO_TARGET)]
+    found = [
+        e
+        for e in found
+        if not (e.reason.endswith(_NO_TARGET) and e.field.partition(".")[0] in entries)
+    ]
+    return ScenarioError.of(found)
+
+
+_NO_TARGET = "cannot be checked without a valid target"
+
+
+def _one_error(err: Any, data: Any, source: str | None) -> ScenarioError:
     loc = tuple(err["loc"])
     field = _dotted(loc)
     kind = err["type"]

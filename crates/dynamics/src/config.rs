@@ -104,6 +104,10 @@ pub struct WindingConfig {
     pub speed: f64,
     pub width: f64,
     pub film_density: f64,
+    /// Diameter of the full roll, m: where Python's analyses over the winding stop; the core
+    /// does not use it.
+    #[serde(default)]
+    pub final_diameter: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

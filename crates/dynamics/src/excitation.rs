@@ -630,6 +630,7 @@ mod tests {
                 speed: 500.0 / 60.0,
                 width: 10.0,
                 film_density: 1390.0,
+                final_diameter: None,
             },
             0.0,
         )

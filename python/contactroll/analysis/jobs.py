@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..result import Result
-from ..scenario import JSON_INF, Scenario
+from ..scenario import JSON_INF, Scenario, final_radius
 from .plots_transfer_modal import figure_png
 
 __all__ = [
@@ -246,14 +246,15 @@ def modal(
     scenario: Scenario, points: int = 40, harmonics: tuple[int, ...] = (1, 2, 3, 4)
 ) -> Analysis:
     """Closed-loop eigenfrequencies and damping ratios over the wound-roll diameter (core to
-    the end of the table), with the revolution-frequency harmonics and their crossings."""
+    ``winding.final_diameter``, else to the end of the nip table), with the
+    revolution-frequency harmonics and their crossings."""
     from .modal import crossings, modal_over_winding, modes_at
     from .plots_transfer_modal import campbell_figure
     from .transfer import core_config_of
 
     cfg = core_config_of(scenario)
     r_core = float(cfg["winding"]["core_radius"])
-    r_end = max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
+    r_end = final_radius(cfg) or max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
     diameters = np.linspace(2 * r_core * 1.02, 2 * r_end, points)
     sweep = modal_over_winding(scenario, diameters, by="diameter")
     found = crossings(scenario, diameters, harmonics=harmonics, sweep=sweep)
@@ -457,7 +458,7 @@ def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> 
 
     v0 = float(cfg["winding"]["speed"])
     r_core = float(cfg["winding"]["core_radius"])
-    r_end = max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
+    r_end = final_radius(cfg) or max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
     speeds = [v0 * k for k in (0.4, 0.6, 0.8, 1.0, 1.2)]
     radii = list(np.linspace(1.5 * r_core, r_end, 4))
     rng = film_stack_range(scenario, speeds, radii, workers=workers)

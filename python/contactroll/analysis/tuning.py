@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..scenario import Scenario
+from ..scenario import Scenario, final_radius
 from .operating_range import (
     _config,
     _pool_map,
@@ -69,7 +69,8 @@ def admissible_damping_limit(
     scenario : Scenario or dict
         Scenario (or core config) of the winder; its drive sets the loop.
     radii : sequence of float, optional
-        Wound-roll radii, m; default 8 radii from the core radius to the end of the nip table.
+        Wound-roll radii, m; default 8 radii from the core radius to the final diameter's
+        (``winding.final_diameter``), else to the end of the nip table.
     min_gain_margin_db, min_phase_margin_deg : float
         Required margins, dB and degrees.
 
@@ -84,7 +85,7 @@ def admissible_damping_limit(
     cfg = _config(scenario)
     if radii is None:
         r0 = float(cfg["winding"]["core_radius"])
-        r1 = max(max(cfg["nip"]["radius"]), r0)
+        r1 = final_radius(cfg) or max(max(cfg["nip"]["radius"]), r0)
         radii = np.linspace(r0, r1, 8) if r1 > r0 else [r0]
     rows = []
     for r in radii:
@@ -198,7 +199,8 @@ def recommend_damping_constant(
         ``height`` and ``arc_length`` of a film stack, e.g. ``{"amplitude": 6000.0}``.
     diameters : sequence of float, optional
         Wound-roll diameters, m, at which the margins must hold; default: 8 from the core to
-        the end of the nip table (the whole winding; radius 0.15 → 0.8 m for the paper winder).
+        ``winding.final_diameter``, else to the end of the nip table (the whole winding; radius
+        0.15 → 0.8 m for the paper winder).
     min_gain_margin_db, min_phase_margin_deg : float
         Required margins at every diameter.
     candidates : int

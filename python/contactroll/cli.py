@@ -315,6 +315,63 @@ def parameters() -> None:
     typer.echo(parameters_markdown(), nl=False)
 
 
+def _opt(help_text: str) -> Any:
+    return typer.Option(help=f"{help_text} (a number in SI or a unit string).")
+
+
+@app.command(name="new")
+def new_scenario(
+    path: Annotated[Path, typer.Argument(help="The scenario file to write, e.g. my-winder.toml.")],
+    width: Annotated[str | None, _opt("Film width, e.g. '6 m'")] = None,
+    speed: Annotated[str | None, _opt("Web speed, e.g. '400 m/min'")] = None,
+    thickness: Annotated[str | None, _opt("Film thickness, e.g. '12 um'")] = None,
+    core_diameter: Annotated[str | None, _opt("Core diameter, e.g. '0.1 m'")] = None,
+    final_diameter: Annotated[str | None, _opt("Diameter of the full roll")] = None,
+    material: Annotated[
+        str | None, typer.Option(help="Film: PET, BOPP, PP, PE, PA or PAPER (any case).")
+    ] = None,
+    start_diameter: Annotated[
+        str | None, _opt("Diameter the run starts at (default: half the final)")
+    ] = None,
+    duration: Annotated[str | None, _opt("Length of the run, e.g. '6 s'")] = None,
+    contact_roll_mass: Annotated[str | None, _opt("Contact-roll mass, e.g. '700 kg'")] = None,
+    contact_roll_diameter: Annotated[str | None, _opt("Contact-roll diameter")] = None,
+    mill_roll_mass: Annotated[str | None, _opt("Mill-roll mass without film")] = None,
+    force: Annotated[str | None, _opt("Total pressing force, e.g. '2 kN'")] = None,
+    line_load: Annotated[str | None, _opt("Pressing force per width, e.g. '350 N/m'")] = None,
+    damping_constant: Annotated[str | None, _opt("Total damping constant B_L")] = None,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace PATH if it exists.")
+    ] = False,
+) -> None:
+    """Write a commented scenario template to PATH, with the values given filled in.
+
+    Every parameter is listed with its meaning, unit, range and default; values not given
+    are the paper winder's, marked PLACEHOLDER. The file loads and simulates as written.
+    """
+    import tomllib
+
+    from .scenario import Scenario, ScenarioError
+    from .template import TemplateError, scenario_template, write_template
+
+    given = {k: v for k, v in locals().items() if k not in ("path", "overwrite", "tomllib")}
+    given = {k: v for k, v in given.items() if isinstance(v, str)}
+    try:
+        text = scenario_template(path.stem, given)
+    except TemplateError as exc:
+        _fail(str(exc))
+    try:
+        Scenario.from_dict(tomllib.loads(text), str(path))
+    except ScenarioError as exc:
+        _fail_scenario(exc, path)
+    try:
+        write_template(path, text, overwrite=overwrite)
+    except (FileExistsError, OSError) as exc:
+        _fail(str(exc))
+    typer.echo(f"scenario: {path}")
+    typer.echo(f"next:     contactroll simulate {path}")
+
+
 def _register_analyse() -> None:
     from .cli_analyse import analyse_app
 

@@ -942,13 +942,19 @@ def _span_warnings(s: Scenario) -> list[str]:
     for i, e in enumerate(s.excitation):
         stop = e.start + (e.duration or s.time.sample_time) if e.kind == "impulse" else e.stop
         if e.start >= t1:
-            out.append(f"excitation[{i}].start: {e.start:g} s is after {span}; it never acts")
+            out.append(
+                f"excitation[{i}].start: {e.start:g} s ({e.start - t0:g} s after time.start) is "
+                f"after {span}; it never acts"
+            )
         elif stop <= t0:
             field = "start" if e.kind == "impulse" else "stop"
             out.append(f"excitation[{i}].{field}: it ends at {stop:g} s, before {span}")
     for i, entry in enumerate(s.schedule):
         if entry.time >= t1:
-            out.append(f"schedule[{i}].time: {entry.time:g} s is after {span}; never applied")
+            out.append(
+                f"schedule[{i}].time: {entry.time:g} s ({entry.time - t0:g} s after time.start) "
+                f"is after {span}; never applied"
+            )
         elif entry.time < t0:
             out.append(
                 f"schedule[{i}].time: {entry.time:g} s is before {span}; applied at the first "

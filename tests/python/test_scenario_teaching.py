@@ -91,9 +91,9 @@ def test_excitation_and_schedule_outside_the_span_are_warnings(base):
     s = Scenario.from_dict(base)
     w = s.warnings
     assert len(w) == 4
-    assert w[0].startswith("excitation[1].start: 4000 s is after the simulated span")
+    assert w[0].startswith("excitation[1].start: 4000 s (500 s after time.start) is after the")
     assert w[1].startswith("excitation[2].start: it ends at 10.0001")
-    assert w[2].startswith("schedule[1].time: 3600 s is after")
+    assert w[2].startswith("schedule[1].time: 3600 s (100 s after time.start) is after")
     assert w[3].startswith("schedule[2].time: 3000 s is before")
 
 
@@ -129,5 +129,5 @@ def test_cli_prints_warnings_and_still_runs(tmp_path, small_toml, capsys):
     out = tmp_path / "out"
     assert main(["simulate", str(f), "--out", str(out), "--no-report", "-q"]) == 0
     err = capsys.readouterr().err
-    assert f"warning: {f}: schedule[0].time: 3600 s is after the simulated span" in err
+    assert f"warning: {f}: schedule[0].time: 3600 s (100 s after time.start) is after" in err
     assert (out / "summary.json").exists()

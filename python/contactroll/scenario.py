@@ -51,6 +51,8 @@ __all__ = [
     "Scenario",
     "load_scenario",
     "final_radius",
+    "winding_growth",
+    "winding_time",
     "JSON_INF",
     "json_safe",
     "from_json_safe",
@@ -793,6 +795,35 @@ PYTHON_ONLY = (
 )
 
 
+# -- the winding clock: R_W(t)² = R_core² + h·v·t/π (t = 0 at the empty core) -------------
+
+
+def winding_growth(core_config: dict[str, Any], speed: float | None = None) -> float:
+    """Growth rate of R_W² (m²/s): ``h·v/π`` (one film layer per revolution); ``speed``
+    (m/s) defaults to the scenario's."""
+    w = core_config["winding"]
+    return w["film_thickness"] * (w["speed"] if speed is None else speed) / math.pi
+
+
+def winding_time(core_config: dict[str, Any], radius: float, speed: float | None = None) -> float:
+    """Winding time at which the wound roll has ``radius`` (m),
+    ``t = π(R² − R_core²)/(h·v)``; ``speed`` (m/s) defaults to the scenario's.
+
+    Raises
+    ------
+    ValueError
+        For a radius below the core radius, or a roll that does not grow (speed 0).
+    """
+    w = core_config["winding"]
+    v = float(w["speed"] if speed is None else speed)
+    r0 = float(w["core_radius"])
+    if radius < r0:
+        raise ValueError(f"radius: {radius:g} m is below the core radius {r0:g} m")
+    if radius > r0 and v <= 0:
+        raise ValueError("winding.speed: 0 m/s never winds the roll up to the radius")
+    return 0.0 if radius == r0 else (radius**2 - r0**2) / winding_growth(core_config, v)
+
+
 def final_radius(core_config: dict[str, Any]) -> float | None:
     """Radius (m) of the full roll, ``winding.final_diameter / 2``, or None when not given;
     analyses "over the winding" stop there."""
@@ -911,7 +942,8 @@ def _time_at_start_diameter(raw: Any, winding: Any) -> float | None:
             "(2 winding.core_radius)",
             "time.start_diameter",
         )
-    return math.pi * (0.25 * d0**2 - r_core**2) / (h * v)
+    clock = {"winding": {"core_radius": r_core, "film_thickness": h, "speed": v}}
+    return winding_time(clock, 0.5 * d0)
 
 
 # The longest span the core simulates (crates/dynamics/src/config.rs MAX_SPAN), s.
@@ -928,13 +960,10 @@ def _span_warnings(s: Scenario) -> list[str]:
     out = []
     w = s.winding
     if w.final_diameter is not None and not w.frozen:
-        d_end = 2.0 * math.sqrt(w.core_radius**2 + w.film_thickness * w.speed * t1 / math.pi)
+        clock = {"winding": w.model_dump()}
+        d_end = 2.0 * math.sqrt(w.core_radius**2 + winding_growth(clock) * t1)
         if d_end > w.final_diameter * (1 + 1e-9):
-            t_full = (
-                math.pi
-                * (0.25 * w.final_diameter**2 - w.core_radius**2)
-                / (w.film_thickness * w.speed)
-            )
+            t_full = winding_time(clock, 0.5 * w.final_diameter)
             out.append(
                 f"time.end: at {t1:g} s the wound roll is D = {d_end:.4g} m, beyond "
                 f"winding.final_diameter = {w.final_diameter:g} m (reached at {t_full:.6g} s)"

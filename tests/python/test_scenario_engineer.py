@@ -253,3 +253,11 @@ def test_diameter_first_needs_a_duration(base):
 def test_a_start_diameter_inside_the_core_is_refused(base):
     (line,) = errors_of(diameter_first(base, "0.2 m"))
     assert line.startswith('time.start_diameter: "0.2 m" is smaller than the core diameter 0.3 m')
+
+
+def test_diameter_first_agrees_with_the_analyses_winding_clock(base):
+    from contactroll.analysis.modal import diameter_at_time, time_at_diameter
+
+    s = Scenario.from_dict(diameter_first(base, "0.6 m"))
+    assert float(time_at_diameter(s, 0.6)) == pytest.approx(s.time.start, rel=1e-12)
+    assert float(diameter_at_time(s, s.time.start)) == pytest.approx(0.6, rel=1e-12)

@@ -27,9 +27,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from ..scenario import JSON_INF, Scenario
+from ..scenario import JSON_INF, Scenario, winding_time
 from ..summary import bounce_events_after_touch
-from .transfer import set_point_at, winding_growth
+from .transfer import set_point_at
 
 __all__ = [
     "TRANSIENT_FACTOR",
@@ -402,19 +402,6 @@ def min_damping_for_contact(
 
 
 # -- per-revolution disturbances over the winding -----------------------------------------
-
-
-def winding_time(core_config: dict, radius: float, speed: float | None = None) -> float:
-    """Winding time at which the wound roll has ``radius`` (m), from
-    ``R² = R_core² + h·v·t/π``; ``speed`` (m/s) defaults to the scenario's."""
-    w = core_config["winding"]
-    v = float(w["speed"] if speed is None else speed)
-    r0 = float(w["core_radius"])
-    if radius < r0:
-        raise ValueError(f"radius: {radius:g} m is below the core radius {r0:g} m")
-    if radius > r0 and v <= 0:
-        raise ValueError("winding.speed: 0 m/s never winds the roll up to the radius")
-    return 0.0 if radius == r0 else (radius**2 - r0**2) / winding_growth(core_config, v)
 
 
 def at_winding_time(core_config: dict, start: float, span: float) -> dict:

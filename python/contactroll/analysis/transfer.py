@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from ..scenario import JSON_INF
+from ..scenario import JSON_INF, winding_growth
 from .stability import _lag_gain
 
 __all__ = [
@@ -103,13 +103,6 @@ def _winding_clock(core_config: dict, t: float) -> float:
     """Time on the winding clock as the core sees it (frozen: ``time.start``)."""
     frozen = bool(core_config["winding"].get("frozen", False))
     return max(float(core_config["time"]["start"]) if frozen else float(t), 0.0)
-
-
-def winding_growth(core_config: dict, speed: float | None = None) -> float:
-    """Growth rate of R_W² (m²/s): ``h·v/π`` (one film layer per revolution); ``speed``
-    (m/s) defaults to the scenario's."""
-    w = core_config["winding"]
-    return w["film_thickness"] * (w["speed"] if speed is None else speed) / np.pi
 
 
 def wound_radius(core_config: dict, t: float) -> float:

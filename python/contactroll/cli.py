@@ -316,7 +316,7 @@ def parameters() -> None:
 
 
 def _opt(help_text: str) -> Any:
-    return typer.Option(help=f"{help_text} (a number in SI or a unit string).")
+    return typer.Option(help=f"{help_text} (SI number or unit string).")
 
 
 @app.command(name="new")

@@ -221,7 +221,14 @@ PARAMETERS: tuple[Parameter, ...] = (
         "simulation start on the winding clock (t = 0: empty core); < 0 only if the winding"
         " is frozen (a test stand switching on at t = 0)",
     ),
-    P("time.end", "s", "float", ANY, REQUIRED, "simulation end, after `time.start`"),
+    P(
+        "time.end",
+        "s",
+        "float",
+        ANY,
+        REQUIRED,
+        "simulation end, after `time.start` (or give `time.duration`)",
+    ),
     P(
         "time.start_diameter",
         "m",

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+import textwrap
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -146,7 +147,8 @@ def _about(p: Parameter) -> str:
         bits.append(f"range {p.range}")
     if p.default is REQUIRED:
         bits.append("required")
-    return f"# {p.description}" + (f" [{'; '.join(bits)}]" if bits else "")
+    text = p.description + (f" [{'; '.join(bits)}]" if bits else "")
+    return "\n".join(textwrap.wrap(text, 97, initial_indent="# ", subsequent_indent="#   "))
 
 
 def _values(options: dict[str, Any]) -> tuple[dict[str, Any], dict[str, str]]:

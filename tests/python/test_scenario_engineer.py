@@ -261,3 +261,16 @@ def test_diameter_first_agrees_with_the_analyses_winding_clock(base):
     s = Scenario.from_dict(diameter_first(base, "0.6 m"))
     assert float(time_at_diameter(s, 0.6)) == pytest.approx(s.time.start, rel=1e-12)
     assert float(diameter_at_time(s, s.time.start)) == pytest.approx(0.6, rel=1e-12)
+
+
+def test_diameter_first_shifts_record_windows_and_every_excitation(base):
+    data = diameter_first(base)
+    data["record"]["windows"] = [[0.1, "0.2 s"]]
+    data["excitation"].append({"kind": "impulse", "impulse": "5 N*s", "start": "0.2 s"})
+    data["excitation"].append({"kind": "step", "amplitude": 10.0, "stop": 0.4})
+    s = Scenario.from_dict(data)
+    t0 = s.time.start
+    assert s.record.windows == [pytest.approx((t0 + 0.1, t0 + 0.2))]
+    assert s.excitation[1].start == pytest.approx(t0 + 0.2)
+    assert s.excitation[2].start == pytest.approx(t0)  # no start: the start of the run
+    assert s.excitation[2].stop == pytest.approx(t0 + 0.4)

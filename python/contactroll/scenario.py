@@ -101,6 +101,8 @@ class ScenarioError(ValueError):
     def of(cls, errors: list[ScenarioError]) -> ScenarioError:
         """One error carrying several: the first names the field, ``errors`` holds all (at
         most :data:`MAX_ERRORS`; ``str()`` has one line per error)."""
+        if not errors:
+            return cls("scenario", "is not valid")
         if len(errors) == 1:
             return errors[0]
         first, shown = errors[0], errors[:MAX_ERRORS]

@@ -741,6 +741,9 @@ class Scenario(BaseModel):
     def to_si_dict(self) -> dict[str, Any]:
         """The scenario with every default filled in, in SI (``inf`` kept as float inf)."""
         data = self.model_dump(mode="python")
+        for dotted in PYTHON_ONLY:
+            section, _, key = dotted.partition(".")
+            data[section].pop(key, None)
         t = data["time"]
         if t["analysis_window"] is None:
             t["analysis_window"] = [t["start"], t["end"]]
@@ -764,11 +767,7 @@ class Scenario(BaseModel):
             Same field names as the scenario file (docs/scenario-format.md), every default
             filled in; safe for ``json.dumps(..., allow_nan=False)``.
         """
-        data = self.to_si_dict()
-        for dotted in PYTHON_ONLY:
-            section, _, key = dotted.partition(".")
-            data[section].pop(key, None)
-        return json_safe(data)
+        return json_safe(self.to_si_dict())
 
     @property
     def warnings(self) -> list[str]:
@@ -784,17 +783,10 @@ class Scenario(BaseModel):
         return tuple(t.analysis_window) if t.analysis_window else (t.start, t.end)
 
 
-#: Scenario keys the core does not take: resolved on load (line load, diameter first) or
-#: provenance of derived nip tables; :meth:`Scenario.to_core_config` leaves them out.
-PYTHON_ONLY = (
-    "time.start_diameter",
-    "time.duration",
-    "drive.line_load",
-    "nip.stack_k1",
-    "nip.stack_k2",
-    "nip.loss_factor",
-    "nip.loss_reference_frequency",
-)
+#: Scenario keys resolved on load into the ones the core takes (diameter first into times,
+#: line load into the total force): always empty once loaded, and left out of
+#: :meth:`Scenario.to_si_dict` and :meth:`Scenario.to_core_config`.
+PYTHON_ONLY = ("time.start_diameter", "time.duration", "drive.line_load")
 
 
 # -- the winding clock: R_W(t)² = R_core² + h·v·t/π (t = 0 at the empty core) -------------

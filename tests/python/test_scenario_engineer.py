@@ -117,12 +117,28 @@ def test_every_film_simulates(base):
         core_accepts(Scenario.from_dict(dict(base, nip={"material": name.lower()})))
 
 
-def test_the_core_config_leaves_out_python_only_keys(base):
+def test_the_core_config_leaves_out_keys_resolved_on_load(base):
     base["nip"] = {"material": "PE", "stack_k2": 90}
     cfg = Scenario.from_dict(base).to_core_config()
     for dotted in PYTHON_ONLY:
         section, _, key = dotted.partition(".")
         assert key not in cfg[section], dotted
+    assert cfg["nip"]["stack_k2"] == 90.0  # provenance of the derived tables, kept
+
+
+def test_the_result_echo_is_a_core_config(base):
+    from contactroll import _core
+    from contactroll.analysis.transfer import core_config_of
+    from contactroll.simulate import simulate
+
+    data = diameter_first(base)
+    data["nip"] = {"stack_k1": "2 kPa", "stack_k2": 150}
+    data["time"]["duration"] = "0.2 s"
+    data["time"]["analysis_window"] = [0.0, 0.2]
+    result = simulate(Scenario.from_dict(data))
+    _core.Simulator(json.dumps(core_config_of(result), allow_nan=False))
+    again = Scenario.from_dict(result.scenario)
+    assert again.time.start == result.scenario["time"]["start"]
 
 
 def test_nip_table_takes_a_name_in_any_case():

@@ -124,6 +124,16 @@ pub struct NipConfig {
     pub depth: Option<f64>,
     #[serde(default)]
     pub pressing_force: Option<f64>,
+    /// Provenance of tables derived from a user's own stack test (Python's `contactroll.film`):
+    /// K1 (Pa), K2, loss factor and its reference frequency (Hz).
+    #[serde(default)]
+    pub stack_k1: Option<f64>,
+    #[serde(default)]
+    pub stack_k2: Option<f64>,
+    #[serde(default)]
+    pub loss_factor: Option<f64>,
+    #[serde(default)]
+    pub loss_reference_frequency: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

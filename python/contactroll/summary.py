@@ -23,7 +23,7 @@ from .analysis.spectrum import (
     dominant_peaks,
     window_slice,
 )
-from .analysis.transfer import winding_growth
+from .scenario import winding_growth
 
 __all__ = [
     "MAIN_SIGNALS",

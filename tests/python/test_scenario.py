@@ -284,4 +284,6 @@ def test_every_closed_end_python_accepts_the_core_accepts(base, section):
         for v in ends:
             data = copy.deepcopy(base)
             data.setdefault(section, {})[p.key] = v
+            if p.name == "drive.line_load":  # the alternative to force_set, never both
+                data["drive"].pop("force_set", None)
             compile_scenario(Scenario.from_dict(data))  # raises ScenarioError if refused

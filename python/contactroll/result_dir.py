@@ -13,6 +13,8 @@ contactroll writes"):
 - A non-empty folder without a manifest is refused, unless it is the output of an earlier
   contactroll (its marker files, ``legacy``), whose files are then contactroll's by name.
 - A file the new set would overwrite that the manifest does not list (the user's) is refused.
+- One writer at a time: a second command writing the same folder waits for the first (a lock
+  in the temporary directory, keyed by the folder's path), then replaces its files as a rerun.
 
 Replacing is crash-safe. The new files are staged in ``<folder>/.contactroll-staging/`` and
 fsynced; the staged manifest, written last, is the commit point. Then each file is moved with
@@ -29,7 +31,8 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -234,13 +237,50 @@ def write_folder(
         Exceptions of the writers propagate; the folder is then as before.
     """
     folder = Path(folder)
-    if folder.exists():
-        return _replace(folder, command, writers, replace_parts, legacy)
     parent = folder.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ResultDirError(f"{parent}: cannot be created ({exc})") from None
+    with _one_writer(folder):
+        if folder.exists():
+            return _replace(folder, command, writers, replace_parts, legacy)
+        return _create(folder, command, writers)
+
+
+@contextmanager
+def _one_writer(folder: Path) -> Iterator[None]:
+    """Hold the folder's writer lock: a second command writing the same folder waits until
+    the first has finished, then replaces its files as a rerun would. ``flock`` on a file in
+    the user's lock directory (:func:`_lock_path`), not in the folder or beside it (no file of
+    contactroll's in a folder it does not own); the OS releases it when the process ends, so
+    a killed writer leaves no stale lock."""
+    import fcntl
+
+    lock = _lock_path(folder)
+    try:
+        lock.parent.mkdir(mode=0o700, exist_ok=True)
+        fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o600)
+    except OSError as exc:
+        raise ResultDirError(f"{lock}: the writer lock cannot be created ({exc})") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _lock_path(folder: Path) -> Path:
+    """The lock file of a folder: named by the hash of its absolute path, in
+    ``<tmp>/contactroll-locks-<uid>/``."""
+    import hashlib
+
+    key = hashlib.sha256(os.fsencode(os.path.abspath(folder))).hexdigest()[:32]
+    return Path(tempfile.gettempdir()) / f"contactroll-locks-{os.getuid()}" / f"{key}.lock"
+
+
+def _create(folder: Path, command: str, writers: Mapping[str, Callable[[Path], None]]) -> Path:
+    parent = folder.parent
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.tmp-", dir=parent))
     try:
         os.chmod(tmp, default_mode(0o777))

@@ -180,3 +180,40 @@ def test_simulate_into_an_analysis_folder_writes_its_subfolder(tmp_path):
     simulate(out, "--no-report")
     assert {k: v for k, v in files(out).items() if not k.startswith("simulate/")} == before
     assert Result.load(out / "simulate").summary["analysis_window"] == [3500.1, 3500.5]
+
+
+@pytest.mark.parametrize("exists", [False, True], ids=["new folder", "rerun"])
+def test_two_commands_writing_one_folder_take_turns_and_leave_a_complete_result(tmp_path, exists):
+    # Two writers of the same folder at once (two shells, a study and a user): the second
+    # waits for the first, then replaces its files as a rerun; never a half-mixed folder or
+    # a FileExistsError from the other's staging.
+    import threading
+    import time
+
+    from contactroll.result_dir import write_folder
+
+    folder = tmp_path / "run"
+    if exists:
+        write_folder(folder, "simulate", {"result": lambda d: (d / "a.txt").write_text("0")})
+    inside = threading.Event()
+    order = []
+
+    def slow(d):
+        inside.set()
+        time.sleep(0.3)  # the second writer arrives meanwhile
+        (d / "a.txt").write_text("1")
+        order.append(1)
+
+    def fast(d):
+        (d / "a.txt").write_text("2")
+        order.append(2)
+
+    first = threading.Thread(target=write_folder, args=(folder, "simulate", {"result": slow}))
+    first.start()
+    assert inside.wait(5)
+    write_folder(folder, "simulate", {"result": fast})
+    first.join()
+    assert order == [1, 2]
+    assert (folder / "a.txt").read_text() == "2"
+    assert check_complete(folder).files.keys() == {"a.txt"}
+    assert not (folder / STAGING).exists()

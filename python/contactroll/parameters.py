@@ -229,6 +229,17 @@ PARAMETERS: tuple[Parameter, ...] = (
     ),
     P("time.substeps", "1", "int", closed(1, 1000), 4, "RK4 plant steps per controller sample"),
     P(
+        "time.stepper",
+        "",
+        "choice",
+        None,
+        "auto",
+        "plant integration between samples: `auto` steps exactly (transition matrix) while the"
+        " nip surely stays closed and linear, RK4 with located events otherwise; `rk4` always"
+        " RK4",
+        choices=("auto", "rk4"),
+    ),
+    P(
         "time.analysis_window",
         "s",
         "window",

@@ -116,9 +116,9 @@ def test_energy_balance_closes():
     assert abs(balance) < 1e-3 * np.trapezoid(np.abs(power_exc), cols["t"])
 
 
-def _winder_with_sine(substeps: int, force: float) -> dict:
+def _winder_with_sine(substeps: int, force: float, stepper: str = "auto") -> dict:
     cfg = winder()
-    cfg["time"].update(substeps=substeps, end=3500.5)
+    cfg["time"].update(substeps=substeps, end=3500.5, stepper=stepper)
     cfg["excitation"] = [
         {"kind": "sine", "target": "contact_roll", "amplitude": force, "frequency": 10.0}
     ]
@@ -126,10 +126,11 @@ def _winder_with_sine(substeps: int, force: float) -> dict:
 
 
 def test_stepper_is_fourth_order_in_the_substep():
-    reference = run(_winder_with_sine(64, 1000.0))["columns"]
+    # The RK4 stepper itself (`auto` steps this in-contact run exactly, substeps unused).
+    reference = run(_winder_with_sine(64, 1000.0, "rk4"))["columns"]
     errors = []
     for n in (1, 2, 4):
-        cols = run(_winder_with_sine(n, 1000.0))["columns"]
+        cols = run(_winder_with_sine(n, 1000.0, "rk4"))["columns"]
         errors.append(np.max(np.abs(cols["x_s"] - reference["x_s"])))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all((orders > 3.6) & (orders < 4.4)), (errors, orders)

@@ -70,6 +70,17 @@ pub struct TimeConfig {
     pub substeps: usize,
     #[serde(default)]
     pub analysis_window: Option<[f64; 2]>,
+    /// Plant integration between samples: "auto" (the exact transition matrix while the nip
+    /// is surely closed and linear, RK4 with located events otherwise) or "rk4" (always RK4).
+    #[serde(default = "auto")]
+    pub stepper: String,
+}
+
+/// The allowed values of `time.stepper`.
+pub const STEPPERS: [&str; 2] = ["auto", "rk4"];
+
+fn auto() -> String {
+    "auto".into()
 }
 
 fn default_sample_time() -> f64 {
@@ -498,6 +509,12 @@ impl Config {
             self.record.every as f64,
             "large enough to record at most 4 GiB (or give record.windows)",
         )?;
+        if !STEPPERS.contains(&t.stepper.as_str()) {
+            return Err(CoreError::Config(format!(
+                "time.stepper: '{}' is not one of {:?}",
+                t.stepper, STEPPERS
+            )));
+        }
         check(
             (1..=1000).contains(&t.substeps),
             "time.substeps",

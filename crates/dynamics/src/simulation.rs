@@ -8,6 +8,7 @@ use crate::config::{Config, ScheduleEntry};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
+use crate::exact::ExactStepper;
 use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, System};
@@ -71,6 +72,8 @@ pub struct Simulation {
     /// Excitation at the end of the last sample, i.e. at the next sample instant.
     input_at_sample: Option<ExcitationValues>,
     pub recorder: Recorder,
+    /// The exact in-contact stepper (`time.stepper = "auto"`); RK4 takes every other sample.
+    pub exact: ExactStepper,
 }
 
 fn drive_params(c: &Config) -> DriveParams {
@@ -156,6 +159,7 @@ impl Simulation {
         plant.force_command = [state[F1], state[F1 + 1]];
         let delta = plant.event(t0, &state, &plant.input(t0));
         let recorder = Recorder::new(&c.record, t0, c.time.sample_time, n_samples);
+        let exact = ExactStepper::new(c, &plant);
         let first_touch = if delta >= -BOUNCE_TOLERANCE {
             Some(t0)
         } else {
@@ -186,6 +190,7 @@ impl Simulation {
             delta,
             input_at_sample: None,
             recorder,
+            exact,
         })
     }
 
@@ -279,23 +284,33 @@ impl Simulation {
         let mut u = u_start;
         // The last substep ends exactly on the next sample instant (no drift over hours).
         let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
-        for s in 0..self.substeps {
-            let t = t_start + s as f64 * h;
-            let t_end = if s + 1 == self.substeps {
-                t_next
-            } else {
-                t_start + (s + 1) as f64 * h
-            };
-            let (y, g, u1, crossing) =
-                step_located(&self.plant, t, &self.state, self.delta, &u, t_end);
-            u = u1;
-            if let Some(c) = crossing {
-                self.track_delta(0.0);
-                self.on_crossing(c.time, c.rising);
+        if self
+            .exact
+            .step(&self.plant, t_start, t_next, &mut self.state)
+        {
+            // The nip stayed closed over the whole sample: no crossing to locate.
+            u = self.plant.input(t_next);
+            self.delta = self.plant.event(t_next, &self.state, &u);
+            self.track_delta(self.delta);
+        } else {
+            for s in 0..self.substeps {
+                let t = t_start + s as f64 * h;
+                let t_end = if s + 1 == self.substeps {
+                    t_next
+                } else {
+                    t_start + (s + 1) as f64 * h
+                };
+                let (y, g, u1, crossing) =
+                    step_located(&self.plant, t, &self.state, self.delta, &u, t_end);
+                u = u1;
+                if let Some(c) = crossing {
+                    self.track_delta(0.0);
+                    self.on_crossing(c.time, c.rising);
+                }
+                self.state = y;
+                self.delta = g;
+                self.track_delta(g);
             }
-            self.state = y;
-            self.delta = g;
-            self.track_delta(g);
         }
         self.input_at_sample = Some(u);
         self.sample += 1;

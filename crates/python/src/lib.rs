@@ -92,6 +92,7 @@ impl Simulator {
         stats.set_item("first_touch", sim.stats.first_touch)?;
         stats.set_item("n_samples", sim.stats.n_samples)?;
         stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
+        stats.set_item("exact_samples", sim.exact.exact_samples)?;
         stats.set_item("wall_time_s", wall)?;
         out.set_item("stats", stats)?;
         Ok(out)

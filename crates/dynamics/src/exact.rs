@@ -1,0 +1,731 @@
+//! Exact stepping of the lumped plant over one controller sample while the nip is surely
+//! closed and the ElastoGap clamp inactive (issue 6 §1).
+//!
+//! Then the plant between two samples is linear and time-invariant once augmented with what
+//! drives it: the held (ZOH) force command, the first-order current loop, the retreat rate of
+//! the growing roll (R_W advances linearly within a sample, see `Lumped::penetration`) and a
+//! harmonic oscillator per sine component of the excitation. For that augmented state z,
+//! `z(T) = Φ·z(0)` with `Φ = e^{A·T}` (`crate::expm`; the held inputs as constant states are
+//! Van Loan's block form), so one sample costs one small dense mat-vec.
+//!
+//! Augmented state z: the 8 mechanical states with x_cw, x_s measured from the roll growth at
+//! the sample instant G = R_W(t_k) − R_W(t0) (the contact-roll side follows the roll by tens
+//! of cm over a winding; shifted, every position is the small deflection from the nip),
+//! F = f_1 + f_2 (the drives act through their sum), the held command sum, the retreat rate
+//! r = dR_W/dt at t_k, ρ = r·(t − t_k) (the growth within the sample, ρ(0) = 0), and per
+//! sine (s, c) = A·(sin θ, cos θ), s' = ω c, c' = −ω s.
+//!
+//! Safety (when the exact step may be taken): with g± = C·δ ∓ b·δ' the nip is closed and the
+//! clamp of `contact::nip_force` inactive over the whole sample iff g+ > 0 and g− > 0 on
+//! [0, T]. Both are linear functionals of z, analytic in time:
+//! `g(s) = g(0) + g'(0)·s + Σ_{n≥2} c·Aⁿ·z(0)·sⁿ/n!`, so on [0, T]
+//! `g(s) ≥ g(0) + min(0, g'(0)·T) − Σ_{n≥2} |c·Aⁿ|·|z(0)|·Tⁿ/n!`, the last sum a row vector
+//! precomputed with the matrices. A lift-off that opens and closes within one sample makes
+//! g dip below zero in between, which this lower bound cannot miss; such samples, and every
+//! sample in which an excitation that is not a sine (or a sine starting or stopping) acts,
+//! go to the RK4 stepper with located events. Force ripple is nonlinear: never exact.
+//!
+//! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
+//! exponential) when one of them has moved by more than `PARAMETER_TOLERANCE` (relative) from
+//! the values Φ was computed at. In between, the plant at this sample's parameters is
+//! `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll
+//! acceleration (F_W the net force on it). These enter as two more held inputs of the
+//! augmented system, each a value and its rate at the sample instant (a ramp over the
+//! sample), so the correction is exact for the static deflection C·δ = F and first order
+//! otherwise: the error left is of the order of the square of the parameter change, far
+//! below the 4-substep RK4 error (docs/benchmarks.md measures it on the two-hour winding).
+
+// Index loops read as the matrix equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+use crate::config::{Config, ExcitationConfig, Target};
+use crate::expm::{expm, mul, Matrix};
+use crate::lumped::{Lumped, State, F1, VCW, VP, VS, VW, XCW, XP, XS, XW};
+use crate::simulation::BOUNCE_TOLERANCE;
+
+/// Sine components (a sine or one term of a multisine) the exact stepper carries.
+pub const MAX_OSCILLATORS: usize = 4;
+/// Relative change of M_W, C_CW or b_CW since Φ was computed that triggers its recomputation
+/// (in between, the first-order correction of the module doc applies).
+pub const PARAMETER_TOLERANCE: f64 = 1e-4;
+
+const NZ: usize = 18 + 2 * MAX_OSCILLATORS;
+const Z_F: usize = 8;
+const Z_CMD: usize = 9;
+const Z_RATE: usize = 10;
+const Z_RHO: usize = 11;
+/// Correction inputs, each a value, its rate and its second derivative (a parabola over the
+/// sample): the change of the nip force (N) and of the mill-roll acceleration (m/s²) the
+/// parameter change since Φ causes.
+const Z_NIP: usize = 12;
+const Z_MILL: usize = 15;
+const Z_OSC: usize = 18;
+/// The compact state multiplied per sample: z without ρ (0 at a sample instant).
+const NC: usize = NZ - 1;
+const C_NIP: usize = Z_NIP - 1;
+const C_MILL: usize = Z_MILL - 1;
+const C_OSC: usize = Z_OSC - 1;
+
+/// z index of compact column j.
+fn z_index(j: usize) -> usize {
+    if j < Z_RHO {
+        j
+    } else {
+        j + 1
+    }
+}
+
+/// Terms of the lower bound's series kept at most (convergence checked, else no exact step).
+const SERIES_TERMS: usize = 80;
+
+#[derive(Clone, Copy, Debug)]
+struct Oscillator {
+    target: Target,
+    omega: f64,
+    /// The excitation it belongs to; `term` = (amplitude, phase) of a multisine's term.
+    excitation: usize,
+    term: Option<(f64, f64)>,
+    start: f64,
+    stop: f64,
+}
+
+/// An excitation's active span [start, stop) and whether the oscillators represent it.
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    start: f64,
+    stop: f64,
+    sine: bool,
+}
+
+/// The slowly varying plant parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Parameters {
+    mill_roll_mass: f64,
+    nip_stiffness: f64,
+    nip_damping: f64,
+}
+
+impl Parameters {
+    fn of_sample(plant: &Lumped) -> Self {
+        Parameters {
+            mill_roll_mass: plant.m_w,
+            nip_stiffness: plant.k_cw,
+            nip_damping: plant.b_cw,
+        }
+    }
+
+    fn largest_relative_change(&self, other: &Parameters) -> f64 {
+        let rel = |a: f64, b: f64| {
+            if a == b {
+                0.0
+            } else {
+                (a - b).abs() / a.abs().max(b.abs())
+            }
+        };
+        rel(self.mill_roll_mass, other.mill_roll_mass)
+            .max(rel(self.nip_stiffness, other.nip_stiffness))
+            .max(rel(self.nip_damping, other.nip_damping))
+    }
+}
+
+/// The matrices of one parameter set: Φ's 8 mechanical rows (column-major over the compact
+/// z), the row giving δ'' at the sample instant and the row bounding the series remainder.
+#[derive(Clone, Debug)]
+struct Step {
+    parameters: Parameters,
+    phi: [[f64; 8]; NC],
+    accel: [f64; NC],
+    jerk: [f64; NC],
+    tail: [f64; NC],
+}
+
+pub struct ExactStepper {
+    enabled: bool,
+    oscillators: Vec<Oscillator>,
+    spans: Vec<Span>,
+    /// Compact columns in use: 17 + 2 per oscillator.
+    columns: usize,
+    sample_time: f64,
+    /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
+    decay: f64,
+    step: Option<Box<Step>>,
+    /// `PARAMETER_TOLERANCE` (tests widen it).
+    tolerance: f64,
+    /// Samples stepped exactly, and times Φ was computed (statistics, tests).
+    pub exact_samples: u64,
+    pub refreshes: u64,
+}
+
+fn dot(a: &[f64; NC], z: &[f64; NC], n: usize) -> f64 {
+    let mut s = 0.0;
+    for j in 0..n {
+        s += a[j] * z[j];
+    }
+    s
+}
+
+fn row_times(r: &[f64; NZ], m: &Matrix<NZ>) -> [f64; NZ] {
+    let mut out = [0.0; NZ];
+    for k in 0..NZ {
+        if r[k] != 0.0 {
+            for j in 0..NZ {
+                out[j] += r[k] * m[k][j];
+            }
+        }
+    }
+    out
+}
+
+impl ExactStepper {
+    pub fn new(c: &Config, plant: &Lumped) -> Self {
+        let mut oscillators = Vec::new();
+        let mut spans = Vec::new();
+        let mut enabled = c.time.stepper == "auto" && plant.force_ripple == 0.0;
+        for (i, e) in c.excitation.iter().enumerate() {
+            use ExcitationConfig as E;
+            let span = |start: f64, stop: f64, sine: bool| Span { start, stop, sine };
+            match e {
+                E::Sine {
+                    target,
+                    frequency,
+                    start,
+                    stop,
+                    ..
+                } => {
+                    oscillators.push(Oscillator {
+                        target: *target,
+                        omega: 2.0 * core::f64::consts::PI * frequency,
+                        excitation: i,
+                        term: None,
+                        start: *start,
+                        stop: *stop,
+                    });
+                    spans.push(span(*start, *stop, true));
+                }
+                E::Multisine {
+                    target,
+                    frequencies,
+                    amplitudes,
+                    phases,
+                    start,
+                    stop,
+                } => {
+                    for (k, (f, a)) in frequencies.iter().zip(amplitudes).enumerate() {
+                        oscillators.push(Oscillator {
+                            target: *target,
+                            omega: 2.0 * core::f64::consts::PI * f,
+                            excitation: i,
+                            term: Some((*a, phases.get(k).copied().unwrap_or(0.0))),
+                            start: *start,
+                            stop: *stop,
+                        });
+                    }
+                    spans.push(span(*start, *stop, true));
+                }
+                E::Impulse {
+                    start, duration, ..
+                } => spans.push(span(
+                    *start,
+                    start + duration.unwrap_or(c.time.sample_time),
+                    false,
+                )),
+                E::Sweep { start, stop, .. }
+                | E::Noise { start, stop, .. }
+                | E::Rectangle { start, stop, .. }
+                | E::Triangle { start, stop, .. }
+                | E::Step { start, stop, .. }
+                | E::FilmStack { start, stop, .. }
+                | E::Runout { start, stop, .. } => spans.push(span(*start, *stop, false)),
+            }
+        }
+        if oscillators.len() > MAX_OSCILLATORS {
+            enabled = false;
+            oscillators.clear();
+        }
+        ExactStepper {
+            enabled,
+            columns: C_OSC + 2 * oscillators.len(),
+            oscillators,
+            spans,
+            sample_time: c.time.sample_time,
+            decay: (-plant.current_loop_rate * c.time.sample_time).exp(),
+            step: None,
+            tolerance: PARAMETER_TOLERANCE,
+            exact_samples: 0,
+            refreshes: 0,
+        }
+    }
+
+    /// The row of δ over z.
+    fn delta_row(&self) -> [f64; NZ] {
+        let mut r = [0.0; NZ];
+        r[XW] = 1.0;
+        r[XCW] = -1.0;
+        r[Z_RHO] = 1.0;
+        for (i, o) in self.oscillators.iter().enumerate() {
+            if o.target == Target::Surface {
+                r[Z_OSC + 2 * i] = 1.0;
+            }
+        }
+        r
+    }
+
+    /// The continuous augmented system matrix A (z' = A·z) at parameters p.
+    fn system_matrix(&self, plant: &Lumped, p: &Parameters) -> Matrix<NZ> {
+        let mut a = [[0.0; NZ]; NZ];
+        let delta = self.delta_row();
+        // δ' as a row over z.
+        let mut rate = [0.0; NZ];
+        rate[VW] = 1.0;
+        rate[VCW] = -1.0;
+        rate[Z_RATE] = 1.0;
+        // Forces on the four masses as rows over z.
+        let mut force = [[0.0; NZ]; 4];
+        for (i, o) in self.oscillators.iter().enumerate() {
+            let (s, c) = (Z_OSC + 2 * i, Z_OSC + 2 * i + 1);
+            a[s][c] = o.omega;
+            a[c][s] = -o.omega;
+            match o.target {
+                Target::MillRoll => force[0][s] += 1.0,
+                Target::ContactRoll => force[1][s] += 1.0,
+                Target::Slider => force[2][s] += 1.0,
+                Target::Frame => force[3][s] += 1.0,
+                Target::Surface => rate[c] += o.omega,
+            }
+        }
+        let (k, b) = (p.nip_stiffness, p.nip_damping);
+        for j in 0..NZ {
+            let nip = k * delta[j] + b * rate[j];
+            force[0][j] -= nip;
+            force[1][j] += nip;
+        }
+        force[0][Z_NIP] -= 1.0;
+        force[1][Z_NIP] += 1.0;
+        force[0][XW] -= plant.c_w;
+        force[0][VW] -= plant.b_w;
+        for (m, sign) in [(1, -1.0), (2, 1.0)] {
+            force[m][XCW] += sign * plant.c_s;
+            force[m][XS] -= sign * plant.c_s;
+            force[m][VCW] += sign * plant.b_s;
+            force[m][VS] -= sign * plant.b_s;
+        }
+        force[2][Z_F] -= 1.0;
+        force[3][Z_F] += 1.0;
+        force[3][XP] -= plant.c_p;
+        force[3][VP] -= plant.b_p;
+        let mass = [p.mill_roll_mass, plant.m_cw, plant.m_s, plant.m_p];
+        for i in 0..4 {
+            a[i][i + 4] = 1.0;
+            for j in 0..NZ {
+                a[i + 4][j] = force[i][j] / mass[i];
+            }
+        }
+        a[VW][Z_MILL] += 1.0;
+        let w = plant.current_loop_rate;
+        a[Z_F][Z_F] = -w;
+        a[Z_F][Z_CMD] = w;
+        a[Z_RHO][Z_RATE] = 1.0;
+        for chain in [Z_NIP, Z_MILL] {
+            a[chain][chain + 1] = 1.0;
+            a[chain + 1][chain + 2] = 1.0;
+        }
+        a
+    }
+
+    /// Φ and the bound rows at parameters p (rare: out of line, off the per-sample path).
+    #[cold]
+    #[inline(never)]
+    fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
+        let t = self.sample_time;
+        let a = self.system_matrix(plant, p);
+        let mut at = a;
+        for row in at.iter_mut() {
+            for v in row.iter_mut() {
+                *v *= t;
+            }
+        }
+        let phi = expm(&at);
+        let mut step = Step {
+            parameters: *p,
+            phi: [[0.0; 8]; NC],
+            accel: [0.0; NC],
+            jerk: [0.0; NC],
+            tail: [0.0; NC],
+        };
+        for j in 0..NC {
+            for i in 0..8 {
+                step.phi[j][i] = phi[i][z_index(j)];
+            }
+        }
+        let delta_row = self.delta_row();
+        let accel = row_times(&delta_row, &mul(&a, &a));
+        let jerk = row_times(&accel, &a);
+        for j in 0..NC {
+            step.accel[j] = accel[z_index(j)];
+            step.jerk[j] = jerk[z_index(j)];
+        }
+        // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
+        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
+        let (k, b) = (p.nip_stiffness, p.nip_damping);
+        let next = |w: &[f64; NZ], n: usize| {
+            let mut out = row_times(w, &at);
+            for v in out.iter_mut() {
+                *v /= n as f64;
+            }
+            out
+        };
+        let mut w_n = next(&next(&delta_row, 1), 2);
+        let mut tail = [0.0; NZ];
+        let mut converged = false;
+        for n in 2..=SERIES_TERMS {
+            let w_next = next(&w_n, n + 1);
+            let mut largest_ratio: f64 = 0.0;
+            for j in 0..NZ {
+                let term = k * w_n[j].abs() + b * w_next[j].abs() * (n + 1) as f64 / t;
+                tail[j] += term;
+                if term > 0.0 {
+                    largest_ratio = largest_ratio.max(term / tail[j]);
+                }
+            }
+            if n > 4 && largest_ratio < 1e-17 {
+                converged = true;
+                break;
+            }
+            w_n = w_next;
+        }
+        for j in 0..NC {
+            step.tail[j] = if converged {
+                tail[z_index(j)]
+            } else {
+                f64::INFINITY
+            };
+        }
+        step
+    }
+
+    /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
+    /// linear over it; returns false (state untouched) when the RK4 stepper must take it.
+    #[inline(never)]
+    pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
+        if !self.enabled {
+            return false;
+        }
+        for s in &self.spans {
+            let inactive = t_next <= s.start || t >= s.stop;
+            let active = t >= s.start && t_next <= s.stop;
+            if !(inactive || (active && s.sine)) {
+                return false;
+            }
+        }
+        let now = Parameters::of_sample(plant);
+        let stale = match &self.step {
+            Some(m) => now.largest_relative_change(&m.parameters) > self.tolerance,
+            None => true,
+        };
+        if stale {
+            self.step = Some(Box::new(self.build(plant, &now)));
+            self.refreshes += 1;
+        }
+        let Some(m) = &self.step else {
+            return false;
+        };
+        let n = self.columns;
+        let growth = plant.radius_sample - plant.radius0;
+        let mut z = [0.0; NC];
+        z[..8].copy_from_slice(&y[..8]);
+        z[XCW] -= growth;
+        z[XS] -= growth;
+        z[Z_F] = y[F1] + y[F1 + 1];
+        z[Z_CMD] = plant.force_command[0] + plant.force_command[1];
+        z[Z_RATE] = plant.radius_rate_sample;
+        let (mut surface, mut surface_rate) = (0.0, 0.0);
+        let mut mill_force = [0.0; 3];
+        for (i, o) in self.oscillators.iter().enumerate() {
+            if t < o.start || t >= o.stop {
+                continue;
+            }
+            let (s, c) = match o.term {
+                None => {
+                    let (v, r) = plant.excitations[o.excitation].eval(t, &plant.winding);
+                    (v, r / o.omega)
+                }
+                Some((amplitude, phase)) => {
+                    let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
+                    (amplitude * s, amplitude * c)
+                }
+            };
+            z[C_OSC + 2 * i] = s;
+            z[C_OSC + 2 * i + 1] = c;
+            match o.target {
+                Target::Surface => {
+                    surface += s;
+                    surface_rate += o.omega * c;
+                }
+                Target::MillRoll => {
+                    mill_force[0] += s;
+                    mill_force[1] += o.omega * c;
+                    mill_force[2] -= o.omega * o.omega * s;
+                }
+                _ => {}
+            }
+        }
+        let delta = surface + z[XW] - z[XCW];
+        let rate = z[Z_RATE] + surface_rate + z[VW] - z[VCW];
+        let accel = dot(&m.accel, &z, n);
+        // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
+        // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
+        // order of the tolerance, is left out of the δ derivatives it multiplies).
+        let jerk = dot(&m.jerk, &z, n);
+        let d = [delta, rate, accel, jerk];
+        let (k, b) = (plant.k_cw, plant.b_cw);
+        let p = &m.parameters;
+        let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+        for i in 0..3 {
+            z[C_NIP + i] = dk * d[i] + db * d[i + 1];
+        }
+        let mu = plant.inverse_mass[0];
+        let inverse_mass_change = mu - 1.0 / p.mill_roll_mass;
+        if inverse_mass_change != 0.0 {
+            // F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc and its derivatives, a_w = F_W/M_W.
+            let (x, v) = (z[XW], z[VW]);
+            let f0 = -plant.c_w * x - plant.b_w * v - (k * d[0] + b * d[1]) + mill_force[0];
+            let f1 = -plant.c_w * v - plant.b_w * mu * f0 - (k * d[1] + b * d[2]) + mill_force[1];
+            let f2 =
+                -plant.c_w * mu * f0 - plant.b_w * mu * f1 - (k * d[2] + b * d[3]) + mill_force[2];
+            for (i, f) in [f0, f1, f2].into_iter().enumerate() {
+                z[C_MILL + i] = inverse_mass_change * f;
+            }
+        }
+        // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
+        // the round-off of δ and the second-order rest of the parameter correction.
+        let mut remainder = 0.0;
+        for j in 0..n {
+            remainder += m.tail[j] * z[j].abs();
+        }
+        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
+        let h = self.sample_time;
+        for sign in [1.0, -1.0] {
+            let g = k * delta - sign * b * rate;
+            let g_rate = k * rate - sign * b * accel;
+            // Written so that NaN (a diverging state) also falls back to RK4.
+            let closed = g + (g_rate * h).min(0.0) > margin;
+            if !closed {
+                return false;
+            }
+        }
+        let mut out = [0.0; 8];
+        for j in 0..n {
+            let (col, zj) = (&m.phi[j], z[j]);
+            for i in 0..8 {
+                out[i] += col[i] * zj;
+            }
+        }
+        y[..8].copy_from_slice(&out);
+        y[XCW] += growth;
+        y[XS] += growth;
+        let a = self.decay;
+        for i in 0..2 {
+            y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
+        }
+        self.exact_samples += 1;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::recorder::COLUMNS;
+    use crate::simulation::Simulation;
+
+    /// The paper winder at half diameter pressing 3 kN, a 10 Hz sine of `amplitude` on the
+    /// contact roll; `extra` is spliced into the top level of the JSON.
+    fn config(stepper: &str, substeps: usize, frozen: bool, amplitude: f64, extra: &str) -> Config {
+        let json = format!(
+            r#"{{
+            "time": {{"start": 3500.0, "end": 3501.0, "sample_time": 125e-6,
+                      "substeps": {substeps}, "stepper": "{stepper}"}},
+            "winding": {{"frozen": {frozen}, "core_radius": 0.15, "film_thickness": 1.48104e-5,
+                         "speed": 8.333333333, "width": 10.0, "film_density": 1390.0}},
+            "nip": {{"radius": [0.15, 0.5, 0.8], "stiffness": [8.2e6, 8.4e6, 8.5e6],
+                     "damping": [5.2e3, 5.35e3, 5.4e3]}},
+            "plant": {{"mill_roll_mass": 2500.0, "contact_roll_mass": 1200.0,
+                       "slider_mass": 600.0, "frame_mass": 4000.0,
+                       "mill_roll_stiffness": 3.74753e7, "mill_roll_damping": 22581.5,
+                       "slider_stiffness": 5e8, "slider_damping": 44721.4,
+                       "frame_stiffness": 1.42122e8, "frame_damping": 30159.3,
+                       "contact_roll_radius": 0.15}},
+            "drive": {{"force_set": 3000.0, "damping_constant": 5000.0,
+                       "current_loop_bandwidth": 1000.0, "computation_delay": true}},
+            "excitation": [{{"kind": "sine", "target": "contact_roll", "amplitude": {amplitude},
+                             "frequency": 10.0, "start": 3500.2}}]
+            {extra}
+        }}"#
+        );
+        Config::from_json(&json).unwrap()
+    }
+
+    fn run(c: &Config) -> Simulation {
+        let mut sim = Simulation::new(c).unwrap();
+        sim.run(|_| true).unwrap();
+        sim
+    }
+
+    fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
+        let i = COLUMNS.iter().position(|c| *c == name).unwrap();
+        &sim.recorder.data[i]
+    }
+
+    /// Largest deviation of `name` relative to the peak-to-peak of the reference.
+    fn deviation(sim: &Simulation, reference: &Simulation, name: &str) -> f64 {
+        let (a, r) = (column(sim, name), column(reference, name));
+        let (lo, hi) = r
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+        let worst = a
+            .iter()
+            .zip(r)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        worst / (hi - lo)
+    }
+
+    #[test]
+    fn exact_stepping_equals_a_converged_rk4_run_while_the_nip_stays_closed() {
+        for frozen in [true, false] {
+            let exact = run(&config("auto", 4, frozen, 1000.0, ""));
+            let reference = run(&config("rk4", 64, frozen, 1000.0, ""));
+            // Every sample but those where the sine starts was stepped exactly.
+            assert!(
+                exact.exact.exact_samples >= exact.n_samples - 2,
+                "{}",
+                exact.exact.exact_samples
+            );
+            assert!(exact.events.is_empty() && reference.events.is_empty());
+            for name in ["x_cw", "delta", "f_nip", "x_s", "f_mot"] {
+                let d = deviation(&exact, &reference, name);
+                eprintln!("frozen {frozen} {name}: {d:e}");
+                assert!(
+                    d <= 1e-9,
+                    "frozen {frozen}: {name} deviates by {d:e} of its range"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_parameter_change_since_the_matrices_is_corrected_to_second_order() {
+        // One sample from a state in contact: matrices computed at the old parameters plus
+        // the correction, against matrices recomputed at the new ones.
+        let c = config("auto", 4, true, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..3000 {
+            sim.step_sample().unwrap();
+        }
+        let (t, t_next) = (sim.t, sim.t + 125e-6);
+        let y0 = sim.state;
+        for eps in [1e-4, 1e-3] {
+            let mut plant = sim.plant.clone();
+            let mut stale = ExactStepper::new(&c, &plant);
+            stale.tolerance = 1.0;
+            assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
+            plant.m_w *= 1.0 + eps;
+            plant.inverse_mass[0] = 1.0 / plant.m_w;
+            plant.k_cw *= 1.0 - eps;
+            plant.b_cw *= 1.0 + eps;
+            let (mut y_stale, mut y_fresh) = (y0, y0);
+            assert!(stale.step(&plant, t, t_next, &mut y_stale));
+            assert_eq!(stale.refreshes, 1, "within the tolerance: no recomputation");
+            let mut fresh = ExactStepper::new(&c, &plant);
+            assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
+            for i in 0..8 {
+                let change = (y_fresh[i] - y0[i]).abs();
+                let err = (y_stale[i] - y_fresh[i]).abs();
+                // 1.4·ε² of the sample's change measured; uncorrected it is 3.9·ε.
+                assert!(
+                    err <= 3.0 * eps * eps * change,
+                    "ε {eps}, state {i}: {err:e} of {change:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_lift_off_and_touch_down_inside_one_sample_is_not_stepped_exactly() {
+        // A surface wave of one period per sample, 3× the static penetration: the rolls part
+        // and touch again inside every sample while delta at the sample instants (the wave's
+        // zeros) stays near its static value, so only a bound over the sample can tell.
+        let wave = r#"{"kind": "sine", "target": "surface", "amplitude": 1.2e-3,
+                       "frequency": 8000.0, "start": 3500.5}"#;
+        let mut runs = Vec::new();
+        for stepper in ["auto", "rk4"] {
+            let mut c = config(stepper, 32, true, 0.0, "");
+            c.excitation = vec![serde_json::from_str(wave).unwrap()];
+            c.time.end = 3500.52;
+            runs.push(run(&c));
+        }
+        let (auto, rk4) = (&runs[0], &runs[1]);
+        let delta = column(auto, "delta");
+        let t = column(auto, "t");
+        let after: Vec<f64> = t
+            .iter()
+            .zip(delta)
+            .filter(|(t, _)| **t > 3500.5)
+            .map(|(_, d)| *d)
+            .collect();
+        assert!(
+            after.iter().all(|&d| d > 0.0),
+            "closed at every sample instant"
+        );
+        assert!(
+            !rk4.events.is_empty(),
+            "yet the nip opens within the samples"
+        );
+        // Exact until the wave starts (4000 samples), RK4 from then on: the same events.
+        let before_wave = 4000;
+        assert!(auto.exact.exact_samples > before_wave - 10);
+        assert!(auto.exact.exact_samples <= before_wave);
+        assert_eq!(auto.events.len(), rk4.events.len());
+        for (a, b) in auto.events.iter().zip(&rk4.events) {
+            assert!((a.t_start - b.t_start).abs() < 1e-9 && (a.t_end - b.t_end).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn rk4_is_forced_by_the_config_and_by_force_ripple() {
+        let rk4 = run(&config("rk4", 4, true, 1000.0, ""));
+        assert_eq!(rk4.exact.exact_samples, 0);
+        let mut c = config("auto", 4, true, 1000.0, "");
+        c.drive.force_ripple = 0.01;
+        assert_eq!(run(&c).exact.exact_samples, 0);
+    }
+
+    #[test]
+    fn an_unknown_stepper_is_refused_naming_the_field() {
+        let text = String::from(
+            r#"{"time": {"end": 1.0, "stepper": "euler"},
+                "winding": {"core_radius": 0.15, "film_thickness": 1e-5, "speed": 1.0,
+                             "width": 1.0, "film_density": 1000.0},
+                "nip": {"radius": [0.15], "stiffness": [1e7], "damping": [0.0]},
+                "plant": {"mill_roll_mass": 1.0, "contact_roll_mass": 1.0, "slider_mass": 1.0,
+                           "frame_mass": 1.0, "mill_roll_stiffness": 1.0,
+                           "mill_roll_damping": 0.0, "slider_stiffness": 1.0,
+                           "slider_damping": 0.0, "frame_stiffness": 1.0, "frame_damping": 0.0,
+                           "contact_roll_radius": 0.1},
+                "drive": {}}"#,
+        );
+        let err = Config::from_json(&text).unwrap_err().to_string();
+        assert!(
+            err.contains("time.stepper") && err.contains("euler"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn exact_stepping_is_deterministic_bit_for_bit() {
+        let a = run(&config("auto", 4, false, 1000.0, ""));
+        let b = run(&config("auto", 4, false, 1000.0, ""));
+        assert_eq!(a.recorder.data, b.recorder.data);
+        assert_eq!(a.state, b.state);
+    }
+}

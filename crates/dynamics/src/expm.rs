@@ -1,0 +1,346 @@
+//! The matrix exponential e^A of a small dense matrix: balancing by powers of two, scaling and
+//! squaring with the Padé [13/13] approximant (Higham 2005, "The scaling and squaring method
+//! for the matrix exponential revisited", Alg. 2.3, θ₁₃ = 5.37). Fixed-size arrays, no
+//! allocation. Used to build the exact transition matrix of the in-contact plant over one
+//! controller sample (`crate::exact`); a held input u is handled by Van Loan's block trick,
+//! e^{[[A, B], [0, 0]]·T} = [[Φ, Γ], [0, I]] with Φ = e^{AT}, Γ = ∫₀ᵀ e^{As} ds·B.
+
+// Index loops read as the matrix equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub type Matrix<const N: usize> = [[f64; N]; N];
+
+/// Padé [13/13] coefficients b_0..b_13 (Higham 2005, Table 2.3 / eq. 2.1).
+const PADE13: [f64; 14] = [
+    64764752532480000.0,
+    32382376266240000.0,
+    7771770303897600.0,
+    1187353796428800.0,
+    129060195264000.0,
+    10559470521600.0,
+    670442572800.0,
+    33522128640.0,
+    1323241920.0,
+    40840800.0,
+    960960.0,
+    16380.0,
+    182.0,
+    1.0,
+];
+/// ‖A‖₁ up to which Padé [13/13] is accurate to the unit round-off without scaling.
+const THETA13: f64 = 5.371920351148152;
+/// Lower degrees m = 3, 5, 7, 9 with their θ_m and coefficients (Higham 2005, Table 2.3):
+/// a matrix of small norm (the plant over one sample, balanced: ‖A·T‖₁ ≈ 0.8) needs fewer
+/// products for the same accuracy.
+const PADE_LOW: [(f64, &[f64]); 4] = [
+    (1.495585217958292e-2, &[120.0, 60.0, 12.0, 1.0]),
+    (
+        2.53939833006323e-1,
+        &[30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0],
+    ),
+    (
+        9.504178996162932e-1,
+        &[
+            17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0,
+        ],
+    ),
+    (
+        2.097847961257068e0,
+        &[
+            17643225600.0,
+            8821612800.0,
+            2075673600.0,
+            302702400.0,
+            30270240.0,
+            2162160.0,
+            110880.0,
+            3960.0,
+            90.0,
+            1.0,
+        ],
+    ),
+];
+
+/// a·b.
+pub fn mul<const N: usize>(a: &Matrix<N>, b: &Matrix<N>) -> Matrix<N> {
+    let mut c = [[0.0; N]; N];
+    for i in 0..N {
+        for k in 0..N {
+            let aik = a[i][k];
+            if aik != 0.0 {
+                for j in 0..N {
+                    c[i][j] += aik * b[k][j];
+                }
+            }
+        }
+    }
+    c
+}
+
+/// Σ cᵢ·Mᵢ (+ c_I·I).
+fn combine<const N: usize>(terms: &[(f64, &Matrix<N>)], c_identity: f64) -> Matrix<N> {
+    let mut out = [[0.0; N]; N];
+    for (c, m) in terms {
+        for i in 0..N {
+            for j in 0..N {
+                out[i][j] += c * m[i][j];
+            }
+        }
+    }
+    for (i, row) in out.iter_mut().enumerate() {
+        row[i] += c_identity;
+    }
+    out
+}
+
+fn norm1<const N: usize>(a: &Matrix<N>) -> f64 {
+    (0..N)
+        .map(|j| (0..N).map(|i| a[i][j].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// X with a·X = b, by LU with partial pivoting. `a` is well conditioned here (the Padé
+/// denominator of a scaled matrix of norm ≤ θ₁₃).
+fn solve<const N: usize>(mut a: Matrix<N>, mut b: Matrix<N>) -> Matrix<N> {
+    for k in 0..N {
+        let p = (k..N)
+            .max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))
+            .unwrap_or(k);
+        a.swap(k, p);
+        b.swap(k, p);
+        let pivot = a[k][k];
+        for i in k + 1..N {
+            let f = a[i][k] / pivot;
+            if f != 0.0 {
+                for j in k..N {
+                    a[i][j] -= f * a[k][j];
+                }
+                for j in 0..N {
+                    b[i][j] -= f * b[k][j];
+                }
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        for j in 0..N {
+            let mut s = b[k][j];
+            for i in k + 1..N {
+                s -= a[k][i] * b[i][j];
+            }
+            b[k][j] = s / a[k][k];
+        }
+    }
+    b
+}
+
+/// Diagonal similarity D⁻¹·A·D with D a power of two per state (exact in floating point;
+/// Parlett & Reinsch): positions, speeds and forces of a plant differ by many decades, which
+/// would otherwise inflate ‖A‖ and the number of squarings.
+fn balance<const N: usize>(a: &mut Matrix<N>) -> [f64; N] {
+    let mut d = [1.0; N];
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..N {
+            let c: f64 = (0..N).filter(|&j| j != i).map(|j| a[j][i].abs()).sum();
+            let r: f64 = (0..N).filter(|&j| j != i).map(|j| a[i][j].abs()).sum();
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = c + r;
+            let (mut f, mut c2) = (1.0, c);
+            while c2 < r / 2.0 {
+                f *= 2.0;
+                c2 *= 4.0;
+            }
+            while c2 >= r * 2.0 {
+                f /= 2.0;
+                c2 /= 4.0;
+            }
+            if (c2 + r) / f < 0.95 * s {
+                converged = false;
+                d[i] *= f;
+                for j in 0..N {
+                    a[i][j] /= f;
+                    a[j][i] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
+}
+
+/// U, V of Padé [13/13] for B scaled by 2^-s (B is scaled in place), and s.
+fn pade13<const N: usize>(b: &mut Matrix<N>, norm: f64) -> (Matrix<N>, Matrix<N>, i32) {
+    let squarings = if norm > THETA13 {
+        (norm / THETA13).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scale = 0.5f64.powi(squarings);
+    for row in b.iter_mut() {
+        for v in row.iter_mut() {
+            *v *= scale;
+        }
+    }
+    let p = &PADE13;
+    let b2 = mul(b, b);
+    let b4 = mul(&b2, &b2);
+    let b6 = mul(&b4, &b2);
+    let u_inner = combine(&[(p[13], &b6), (p[11], &b4), (p[9], &b2)], 0.0);
+    let u_outer = combine(&[(p[7], &b6), (p[5], &b4), (p[3], &b2)], p[1]);
+    let u = mul(
+        b,
+        &combine(&[(1.0, &mul(&b6, &u_inner)), (1.0, &u_outer)], 0.0),
+    );
+    let v_inner = combine(&[(p[12], &b6), (p[10], &b4), (p[8], &b2)], 0.0);
+    let v_outer = combine(&[(p[6], &b6), (p[4], &b4), (p[2], &b2)], p[0]);
+    let v = combine(&[(1.0, &mul(&b6, &v_inner)), (1.0, &v_outer)], 0.0);
+    (u, v, squarings)
+}
+
+/// e^A.
+pub fn expm<const N: usize>(a: &Matrix<N>) -> Matrix<N> {
+    let mut b = *a;
+    let d = balance(&mut b);
+    let norm = norm1(&b);
+    let (u, v, squarings) = match PADE_LOW.iter().find(|(theta, _)| norm <= *theta) {
+        Some((_, c)) => {
+            // U = B·Σ c_{2i+1} B^{2i}, V = Σ c_{2i} B^{2i} with B⁰ = I.
+            let b2 = mul(&b, &b);
+            let mut powers = vec![b2];
+            while 2 * (powers.len() + 1) < c.len() {
+                let next = mul(&powers[powers.len() - 1], &b2);
+                powers.push(next);
+            }
+            let odd: Vec<(f64, &Matrix<N>)> = powers
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| 2 * i + 3 < c.len())
+                .map(|(i, m)| (c[2 * i + 3], m))
+                .collect();
+            let even: Vec<(f64, &Matrix<N>)> = powers
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| 2 * i + 2 < c.len())
+                .map(|(i, m)| (c[2 * i + 2], m))
+                .collect();
+            (mul(&b, &combine(&odd, c[1])), combine(&even, c[0]), 0)
+        }
+        None => pade13(&mut b, norm),
+    };
+    let mut e = solve(
+        combine(&[(1.0, &v), (-1.0, &u)], 0.0),
+        combine(&[(1.0, &v), (1.0, &u)], 0.0),
+    );
+    for _ in 0..squarings {
+        e = mul(&e, &e);
+    }
+    // Undo the balancing: e^A = D·e^B·D⁻¹.
+    for i in 0..N {
+        for j in 0..N {
+            e[i][j] *= d[i] / d[j];
+        }
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close<const N: usize>(a: &Matrix<N>, b: &Matrix<N>, tol: f64) {
+        for i in 0..N {
+            for j in 0..N {
+                let scale = b[i][j].abs().max(1.0);
+                assert!(
+                    (a[i][j] - b[i][j]).abs() <= tol * scale,
+                    "[{i}][{j}]: {} vs {}",
+                    a[i][j],
+                    b[i][j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn exponential_of_a_rotation_generator_is_the_rotation() {
+        for theta in [1e-3, 0.7, 3.0, 40.0] {
+            let e = expm(&[[0.0, theta], [-theta, 0.0]]);
+            let (s, c) = f64::sin_cos(theta);
+            close(&e, &[[c, s], [-s, c]], 1e-13);
+        }
+    }
+
+    #[test]
+    fn damped_oscillator_transition_matches_the_closed_form() {
+        // x'' + 2ζω x' + ω² x = 0 over t: a stiff, lightly damped spring over a long step and
+        // a soft one over a short step, badly scaled rows (ω² ≫ 1).
+        for (omega, zeta, t) in [
+            (900.0, 0.05, 1.25e-4),
+            (3000.0, 0.02, 1e-2),
+            (10.0, 0.3, 0.5),
+        ] {
+            let a = [[0.0, t], [-omega * omega * t, -2.0 * zeta * omega * t]];
+            let e = expm(&a);
+            let wd = omega * (1.0 - zeta * zeta).sqrt();
+            let decay = (-zeta * omega * t).exp();
+            let (s, c) = (wd * t).sin_cos();
+            let exact = [
+                [decay * (c + zeta * omega / wd * s), decay * s / wd],
+                [
+                    -decay * omega * omega / wd * s,
+                    decay * (c - zeta * omega / wd * s),
+                ],
+            ];
+            // In the natural units of the state (x ~ 1, x' ~ ω) every entry is O(1).
+            let unit = [1.0, omega];
+            for i in 0..2 {
+                for j in 0..2 {
+                    let err = (e[i][j] - exact[i][j]).abs() * unit[j] / unit[i];
+                    assert!(
+                        err <= 1e-12,
+                        "ω {omega} t {t} [{i}][{j}]: {} vs {}",
+                        e[i][j],
+                        exact[i][j]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn van_loan_block_gives_the_held_input_response() {
+        // x' = a x + u, u held: x(T) = e^{aT} x0 + (e^{aT} − 1)/a · u.
+        for (a, t) in [(-3.0, 0.2), (50.0, 0.1), (-1e4, 1e-3)] {
+            let e = expm(&[[a * t, t], [0.0, 0.0]]);
+            close(
+                &e,
+                &[[(a * t).exp(), ((a * t).exp() - 1.0) / a], [0.0, 1.0]],
+                1e-12,
+            );
+        }
+    }
+
+    #[test]
+    fn large_norms_are_scaled_and_squared() {
+        // A diagonal with a wide spread: e^A is diag(e^aᵢ).
+        let a = [[-30.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, -0.001]];
+        let e = expm(&a);
+        let exact = [
+            [(-30.0f64).exp(), 0.0, 0.0],
+            [0.0, 2.0f64.exp(), 0.0],
+            [0.0, 0.0, (-0.001f64).exp()],
+        ];
+        close(&e, &exact, 1e-13);
+        // Nilpotent: e^N = I + N + N²/2.
+        let n = [[0.0, 5.0, 1.0], [0.0, 0.0, 7.0], [0.0, 0.0, 0.0]];
+        close(
+            &expm(&n),
+            &[[1.0, 5.0, 1.0 + 17.5], [0.0, 1.0, 7.0], [0.0, 0.0, 1.0]],
+            1e-13,
+        );
+    }
+}

@@ -114,29 +114,65 @@ impl Parameters {
         }
     }
 
-    fn largest_relative_change(&self, other: &Parameters) -> f64 {
-        let rel = |a: f64, b: f64| {
-            if a == b {
-                0.0
-            } else {
-                (a - b).abs() / a.abs().max(b.abs())
-            }
-        };
-        rel(self.mill_roll_mass, other.mill_roll_mass)
-            .max(rel(self.nip_stiffness, other.nip_stiffness))
-            .max(rel(self.nip_damping, other.nip_damping))
+    /// Every parameter within `[p·(1 − tol), p/(1 − tol)]` of `reference` (all positive),
+    /// i.e. a relative change |a − b|/max(a, b) of at most `tol`: comparisons only, no
+    /// division per sample.
+    fn within(&self, range: &[(f64, f64); 3]) -> bool {
+        let v = [self.mill_roll_mass, self.nip_stiffness, self.nip_damping];
+        v.iter()
+            .zip(range)
+            .all(|(x, (lo, hi))| *x >= *lo && *x <= *hi)
+    }
+
+    fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
+        let band = |p: f64| (p * (1.0 - tolerance), p / (1.0 - tolerance));
+        [
+            band(self.mill_roll_mass),
+            band(self.nip_stiffness),
+            band(self.nip_damping),
+        ]
     }
 }
 
-/// The matrices of one parameter set: Φ's 8 mechanical rows (column-major over the compact
-/// z), the row giving δ'' at the sample instant and the row bounding the series remainder.
+/// Rows of the per-sample product: Φ's 8 mechanical rows, then the rows giving δ'' and δ'''
+/// at the sample instant, then padding to a multiple of four.
+const ROWS: usize = 12;
+const ROW_ACCEL: usize = 8;
+const ROW_JERK: usize = 9;
+
+/// The matrices of one parameter set, column-major over the compact z (a column is 12
+/// contiguous values: one pass over z gives the new state and δ'', δ'''), and the row
+/// bounding the series remainder.
+/// One column of the per-sample product, aligned for whole-register loads.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Column([f64; ROWS]);
+
 #[derive(Clone, Debug)]
 struct Step {
     parameters: Parameters,
-    phi: [[f64; 8]; NC],
-    accel: [f64; NC],
-    jerk: [f64; NC],
+    /// The parameters for which these matrices are used (`PARAMETER_TOLERANCE`).
+    range: [(f64, f64); 3],
+    columns: [Column; NC],
     tail: [f64; NC],
+}
+
+/// acc += Σ_j columns[j]·z[j].
+#[inline(always)]
+fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
+    for (column, &zj) in columns.iter().zip(z) {
+        for i in 0..ROWS {
+            acc[i] += column.0[i] * zj;
+        }
+    }
+}
+
+/// `accumulate` compiled for AVX: the same multiplications and additions in the same order
+/// per element (no fused multiply-add), so the result is bit for bit the SSE2 one.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
+    accumulate(acc, columns, z)
 }
 
 pub struct ExactStepper {
@@ -149,6 +185,8 @@ pub struct ExactStepper {
     /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
     decay: f64,
     step: Option<Box<Step>>,
+    /// The CPU has AVX (checked once).
+    avx: bool,
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
     /// Samples stepped exactly, and times Φ was computed (statistics, tests).
@@ -156,12 +194,15 @@ pub struct ExactStepper {
     pub refreshes: u64,
 }
 
-fn dot(a: &[f64; NC], z: &[f64; NC], n: usize) -> f64 {
-    let mut s = 0.0;
-    for j in 0..n {
-        s += a[j] * z[j];
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
     }
-    s
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 fn row_times(r: &[f64; NZ], m: &Matrix<NZ>) -> [f64; NZ] {
@@ -250,6 +291,7 @@ impl ExactStepper {
             sample_time: c.time.sample_time,
             decay: (-plant.current_loop_rate * c.time.sample_time).exp(),
             step: None,
+            avx: has_avx(),
             tolerance: PARAMETER_TOLERANCE,
             exact_samples: 0,
             refreshes: 0,
@@ -347,22 +389,21 @@ impl ExactStepper {
         let phi = expm(&at);
         let mut step = Step {
             parameters: *p,
-            phi: [[0.0; 8]; NC],
-            accel: [0.0; NC],
-            jerk: [0.0; NC],
+            range: p.range(self.tolerance),
+            columns: [Column([0.0; ROWS]); NC],
             tail: [0.0; NC],
         };
         for j in 0..NC {
             for i in 0..8 {
-                step.phi[j][i] = phi[i][z_index(j)];
+                step.columns[j].0[i] = phi[i][z_index(j)];
             }
         }
         let delta_row = self.delta_row();
         let accel = row_times(&delta_row, &mul(&a, &a));
         let jerk = row_times(&accel, &a);
         for j in 0..NC {
-            step.accel[j] = accel[z_index(j)];
-            step.jerk[j] = jerk[z_index(j)];
+            step.columns[j].0[ROW_ACCEL] = accel[z_index(j)];
+            step.columns[j].0[ROW_JERK] = jerk[z_index(j)];
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
@@ -419,7 +460,7 @@ impl ExactStepper {
         }
         let now = Parameters::of_sample(plant);
         let stale = match &self.step {
-            Some(m) => now.largest_relative_change(&m.parameters) > self.tolerance,
+            Some(m) => !now.within(&m.range),
             None => true,
         };
         if stale {
@@ -471,11 +512,25 @@ impl ExactStepper {
         }
         let delta = surface + z[XW] - z[XCW];
         let rate = z[Z_RATE] + surface_rate + z[VW] - z[VCW];
-        let accel = dot(&m.accel, &z, n);
+        // One pass over z without the correction inputs (still 0): the new state and δ'', δ'''.
+        let avx = self.avx;
+        let product = |acc: &mut [f64; ROWS], z: &[f64; NC], from: usize, to: usize| {
+            let (columns, values) = (&m.columns[from..to], &z[from..to]);
+            #[cfg(target_arch = "x86_64")]
+            if avx {
+                // SAFETY: the CPU has AVX (checked at construction).
+                unsafe { accumulate_avx(acc, columns, values) };
+                return;
+            }
+            accumulate(acc, columns, values);
+        };
+        let mut acc = [0.0; ROWS];
+        product(&mut acc, &z, 0, C_NIP);
+        product(&mut acc, &z, C_OSC, n);
+        let (accel, jerk) = (acc[ROW_ACCEL], acc[ROW_JERK]);
         // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
         // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
         // order of the tolerance, is left out of the δ derivatives it multiplies).
-        let jerk = dot(&m.jerk, &z, n);
         let d = [delta, rate, accel, jerk];
         let (k, b) = (plant.k_cw, plant.b_cw);
         let p = &m.parameters;
@@ -499,7 +554,7 @@ impl ExactStepper {
         // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
         // the round-off of δ and the second-order rest of the parameter correction.
         let mut remainder = 0.0;
-        for j in 0..n {
+        for j in 0..NC {
             remainder += m.tail[j] * z[j].abs();
         }
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
@@ -513,14 +568,8 @@ impl ExactStepper {
                 return false;
             }
         }
-        let mut out = [0.0; 8];
-        for j in 0..n {
-            let (col, zj) = (&m.phi[j], z[j]);
-            for i in 0..8 {
-                out[i] += col[i] * zj;
-            }
-        }
-        y[..8].copy_from_slice(&out);
+        product(&mut acc, &z, C_NIP, C_OSC);
+        y[..8].copy_from_slice(&acc[..8]);
         y[XCW] += growth;
         y[XS] += growth;
         let a = self.decay;
@@ -727,5 +776,20 @@ mod tests {
         let b = run(&config("auto", 4, false, 1000.0, ""));
         assert_eq!(a.recorder.data, b.recorder.data);
         assert_eq!(a.state, b.state);
+    }
+
+    /// Not a test: `cargo test --release -p contactroll-dynamics profile_ -- --ignored` runs
+    /// 10 s of the growing winder in contact (for a profiler).
+    #[test]
+    #[ignore]
+    fn profile_growing_winder_in_contact() {
+        let stepper = std::env::var("STEPPER").unwrap_or("auto".into());
+        let mut c = config(&stepper, 1, false, 1000.0, r#", "record": {"every": 800}"#);
+        c.time.end = 3510.0;
+        let sim = run(&c);
+        eprintln!(
+            "{stepper}: {} exact of {}, {} refreshes",
+            sim.exact.exact_samples, sim.n_samples, sim.exact.refreshes
+        );
     }
 }

@@ -3,13 +3,17 @@
     python benchmarks/run.py [--quick] [--out benchmarks/results.json]
 
 (a) the scipy ``solve_ivp`` baseline (benchmarks/baseline_scipy.py) on a short window of the
-paper winder, (b) the core on the same window, both checked against a reference run of the
-core with 256 RK4 substeps per sample ("equal accuracy"), (c) the core over a full two-hour
-winding (0 → 7200 s, 8 kHz controller, 1000 N 10 Hz sine on the contact roll throughout,
-recording every 800 samples), (d) ns per controller sample against a hand-written C RK4 floor
-(benchmarks/c_floor/floor.c, built here with gcc -O3), (e) peak memory (ru_maxrss) of the
-two-hour run next to shorter runs recording as many or fewer rows. ``--quick`` shortens every
-span by 10× (a smoke run; its figures are not the reported ones).
+paper winder, (b) the core on the same window (the automatic stepper and RK4 with the default
+4 substeps), all checked against a reference run of the core with 256 RK4 substeps per sample
+("equal accuracy"), (c) the core over a full two-hour winding (0 → 7200 s, 8 kHz controller,
+1000 N 10 Hz sine on the contact roll throughout, recording every 800 samples) with the
+automatic stepper, with RK4 at 4 substeps and at 1, each against a converged RK4 reference
+(16 substeps) of the same winding, (d) ns per controller sample against a hand-written C RK4
+floor (benchmarks/c_floor/floor.c, built here with gcc -O3), (e) peak memory (ru_maxrss) of
+the two-hour run next to shorter runs recording as many or fewer rows, (f) the default
+scenario end to end (``contactroll.simulate``: run and summary) per physical second against
+the baseline. ``--quick`` shortens every span by 10× (a smoke run; its figures are not the
+reported ones).
 
 Timings are wall-clock on one core; nothing here is a pass/fail test.
 """
@@ -39,6 +43,9 @@ from contactroll import _core  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "paper-winder.toml"
 REFERENCE_SUBSTEPS = 256
+#: RK4 substeps of the converged reference of the two-hour winding (checked against twice as
+#: many on a tenth of it).
+WINDING_REFERENCE_SUBSTEPS = 16
 #: solve_ivp settings: the one at equal accuracy (error ≤ the core's, checked below) and the
 #: cheapest one a user might pick (rtol 1e-6; the restart every 125 µs bounds the step anyway).
 BASELINES = [("RK45", 1e-10, "equal accuracy"), ("RK45", 1e-6, "loose")]
@@ -61,11 +68,13 @@ def window_config(span: float) -> dict:
     return c
 
 
-def winding_config(end: float, every: int, substeps: int | None = None) -> dict:
+def winding_config(
+    end: float, every: int, substeps: int | None = None, stepper: str = "rk4"
+) -> dict:
     """The whole winding from the empty core: 3 kN set at t = 0 (ramp from 0), the 1000 N
     10 Hz sine on the contact roll all the time, recording every ``every`` samples."""
     c = paper_config()
-    c["time"].update(start=0.0, end=end, analysis_window=[0.0, end])
+    c["time"].update(start=0.0, end=end, analysis_window=[0.0, end], stepper=stepper)
     if substeps is not None:
         c["time"]["substeps"] = substeps
     c["record"] = {"every": every, "windows": []}
@@ -74,9 +83,10 @@ def winding_config(end: float, every: int, substeps: int | None = None) -> dict:
     return c
 
 
-def with_substeps(c: dict, n: int) -> dict:
+def with_substeps(c: dict, n: int, stepper: str = "rk4") -> dict:
     c = json.loads(json.dumps(c))
     c["time"]["substeps"] = n
+    c["time"]["stepper"] = stepper
     return c
 
 
@@ -87,10 +97,13 @@ def run_core(c: dict) -> tuple[dict, float]:
     return out, time.perf_counter() - started
 
 
-def rel_error(columns: dict, ref: dict) -> dict:
-    """max |x − x_ref| / peak-to-peak(x_ref) for x_cw and delta, over all samples."""
+def rel_error(columns: dict, ref: dict, rows: slice = slice(None)) -> dict:
+    """max |x − x_ref| / peak-to-peak(x_ref) for x_cw and delta, over the rows given."""
     return {
-        k: float(np.max(np.abs(np.asarray(columns[k]) - ref[k])) / np.ptp(ref[k]))
+        k: float(
+            np.max(np.abs(np.asarray(columns[k])[rows] - np.asarray(ref[k])[rows]))
+            / np.ptp(np.asarray(ref[k])[rows])
+        )
         for k in ("x_cw", "delta")
     }
 
@@ -173,38 +186,82 @@ def run_floor(exe: Path, c: dict, tag: str, record: bool = False) -> dict:
 
 
 # --- child processes (peak memory of one run each) ---------------------------------------------
-def child(config_path: str) -> None:
+def child(config_path: str, columns_path: str | None) -> None:
     c = json.loads(Path(config_path).read_text())
     out, wall = run_core(c)
     rows = len(out["columns"]["t"])
+    if columns_path:
+        np.savez(columns_path, **{k: out["columns"][k] for k in ("t", "x_cw", "delta")})
+    last_event = max((e["t_end"] for e in out["events"]), default=None)
     print(
         json.dumps(
             {
                 "wall_s": wall,
                 "core_wall_s": out["stats"]["wall_time_s"],
                 "n_samples": out["stats"]["n_samples"],
+                "exact_fraction": out["stats"]["exact_samples"] / out["stats"]["n_samples"],
                 "rows": rows,
                 "columns": len(out["columns"]),
                 "bounce_events": len(out["events"]),
+                "last_bounce_end_s": last_event,
                 "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             }
         )
     )
 
 
-def run_child(c: dict, tag: str) -> dict:
+def run_child(c: dict, tag: str, keep_columns: bool = False) -> dict:
+    """One core run in a fresh process; with ``keep_columns`` its t, x_cw and delta come back
+    under "series"."""
     path = HERE / f".{tag}.json"
+    columns = HERE / f".{tag}.npz"
     path.write_text(json.dumps(c, allow_nan=False))
+    args = [sys.executable, __file__, "--child", str(path)]
+    if keep_columns:
+        args += ["--columns", str(columns)]
     try:
-        out = subprocess.run(
-            [sys.executable, __file__, "--child", str(path)],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
+        out = subprocess.run(args, check=True, capture_output=True, text=True)
+        result = json.loads(out.stdout.strip().splitlines()[-1])
+        if keep_columns:
+            with np.load(columns) as z:
+                result["series"] = {k: z[k] for k in z.files}
     finally:
         path.unlink()
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        columns.unlink(missing_ok=True)
+    return result
+
+
+def phase_errors(run: dict, ref: dict) -> dict:
+    """Errors against the reference over the whole winding and split where the reference's
+    last bounce ends (the bouncing phase of the light roll, then steady contact)."""
+    t = ref["series"]["t"]
+    split = ref["last_bounce_end_s"]
+    out = {"whole": rel_error(run["series"], ref["series"])}
+    if split is not None and t[0] < split < t[-1]:
+        k = int(np.searchsorted(t, split))
+        out["bouncing_phase"] = rel_error(run["series"], ref["series"], slice(0, k))
+        out["contact_phase"] = rel_error(run["series"], ref["series"], slice(k, None))
+        out["split_at_s"] = split
+    return out
+
+
+def end_to_end(repeat: int = 3) -> dict:
+    """``contactroll.simulate`` of the default scenario (run, result, summary; no files or
+    report), best of ``repeat``, per physical second."""
+    scenario = contactroll.load_scenario(SCENARIO)
+    span = scenario.to_core_config()["time"]["end"] - scenario.to_core_config()["time"]["start"]
+    walls = []
+    for _ in range(repeat):
+        started = time.perf_counter()
+        result = contactroll.simulate(scenario)
+        walls.append(time.perf_counter() - started)
+    return {
+        "scenario": SCENARIO.name,
+        "span_s": span,
+        "wall_s": min(walls),
+        "core_wall_s": result.stats["wall_time_s"],
+        "wall_per_physical_s": min(walls) / span,
+    }
 
 
 # --- main ------------------------------------------------------------------------------------
@@ -230,9 +287,10 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="10x shorter spans (smoke run)")
     ap.add_argument("--out", type=Path, default=HERE / "results.json")
     ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--columns", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
-        child(args.child)
+        child(args.child, args.columns)
         return
     from baseline_scipy import Baseline  # here: the memory children need no scipy
 
@@ -253,8 +311,12 @@ def main() -> None:
     ref = {k: np.asarray(v) for k, v in ref["columns"].items()}
     half_ref, _ = run_core(with_substeps(wc, REFERENCE_SUBSTEPS // 2))
     substeps = wc["time"]["substeps"]
-    core_out, _ = run_core(wc)
-    core_walls = [run_core(wc)[1] for _ in range(5)]
+    rk4_wc = with_substeps(wc, substeps)
+    core_out, _ = run_core(rk4_wc)
+    core_walls = [run_core(rk4_wc)[1] for _ in range(5)]
+    auto_wc = with_substeps(wc, substeps, "auto")
+    auto_out, _ = run_core(auto_wc)
+    auto_walls = [run_core(auto_wc)[1] for _ in range(5)]
     n_window = round(window / wc["time"]["sample_time"])
     res["window"] = {
         "span_s": window,
@@ -264,13 +326,23 @@ def main() -> None:
         "reference_self_check": rel_error(half_ref["columns"], ref),
         "peak_to_peak": {k: float(np.ptp(ref[k])) for k in ("x_cw", "delta")},
         "core": {
+            "stepper": "rk4",
             "substeps": substeps,
             "wall_s": min(core_walls),
             "error": rel_error(core_out["columns"], ref),
         },
+        "core_auto": {
+            "stepper": "auto",
+            "exact_fraction": auto_out["stats"]["exact_samples"] / n_window,
+            "wall_s": min(auto_walls),
+            "error": rel_error(auto_out["columns"], ref),
+        },
         "baselines": [],
     }
-    print(f"window {window} s: core ({substeps} substeps) {min(core_walls) * 1e3:.1f} ms")
+    print(
+        f"window {window} s: core rk4 ({substeps} substeps) {min(core_walls) * 1e3:.1f} ms, "
+        f"auto {min(auto_walls) * 1e3:.1f} ms"
+    )
     for method, rtol, label in BASELINES:
         b = Baseline(wc, method=method, rtol=rtol)
         started = time.perf_counter()
@@ -290,9 +362,51 @@ def main() -> None:
         print(f"  baseline {method} rtol {rtol:g}: {wall:.2f} s, error {entry['error']}")
 
     # (c), (e): full winding and memory, each run in its own process.
-    # The whole winding runs with one RK4 step per sample, as the C floor does: on the window
-    # that step gives 2.5e-9 m error in x_cw, a thousandth of the encoder resolution.
-    full = run_child(winding_config(full_end, every, substeps=1), "full")
+    # The automatic stepper (RK4 fallback at the default substeps), RK4 at the default
+    # substeps and at one step per sample (as the C floor), against a converged reference.
+    reference = run_child(
+        winding_config(full_end, every, WINDING_REFERENCE_SUBSTEPS), "reference", True
+    )
+    print(f"winding reference: {reference['core_wall_s']:.1f} s")
+    tenth = full_end / 10
+    ref_tenth = run_child(
+        winding_config(tenth, every, WINDING_REFERENCE_SUBSTEPS), "ref_tenth", True
+    )
+    ref_check = run_child(
+        winding_config(tenth, every, 2 * WINDING_REFERENCE_SUBSTEPS), "ref_check", True
+    )
+    auto = run_child(winding_config(full_end, every, substeps, stepper="auto"), "auto", True)
+    print(f"winding auto: {auto['core_wall_s']:.2f} s")
+    rk4_default = run_child(winding_config(full_end, every, substeps), "rk4_default", True)
+    full = run_child(winding_config(full_end, every, substeps=1), "full", True)
+    res["winding_steppers"] = {
+        "span_s": full_end,
+        "record_every": every,
+        "reference": {
+            "stepper": "rk4",
+            "substeps": WINDING_REFERENCE_SUBSTEPS,
+            "core_wall_s": reference["core_wall_s"],
+            "bounce_events": reference["bounce_events"],
+            "last_bounce_end_s": reference["last_bounce_end_s"],
+            "self_check_first_tenth": phase_errors(ref_tenth, ref_check),
+        },
+    }
+    for label, run, n_sub, stepper in [
+        ("auto", auto, substeps, "auto"),
+        ("rk4_default", rk4_default, substeps, "rk4"),
+        ("rk4_1", full, 1, "rk4"),
+    ]:
+        res["winding_steppers"][label] = {
+            "stepper": stepper,
+            "substeps": n_sub,
+            "core_wall_s": run["core_wall_s"],
+            "ns_per_sample": run["core_wall_s"] * 1e9 / run["n_samples"],
+            "exact_fraction": run["exact_fraction"],
+            "bounce_events": run["bounce_events"],
+            "error": phase_errors(run, reference),
+        }
+    for run in (reference, ref_tenth, ref_check, auto, rk4_default, full):
+        run.pop("series")
     same_rows = run_child(winding_config(full_end / 100, every // 100, substeps=1), "same_rows")
     few_rows = run_child(winding_config(full_end / 100, every, substeps=1), "few_rows")
     sub_default = run_child(winding_config(full_end / 10, every), "sub_default")
@@ -311,6 +425,8 @@ def main() -> None:
         "few_rows_short": {"span_s": full_end / 100, "every": every, **few_rows},
         "bytes_per_row_recorded": 8 * full["columns"],
     }
+    # (f): the default scenario end to end.
+    res["end_to_end"] = end_to_end()
     # Same quantity measured for the scenario's default substeps on a tenth of the winding.
     res["core_default_substeps"] = {
         "substeps": substeps,
@@ -326,6 +442,9 @@ def main() -> None:
     # (d): the C floor, on the full winding and (for its accuracy) on the window.
     exe = build_floor()
     floor_full = run_floor(exe, winding_config(full_end, every), "full")
+    floor_again = run_floor(exe, winding_config(full_end, every), "full")
+    if floor_again["ns_per_sample"] < floor_full["ns_per_sample"]:
+        floor_full = floor_again
     fw = window_config(window)
     fw["schedule"] = [{"time": fw["time"]["start"], "force_set": 3000.0}]
     floor_win = run_floor(exe, fw, "window", record=True)
@@ -341,7 +460,22 @@ def main() -> None:
     w = res["window"]
     eq = w["baselines"][0]
     core_err = max(w["core"]["error"].values())
+    ws = res["winding_steppers"]
+    e2e = res["end_to_end"]
     res["ratios"] = {
+        "auto_winding_wall_s_for_7200s": ws["auto"]["core_wall_s"] * 7200.0 / full_end,
+        "auto_ns_per_sample": ws["auto"]["ns_per_sample"],
+        "c_floor_ns_per_sample_over_auto": floor_full["ns_per_sample"]
+        / ws["auto"]["ns_per_sample"],
+        "rk4_default_ns_per_sample_over_auto": ws["rk4_default"]["ns_per_sample"]
+        / ws["auto"]["ns_per_sample"],
+        "auto_error_le_rk4_default_error": max(ws["auto"]["error"]["whole"].values())
+        <= max(ws["rk4_default"]["error"]["whole"].values()),
+        "speedup_auto_vs_baseline_equal_accuracy": eq["wall_s"] / w["core_auto"]["wall_s"],
+        "baseline_error_le_auto_error": max(eq["error"].values())
+        <= max(w["core_auto"]["error"].values()),
+        "speedup_end_to_end_vs_baseline_per_physical_s": (eq["wall_s"] / window)
+        / e2e["wall_per_physical_s"],
         "speedup_vs_baseline_equal_accuracy": eq["wall_s"] / w["core"]["wall_s"],
         "baseline_error_le_core_error": max(eq["error"].values()) <= core_err,
         "speedup_vs_baseline_loose": w["baselines"][1]["wall_s"] / w["core"]["wall_s"],
@@ -410,6 +544,34 @@ def print_table(res: dict) -> None:
             f"{m['few_rows_short']['maxrss_mb']:.1f} MB",
             f"rows {m['full']['rows']} / {m['same_rows_short']['rows']}"
             f" / {m['few_rows_short']['rows']}",
+        ),
+    ]
+    ws = res["winding_steppers"]
+    for label in ("auto", "rk4_default", "rk4_1"):
+        x = ws[label]
+        err = x["error"]
+        rows.append(
+            (
+                f"winding {ws['span_s']:g} s, {x['stepper']} ({x['substeps']} substeps)",
+                f"{x['core_wall_s']:.2f} s, {x['ns_per_sample']:.0f} ns/sample",
+                f"err {max(err['whole'].values()):.1e}"
+                + (
+                    f" (contact phase {max(err['contact_phase'].values()):.1e})"
+                    if "contact_phase" in err
+                    else ""
+                ),
+            )
+        )
+    rows += [
+        (
+            "winding: auto vs C floor per sample",
+            f"{r['c_floor_ns_per_sample_over_auto']:.2f}x faster",
+            "target >= 3x, <= 1.5 s",
+        ),
+        (
+            "default scenario end to end vs baseline, per physical s",
+            f"{r['speedup_end_to_end_vs_baseline_per_physical_s']:.0f}x",
+            "target >= 1000x",
         ),
     ]
     width = max(len(a) for a, _, _ in rows)

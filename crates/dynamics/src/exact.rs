@@ -60,8 +60,9 @@ const Z_RHO: usize = 11;
 const Z_NIP: usize = 12;
 const Z_MILL: usize = 15;
 const Z_OSC: usize = 18;
-/// The compact state multiplied per sample: z without ρ (0 at a sample instant).
-const NC: usize = NZ - 1;
+/// The compact state multiplied per sample: z without ρ (0 at a sample instant), padded with
+/// zeros to a multiple of four.
+const NC: usize = (NZ - 1).div_ceil(4) * 4;
 const C_NIP: usize = Z_NIP - 1;
 const C_MILL: usize = Z_MILL - 1;
 const C_OSC: usize = Z_OSC - 1;
@@ -157,13 +158,26 @@ struct Step {
     tail: [f64; NC],
 }
 
-/// acc += Σ_j columns[j]·z[j].
+/// acc += Σ_j columns[j]·z[j], the even and the odd columns summed apart (two independent
+/// chains of additions), then added.
 #[inline(always)]
 fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
-    for (column, &zj) in columns.iter().zip(z) {
+    let mut odd = [0.0; ROWS];
+    let mut pairs = columns.chunks_exact(2).zip(z.chunks_exact(2));
+    for (c, v) in &mut pairs {
         for i in 0..ROWS {
-            acc[i] += column.0[i] * zj;
+            acc[i] += c[0].0[i] * v[0];
+            odd[i] += c[1].0[i] * v[1];
         }
+    }
+    if columns.len() % 2 == 1 {
+        let (c, v) = (&columns[columns.len() - 1], z[columns.len() - 1]);
+        for i in 0..ROWS {
+            acc[i] += c.0[i] * v;
+        }
+    }
+    for i in 0..ROWS {
+        acc[i] += odd[i];
     }
 }
 
@@ -393,7 +407,7 @@ impl ExactStepper {
             columns: [Column([0.0; ROWS]); NC],
             tail: [0.0; NC],
         };
-        for j in 0..NC {
+        for j in 0..NZ - 1 {
             for i in 0..8 {
                 step.columns[j].0[i] = phi[i][z_index(j)];
             }
@@ -401,7 +415,7 @@ impl ExactStepper {
         let delta_row = self.delta_row();
         let accel = row_times(&delta_row, &mul(&a, &a));
         let jerk = row_times(&accel, &a);
-        for j in 0..NC {
+        for j in 0..NZ - 1 {
             step.columns[j].0[ROW_ACCEL] = accel[z_index(j)];
             step.columns[j].0[ROW_JERK] = jerk[z_index(j)];
         }
@@ -434,7 +448,7 @@ impl ExactStepper {
             }
             w_n = w_next;
         }
-        for j in 0..NC {
+        for j in 0..NZ - 1 {
             step.tail[j] = if converged {
                 tail[z_index(j)]
             } else {
@@ -473,9 +487,12 @@ impl ExactStepper {
         let n = self.columns;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = [0.0; NC];
-        z[..8].copy_from_slice(&y[..8]);
-        z[XCW] -= growth;
-        z[XS] -= growth;
+        // Element by element (a block copy then a change of two elements stalls the
+        // store-to-load forwarding).
+        for i in 0..8 {
+            let shift = if i == XCW || i == XS { growth } else { 0.0 };
+            z[i] = y[i] - shift;
+        }
         z[Z_F] = y[F1] + y[F1 + 1];
         z[Z_CMD] = plant.force_command[0] + plant.force_command[1];
         z[Z_RATE] = plant.radius_rate_sample;
@@ -553,10 +570,14 @@ impl ExactStepper {
         }
         // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
         // the round-off of δ and the second-order rest of the parameter correction.
-        let mut remainder = 0.0;
-        for j in 0..NC {
-            remainder += m.tail[j] * z[j].abs();
+        // Four independent sums: no chain of 25 dependent additions.
+        let mut lanes = [0.0; 4];
+        for (tail, values) in m.tail.chunks_exact(4).zip(z.chunks_exact(4)) {
+            for l in 0..4 {
+                lanes[l] += tail[l] * values[l].abs();
+            }
         }
+        let remainder = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
         for sign in [1.0, -1.0] {
@@ -569,9 +590,10 @@ impl ExactStepper {
             }
         }
         product(&mut acc, &z, C_NIP, C_OSC);
-        y[..8].copy_from_slice(&acc[..8]);
-        y[XCW] += growth;
-        y[XS] += growth;
+        for i in 0..8 {
+            let shift = if i == XCW || i == XS { growth } else { 0.0 };
+            y[i] = acc[i] + shift;
+        }
         let a = self.decay;
         for i in 0..2 {
             y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
@@ -785,10 +807,12 @@ mod tests {
     fn profile_growing_winder_in_contact() {
         let stepper = std::env::var("STEPPER").unwrap_or("auto".into());
         let mut c = config(&stepper, 1, false, 1000.0, r#", "record": {"every": 800}"#);
-        c.time.end = 3510.0;
+        c.time.end = std::env::var("END").map_or(3510.0, |e| e.parse().unwrap());
+        let started = std::time::Instant::now();
         let sim = run(&c);
+        let ns = started.elapsed().as_secs_f64() * 1e9 / sim.n_samples as f64;
         eprintln!(
-            "{stepper}: {} exact of {}, {} refreshes",
+            "{stepper}: {ns:.1} ns/sample, {} exact of {}, {} refreshes",
             sim.exact.exact_samples, sim.n_samples, sim.exact.refreshes
         );
     }

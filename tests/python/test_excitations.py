@@ -8,7 +8,11 @@ from scipy.signal import welch
 
 
 def signal(excitation, end=2.0, column="f_exc"):
-    cfg = with_changes(single_mass(end=end, sample_time=1e-4, substeps=2), excitation=[excitation])
+    # No electronic damping: at 10 kHz the sampled B_L loop is unstable on the 3.2 kHz slider
+    # mode of the single mass (RK4 with 2 substeps hid it by its numerical damping; 8
+    # substeps and the exact stepper diverge), and only the excitation is under test here.
+    model = single_mass(end=end, sample_time=1e-4, substeps=2, damping_constant=0.0)
+    cfg = with_changes(model, excitation=[excitation])
     cols = run(cfg)["columns"]
     return cols["t"], cols[column]
 

@@ -607,7 +607,7 @@ impl ExactStepper {
 mod tests {
     use super::*;
     use crate::config::Config;
-    use crate::recorder::COLUMNS;
+    use crate::simulation::tests::{column, run};
     use crate::simulation::Simulation;
 
     /// The paper winder at half diameter pressing 3 kN, a 10 Hz sine of `amplitude` on the
@@ -635,17 +635,6 @@ mod tests {
         }}"#
         );
         Config::from_json(&json).unwrap()
-    }
-
-    fn run(c: &Config) -> Simulation {
-        let mut sim = Simulation::new(c).unwrap();
-        sim.run(|_| true).unwrap();
-        sim
-    }
-
-    fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
-        let i = COLUMNS.iter().position(|c| *c == name).unwrap();
-        &sim.recorder.data[i]
     }
 
     /// Largest deviation of `name` relative to the peak-to-peak of the reference.

@@ -396,7 +396,7 @@ impl Simulation {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::recorder::COLUMNS;
 
@@ -422,13 +422,13 @@ mod tests {
         Config::from_json(&json).unwrap()
     }
 
-    fn run(c: &Config) -> Simulation {
+    pub(crate) fn run(c: &Config) -> Simulation {
         let mut sim = Simulation::new(c).unwrap();
         sim.run(|_| true).unwrap();
         sim
     }
 
-    fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
+    pub(crate) fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
         let i = COLUMNS.iter().position(|c| *c == name).unwrap();
         &sim.recorder.data[i]
     }

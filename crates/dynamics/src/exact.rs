@@ -14,6 +14,7 @@
 //! F = f_1 + f_2 (the drives act through their sum), the held command sum, the retreat rate
 //! r = dR_W/dt at t_k, ρ = r·(t − t_k) (the growth within the sample, ρ(0) = 0), and per
 //! sine (s, c) = A·(sin θ, cos θ), s' = ω c, c' = −ω s.
+//! A step excitation acting over the whole sample is a held 1 times its amplitude.
 //!
 //! Safety (when the exact step may be taken): with g± = C·δ ∓ b·δ' the nip is closed and the
 //! clamp of `contact::nip_force` inactive over the whole sample iff g+ > 0 and g− > 0 on
@@ -22,7 +23,7 @@
 //! `g(s) ≥ g(0) + min(0, g'(0)·T) − Σ_{n≥2} |c·Aⁿ|·|z(0)|·Tⁿ/n!`, the last sum a row vector
 //! precomputed with the matrices. A lift-off that opens and closes within one sample makes
 //! g dip below zero in between, which this lower bound cannot miss; such samples, and every
-//! sample in which an excitation that is not a sine (or a sine starting or stopping) acts,
+//! sample in which an excitation that is not a sine or a step acts (or one starts or stops),
 //! go to the RK4 stepper with located events. Force ripple is nonlinear: never exact.
 //!
 //! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
@@ -30,10 +31,10 @@
 //! the values Φ was computed at. In between, the plant at this sample's parameters is
 //! `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll
 //! acceleration (F_W the net force on it). These enter as two more held inputs of the
-//! augmented system, each a value and its rate at the sample instant (a ramp over the
-//! sample), so the correction is exact for the static deflection C·δ = F and first order
-//! otherwise: the error left is of the order of the square of the parameter change, far
-//! below the 4-substep RK4 error (docs/benchmarks.md measures it on the two-hour winding).
+//! augmented system, each its value, rate and second derivative at the sample instant (a
+//! parabola over the sample), so the correction is exact for the static deflection C·δ = F
+//! and leaves 1.4·ε² of a sample's change for a relative parameter change ε (unit test
+//! below; docs/benchmarks.md gives the error on the two-hour winding).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -49,7 +50,7 @@ pub const MAX_OSCILLATORS: usize = 4;
 /// (in between, the first-order correction of the module doc applies).
 pub const PARAMETER_TOLERANCE: f64 = 1e-4;
 
-const NZ: usize = 18 + 2 * MAX_OSCILLATORS;
+const NZ: usize = 19 + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
 const Z_CMD: usize = 9;
 const Z_RATE: usize = 10;
@@ -60,12 +61,16 @@ const Z_RHO: usize = 11;
 const Z_NIP: usize = 12;
 const Z_MILL: usize = 15;
 const Z_OSC: usize = 18;
+/// A held 1 carrying the step excitations active over the sample (constant forces, a constant
+/// surface offset).
+const Z_ONE: usize = NZ - 1;
 /// The compact state multiplied per sample: z without ρ (0 at a sample instant), padded with
 /// zeros to a multiple of four.
 const NC: usize = (NZ - 1).div_ceil(4) * 4;
 const C_NIP: usize = Z_NIP - 1;
 const C_MILL: usize = Z_MILL - 1;
 const C_OSC: usize = Z_OSC - 1;
+const C_ONE: usize = Z_ONE - 1;
 
 /// z index of compact column j.
 fn z_index(j: usize) -> usize {
@@ -90,12 +95,37 @@ struct Oscillator {
     stop: f64,
 }
 
-/// An excitation's active span [start, stop) and whether the oscillators represent it.
+/// What the exact step can make of an excitation while it acts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Form {
+    /// Sine components: oscillator states.
+    Sine,
+    /// A step: a constant of this amplitude on target `Constants` index.
+    Constant(usize, f64),
+    /// Not representable: RK4 while it acts.
+    Other,
+}
+
+/// An excitation's active span [start, stop) and its form.
 #[derive(Clone, Copy, Debug)]
 struct Span {
     start: f64,
     stop: f64,
-    sine: bool,
+    form: Form,
+}
+
+/// Sums of the active steps: forces on mill roll, contact roll, slider, frame (N) and the
+/// surface offset (m).
+type Constants = [f64; 5];
+
+fn target_index(target: Target) -> usize {
+    match target {
+        Target::MillRoll => 0,
+        Target::ContactRoll => 1,
+        Target::Slider => 2,
+        Target::Frame => 3,
+        Target::Surface => 4,
+    }
 }
 
 /// The slowly varying plant parameters.
@@ -104,25 +134,29 @@ struct Parameters {
     mill_roll_mass: f64,
     nip_stiffness: f64,
     nip_damping: f64,
+    /// The steps acting (matrices are recomputed when one starts or stops).
+    constants: Constants,
 }
 
 impl Parameters {
-    fn of_sample(plant: &Lumped) -> Self {
+    fn of_sample(plant: &Lumped, constants: Constants) -> Self {
         Parameters {
             mill_roll_mass: plant.m_w,
             nip_stiffness: plant.k_cw,
             nip_damping: plant.b_cw,
+            constants,
         }
     }
 
     /// Every parameter within `[p·(1 − tol), p/(1 − tol)]` of `reference` (all positive),
     /// i.e. a relative change |a − b|/max(a, b) of at most `tol`: comparisons only, no
     /// division per sample.
-    fn within(&self, range: &[(f64, f64); 3]) -> bool {
+    fn within(&self, range: &[(f64, f64); 3], constants: &Constants) -> bool {
         let v = [self.mill_roll_mass, self.nip_stiffness, self.nip_damping];
         v.iter()
             .zip(range)
             .all(|(x, (lo, hi))| *x >= *lo && *x <= *hi)
+            && self.constants == *constants
     }
 
     fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
@@ -191,6 +225,8 @@ unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
 
 pub struct ExactStepper {
     enabled: bool,
+    /// Some excitation is a step (the held-1 column is multiplied).
+    steps: bool,
     oscillators: Vec<Oscillator>,
     spans: Vec<Span>,
     /// Compact columns in use: 17 + 2 per oscillator.
@@ -238,7 +274,11 @@ impl ExactStepper {
         let mut enabled = c.time.stepper == "auto" && plant.force_ripple == 0.0;
         for (i, e) in c.excitation.iter().enumerate() {
             use ExcitationConfig as E;
-            let span = |start: f64, stop: f64, sine: bool| Span { start, stop, sine };
+            let span = |start: f64, stop: f64, sine: bool| Span {
+                start,
+                stop,
+                form: if sine { Form::Sine } else { Form::Other },
+            };
             match e {
                 E::Sine {
                     target,
@@ -288,17 +328,28 @@ impl ExactStepper {
                 | E::Noise { start, stop, .. }
                 | E::Rectangle { start, stop, .. }
                 | E::Triangle { start, stop, .. }
-                | E::Step { start, stop, .. }
                 | E::FilmStack { start, stop, .. }
                 | E::Runout { start, stop, .. } => spans.push(span(*start, *stop, false)),
+                E::Step {
+                    target,
+                    amplitude,
+                    start,
+                    stop,
+                } => spans.push(Span {
+                    start: *start,
+                    stop: *stop,
+                    form: Form::Constant(target_index(*target), *amplitude),
+                }),
             }
         }
         if oscillators.len() > MAX_OSCILLATORS {
             enabled = false;
             oscillators.clear();
         }
+        let steps = spans.iter().any(|s| matches!(s.form, Form::Constant(..)));
         ExactStepper {
             enabled,
+            steps,
             columns: C_OSC + 2 * oscillators.len(),
             oscillators,
             spans,
@@ -312,12 +363,13 @@ impl ExactStepper {
         }
     }
 
-    /// The row of δ over z.
-    fn delta_row(&self) -> [f64; NZ] {
+    /// The row of δ over z, with the surface offset `constants[4]` of the steps acting.
+    fn delta_row(&self, constants: &Constants) -> [f64; NZ] {
         let mut r = [0.0; NZ];
         r[XW] = 1.0;
         r[XCW] = -1.0;
         r[Z_RHO] = 1.0;
+        r[Z_ONE] = constants[4];
         for (i, o) in self.oscillators.iter().enumerate() {
             if o.target == Target::Surface {
                 r[Z_OSC + 2 * i] = 1.0;
@@ -329,7 +381,7 @@ impl ExactStepper {
     /// The continuous augmented system matrix A (z' = A·z) at parameters p.
     fn system_matrix(&self, plant: &Lumped, p: &Parameters) -> Matrix<NZ> {
         let mut a = [[0.0; NZ]; NZ];
-        let delta = self.delta_row();
+        let delta = self.delta_row(&p.constants);
         // δ' as a row over z.
         let mut rate = [0.0; NZ];
         rate[VW] = 1.0;
@@ -357,6 +409,9 @@ impl ExactStepper {
         }
         force[0][Z_NIP] -= 1.0;
         force[1][Z_NIP] += 1.0;
+        for (m, f) in force.iter_mut().zip(&p.constants[..4]) {
+            m[Z_ONE] += f;
+        }
         force[0][XW] -= plant.c_w;
         force[0][VW] -= plant.b_w;
         for (m, sign) in [(1, -1.0), (2, 1.0)] {
@@ -412,7 +467,7 @@ impl ExactStepper {
                 step.columns[j].0[i] = phi[i][z_index(j)];
             }
         }
-        let delta_row = self.delta_row();
+        let delta_row = self.delta_row(&p.constants);
         let accel = row_times(&delta_row, &mul(&a, &a));
         let jerk = row_times(&accel, &a);
         for j in 0..NZ - 1 {
@@ -465,18 +520,25 @@ impl ExactStepper {
         if !self.enabled {
             return false;
         }
+        let mut constants = [0.0; 5];
         for s in &self.spans {
-            let inactive = t_next <= s.start || t >= s.stop;
+            if t_next <= s.start || t >= s.stop {
+                continue;
+            }
             let active = t >= s.start && t_next <= s.stop;
-            if !(inactive || (active && s.sine)) {
-                return false;
+            match s.form {
+                Form::Sine if active => {}
+                Form::Constant(target, amplitude) if active => constants[target] += amplitude,
+                _ => return false,
             }
         }
-        let now = Parameters::of_sample(plant);
         let stale = match &self.step {
-            Some(m) => !now.within(&m.range),
+            Some(m) => {
+                !Parameters::of_sample(plant, constants).within(&m.range, &m.parameters.constants)
+            }
             None => true,
         };
+        let now = Parameters::of_sample(plant, constants);
         if stale {
             self.step = Some(Box::new(self.build(plant, &now)));
             self.refreshes += 1;
@@ -496,8 +558,11 @@ impl ExactStepper {
         z[Z_F] = y[F1] + y[F1 + 1];
         z[Z_CMD] = plant.force_command[0] + plant.force_command[1];
         z[Z_RATE] = plant.radius_rate_sample;
-        let (mut surface, mut surface_rate) = (0.0, 0.0);
-        let mut mill_force = [0.0; 3];
+        let (mut surface, mut surface_rate) = (constants[4], 0.0);
+        let mut mill_force = [constants[0], 0.0, 0.0];
+        if self.steps {
+            z[C_ONE] = 1.0;
+        }
         for (i, o) in self.oscillators.iter().enumerate() {
             if t < o.start || t >= o.stop {
                 continue;
@@ -544,6 +609,9 @@ impl ExactStepper {
         let mut acc = [0.0; ROWS];
         product(&mut acc, &z, 0, C_NIP);
         product(&mut acc, &z, C_OSC, n);
+        if self.steps {
+            product(&mut acc, &z, C_ONE, C_ONE + 1);
+        }
         let (accel, jerk) = (acc[ROW_ACCEL], acc[ROW_JERK]);
         // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
         // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
@@ -670,6 +738,63 @@ mod tests {
                     "frozen {frozen}: {name} deviates by {d:e} of its range"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_step_excitation_is_stepped_exactly_as_a_held_constant() {
+        // A 500 N push on the contact roll and a 20 µm surface offset switching on and off
+        // while the nip stays closed: exact to 1e-12 of the RK4 limit, where RK4 with 128
+        // substeps is 7e-7 off (it sees each switch in the last stage of the sample before).
+        // Sample time 2⁻¹³ s and switching times on sample instants, exact in binary: the
+        // steps switch between samples, where RK4 sees them too (not inside an RK4 step).
+        let dt = 2f64.powi(-13);
+        let on = |k: f64| 3500.0 + k * dt;
+        let steps = format!(
+            r#"[{{"kind": "step", "target": "contact_roll", "amplitude": 500.0,
+                  "start": {}, "stop": {}}},
+                 {{"kind": "step", "target": "surface", "amplitude": 2e-5, "start": {}}}]"#,
+            on(2400.0),
+            on(5600.0),
+            on(3600.0)
+        );
+        let mut runs = Vec::new();
+        for (stepper, substeps) in [("auto", 4), ("rk4", 64), ("rk4", 128)] {
+            let mut c = config(stepper, substeps, false, 1000.0, "");
+            c.time.sample_time = dt;
+            // An ideal encoder: quantisation flips would amplify RK4's switching error.
+            c.drive.encoder_resolution = 0.0;
+            if let Some(ExcitationConfig::Sine { start, .. }) = c.excitation.first_mut() {
+                *start = on(1600.0); // the sine too starts on a sample instant
+            }
+            c.excitation
+                .extend(serde_json::from_str::<Vec<_>>(&steps).unwrap());
+            runs.push(run(&c));
+        }
+        let exact = &runs[0];
+        assert!(runs.iter().all(|r| r.events.is_empty()));
+        assert!(exact.exact.exact_samples >= exact.n_samples - 1);
+        // RK4 sees a switch in the last stage of the sample before it: an error of first order
+        // in its step, which Richardson extrapolation 2·x(h/2) − x(h) removes.
+        for name in ["x_cw", "delta", "f_nip"] {
+            let (a, c64, c128) = (
+                column(exact, name),
+                column(&runs[1], name),
+                column(&runs[2], name),
+            );
+            let limit: Vec<f64> = c64.iter().zip(c128).map(|(x, y)| 2.0 * y - x).collect();
+            let (lo, hi) = limit
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            let worst = a
+                .iter()
+                .zip(&limit)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                worst <= 1e-9 * (hi - lo),
+                "{name}: {:e} of its range",
+                worst / (hi - lo)
+            );
         }
     }
 

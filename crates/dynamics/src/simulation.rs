@@ -8,6 +8,7 @@ use crate::config::{Config, ScheduleEntry};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
+use crate::exact::ExactStepper;
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
 use crate::recorder::{Recorder, COLUMNS};
@@ -146,6 +147,8 @@ pub struct Simulation {
     /// The stepper's buffer of located crossings, through −BOUNCE_TOLERANCE.
     crossings: Crossings,
     pub recorder: Recorder,
+    /// The exact in-contact stepper (`time.stepper = "auto"`); RK4 takes every other sample.
+    pub exact: ExactStepper,
 }
 
 fn drive_params(c: &Config) -> DriveParams {
@@ -247,6 +250,7 @@ impl Simulation {
         plant.force_command = [state[F1], state[F1 + 1]];
         let delta = plant.event(t0, &state, &plant.input(t0));
         let recorder = Recorder::new(&c.record, t0, c.time.sample_time, n_samples);
+        let exact = ExactStepper::new(c, &plant);
         let first_touch = if delta >= -BOUNCE_TOLERANCE {
             Some(t0)
         } else {
@@ -281,6 +285,7 @@ impl Simulation {
             refresh_changes_input,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
             recorder,
+            exact,
         })
     }
 
@@ -392,33 +397,43 @@ impl Simulation {
         let mut u = u_start;
         // The last substep ends exactly on the next sample instant (no drift over hours).
         let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
-        for s in 0..self.substeps {
-            let t = t_start + s as f64 * h;
-            let t_end = if s + 1 == self.substeps {
-                t_next
-            } else {
-                t_start + (s + 1) as f64 * h
-            };
-            let (y, g, u1) = step_located(
-                &self.plant,
-                t,
-                &self.state,
-                self.delta,
-                &u,
-                t_end,
-                &mut self.crossings,
-            );
-            u = u1;
-            if !self.crossings.is_empty() {
-                let crossings = self.crossings;
-                for c in crossings.iter() {
-                    self.track_delta(-BOUNCE_TOLERANCE);
-                    self.on_crossing(c.time, c.rising);
+        if self
+            .exact
+            .step(&self.plant, t_start, t_next, &mut self.state)
+        {
+            // The nip stayed closed over the whole sample: no crossing to locate.
+            u = self.plant.input(t_next);
+            self.delta = self.plant.event(t_next, &self.state, &u);
+            self.track_delta(self.delta);
+        } else {
+            for s in 0..self.substeps {
+                let t = t_start + s as f64 * h;
+                let t_end = if s + 1 == self.substeps {
+                    t_next
+                } else {
+                    t_start + (s + 1) as f64 * h
+                };
+                let (y, g, u1) = step_located(
+                    &self.plant,
+                    t,
+                    &self.state,
+                    self.delta,
+                    &u,
+                    t_end,
+                    &mut self.crossings,
+                );
+                u = u1;
+                if !self.crossings.is_empty() {
+                    let crossings = self.crossings;
+                    for c in crossings.iter() {
+                        self.track_delta(-BOUNCE_TOLERANCE);
+                        self.on_crossing(c.time, c.rising);
+                    }
                 }
+                self.state = y;
+                self.delta = g;
+                self.track_delta(g);
             }
-            self.state = y;
-            self.delta = g;
-            self.track_delta(g);
         }
         self.input_at_sample = Some(u);
         self.sample += 1;
@@ -512,7 +527,7 @@ impl Simulation {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::recorder::COLUMNS;
 
@@ -538,13 +553,13 @@ mod tests {
         Config::from_json(&json).unwrap()
     }
 
-    fn run(c: &Config) -> Simulation {
+    pub(crate) fn run(c: &Config) -> Simulation {
         let mut sim = Simulation::new(c).unwrap();
         sim.run(|_| true).unwrap();
         sim
     }
 
-    fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
+    pub(crate) fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
         let i = COLUMNS.iter().position(|c| *c == name).unwrap();
         &sim.recorder.data[i]
     }

@@ -6,7 +6,6 @@ nothing written; a run that fails numerically ends with exit code 1 the same way
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -53,37 +52,28 @@ _fail = fail
 
 
 def scenario_dirs() -> list[Path]:
-    """Where shipped scenarios are looked for: ``$CONTACTROLL_SCENARIOS`` (a path list),
-    then the repository's ``scenarios/`` beside ``python/``."""
-    dirs = []
-    env = os.environ.get("CONTACTROLL_SCENARIOS")
-    if env:
-        dirs += [Path(p) for p in env.split(os.pathsep) if p]
-    dirs.append(Path(__file__).resolve().parents[2] / "scenarios")
-    return dirs
+    """Where shipped scenarios are looked for (:func:`contactroll.shipped.scenario_dirs`)."""
+    from .shipped import scenario_dirs as dirs
+
+    return dirs()
 
 
 def shipped_scenarios() -> dict[str, Path]:
-    """Shipped scenario names (file stems) to their files, first directory winning."""
-    found: dict[str, Path] = {}
-    for d in scenario_dirs():
-        if d.is_dir():
-            for f in sorted(d.glob("*.toml")):
-                found.setdefault(f.stem, f)
-    return found
+    """Shipped scenario names to their files (:func:`contactroll.shipped.shipped_scenarios`)."""
+    from .shipped import shipped_scenarios as shipped
+
+    return shipped()
 
 
 def resolve_scenario(arg: str) -> Path:
     """A scenario argument as a file: an existing path, or a shipped name like
-    ``paper-winder``."""
-    p = Path(arg)
-    if p.exists() or p.suffix == ".toml" or os.sep in arg:
-        return p
-    shipped = shipped_scenarios()
-    if arg in shipped:
-        return shipped[arg]
-    names = ", ".join(shipped) or "none found"
-    raise _Fail(f"{arg}: no such file and no shipped scenario of that name (shipped: {names})")
+    ``paper-winder`` (:func:`contactroll.shipped.scenario_path`)."""
+    from .shipped import UnknownScenario, scenario_path
+
+    try:
+        return scenario_path(arg)
+    except UnknownScenario as exc:
+        raise _Fail(str(exc)) from None
 
 
 def _description(path: Path) -> str:

@@ -87,11 +87,17 @@ class Result:
         return len(self.columns["t"]) if "t" in self.columns else 0
 
     def to_pandas(self):
-        """The columns as a :class:`pandas.DataFrame` (one column per signal, ``t`` first)."""
+        """The columns as a :class:`pandas.DataFrame` (one column per signal, ``t`` first, SI).
+
+        ``df.attrs["units"]`` maps each column to its SI unit and ``df.attrs["descriptions"]``
+        to what it is (the signal table, :data:`contactroll.signals.SIGNALS`)."""
         import pandas as pd
 
         names = sorted(self.columns, key=lambda k: (k != "t", k))
-        return pd.DataFrame({k: self.columns[k] for k in names})
+        df = pd.DataFrame({k: self.columns[k] for k in names})
+        df.attrs["units"] = _units(names)
+        df.attrs["descriptions"] = {n: SIGNALS[n].description for n in names if n in SIGNALS}
+        return df
 
     # -- files ----------------------------------------------------------------------------
 

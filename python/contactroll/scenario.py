@@ -1334,7 +1334,8 @@ def load_scenario(path: str | Path) -> Scenario:
     Parameters
     ----------
     path : str or Path
-        A TOML scenario file (docs/scenario-format.md).
+        A TOML scenario file (docs/scenario-format.md), or a shipped name like
+        ``"paper-winder"`` (``contactroll scenarios`` lists them), as on the command line.
 
     Returns
     -------
@@ -1347,7 +1348,12 @@ def load_scenario(path: str | Path) -> Scenario:
         For a missing or unreadable file, a TOML syntax error (with its line) or any invalid
         value, with a one-line message.
     """
-    path = Path(path)
+    from .shipped import UnknownScenario, scenario_path
+
+    try:
+        path = scenario_path(path)
+    except UnknownScenario as exc:
+        raise ScenarioError(str(path), str(exc).split(": ", 1)[1], str(path)) from None
     src = str(path)
     if not path.is_file():
         what = "is a directory, not a scenario file" if path.is_dir() else "no such file"

@@ -27,7 +27,10 @@ def _registry() -> pint.UnitRegistry:
     # scenario in plain SI numbers (every shipped one) never loads it.
     import pint
 
-    return pint.UnitRegistry()
+    ureg = pint.UnitRegistry()
+    for alias in ALIASES:
+        ureg.define(alias)
+    return ureg
 
 
 def __getattr__(name: str) -> Any:
@@ -35,6 +38,9 @@ def __getattr__(name: str) -> Any:
         return _registry()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
+#: Units the paper and the trade write that pint does not know (definitions in pint's syntax).
+ALIASES = ("mpm = meter / minute",)
 
 # Names used in messages: "is not a force (expected N)".
 _DIMENSION_NAMES = {
@@ -102,14 +108,20 @@ def _has_angle(q: pint.Quantity) -> bool:
     return any("radian" in str(ureg.get_root_units(name)[1]) for name, _ in q.unit_items())
 
 
+def _is_quantity(value: Any) -> bool:
+    # Duck-typed: checking isinstance(pint.Quantity) would import pint for every number.
+    return hasattr(value, "magnitude") and hasattr(value, "units") and hasattr(value, "to")
+
+
 def to_si(value: Any, unit: str, field: str = "") -> float:
     """Convert a number or a unit string into an SI float of the expected unit.
 
     Parameters
     ----------
-    value : float, int or str
-        A plain number (taken as SI) or a string such as ``"3 kN"``. A string with a bare
-        number (``"3"``) is taken as SI too. ``inf``/``"inf"`` pass through (range checks are
+    value : float, int, str or pint.Quantity
+        A plain number (taken as SI), a string such as ``"3 kN"`` or ``"500 mpm"``
+        (:data:`ALIASES`), or a pint Quantity of any registry. A string with a bare number
+        (``"3"``) is taken as SI too. ``inf``/``"inf"`` pass through (range checks are
         the caller's); booleans are refused.
     unit : str
         Expected SI unit as pint reads it (``"N*s/m"``; ``"1"`` for a pure number).
@@ -132,6 +144,8 @@ def to_si(value: Any, unit: str, field: str = "") -> float:
     both 1 Hz for a field in Hz.
     """
     shown_unit = "1 (a pure number)" if unit == "1" else unit.replace("*", "·")
+    if _is_quantity(value):  # from the caller's own registry: through its text
+        value = f"{float(value.magnitude)!r} {value.units:D}"
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise UnitError(
             field, value, f"{show(value)} is not a number or a unit string (expected {shown_unit})"
@@ -178,8 +192,9 @@ def to_si_list(values: Any, unit: str, field: str = "") -> list[float]:
 
     Parameters
     ----------
-    values : sequence
-        Numbers or unit strings; each is converted with :func:`to_si`.
+    values : sequence or pint.Quantity
+        Numbers, unit strings or Quantities, or one Quantity of an array; each is converted
+        with :func:`to_si`.
     unit : str
         Expected SI unit.
     field : str, optional
@@ -194,6 +209,8 @@ def to_si_list(values: Any, unit: str, field: str = "") -> list[float]:
     UnitError
         If ``values`` is not a list or an element fails.
     """
+    if _is_quantity(values) and hasattr(values.magnitude, "__len__"):
+        values = list(values)  # an array Quantity: one Quantity per element
     if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
         raise UnitError(field, values, f"{show(values)} is not a list (expected a list in {unit})")
     return [to_si(v, unit, f"{field}[{i}]" if field else f"[{i}]") for i, v in enumerate(values)]

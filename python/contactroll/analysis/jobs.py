@@ -13,6 +13,7 @@ import numpy as np
 from ..result import Result
 from ..scenario import JSON_INF, Scenario, final_radius
 from .plots_transfer_modal import figure_png
+from .transfer import analysis_time
 
 __all__ = [
     "Analysis",
@@ -37,16 +38,6 @@ class Analysis:
     summary: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
-
-
-def analysis_time(core_config: dict) -> float:
-    """Winding time (s) an analysis of a scenario refers to: the middle of its analysis window
-    (the whole span if none), or the start of a frozen winding."""
-    tc = core_config["time"]
-    if core_config["winding"].get("frozen"):
-        return float(tc.get("start", 0.0))
-    window = tc.get("analysis_window") or [tc.get("start", 0.0), tc["end"]]
-    return 0.5 * (float(window[0]) + float(window[1]))
 
 
 def winding_time_arg(core_config: dict, t: float | None, option: str = "--time") -> float:

@@ -24,12 +24,16 @@ import json
 import math
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..scenario import JSON_INF, Scenario, winding_time
+
+if TYPE_CHECKING:
+    from ..result import Result
 from ..summary import bounce_events_after_touch
-from .transfer import set_point_at
+from .transfer import core_config_of, set_point_at
 
 __all__ = [
     "TRANSIENT_FACTOR",
@@ -59,8 +63,8 @@ TRANSIENT_FACTOR = 3.0
 _SPARSE_RECORD = 1_000_000
 
 
-def _config(scenario: Scenario | dict) -> dict:
-    cfg = scenario.to_core_config() if isinstance(scenario, Scenario) else copy.deepcopy(scenario)
+def _config(scenario: Scenario | Result | dict) -> dict:
+    cfg = core_config_of(scenario)
     cfg["record"] = {"every": _SPARSE_RECORD, "windows": []}
     return cfg
 
@@ -230,7 +234,7 @@ def _amplitude_case(cfg: dict, index: int, seed: float, rel_tol: float, limit: f
 
 
 def max_amplitude_without_bouncing(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     frequency: float | None = None,
     damping_constant: float | None = None,
     *,
@@ -242,7 +246,7 @@ def max_amplitude_without_bouncing(
 
     Parameters
     ----------
-    scenario : Scenario or dict
+    scenario : Scenario, Result or core config dict
         A scenario (or core config) with a ``sine`` excitation, e.g. ``paper-winder.toml``
         (the Table-1 set-up).
     frequency : float, optional
@@ -383,7 +387,7 @@ def _failed(results: list) -> list[str]:
 
 
 def operating_range_map(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     frequencies: Sequence[float],
     damping_constants: Sequence[float],
     *,
@@ -394,7 +398,7 @@ def operating_range_map(
 
     Parameters
     ----------
-    scenario : Scenario or dict
+    scenario : Scenario, Result or core config dict
         A scenario with a ``sine`` excitation (the Table-1 set-up, ``paper-winder.toml``).
     frequencies : sequence of float
         Excitation frequencies, Hz.
@@ -440,7 +444,7 @@ def operating_range_map(
 
 
 def min_damping_for_contact(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     amplitude: float | None = None,
     frequency: float | None = None,
     *,
@@ -453,7 +457,7 @@ def min_damping_for_contact(
 
     Parameters
     ----------
-    scenario : Scenario or dict
+    scenario : Scenario, Result or core config dict
         A scenario with a ``sine`` excitation (the Table-1 set-up).
     amplitude, frequency : float, optional
         The disturbance (N or m; Hz); default: the scenario's.
@@ -576,7 +580,7 @@ def _height_case(args) -> dict:
 
 
 def max_film_stack_height(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     speed: float,
     radius: float,
     damping_constant: float | None = None,
@@ -590,7 +594,7 @@ def max_film_stack_height(
 
     Parameters
     ----------
-    scenario : Scenario or dict
+    scenario : Scenario, Result or core config dict
         A scenario with a ``film_stack`` excitation (``film-stack.toml``); its arc length,
         pressing force and drive are kept.
     speed : float
@@ -636,7 +640,7 @@ def max_film_stack_height(
 
 
 def film_stack_range(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     speeds: Sequence[float],
     radii: Sequence[float],
     damping_constant: float | None = None,

@@ -13,11 +13,15 @@ from __future__ import annotations
 import copy
 import json
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
 
 from ..scenario import Scenario
+
+if TYPE_CHECKING:
+    from ..result import Result
 
 __all__ = [
     "steady_amplitude",
@@ -84,12 +88,14 @@ def _settled_window(cfg: dict, window) -> tuple[float, float]:
     return (0.5 * (t0 + t1), t1)
 
 
-def _prepare(scenario: Scenario | dict) -> dict:
-    return scenario.to_core_config() if isinstance(scenario, Scenario) else copy.deepcopy(scenario)
+def _prepare(scenario: Scenario | Result | dict) -> dict:
+    from .transfer import core_config_of
+
+    return core_config_of(scenario)
 
 
 def vibration_reduction(
-    scenario_damped: Scenario | dict,
+    scenario_damped: Scenario | Result | dict,
     *,
     damping_constant: float | None = None,
     signal: str = "x_cw",
@@ -100,7 +106,7 @@ def vibration_reduction(
 
     Parameters
     ----------
-    scenario_damped : Scenario or dict
+    scenario_damped : Scenario, Result or core config dict
         The winder or test stand with its disturbance (e.g. ``test-stand.toml``); any schedule
         switching the damping is overridden: off for the whole undamped run, on for the whole
         damped run.
@@ -139,7 +145,7 @@ def vibration_reduction(
 
 
 def damping_for_reduction(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     ratio: float = 10.0,
     *,
     signal: str = "x_cw",

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -62,12 +63,19 @@ class SampledLoop:
     delay: bool
 
 
-def sampled_loop(core_config: dict, t: float, a_plant: np.ndarray | None = None) -> SampledLoop:
-    """Discretise the plant of a core config at winding time ``t`` (s).
+def sampled_loop(
+    scenario: Any, t: float | None = None, a_plant: np.ndarray | None = None
+) -> SampledLoop:
+    """Discretise the plant of a Scenario, a Result or a core config at winding time ``t``
+    (s; default the middle of the analysis window, :func:`.transfer.analysis_time`).
 
     ``a_plant`` is the 8×8 state matrix without electronic damping; by default it is taken
     from the native core (``Simulator.linearised(t, damping=False)``).
     """
+    from .transfer import analysis_time, core_config_of
+
+    core_config = core_config_of(scenario)
+    t = analysis_time(core_config) if t is None else float(t)
     if a_plant is None:
         from contactroll import _core
 
@@ -145,11 +153,27 @@ def spectral_radius(loop: SampledLoop, damping_constant: float) -> float:
     return float(np.max(np.abs(ev)))
 
 
+def _loop_of(loop_or_scenario: Any, t: float | None) -> SampledLoop:
+    """A SampledLoop as given, or the one of a Scenario, Result or core config at ``t``."""
+    if isinstance(loop_or_scenario, SampledLoop):
+        return loop_or_scenario
+    return sampled_loop(loop_or_scenario, t)
+
+
 def critical_damping_constant(
-    loop: SampledLoop, low: float = 1.0, high: float = 1e10, points: int = 200
+    loop: Any,
+    low: float = 1.0,
+    high: float = 1e10,
+    points: int = 200,
+    *,
+    t: float | None = None,
 ) -> float:
     """Smallest total damping constant (N·s/m) at which the sampled loop becomes unstable;
-    ``inf`` if it stays stable up to ``high``."""
+    ``inf`` if it stays stable up to ``high``.
+
+    ``loop`` is a :class:`SampledLoop` or a Scenario, Result or core config, discretised at
+    winding time ``t`` (s; default the middle of its analysis window)."""
+    loop = _loop_of(loop, t)
     gains = np.geomspace(low, high, points)
     radii = np.array([spectral_radius(loop, g) for g in gains])
     unstable = np.nonzero(radii >= 1.0)[0]
@@ -291,7 +315,13 @@ def _refine(fun, f0: float, f1: float) -> float:
         return 0.5 * (f0 + f1)
 
 
-def margins(loop: SampledLoop, damping_constant: float, points: int = 6000) -> dict:
+def margins(
+    loop: Any,
+    damping_constant: float | None = None,
+    points: int = 6000,
+    *,
+    t: float | None = None,
+) -> dict:
     """Gain and phase margin of the damping loop at a damping constant.
 
     The loop gain is proportional to B_L (the whole speed controller, I part included, is
@@ -300,10 +330,12 @@ def margins(loop: SampledLoop, damping_constant: float, points: int = 6000) -> d
 
     Parameters
     ----------
-    loop : SampledLoop
-        The discretised plant and controller constants (:func:`sampled_loop`).
-    damping_constant : float
-        Total damping constant B_L, N·s/m (> 0).
+    loop : SampledLoop, or a Scenario, Result or core config
+        The discretised plant and controller constants (:func:`sampled_loop`, for a scenario
+        at winding time ``t``, default the middle of its analysis window).
+    damping_constant : float, optional
+        Total damping constant B_L, N·s/m (> 0); default, for a scenario, its B_L in force at
+        ``t``.
     points : int
         Frequency grid from 0.01 Hz to Nyquist on which crossings are located before each is
         refined by root finding.
@@ -317,7 +349,14 @@ def margins(loop: SampledLoop, damping_constant: float, points: int = 6000) -> d
         ``phase_margin_frequency_hz`` (Hz, the gain crossover that sets it),
         ``damping_constant`` (N·s/m) and ``sample_time`` (s).
     """
-    if not damping_constant > 0:
+    if damping_constant is None and not isinstance(loop, SampledLoop):
+        from .transfer import analysis_time, core_config_of, damping_constant_at
+
+        cfg = core_config_of(loop)
+        t = analysis_time(cfg) if t is None else float(t)
+        damping_constant = damping_constant_at(cfg, t)
+    loop = _loop_of(loop, t)
+    if damping_constant is None or not damping_constant > 0:
         raise ValueError(f"damping_constant: {damping_constant!r} must be > 0 N·s/m")
     f = _frequency_grid(loop, points)
 
@@ -403,8 +442,8 @@ def _drive_variant(core_config: dict, sample_time: float, delay: int, bandwidth:
 
 
 def critical_damping_constant_table(
-    core_config: dict,
-    t: float,
+    scenario: Any,
+    t: float | None = None,
     sample_times=(62.5e-6, 125e-6, 250e-6),
     delays=(0, 1),
     bandwidths=(500.0, 1000.0, 2000.0, float("inf")),
@@ -418,10 +457,10 @@ def critical_damping_constant_table(
 
     Parameters
     ----------
-    core_config : dict
-        Core config (:meth:`Scenario.to_core_config`); its drive gives the filters.
-    t : float
-        Winding time of the operating point, s.
+    scenario : Scenario, Result or core config dict
+        Its drive gives the filters.
+    t : float, optional
+        Winding time of the operating point, s (default the middle of the analysis window).
     sample_times : sequence of float
         Controller sample times, s.
     delays : sequence of int
@@ -439,6 +478,10 @@ def critical_damping_constant_table(
     """
     from contactroll import _core
 
+    from .transfer import analysis_time, core_config_of
+
+    core_config = core_config_of(scenario)
+    t = analysis_time(core_config) if t is None else float(t)
     a_plant = np.asarray(_core.Simulator(json.dumps(core_config)).linearised(t, False))
     table = np.empty((len(sample_times), len(delays), len(bandwidths)))
     rows = []

@@ -33,6 +33,7 @@ __all__ = [
     "controller_frf",
     "plant_masses",
     "damping_constant_at",
+    "analysis_time",
     "core_config_of",
     "INPUT_TARGETS",
     "OUTPUTS",
@@ -95,6 +96,17 @@ def core_config_of(scenario_or_core_config: Any) -> dict:
     if isinstance(obj, dict):
         return json_safe(obj)
     raise TypeError(f"expected a Scenario, a Result or a core config dict, got {type(obj)!r}")
+
+
+def analysis_time(scenario: Any) -> float:
+    """Winding time (s) an analysis of a scenario refers to: the middle of its analysis window
+    (the whole span if none), or the start of a frozen winding."""
+    core_config = core_config_of(scenario)
+    tc = core_config["time"]
+    if core_config["winding"].get("frozen"):
+        return float(tc.get("start", 0.0))
+    window = tc.get("analysis_window") or [tc.get("start", 0.0), tc["end"]]
+    return 0.5 * (float(window[0]) + float(window[1]))
 
 
 def _winding_clock(core_config: dict, t: float) -> float:
@@ -305,6 +317,11 @@ def estimate_frf(
     FRFEstimate
     """
     columns = getattr(result_or_columns, "columns", result_or_columns)
+    if not isinstance(columns, dict):
+        raise TypeError(
+            f"estimate_frf needs recorded columns (a Result or a dict of arrays), got "
+            f"{type(result_or_columns).__name__}: simulate it first (contactroll.simulate)"
+        )
     for name in ("t", input, output):
         if name not in columns:
             raise KeyError(f"column {name!r} not recorded (have: {', '.join(sorted(columns))})")

@@ -19,10 +19,14 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..scenario import Scenario, final_radius
+
+if TYPE_CHECKING:
+    from ..result import Result
 from .operating_range import (
     _config,
     _pool_map,
@@ -71,7 +75,7 @@ def _loop_at(cfg: dict, radius: float):
 
 
 def admissible_damping_limit(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     radii: Sequence[float] | None = None,
     *,
     min_gain_margin_db: float = 6.0,
@@ -81,7 +85,7 @@ def admissible_damping_limit(
 
     Parameters
     ----------
-    scenario : Scenario or dict
+    scenario : Scenario, Result or core config dict
         Scenario (or core config) of the winder; its drive sets the loop.
     radii : sequence of float, optional
         Wound-roll radii, m; default 8 radii from the core radius to the final diameter's
@@ -176,7 +180,7 @@ def _margin_case(args) -> float:
 
 
 def bouncing_margin(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     damping_constant: float,
     disturbance: dict | None = None,
     *,
@@ -194,7 +198,7 @@ def bouncing_margin(
 
 
 def recommend_damping_constant(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     disturbance: dict | None = None,
     diameters: Sequence[float] | None = None,
     *,
@@ -209,7 +213,7 @@ def recommend_damping_constant(
 
     Parameters
     ----------
-    scenario : Scenario or dict
+    scenario : Scenario, Result or core config dict
         The winder and its disturbance (a ``sine`` as in ``paper-winder.toml``, or a
         ``film_stack`` as in ``film-stack.toml``).
     disturbance : dict, optional
@@ -331,7 +335,7 @@ def recommend_damping_constant(
 
 
 def margins_over_damping(
-    scenario: Scenario | dict, diameter: float, damping_constants: Sequence[float]
+    scenario: Scenario | Result | dict, diameter: float, damping_constants: Sequence[float]
 ) -> dict:
     """Gain and phase margin versus B_L at one wound-roll diameter (m), for the tuning chart.
 

@@ -4,7 +4,7 @@
 recorded samples, which may miss a short lift-off). The full list goes to ``events.parquet``;
 summary.json keeps the first :data:`MAX_LISTED_EVENTS` and a digest (count, time lost, largest
 gap, last event, bouncing per diameter band) so it stays a few kB for any run length (see
-docs/scenario-format.md, "The result directory"). Peaks, RMS and the dominant frequencies are
+docs/results.md). Peaks, RMS and the dominant frequencies are
 taken over the analysis window; the eigenfrequencies are those of the linearised winder at the
 middle of the analysis window with the damping in force there (none while it is disabled).
 """
@@ -265,6 +265,18 @@ def _record_rate(scenario: dict[str, Any]) -> float:
         return math.inf
 
 
+def _delta_min_window(
+    delta: np.ndarray, bounces: Sequence[dict[str, float]], t0: float, t1: float
+) -> float | None:
+    """The smallest penetration (m) inside the analysis window: of the recorded samples
+    there and of the located bounce events overlapping it (a short lift-off between two
+    samples counts too). ``None`` without samples or events there."""
+    values = [float(e["min_delta"]) for e in bounces if e["t_end"] >= t0 and e["t_start"] <= t1]
+    if delta.size:
+        values.append(float(np.min(delta)))
+    return min(values) if values else None
+
+
 def build_summary(
     columns: dict[str, np.ndarray],
     events: Sequence[dict[str, float]],
@@ -293,8 +305,9 @@ def build_summary(
     dict
         ``bouncing``, ``bounce_events`` (the first :data:`MAX_LISTED_EVENTS`), the keys of
         :func:`bounce_digest`, ``first_touch``, ``delta_min``, ``delta_max`` (m),
-        ``analysis_window`` (s), ``peak``, ``peak_to_peak``, ``rms`` (per signal, in the
-        analysis window, SI), ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
+        ``delta_min_window`` (m, inside the analysis window), ``analysis_window`` (s),
+        ``peak``, ``peak_to_peak``, ``rms``, ``mean``, ``peak_dynamic``, ``rms_dynamic`` (per
+        signal, in the analysis window, SI; the last two of the signal less its mean), ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
         ``x_cw`` in the analysis window, strongest first), ``eigenfrequencies_hz``,
         ``damping_ratios``, ``natural_frequencies_hz``, ``eigen_time`` (s),
         ``force_limited_time`` (s), ``warnings`` (lines: an excitation aliased by the
@@ -311,7 +324,7 @@ def build_summary(
 
     t0, t1 = _analysis_window(scenario, t)
     sl = window_slice(t, t0, t1)
-    peak, p2p, rms = {}, {}, {}
+    peak, p2p, rms, mean, peak_dyn, rms_dyn = {}, {}, {}, {}, {}, {}
     for name in MAIN_SIGNALS:
         if name not in columns:
             continue
@@ -321,6 +334,10 @@ def build_summary(
         peak[name] = float(np.max(np.abs(x)))
         p2p[name] = float(np.ptp(x))
         rms[name] = float(np.sqrt(np.mean(x * x)))
+        # The dynamic part, the mean removed: the vibration beside the static load.
+        mean[name] = float(np.mean(x))
+        peak_dyn[name] = float(np.max(np.abs(x - mean[name])))
+        rms_dyn[name] = float(np.std(x))
 
     # Peaks closer than 3 bins are one Hann lobe; below 4 bins sits the leakage of the removed
     # trend (the retreat of the growing roll), not a vibration.
@@ -354,10 +371,14 @@ def build_summary(
         "first_touch": first_touch,
         "delta_min": delta_min,
         "delta_max": delta_max,
+        "delta_min_window": _delta_min_window(delta[sl], bounces, t0, t1),
         "analysis_window": [t0, t1],
         "peak": peak,
         "peak_to_peak": p2p,
         "rms": rms,
+        "mean": mean,
+        "peak_dynamic": peak_dyn,
+        "rms_dynamic": rms_dyn,
         "dominant_frequencies_hz": freqs_hz,
         "dominant_amplitudes_m": amps_m,
         "eigenfrequencies_hz": [],

@@ -176,3 +176,35 @@ def test_a_drive_trip_is_a_summary_key():
     assert tripped["drive_tripped"] is True and tripped["drive_trip_time"] == 0.25
     normal = build_summary(cols, [], {"drive_trip_time": None}, {})
     assert normal["drive_tripped"] is False and normal["drive_trip_time"] is None
+
+
+def test_the_summary_gives_the_dynamic_part_beside_the_totals():
+    """A contact roll pressed 2 mm in and vibrating ±1 mm: the total peak is 3 mm, the
+    vibration (mean removed) 1 mm peak and 1/√2 mm RMS."""
+    t = np.arange(0.0, 8.0, 1e-3)
+    x = 2e-3 + 1e-3 * np.sin(2 * np.pi * 10 * t)
+    cols = {"t": t, "x_cw": x, "delta": 1e-4 + 0 * t}
+    s = build_summary(cols, [], {"first_touch": 0.0}, {"time": {"analysis_window": [4.0, 8.0]}})
+    assert s["peak"]["x_cw"] == pytest.approx(3e-3, rel=1e-3)
+    assert s["mean"]["x_cw"] == pytest.approx(2e-3, rel=1e-3)
+    assert s["peak_dynamic"]["x_cw"] == pytest.approx(1e-3, rel=1e-3)
+    assert s["rms_dynamic"]["x_cw"] == pytest.approx(1e-3 / math.sqrt(2), rel=1e-3)
+    assert s["rms_dynamic"]["delta"] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_delta_min_window_is_the_smallest_delta_inside_the_analysis_window():
+    """The whole-run minimum (the load ramp at 1 s) is not the number inside the window; a
+    lift-off located between two samples in the window counts."""
+    t = np.arange(0.0, 8.0, 1e-2)
+    delta = 1e-4 + 0 * t
+    delta[(t > 0.9) & (t < 1.1)] = 1e-6
+    delta[(t > 5.0) & (t < 5.05)] = 5e-5
+    cols = {"t": t, "x_cw": 0 * t, "delta": delta}
+    scenario = {"time": {"analysis_window": [4.0, 8.0]}}
+    stats = {"first_touch": 0.0, "delta_min": 1e-6}
+    s = build_summary(cols, [], stats, scenario)
+    assert s["delta_min"] == 1e-6
+    assert s["delta_min_window"] == pytest.approx(5e-5)
+    event = {"t_start": 6.001, "t_end": 6.002, "min_delta": -2e-7}
+    s = build_summary(cols, [event], stats, scenario)
+    assert s["delta_min_window"] == pytest.approx(-2e-7)

@@ -201,9 +201,24 @@ def simulate(
     )
     for w in s.get("warnings", []):
         typer.echo(f"warning: {w}", err=True)
+    if tune:
+        typer.echo(_tuning_line(s["tuning"]))
     typer.echo(f"results: {target}{note}")
     if report:
         typer.echo(f"report:  {target / 'report.html'}")
+
+
+def _tuning_line(tuning: dict[str, Any]) -> str:
+    """The console line of ``--tune``: the recommended B_L and what limits it."""
+    if "error" in tuning:
+        return f"tuning: no recommendation ({tuning['error']})"
+    b = tuning["recommended_damping_constant"]
+    line = f"tuning: recommended B_L {b:.3g} N·s/m (bouncing margin {tuning['bouncing_margin']:.3g}"
+    if tuning.get("binding"):
+        where = tuning.get("binding_diameter")
+        at = f" at D = {where:.3g} m" if where is not None else ""
+        line += f"; admissible limit {tuning['admissible_limit']:.3g} N·s/m by the {tuning['binding']}{at}"
+    return line + ")"
 
 
 def _mm(x: Any) -> str:
@@ -281,6 +296,8 @@ def report(
         result.update(directory, summary=tune, extra_writers=[write_report])
     except ResultDirError as exc:
         _fail(str(exc), EXIT_FAILED)
+    if tune:
+        typer.echo(_tuning_line(result.summary["tuning"]))
     typer.echo(f"report:  {Path(directory) / REPORT}")
 
 
@@ -299,9 +316,13 @@ def scenarios() -> None:
 @app.command()
 def parameters() -> None:
     """Print the reference table of all scenario parameters (Markdown)."""
+    import re
+
     from .parameters import parameters_markdown
 
-    typer.echo(parameters_markdown(), nl=False)
+    # The generator's note is for docs/parameters.md, not for a reader.
+    text = re.sub(r"<!--.*?-->\n*", "", parameters_markdown(), flags=re.S)
+    typer.echo(text, nl=False)
 
 
 def _opt(help_text: str) -> Any:

@@ -215,3 +215,11 @@ def test_the_full_winding_scenario_runs_from_the_empty_core_with_the_disturbance
     assert sc["schedule"][0]["time"] == 0.0 and sc["schedule"][0]["force_set"] == 3000.0
     rows = (sc["time"]["end"] - sc["time"]["start"]) / sc["time"]["sample_time"]
     assert rows / sc["record"]["every"] <= 1e6  # recording decimated for the report
+
+
+def test_parameters_prints_the_table_without_the_generators_html_comment():
+    proc = run("parameters")
+    assert proc.returncode == 0, proc.stderr
+    assert "<!--" not in proc.stdout and "Do not edit" not in proc.stdout
+    assert proc.stdout.startswith("# Scenario parameters\n\nEvery quantity")
+    assert "damping_constant" in proc.stdout

@@ -107,11 +107,14 @@ def test_simulate_summary_reports_the_damping_loop_margins():
     )
 
 
-def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
+def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["simulate", "paper-table1-b-5000", "--out", str(out), "-q", "--tune"]) == 0
     tuning = json.loads((out / "summary.json").read_text())["tuning"]
     assert 1e5 < tuning["recommended_damping_constant"] <= tuning["admissible_limit"]
+    # ... and on the console too.
+    b = tuning["recommended_damping_constant"]
+    assert f"tuning: recommended B_L {b:.3g} N·s/m" in capsys.readouterr().out
     assert "recommended damping constant" in (out / "report.html").read_text()
     # Rebuilding the report of a run that cannot be tuned (no disturbance) says why.
     small = (DATA / "small-winder.toml").read_text()
@@ -119,8 +122,10 @@ def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
     calm.write_text(small[: small.index("[[excitation]]")] + small[small.index("[[schedule]]") :])
     quiet = tmp_path / "quiet"
     assert main(["simulate", str(calm), "--out", str(quiet), "-q"]) == 0
+    capsys.readouterr()
     assert main(["report", str(quiet), "--tune"]) == 0
     assert "error" in json.loads((quiet / "summary.json").read_text())["tuning"]
+    assert "tuning: no recommendation (" in capsys.readouterr().out
 
 
 def test_spectrum_window_function_and_span_are_chosen(tmp_path):

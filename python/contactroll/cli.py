@@ -217,7 +217,8 @@ def _tuning_line(tuning: dict[str, Any]) -> str:
     if tuning.get("binding"):
         where = tuning.get("binding_diameter")
         at = f" at D = {where:.3g} m" if where is not None else ""
-        line += f"; admissible limit {tuning['admissible_limit']:.3g} N·s/m by the {tuning['binding']}{at}"
+        limit = tuning["admissible_limit"]
+        line += f"; admissible limit {limit:.3g} N·s/m by the {tuning['binding']}{at}"
     return line + ")"
 
 

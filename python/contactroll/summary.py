@@ -307,8 +307,9 @@ def build_summary(
         :func:`bounce_digest`, ``first_touch``, ``delta_min``, ``delta_max`` (m),
         ``delta_min_window`` (m, inside the analysis window), ``analysis_window`` (s),
         ``peak``, ``peak_to_peak``, ``rms``, ``mean``, ``peak_dynamic``, ``rms_dynamic`` (per
-        signal, in the analysis window, SI; the last two of the signal less its mean), ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
-        ``x_cw`` in the analysis window, strongest first), ``eigenfrequencies_hz``,
+        signal, in the analysis window, SI; the last two of the signal less its mean),
+        ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of ``x_cw`` in the
+        analysis window, strongest first), ``eigenfrequencies_hz``,
         ``damping_ratios``, ``natural_frequencies_hz``, ``eigen_time`` (s),
         ``force_limited_time`` (s), ``warnings`` (lines: an excitation aliased by the
         recording leaves the dominant frequencies empty and says so here), ``drive_tripped``

@@ -48,3 +48,20 @@ def test_readme_and_scenario_format_link_the_results_page():
     root = DOC.parents[1]
     assert "docs/results.md" in (root / "README.md").read_text(encoding="utf-8")
     assert "(results.md" in (root / "docs" / "scenario-format.md").read_text(encoding="utf-8")
+
+
+def test_readme_and_docs_link_nothing_outside_the_repository():
+    """Every Markdown link of README and docs/ resolves inside the repository, and none
+    names ../shared (the design page is docs/design.md)."""
+    root = DOC.parents[1]
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    for page in pages:
+        text = page.read_text(encoding="utf-8")
+        assert "../shared" not in text and "/work/shared" not in text, page.name
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
+            if "://" in target:
+                continue
+            resolved = (page.parent / target).resolve()
+            assert resolved.is_relative_to(root), f"{page.name} links {target} outside"
+            assert resolved.exists(), f"{page.name} links {target}, which does not exist"
+    assert "docs/design.md" in (root / "README.md").read_text(encoding="utf-8")

@@ -27,6 +27,8 @@ __all__ = [
     "drive_figure",
     "spectrum_figure",
     "plot_envelope",
+    "retreat",
+    "retreat_hides_vibration",
 ]
 
 _BOUNCE_COLOR = "#d62728"
@@ -115,11 +117,39 @@ def _shade_window(ax, result: Result) -> None:
         ax.axvspan(w[0], w[1], color="0.5", alpha=0.08, lw=0, label="analysis window")
 
 
+def retreat(columns: dict[str, np.ndarray]) -> np.ndarray | None:
+    """The retreat of the contact roll as the wound roll grows, ``R_W(t) − R_W(t0)`` (m), from
+    the recorded ``radius``; ``None`` if not recorded."""
+    r = columns.get("radius")
+    return None if r is None or r.size == 0 else np.asarray(r, dtype=float) - float(r[0])
+
+
+def retreat_hides_vibration(columns: dict[str, np.ndarray]) -> bool:
+    """Whether the retreat of the growing roll is larger than the vibration of ``x_cw``
+    around it, so a plot of ``x_cw`` shows the retreat and hides the vibration."""
+    back = retreat(columns)
+    if back is None or "x_cw" not in columns or columns["x_cw"].size < 2:
+        return False
+    return float(np.ptp(back)) > float(np.ptp(columns["x_cw"] - back))
+
+
 def displacement_figure(result: Result) -> bytes:
-    """Displacements ``x_w``, ``x_cw`` and penetration ``delta`` over time, in mm (PNG)."""
+    """Displacements ``x_w``, ``x_cw`` and penetration ``delta`` over time, in mm (PNG). When
+    the retreat of the growing roll outweighs the vibration, a middle panel shows the
+    dynamic part ``x_cw − (R_W − R_W0)`` as well."""
     c = result.columns
     events = bounce_events_of(result)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.2), sharex=True)
+    dynamic = retreat_hides_vibration(c)
+    if dynamic:
+        fig, (ax1, axd, ax2) = plt.subplots(3, 1, figsize=(10, 8.6), sharex=True)
+        t, x = plot_envelope(c["t"], c["x_cw"] - retreat(c))
+        axd.plot(t, x * 1e3, lw=0.8, color="tab:orange", label="x_cw − ΔR_W")
+        _shade_bounces(axd, events, label=False)
+        axd.set_ylabel("x_cw − ΔR_W [mm]")
+        axd.set_title("Contact-roll vibration: the retreat of the growing roll removed", y=1.0)
+        axd.grid(True, alpha=0.3)
+    else:
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.2), sharex=True)
     for name, label, color in (
         ("x_w", "x_w wound roll", "tab:blue"),
         ("x_cw", "x_cw contact roll", "tab:orange"),
@@ -244,32 +274,36 @@ def _mark_schedule(axes, result: Result) -> None:
 
 
 def drive_figure(result: Result) -> bytes:
-    """What the drive sees, as paper Fig. 12 and 14: contact-roll displacement (mm), speed of
-    the slider against the frame (m/s) and motor force (N) over time, set-point changes marked."""
+    """What the drive sees, as paper Fig. 12 and 14: contact-roll displacement (mm), the
+    measured speed ``speed_act`` and its continuous part removed ``diff_speed`` (mm/s, each in
+    its own panel: they differ by the slow retreat only, so drawn together they cannot be told
+    apart) and the motor force (N) over time, set-point changes marked. One signal per panel,
+    named on its axis, so no legend covers a curve."""
     c = result.columns
     events = bounce_events_of(result)
-    fig, axes = plt.subplots(3, 1, figsize=(10, 7.2), sharex=True)
-    panels = (
-        ("x_cw", 1e3, "displacement x_cw [mm]", "tab:orange", "contact roll"),
-        ("speed_act", 1.0, "speed [m/s]", "tab:blue", "speed_act (encoder, filtered)"),
-        ("f_mot", 1.0, "force [N]", "tab:red", "f_mot motor force (total)"),
-    )
-    for ax, (name, scale, ylabel, color, label) in zip(axes, panels, strict=True):
-        if name in c:
-            t, x = plot_envelope(c["t"], c[name])
-            ax.plot(t, x * scale, lw=0.8, color=color, label=label)
-        if name == "speed_act" and "diff_speed" in c:
-            t, x = plot_envelope(c["t"], c["diff_speed"])
-            ax.plot(t, x, lw=0.6, color="tab:cyan", label="diff_speed (continuous part removed)")
+    panels = [
+        p
+        for p in (
+            ("x_cw", 1e3, "x_cw contact roll\n[mm]", "tab:orange"),
+            ("speed_act", 1e3, "speed_act encoder,\nfiltered [mm/s]", "tab:blue"),
+            ("diff_speed", 1e3, "diff_speed continuous\npart removed [mm/s]", "tab:cyan"),
+            ("f_mot", 1.0, "f_mot motor force,\ntotal [N]", "tab:red"),
+        )
+        if p[0] in c
+    ]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 1.9 * len(panels) + 1.0), sharex=True)
+    axes = np.atleast_1d(axes)
+    for ax, (name, scale, ylabel, color) in zip(axes, panels, strict=True):
+        t, x = plot_envelope(c["t"], c[name])
+        ax.plot(t, x * scale, lw=0.8, color=color)
         _shade_bounces(ax, events, label=False)
-        ax.set_ylabel(ylabel)
+        ax.set_ylabel(ylabel, fontsize=9)
         ax.grid(True, alpha=0.3)
-        _legend(ax, loc="upper right", fontsize=8)
     _mark_schedule(axes, result)
     axes[0].set_title("Drive signals: displacement, speed, force (paper Fig. 12, 14)", y=1.0)
     axes[-1].set_xlabel("time t [s]")
     axes[-1].ticklabel_format(axis="x", useOffset=False)
-    fit_margins(fig)
+    fit_margins(fig, left=1.15)
     return _png(fig)
 
 

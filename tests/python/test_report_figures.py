@@ -78,3 +78,32 @@ def test_displacement_figure_at_one_diameter_has_no_dynamic_panel(drawn):
     figures.displacement_figure(Result(cols, summary={}, scenario={}))
     (fig,) = drawn
     assert len(fig.axes) == 2
+
+
+def test_stability_figure_tells_the_delays_apart_and_names_the_users_drive(monkeypatch):
+    from contactroll.analysis import plots_stability
+
+    kept = []
+    monkeypatch.setattr(plots_stability, "_png", lambda fig: kept.append(fig) or b"")
+    table = {
+        "t": 3502.0,
+        "sample_time": [62.5e-6, 125e-6, 250e-6],
+        "delay": [0, 1],
+        "bandwidth": [1000.0, float("inf")],
+        "critical_damping_constant": np.geomspace(1e6, 2e7, 12).reshape(3, 2, 2),
+    }
+    plots_stability.critical_damping_figure(
+        table, marks={"scenario B_L": 5000.0}, drive=(125e-6, 1, 1000.0)
+    )
+    (fig,) = kept
+    fig.canvas.draw()
+    (ax,) = fig.axes
+    legends = [a for a in ax.get_children() if a.__class__.__name__ == "Legend"]
+    texts = {t.get_text(): h for leg in legends for t, h in zip(leg.texts, leg.legend_handles)}
+    assert not any("shipped" in t for t in texts)
+    assert any(t.startswith("this scenario's drive") for t in texts)
+    one, none = texts["one-sample delay"], texts["no delay"]
+    assert one.get_linestyle() != none.get_linestyle()
+    assert one.get_marker() != none.get_marker()  # a short handle shows the marker, not dashes
+    for leg in legends:  # beside the axes: over no curve and no reference line
+        assert not leg.get_window_extent().overlaps(ax.get_window_extent())

@@ -354,13 +354,13 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     table = critical_damping_constant_table(cfg, t)
     drive = cfg["drive"]
     bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
-    shipped = (
+    own_drive = (
         float(cfg["time"]["sample_time"]),
         int(bool(drive.get("computation_delay", True))),
         bandwidth if bandwidth < JSON_INF else math.inf,
     )
     png = critical_damping_figure(
-        table, marks={"scenario B_L": b} if b > 0 else None, shipped=shipped
+        table, marks={"scenario B_L": b} if b > 0 else None, drive=own_drive
     )
     numbers = {
         "time_s": t,
@@ -368,9 +368,9 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
         "damping_constant": b,
         "margins": m,
         "phase_margin_45_limit": b_pm45,
-        "sample_time_s": shipped[0],
-        "computation_delay": bool(shipped[1]),
-        "current_loop_bandwidth_hz": shipped[2],
+        "sample_time_s": own_drive[0],
+        "computation_delay": bool(own_drive[1]),
+        "current_loop_bandwidth_hz": own_drive[2],
         "table": table["rows"],
     }
     gm, pm = m.get("gain_margin_db"), m.get("phase_margin_deg")
@@ -385,7 +385,8 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
         ("largest B_L with phase margin ≥ 45°", f"{b_pm45:.4g} N·s/m"),
         (
             "sample time, delay, current loop",
-            f"{1e6 * shipped[0]:.1f} µs, {'1 sample' if shipped[1] else 'none'}, {shipped[2]:g} Hz",
+            f"{1e6 * own_drive[0]:.1f} µs, {'1 sample' if own_drive[1] else 'none'}, "
+            f"{own_drive[2]:g} Hz",
         ),
     ]
     notes = [

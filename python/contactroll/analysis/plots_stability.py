@@ -33,13 +33,24 @@ def _bandwidth_label(bw: float) -> str:
     return "ideal current loop" if not math.isfinite(bw) or bw >= JSON_INF else f"{bw:g} Hz"
 
 
+#: The computation delay is told by line style and marker both (a dashed line with markers
+#: looks solid in a short legend handle).
+_DELAY_STYLE = {1: ("-", "o", "one-sample delay"), 0: ("--", "s", "no delay")}
+
+
+def _current_loop_label(bw: float) -> str:
+    label = _bandwidth_label(bw)
+    return label if label.startswith("ideal") else f"current loop {label}"
+
+
 def critical_damping_figure(
     table: dict,
     marks: dict[str, float] | None = None,
-    shipped: tuple[float, int, float] | None = None,
+    drive: tuple[float, int, float] | None = None,
 ) -> bytes:
     """Critical total B_L versus controller sample time, one curve per current-loop bandwidth
-    (colour) and computation delay (solid: one sample, dashed: none).
+    (colour) and computation delay (solid with filled circles: one sample; dashed with open
+    squares: none), with one legend for the colours and one for the delays.
 
     Parameters
     ----------
@@ -47,40 +58,48 @@ def critical_damping_figure(
         From :func:`~contactroll.analysis.stability.critical_damping_constant_table`.
     marks : dict, optional
         Horizontal reference lines, label → B_L (N·s/m), e.g. the Table-1 values.
-    shipped : (sample_time, delay, bandwidth), optional
+    drive : (sample_time, delay, bandwidth), optional
         The scenario's own drive, marked with a star.
     """
+    from matplotlib.lines import Line2D
+
     ts = np.asarray(table["sample_time"]) * 1e6
     crit = np.asarray(table["critical_damping_constant"])
-    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fig, ax = plt.subplots(figsize=(9.5, 4.8))
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(table["bandwidth"])))
-    for k, bw in enumerate(table["bandwidth"]):
+    for k, _bw in enumerate(table["bandwidth"]):
         for j, d in enumerate(table["delay"]):
+            ls, marker, _ = _DELAY_STYLE[int(bool(d))]
             ax.plot(
                 ts,
                 crit[:, j, k],
-                marker="o",
+                marker=marker,
+                mfc=colours[k] if d else "white",
                 color=colours[k],
-                ls="-" if d else "--",
-                label=f"{_bandwidth_label(bw)}, {'1 sample' if d else 'no'} delay",
+                ls=ls,
             )
-    if shipped is not None:
-        T, d, bw = shipped
+    others = []
+    if drive is not None:
+        T, d, bw = drive
         i = int(np.argmin(np.abs(np.asarray(table["sample_time"]) - T)))
         j = list(table["delay"]).index(int(d))
         bws = [min(b, 1e300) for b in table["bandwidth"]]
         k = int(np.argmin(np.abs(np.log(bws) - np.log(min(bw, 1e300)))))
-        ax.plot(
+        (star,) = ax.plot(
             ts[i],
             crit[i, j, k],
             marker="*",
             ms=16,
             color="C3",
             ls="none",
-            label=f"shipped drive: {crit[i, j, k]:.3g} N·s/m",
+            label=f"this scenario's drive: {crit[i, j, k]:.3g} N·s/m",
         )
+        others.append(star)
     for n, (label, value) in enumerate((marks or {}).items()):
-        ax.axhline(value, color=f"C{n + 4}", lw=1, ls=":", label=f"{label}: {value:.3g} N·s/m")
+        line = ax.axhline(
+            value, color=f"C{n + 4}", lw=1, ls=":", label=f"{label}: {value:.3g} N·s/m"
+        )
+        others.append(line)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xticks(ts)
@@ -90,8 +109,28 @@ def critical_damping_figure(
     ax.set_ylabel("critical damping constant B_L (N·s/m)")
     ax.set_title(f"Stability limit of the sampled damping loop (t = {table['t']:g} s)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="lower left")
-    fig.tight_layout()
+    colour_handles = [
+        Line2D([], [], color=colours[k], lw=2, label=_current_loop_label(bw))
+        for k, bw in enumerate(table["bandwidth"])
+    ]
+    delay_handles = [
+        Line2D([], [], color="0.3", ls=ls, marker=m, mfc="0.3" if d else "white", label=text)
+        for d, (ls, m, text) in _DELAY_STYLE.items()
+        if d in {int(bool(x)) for x in table["delay"]}
+    ]
+    # Beside the axes, so no legend covers a curve or a reference line.
+    first = ax.legend(
+        handles=colour_handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0)
+    )
+    ax.add_artist(first)
+    ax.legend(
+        handles=delay_handles + others,
+        fontsize=7,
+        loc="lower left",
+        bbox_to_anchor=(1.01, 0.0),
+        handlelength=4.0,
+    )
+    fig.subplots_adjust(left=0.09, right=0.66, bottom=0.11, top=0.92)
     return _png(fig)
 
 

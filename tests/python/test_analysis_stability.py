@@ -146,5 +146,5 @@ def test_table_rejects_a_delay_the_controller_does_not_have():
 
 def test_critical_damping_chart_renders(table):
     _, tab = table
-    png = critical_damping_figure(tab, marks={"Table 1": 5000.0}, shipped=(125e-6, 1, 1000.0))
+    png = critical_damping_figure(tab, marks={"Table 1": 5000.0}, drive=(125e-6, 1, 1000.0))
     assert png[:8] == b"\x89PNG\r\n\x1a\n"

@@ -99,7 +99,11 @@ def test_stability_figure_tells_the_delays_apart_and_names_the_users_drive(monke
     fig.canvas.draw()
     (ax,) = fig.axes
     legends = [a for a in ax.get_children() if a.__class__.__name__ == "Legend"]
-    texts = {t.get_text(): h for leg in legends for t, h in zip(leg.texts, leg.legend_handles)}
+    texts = {
+        t.get_text(): h
+        for leg in legends
+        for t, h in zip(leg.texts, leg.legend_handles, strict=True)
+    }
     assert not any("shipped" in t for t in texts)
     assert any(t.startswith("this scenario's drive") for t in texts)
     one, none = texts["one-sample delay"], texts["no delay"]

@@ -95,7 +95,7 @@ def _write(analysis, scenario, target: Path, command: str, report: bool) -> None
         if report:
             write_analysis_report(
                 tmp,
-                analysis.name,
+                command.replace("_", "-"),  # the CLI's name: analyse operating-range
                 analysis.summary,
                 analysis.figures,
                 json_safe(si),

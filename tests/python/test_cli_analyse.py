@@ -293,3 +293,26 @@ def test_every_recorded_column_has_its_unit_in_the_one_table(tmp_path):
     columns = pq.read_schema(run / "timeseries.parquet").names
     assert set(columns) == set(SIGNALS)
     assert units == {n: SIGNALS[n].unit for n in columns}
+
+
+def test_reduction_writes_the_undamped_and_damped_response_as_a_figure(tmp_path):
+    code, out = analyse(tmp_path, "reduction", "test-stand", "--report")
+    assert code == 0
+    assert (out / "reduction.png").read_bytes().startswith(b"\x89PNG")
+    page = (out / "report.html").read_text()
+    assert "reduction.png" in page and "undamped and damped response" in page
+    assert (
+        "responses" not in json.loads((out / "reduction.json").read_text())["at_scenario_damping"]
+    )
+
+
+def test_an_analysis_report_is_titled_with_the_cli_name_of_its_command(tmp_path):
+    from contactroll import load_scenario
+    from contactroll.analysis.jobs import Analysis
+    from contactroll.cli_analyse import _write
+
+    analysis = Analysis("operating_range", {"x": 1}, [], [("contact kept up to", "1445 N")])
+    _write(analysis, load_scenario("test-stand"), tmp_path / "o", "analyse operating_range", True)
+    page = (tmp_path / "o" / "report.html").read_text()
+    assert "contactroll analyse operating-range: test-stand" in page
+    assert "operating_range" not in page.split("<h2>Scenario")[0]

@@ -602,9 +602,12 @@ def tune(scenario: Scenario, workers: int = 2) -> Analysis:
 def reduction(scenario: Scenario, ratio: float = 10.0) -> Analysis:
     """Vibration reduction undamped/damped of the contact roll under the scenario's
     disturbance, and the B_L that reaches 1:``ratio`` (paper: "1-10 or more")."""
+    from .plots_stability import reduction_figure
     from .reduction import damping_for_reduction, vibration_reduction
 
-    now = vibration_reduction(scenario)
+    now = vibration_reduction(scenario, responses=True)
+    png = reduction_figure(now)
+    now.pop("responses")
     target = damping_for_reduction(scenario, ratio=ratio)
     numbers = {"at_scenario_damping": now, "for_ratio": target, "ratio": ratio}
     summary = [
@@ -615,4 +618,5 @@ def reduction(scenario: Scenario, ratio: float = 10.0) -> Analysis:
         ),
         (f"B_L for 1:{ratio:g}", f"{target['damping_constant']:.4g} N·s/m"),
     ]
-    return Analysis("reduction", numbers, [], summary)
+    figure = ("reduction.png", "Vibration reduction: undamped and damped response", png)
+    return Analysis("reduction", numbers, [figure], summary)

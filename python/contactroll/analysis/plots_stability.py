@@ -1,5 +1,6 @@
-"""Charts of the stability limit, the operating range and the tuning (PNG bytes, as the
-report's figures). Each takes the dict returned by the analysis function of the same name."""
+"""Charts of the stability limit, the operating range, the tuning and the vibration reduction
+(PNG bytes, as the report's figures). Each takes the dict returned by the analysis function of
+the same name."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ __all__ = [
     "operating_range_figure",
     "film_stack_range_figure",
     "tuning_figure",
+    "reduction_figure",
 ]
 
 
@@ -282,4 +284,44 @@ def tuning_figure(recommendation: dict, margins_over_b: dict | None = None) -> b
         ax.set_title("Margins at the binding diameter (phase margin ∞ without gain crossover)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
+    return _png(fig)
+
+
+def reduction_figure(reduction: dict) -> bytes:
+    """The undamped and the damped response in the settled window, as paper Fig. 12 shows
+    the test stand before and after the damping is switched on.
+
+    Parameters
+    ----------
+    reduction : dict
+        From :func:`~contactroll.analysis.reduction.vibration_reduction` with
+        ``responses=True``.
+    """
+    from ..signals import SIGNALS
+
+    r = reduction["responses"]
+    sig = SIGNALS.get(reduction["signal"])
+    scale, unit = (sig.scale, sig.shown) if sig else (1.0, "SI")
+    t = np.asarray(r["t"])
+    fig, ax = plt.subplots(figsize=(9.5, 4.2))
+    ax.plot(t, np.asarray(r["undamped"]) * scale, lw=0.9, color="0.45", label="undamped")
+    b = reduction["damping_constant"]
+    ax.plot(
+        t,
+        np.asarray(r["damped"]) * scale,
+        lw=1.1,
+        color="tab:blue",
+        label=f"damped, B_L = {b:.3g} N·s/m",
+    )
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(f"{reduction['signal']} ({unit})")
+    off, on = reduction["undamped_amplitude"] * scale, reduction["damped_amplitude"] * scale
+    ax.set_title(
+        f"Vibration reduction 1:{reduction['ratio']:.3g} of {reduction['signal']}: amplitude "
+        f"{off:.3g} → {on:.3g} {unit}"
+    )
+    ax.grid(True, alpha=0.3)
+    ax.ticklabel_format(axis="x", useOffset=False)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.subplots_adjust(left=0.09, right=0.75, bottom=0.13, top=0.9)
     return _png(fig)

@@ -69,7 +69,8 @@ def _with_damping(cfg: dict, enabled: bool, damping_constant: float | None) -> d
     return cfg
 
 
-def _amplitude(cfg: dict, signal: str, frequency: float | None, window) -> float:
+def _response(cfg: dict, signal: str, window) -> tuple[np.ndarray, np.ndarray]:
+    """One time simulation recorded in ``window`` only: (t in s, ``signal`` in SI)."""
     from contactroll import _core
 
     cfg = copy.deepcopy(cfg)
@@ -78,7 +79,11 @@ def _amplitude(cfg: dict, signal: str, frequency: float | None, window) -> float
     cols = out["columns"]
     if signal not in cols:
         raise ValueError(f"signal: {signal!r} is not a recorded column ({', '.join(cols)})")
-    return steady_amplitude(np.asarray(cols["t"]), np.asarray(cols[signal]), frequency, window)
+    return np.asarray(cols["t"]), np.asarray(cols[signal])
+
+
+def _amplitude(cfg: dict, signal: str, frequency: float | None, window) -> float:
+    return steady_amplitude(*_response(cfg, signal, window), frequency, window)
 
 
 def _settled_window(cfg: dict, window) -> tuple[float, float]:
@@ -101,6 +106,7 @@ def vibration_reduction(
     signal: str = "x_cw",
     frequency: float | None = None,
     window: tuple[float, float] | None = None,
+    responses: bool = False,
 ) -> dict:
     """Ratio of the undamped to the damped steady amplitude of a signal.
 
@@ -119,21 +125,28 @@ def vibration_reduction(
         peak-to-peak value).
     window : (float, float), optional
         Settled window, s (default: the second half of the run).
+    responses : bool
+        Also return the two recorded responses in the window (for a figure).
 
     Returns
     -------
     dict
         ``ratio`` (undamped/damped), ``undamped_amplitude``, ``damped_amplitude`` (in the unit
-        of ``signal``), ``damping_constant`` (N·s/m), ``frequency`` (Hz), ``window`` (s).
+        of ``signal``), ``damping_constant`` (N·s/m), ``frequency`` (Hz), ``window`` (s); with
+        ``responses``, ``responses``: ``{"t", "undamped", "damped"}`` (arrays, s and SI).
     """
     cfg = _prepare(scenario_damped)
     if frequency is None:
         frequency = _disturbance_frequency(cfg)
     window = _settled_window(cfg, window)
-    undamped = _amplitude(_with_damping(cfg, False, None), signal, frequency, window)
+    t, x_off = _response(_with_damping(cfg, False, None), signal, window)
+    undamped = steady_amplitude(t, x_off, frequency, window)
     damped_cfg = _with_damping(cfg, True, damping_constant)
-    damped = _amplitude(damped_cfg, signal, frequency, window)
+    t_on, x_on = _response(damped_cfg, signal, window)
+    damped = steady_amplitude(t_on, x_on, frequency, window)
+    extra = {"responses": {"t": t, "undamped": x_off, "damped": x_on}} if responses else {}
     return {
+        **extra,
         "ratio": undamped / damped if damped > 0 else math.inf,
         "undamped_amplitude": undamped,
         "damped_amplitude": damped,

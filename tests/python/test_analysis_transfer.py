@@ -198,3 +198,24 @@ def test_sampled_controller_is_the_ideal_damper_with_the_loop_delays(winder):
 def test_estimate_frf_names_a_missing_column():
     with pytest.raises(KeyError, match="f_exc"):
         estimate_frf({"t": np.arange(100.0), "x_cw": np.zeros(100)})
+
+
+def test_compare_frf_says_where_the_worst_deviation_lies_and_skips_round_off():
+    from contactroll.analysis.transfer import compare_frf
+
+    f = np.linspace(1.0, 50.0, 50)
+    model = 1e-6 / (1 + 1j * f / 10.0)
+    h1 = model.copy()
+    h1[20] *= 10 ** (0.5 / 20) * np.exp(1j * np.radians(3.0))  # 0.5 dB, 3° off at f[20]
+    h1[30] *= 10 ** (0.2 / 20) * np.exp(1j * np.radians(7.0))  # 7° off at f[30]
+    # Hundreds of dB down both are round-off: their ratio is meaningless and left out.
+    model[40], h1[40] = 1e-6 * 1e-15, 1e-6 * 1e-13
+    coherence = np.ones_like(f)
+    d = compare_frf(f, h1, coherence, model, (3.0, 45.0))
+    assert d["max_deviation_db"] == pytest.approx(0.5)
+    assert d["max_deviation_db_at_hz"] == f[20]
+    assert d["max_deviation_deg"] == pytest.approx(7.0)
+    assert d["max_deviation_deg_at_hz"] == f[30]
+    assert d["points_below_floor"] == 1
+    inside = int(((f >= 3) & (f <= 45)).sum())
+    assert d["points_compared"] == inside - 1

@@ -41,12 +41,15 @@ def test_spectrum_of_the_paper_winder_peaks_at_the_excitation(tmp_path):
     assert not (out / "report.html").exists()
 
 
-def test_transfer_h1_agrees_with_the_linear_model(tmp_path):
+def test_transfer_h1_agrees_with_the_linear_model(tmp_path, capsys):
     code, out = analyse(tmp_path, "transfer", "paper-winder")
     assert code == 0
     data = json.loads((out / "transfer.json").read_text())
     assert data["coherent_fraction"] > 0.95
     assert data["max_deviation_db"] < 1.0 and data["max_deviation_deg"] < 5.0
+    # ... and says where the worst deviation lies.
+    assert 3.0 <= data["max_deviation_db_at_hz"] <= 45.0
+    assert f"dB at {data['max_deviation_db_at_hz']:.3g} Hz" in capsys.readouterr().out
 
 
 def test_modal_lists_the_winder_modes_and_the_crossings(tmp_path):

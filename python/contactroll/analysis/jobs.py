@@ -176,6 +176,7 @@ def transfer(
     from ..simulate import simulate
     from .plots_transfer_modal import bode_figure
     from .transfer import (
+        compare_frf,
         core_config_of,
         damping_constant_at,
         estimate_frf,
@@ -231,11 +232,7 @@ def transfer(
         detrend=False,
     )
     h_lin = linear_frf(sc, t, est.frequency, target, output, sampled=True)
-    inside = (est.frequency >= band_hz[0]) & (est.frequency <= band_hz[1])
-    good = inside & (est.coherence > 0.95)
-    ratio = est.h1[good] / h_lin[good]
-    db = np.abs(20 * np.log10(np.abs(ratio))) if ratio.size else np.array([np.nan])
-    deg = np.abs(np.degrees(np.angle(ratio))) if ratio.size else np.array([np.nan])
+    deviation = compare_frf(est.frequency, est.h1, est.coherence, h_lin, band_hz)
     fig = bode_figure(
         est, linear=[(est.frequency, h_lin, "linearised model, sampled loop")], band=band_hz
     )
@@ -248,9 +245,7 @@ def transfer(
         "band_hz": list(band_hz),
         "sweep_amplitude": amplitude,
         "bouncing_during_sweep": bool(result.summary.get("bouncing")),
-        "coherent_fraction": float(good.sum() / max(inside.sum(), 1)),
-        "max_deviation_db": float(np.nanmax(db)),
-        "max_deviation_deg": float(np.nanmax(deg)),
+        **deviation,
         "frequency_hz": est.frequency.tolist(),
         "h1_magnitude": np.abs(est.h1).tolist(),
         "h1_phase_deg": np.degrees(np.angle(est.h1)).tolist(),
@@ -262,10 +257,19 @@ def transfer(
         ("transfer", f"{est.input} → {output} at t = {t:g} s"),
         (
             "H1 vs linear model (coherence > 0.95)",
-            f"{numbers['max_deviation_db']:.2f} dB, {numbers['max_deviation_deg']:.1f}°",
+            f"{deviation['max_deviation_db']:.2f} dB at "
+            f"{_hz(deviation['max_deviation_db_at_hz'])}, {deviation['max_deviation_deg']:.1f}° "
+            f"at {_hz(deviation['max_deviation_deg_at_hz'])}",
         ),
         ("coherent part of the band", f"{100 * numbers['coherent_fraction']:.0f} %"),
     ]
+    if deviation["points_below_floor"]:
+        summary.append(
+            (
+                "left out (|H| > 120 dB below its peak: round-off)",
+                f"{deviation['points_below_floor']} points",
+            )
+        )
     if numbers["bouncing_during_sweep"]:
         summary.append(("warning", "contact was lost during the sweep: lower the amplitude"))
     return Analysis(

@@ -18,6 +18,7 @@ frame +z.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,6 +35,7 @@ __all__ = [
     "plant_masses",
     "damping_constant_at",
     "analysis_time",
+    "compare_frf",
     "core_config_of",
     "INPUT_TARGETS",
     "OUTPUTS",
@@ -452,3 +454,62 @@ def _output(name, x, s, u, kn, bn, c_motor, measure, cfg, bl, f, sampled) -> com
     # f_d: the controller's damping force sequence (before delay, hold, current loop).
     c_d = controller_frf(cfg, np.array([f]), bl, sampled=sampled, stage="damping_force")[0]
     return complex(c_d * x_act)
+
+
+#: Below this many dB under the largest |H| of the band a response is round-off, not a
+#: measurement: such points are left out of a comparison.
+FLOOR_DB = 120.0
+
+
+def compare_frf(
+    frequency: np.ndarray,
+    h1: np.ndarray,
+    coherence: np.ndarray,
+    h_model: np.ndarray,
+    band_hz: tuple[float, float],
+    min_coherence: float = 0.95,
+    floor_db: float = FLOOR_DB,
+) -> dict:
+    """How far an estimated frequency response lies from a model's, and where.
+
+    Points count inside ``band_hz`` with coherence above ``min_coherence``, and only where the
+    model's |H| is within ``floor_db`` of its largest value in the band (hundreds of dB down,
+    both are round-off and their ratio means nothing).
+
+    Returns
+    -------
+    dict
+        ``max_deviation_db`` (|20·log10|H1/H||, dB) and ``max_deviation_db_at_hz`` (Hz),
+        ``max_deviation_deg`` (|∠H1/H|, deg) and ``max_deviation_deg_at_hz``,
+        ``coherent_fraction`` (of the band's points), ``points_compared``,
+        ``points_below_floor`` (left out as round-off); NaN where nothing is compared.
+    """
+    f = np.asarray(frequency, dtype=float)
+    h1, h_model = np.asarray(h1), np.asarray(h_model)
+    inside = (f >= band_hz[0]) & (f <= band_hz[1])
+    mag = np.abs(h_model)
+    peak = float(np.max(mag[inside])) if inside.any() else 0.0
+    above_floor = mag >= peak * 10 ** (-floor_db / 20) if peak > 0 else np.zeros(f.shape, bool)
+    coherent = inside & (np.asarray(coherence) > min_coherence)
+    good = coherent & above_floor & (np.abs(h1) > 0)
+    out = {
+        "coherent_fraction": float(coherent.sum() / max(inside.sum(), 1)),
+        "points_compared": int(good.sum()),
+        "points_below_floor": int((coherent & ~above_floor).sum()),
+        "max_deviation_db": math.nan,
+        "max_deviation_db_at_hz": math.nan,
+        "max_deviation_deg": math.nan,
+        "max_deviation_deg_at_hz": math.nan,
+    }
+    if good.any():
+        ratio = h1[good] / h_model[good]
+        db = np.abs(20 * np.log10(np.abs(ratio)))
+        deg = np.abs(np.degrees(np.angle(ratio)))
+        i, j = int(np.argmax(db)), int(np.argmax(deg))
+        out.update(
+            max_deviation_db=float(db[i]),
+            max_deviation_db_at_hz=float(f[good][i]),
+            max_deviation_deg=float(deg[j]),
+            max_deviation_deg_at_hz=float(f[good][j]),
+        )
+    return out

@@ -6,7 +6,6 @@ Each writes ``<name>.json`` with its numbers and its figures into DIR, atomicall
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
@@ -30,7 +29,33 @@ Source = Annotated[
 Out = Annotated[Path | None, typer.Option("--out", "-o", help="Output directory.")]
 Report = Annotated[bool, typer.Option("--report/--no-report", help="Also write report.html.")]
 Workers = Annotated[int, typer.Option(help="Processes for the time simulations.", min=1)]
-Time = Annotated[float | None, typer.Option(help="Winding time to analyse, s.")]
+Time = Annotated[
+    str | None, typer.Option(help="Winding time to analyse, s or a unit string ('1889 s').")
+]
+AtDiameter = Annotated[
+    str | None,
+    typer.Option(help="Wound-roll diameter to analyse instead of --time, e.g. '0.9 m'."),
+]
+
+
+def _time(time: str | None, at_diameter: str | None) -> Callable[[Any], float | None]:
+    """The winding time an analysis is asked for, from ``--time`` or ``--at-diameter`` (unit
+    strings as in a file), resolved against the scenario once it is loaded."""
+    from .cli_common import quantity
+
+    t = quantity("--time", time, "s")
+    d = quantity("--at-diameter", at_diameter, "m")
+    if t is not None and d is not None:
+        fail("--time and --at-diameter: give one of them, not both")
+
+    def of(scenario) -> float | None:
+        if d is None:
+            return t
+        from .analysis.jobs import diameter_time_arg
+
+        return diameter_time_arg(scenario.to_core_config(), d)
+
+    return of
 
 
 def _load(source: str):
@@ -126,13 +151,17 @@ def spectrum(
         str, typer.Option(help="Window function: hann, flattop (amplitudes), boxcar.")
     ] = "hann",
     t_from: Annotated[
-        float | None,
+        str | None,
         typer.Option("--from", help="Start of the span, s (default: analysis window)."),
     ] = None,
-    t_to: Annotated[float | None, typer.Option("--to", help="End of the span, s.")] = None,
+    t_to: Annotated[str | None, typer.Option("--to", help="End of the span, s.")] = None,
 ) -> None:
     """Amplitude spectrum of SIGNAL over the analysis window, dominant peaks (paper Fig. 6)."""
     from .analysis import jobs
+    from .cli_common import quantity
+
+    t_from = quantity("--from", t_from, "s")
+    t_to = quantity("--to", t_to, "s")
 
     if window not in ("hann", "flattop", "boxcar", "hamming", "blackman"):
         fail(f"--window: '{window}' is not one of hann, flattop, boxcar, hamming, blackman")
@@ -160,19 +189,24 @@ def transfer(
         str,
         typer.Option(help="Where the sweep acts: contact_roll, mill_roll, slider, frame, surface."),
     ] = "contact_roll",
-    f_start: Annotated[float, typer.Option(help="Sweep start frequency, Hz.")] = 3.0,
-    f_stop: Annotated[float, typer.Option(help="Sweep stop frequency, Hz.")] = 45.0,
+    f_start: Annotated[str, typer.Option(help="Sweep start frequency, Hz.")] = "3",
+    f_stop: Annotated[str, typer.Option(help="Sweep stop frequency, Hz.")] = "45",
     time: Time = None,
+    at_diameter: AtDiameter = None,
 ) -> None:
     """H1 transfer function from a simulated sweep against the linearised model (Bode)."""
     from .analysis import jobs
+    from .cli_common import quantity
+
+    band = (quantity("--f-start", f_start, "Hz"), quantity("--f-stop", f_stop, "Hz"))
+    when = _time(time, at_diameter)
 
     _run(
         "transfer",
         source,
         out,
         report,
-        lambda sc, _: jobs.transfer(sc, output, target, (f_start, f_stop), t=time),
+        lambda sc, _: jobs.transfer(sc, output, target, band, t=when(sc)),
     )
 
 
@@ -195,11 +229,13 @@ def stability(
     out: Out = None,
     report: Report = False,
     time: Time = None,
+    at_diameter: AtDiameter = None,
 ) -> None:
     """Critical damping constant of the sampled loop (discrete-time eigenvalues)."""
     from .analysis import jobs
 
-    _run("stability", source, out, report, lambda sc, _: jobs.stability(sc, time))
+    when = _time(time, at_diameter)
+    _run("stability", source, out, report, lambda sc, _: jobs.stability(sc, when(sc)))
 
 
 @analyse_app.command("operating-range")
@@ -227,9 +263,10 @@ def operating_range(
     keeping contact against the scenario's sine disturbance (time simulations). A case whose
     run diverges (B_L above the critical one) is reported as unstable."""
     from .analysis import jobs
+    from .cli_common import quantities
 
-    freqs = _numbers("--frequencies", frequencies, "Hz")
-    bls = _numbers("--damping-constants", damping_constants, "N·s/m")
+    freqs = quantities("--frequencies", frequencies, "Hz")
+    bls = quantities("--damping-constants", damping_constants, "N*s/m")
     _run(
         "operating_range",
         source,
@@ -266,16 +303,3 @@ def reduction(
     from .analysis import jobs
 
     _run("reduction", source, out, report, lambda sc, _: jobs.reduction(sc, ratio))
-
-
-def _numbers(option: str, text: str | None, unit: str) -> tuple[float, ...] | None:
-    """A comma-separated list of positive numbers; None if not given."""
-    if text is None:
-        return None
-    try:
-        values = tuple(float(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        fail(f"{option}: '{text}' is not a comma-separated list of numbers ({unit})")
-    if not values or not all(math.isfinite(v) and v > 0 for v in values):
-        fail(f"{option}: '{text}' must list numbers > 0 ({unit})")
-    return values

@@ -11,6 +11,8 @@ __all__ = [
     "EXIT_BAD_INPUT",
     "EXIT_FAILED",
     "fail",
+    "quantity",
+    "quantities",
     "out_folder",
     "legacy_markers",
     "replacing_note",
@@ -24,6 +26,36 @@ def fail(message: str, code: int = EXIT_BAD_INPUT):
     """End the command: ``error: <message>`` on one line of stderr, exit ``code``."""
     typer.echo(f"error: {' '.join(str(message).split())}", err=True)
     raise typer.Exit(code)
+
+
+def quantity(option: str, text: str | None, unit: str) -> float | None:
+    """An option's value as the file takes it: a number in SI or a unit string (``"1889 s"``,
+    ``"0.9m"``, ``"400 mpm"``), converted to ``unit``; None if not given. Bad input ends the
+    command naming the option, the value and the unit expected."""
+    if text is None:
+        return None
+    try:
+        return float(text)  # a plain number is SI (nan and inf too: the caller checks ranges)
+    except ValueError:
+        pass
+    from .units import UnitError, to_si
+
+    try:
+        return to_si(text, unit, option)
+    except UnitError as exc:
+        fail(str(exc))
+
+
+def quantities(option: str, text: str | None, unit: str) -> tuple[float, ...] | None:
+    """A comma-separated list of positive :func:`quantity` values; None if not given."""
+    if text is None:
+        return None
+    import math
+
+    values = tuple(quantity(option, x.strip(), unit) for x in text.split(",") if x.strip())
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        fail(f"{option}: '{text}' must list values > 0 ({unit})")
+    return values
 
 
 def legacy_markers(command: str) -> dict[str, tuple[str, ...]]:

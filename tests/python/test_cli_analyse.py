@@ -319,3 +319,47 @@ def test_an_analysis_report_is_titled_with_the_cli_name_of_its_command(tmp_path)
     page = (tmp_path / "o" / "report.html").read_text()
     assert "contactroll analyse operating-range: test-stand" in page
     assert "operating_range" not in page.split("<h2>Scenario")[0]
+
+
+def test_cli_options_take_unit_strings_like_the_file(tmp_path):
+    """--time "3502 s" is --time 3502; "0.05 min" is 3 s; --frequencies in rpm or Hz."""
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--time", "58.3667 min")
+    assert code == 0
+    assert json.loads((out / "stability.json").read_text())["time_s"] == pytest.approx(3502.0)
+    code, out = analyse(
+        tmp_path / "2", "spectrum", "paper-winder", "--from", "3503 s", "--to", "58.4 min"
+    )
+    assert code == 0
+    assert json.loads((out / "spectrum.json").read_text())["window_s"] == pytest.approx(
+        [3503, 3504]
+    )
+
+
+def test_at_diameter_places_an_analysis_on_the_winding_by_diameter(tmp_path):
+    from contactroll import load_scenario
+    from contactroll.analysis.modal import time_at_diameter
+
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--at-diameter", "0.9m")
+    assert code == 0
+    t = float(time_at_diameter(load_scenario("paper-winder"), 0.9))
+    assert json.loads((out / "stability.json").read_text())["time_s"] == pytest.approx(t)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--time", "3 kN"], '--time: "3 kN" is not a time (expected s)'),
+        (["--at-diameter", "9 m"], "--at-diameter: 9 m is outside the winding"),
+        (["--at-diameter", "0.9 m", "--time", "3502"], "give one of them"),
+    ],
+)
+def test_a_bad_unit_option_is_one_line_naming_it(tmp_path, capsys, args, message):
+    code, out = analyse(tmp_path, "stability", "paper-winder", *args)
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_at_diameter_on_a_frozen_test_stand_says_to_give_a_time(tmp_path, capsys):
+    code, _ = analyse(tmp_path, "stability", "test-stand", "--at-diameter", "0.3 m")
+    assert code == 2 and "frozen" in capsys.readouterr().err

@@ -18,6 +18,8 @@ from .transfer import analysis_time
 __all__ = [
     "Analysis",
     "analysis_time",
+    "diameter_time_arg",
+    "winding_time_arg",
     "spectrum",
     "transfer",
     "modal",
@@ -66,6 +68,29 @@ def winding_time_arg(core_config: dict, t: float | None, option: str = "--time")
             f"empty core to the last nip-table radius {r_end:g} m, D = {2 * r_end:g} m)"
         )
     return t
+
+
+def diameter_time_arg(core_config: dict, diameter: float, option: str = "--at-diameter") -> float:
+    """The winding time (s) at which the wound roll reaches ``diameter`` (m), checked: the
+    winding must run and the diameter lie between the core and the last nip-table radius.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option, the value and the allowed range.
+    """
+    from .modal import time_at_diameter
+
+    w = core_config["winding"]
+    if w.get("frozen") or float(w["speed"]) <= 0:
+        raise ValueError(f"{option}: the winding is frozen (one diameter only): give --time")
+    d_core, d_end = 2 * float(w["core_radius"]), 2 * float(max(core_config["nip"]["radius"]))
+    if not (math.isfinite(diameter) and d_core <= diameter <= d_end):
+        raise ValueError(
+            f"{option}: {diameter:g} m is outside the winding: allowed [{d_core:g}, {d_end:g}] m "
+            "(from the core to the last nip-table radius)"
+        )
+    return float(time_at_diameter(core_config, diameter))
 
 
 def _hz(x: float) -> str:

@@ -135,3 +135,10 @@ def test_a_run_at_one_diameter_has_no_winding_figures(tmp_path, bouncing_result)
     assert not spans_winding(bouncing_result)
     write_report(bouncing_result, tmp_path)
     assert not (tmp_path / "winding_envelope.png").exists()
+
+
+def test_report_gives_the_dynamic_part_and_delta_min_of_the_window(tmp_path, bouncing_result):
+    write_report(bouncing_result, tmp_path)
+    page = (tmp_path / "report.html").read_text()
+    assert "delta min in the analysis window" in page
+    assert "peak, mean removed" in page and "RMS, mean removed" in page

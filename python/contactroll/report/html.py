@@ -139,10 +139,11 @@ def _summary_html(result: Result) -> str:
     )
     rows = [
         (
-            "delta min / max",
+            "delta min / max (whole run, loaded)",
             f"{_num(s.get('delta_min'), 1e3)} / {_num(s.get('delta_max'), 1e3)}",
             "mm",
         ),
+        ("delta min in the analysis window", _num(s.get("delta_min_window"), 1e3), "mm"),
         ("first touch", _num(s.get("first_touch"), digits=8), "s"),
         (
             "analysis window",
@@ -189,7 +190,10 @@ def _summary_html(result: Result) -> str:
         sig_rows.append(
             f"<tr><td>{name}</td><td class=num>{_num(s['peak'][name], scale)}</td>"
             f"<td class=num>{_num(s['peak_to_peak'].get(name), scale)}</td>"
-            f"<td class=num>{_num(s['rms'].get(name), scale)}</td><td>{unit}</td></tr>"
+            f"<td class=num>{_num(s['rms'].get(name), scale)}</td>"
+            f"<td class=num>{_num(s.get('peak_dynamic', {}).get(name), scale)}</td>"
+            f"<td class=num>{_num(s.get('rms_dynamic', {}).get(name), scale)}</td>"
+            f"<td>{unit}</td></tr>"
         )
     events = "".join(
         f"<tr><td class=num>{_num(e['t_start'], digits=9)}</td>"
@@ -208,7 +212,8 @@ def _summary_html(result: Result) -> str:
     return (
         f"<p>{verdict}</p><div class=grid><table>{body}</table>"
         "<table><tr><th>signal (analysis window)</th><th>peak</th><th>peak-to-peak</th>"
-        f"<th>RMS</th><th></th></tr>{''.join(sig_rows)}</table></div>{events_html}"
+        "<th>RMS</th><th>peak, mean removed</th><th>RMS, mean removed</th><th></th></tr>"
+        f"{''.join(sig_rows)}</table></div>{events_html}"
     )
 
 

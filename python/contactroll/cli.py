@@ -6,7 +6,6 @@ nothing written; a run that fails numerically ends with exit code 1 the same way
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -53,37 +52,28 @@ _fail = fail
 
 
 def scenario_dirs() -> list[Path]:
-    """Where shipped scenarios are looked for: ``$CONTACTROLL_SCENARIOS`` (a path list),
-    then the repository's ``scenarios/`` beside ``python/``."""
-    dirs = []
-    env = os.environ.get("CONTACTROLL_SCENARIOS")
-    if env:
-        dirs += [Path(p) for p in env.split(os.pathsep) if p]
-    dirs.append(Path(__file__).resolve().parents[2] / "scenarios")
-    return dirs
+    """Where shipped scenarios are looked for (:func:`contactroll.shipped.scenario_dirs`)."""
+    from .shipped import scenario_dirs as dirs
+
+    return dirs()
 
 
 def shipped_scenarios() -> dict[str, Path]:
-    """Shipped scenario names (file stems) to their files, first directory winning."""
-    found: dict[str, Path] = {}
-    for d in scenario_dirs():
-        if d.is_dir():
-            for f in sorted(d.glob("*.toml")):
-                found.setdefault(f.stem, f)
-    return found
+    """Shipped scenario names to their files (:func:`contactroll.shipped.shipped_scenarios`)."""
+    from .shipped import shipped_scenarios as shipped
+
+    return shipped()
 
 
 def resolve_scenario(arg: str) -> Path:
     """A scenario argument as a file: an existing path, or a shipped name like
-    ``paper-winder``."""
-    p = Path(arg)
-    if p.exists() or p.suffix == ".toml" or os.sep in arg:
-        return p
-    shipped = shipped_scenarios()
-    if arg in shipped:
-        return shipped[arg]
-    names = ", ".join(shipped) or "none found"
-    raise _Fail(f"{arg}: no such file and no shipped scenario of that name (shipped: {names})")
+    ``paper-winder`` (:func:`contactroll.shipped.scenario_path`)."""
+    from .shipped import UnknownScenario, scenario_path
+
+    try:
+        return scenario_path(arg)
+    except UnknownScenario as exc:
+        raise _Fail(str(exc)) from None
 
 
 def _description(path: Path) -> str:
@@ -211,9 +201,25 @@ def simulate(
     )
     for w in s.get("warnings", []):
         typer.echo(f"warning: {w}", err=True)
+    if tune:
+        typer.echo(_tuning_line(s["tuning"]))
     typer.echo(f"results: {target}{note}")
     if report:
         typer.echo(f"report:  {target / 'report.html'}")
+
+
+def _tuning_line(tuning: dict[str, Any]) -> str:
+    """The console line of ``--tune``: the recommended B_L and what limits it."""
+    if "error" in tuning:
+        return f"tuning: no recommendation ({tuning['error']})"
+    b = tuning["recommended_damping_constant"]
+    line = f"tuning: recommended B_L {b:.3g} N·s/m (bouncing margin {tuning['bouncing_margin']:.3g}"
+    if tuning.get("binding"):
+        where = tuning.get("binding_diameter")
+        at = f" at D = {where:.3g} m" if where is not None else ""
+        limit = tuning["admissible_limit"]
+        line += f"; admissible limit {limit:.3g} N·s/m by the {tuning['binding']}{at}"
+    return line + ")"
 
 
 def _mm(x: Any) -> str:
@@ -291,6 +297,8 @@ def report(
         result.update(directory, summary=tune, extra_writers=[write_report])
     except ResultDirError as exc:
         _fail(str(exc), EXIT_FAILED)
+    if tune:
+        typer.echo(_tuning_line(result.summary["tuning"]))
     typer.echo(f"report:  {Path(directory) / REPORT}")
 
 
@@ -309,9 +317,13 @@ def scenarios() -> None:
 @app.command()
 def parameters() -> None:
     """Print the reference table of all scenario parameters (Markdown)."""
+    import re
+
     from .parameters import parameters_markdown
 
-    typer.echo(parameters_markdown(), nl=False)
+    # The generator's note is for docs/parameters.md, not for a reader.
+    text = re.sub(r"<!--.*?-->\n*", "", parameters_markdown(), flags=re.S)
+    typer.echo(text, nl=False)
 
 
 def _opt(help_text: str) -> Any:

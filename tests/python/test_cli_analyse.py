@@ -41,12 +41,15 @@ def test_spectrum_of_the_paper_winder_peaks_at_the_excitation(tmp_path):
     assert not (out / "report.html").exists()
 
 
-def test_transfer_h1_agrees_with_the_linear_model(tmp_path):
+def test_transfer_h1_agrees_with_the_linear_model(tmp_path, capsys):
     code, out = analyse(tmp_path, "transfer", "paper-winder")
     assert code == 0
     data = json.loads((out / "transfer.json").read_text())
     assert data["coherent_fraction"] > 0.95
     assert data["max_deviation_db"] < 1.0 and data["max_deviation_deg"] < 5.0
+    # ... and says where the worst deviation lies.
+    assert 3.0 <= data["max_deviation_db_at_hz"] <= 45.0
+    assert f"dB at {data['max_deviation_db_at_hz']:.3g} Hz" in capsys.readouterr().out
 
 
 def test_modal_lists_the_winder_modes_and_the_crossings(tmp_path):
@@ -107,11 +110,14 @@ def test_simulate_summary_reports_the_damping_loop_margins():
     )
 
 
-def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
+def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["simulate", "paper-table1-b-5000", "--out", str(out), "-q", "--tune"]) == 0
     tuning = json.loads((out / "summary.json").read_text())["tuning"]
     assert 1e5 < tuning["recommended_damping_constant"] <= tuning["admissible_limit"]
+    # ... and on the console too.
+    b = tuning["recommended_damping_constant"]
+    assert f"tuning: recommended B_L {b:.3g} N·s/m" in capsys.readouterr().out
     assert "recommended damping constant" in (out / "report.html").read_text()
     # Rebuilding the report of a run that cannot be tuned (no disturbance) says why.
     small = (DATA / "small-winder.toml").read_text()
@@ -119,8 +125,10 @@ def test_simulate_and_report_with_tune_put_the_recommended_b_l_on_top(tmp_path):
     calm.write_text(small[: small.index("[[excitation]]")] + small[small.index("[[schedule]]") :])
     quiet = tmp_path / "quiet"
     assert main(["simulate", str(calm), "--out", str(quiet), "-q"]) == 0
+    capsys.readouterr()
     assert main(["report", str(quiet), "--tune"]) == 0
     assert "error" in json.loads((quiet / "summary.json").read_text())["tuning"]
+    assert "tuning: no recommendation (" in capsys.readouterr().out
 
 
 def test_spectrum_window_function_and_span_are_chosen(tmp_path):
@@ -288,3 +296,70 @@ def test_every_recorded_column_has_its_unit_in_the_one_table(tmp_path):
     columns = pq.read_schema(run / "timeseries.parquet").names
     assert set(columns) == set(SIGNALS)
     assert units == {n: SIGNALS[n].unit for n in columns}
+
+
+def test_reduction_writes_the_undamped_and_damped_response_as_a_figure(tmp_path):
+    code, out = analyse(tmp_path, "reduction", "test-stand", "--report")
+    assert code == 0
+    assert (out / "reduction.png").read_bytes().startswith(b"\x89PNG")
+    page = (out / "report.html").read_text()
+    assert "reduction.png" in page and "undamped and damped response" in page
+    assert (
+        "responses" not in json.loads((out / "reduction.json").read_text())["at_scenario_damping"]
+    )
+
+
+def test_an_analysis_report_is_titled_with_the_cli_name_of_its_command(tmp_path):
+    from contactroll import load_scenario
+    from contactroll.analysis.jobs import Analysis
+    from contactroll.cli_analyse import _write
+
+    analysis = Analysis("operating_range", {"x": 1}, [], [("contact kept up to", "1445 N")])
+    _write(analysis, load_scenario("test-stand"), tmp_path / "o", "analyse operating_range", True)
+    page = (tmp_path / "o" / "report.html").read_text()
+    assert "contactroll analyse operating-range: test-stand" in page
+    assert "operating_range" not in page.split("<h2>Scenario")[0]
+
+
+def test_cli_options_take_unit_strings_like_the_file(tmp_path):
+    """--time "3502 s" is --time 3502; "0.05 min" is 3 s; --frequencies in rpm or Hz."""
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--time", "58.3667 min")
+    assert code == 0
+    assert json.loads((out / "stability.json").read_text())["time_s"] == pytest.approx(3502.0)
+    code, out = analyse(
+        tmp_path / "2", "spectrum", "paper-winder", "--from", "3503 s", "--to", "58.4 min"
+    )
+    assert code == 0
+    assert json.loads((out / "spectrum.json").read_text())["window_s"] == pytest.approx(
+        [3503, 3504]
+    )
+
+
+def test_at_diameter_places_an_analysis_on_the_winding_by_diameter(tmp_path):
+    from contactroll import load_scenario
+    from contactroll.analysis.modal import time_at_diameter
+
+    code, out = analyse(tmp_path, "stability", "paper-winder", "--at-diameter", "0.9m")
+    assert code == 0
+    t = float(time_at_diameter(load_scenario("paper-winder"), 0.9))
+    assert json.loads((out / "stability.json").read_text())["time_s"] == pytest.approx(t)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--time", "3 kN"], '--time: "3 kN" is not a time (expected s)'),
+        (["--at-diameter", "9 m"], "--at-diameter: 9 m is outside the winding"),
+        (["--at-diameter", "0.9 m", "--time", "3502"], "give one of them"),
+    ],
+)
+def test_a_bad_unit_option_is_one_line_naming_it(tmp_path, capsys, args, message):
+    code, out = analyse(tmp_path, "stability", "paper-winder", *args)
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_at_diameter_on_a_frozen_test_stand_says_to_give_a_time(tmp_path, capsys):
+    code, _ = analyse(tmp_path, "stability", "test-stand", "--at-diameter", "0.3 m")
+    assert code == 2 and "frozen" in capsys.readouterr().err

@@ -13,10 +13,13 @@ import numpy as np
 from ..result import Result
 from ..scenario import JSON_INF, Scenario, final_radius
 from .plots_transfer_modal import figure_png
+from .transfer import analysis_time
 
 __all__ = [
     "Analysis",
     "analysis_time",
+    "diameter_time_arg",
+    "winding_time_arg",
     "spectrum",
     "transfer",
     "modal",
@@ -37,16 +40,6 @@ class Analysis:
     summary: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
-
-
-def analysis_time(core_config: dict) -> float:
-    """Winding time (s) an analysis of a scenario refers to: the middle of its analysis window
-    (the whole span if none), or the start of a frozen winding."""
-    tc = core_config["time"]
-    if core_config["winding"].get("frozen"):
-        return float(tc.get("start", 0.0))
-    window = tc.get("analysis_window") or [tc.get("start", 0.0), tc["end"]]
-    return 0.5 * (float(window[0]) + float(window[1]))
 
 
 def winding_time_arg(core_config: dict, t: float | None, option: str = "--time") -> float:
@@ -75,6 +68,29 @@ def winding_time_arg(core_config: dict, t: float | None, option: str = "--time")
             f"empty core to the last nip-table radius {r_end:g} m, D = {2 * r_end:g} m)"
         )
     return t
+
+
+def diameter_time_arg(core_config: dict, diameter: float, option: str = "--at-diameter") -> float:
+    """The winding time (s) at which the wound roll reaches ``diameter`` (m), checked: the
+    winding must run and the diameter lie between the core and the last nip-table radius.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option, the value and the allowed range.
+    """
+    from .modal import time_at_diameter
+
+    w = core_config["winding"]
+    if w.get("frozen") or float(w["speed"]) <= 0:
+        raise ValueError(f"{option}: the winding is frozen (one diameter only): give --time")
+    d_core, d_end = 2 * float(w["core_radius"]), 2 * float(max(core_config["nip"]["radius"]))
+    if not (math.isfinite(diameter) and d_core <= diameter <= d_end):
+        raise ValueError(
+            f"{option}: {diameter:g} m is outside the winding: allowed [{d_core:g}, {d_end:g}] m "
+            "(from the core to the last nip-table radius)"
+        )
+    return float(time_at_diameter(core_config, diameter))
 
 
 def _hz(x: float) -> str:
@@ -185,6 +201,7 @@ def transfer(
     from ..simulate import simulate
     from .plots_transfer_modal import bode_figure
     from .transfer import (
+        compare_frf,
         core_config_of,
         damping_constant_at,
         estimate_frf,
@@ -240,11 +257,7 @@ def transfer(
         detrend=False,
     )
     h_lin = linear_frf(sc, t, est.frequency, target, output, sampled=True)
-    inside = (est.frequency >= band_hz[0]) & (est.frequency <= band_hz[1])
-    good = inside & (est.coherence > 0.95)
-    ratio = est.h1[good] / h_lin[good]
-    db = np.abs(20 * np.log10(np.abs(ratio))) if ratio.size else np.array([np.nan])
-    deg = np.abs(np.degrees(np.angle(ratio))) if ratio.size else np.array([np.nan])
+    deviation = compare_frf(est.frequency, est.h1, est.coherence, h_lin, band_hz)
     fig = bode_figure(
         est, linear=[(est.frequency, h_lin, "linearised model, sampled loop")], band=band_hz
     )
@@ -257,9 +270,7 @@ def transfer(
         "band_hz": list(band_hz),
         "sweep_amplitude": amplitude,
         "bouncing_during_sweep": bool(result.summary.get("bouncing")),
-        "coherent_fraction": float(good.sum() / max(inside.sum(), 1)),
-        "max_deviation_db": float(np.nanmax(db)),
-        "max_deviation_deg": float(np.nanmax(deg)),
+        **deviation,
         "frequency_hz": est.frequency.tolist(),
         "h1_magnitude": np.abs(est.h1).tolist(),
         "h1_phase_deg": np.degrees(np.angle(est.h1)).tolist(),
@@ -271,10 +282,19 @@ def transfer(
         ("transfer", f"{est.input} → {output} at t = {t:g} s"),
         (
             "H1 vs linear model (coherence > 0.95)",
-            f"{numbers['max_deviation_db']:.2f} dB, {numbers['max_deviation_deg']:.1f}°",
+            f"{deviation['max_deviation_db']:.2f} dB at "
+            f"{_hz(deviation['max_deviation_db_at_hz'])}, {deviation['max_deviation_deg']:.1f}° "
+            f"at {_hz(deviation['max_deviation_deg_at_hz'])}",
         ),
         ("coherent part of the band", f"{100 * numbers['coherent_fraction']:.0f} %"),
     ]
+    if deviation["points_below_floor"]:
+        summary.append(
+            (
+                "left out (|H| > 120 dB below its peak: round-off)",
+                f"{deviation['points_below_floor']} points",
+            )
+        )
     if numbers["bouncing_during_sweep"]:
         summary.append(("warning", "contact was lost during the sweep: lower the amplitude"))
     return Analysis(
@@ -363,13 +383,13 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     table = critical_damping_constant_table(cfg, t)
     drive = cfg["drive"]
     bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
-    shipped = (
+    own_drive = (
         float(cfg["time"]["sample_time"]),
         int(bool(drive.get("computation_delay", True))),
         bandwidth if bandwidth < JSON_INF else math.inf,
     )
     png = critical_damping_figure(
-        table, marks={"scenario B_L": b} if b > 0 else None, shipped=shipped
+        table, marks={"scenario B_L": b} if b > 0 else None, drive=own_drive
     )
     numbers = {
         "time_s": t,
@@ -377,9 +397,9 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
         "damping_constant": b,
         "margins": m,
         "phase_margin_45_limit": b_pm45,
-        "sample_time_s": shipped[0],
-        "computation_delay": bool(shipped[1]),
-        "current_loop_bandwidth_hz": shipped[2],
+        "sample_time_s": own_drive[0],
+        "computation_delay": bool(own_drive[1]),
+        "current_loop_bandwidth_hz": own_drive[2],
         "table": table["rows"],
     }
     gm, pm = m.get("gain_margin_db"), m.get("phase_margin_deg")
@@ -394,7 +414,8 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
         ("largest B_L with phase margin ≥ 45°", f"{b_pm45:.4g} N·s/m"),
         (
             "sample time, delay, current loop",
-            f"{1e6 * shipped[0]:.1f} µs, {'1 sample' if shipped[1] else 'none'}, {shipped[2]:g} Hz",
+            f"{1e6 * own_drive[0]:.1f} µs, {'1 sample' if own_drive[1] else 'none'}, "
+            f"{own_drive[2]:g} Hz",
         ),
     ]
     notes = [
@@ -610,9 +631,12 @@ def tune(scenario: Scenario, workers: int = 2) -> Analysis:
 def reduction(scenario: Scenario, ratio: float = 10.0) -> Analysis:
     """Vibration reduction undamped/damped of the contact roll under the scenario's
     disturbance, and the B_L that reaches 1:``ratio`` (paper: "1-10 or more")."""
+    from .plots_stability import reduction_figure
     from .reduction import damping_for_reduction, vibration_reduction
 
-    now = vibration_reduction(scenario)
+    now = vibration_reduction(scenario, responses=True)
+    png = reduction_figure(now)
+    now.pop("responses")
     target = damping_for_reduction(scenario, ratio=ratio)
     numbers = {"at_scenario_damping": now, "for_ratio": target, "ratio": ratio}
     summary = [
@@ -623,4 +647,5 @@ def reduction(scenario: Scenario, ratio: float = 10.0) -> Analysis:
         ),
         (f"B_L for 1:{ratio:g}", f"{target['damping_constant']:.4g} N·s/m"),
     ]
-    return Analysis("reduction", numbers, [], summary)
+    figure = ("reduction.png", "Vibration reduction: undamped and damped response", png)
+    return Analysis("reduction", numbers, [figure], summary)

@@ -13,11 +13,15 @@ from __future__ import annotations
 import copy
 import json
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
 
 from ..scenario import Scenario
+
+if TYPE_CHECKING:
+    from ..result import Result
 
 __all__ = [
     "steady_amplitude",
@@ -65,7 +69,8 @@ def _with_damping(cfg: dict, enabled: bool, damping_constant: float | None) -> d
     return cfg
 
 
-def _amplitude(cfg: dict, signal: str, frequency: float | None, window) -> float:
+def _response(cfg: dict, signal: str, window) -> tuple[np.ndarray, np.ndarray]:
+    """One time simulation recorded in ``window`` only: (t in s, ``signal`` in SI)."""
     from contactroll import _core
 
     cfg = copy.deepcopy(cfg)
@@ -74,7 +79,11 @@ def _amplitude(cfg: dict, signal: str, frequency: float | None, window) -> float
     cols = out["columns"]
     if signal not in cols:
         raise ValueError(f"signal: {signal!r} is not a recorded column ({', '.join(cols)})")
-    return steady_amplitude(np.asarray(cols["t"]), np.asarray(cols[signal]), frequency, window)
+    return np.asarray(cols["t"]), np.asarray(cols[signal])
+
+
+def _amplitude(cfg: dict, signal: str, frequency: float | None, window) -> float:
+    return steady_amplitude(*_response(cfg, signal, window), frequency, window)
 
 
 def _settled_window(cfg: dict, window) -> tuple[float, float]:
@@ -84,23 +93,26 @@ def _settled_window(cfg: dict, window) -> tuple[float, float]:
     return (0.5 * (t0 + t1), t1)
 
 
-def _prepare(scenario: Scenario | dict) -> dict:
-    return scenario.to_core_config() if isinstance(scenario, Scenario) else copy.deepcopy(scenario)
+def _prepare(scenario: Scenario | Result | dict) -> dict:
+    from .transfer import core_config_of
+
+    return core_config_of(scenario)
 
 
 def vibration_reduction(
-    scenario_damped: Scenario | dict,
+    scenario_damped: Scenario | Result | dict,
     *,
     damping_constant: float | None = None,
     signal: str = "x_cw",
     frequency: float | None = None,
     window: tuple[float, float] | None = None,
+    responses: bool = False,
 ) -> dict:
     """Ratio of the undamped to the damped steady amplitude of a signal.
 
     Parameters
     ----------
-    scenario_damped : Scenario or dict
+    scenario_damped : Scenario, Result or core config dict
         The winder or test stand with its disturbance (e.g. ``test-stand.toml``); any schedule
         switching the damping is overridden: off for the whole undamped run, on for the whole
         damped run.
@@ -113,21 +125,28 @@ def vibration_reduction(
         peak-to-peak value).
     window : (float, float), optional
         Settled window, s (default: the second half of the run).
+    responses : bool
+        Also return the two recorded responses in the window (for a figure).
 
     Returns
     -------
     dict
         ``ratio`` (undamped/damped), ``undamped_amplitude``, ``damped_amplitude`` (in the unit
-        of ``signal``), ``damping_constant`` (N·s/m), ``frequency`` (Hz), ``window`` (s).
+        of ``signal``), ``damping_constant`` (N·s/m), ``frequency`` (Hz), ``window`` (s); with
+        ``responses``, ``responses``: ``{"t", "undamped", "damped"}`` (arrays, s and SI).
     """
     cfg = _prepare(scenario_damped)
     if frequency is None:
         frequency = _disturbance_frequency(cfg)
     window = _settled_window(cfg, window)
-    undamped = _amplitude(_with_damping(cfg, False, None), signal, frequency, window)
+    t, x_off = _response(_with_damping(cfg, False, None), signal, window)
+    undamped = steady_amplitude(t, x_off, frequency, window)
     damped_cfg = _with_damping(cfg, True, damping_constant)
-    damped = _amplitude(damped_cfg, signal, frequency, window)
+    t_on, x_on = _response(damped_cfg, signal, window)
+    damped = steady_amplitude(t_on, x_on, frequency, window)
+    extra = {"responses": {"t": t, "undamped": x_off, "damped": x_on}} if responses else {}
     return {
+        **extra,
         "ratio": undamped / damped if damped > 0 else math.inf,
         "undamped_amplitude": undamped,
         "damped_amplitude": damped,
@@ -139,7 +158,7 @@ def vibration_reduction(
 
 
 def damping_for_reduction(
-    scenario: Scenario | dict,
+    scenario: Scenario | Result | dict,
     ratio: float = 10.0,
     *,
     signal: str = "x_cw",

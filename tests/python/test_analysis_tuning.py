@@ -65,7 +65,14 @@ def test_recommendation_has_the_largest_bouncing_margin_and_keeps_contact(recomm
     scores = [c["bouncing_margin"] for c in recommendation["candidates"]]
     assert recommendation["bouncing_margin"] == max(scores)
     # 6000 N at 10 Hz needs about 3e5 N·s/m (docs/paper-winder.md §8); the margins allow it.
-    assert recommendation["bouncing_margin"] > 1.0
+    assert recommendation["bouncing_margin_operating_point"] > 1.0
+    # Over the winding the margin is the worst of the operating point and every diameter
+    # (near the full roll, 1.6 m, the same disturbance comes within a few per cent of a bounce).
+    rows = [r["bouncing_margin"] for r in recommendation["margins"]]
+    assert recommendation["bouncing_margin"] == min(
+        [recommendation["bouncing_margin_operating_point"], *rows]
+    )
+    assert recommendation["worst_bouncing_diameter"] == pytest.approx(1.6)
     assert 2.5e5 < recommendation["recommended_damping_constant"] < 8e5
     assert recommendation["binding"] in recommendation["reasoning"]
 
@@ -98,3 +105,31 @@ def test_a_frozen_winding_is_tuned_at_its_one_diameter():
     assert 0 < b <= rec["admissible_limit"]
     assert rec["margins"][0]["gain_margin_db"] >= 6 and rec["margins"][0]["phase_margin_deg"] >= 45
     assert "frozen winding" in rec["reasoning"]
+
+
+def test_tune_notices_a_bounce_at_another_diameter_of_the_winding(winder):
+    # The first-day friction: contact kept at the scenario's diameter (D = 0.8 m, 1000 N at
+    # 10 Hz, B_L of order 5000 N·s/m as in Table 1 a), bouncing at D = 0.4 m, where the light
+    # roll's mode sits near 10 Hz. A 50 dB gain-margin demand keeps every candidate that low.
+    from contactroll.analysis.operating_range import BOUNCING, at_winding_time, verdict
+
+    rec = recommend_damping_constant(
+        winder, None, [0.4, 0.8], min_gain_margin_db=50.0, candidates=2, rel_tol=0.05
+    )
+    b = rec["recommended_damping_constant"]
+    assert 1e3 < b < 1e4
+    assert rec["bouncing_margin_operating_point"] > 1.0  # the old verdict: all is well
+    assert rec["bouncing_margin"] < 1.0  # over the winding: it is not
+    assert rec["worst_bouncing_diameter"] == pytest.approx(0.4)
+    assert "D = 0.4 m" in rec["reasoning"] and "bounce there" in rec["reasoning"]
+    by_d = {round(r["diameter"], 3): r["bouncing_margin"] for r in rec["margins"]}
+    assert by_d[0.4] < 1.0 < by_d[0.8]
+    # Independently: the scenario moved to D = 0.4 m with that B_L bounces.
+    cfg = winder.to_core_config()
+    span = cfg["time"]["end"] - cfg["time"]["start"]
+    moved = at_winding_time(cfg, winding_time(cfg, 0.2), span)
+    moved["drive"]["damping_constant"] = b
+    moved["schedule"] = [
+        {**s, "damping_constant": b} if "damping_constant" in s else s for s in moved["schedule"]
+    ]
+    assert verdict(moved) == BOUNCING

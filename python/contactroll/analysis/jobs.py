@@ -604,7 +604,14 @@ def tune(scenario: Scenario, workers: int = 2) -> Analysis:
     png = tuning_figure(rec, curve)
     summary = [
         ("recommended damping constant", f"{b:.4g} N·s/m"),
-        ("bouncing margin there", f"{rec['bouncing_margin']:.3g} × the disturbance"),
+        ("bouncing margin there", f"{rec['bouncing_margin']:.3g} × the disturbance")
+        if rec["worst_bouncing_diameter"] is None
+        else (
+            "bouncing margin there",
+            f"{rec['bouncing_margin']:.3g} × the disturbance over the winding (worst at "
+            f"D = {rec['worst_bouncing_diameter']:.2f} m; "
+            f"{rec['bouncing_margin_operating_point']:.3g} × at the operating point)",
+        ),
         (
             "admissible limit",
             f"{rec['admissible_limit']:.4g} N·s/m ({rec['binding']} at "

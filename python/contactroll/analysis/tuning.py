@@ -6,9 +6,13 @@ Two kinds of numbers meet here:
 - the stability side, from the exact discrete-time model (:mod:`.stability`) at each wound-roll
   radius of the winding (the core linearises at the winding time of that radius, with its mass
   and nip stiffness): the largest B_L with the required margins, per diameter;
-- the bouncing side, from time simulations (:mod:`.operating_range`) at the scenario's own
-  operating point: the bouncing margin of a candidate B_L is the factor by which the
-  disturbance may grow before the rolls lose contact.
+- the bouncing side, from time simulations (:mod:`.operating_range`): the bouncing margin of
+  a candidate B_L is the factor by which the disturbance may grow before the rolls lose
+  contact, at the scenario's own operating point and over the winding: the same disturbance
+  and span moved to each diameter of the stability check (a winder that keeps contact at
+  D = 0.6 m may bounce at 0.9 m). Every candidate is scored at the operating point; the
+  recommendation is then checked at every diameter, and if one is worse, every candidate is
+  scored there too: a candidate's margin is the smaller of the two.
 
 The recommendation is the candidate with the largest bouncing margin inside the admissible
 range, rounded down to two significant digits (a value one types into an HMI).
@@ -30,6 +34,7 @@ if TYPE_CHECKING:
 from .operating_range import (
     _config,
     _pool_map,
+    at_winding_time,
     max_amplitude_without_bouncing,
     max_film_stack_height,
     round_down,
@@ -179,6 +184,46 @@ def _margin_case(args) -> float:
     return out["height"] / size
 
 
+def _scores(results: list) -> list[float]:
+    return [math.nan if isinstance(r, Exception) else float(r) for r in results]
+
+
+def _score_over_winding(cfg, kind, index, size, grid, at_operating_point, rows, rel_tol, workers):
+    """Candidate scores over the winding. A candidate's score is the smallest of its bouncing
+    margins at the operating point and at the diameters of ``rows`` where it was simulated
+    (the scenario's span and disturbance moved there). The best candidate is simulated at
+    every diameter; where it is worse than at the operating point, every candidate is
+    simulated at that diameter too; repeated until the best is checked everywhere. The other
+    scores are then upper bounds of their own minimum over the winding, so the best is the
+    best. Returns the scores and, per candidate, its margin at each diameter (NaN where not
+    simulated)."""
+    span = float(cfg["time"]["end"] - cfg["time"]["start"])
+    moved = [at_winding_time(cfg, float(r["winding_time"]), span) for r in rows]
+    per_diameter = [[math.nan] * len(rows) for _ in grid]
+
+    def scores() -> list[float]:
+        return [
+            min([o] + [m for m in d if not math.isnan(m)])
+            for o, d in zip(at_operating_point, per_diameter, strict=True)
+        ]
+
+    if len(rows) < 2:  # a frozen winding: the operating point is its one diameter
+        return scores(), per_diameter
+    checked: set[int] = set()
+    while (best := int(np.nanargmax(scores()))) not in checked:
+        checked.add(best)
+        cases = [(c, kind, index, size, grid[best], rel_tol) for c in moved]
+        per_diameter[best] = _scores(_pool_map(_margin_case, cases, workers))
+        worst = int(np.nanargmin(per_diameter[best]))
+        if not per_diameter[best][worst] < at_operating_point[best]:
+            break
+        others = [i for i in range(len(grid)) if math.isnan(per_diameter[i][worst])]
+        cases = [(moved[worst], kind, index, size, grid[i], rel_tol) for i in others]
+        for i, m in zip(others, _scores(_pool_map(_margin_case, cases, workers)), strict=True):
+            per_diameter[i][worst] = m
+    return scores(), per_diameter
+
+
 def bouncing_margin(
     scenario: Scenario | Result | dict,
     damping_constant: float,
@@ -259,15 +304,17 @@ def recommend_damping_constant(
     lo = limit / 300.0 if lowest is None else float(lowest)
     grid = np.geomspace(lo, limit, candidates) if candidates > 1 else np.array([limit])
     grid = [round_down(float(b)) for b in grid]
-    cases = [(cfg, kind, index, size, b, rel_tol) for b in grid]
-    results = _pool_map(_margin_case, cases, workers)
-    scores = [math.nan if isinstance(r, Exception) else float(r) for r in results]
-    if all(math.isnan(x) for x in scores):
+    results = _pool_map(_margin_case, [(cfg, kind, index, size, b, rel_tol) for b in grid], workers)
+    at_operating_point = _scores(results)
+    if all(math.isnan(x) for x in at_operating_point):
         raise ValueError(f"no candidate B_L could be simulated: {results[0]}")
+    scores, over_winding = _score_over_winding(
+        cfg, kind, index, size, grid, at_operating_point, limits["rows"], rel_tol, workers
+    )
     best = int(np.nanargmax(scores))
     recommended = grid[best]
     rows = []
-    for row in limits["rows"]:
+    for row, winding_margin in zip(limits["rows"], over_winding[best], strict=True):
         _, loop = _loop_at(cfg, row["radius"])
         m = margins(loop, recommended)
         rows.append(
@@ -279,6 +326,7 @@ def recommend_damping_constant(
                 "gain_margin_frequency_hz": m["gain_margin_frequency_hz"],
                 "phase_margin_deg": m["phase_margin_deg"],
                 "phase_margin_frequency_hz": m["phase_margin_frequency_hz"],
+                "bouncing_margin": winding_margin,
             }
         )
     exc = cfg["excitation"][index]
@@ -292,6 +340,19 @@ def recommend_damping_constant(
     worst_gm = min(rows, key=lambda r: r["gain_margin_db"])
     worst_pm = min(rows, key=lambda r: r["phase_margin_deg"])
     at_limit = best == len(grid) - 1
+    worst_bounce = min(
+        (r for r in rows if not math.isnan(r["bouncing_margin"])),
+        key=lambda r: r["bouncing_margin"],
+        default=None,
+    )
+    over = (
+        f" Over the winding the same disturbance is kept {worst_bounce['bouncing_margin']:.3g}"
+        f" × from the bounce at worst, at D = {worst_bounce['diameter']:.3g} m (at the operating"
+        f" point {at_operating_point[best]:.3g} ×)"
+        + ("; the rolls bounce there with every admissible B_L." if scores[best] <= 1 else ".")
+        if worst_bounce is not None and len(rows) > 1
+        else ""
+    )
     where = (
         f"all {len(rows)} diameters up to B_L = {limit:.4g} N·s/m; the {limits['binding']} "
         f"binds first, at diameter {limits['binding_diameter']:.3g} m (the limit varies by "
@@ -313,11 +374,13 @@ def recommend_damping_constant(
         )
         + f" There the smallest margins are GM {worst_gm['gain_margin_db']:.3g} dB at "
         f"{worst_gm['diameter']:.3g} m and PM {worst_pm['phase_margin_deg']:.3g}° at "
-        f"{worst_pm['diameter']:.3g} m."
+        f"{worst_pm['diameter']:.3g} m." + over
     )
     return {
         "recommended_damping_constant": float(recommended),
         "bouncing_margin": float(scores[best]),
+        "bouncing_margin_operating_point": float(at_operating_point[best]),
+        "worst_bouncing_diameter": None if worst_bounce is None else worst_bounce["diameter"],
         "admissible_limit": float(limit),
         "binding": limits["binding"],
         "binding_diameter": limits["binding_diameter"],
@@ -326,8 +389,12 @@ def recommend_damping_constant(
         "margins": rows,
         "limits": limits["rows"],
         "candidates": [
-            {"damping_constant": float(b), "bouncing_margin": float(s)}
-            for b, s in zip(grid, scores, strict=True)
+            {
+                "damping_constant": float(b),
+                "bouncing_margin": float(s),
+                "bouncing_margin_operating_point": float(o),
+            }
+            for b, s, o in zip(grid, scores, at_operating_point, strict=True)
         ],
         "disturbance": {"kind": kind, **{k: exc[k] for k in exc if k not in ("kind",)}},
         "reasoning": reasoning,

@@ -15,13 +15,15 @@ from typing import Annotated, Any
 import typer
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_FAILED, fail, out_folder, replacing_note
+from .interrupt import EXIT_INTERRUPTED, Interrupted, interrupted
 
 __all__ = ["app", "main", "scenario_dirs", "shipped_scenarios", "resolve_scenario"]
 
 
 class _App(typer.Typer):
-    """A Typer app that, called as the console script, goes through :func:`main`, so usage
-    errors are one line too (``contactroll = "contactroll.cli:app"`` in pyproject.toml)."""
+    """A Typer app that, called without arguments (as a console script), goes through
+    :func:`main`, so usage errors are one line too. The ``contactroll`` script itself is
+    ``contactroll.__main__:main``, which catches Ctrl-C from its first line on."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         if args or kwargs:
@@ -386,10 +388,14 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code: 0 success, 1 a failed run, 2 bad input or usage.
+        The exit code: 0 success, 1 a failed run, 2 bad input or usage, 130 interrupted
+        (Ctrl-C: one line on stderr; a result being written is removed, see
+        :mod:`contactroll.interrupt`).
     """
     try:
         code = app(args=argv, prog_name="contactroll", standalone_mode=False)
+    except (Interrupted, KeyboardInterrupt):
+        return interrupted()
     except typer.TyperException as exc:  # click's usage errors, vendored by typer
         if type(exc).__name__ == "NoArgsIsHelpError":
             typer.echo(exc.format_message())
@@ -399,6 +405,8 @@ def main(argv: list[str] | None = None) -> int:
     except typer.Abort:
         typer.echo("error: aborted", err=True)
         return 130
+    if code == EXIT_INTERRUPTED:  # typer's answer to a KeyboardInterrupt inside a command
+        return interrupted()
     return code if isinstance(code, int) else 0
 
 

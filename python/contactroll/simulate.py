@@ -7,16 +7,17 @@ the summary (which needs the compiled model for the eigenvalues).
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+# numpy, the scenario (pydantic), the result and the summary are imported where used: the
+# package imports this module, and `contactroll --help` must not wait for them.
+if TYPE_CHECKING:
+    import numpy as np
 
-from .result import Result
-from .scenario import Scenario, ScenarioError, load_scenario
-from .summary import bounce_event_table, build_summary
+    from .result import Result
+    from .scenario import Scenario
 
 __all__ = ["simulate", "SimulationError", "compile_scenario"]
 
@@ -46,6 +47,8 @@ def damping_loop_summary(
     """Stability of the sampled damping loop at winding time ``t``: the critical damping
     constant and the gain and phase margins at the scenario's B_L there (see
     :mod:`contactroll.analysis.stability`). A failure is reported, not raised: the run stays."""
+    import numpy as np
+
     from .analysis.stability import (
         critical_damping_constant,
         margins,
@@ -112,6 +115,10 @@ def compile_scenario(scenario: Scenario):
     ScenarioError
         If the core rejects the config (its ``ValueError("field: reason")``).
     """
+    import json
+
+    from .scenario import ScenarioError
+
     core = _core()
     config = json.dumps(scenario.to_core_config(), allow_nan=False)
     try:
@@ -148,6 +155,12 @@ def simulate(
     SimulationError
         If the run fails numerically (``contactroll._core.NumericalError``).
     """
+    import numpy as np
+
+    from .result import Result
+    from .scenario import Scenario, load_scenario
+    from .summary import bounce_event_table, build_summary
+
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     core = _core()

@@ -178,7 +178,7 @@ class Result:
         import pyarrow.parquet as pq
 
         names = sorted(self.columns, key=lambda k: (k != "t", k))
-        table = pa.table({k: np.ascontiguousarray(self.columns[k]) for k in names})
+        table = pa.Table.from_arrays([_arrow_column(self.columns[k]) for k in names], names=names)
         meta = {b"contactroll.units": json.dumps(_units(names)).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
         # No dictionary encoding: float signals hardly repeat, and trying it makes writing and
@@ -192,11 +192,15 @@ class Result:
         # The documented columns first (NaN where an event lacks one), then any other key.
         names = list(_EVENT_COLUMNS)
         names += sorted({k for e in self.events for k in e} - set(names))
-        cols = {
-            k: pa.array([e.get(k, math.nan) for e in self.events], type=_event_type(k, self.events))
+        cols = [
+            _arrow_column(
+                np.array(
+                    [e.get(k, math.nan) for e in self.events], dtype=_event_dtype(k, self.events)
+                )
+            )
             for k in names
-        }
-        pq.write_table(pa.table(cols), path)
+        ]
+        pq.write_table(pa.Table.from_arrays(cols, names=names), path)
 
     @classmethod
     def load(cls, directory: str | os.PathLike[str]) -> Result:
@@ -243,13 +247,26 @@ RESULT_FILES: dict[str, Callable[[Result, Path], None]] = {
 }
 
 
-def _event_type(key: str, events: list[dict[str, Any]]):
-    """Arrow type of an event column: bool if every event has a bool there, else float64."""
+def _event_dtype(key: str, events: list[dict[str, Any]]) -> type:
+    """Type of an event column: bool if every event has a bool there, else float64."""
+    if events and all(isinstance(e.get(key), bool) for e in events):
+        return bool
+    return float
+
+
+def _arrow_column(values: Any):
+    """A column as an Arrow array. Float64 columns (every column the core records) are wrapped
+    without a copy: ``pa.array``/``pa.table`` probe the input for pandas, and that probe
+    imports pandas, 0.2 s of every ``simulate``."""
     import pyarrow as pa
 
-    if events and all(isinstance(e.get(key), bool) for e in events):
-        return pa.bool_()
-    return pa.float64()
+    x = np.ascontiguousarray(values)
+    if x.ndim == 1 and x.dtype == np.float64:
+        return pa.Array.from_buffers(pa.float64(), len(x), [None, pa.py_buffer(x)])
+    if x.ndim == 1 and x.dtype == np.bool_:  # Arrow packs booleans into bits, LSB first
+        bits = np.packbits(x, bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), len(x), [None, pa.py_buffer(bits)])
+    return pa.array(x)
 
 
 def _units(names: Iterable[str]) -> dict[str, str]:

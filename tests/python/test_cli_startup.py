@@ -43,6 +43,23 @@ def test_help_and_scenarios_import_no_heavy_module(args, allowed):
     assert not imported & (HEAVY - allowed), sorted(imported & HEAVY)
 
 
+def test_simulate_with_its_report_imports_neither_scipy_nor_pandas(tmp_path):
+    """`make run`: the summary's damping-loop margins are numpy (scipy.linalg and
+    scipy.optimize cost 0.3 s to import), the parquet writer does not let pyarrow probe for
+    pandas (0.2 s)."""
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "contactroll", "simulate", "paper-winder"]
+        + ["--out", str(tmp_path / "run"), "-q"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    imported = _imported(proc.stderr)
+    assert {"matplotlib", "pyarrow"} <= imported  # the report and the files were written
+    assert not imported & {"scipy", "pandas", "pint"}, sorted(imported & {"scipy", "pandas"})
+
+
 def _interrupt_after_import(module: str, out, tmp_path) -> subprocess.CompletedProcess:
     """Start ``contactroll simulate paper-winder-full --out OUT`` and send SIGINT as soon as
     ``module`` has been imported (read from the importtime log on stderr)."""

@@ -94,7 +94,7 @@ def sampled_loop(core_config: dict, t: float, a_plant: np.ndarray | None = None)
     aug = np.zeros((n + 1, n + 1))
     aug[:n, :n] = a
     aug[:n, n] = b
-    from scipy.linalg import expm  # scipy loads where used (report and summary import this)
+    from .numerics import expm  # numpy only: every run's summary discretises the loop
 
     e = expm(aug * T)
     measure = np.zeros(n)
@@ -283,10 +283,10 @@ def _frequency_grid(loop: SampledLoop, points: int = 6000, f_min: float = 0.01) 
 
 
 def _refine(fun, f0: float, f1: float) -> float:
-    from scipy.optimize import brentq
+    from .numerics import bracketed_root  # not scipy.optimize (0.15 s) on every run's summary
 
     try:
-        return float(brentq(fun, f0, f1, xtol=1e-9, rtol=1e-12))
+        return float(bracketed_root(fun, f0, f1, xtol=1e-9, rtol=1e-12))
     except ValueError:
         return 0.5 * (f0 + f1)
 

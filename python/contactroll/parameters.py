@@ -24,6 +24,8 @@ __all__ = [
     "Parameter",
     "PARAMETERS",
     "EXCITATION_KINDS",
+    "ROLL_KINDS",
+    "ROLL_TARGETS",
     "MATERIAL_NAMES",
     "FORCE_TARGETS",
     "TARGETS",
@@ -63,11 +65,15 @@ EXCITATION_KINDS = (
     "impulse",
     "film_stack",
     "runout",
+    "unbalance",
 )
 #: Films with a stack-test law in contactroll.film.MATERIALS (``nip.material``, any case).
 MATERIAL_NAMES = ("PET", "BOPP", "PP", "PE", "PA", "PAPER")
 #: Kinds that always act on the wound-roll surface.
 SURFACE_ONLY_KINDS = ("film_stack", "runout")
+#: Kinds that sit on a roll: the wound roll (``mill_roll``, the default) or the contact roll.
+ROLL_KINDS = ("unbalance",)
+ROLL_TARGETS = ("mill_roll", "contact_roll")
 
 #: Table sections in file order (``excitation`` and ``schedule`` are arrays of tables).
 SECTIONS = (
@@ -628,7 +634,8 @@ PARAMETERS: tuple[Parameter, ...] = (
         "choice",
         None,
         "contact_roll",
-        "mass the force acts on, or `surface` (film_stack, runout: always `surface`)",
+        "mass the force acts on, or `surface` (film_stack, runout: always `surface`; "
+        "unbalance: the roll it sits on, `mill_roll` (default) or `contact_roll`)",
         choices=TARGETS,
         kinds=_EXC_COMMON,
     ),
@@ -670,7 +677,15 @@ PARAMETERS: tuple[Parameter, ...] = (
         kinds=("sine", "rectangle", "triangle"),
         required_for=("sine", "rectangle", "triangle"),
     ),
-    P("excitation.phase", "rad", "float", ANY, 0.0, "phase", kinds=("sine",)),
+    P(
+        "excitation.phase",
+        "rad",
+        "float",
+        ANY,
+        0.0,
+        "phase (unbalance: of the heavy spot against the roll angle θ)",
+        kinds=("sine", "unbalance"),
+    ),
     P(
         "excitation.duty",
         "1",
@@ -806,6 +821,17 @@ PARAMETERS: tuple[Parameter, ...] = (
         "order of the runout per revolution: amplitude·sin(harmonic·θ)",
         kinds=("runout",),
     ),
+    P(
+        "excitation.unbalance",
+        "kg*m",
+        "float",
+        nonneg(),
+        REQUIRED,
+        "mass unbalance m·e of the roll: force m·e·ω²·sin(θ + phase), ω = v/R of that roll "
+        "(the wound roll's R_W grows over the winding)",
+        kinds=("unbalance",),
+        required_for=("unbalance",),
+    ),
     # -- schedule -------------------------------------------------------------------------
     P("schedule.time", "s", "float", ANY, REQUIRED, "time of the set-point change"),
     P(
@@ -879,7 +905,13 @@ def runtime_writable() -> tuple[Parameter, ...]:
 
 # -- the generated reference --------------------------------------------------------------
 
-_UNIT_DISPLAY = {"N*s/m": "N·s/m", "N*s|m*s": "N·s or m·s", "N|m": "N or m", "kg/m^3": "kg/m³"}
+_UNIT_DISPLAY = {
+    "kg*m": "kg·m",
+    "N*s/m": "N·s/m",
+    "N*s|m*s": "N·s or m·s",
+    "N|m": "N or m",
+    "kg/m^3": "kg/m³",
+}
 
 
 def display_unit(unit: str) -> str:

@@ -38,6 +38,8 @@ from .parameters import (
     FORCE_TARGETS,
     MATERIAL_NAMES,
     REQUIRED,
+    ROLL_KINDS,
+    ROLL_TARGETS,
     SURFACE_ONLY_KINDS,
     Parameter,
     display_unit,
@@ -546,6 +548,13 @@ def _excitation_model(kind: str) -> type[BaseModel]:
                     required=False,
                 )
                 fields["target"] = (fields["target"][0], "surface")
+            elif kind in ROLL_KINDS:  # the roll it sits on, the wound roll by default
+                annotation = Literal[ROLL_TARGETS]  # type: ignore[valid-type]
+                validator = _choice_validator(p, ROLL_TARGETS)
+                fields["target"] = (
+                    _field(p, validator=validator, annotation=annotation)[0],
+                    "mill_roll",
+                )
             else:
                 fields["target"] = _field(p)
         elif p.unit in _TARGET_UNITS:

@@ -1,6 +1,8 @@
 """Every excitation kind through the core: the recorded excitation (f_exc for forces,
 u_surface for the wound-roll surface) is the analytic signal at the sample times."""
 
+import re
+
 import numpy as np
 import pytest
 from physics_configs import run, single_mass, with_changes
@@ -115,3 +117,52 @@ def test_runout_and_film_stack_are_surface_displacements_per_revolution():
     assert np.mean(np.diff(starts)) * 1e-4 == pytest.approx(1 / f_rev, rel=1e-3)
     # Each bump lasts arc / speed = 25 ms (the first starts at t = 0, from u = 0).
     assert np.sum(u > 0) * 1e-4 / len(starts) == pytest.approx(0.05 / 2.0, rel=0.01)
+
+
+def _upward_zero_crossing_frequency(t: np.ndarray, f: np.ndarray) -> float:
+    i = np.nonzero((f[:-1] < 0) & (f[1:] >= 0))[0]
+    crossings = t[i] - f[i] * (t[i + 1] - t[i]) / (f[i + 1] - f[i])
+    assert crossings.size >= 3
+    return (crossings.size - 1) / (crossings[-1] - crossings[0])
+
+
+@pytest.mark.parametrize("target", ["mill_roll", "contact_roll"])
+def test_unbalance_is_m_e_omega_squared_at_the_revolution_frequency_of_its_roll(target):
+    # A growing roll (core R 0.2 m, 10 µm film at 2 m/s), recorded at two diameters: the
+    # empty core and R_W = 0.4 m; the contact roll keeps R_CW = 0.1 m.
+    me, speed, core, h, r_cw = 0.05, 2.0, 0.2, 1e-5, 0.1
+    base = single_mass(sample_time=1e-4, substeps=2)
+    base["winding"].update(frozen=False, core_radius=core, film_thickness=h, speed=speed)
+    base["excitation"] = [{"kind": "unbalance", "target": target, "unbalance": me, "phase": 0.4}]
+    growth = h * speed / np.pi
+    for radius in (core, 0.4):
+        t0 = (radius**2 - core**2) / growth
+        cols = run(with_changes(base, time={"start": t0, "end": t0 + 4.0}))["columns"]
+        t, f, r_w = cols["t"], cols["f_exc"], cols["radius"]
+        r = r_w if target == "mill_roll" else np.full_like(t, r_cw)
+        omega = speed / r
+        # The analytic value, θ the angle of its roll: 2π(R_W − R_core)/h, or v·t/R_CW.
+        theta = 2 * speed * (r_w - core) / growth if target == "mill_roll" else omega * t
+        peak = me * np.max(omega) ** 2
+        np.testing.assert_allclose(f, me * omega**2 * np.sin(theta + 0.4), atol=1e-9 * peak)
+        want = me * (speed / r.mean()) ** 2
+        assert np.max(np.abs(f)) == pytest.approx(want, rel=1e-3)
+        f_rev = speed / (2 * np.pi * r.mean())
+        assert _upward_zero_crossing_frequency(t, f) == pytest.approx(f_rev, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    "entry, words",
+    [
+        ({"target": "slider", "unbalance": 0.01}, "excitation[0].target: slider is not one of"),
+        ({"unbalance": -0.01}, "excitation[0].unbalance: -0.01 is outside the allowed range"),
+    ],
+)
+def test_the_core_refuses_an_unbalance_off_a_roll_or_negative(entry, words):
+    import json
+
+    from contactroll import _core
+
+    cfg = with_changes(single_mass(), excitation=[{"kind": "unbalance", **entry}])
+    with pytest.raises(ValueError, match=re.escape(words)):
+        _core.Simulator(json.dumps(cfg))

@@ -287,3 +287,37 @@ def test_every_closed_end_python_accepts_the_core_accepts(base, section):
             if p.name == "drive.line_load":  # the alternative to force_set, never both
                 data["drive"].pop("force_set", None)
             compile_scenario(Scenario.from_dict(data))  # raises ScenarioError if refused
+
+
+def test_unbalance_sits_on_the_wound_roll_by_default_and_takes_kg_m(base):
+    base["excitation"] = [
+        {"kind": "unbalance", "unbalance": "20 g*m"},
+        {"kind": "unbalance", "target": "contact_roll", "unbalance": 0.01, "phase": "90 deg"},
+    ]
+    wound, contact = Scenario.from_dict(base).to_core_config()["excitation"]
+    assert (wound["target"], wound["unbalance"], wound["phase"]) == ("mill_roll", 0.02, 0.0)
+    assert contact["target"] == "contact_roll"
+    assert contact["phase"] == pytest.approx(math.pi / 2)
+
+
+@pytest.mark.parametrize(
+    "entry, field, words",
+    [
+        (
+            {"kind": "unbalance", "target": "slider", "unbalance": 0.01},
+            "excitation[0].target",
+            '"slider" is not one of mill_roll, contact_roll',
+        ),
+        (
+            {"kind": "unbalance", "unbalance": "-1 g*m"},
+            "excitation[0].unbalance",
+            "outside the allowed range [0, inf) kg·m",
+        ),
+        ({"kind": "unbalance"}, "excitation[0].unbalance", "missing"),
+    ],
+)
+def test_a_bad_unbalance_names_its_field(base, entry, field, words):
+    base["excitation"] = [entry]
+    err = error_of(base)
+    assert err.field == field
+    assert words in str(err)

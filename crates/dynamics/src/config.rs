@@ -378,10 +378,27 @@ pub enum ExcitationConfig {
         #[serde(default = "inf")]
         stop: f64,
     },
+    /// Mass unbalance of a roll: the force m·e·ω²·sin(θ + phase) on the roll it sits on
+    /// (`mill_roll`: the wound roll, ω = v/R_W(t); `contact_roll`: ω = v/R_CW).
+    Unbalance {
+        #[serde(default = "d_mill_roll")]
+        target: Target,
+        /// m·e, kg·m.
+        unbalance: f64,
+        #[serde(default)]
+        phase: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default = "inf")]
+        stop: f64,
+    },
 }
 
 fn one_f() -> f64 {
     1.0
+}
+fn d_mill_roll() -> Target {
+    Target::MillRoll
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -455,6 +472,7 @@ impl Config {
                 | ExcitationConfig::Step { stop, .. }
                 | ExcitationConfig::FilmStack { stop, .. }
                 | ExcitationConfig::Runout { stop, .. }
+                | ExcitationConfig::Unbalance { stop, .. }
                 | ExcitationConfig::Sweep { stop, .. } => fix_inf(stop),
                 ExcitationConfig::Impulse { .. } => {}
             }
@@ -786,6 +804,28 @@ impl ExcitationConfig {
             } => {
                 check(amplitude.is_finite(), &f("amplitude"), *amplitude, "finite")?;
                 positive(&f("harmonic"), *harmonic)?;
+            }
+            ExcitationConfig::Unbalance {
+                target,
+                unbalance,
+                phase,
+                ..
+            } => {
+                let other = match target {
+                    Target::MillRoll | Target::ContactRoll => None,
+                    Target::Slider => Some("slider"),
+                    Target::Frame => Some("frame"),
+                    Target::Surface => Some("surface"),
+                };
+                if let Some(name) = other {
+                    return Err(CoreError::Config(format!(
+                        "{}: {name} is not one of mill_roll, contact_roll (the roll the \
+                         unbalance sits on)",
+                        f("target")
+                    )));
+                }
+                non_negative(&f("unbalance"), *unbalance)?;
+                check(phase.is_finite(), &f("phase"), *phase, "finite")?;
             }
         }
         Ok(())

@@ -61,6 +61,13 @@ enum Shape {
         amplitude: f64,
         harmonic: f64,
     },
+    /// m·e·ω²·sin(θ + phase) on the roll it sits on: `roll_radius` None is the wound roll
+    /// (θ, ω = v/R_W(t) of the winding), Some(R) a roll of fixed radius (θ = v·t/R).
+    Unbalance {
+        unbalance: f64,
+        phase: f64,
+        roll_radius: Option<f64>,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -413,6 +420,23 @@ impl Excitation {
                     harmonic: *harmonic,
                 },
             ),
+            E::Unbalance {
+                target,
+                unbalance,
+                phase,
+                start,
+                stop,
+            } => (
+                *target,
+                *start,
+                *stop,
+                Shape::Unbalance {
+                    unbalance: *unbalance,
+                    phase: *phase,
+                    // The contact roll's radius comes from the plant: with_contact_roll_radius.
+                    roll_radius: (*target == Target::ContactRoll).then_some(f64::NAN),
+                },
+            ),
         };
         let period = match &shape {
             Shape::Sine { omega, .. } => 2.0 * PI / omega,
@@ -442,6 +466,32 @@ impl Excitation {
         .with_stage_rotation()
     }
 
+    /// The contact roll's radius R_CW (m), for an unbalance that sits on the contact roll
+    /// (its revolution frequency is v/(2π R_CW)); other excitations ignore it.
+    pub fn with_contact_roll_radius(mut self, radius: f64) -> Self {
+        if let Shape::Unbalance {
+            roll_radius: Some(r),
+            ..
+        } = &mut self.shape
+        {
+            *r = radius;
+        }
+        self
+    }
+
+    /// Whether the value follows the wound roll's angle (re-synchronised once per sample).
+    fn follows_wound_roll(&self) -> bool {
+        matches!(
+            self.shape,
+            Shape::FilmStack { .. }
+                | Shape::Runout { .. }
+                | Shape::Unbalance {
+                    roll_radius: None,
+                    ..
+                }
+        )
+    }
+
     fn with_stage_rotation(mut self) -> Self {
         if let Shape::Sine { omega, .. } = self.shape {
             let stages = (self.sample_time / self.half_step).round() as usize;
@@ -461,9 +511,8 @@ impl Excitation {
     /// refresh is then stale.
     pub fn refresh_changes_input(&self) -> bool {
         match self.shape {
-            Shape::FilmStack { .. } | Shape::Runout { .. } => true,
             Shape::Noise(_) => self.target == Target::Surface,
-            _ => false,
+            _ => self.follows_wound_roll(),
         }
     }
 
@@ -474,7 +523,7 @@ impl Excitation {
         // fixed fraction of a sample after hours).
         let advanced = sample == self.next_sample;
         self.next_sample = sample.saturating_add(1);
-        if matches!(self.shape, Shape::FilmStack { .. } | Shape::Runout { .. }) {
+        if self.follows_wound_roll() {
             self.t_sample = t;
             self.angle_sample = winding.angle(t).rem_euclid(2.0 * PI);
             self.angle_rate_sample = winding.speed / winding.radius(t);
@@ -650,6 +699,35 @@ impl Excitation {
                 let omega = winding.speed / winding.radius(t);
                 let (s, c) = (harmonic * theta).sin_cos();
                 (amplitude * s, amplitude * harmonic * omega * c)
+            }
+            Shape::Unbalance {
+                unbalance,
+                phase,
+                roll_radius,
+            } => {
+                // Mass unbalance: F = m·e·ω²·sin(θ + φ), ω = v/R of its roll; the rate
+                // dF/dt = m·e·(2ω·ω̇·sin + ω³·cos), ω̇ = −ω·Ṙ/R (the wound roll grows).
+                let (theta, omega, omega_rate) = match roll_radius {
+                    None => {
+                        let r = winding.radius(t);
+                        let w = winding.speed / r;
+                        (
+                            self.angle(t, winding),
+                            w,
+                            -w * winding.radius_rate_at(r) / r,
+                        )
+                    }
+                    Some(r) => {
+                        let w = winding.speed / r;
+                        ((w * t).rem_euclid(2.0 * PI), w, 0.0)
+                    }
+                };
+                let (s, c) = (theta + phase).sin_cos();
+                let w2 = omega * omega;
+                (
+                    unbalance * w2 * s,
+                    unbalance * (2.0 * omega * omega_rate * s + w2 * omega * c),
+                )
             }
         }
     }
@@ -928,5 +1006,83 @@ mod tests {
             worst_rate < 1e-6 * peak_rate,
             "rate off by {worst_rate} m/s"
         );
+    }
+
+    /// Peak |value| and frequency (upward zero crossings) over `revs` revolutions of an
+    /// excitation sampled at 10 kHz from `t0`, refreshed every sample as in a run.
+    fn peak_and_frequency(e: &mut Excitation, w: &Winding, t0: f64, period: f64) -> (f64, f64) {
+        let ts = 1e-4;
+        let n = (3.0 * period / ts) as u64;
+        let (mut peak, mut prev, mut crossings) = (0.0_f64, 0.0, Vec::new());
+        for k in 0..=n {
+            let t = t0 + k as f64 * ts;
+            e.on_sample(t, k, w);
+            let (u, _) = e.eval(t, w);
+            peak = peak.max(u.abs());
+            if k > 0 && prev < 0.0 && u >= 0.0 {
+                crossings.push(t - ts * u / (u - prev));
+            }
+            prev = u;
+        }
+        let span = crossings.last().unwrap() - crossings[0];
+        (peak, (crossings.len() - 1) as f64 / span)
+    }
+
+    #[test]
+    fn unbalance_force_is_m_e_omega_squared_at_the_revolution_frequency_of_its_roll() {
+        let w = winding();
+        let me = 0.02; // kg·m
+        let r_cw = 0.125;
+        // Two diameters of the wound roll: the empty core (R 0.15 m) and R = 0.45 m.
+        let t_big = (0.45f64.powi(2) - 0.15f64.powi(2)) / w.growth;
+        for target in ["mill_roll", "contact_roll"] {
+            for t0 in [0.0, t_big] {
+                let cfg = parse(&format!(
+                    r#"{{"kind":"unbalance","target":"{target}","unbalance":{me},"phase":0.3}}"#
+                ));
+                let mut e = Excitation::new(&cfg, 1e-4, 2.5e-5).with_contact_roll_radius(r_cw);
+                let r = if target == "mill_roll" {
+                    w.radius(t0)
+                } else {
+                    r_cw
+                };
+                let omega = w.speed / r;
+                let (peak, f) = peak_and_frequency(&mut e, &w, t0, 2.0 * PI / omega);
+                let want = me * omega * omega;
+                assert!(
+                    (peak - want).abs() < 1e-3 * want,
+                    "{target} R {r}: {peak} vs {want}"
+                );
+                let f_rev = omega / (2.0 * PI);
+                assert!(
+                    (f - f_rev).abs() < 1e-3 * f_rev,
+                    "{target} R {r}: {f} vs {f_rev} Hz"
+                );
+                // The rate, on an excitation not yet refreshed (the exact angle everywhere).
+                let fresh = Excitation::new(&cfg, 1e-4, 2.5e-5).with_contact_roll_radius(r_cw);
+                check_rate(&fresh, &[t0 + 0.01, t0 + 0.37]);
+            }
+        }
+    }
+
+    #[test]
+    fn unbalance_on_the_wound_roll_follows_its_angle() {
+        // The analytic value m·e·ω(t)²·sin(θ(t) + φ) with θ the wound roll's angle.
+        let w = winding();
+        let cfg = parse(r#"{"kind":"unbalance","unbalance":0.01,"phase":1.0,"start":100.0}"#);
+        let mut e = Excitation::new(&cfg, 1e-4, 1e-4);
+        assert_eq!(e.target, Target::MillRoll); // the default: the wound roll
+        assert_eq!(e.eval(99.9, &w), (0.0, 0.0));
+        for k in 0..2000u64 {
+            let t = 1000.0 + k as f64 * 1e-4;
+            e.on_sample(t, k, &w);
+            let omega = w.speed / w.radius(t);
+            let want = 0.01 * omega * omega * (w.angle(t) + 1.0).sin();
+            let (u, _) = e.eval(t + 0.5e-4, &w);
+            let omega_mid = w.speed / w.radius(t + 0.5e-4);
+            let want_mid = 0.01 * omega_mid.powi(2) * (w.angle(t + 0.5e-4) + 1.0).sin();
+            assert!((e.eval(t, &w).0 - want).abs() < 1e-9, "t = {t}");
+            assert!((u - want_mid).abs() < 1e-9, "t = {t} + T/2");
+        }
     }
 }

@@ -110,6 +110,7 @@ impl Lumped {
                 .map(|e| {
                     let h = c.time.sample_time / c.time.substeps as f64;
                     Excitation::new(e, c.time.sample_time, h)
+                        .with_contact_roll_radius(p.contact_roll_radius)
                 })
                 .collect(),
             drive_count: c.drive.count,

@@ -225,7 +225,7 @@ class Result:
                 doc = from_json_safe(json.load(fh))
         except (OSError, ValueError) as exc:
             raise ResultDirError(f"{d}: cannot be read ({exc})") from None
-        columns = {name: table.column(name).to_numpy() for name in table.column_names}
+        columns = {name: _numpy_column(table.column(name)) for name in table.column_names}
         stats = doc.pop("stats", {})
         scenario = doc.pop("scenario", {})
         events = doc.get("bounce_events", [])
@@ -267,6 +267,20 @@ def _arrow_column(values: Any):
         bits = np.packbits(x, bitorder="little")
         return pa.Array.from_buffers(pa.bool_(), len(x), [None, pa.py_buffer(bits)])
     return pa.array(x)
+
+
+def _numpy_column(column: Any) -> np.ndarray:
+    """A float64 Arrow column without nulls as a numpy array, from its buffers: pyarrow's
+    ``to_numpy`` imports pandas (0.2 s of every ``contactroll report``)."""
+    import pyarrow as pa
+
+    if column.type == pa.float64() and column.null_count == 0:
+        parts = [
+            np.frombuffer(c.buffers()[1], dtype=np.float64)[c.offset : c.offset + len(c)]
+            for c in column.chunks
+        ]
+        return np.concatenate(parts) if parts else np.empty(0)  # a writable copy, as before
+    return column.to_numpy()
 
 
 def _units(names: Iterable[str]) -> dict[str, str]:

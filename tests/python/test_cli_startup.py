@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from contactroll.interrupt import EXIT_INTERRUPTED, MESSAGE
@@ -58,6 +59,29 @@ def test_simulate_with_its_report_imports_neither_scipy_nor_pandas(tmp_path):
     imported = _imported(proc.stderr)
     assert {"matplotlib", "pyarrow"} <= imported  # the report and the files were written
     assert not imported & {"scipy", "pandas", "pint"}, sorted(imported & {"scipy", "pandas"})
+
+
+def test_report_of_a_result_imports_neither_scipy_nor_pandas(tmp_path):
+    """`contactroll report DIR` reads the columns from their Arrow buffers (pyarrow's
+    to_numpy imports pandas, 0.2 s)."""
+    from contactroll.result import Result
+
+    t = np.linspace(0.0, 1.0, 2001)
+    cols = {"t": t, "x_cw": 1e-4 * np.sin(20 * np.pi * t), "delta": 1e-5 + 0 * t}
+    Result(cols, [], {}, {"name": "fake"}, {"bouncing": False}).save(tmp_path / "run")
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "contactroll", "report", str(tmp_path / "run")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    imported = _imported(proc.stderr)
+    assert {"matplotlib", "pyarrow"} <= imported
+    assert not imported & {"scipy", "pandas", "pint"}, sorted(imported & {"scipy", "pandas"})
+    back = Result.load(tmp_path / "run")
+    np.testing.assert_array_equal(back.columns["x_cw"], cols["x_cw"])
+    back.columns["x_cw"] *= 2.0  # a loaded column is an ordinary, writable array
 
 
 def _interrupt_after_import(module: str, out, tmp_path) -> subprocess.CompletedProcess:

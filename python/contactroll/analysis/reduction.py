@@ -184,4 +184,8 @@ def damping_for_reduction(
     else:
         b = math.exp(brentq(excess, lo, hi, xtol=rel_tol))
     damped = _amplitude(_with_damping(cfg, True, b), signal, frequency, window)
+    if undamped / damped < ratio and b < high:
+        # The root is within rel_tol of b on either side: take the side that reaches the ratio.
+        b = min(b * math.exp(2 * rel_tol), high)
+        damped = _amplitude(_with_damping(cfg, True, b), signal, frequency, window)
     return {**out, "damping_constant": b, "ratio": undamped / damped, "damped_amplitude": damped}

@@ -184,7 +184,7 @@ class Result:
         import pyarrow.parquet as pq
 
         names = sorted(self.columns, key=lambda k: (k != "t", k))
-        table = pa.table({k: np.ascontiguousarray(self.columns[k]) for k in names})
+        table = pa.Table.from_arrays([_arrow_column(self.columns[k]) for k in names], names=names)
         meta = {b"contactroll.units": json.dumps(_units(names)).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
         # No dictionary encoding: float signals hardly repeat, and trying it makes writing and
@@ -198,11 +198,15 @@ class Result:
         # The documented columns first (NaN where an event lacks one), then any other key.
         names = list(_EVENT_COLUMNS)
         names += sorted({k for e in self.events for k in e} - set(names))
-        cols = {
-            k: pa.array([e.get(k, math.nan) for e in self.events], type=_event_type(k, self.events))
+        cols = [
+            _arrow_column(
+                np.array(
+                    [e.get(k, math.nan) for e in self.events], dtype=_event_dtype(k, self.events)
+                )
+            )
             for k in names
-        }
-        pq.write_table(pa.table(cols), path)
+        ]
+        pq.write_table(pa.Table.from_arrays(cols, names=names), path)
 
     @classmethod
     def load(cls, directory: str | os.PathLike[str]) -> Result:
@@ -227,7 +231,7 @@ class Result:
                 doc = from_json_safe(json.load(fh))
         except (OSError, ValueError) as exc:
             raise ResultDirError(f"{d}: cannot be read ({exc})") from None
-        columns = {name: table.column(name).to_numpy() for name in table.column_names}
+        columns = {name: _numpy_column(table.column(name)) for name in table.column_names}
         stats = doc.pop("stats", {})
         scenario = doc.pop("scenario", {})
         events = doc.get("bounce_events", [])
@@ -249,13 +253,40 @@ RESULT_FILES: dict[str, Callable[[Result, Path], None]] = {
 }
 
 
-def _event_type(key: str, events: list[dict[str, Any]]):
-    """Arrow type of an event column: bool if every event has a bool there, else float64."""
+def _event_dtype(key: str, events: list[dict[str, Any]]) -> type:
+    """Type of an event column: bool if every event has a bool there, else float64."""
+    if events and all(isinstance(e.get(key), bool) for e in events):
+        return bool
+    return float
+
+
+def _arrow_column(values: Any):
+    """A column as an Arrow array. Float64 columns (every column the core records) are wrapped
+    without a copy: ``pa.array``/``pa.table`` probe the input for pandas, and that probe
+    imports pandas, 0.2 s of every ``simulate``."""
     import pyarrow as pa
 
-    if events and all(isinstance(e.get(key), bool) for e in events):
-        return pa.bool_()
-    return pa.float64()
+    x = np.ascontiguousarray(values)
+    if x.ndim == 1 and x.dtype == np.float64:
+        return pa.Array.from_buffers(pa.float64(), len(x), [None, pa.py_buffer(x)])
+    if x.ndim == 1 and x.dtype == np.bool_:  # Arrow packs booleans into bits, LSB first
+        bits = np.packbits(x, bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), len(x), [None, pa.py_buffer(bits)])
+    return pa.array(x)
+
+
+def _numpy_column(column: Any) -> np.ndarray:
+    """A float64 Arrow column without nulls as a numpy array, from its buffers: pyarrow's
+    ``to_numpy`` imports pandas (0.2 s of every ``contactroll report``)."""
+    import pyarrow as pa
+
+    if column.type == pa.float64() and column.null_count == 0:
+        parts = [
+            np.frombuffer(c.buffers()[1], dtype=np.float64)[c.offset : c.offset + len(c)]
+            for c in column.chunks
+        ]
+        return np.concatenate(parts) if parts else np.empty(0)  # a writable copy, as before
+    return column.to_numpy()
 
 
 def _units(names: Iterable[str]) -> dict[str, str]:

@@ -1,4 +1,5 @@
-"""The numpy kernels of the damping-loop analysis equal scipy's (expm, brentq)."""
+"""The kernels of the damping-loop analysis equal scipy's: the core's matrix exponential
+(``contactroll._core.expm``, the exact stepper's Padé) and the numpy root finder (brentq)."""
 
 from pathlib import Path
 
@@ -8,7 +9,8 @@ from scipy.linalg import expm as scipy_expm
 from scipy.optimize import brentq
 
 from contactroll import load_scenario
-from contactroll.analysis.numerics import bracketed_root, expm
+from contactroll._core import expm
+from contactroll.analysis.numerics import bracketed_root
 
 
 def _loop_matrix(name: str) -> np.ndarray:
@@ -43,8 +45,10 @@ def test_expm_equals_scipy_on_random_and_special_matrices():
     np.testing.assert_array_equal(expm(np.zeros((3, 3))), np.eye(3))
     rot = np.array([[0.0, -1.0], [1.0, 0.0]]) * np.pi / 2  # a quarter turn
     np.testing.assert_allclose(expm(rot), [[0.0, -1.0], [1.0, 0.0]], atol=1e-15)
-    with pytest.raises(ValueError, match="non-finite"):
+    with pytest.raises(ValueError, match="finite"):
         expm(np.array([[np.nan]]))
+    with pytest.raises(ValueError, match="outside the allowed range"):
+        expm(np.zeros((13, 13)))
 
 
 @pytest.mark.parametrize(

@@ -329,7 +329,10 @@ impl ExactStepper {
                 | E::Rectangle { start, stop, .. }
                 | E::Triangle { start, stop, .. }
                 | E::FilmStack { start, stop, .. }
-                | E::Runout { start, stop, .. } => spans.push(span(*start, *stop, false)),
+                | E::Runout { start, stop, .. }
+                // Unbalance: amplitude and frequency follow the growing radius (m·e·(v/R)²),
+                // not a fixed-frequency oscillator: RK4 while it acts.
+                | E::Unbalance { start, stop, .. } => spans.push(span(*start, *stop, false)),
                 E::Step {
                     target,
                     amplitude,

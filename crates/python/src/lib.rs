@@ -4,7 +4,9 @@
 // pyo3 0.22's #[pymethods] expansion converts PyErr into itself.
 #![allow(clippy::useless_conversion)]
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, ToPyArray};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -140,9 +142,58 @@ impl Simulator {
     }
 }
 
+/// Matrix exponential e^A of a square matrix of order 1..=12, by the core's Padé [13/13]
+/// with balancing, scaling and squaring (`contactroll_dynamics::expm`, the exact stepper's):
+/// the sampled damping loop's ZOH discretisation uses it, so no run imports scipy for it.
+#[pyfunction]
+fn expm<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (rows, cols) = (a.shape()[0], a.shape()[1]);
+    let values: Vec<f64> = a.as_array().iter().copied().collect();
+    if rows != cols || values.iter().any(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "expm: needs a square matrix of finite numbers, got {rows}x{cols}"
+        )));
+    }
+    fn exp_of<const N: usize>(values: &[f64]) -> Vec<f64> {
+        let mut m = [[0.0; N]; N];
+        for (i, row) in m.iter_mut().enumerate() {
+            row.copy_from_slice(&values[i * N..(i + 1) * N]);
+        }
+        contactroll_dynamics::expm::expm(&m)
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
+    }
+    let out = match rows {
+        1 => exp_of::<1>(&values),
+        2 => exp_of::<2>(&values),
+        3 => exp_of::<3>(&values),
+        4 => exp_of::<4>(&values),
+        5 => exp_of::<5>(&values),
+        6 => exp_of::<6>(&values),
+        7 => exp_of::<7>(&values),
+        8 => exp_of::<8>(&values),
+        9 => exp_of::<9>(&values),
+        10 => exp_of::<10>(&values),
+        11 => exp_of::<11>(&values),
+        12 => exp_of::<12>(&values),
+        n => {
+            return Err(PyValueError::new_err(format!(
+                "expm: order {n} is outside the allowed range [1, 12]"
+            )))
+        }
+    };
+    out.to_pyarray_bound(py).reshape([rows, rows])
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
+    m.add_function(wrap_pyfunction!(expm, m)?)?;
     m.add("NumericalError", m.py().get_type_bound::<NumericalError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

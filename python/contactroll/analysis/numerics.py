@@ -1,9 +1,9 @@
-"""Two numerical kernels of the damping-loop analysis, in numpy only.
+"""The scalar root finder of the damping-loop analysis, without scipy.
 
 Every ``contactroll simulate`` puts the damping loop's margins into its summary
-(:func:`contactroll.simulate.damping_loop_summary`); with scipy's ``expm`` and ``brentq`` that
-costs importing scipy.linalg and scipy.optimize, about 0.3 s, more than the default run itself.
-Both kernels are small for a 10×10 matrix and a scalar root.
+(:func:`contactroll.simulate.damping_loop_summary`); ``scipy.optimize.brentq`` would cost
+importing scipy.optimize (about 0.15 s, more than the default run itself). The matrix
+exponential of the same analysis is the core's (``contactroll._core.expm``).
 """
 
 from __future__ import annotations
@@ -13,33 +13,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["expm", "bracketed_root"]
+__all__ = ["bracketed_root"]
 
 _EPS = float(np.finfo(float).eps)
-
-
-def expm(a: np.ndarray) -> np.ndarray:
-    """Matrix exponential ``e^A`` by scaling and squaring with a Taylor series (Moler and Van
-    Loan, "Nineteen dubious ways", method 3): ``e^A = (e^{A/2^s})^{2^s}`` with ``‖A/2^s‖₁ ≤
-    1/2``, where the series reaches round-off within 20 terms (0.5²⁰/20! ≈ 4e-25).
-    """
-    a = np.asarray(a, dtype=float)
-    n = a.shape[0]
-    norm = float(np.linalg.norm(a, 1)) if a.size else 0.0
-    if not math.isfinite(norm):
-        raise ValueError("expm: the matrix has non-finite entries")
-    s = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
-    x = a / 2.0**s
-    result = np.eye(n)
-    term = np.eye(n)
-    for k in range(1, 30):
-        term = term @ x / k
-        result = result + term
-        if np.max(np.abs(term)) <= _EPS * np.max(np.abs(result)):
-            break
-    for _ in range(s):
-        result = result @ result
-    return result
 
 
 def bracketed_root(

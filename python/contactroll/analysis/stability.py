@@ -102,7 +102,7 @@ def sampled_loop(
     aug = np.zeros((n + 1, n + 1))
     aug[:n, :n] = a
     aug[:n, n] = b
-    from .numerics import expm  # numpy only: every run's summary discretises the loop
+    from contactroll._core import expm  # the core's Padé: no scipy import on every run's summary
 
     e = expm(aug * T)
     measure = np.zeros(n)

@@ -133,3 +133,25 @@ def test_tune_notices_a_bounce_at_another_diameter_of_the_winding(winder):
         {**s, "damping_constant": b} if "damping_constant" in s else s for s in moved["schedule"]
     ]
     assert verdict(moved) == BOUNCING
+
+
+def test_a_diameter_that_bounces_without_the_disturbance_does_not_choose_the_b_l(winder):
+    # A wound-roll unbalance of 4 kg·m shakes the mill roll with m·e·(v/R)² = 12 kN at 8.8 Hz
+    # at the empty core (D = 0.3 m; 1.7 kN at 0.8 m): there every candidate bounces without
+    # the sine (margin 0). The choice then falls to the operating point, not to the first
+    # candidate.
+    unbalanced = winder.with_changes(
+        {
+            "excitation": [
+                *winder.to_si_dict()["excitation"],
+                {"kind": "unbalance", "unbalance": 4.0},
+            ]
+        }
+    )
+    rec = recommend_damping_constant(unbalanced, None, [0.3, 0.8], candidates=3, rel_tol=0.05)
+    by_d = {round(r["diameter"], 3): r["bouncing_margin"] for r in rec["margins"]}
+    assert by_d[0.3] == 0.0 < 1.0 < by_d[0.8]
+    at_point = [c["bouncing_margin_operating_point"] for c in rec["candidates"]]
+    assert rec["bouncing_margin_operating_point"] == max(at_point)
+    assert rec["recommended_damping_constant"] > rec["candidates"][0]["damping_constant"]
+    assert "even without the disturbance" in rec["reasoning"]

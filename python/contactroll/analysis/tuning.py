@@ -184,6 +184,18 @@ def _margin_case(args) -> float:
     return out["height"] / size
 
 
+def _best(scores: list[float], at_operating_point: list[float]) -> int:
+    """The candidate with the largest score; among equal scores (a diameter where every
+    candidate bounces, even without the disturbance: all 0) the largest margin at the
+    operating point. NaN (not simulated) last."""
+
+    def key(i: int) -> tuple[float, float]:
+        s, o = scores[i], at_operating_point[i]
+        return (-math.inf if math.isnan(s) else s, -math.inf if math.isnan(o) else o)
+
+    return max(range(len(scores)), key=key)
+
+
 def _scores(results: list) -> list[float]:
     return [math.nan if isinstance(r, Exception) else float(r) for r in results]
 
@@ -210,7 +222,7 @@ def _score_over_winding(cfg, kind, index, size, grid, at_operating_point, rows, 
     if len(rows) < 2:  # a frozen winding: the operating point is its one diameter
         return scores(), per_diameter
     checked: set[int] = set()
-    while (best := int(np.nanargmax(scores()))) not in checked:
+    while (best := _best(scores(), at_operating_point)) not in checked:
         checked.add(best)
         cases = [(c, kind, index, size, grid[best], rel_tol) for c in moved]
         per_diameter[best] = _scores(_pool_map(_margin_case, cases, workers))
@@ -311,7 +323,7 @@ def recommend_damping_constant(
     scores, over_winding = _score_over_winding(
         cfg, kind, index, size, grid, at_operating_point, limits["rows"], rel_tol, workers
     )
-    best = int(np.nanargmax(scores))
+    best = _best(scores, at_operating_point)
     recommended = grid[best]
     rows = []
     for row, winding_margin in zip(limits["rows"], over_winding[best], strict=True):
@@ -349,7 +361,14 @@ def recommend_damping_constant(
         f" Over the winding the same disturbance is kept {worst_bounce['bouncing_margin']:.3g}"
         f" × from the bounce at worst, at D = {worst_bounce['diameter']:.3g} m (at the operating"
         f" point {at_operating_point[best]:.3g} ×)"
-        + ("; the rolls bounce there with every admissible B_L." if scores[best] <= 1 else ".")
+        + (
+            "; the rolls bounce there even without the disturbance (another excitation, or the "
+            "set-up itself), whatever the B_L."
+            if worst_bounce is not None and worst_bounce["bouncing_margin"] == 0
+            else "; the rolls bounce there with every admissible B_L."
+            if scores[best] <= 1
+            else "."
+        )
         if worst_bounce is not None and len(rows) > 1
         else ""
     )

@@ -120,6 +120,12 @@ impl SetPoints {
 pub struct Simulation {
     pub plant: Lumped,
     pub drives: Vec<DriveController>,
+    /// The drives have equal parameters, were reset alike and get the same inputs every
+    /// sample (one `DriveInputs` for all: the lumped model's one x_act and shared set
+    /// points), so their states and outputs stay equal bit for bit: drive 0 is stepped and
+    /// copied to the others. Computed at construction; a model giving each drive its own
+    /// inputs must clear it.
+    pub(crate) drives_identical: bool,
     pub set_points: SetPoints,
     pub state: State,
     pub equilibrium_state: State,
@@ -244,6 +250,7 @@ impl Simulation {
                 d
             })
             .collect::<Vec<_>>();
+        let drives_identical = drives.len() > 1 && drives.iter().all(|d| *d == drives[0]);
         let span = c.time.end - t0;
         let n_samples = (span / c.time.sample_time).round() as u64;
         let mut plant = plant;
@@ -260,6 +267,7 @@ impl Simulation {
         Ok(Simulation {
             plant,
             drives,
+            drives_identical,
             set_points,
             state,
             equilibrium_state: state,
@@ -361,13 +369,28 @@ impl Simulation {
             damping_constant: self.set_points.damping_constant / count as f64,
             damping_enabled: self.set_points.damping_enabled as u8,
         };
-        for i in 0..count {
-            let out = self.drives[i].step(&inputs);
-            self.plant.force_command[i] = out.force_command;
-            self.last_outputs[i] = out;
-            if out.error != 0 && self.stats.drive_trip_time.is_none() {
-                self.stats.drive_trip_time = Some(self.t);
+        if self.drives_identical {
+            // Same parameters, state and inputs: the same arithmetic, the same bits.
+            let out = self.drives[0].step(&inputs);
+            let (first, others) = self.drives.split_at_mut(1);
+            for d in others {
+                *d = first[0];
             }
+            for i in 0..count {
+                self.plant.force_command[i] = out.force_command;
+                self.last_outputs[i] = out;
+            }
+        } else {
+            for i in 0..count {
+                let out = self.drives[i].step(&inputs);
+                self.plant.force_command[i] = out.force_command;
+                self.last_outputs[i] = out;
+            }
+        }
+        if self.last_outputs[..count].iter().any(|o| o.error != 0)
+            && self.stats.drive_trip_time.is_none()
+        {
+            self.stats.drive_trip_time = Some(self.t);
         }
         if !self.loaded {
             self.check_loaded(inputs.force_set);
@@ -792,5 +815,44 @@ pub(crate) mod tests {
         let f_mot = column(&sim, "f_mot");
         assert!(f_mot[ack - 1].abs() < 1e-6, "no force while tripped");
         assert!(f_mot.last().unwrap().abs() > 1000.0, "pressing again");
+    }
+
+    #[test]
+    fn identical_drives_stepped_once_equal_drives_stepped_apart_bit_for_bit() {
+        // Every controller element on: encoder quantisation, speed filter, suppression, I
+        // part, force ramp (a set-point change), force limits (a 2.5 kN peak per drive under a
+        // 40 kN push), computation delay and a velocity trip acknowledged later.
+        let c = config(
+            r#", "excitation": [{"kind": "step", "target": "contact_roll",
+                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
+                              {"kind": "step", "target": "contact_roll",
+                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3},
+                              {"kind": "sine", "target": "contact_roll", "amplitude": 40000.0,
+                               "frequency": 30.0, "start": 10.7, "stop": 10.8}],
+                 "schedule": [{"time": 10.1, "force_set": 4000.0},
+                              {"time": 10.6, "acknowledge": true}]"#,
+            r#", "velocity_limit": 1.0, "integral_time": 0.05, "peak_force": 2500.0,
+                "continuous_force": 2000.0, "computation_delay": true,
+                "encoder_resolution": 1e-6, "suppression_time_constant": 0.5,
+                "force_ramp": 20000.0, "current_loop_bandwidth": 1000.0"#,
+        );
+        let mut shared = Simulation::new(&c).unwrap();
+        assert!(shared.drives_identical);
+        let mut apart = Simulation::new(&c).unwrap();
+        apart.drives_identical = false;
+        let (mut tripped, mut limited) = (false, false);
+        while shared.sample < shared.n_samples {
+            shared.step_sample().unwrap();
+            apart.step_sample().unwrap();
+            assert_eq!(shared.drives, apart.drives, "sample {}", shared.sample);
+            assert_eq!(shared.last_outputs, apart.last_outputs);
+            assert_eq!(apart.drives[0], apart.drives[1]);
+            assert_eq!(shared.state, apart.state);
+            tripped |= apart.last_outputs[0].error != 0;
+            limited |= apart.last_outputs[0].limited != 0;
+        }
+        assert!(tripped && limited, "trip {tripped}, limit {limited}");
+        assert!(shared.stats.drive_trip_time.is_some());
+        assert_eq!(shared.recorder.data, apart.recorder.data);
     }
 }

@@ -4,7 +4,7 @@
 
 use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParams};
 
-use crate::config::{Config, ScheduleEntry};
+use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
@@ -150,6 +150,8 @@ pub struct Simulation {
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
     /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
     refresh_changes_input: bool,
+    /// Some excitation moves the surface (delta depends on the excitation).
+    surface_excited: bool,
     /// The stepper's buffer of located crossings, through −BOUNCE_TOLERANCE.
     crossings: Crossings,
     pub recorder: Recorder,
@@ -264,6 +266,7 @@ impl Simulation {
             None
         };
         let refresh_changes_input = plant.refresh_changes_input();
+        let surface_excited = plant.excitations.iter().any(|e| e.target == Target::Surface);
         Ok(Simulation {
             plant,
             drives,
@@ -291,6 +294,7 @@ impl Simulation {
             loaded: false,
             input_at_sample: None,
             refresh_changes_input,
+            surface_excited,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
             recorder,
             exact,
@@ -406,29 +410,39 @@ impl Simulation {
         // The excitation at the sample instant: the last substep of the previous sample ended
         // here (up to the round-off of t), so its input is reused, unless the refresh above
         // changed it (a stale film-stack angle or noise slope).
-        let u_start = match self.input_at_sample.take() {
-            Some(u) if !self.refresh_changes_input => u,
-            _ => self.plant.input(self.t),
+        // After an exact sample it is evaluated here, and only if a row is recorded or RK4
+        // takes this sample.
+        let mut u_start = match self.input_at_sample.take() {
+            Some(u) if !self.refresh_changes_input => Some(u),
+            _ => None,
         };
         if self.recorder.wants(self.sample) {
-            self.record(&u_start);
+            let u = *u_start.get_or_insert_with(|| self.plant.input(self.t));
+            self.record(&u);
         }
 
         let h = self.sample_time / self.substeps as f64;
         let t_start = self.t;
         let before = self.state;
-        let mut u = u_start;
         // The last substep ends exactly on the next sample instant (no drift over hours).
         let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
         if self
             .exact
             .step(&self.plant, t_start, t_next, &mut self.state)
         {
-            // The nip stayed closed over the whole sample: no crossing to locate.
-            u = self.plant.input(t_next);
-            self.delta = self.plant.event(t_next, &self.state, &u);
+            // The nip stayed closed over the whole sample: no crossing to locate. delta needs
+            // only the surface excitation; without one it is 0 and nothing is evaluated.
+            if self.surface_excited {
+                let u = self.plant.input(t_next);
+                self.delta = self.plant.event(t_next, &self.state, &u);
+                self.input_at_sample = Some(u);
+            } else {
+                let none = ExcitationValues::default();
+                self.delta = self.plant.event(t_next, &self.state, &none);
+            }
             self.track_delta(self.delta);
         } else {
+            let mut u = u_start.unwrap_or_else(|| self.plant.input(t_start));
             for s in 0..self.substeps {
                 let t = t_start + s as f64 * h;
                 let t_end = if s + 1 == self.substeps {
@@ -457,8 +471,8 @@ impl Simulation {
                 self.delta = g;
                 self.track_delta(g);
             }
+            self.input_at_sample = Some(u);
         }
-        self.input_at_sample = Some(u);
         self.sample += 1;
         // Recompute t from the sample count so hours of winding carry no drift.
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;

@@ -42,6 +42,32 @@ pub struct ExcitationValues {
     pub surface_rate: f64,
 }
 
+/// One segment of the nip tables: radii x0 < x1, their difference, and per table (stiffness,
+/// damping) the value at x0 and the change to x1, as `Table::eval_from` computes them.
+#[derive(Clone, Copy, Debug)]
+struct NipSegment {
+    x0: f64,
+    x1: f64,
+    dx: f64,
+    y0: [f64; 2],
+    dy: [f64; 2],
+}
+
+impl NipSegment {
+    /// Holds no radius (NaN bounds): the next refresh searches.
+    const NONE: NipSegment = NipSegment {
+        x0: f64::NAN,
+        x1: f64::NAN,
+        dx: f64::NAN,
+        y0: [f64::NAN; 2],
+        dy: [f64::NAN; 2],
+    };
+
+    fn holds(&self, r: f64) -> bool {
+        r > self.x0 && r < self.x1
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Lumped {
     pub winding: Winding,
@@ -78,6 +104,10 @@ pub struct Lumped {
     pub k_cw: f64,
     pub b_cw: f64,
     table_hint: usize,
+    /// The nip tables' segment holding the radius (both tables share the radius column),
+    /// kept while the radius stays strictly inside it: a winding crosses a segment in
+    /// minutes, so the per-sample refresh is one comparison and the interpolation.
+    nip_segment: NipSegment,
     /// Force commands of the drives, held over the sample (zero-order hold).
     pub force_command: [f64; 2],
 }
@@ -133,6 +163,7 @@ impl Lumped {
             k_cw: 0.0,
             b_cw: 0.0,
             table_hint: 0,
+            nip_segment: NipSegment::NONE,
             force_command: [0.0; 2],
         };
         plant.on_sample(t0, 0);
@@ -156,11 +187,40 @@ impl Lumped {
         self.radius_rate_sample = self.winding.radius_rate_at(r);
         self.m_w = self.mill_roll_mass0 + self.winding.film_mass(t);
         self.inverse_mass[0] = 1.0 / self.m_w;
-        self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);
-        self.b_cw = self.nip_damping.eval_from(r, &mut self.table_hint);
+        let s = self.nip_segment(r);
+        if s.holds(r) {
+            // Table::eval_from's expression on its operands: the same bits.
+            let dr = r - s.x0;
+            self.k_cw = s.y0[0] + s.dy[0] * dr / s.dx;
+            self.b_cw = s.y0[1] + s.dy[1] * dr / s.dx;
+        } else {
+            self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);
+            self.b_cw = self.nip_damping.eval_from(r, &mut self.table_hint);
+        }
         for e in &mut self.excitations {
             e.on_sample(t, sample, &self.winding);
         }
+    }
+
+    /// The nip tables' segment holding radius `r` (the cached one while it does), or
+    /// `NipSegment::NONE` at or beyond the tables' ends.
+    #[inline]
+    fn nip_segment(&mut self, r: f64) -> NipSegment {
+        if !self.nip_segment.holds(r) {
+            let k = self.nip_stiffness.segment(r, &mut self.table_hint);
+            let b = self.nip_damping.segment(r, &mut self.table_hint);
+            self.nip_segment = match (k, b) {
+                (Some([x0, x1, k0, k1]), Some([_, _, b0, b1])) => NipSegment {
+                    x0,
+                    x1,
+                    dx: x1 - x0,
+                    y0: [k0, b0],
+                    dy: [k1 - k0, b1 - b0],
+                },
+                _ => NipSegment::NONE,
+            };
+        }
+        self.nip_segment
     }
 
     pub fn ideal_current_loop(&self) -> bool {
@@ -388,6 +448,27 @@ mod tests {
             assert_eq!(dy[XCW], plant.winding.radius_rate(t));
             assert_eq!(dy[XW], 0.0);
         }
+    }
+
+    #[test]
+    fn the_per_sample_nip_refresh_equals_the_table_lookup_bit_for_bit() {
+        // From the empty core past the table's last radius: every segment, its ends and the
+        // clamped range, growing sample by sample (and a jump back).
+        let mut c = config(3000.0);
+        c.time.start = 0.0;
+        c.winding.film_thickness = 2e-3;
+        c.nip.radius = vec![0.2, 0.3, 0.45, 0.6];
+        c.nip.stiffness = vec![8e6, 8.3e6, 8.1e6, 9e6];
+        c.nip.damping = vec![5e3, 5.2e3, 5.5e3, 5.1e3];
+        let mut plant = Lumped::new(&c);
+        let times = (0..20_000).map(|k| k as f64 * 0.01).chain([3.0, 150.0]);
+        for (k, t) in times.enumerate() {
+            plant.on_sample(t, k as u64);
+            let r = plant.winding.radius(t);
+            assert_eq!(plant.k_cw, plant.nip_stiffness.eval(r), "r = {r}");
+            assert_eq!(plant.b_cw, plant.nip_damping.eval(r), "r = {r}");
+        }
+        assert!(plant.winding.radius(199.99) > 0.6);
     }
 
     #[test]

@@ -32,6 +32,21 @@ impl Table {
         y0 + (y1 - y0) * (x - x0) / (x1 - x0)
     }
 
+    /// The segment (x0, x1, y0, y1) that `eval_from` interpolates on for `x` strictly inside
+    /// the table, or None at or beyond its ends (clamped there). For a caller that keeps the
+    /// segment while x stays in it: `y0 + (y1 − y0)·(x − x0)/(x1 − x0)` is `eval_from`'s value
+    /// bit for bit.
+    pub fn segment(&self, x: f64, hint: &mut usize) -> Option<[f64; 4]> {
+        let (xs, ys) = (&self.x, &self.y);
+        let n = xs.len();
+        if n == 1 || x <= xs[0] || x >= xs[n - 1] {
+            return None;
+        }
+        self.eval_from(x, hint);
+        let i = *hint;
+        Some([xs[i - 1], xs[i], ys[i - 1], ys[i]])
+    }
+
     pub fn eval(&self, x: f64) -> f64 {
         let (xs, ys) = (&self.x, &self.y);
         let n = xs.len();

@@ -126,6 +126,8 @@ pub struct Simulation {
     /// copied to the others. Computed at construction; a model giving each drive its own
     /// inputs must clear it.
     pub(crate) drives_identical: bool,
+    /// 1/drive.count (1 or 0.5): each drive's share of the set points.
+    drive_share: f64,
     pub set_points: SetPoints,
     pub state: State,
     pub equilibrium_state: State,
@@ -271,6 +273,7 @@ impl Simulation {
             plant,
             drives,
             drives_identical,
+            drive_share: 1.0 / count as f64,
             set_points,
             state,
             equilibrium_state: state,
@@ -367,10 +370,13 @@ impl Simulation {
         self.plant.on_sample(self.t, self.sample);
         let count = self.drives.len();
         let x_act = self.state[XS] - self.state[XP];
+        // Each drive's share: × 1/count (1 or 0.5, a power of two: the quotient's bits, no
+        // division per sample).
+        let share = self.drive_share;
         let inputs = DriveInputs {
             position: x_act,
-            force_set: self.set_points.force_set / count as f64,
-            damping_constant: self.set_points.damping_constant / count as f64,
+            force_set: self.set_points.force_set * share,
+            damping_constant: self.set_points.damping_constant * share,
             damping_enabled: self.set_points.damping_enabled as u8,
         };
         if self.drives_identical {
@@ -421,7 +427,6 @@ impl Simulation {
             self.record(&u);
         }
 
-        let h = self.sample_time / self.substeps as f64;
         let t_start = self.t;
         let before = self.state;
         // The last substep ends exactly on the next sample instant (no drift over hours).
@@ -442,6 +447,7 @@ impl Simulation {
             }
             self.track_delta(self.delta);
         } else {
+            let h = self.sample_time / self.substeps as f64;
             let mut u = u_start.unwrap_or_else(|| self.plant.input(t_start));
             for s in 0..self.substeps {
                 let t = t_start + s as f64 * h;
@@ -478,9 +484,14 @@ impl Simulation {
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
         // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
         // state instead of integrating to 1e300.
-        let motion_ok = self.state[..F1].iter().all(|v| v.abs() < DIVERGENCE_MOTION);
-        let force_ok = self.state[F1..].iter().all(|v| v.abs() < DIVERGENCE_FORCE);
-        if !(motion_ok && force_ok) {
+        // Every element compared (`&`, no early exit): one well-predicted branch.
+        let motion_ok = self.state[..F1]
+            .iter()
+            .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_MOTION));
+        let force_ok = self.state[F1..]
+            .iter()
+            .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_FORCE));
+        if !(motion_ok & force_ok) {
             return Err(CoreError::NonFinite {
                 time: t_start,
                 state: describe_state(&before, &self.last_outputs),

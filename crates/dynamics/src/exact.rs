@@ -190,6 +190,8 @@ struct Step {
     range: [(f64, f64); 3],
     columns: [Column; NC],
     tail: [f64; NC],
+    /// 1/M_W at `parameters` (no division per sample).
+    inverse_mill_roll_mass: f64,
 }
 
 /// acc += Σ_j columns[j]·z[j], the even and the odd columns summed apart (two independent
@@ -221,6 +223,25 @@ fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
 #[target_feature(enable = "avx")]
 unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
     accumulate(acc, columns, z)
+}
+
+/// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 24 dependent additions).
+#[inline(always)]
+fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+    let mut lanes = [0.0; 4];
+    for (tail, values) in tail.chunks_exact(4).zip(z.chunks_exact(4)) {
+        for l in 0..4 {
+            lanes[l] += tail[l] * values[l].abs();
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+}
+
+/// `remainder` compiled for AVX: the same operations per lane, the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn remainder_avx(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+    remainder(tail, z)
 }
 
 pub struct ExactStepper {
@@ -461,6 +482,7 @@ impl ExactStepper {
             range: p.range(self.tolerance),
             columns: [Column([0.0; ROWS]); NC],
             tail: [0.0; NC],
+            inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NZ - 1 {
             for i in 0..8 {
@@ -532,13 +554,11 @@ impl ExactStepper {
                 _ => return false,
             }
         }
+        let now = Parameters::of_sample(plant, constants);
         let stale = match &self.step {
-            Some(m) => {
-                !Parameters::of_sample(plant, constants).within(&m.range, &m.parameters.constants)
-            }
+            Some(m) => !now.within(&m.range, &m.parameters.constants),
             None => true,
         };
-        let now = Parameters::of_sample(plant, constants);
         if stale {
             self.step = Some(Box::new(self.build(plant, &now)));
             self.refreshes += 1;
@@ -569,8 +589,11 @@ impl ExactStepper {
             }
             let (s, c) = match o.term {
                 None => {
-                    let (v, r) = plant.excitations[o.excitation].eval(t, &plant.winding);
-                    (v, r / o.omega)
+                    let e = &plant.excitations[o.excitation];
+                    e.sine_at_sample(t).unwrap_or_else(|| {
+                        let (v, r) = e.eval(t, &plant.winding);
+                        (v, r / o.omega)
+                    })
                 }
                 Some((amplitude, phase)) => {
                     let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
@@ -624,7 +647,7 @@ impl ExactStepper {
             z[C_NIP + i] = dk * d[i] + db * d[i + 1];
         }
         let mu = plant.inverse_mass[0];
-        let inverse_mass_change = mu - 1.0 / p.mill_roll_mass;
+        let inverse_mass_change = mu - m.inverse_mill_roll_mass;
         if inverse_mass_change != 0.0 {
             // F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc and its derivatives, a_w = F_W/M_W.
             let (x, v) = (z[XW], z[VW]);
@@ -639,13 +662,17 @@ impl ExactStepper {
         // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
         // the round-off of δ and the second-order rest of the parameter correction.
         // Four independent sums: no chain of 25 dependent additions.
-        let mut lanes = [0.0; 4];
-        for (tail, values) in m.tail.chunks_exact(4).zip(z.chunks_exact(4)) {
-            for l in 0..4 {
-                lanes[l] += tail[l] * values[l].abs();
+        let remainder = {
+            #[cfg(target_arch = "x86_64")]
+            if avx {
+                // SAFETY: the CPU has AVX (checked at construction).
+                unsafe { remainder_avx(&m.tail, &z) }
+            } else {
+                remainder(&m.tail, &z)
             }
-        }
-        let remainder = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+            #[cfg(not(target_arch = "x86_64"))]
+            remainder(&m.tail, &z)
+        };
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
         for sign in [1.0, -1.0] {
@@ -874,6 +901,31 @@ mod tests {
         for (a, b) in auto.events.iter().zip(&rk4.events) {
             assert!((a.t_start - b.t_start).abs() < 1e-9 && (a.t_end - b.t_end).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn the_sine_taken_at_a_sample_instant_is_its_value_there() {
+        // The oscillator states start from the sine's rotated phase at the sample instant:
+        // A·sin is eval's value bit for bit, A·cos its rate / ω to round-off; anywhere else
+        // eval is asked.
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        let omega = 2.0 * core::f64::consts::PI * 10.0;
+        let mut acting = 0;
+        for _ in 0..4000 {
+            sim.step_sample().unwrap();
+            let (e, t) = (&sim.plant.excitations[0], sim.plant.t_sample);
+            assert!(e.sine_at_sample(t + 125e-6).is_none());
+            let Some((s, co)) = e.sine_at_sample(t) else {
+                assert!(t < 3500.2 + 1e-9, "t = {t}");
+                continue;
+            };
+            acting += 1;
+            let (v, r) = e.eval(t, &sim.plant.winding);
+            assert_eq!(s, v, "t = {t}");
+            assert!((co * omega - r).abs() <= 1e-12 * 1000.0 * omega, "t = {t}");
+        }
+        assert!(acting >= 2399, "{acting}");
     }
 
     #[test]

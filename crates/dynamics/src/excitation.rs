@@ -528,6 +528,21 @@ impl Excitation {
         }
     }
 
+    /// A sine's A·sin and A·cos of its phase at `t` if `t` is the last sample instant and the
+    /// sine acts (what `eval` gives there, without its stage look-up); None otherwise or for
+    /// other shapes.
+    #[inline]
+    pub fn sine_at_sample(&self, t: f64) -> Option<(f64, f64)> {
+        let at_sample = t == self.t_sample && t >= self.start && t < self.stop;
+        match self.shape {
+            Shape::Sine { amplitude, .. } if at_sample && self.period.is_finite() => {
+                let (s, c) = self.sample_sin_cos;
+                Some((amplitude * s, amplitude * c))
+            }
+            _ => None,
+        }
+    }
+
     /// Value (N or m) and its time derivative at time `t`.
     #[inline]
     pub fn eval(&self, t: f64, winding: &Winding) -> (f64, f64) {

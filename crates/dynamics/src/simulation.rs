@@ -268,7 +268,10 @@ impl Simulation {
             None
         };
         let refresh_changes_input = plant.refresh_changes_input();
-        let surface_excited = plant.excitations.iter().any(|e| e.target == Target::Surface);
+        let surface_excited = plant
+            .excitations
+            .iter()
+            .any(|e| e.target == Target::Surface);
         Ok(Simulation {
             plant,
             drives,

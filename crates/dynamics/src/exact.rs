@@ -217,12 +217,42 @@ fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
     }
 }
 
-/// `accumulate` compiled for AVX: the same multiplications and additions in the same order
-/// per element (no fused multiply-add), so the result is bit for bit the SSE2 one.
+/// `accumulate` in AVX registers (a column is three of them): the same multiplications and
+/// additions in the same order per element (no fused multiply-add), so the result is bit for
+/// bit the SSE2 one.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
-    accumulate(acc, columns, z)
+    use core::arch::x86_64::*;
+    const _: () = assert!(ROWS == 12 && core::mem::align_of::<Column>() == 32);
+    let p = acc.as_mut_ptr();
+    let mut even = [
+        _mm256_loadu_pd(p),
+        _mm256_loadu_pd(p.add(4)),
+        _mm256_loadu_pd(p.add(8)),
+    ];
+    let mut odd = [_mm256_setzero_pd(); 3];
+    // a += c·v over the column's three registers (c aligned: `Column` is 32-byte aligned).
+    macro_rules! add_column {
+        ($a:expr, $column:expr, $value:expr) => {{
+            let (c, v) = ($column.0.as_ptr(), _mm256_set1_pd($value));
+            for r in 0..3 {
+                $a[r] = _mm256_add_pd($a[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
+            }
+        }};
+    }
+    let pairs = columns.chunks_exact(2);
+    let last = pairs.remainder().first();
+    for (c, v) in pairs.zip(z.chunks_exact(2)) {
+        add_column!(even, c[0], v[0]);
+        add_column!(odd, c[1], v[1]);
+    }
+    if let Some(c) = last {
+        add_column!(even, c, z[columns.len() - 1]);
+    }
+    for r in 0..3 {
+        _mm256_storeu_pd(p.add(4 * r), _mm256_add_pd(even[r], odd[r]));
+    }
 }
 
 /// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 24 dependent additions).
@@ -237,11 +267,24 @@ fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
-/// `remainder` compiled for AVX: the same operations per lane, the same bits.
+/// `remainder` in one AVX register of four lanes: the same operations per lane, the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 unsafe fn remainder_avx(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
-    remainder(tail, z)
+    use core::arch::x86_64::*;
+    const _: () = assert!(NC.is_multiple_of(4));
+    let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let mut lanes = _mm256_setzero_pd();
+    for k in (0..NC).step_by(4) {
+        let v = _mm256_and_pd(_mm256_loadu_pd(z.as_ptr().add(k)), magnitude);
+        lanes = _mm256_add_pd(
+            lanes,
+            _mm256_mul_pd(_mm256_loadu_pd(tail.as_ptr().add(k)), v),
+        );
+    }
+    let mut l = [0.0; 4];
+    _mm256_storeu_pd(l.as_mut_ptr(), lanes);
+    (l[0] + l[1]) + (l[2] + l[3])
 }
 
 pub struct ExactStepper {
@@ -926,6 +969,48 @@ mod tests {
             assert!((co * omega - r).abs() <= 1e-12 * 1000.0 * omega, "t = {t}");
         }
         assert!(acting >= 2399, "{acting}");
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx_products_equal_the_plain_ones_bit_for_bit() {
+        if !has_avx() {
+            return;
+        }
+        // Values of every magnitude and sign, from a fixed-seed generator.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut draw = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let unit = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            unit * 10f64.powi((seed % 31) as i32 - 15)
+        };
+        for _ in 0..200 {
+            let mut columns = [Column([0.0; ROWS]); NC];
+            for c in columns.iter_mut() {
+                c.0.iter_mut().for_each(|v| *v = draw());
+            }
+            let z: [f64; NC] = core::array::from_fn(|_| draw());
+            let tail: [f64; NC] = core::array::from_fn(|_| draw().abs());
+            for (from, to) in [
+                (0, C_NIP),
+                (C_OSC, C_OSC),
+                (C_OSC, NC),
+                (C_NIP, C_OSC),
+                (0, 1),
+            ] {
+                let start: [f64; ROWS] = core::array::from_fn(|_| draw());
+                let (mut plain, mut avx) = (start, start);
+                accumulate(&mut plain, &columns[from..to], &z[from..to]);
+                // SAFETY: the CPU has AVX (checked above).
+                unsafe { accumulate_avx(&mut avx, &columns[from..to], &z[from..to]) };
+                assert_eq!(plain.map(f64::to_bits), avx.map(f64::to_bits));
+            }
+            // SAFETY: as above.
+            let avx = unsafe { remainder_avx(&tail, &z) };
+            assert_eq!(remainder(&tail, &z).to_bits(), avx.to_bits());
+        }
     }
 
     #[test]

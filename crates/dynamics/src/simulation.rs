@@ -814,17 +814,22 @@ pub(crate) mod tests {
         assert!(worst < 1e-8 * height, "surface off by {worst} m");
     }
 
+    /// An 80 kN pull on the contact roll for 50 ms, then an equal push (excitations).
+    const FLING: &str = r#"{"kind": "step", "target": "contact_roll",
+                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
+                              {"kind": "step", "target": "contact_roll",
+                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3}"#;
+
     #[test]
     fn a_drive_trip_is_recorded_and_a_schedule_entry_acknowledges_it() {
         // An 80 kN pull for 50 ms flings the contact roll away at ~2 m/s, past the velocity
         // limit of 1 m/s: the drives trip (force 0). An equal push stops it; the entry at
         // 10.6 s acknowledges, and the drives press again.
         let c = config(
-            r#", "excitation": [{"kind": "step", "target": "contact_roll",
-                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
-                              {"kind": "step", "target": "contact_roll",
-                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3}],
-                 "schedule": [{"time": 10.6, "acknowledge": true}]"#,
+            &format!(
+                r#", "excitation": [{FLING}],
+                     "schedule": [{{"time": 10.6, "acknowledge": true}}]"#
+            ),
             r#", "velocity_limit": 1.0"#,
         );
         let sim = run(&c);
@@ -851,14 +856,13 @@ pub(crate) mod tests {
         // part, force ramp (a set-point change), force limits (a 2.5 kN peak per drive under a
         // 40 kN push), computation delay and a velocity trip acknowledged later.
         let c = config(
-            r#", "excitation": [{"kind": "step", "target": "contact_roll",
-                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
-                              {"kind": "step", "target": "contact_roll",
-                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3},
-                              {"kind": "sine", "target": "contact_roll", "amplitude": 40000.0,
-                               "frequency": 30.0, "start": 10.7, "stop": 10.8}],
-                 "schedule": [{"time": 10.1, "force_set": 4000.0},
-                              {"time": 10.6, "acknowledge": true}]"#,
+            &format!(
+                r#", "excitation": [{FLING},
+                        {{"kind": "sine", "target": "contact_roll", "amplitude": 40000.0,
+                          "frequency": 30.0, "start": 10.7, "stop": 10.8}}],
+                     "schedule": [{{"time": 10.1, "force_set": 4000.0}},
+                                  {{"time": 10.6, "acknowledge": true}}]"#
+            ),
             r#", "velocity_limit": 1.0, "integral_time": 0.05, "peak_force": 2500.0,
                 "continuous_force": 2000.0, "computation_delay": true,
                 "encoder_resolution": 1e-6, "suppression_time_constant": 0.5,

@@ -119,12 +119,15 @@ impl SetPoints {
 
 pub struct Simulation {
     pub plant: Lumped,
-    pub drives: Vec<DriveController>,
+    /// The drive controllers; read them through `drive(i)` (while `drives_identical` only
+    /// the first is stepped).
+    drives: Vec<DriveController>,
     /// The drives have equal parameters, were reset alike and get the same inputs every
     /// sample (one `DriveInputs` for all: the lumped model's one x_act and shared set
     /// points), so their states and outputs stay equal bit for bit: drive 0 is stepped and
-    /// copied to the others. Computed at construction; a model giving each drive its own
-    /// inputs must clear it.
+    /// stands for the others (copying it each sample stalls on its fresh stores, ~10 ns).
+    /// Computed at construction; a model giving each drive its own inputs must clear it
+    /// (mid-run: after copying drive 0 to the others).
     pub(crate) drives_identical: bool,
     /// 1/drive.count (1 or 0.5): each drive's share of the set points.
     drive_share: f64,
@@ -307,6 +310,11 @@ impl Simulation {
         })
     }
 
+    /// Drive controller `i` as it stands after the last sample.
+    pub fn drive(&self, i: usize) -> &DriveController {
+        &self.drives[if self.drives_identical { 0 } else { i }]
+    }
+
     fn apply_schedule(&mut self) {
         while let Some((k, e)) = self.schedule.get(self.next_schedule) {
             if *k > self.sample {
@@ -385,10 +393,6 @@ impl Simulation {
         if self.drives_identical {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
             let out = self.drives[0].step(&inputs);
-            let (first, others) = self.drives.split_at_mut(1);
-            for d in others {
-                *d = first[0];
-            }
             for i in 0..count {
                 self.plant.force_command[i] = out.force_command;
                 self.last_outputs[i] = out;
@@ -876,7 +880,15 @@ pub(crate) mod tests {
         while shared.sample < shared.n_samples {
             shared.step_sample().unwrap();
             apart.step_sample().unwrap();
-            assert_eq!(shared.drives, apart.drives, "sample {}", shared.sample);
+            for i in 0..2 {
+                assert_eq!(
+                    shared.drive(i),
+                    &apart.drives[i],
+                    "sample {}",
+                    shared.sample
+                );
+                assert_eq!(apart.drive(i), &apart.drives[i]);
+            }
             assert_eq!(shared.last_outputs, apart.last_outputs);
             assert_eq!(apart.drives[0], apart.drives[1]);
             assert_eq!(shared.state, apart.state);

@@ -190,6 +190,8 @@ struct Step {
     range: [(f64, f64); 3],
     columns: [Column; NC],
     tail: [f64; NC],
+    /// 1/M_W at `parameters` (no division per sample).
+    inverse_mill_roll_mass: f64,
 }
 
 /// acc += Σ_j columns[j]·z[j], the even and the odd columns summed apart (two independent
@@ -215,12 +217,74 @@ fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
     }
 }
 
-/// `accumulate` compiled for AVX: the same multiplications and additions in the same order
-/// per element (no fused multiply-add), so the result is bit for bit the SSE2 one.
+/// `accumulate` in AVX registers (a column is three of them): the same multiplications and
+/// additions in the same order per element (no fused multiply-add), so the result is bit for
+/// bit the SSE2 one.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
-    accumulate(acc, columns, z)
+    use core::arch::x86_64::*;
+    const _: () = assert!(ROWS == 12 && core::mem::align_of::<Column>() == 32);
+    let p = acc.as_mut_ptr();
+    let mut even = [
+        _mm256_loadu_pd(p),
+        _mm256_loadu_pd(p.add(4)),
+        _mm256_loadu_pd(p.add(8)),
+    ];
+    let mut odd = [_mm256_setzero_pd(); 3];
+    // a += c·v over the column's three registers (c aligned: `Column` is 32-byte aligned).
+    macro_rules! add_column {
+        ($a:expr, $column:expr, $value:expr) => {{
+            let (c, v) = ($column.0.as_ptr(), _mm256_set1_pd($value));
+            for r in 0..3 {
+                $a[r] = _mm256_add_pd($a[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
+            }
+        }};
+    }
+    let pairs = columns.chunks_exact(2);
+    let last = pairs.remainder().first();
+    for (c, v) in pairs.zip(z.chunks_exact(2)) {
+        add_column!(even, c[0], v[0]);
+        add_column!(odd, c[1], v[1]);
+    }
+    if let Some(c) = last {
+        add_column!(even, c, z[columns.len() - 1]);
+    }
+    for r in 0..3 {
+        _mm256_storeu_pd(p.add(4 * r), _mm256_add_pd(even[r], odd[r]));
+    }
+}
+
+/// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 24 dependent additions).
+#[inline(always)]
+fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+    let mut lanes = [0.0; 4];
+    for (tail, values) in tail.chunks_exact(4).zip(z.chunks_exact(4)) {
+        for l in 0..4 {
+            lanes[l] += tail[l] * values[l].abs();
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+}
+
+/// `remainder` in one AVX register of four lanes: the same operations per lane, the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn remainder_avx(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+    use core::arch::x86_64::*;
+    const _: () = assert!(NC.is_multiple_of(4));
+    let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let mut lanes = _mm256_setzero_pd();
+    for k in (0..NC).step_by(4) {
+        let v = _mm256_and_pd(_mm256_loadu_pd(z.as_ptr().add(k)), magnitude);
+        lanes = _mm256_add_pd(
+            lanes,
+            _mm256_mul_pd(_mm256_loadu_pd(tail.as_ptr().add(k)), v),
+        );
+    }
+    let mut l = [0.0; 4];
+    _mm256_storeu_pd(l.as_mut_ptr(), lanes);
+    (l[0] + l[1]) + (l[2] + l[3])
 }
 
 pub struct ExactStepper {
@@ -464,6 +528,7 @@ impl ExactStepper {
             range: p.range(self.tolerance),
             columns: [Column([0.0; ROWS]); NC],
             tail: [0.0; NC],
+            inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NZ - 1 {
             for i in 0..8 {
@@ -535,13 +600,11 @@ impl ExactStepper {
                 _ => return false,
             }
         }
+        let now = Parameters::of_sample(plant, constants);
         let stale = match &self.step {
-            Some(m) => {
-                !Parameters::of_sample(plant, constants).within(&m.range, &m.parameters.constants)
-            }
+            Some(m) => !now.within(&m.range, &m.parameters.constants),
             None => true,
         };
-        let now = Parameters::of_sample(plant, constants);
         if stale {
             self.step = Some(Box::new(self.build(plant, &now)));
             self.refreshes += 1;
@@ -572,8 +635,11 @@ impl ExactStepper {
             }
             let (s, c) = match o.term {
                 None => {
-                    let (v, r) = plant.excitations[o.excitation].eval(t, &plant.winding);
-                    (v, r / o.omega)
+                    let e = &plant.excitations[o.excitation];
+                    e.sine_at_sample(t).unwrap_or_else(|| {
+                        let (v, r) = e.eval(t, &plant.winding);
+                        (v, r / o.omega)
+                    })
                 }
                 Some((amplitude, phase)) => {
                     let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
@@ -627,7 +693,7 @@ impl ExactStepper {
             z[C_NIP + i] = dk * d[i] + db * d[i + 1];
         }
         let mu = plant.inverse_mass[0];
-        let inverse_mass_change = mu - 1.0 / p.mill_roll_mass;
+        let inverse_mass_change = mu - m.inverse_mill_roll_mass;
         if inverse_mass_change != 0.0 {
             // F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc and its derivatives, a_w = F_W/M_W.
             let (x, v) = (z[XW], z[VW]);
@@ -642,13 +708,17 @@ impl ExactStepper {
         // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
         // the round-off of δ and the second-order rest of the parameter correction.
         // Four independent sums: no chain of 25 dependent additions.
-        let mut lanes = [0.0; 4];
-        for (tail, values) in m.tail.chunks_exact(4).zip(z.chunks_exact(4)) {
-            for l in 0..4 {
-                lanes[l] += tail[l] * values[l].abs();
+        let remainder = {
+            #[cfg(target_arch = "x86_64")]
+            if avx {
+                // SAFETY: the CPU has AVX (checked at construction).
+                unsafe { remainder_avx(&m.tail, &z) }
+            } else {
+                remainder(&m.tail, &z)
             }
-        }
-        let remainder = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+            #[cfg(not(target_arch = "x86_64"))]
+            remainder(&m.tail, &z)
+        };
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
         for sign in [1.0, -1.0] {
@@ -876,6 +946,73 @@ mod tests {
         assert_eq!(auto.events.len(), rk4.events.len());
         for (a, b) in auto.events.iter().zip(&rk4.events) {
             assert!((a.t_start - b.t_start).abs() < 1e-9 && (a.t_end - b.t_end).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_sine_taken_at_a_sample_instant_is_its_value_there() {
+        // The oscillator states start from the sine's rotated phase at the sample instant:
+        // A·sin is eval's value bit for bit, A·cos its rate / ω to round-off; anywhere else
+        // eval is asked.
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        let omega = 2.0 * core::f64::consts::PI * 10.0;
+        let mut acting = 0;
+        for _ in 0..4000 {
+            sim.step_sample().unwrap();
+            let (e, t) = (&sim.plant.excitations[0], sim.plant.t_sample);
+            assert!(e.sine_at_sample(t + 125e-6).is_none());
+            let Some((s, co)) = e.sine_at_sample(t) else {
+                assert!(t < 3500.2 + 1e-9, "t = {t}");
+                continue;
+            };
+            acting += 1;
+            let (v, r) = e.eval(t, &sim.plant.winding);
+            assert_eq!(s, v, "t = {t}");
+            assert!((co * omega - r).abs() <= 1e-12 * 1000.0 * omega, "t = {t}");
+        }
+        assert!(acting >= 2399, "{acting}");
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx_products_equal_the_plain_ones_bit_for_bit() {
+        if !has_avx() {
+            return;
+        }
+        // Values of every magnitude and sign, from a fixed-seed generator.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut draw = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let unit = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            unit * 10f64.powi((seed % 31) as i32 - 15)
+        };
+        for _ in 0..200 {
+            let mut columns = [Column([0.0; ROWS]); NC];
+            for c in columns.iter_mut() {
+                c.0.iter_mut().for_each(|v| *v = draw());
+            }
+            let z: [f64; NC] = core::array::from_fn(|_| draw());
+            let tail: [f64; NC] = core::array::from_fn(|_| draw().abs());
+            for (from, to) in [
+                (0, C_NIP),
+                (C_OSC, C_OSC),
+                (C_OSC, NC),
+                (C_NIP, C_OSC),
+                (0, 1),
+            ] {
+                let start: [f64; ROWS] = core::array::from_fn(|_| draw());
+                let (mut plain, mut avx) = (start, start);
+                accumulate(&mut plain, &columns[from..to], &z[from..to]);
+                // SAFETY: the CPU has AVX (checked above).
+                unsafe { accumulate_avx(&mut avx, &columns[from..to], &z[from..to]) };
+                assert_eq!(plain.map(f64::to_bits), avx.map(f64::to_bits));
+            }
+            // SAFETY: as above.
+            let avx = unsafe { remainder_avx(&tail, &z) };
+            assert_eq!(remainder(&tail, &z).to_bits(), avx.to_bits());
         }
     }
 

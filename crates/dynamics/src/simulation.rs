@@ -4,7 +4,7 @@
 
 use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParams};
 
-use crate::config::{Config, ScheduleEntry};
+use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
@@ -119,7 +119,18 @@ impl SetPoints {
 
 pub struct Simulation {
     pub plant: Lumped,
-    pub drives: Vec<DriveController>,
+    /// The drive controllers; read them through `drive(i)` (while `drives_identical` only
+    /// the first is stepped).
+    drives: Vec<DriveController>,
+    /// The drives have equal parameters, were reset alike and get the same inputs every
+    /// sample (one `DriveInputs` for all: the lumped model's one x_act and shared set
+    /// points), so their states and outputs stay equal bit for bit: drive 0 is stepped and
+    /// stands for the others (copying it each sample stalls on its fresh stores, ~10 ns).
+    /// Computed at construction; a model giving each drive its own inputs must clear it
+    /// (mid-run: after copying drive 0 to the others).
+    pub(crate) drives_identical: bool,
+    /// 1/drive.count (1 or 0.5): each drive's share of the set points.
+    drive_share: f64,
     pub set_points: SetPoints,
     pub state: State,
     pub equilibrium_state: State,
@@ -144,6 +155,8 @@ pub struct Simulation {
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
     /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
     refresh_changes_input: bool,
+    /// Some excitation moves the surface (delta depends on the excitation).
+    surface_excited: bool,
     /// The stepper's buffer of located crossings, through −BOUNCE_TOLERANCE.
     crossings: Crossings,
     pub recorder: Recorder,
@@ -244,6 +257,7 @@ impl Simulation {
                 d
             })
             .collect::<Vec<_>>();
+        let drives_identical = drives.len() > 1 && drives.iter().all(|d| *d == drives[0]);
         let span = c.time.end - t0;
         let n_samples = (span / c.time.sample_time).round() as u64;
         let mut plant = plant;
@@ -257,9 +271,15 @@ impl Simulation {
             None
         };
         let refresh_changes_input = plant.refresh_changes_input();
+        let surface_excited = plant
+            .excitations
+            .iter()
+            .any(|e| e.target == Target::Surface);
         Ok(Simulation {
             plant,
             drives,
+            drives_identical,
+            drive_share: 1.0 / count as f64,
             set_points,
             state,
             equilibrium_state: state,
@@ -283,10 +303,16 @@ impl Simulation {
             loaded: false,
             input_at_sample: None,
             refresh_changes_input,
+            surface_excited,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
             recorder,
             exact,
         })
+    }
+
+    /// Drive controller `i` as it stands after the last sample.
+    pub fn drive(&self, i: usize) -> &DriveController {
+        &self.drives[if self.drives_identical { 0 } else { i }]
     }
 
     fn apply_schedule(&mut self) {
@@ -355,19 +381,33 @@ impl Simulation {
         self.plant.on_sample(self.t, self.sample);
         let count = self.drives.len();
         let x_act = self.state[XS] - self.state[XP];
+        // Each drive's share: × 1/count (1 or 0.5, a power of two: the quotient's bits, no
+        // division per sample).
+        let share = self.drive_share;
         let inputs = DriveInputs {
             position: x_act,
-            force_set: self.set_points.force_set / count as f64,
-            damping_constant: self.set_points.damping_constant / count as f64,
+            force_set: self.set_points.force_set * share,
+            damping_constant: self.set_points.damping_constant * share,
             damping_enabled: self.set_points.damping_enabled as u8,
         };
-        for i in 0..count {
-            let out = self.drives[i].step(&inputs);
-            self.plant.force_command[i] = out.force_command;
-            self.last_outputs[i] = out;
-            if out.error != 0 && self.stats.drive_trip_time.is_none() {
-                self.stats.drive_trip_time = Some(self.t);
+        if self.drives_identical {
+            // Same parameters, state and inputs: the same arithmetic, the same bits.
+            let out = self.drives[0].step(&inputs);
+            for i in 0..count {
+                self.plant.force_command[i] = out.force_command;
+                self.last_outputs[i] = out;
             }
+        } else {
+            for i in 0..count {
+                let out = self.drives[i].step(&inputs);
+                self.plant.force_command[i] = out.force_command;
+                self.last_outputs[i] = out;
+            }
+        }
+        if self.last_outputs[..count].iter().any(|o| o.error != 0)
+            && self.stats.drive_trip_time.is_none()
+        {
+            self.stats.drive_trip_time = Some(self.t);
         }
         if !self.loaded {
             self.check_loaded(inputs.force_set);
@@ -383,29 +423,39 @@ impl Simulation {
         // The excitation at the sample instant: the last substep of the previous sample ended
         // here (up to the round-off of t), so its input is reused, unless the refresh above
         // changed it (a stale film-stack angle or noise slope).
-        let u_start = match self.input_at_sample.take() {
-            Some(u) if !self.refresh_changes_input => u,
-            _ => self.plant.input(self.t),
+        // After an exact sample it is evaluated here, and only if a row is recorded or RK4
+        // takes this sample.
+        let mut u_start = match self.input_at_sample.take() {
+            Some(u) if !self.refresh_changes_input => Some(u),
+            _ => None,
         };
         if self.recorder.wants(self.sample) {
-            self.record(&u_start);
+            let u = *u_start.get_or_insert_with(|| self.plant.input(self.t));
+            self.record(&u);
         }
 
-        let h = self.sample_time / self.substeps as f64;
         let t_start = self.t;
         let before = self.state;
-        let mut u = u_start;
         // The last substep ends exactly on the next sample instant (no drift over hours).
         let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
         if self
             .exact
             .step(&self.plant, t_start, t_next, &mut self.state)
         {
-            // The nip stayed closed over the whole sample: no crossing to locate.
-            u = self.plant.input(t_next);
-            self.delta = self.plant.event(t_next, &self.state, &u);
+            // The nip stayed closed over the whole sample: no crossing to locate. delta needs
+            // only the surface excitation; without one it is 0 and nothing is evaluated.
+            if self.surface_excited {
+                let u = self.plant.input(t_next);
+                self.delta = self.plant.event(t_next, &self.state, &u);
+                self.input_at_sample = Some(u);
+            } else {
+                let none = ExcitationValues::default();
+                self.delta = self.plant.event(t_next, &self.state, &none);
+            }
             self.track_delta(self.delta);
         } else {
+            let h = self.sample_time / self.substeps as f64;
+            let mut u = u_start.unwrap_or_else(|| self.plant.input(t_start));
             for s in 0..self.substeps {
                 let t = t_start + s as f64 * h;
                 let t_end = if s + 1 == self.substeps {
@@ -434,16 +484,21 @@ impl Simulation {
                 self.delta = g;
                 self.track_delta(g);
             }
+            self.input_at_sample = Some(u);
         }
-        self.input_at_sample = Some(u);
         self.sample += 1;
         // Recompute t from the sample count so hours of winding carry no drift.
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
         // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
         // state instead of integrating to 1e300.
-        let motion_ok = self.state[..F1].iter().all(|v| v.abs() < DIVERGENCE_MOTION);
-        let force_ok = self.state[F1..].iter().all(|v| v.abs() < DIVERGENCE_FORCE);
-        if !(motion_ok && force_ok) {
+        // Every element compared (`&`, no early exit): one well-predicted branch.
+        let motion_ok = self.state[..F1]
+            .iter()
+            .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_MOTION));
+        let force_ok = self.state[F1..]
+            .iter()
+            .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_FORCE));
+        if !(motion_ok & force_ok) {
             return Err(CoreError::NonFinite {
                 time: t_start,
                 state: describe_state(&before, &self.last_outputs),
@@ -763,17 +818,22 @@ pub(crate) mod tests {
         assert!(worst < 1e-8 * height, "surface off by {worst} m");
     }
 
+    /// An 80 kN pull on the contact roll for 50 ms, then an equal push (excitations).
+    const FLING: &str = r#"{"kind": "step", "target": "contact_roll",
+                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
+                              {"kind": "step", "target": "contact_roll",
+                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3}"#;
+
     #[test]
     fn a_drive_trip_is_recorded_and_a_schedule_entry_acknowledges_it() {
         // An 80 kN pull for 50 ms flings the contact roll away at ~2 m/s, past the velocity
         // limit of 1 m/s: the drives trip (force 0). An equal push stops it; the entry at
         // 10.6 s acknowledges, and the drives press again.
         let c = config(
-            r#", "excitation": [{"kind": "step", "target": "contact_roll",
-                               "amplitude": 80000.0, "start": 10.2, "stop": 10.25},
-                              {"kind": "step", "target": "contact_roll",
-                               "amplitude": -80000.0, "start": 10.25, "stop": 10.3}],
-                 "schedule": [{"time": 10.6, "acknowledge": true}]"#,
+            &format!(
+                r#", "excitation": [{FLING}],
+                     "schedule": [{{"time": 10.6, "acknowledge": true}}]"#
+            ),
             r#", "velocity_limit": 1.0"#,
         );
         let sim = run(&c);
@@ -792,5 +852,51 @@ pub(crate) mod tests {
         let f_mot = column(&sim, "f_mot");
         assert!(f_mot[ack - 1].abs() < 1e-6, "no force while tripped");
         assert!(f_mot.last().unwrap().abs() > 1000.0, "pressing again");
+    }
+
+    #[test]
+    fn identical_drives_stepped_once_equal_drives_stepped_apart_bit_for_bit() {
+        // Every controller element on: encoder quantisation, speed filter, suppression, I
+        // part, force ramp (a set-point change), force limits (a 2.5 kN peak per drive under a
+        // 40 kN push), computation delay and a velocity trip acknowledged later.
+        let c = config(
+            &format!(
+                r#", "excitation": [{FLING},
+                        {{"kind": "sine", "target": "contact_roll", "amplitude": 40000.0,
+                          "frequency": 30.0, "start": 10.7, "stop": 10.8}}],
+                     "schedule": [{{"time": 10.1, "force_set": 4000.0}},
+                                  {{"time": 10.6, "acknowledge": true}}]"#
+            ),
+            r#", "velocity_limit": 1.0, "integral_time": 0.05, "peak_force": 2500.0,
+                "continuous_force": 2000.0, "computation_delay": true,
+                "encoder_resolution": 1e-6, "suppression_time_constant": 0.5,
+                "force_ramp": 20000.0, "current_loop_bandwidth": 1000.0"#,
+        );
+        let mut shared = Simulation::new(&c).unwrap();
+        assert!(shared.drives_identical);
+        let mut apart = Simulation::new(&c).unwrap();
+        apart.drives_identical = false;
+        let (mut tripped, mut limited) = (false, false);
+        while shared.sample < shared.n_samples {
+            shared.step_sample().unwrap();
+            apart.step_sample().unwrap();
+            for i in 0..2 {
+                assert_eq!(
+                    shared.drive(i),
+                    &apart.drives[i],
+                    "sample {}",
+                    shared.sample
+                );
+                assert_eq!(apart.drive(i), &apart.drives[i]);
+            }
+            assert_eq!(shared.last_outputs, apart.last_outputs);
+            assert_eq!(apart.drives[0], apart.drives[1]);
+            assert_eq!(shared.state, apart.state);
+            tripped |= apart.last_outputs[0].error != 0;
+            limited |= apart.last_outputs[0].limited != 0;
+        }
+        assert!(tripped && limited, "trip {tripped}, limit {limited}");
+        assert!(shared.stats.drive_trip_time.is_some());
+        assert_eq!(shared.recorder.data, apart.recorder.data);
     }
 }

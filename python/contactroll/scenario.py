@@ -610,10 +610,10 @@ class Scenario(BaseModel):
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
-    # The nip fields derived from nip.material (the tables, and the radii and pressing force
-    # when not given): with_changes derives them again, so they follow the changed force,
-    # width and radii.
-    _nip_derived: tuple[str, ...] = PrivateAttr(default=())
+    # The fields derived from nip.material (the nip tables, and the radii and pressing force
+    # when not given; the film density when not given), as (section, key): with_changes
+    # derives them again, so they follow the changed material, force, width and radii.
+    _derived: tuple[tuple[str, str], ...] = PrivateAttr(default=())
 
     @model_validator(mode="before")
     @classmethod
@@ -762,11 +762,14 @@ class Scenario(BaseModel):
         except ValidationError as exc:
             raise _scenario_error(exc, data, source) from None
         scenario._source = source
-        nip = data.get("nip")
+        nip, winding = data.get("nip"), data.get("winding")
+        derived: list[tuple[str, str]] = []
         if isinstance(nip, dict) and nip.get("stiffness") is None:
-            scenario._nip_derived = ("stiffness", "damping") + tuple(
-                k for k in ("radius", "pressing_force") if nip.get(k) is None
-            )
+            derived += [("nip", "stiffness"), ("nip", "damping")]
+            derived += [("nip", k) for k in ("radius", "pressing_force") if nip.get(k) is None]
+        if isinstance(winding, dict) and winding.get("film_density") is None:
+            derived.append(("winding", "film_density"))
+        scenario._derived = tuple(derived)
         return scenario
 
     @property
@@ -776,8 +779,8 @@ class Scenario(BaseModel):
 
     def with_changes(self, changes: dict[str, Any]) -> Scenario:
         """A copy with some parameters replaced, validated again; what is derived (the nip
-        tables of ``nip.material``, from force, width and contact-roll radius) is derived
-        again from the changed values.
+        tables of ``nip.material``, from force, width and contact-roll radius; the film
+        density of the material) is derived again from the changed values.
 
         Parameters
         ----------
@@ -795,8 +798,8 @@ class Scenario(BaseModel):
             If a name does not exist or a value is not allowed.
         """
         data = self.model_dump(mode="python")
-        for key in self._nip_derived:
-            data["nip"][key] = None
+        for section, key in self._derived:
+            data[section][key] = None
         for dotted, value in changes.items():
             _set_dotted(data, dotted, value)
         return Scenario.from_dict(data, self._source)

@@ -127,3 +127,30 @@ def test_with_changes_equals_the_changed_file_and_keeps_a_given_pressing_force()
 
     assert first_mode(changed) == pytest.approx(first_mode(written), rel=1e-12)
     assert first_mode(changed) == pytest.approx(9.13, abs=0.01)  # 8.50 Hz at 3000 N
+
+
+def _pet_winder_data(**winding) -> dict:
+    """The shipped paper winder's file with the nip from `nip.material` and the given
+    winding fields (the file's film density left out unless given)."""
+    import tomllib
+
+    with open(ROOT / "scenarios" / "paper-winder.toml", "rb") as fh:
+        data = tomllib.load(fh)
+    data["nip"] = {"radius": data["nip"]["radius"], "material": "PET"}
+    data["winding"].pop("film_density")
+    data["winding"].update(winding)
+    return data
+
+
+def test_with_changes_of_the_material_takes_the_new_films_density_unless_given():
+    # The wound mass grows with the film density: PET's 1390 kg/m³ kept for a PE film would
+    # overstate the wound roll's mass by half. A density the file gives stays given.
+    from contactroll.film import material_law
+    from contactroll.scenario import Scenario
+
+    pet = Scenario.from_dict(_pet_winder_data())
+    assert pet.winding.film_density == material_law("PET").density
+    pe = pet.with_changes({"nip.material": "PE"})
+    assert pe.winding.film_density == material_law("PE").density == 920.0
+    given = Scenario.from_dict(_pet_winder_data(film_density="1000 kg/m^3"))
+    assert given.with_changes({"nip.material": "PE"}).winding.film_density == 1000.0

@@ -171,6 +171,15 @@ class _FieldError(ValueError):
         super().__init__(reason)
 
 
+class _FieldErrors(ValueError):
+    """Several :class:`_FieldError` of one validator (the checks between fields), each
+    reported on its own line."""
+
+    def __init__(self, errors: list[_FieldError]) -> None:
+        self.errors = errors
+        super().__init__("; ".join(e.reason for e in errors))
+
+
 # -- value validators built from parameter records ----------------------------------------
 
 
@@ -700,41 +709,68 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _cross_checks(self):
+        """The checks between fields, every problem at once (:class:`_FieldErrors`); those
+        that need a valid span only once the span is valid."""
         t = self.time
+        problems: list[_FieldError] = []
+
+        def check(test) -> None:
+            try:
+                test()
+            except _FieldError as e:
+                problems.append(e)
+
         if t.start < 0 and not self.winding.frozen:
-            raise _FieldError(
-                f"{t.start:g} s is before the empty core (t = 0 on the winding clock); allowed "
-                "range [0, inf) s unless winding.frozen = true",
-                "time.start",
-            )
-        if not t.end > t.start:
-            raise _FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
-        if t.end - t.start > MAX_SPAN:
-            raise _FieldError(
-                f"{t.end:g} s is more than {MAX_SPAN:g} s after time.start = {t.start:g} s "
-                "(allowed span (0, 1e6] s)",
-                "time.end",
+            problems.append(
+                _FieldError(
+                    f"{t.start:g} s is before the empty core (t = 0 on the winding clock); "
+                    "allowed range [0, inf) s unless winding.frozen = true",
+                    "time.start",
+                )
             )
         span = t.end - t.start
-        if not t.sample_time < span:
-            raise _FieldError(
-                f"{t.sample_time:g} s is not smaller than the simulated span {span:g} s "
-                "(time.end - time.start)",
-                "time.sample_time",
+        if not t.end > t.start:
+            problems.append(
+                _FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
             )
-        if t.analysis_window is not None:
-            _inside(t.analysis_window, t.start, t.end, "time.analysis_window")
-        _check_recording_size(self)
-        for i, w in enumerate(self.record.windows):
-            _inside(w, t.start, t.end, f"record.windows[{i}]")
+        elif span > MAX_SPAN:
+            problems.append(
+                _FieldError(
+                    f"{t.end:g} s is more than {MAX_SPAN:g} s after time.start = {t.start:g} s "
+                    "(allowed span (0, 1e6] s)",
+                    "time.end",
+                )
+            )
+        else:
+            if not t.sample_time < span:
+                problems.append(
+                    _FieldError(
+                        f"{t.sample_time:g} s is not smaller than the simulated span {span:g} s "
+                        "(time.end - time.start)",
+                        "time.sample_time",
+                    )
+                )
+        if not problems:  # the windows and the recording are judged against a valid span
+            if t.analysis_window is not None:
+                check(lambda: _inside(t.analysis_window, t.start, t.end, "time.analysis_window"))
+            for i, w in enumerate(self.record.windows):
+                check(lambda w=w, i=i: _inside(w, t.start, t.end, f"record.windows[{i}]"))
+            if not problems:
+                check(lambda: _check_recording_size(self))
         nyquist = 0.5 / t.sample_time
         for i, e in enumerate(self.excitation):
             if e.kind == "noise" and e.band[1] > nyquist:
-                raise _FieldError(
-                    f"{e.band[1]:g} Hz is above the controller Nyquist frequency {nyquist:g} Hz "
-                    "(1 / (2 time.sample_time))",
-                    f"excitation[{i}].band[1]",
+                problems.append(
+                    _FieldError(
+                        f"{e.band[1]:g} Hz is above the controller Nyquist frequency "
+                        f"{nyquist:g} Hz (1 / (2 time.sample_time))",
+                        f"excitation[{i}].band[1]",
+                    )
                 )
+        if len(problems) == 1:
+            raise problems[0]
+        if problems:
+            raise _FieldErrors(problems)
         return self
 
     # -- construction ---------------------------------------------------------------------
@@ -1279,6 +1315,11 @@ def _scenario_error(exc: ValidationError, data: Any, source: str | None) -> Scen
                 meant.add(_join(field.rpartition(".")[0], match))
                 found.append(ScenarioError(field, f"unknown key; did you mean {match}?", source))
                 continue
+        cause = err.get("ctx", {}).get("error") if err["type"] == "value_error" else None
+        if isinstance(cause, _FieldErrors):
+            field = _dotted(loc)
+            found += [ScenarioError(_join(field, e.sub), e.reason, source) for e in cause.errors]
+            continue
         found.append(_one_error(err, data, source))
     found = [e for e in found if not (e.field in meant and e.reason.startswith("missing"))]
     # An amplitude cannot be checked while its target is wrong: the target's error says it.

@@ -34,6 +34,21 @@ def test_all_errors_of_a_file_are_reported_at_once(base):
     assert any(line.startswith("time.sample_time: 1.0 is outside") for line in lines)
 
 
+def test_problems_between_fields_are_reported_at_once_too(base):
+    # A start before the empty core and a noise band above the controller's Nyquist
+    # frequency are independent: both are named in one run of the validation.
+    base["time"]["start"] = -5.0
+    base["time"]["end"] = 1.0
+    base["time"].pop("analysis_window", None)
+    base["excitation"] = [
+        {"kind": "noise", "target": "contact_roll", "amplitude": 10.0, "band": [1.0, 1e5]}
+    ]
+    lines = errors_of(base)
+    assert len(lines) == 2
+    assert lines[0].startswith("time.start: -5 s is before the empty core")
+    assert lines[1].startswith("excitation[0].band[1]: 100000 Hz is above the controller Nyquist")
+
+
 def test_a_single_error_is_still_one_line(base):
     base["plant"]["contact_roll_mass"] = -5
     with pytest.raises(ScenarioError) as info:

@@ -741,15 +741,14 @@ class Scenario(BaseModel):
                     "time.end",
                 )
             )
-        else:
-            if not t.sample_time < span:
-                problems.append(
-                    _FieldError(
-                        f"{t.sample_time:g} s is not smaller than the simulated span {span:g} s "
-                        "(time.end - time.start)",
-                        "time.sample_time",
-                    )
+        elif not t.sample_time < span:
+            problems.append(
+                _FieldError(
+                    f"{t.sample_time:g} s is not smaller than the simulated span {span:g} s "
+                    "(time.end - time.start)",
+                    "time.sample_time",
                 )
+            )
         if not problems:  # the windows and the recording are judged against a valid span
             if t.analysis_window is not None:
                 check(lambda: _inside(t.analysis_window, t.start, t.end, "time.analysis_window"))

@@ -55,6 +55,7 @@ __all__ = [
     "final_radius",
     "winding_growth",
     "winding_time",
+    "wound_radius",
     "JSON_INF",
     "json_safe",
     "json_text",
@@ -900,6 +901,20 @@ def winding_growth(core_config: dict[str, Any], speed: float | None = None) -> f
     (m/s) defaults to the scenario's."""
     w = core_config["winding"]
     return w["film_thickness"] * (w["speed"] if speed is None else speed) / math.pi
+
+
+def wound_radius(core_config: dict[str, Any], t):
+    """Wound-roll radius R_W (m) at winding time(s) ``t`` (s), as the core computes it:
+    ``R_W² = R_core² + h·v·t/π`` on the winding clock (not before the empty core, t ≥ 0; a
+    frozen winding at ``time.start``). A float for a float ``t``, an array for an array."""
+    import numpy as np
+
+    w = core_config["winding"]
+    clock = np.asarray(t, dtype=float)
+    if w.get("frozen", False):
+        clock = np.full(clock.shape, float(core_config["time"]["start"]))
+    r = np.sqrt(float(w["core_radius"]) ** 2 + winding_growth(core_config) * np.maximum(clock, 0.0))
+    return float(r) if r.ndim == 0 else r
 
 
 def winding_time(core_config: dict[str, Any], radius: float, speed: float | None = None) -> float:

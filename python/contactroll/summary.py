@@ -23,7 +23,7 @@ from .analysis.spectrum import (
     dominant_peaks,
     window_slice,
 )
-from .scenario import winding_growth
+from .scenario import wound_radius
 
 __all__ = [
     "MAIN_SIGNALS",
@@ -95,17 +95,11 @@ def bounce_events_after_touch(
 
 
 def wound_radius_at(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
-    """Wound-roll radius R_W (m) at times ``t`` (s): ``R_W² = R_core² + h·v·t/π`` on the
-    winding clock (frozen: at ``time.start``), as the core computes it (docs/scenario-format.md
-    ``[winding]``). NaN without a winding section."""
-    t = np.asarray(t, dtype=float)
-    w = scenario.get("winding") or {}
-    if "core_radius" not in w:
-        return np.full(t.shape, np.nan)
-    if w.get("frozen", False):
-        t = np.full(t.shape, float((scenario.get("time") or {}).get("start", 0.0)))
-    growth = winding_growth(scenario)
-    return np.sqrt(float(w["core_radius"]) ** 2 + growth * np.maximum(t, 0.0))
+    """Wound-roll radius R_W (m) at times ``t`` (s), :func:`contactroll.scenario.wound_radius`;
+    NaN for a result whose scenario echo has no winding section."""
+    if "core_radius" not in (scenario.get("winding") or {}):
+        return np.full(np.shape(t), np.nan)
+    return np.asarray(wound_radius(scenario, np.asarray(t, dtype=float)))
 
 
 def bounce_event_table(

@@ -24,12 +24,12 @@ from typing import Any
 
 import numpy as np
 
+from ..scenario import winding_growth, wound_radius
 from .transfer import (
     core_config_of,
     damping_constant_at,
     nip_coefficients,
     plant_masses,
-    winding_growth,
 )
 
 __all__ = [
@@ -145,9 +145,7 @@ def time_at_diameter(scenario: Any, diameter: float | np.ndarray) -> np.ndarray:
 
 def diameter_at_time(scenario: Any, t: float | np.ndarray) -> np.ndarray:
     """Wound-roll diameter (m) at winding time ``t`` (s), the winding running."""
-    cfg = core_config_of(scenario)
-    t = np.maximum(np.asarray(t, dtype=float), 0.0)
-    return 2.0 * np.sqrt(cfg["winding"]["core_radius"] ** 2 + winding_growth(cfg) * t)
+    return 2.0 * np.asarray(wound_radius(_winding_config(scenario), np.asarray(t, dtype=float)))
 
 
 def revolution_frequency(scenario: Any, t: float | np.ndarray) -> np.ndarray:

@@ -24,7 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import JSON_INF, set_point_at, winding_growth  # set_point_at: re-exported
+from ..scenario import (  # set_point_at: re-exported for callers
+    JSON_INF,
+    set_point_at,
+    wound_radius,
+)
 from .stability import _lag_gain
 
 __all__ = [
@@ -109,19 +113,6 @@ def analysis_time(scenario: Any) -> float:
         return float(tc.get("start", 0.0))
     window = tc.get("analysis_window") or [tc.get("start", 0.0), tc["end"]]
     return 0.5 * (float(window[0]) + float(window[1]))
-
-
-def _winding_clock(core_config: dict, t: float) -> float:
-    """Time on the winding clock as the core sees it (frozen: ``time.start``)."""
-    frozen = bool(core_config["winding"].get("frozen", False))
-    return max(float(core_config["time"]["start"]) if frozen else float(t), 0.0)
-
-
-def wound_radius(core_config: dict, t: float) -> float:
-    """Wound-roll radius R_W(t) (m): ``R_W² = R_core² + h·v·t/π`` (frozen: at ``time.start``)."""
-    r_core = core_config["winding"]["core_radius"]
-    clock = _winding_clock(core_config, t)
-    return float(np.sqrt(r_core**2 + winding_growth(core_config) * clock))
 
 
 def plant_masses(core_config: dict, t: float) -> np.ndarray:

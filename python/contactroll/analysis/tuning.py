@@ -52,7 +52,7 @@ __all__ = [
 
 def _frozen_radius(cfg: dict) -> float | None:
     """The one wound-roll radius (m) of a frozen winding (a test stand), else None."""
-    from .transfer import wound_radius
+    from ..scenario import wound_radius
 
     if not cfg["winding"].get("frozen"):
         return None

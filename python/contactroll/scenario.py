@@ -838,6 +838,7 @@ class Scenario(BaseModel):
             data[section][key] = None
         for dotted, value in changes.items():
             _set_dotted(data, dotted, value)
+        data = _back_to_diameter_first(data, set(changes))
         return Scenario.from_dict(data, self._source)
 
     # -- output ---------------------------------------------------------------------------
@@ -1003,29 +1004,51 @@ def _resolve_start_diameter(data: dict[str, Any]) -> dict[str, Any]:
     if duration is None or t0 is None:
         return data
     data = dict(data, time=dict(t, start=t0, end=t0 + duration, start_diameter=None, duration=None))
+    return _shift_times(data, t0)
+
+
+def _shift_times(data: dict[str, Any], offset: float) -> dict[str, Any]:
+    """Every time of the file but ``time.start``/``time.end`` (analysis and record windows,
+    excitation start and stop, schedule times) moved by ``offset`` (s)."""
+    data = dict(data, time=dict(data["time"]))
     time = data["time"]
     if isinstance(time.get("analysis_window"), (list, tuple)):
-        time["analysis_window"] = [_shifted(v, t0) for v in time["analysis_window"]]
+        time["analysis_window"] = [_shifted(v, offset) for v in time["analysis_window"]]
     record = data.get("record")
     if isinstance(record, dict) and isinstance(record.get("windows"), (list, tuple)):
         windows = [
-            [_shifted(v, t0) for v in w] if isinstance(w, (list, tuple)) else w
+            [_shifted(v, offset) for v in w] if isinstance(w, (list, tuple)) else w
             for w in record["windows"]
         ]
         data["record"] = dict(record, windows=windows)
     if isinstance(data.get("excitation"), list):
         data["excitation"] = [
-            dict(e, start=_shifted(e.get("start", 0.0), t0))
-            | ({"stop": _shifted(e["stop"], t0)} if e.get("stop") is not None else {})
+            dict(e, start=_shifted(e.get("start", 0.0), offset))
+            | ({"stop": _shifted(e["stop"], offset)} if e.get("stop") is not None else {})
             if isinstance(e, dict)
             else e
             for e in data["excitation"]
         ]
     if isinstance(data.get("schedule"), list):
         data["schedule"] = [
-            dict(e, time=_shifted(e["time"], t0)) if isinstance(e, dict) and "time" in e else e
+            dict(e, time=_shifted(e["time"], offset)) if isinstance(e, dict) and "time" in e else e
             for e in data["schedule"]
         ]
+    return data
+
+
+def _back_to_diameter_first(data: dict[str, Any], changed: set[str]) -> dict[str, Any]:
+    """A loaded scenario holds absolute times; a change of ``time.start_diameter`` or
+    ``time.duration`` takes it back to the form the file would have: the span as a duration
+    and, with a start diameter, every other time counted from the start again."""
+    t = data["time"]
+    if "time.start_diameter" in changed:
+        start = t["start"]
+        duration = t["duration"] if "time.duration" in changed else t["end"] - start
+        data = _shift_times(data, -start)
+        data["time"].update(start=None, end=None, duration=duration)
+    elif "time.duration" in changed:
+        data = dict(data, time=dict(t, end=None))
     return data
 
 

@@ -290,3 +290,46 @@ def test_diameter_first_shifts_record_windows_and_every_excitation(base):
     assert s.excitation[1].start == pytest.approx(t0 + 0.2)
     assert s.excitation[2].start == pytest.approx(t0)  # no start: the start of the run
     assert s.excitation[2].stop == pytest.approx(t0 + 0.4)
+
+
+def test_with_changes_moves_a_loaded_scenario_by_its_diameter(base):
+    """The API moves a loaded (absolute-time) scenario by one value, as the file does: every
+    time keeps its offset from the start."""
+    a = Scenario.from_dict(diameter_first(base, "0.6 m"))
+    b = a.with_changes({"time.start_diameter": "0.9 m"})
+    direct = Scenario.from_dict(diameter_first(base, "0.9 m"))
+    assert b.time.start == pytest.approx(direct.time.start, rel=1e-12)
+    assert b.time.end == pytest.approx(direct.time.end, rel=1e-12)
+    assert b.analysis_window == pytest.approx(direct.analysis_window, rel=1e-12)
+    assert b.excitation[0].start == pytest.approx(direct.excitation[0].start, rel=1e-12)
+    assert b.schedule[0].time == pytest.approx(direct.schedule[0].time, rel=1e-12)
+    # a time-based scenario moves the same way (its times count from its own start)
+    timed = Scenario.from_dict(base)
+    moved = timed.with_changes({"time.start_diameter": "0.9 m"})
+    assert moved.time.start == pytest.approx(direct.time.start, rel=1e-12)
+    assert moved.time.end - moved.time.start == pytest.approx(timed.time.end - timed.time.start)
+    assert moved.excitation[0].start - moved.time.start == pytest.approx(
+        timed.excitation[0].start - timed.time.start
+    )
+
+
+def test_with_changes_of_the_duration_keeps_the_start(base):
+    s = Scenario.from_dict(diameter_first(base, "0.6 m"))
+    longer = s.with_changes({"time.duration": "2 s"})
+    assert longer.time.start == s.time.start
+    assert longer.time.end == pytest.approx(s.time.start + 2.0)
+    both = s.with_changes({"time.start_diameter": "0.9 m", "time.duration": "2 s"})
+    assert both.time.end - both.time.start == pytest.approx(2.0)
+
+
+def test_with_changes_of_the_start_diameter_follows_a_changed_speed(base):
+    s = Scenario.from_dict(base)
+    fast = s.with_changes({"time.start_diameter": "0.6 m", "winding.speed": "1000 mpm"})
+    slow = s.with_changes({"time.start_diameter": "0.6 m"})
+    assert fast.time.start == pytest.approx(slow.time.start * base_speed(base) / (1000 / 60))
+
+
+def base_speed(base) -> float:
+    from contactroll.units import to_si
+
+    return to_si(base["winding"]["speed"], "m/s")

@@ -32,11 +32,12 @@ lint: install
 rust-test:
 	cargo test --workspace -q
 
-# The controller through its C ABI, compiled and linked as a drive's firmware would; then
-# fuzzed through the same ABI.
+# The controller through its C ABI, compiled and linked as a drive's firmware would (replaying
+# the Rust controller's trace bit for bit); then fuzzed through the same ABI.
 C_TESTS := test_controller fuzz_controller
 c-test:
 	cargo build --release -q -p contactroll-control-ffi
+	cargo test -q -p contactroll-control-ffi --test trace
 	for t in $(C_TESTS); do \
 	  gcc -std=c11 -O2 -Wall -Wextra -Werror -Icrates/control/include tests/c/$$t.c \
 	    target/release/libcontactroll_control.a -lm -lpthread -ldl -o target/$${t}_c \

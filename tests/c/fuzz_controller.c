@@ -29,25 +29,25 @@ static double value(double typical) {
 
 static void random_params(CrDriveParams *p) {
     cr_drive_params_default(p, chance(0.9) ? 125e-6 * pow(10.0, 2.0 * uniform() - 1.0) : value(1e-4));
-    if (chance(0.3)) p->encoder_resolution = value(1e-6);
-    if (chance(0.3)) p->speed_filter_time_constant = value(1e-3);
-    if (chance(0.3)) p->suppression_time_constant = value(1.0);
-    if (chance(0.3)) p->integral_time = value(0.01);
-    if (chance(0.5)) p->force_ramp = value(1e4);
-    if (chance(0.6)) p->peak_force = value(2000.0);
-    if (chance(0.4)) p->continuous_force = value(1000.0);
-    if (chance(0.3)) p->thermal_time_constant = value(0.1);
-    if (chance(0.3)) p->standstill_derating = chance(0.5) ? uniform() : value(0.5);
-    if (chance(0.3)) p->standstill_speed = value(0.01);
-    if (chance(0.3)) p->velocity_limit = value(0.5);
-    if (chance(0.3)) p->computation_delay = chance(0.8) ? 1 : (uint8_t)next();
+    if (chance(0.3)) p->params.encoder_resolution = value(1e-6);
+    if (chance(0.3)) p->params.speed_filter_time_constant = value(1e-3);
+    if (chance(0.3)) p->params.suppression_time_constant = value(1.0);
+    if (chance(0.3)) p->params.integral_time = value(0.01);
+    if (chance(0.5)) p->params.force_ramp = value(1e4);
+    if (chance(0.6)) p->params.peak_force = value(2000.0);
+    if (chance(0.4)) p->params.continuous_force = value(1000.0);
+    if (chance(0.3)) p->params.thermal_time_constant = value(0.1);
+    if (chance(0.3)) p->params.standstill_derating = chance(0.5) ? uniform() : value(0.5);
+    if (chance(0.3)) p->params.standstill_speed = value(0.01);
+    if (chance(0.3)) p->params.velocity_limit = value(0.5);
+    if (chance(0.3)) p->params.computation_delay = chance(0.8) ? 1 : (uint8_t)next();
     if (chance(0.05)) p->struct_size = (uint32_t)(next() % 256);
 }
 
 /* The peak force the library uses: ideal (inf) when an older (smaller) struct lacks it. */
 static double peak_in_force(const CrDriveParams *p) {
-    return p->struct_size >= offsetof(CrDriveParams, peak_force) + sizeof p->peak_force
-               ? p->peak_force : INFINITY;
+    return p->struct_size >= offsetof(CrDriveParams, params.peak_force) + sizeof p->params.peak_force
+               ? p->params.peak_force : INFINITY;
 }
 
 static int documented(int rc) { return rc == CR_OK || rc == CR_ERR_STRUCT_SIZE || (rc <= -10 && rc >= -22); }

@@ -1,5 +1,6 @@
 /* The controller through its C ABI, as a drive or another tool would call it. */
 #include <math.h>
+#include <inttypes.h>
 #include <stdalign.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -11,13 +12,13 @@
  * offsets on the Rust side (c_abi_layout_matches_the_header), so the two cannot drift. */
 #define AT(type, field, offset) _Static_assert(offsetof(type, field) == (offset), #type "." #field)
 AT(CrDriveParams, struct_size, 0); AT(CrDriveParams, reserved, 4);
-AT(CrDriveParams, sample_time, 8); AT(CrDriveParams, encoder_resolution, 16);
-AT(CrDriveParams, speed_filter_time_constant, 24); AT(CrDriveParams, suppression_time_constant, 32);
-AT(CrDriveParams, integral_time, 40); AT(CrDriveParams, force_ramp, 48);
-AT(CrDriveParams, peak_force, 56); AT(CrDriveParams, continuous_force, 64);
-AT(CrDriveParams, thermal_time_constant, 72); AT(CrDriveParams, standstill_derating, 80);
-AT(CrDriveParams, standstill_speed, 88); AT(CrDriveParams, velocity_limit, 96);
-AT(CrDriveParams, computation_delay, 104);
+AT(CrDriveParams, params.sample_time, 8); AT(CrDriveParams, params.encoder_resolution, 16);
+AT(CrDriveParams, params.speed_filter_time_constant, 24); AT(CrDriveParams, params.suppression_time_constant, 32);
+AT(CrDriveParams, params.integral_time, 40); AT(CrDriveParams, params.force_ramp, 48);
+AT(CrDriveParams, params.peak_force, 56); AT(CrDriveParams, params.continuous_force, 64);
+AT(CrDriveParams, params.thermal_time_constant, 72); AT(CrDriveParams, params.standstill_derating, 80);
+AT(CrDriveParams, params.standstill_speed, 88); AT(CrDriveParams, params.velocity_limit, 96);
+AT(CrDriveParams, params.computation_delay, 104);
 AT(CrDriveInputs, position, 0); AT(CrDriveInputs, force_set, 8);
 AT(CrDriveInputs, damping_constant, 16); AT(CrDriveInputs, damping_enabled, 24);
 AT(CrDriveOutputs, force_command, 0); AT(CrDriveOutputs, speed_act, 8);
@@ -51,9 +52,9 @@ static void sizes_match_the_library(void) {
 static void damping_force_and_peak_limit(void) {
     CrDriveParams p;
     CHECK(cr_drive_params_default(&p, T) == CR_OK, "default");
-    CHECK(p.struct_size == sizeof p && p.force_ramp == INFINITY && p.thermal_time_constant == 30.0
-          && p.standstill_derating == 1.0 && p.computation_delay == 0, "ideal defaults");
-    p.peak_force = 4000.0;
+    CHECK(p.struct_size == sizeof p && p.params.force_ramp == INFINITY && p.params.thermal_time_constant == 30.0
+          && p.params.standstill_derating == 1.0 && p.params.computation_delay == 0, "ideal defaults");
+    p.params.peak_force = 4000.0;
     CrDriveController *c = (CrDriveController *)storage;
     CHECK(cr_drive_init(c, &p) == CR_OK, "init");
     CHECK(cr_drive_reset(c, 0.0, 0.0, 0.0) == CR_OK, "reset");
@@ -82,26 +83,26 @@ static void invalid_parameters_are_refused_with_their_code(void) {
     cr_drive_params_default(&p, 0.0);
     CHECK(cr_drive_init(c, &p) == CR_ERR_SAMPLE_TIME, "zero sample time");
     cr_drive_params_default(&p, T);
-    p.force_ramp = -1.0;
+    p.params.force_ramp = -1.0;
     CHECK(cr_drive_init(c, &p) == CR_ERR_FORCE_RAMP, "negative force ramp");
     cr_drive_params_default(&p, T);
-    p.peak_force = NAN;
+    p.params.peak_force = NAN;
     CHECK(cr_drive_init(c, &p) == CR_ERR_PEAK_FORCE, "NaN peak force");
     cr_drive_params_default(&p, T);
-    p.standstill_derating = 1.5;
+    p.params.standstill_derating = 1.5;
     CHECK(cr_drive_init(c, &p) == CR_ERR_STANDSTILL_DERATING, "derating 1.5");
     cr_drive_params_default(&p, T);
-    p.computation_delay = 2;
+    p.params.computation_delay = 2;
     CHECK(cr_drive_init(c, &p) == CR_ERR_COMPUTATION_DELAY, "delay 2");
     CHECK(cr_drive_init(c, NULL) == CR_ERR_NULL, "null params");
 
     /* At run time: refused, the old parameters stay in force. */
     cr_drive_params_default(&p, T);
-    p.peak_force = 1000.0;
+    p.params.peak_force = 1000.0;
     CHECK(cr_drive_init(c, &p) == CR_OK, "init");
     cr_drive_reset(c, 0.0, 0.0, 0.0);
     CrDriveParams bad = p;
-    bad.peak_force = -5.0;
+    bad.params.peak_force = -5.0;
     CHECK(cr_drive_set_params(c, &bad) == CR_ERR_PEAK_FORCE, "set_params negative peak");
     CrDriveOutputs out;
     CrDriveInputs in = at(0.0, 1500.0, 0.0);
@@ -115,8 +116,8 @@ static void params_struct_versions(void) {
     /* An older header's struct ends before computation_delay: the byte after it is not read
      * and the missing parameter is ideal (no delay). */
     cr_drive_params_default(&p, T);
-    p.computation_delay = 1;
-    p.struct_size = offsetof(CrDriveParams, computation_delay);
+    p.params.computation_delay = 1;
+    p.struct_size = offsetof(CrDriveParams, params.computation_delay);
     CHECK(cr_drive_init(c, &p) == CR_OK, "older (smaller) struct refused");
     cr_drive_reset(c, 0.0, 0.0, 100.0);
     CrDriveOutputs out;
@@ -134,7 +135,7 @@ static void params_struct_versions(void) {
     /* Filling an older struct writes only its bytes. */
     unsigned char buf[sizeof(CrDriveParams)];
     memset(buf, 0xAB, sizeof buf);
-    size_t older = offsetof(CrDriveParams, computation_delay);
+    size_t older = offsetof(CrDriveParams, params.computation_delay);
     CHECK(cr_drive_params_fill((CrDriveParams *)buf, older, T) == CR_OK, "fill older");
     CHECK(buf[older] == 0xAB, "fill wrote past the caller's struct");
 }
@@ -143,7 +144,7 @@ static void non_finite_inputs_trip_with_reason(void) {
     CrDriveController *c = (CrDriveController *)storage;
     CrDriveParams p;
     cr_drive_params_default(&p, T);
-    p.force_ramp = 1e4; /* 1.25 N per sample */
+    p.params.force_ramp = 1e4; /* 1.25 N per sample */
     cr_drive_init(c, &p);
     cr_drive_reset(c, 0.0, 0.0, 1500.0);
     CrDriveOutputs out;
@@ -175,12 +176,91 @@ static void non_finite_inputs_trip_with_reason(void) {
           && cr_drive_error_code(c) == CR_REASON_NON_FINITE_POSITION, "reset with NaN");
 }
 
-int main(void) {
+static double from_bits(uint64_t bits) {
+    double x;
+    memcpy(&x, &bits, sizeof x);
+    return x;
+}
+
+static int read_double(FILE *f, double *x) {
+    uint64_t bits;
+    if (fscanf(f, "%" SCNx64, &bits) != 1) return 0;
+    *x = from_bits(bits);
+    return 1;
+}
+
+/* The Rust controller's trace (crates/control-ffi/tests/trace.rs writes it: a set-point step
+ * response, the peak limit, a velocity trip and its acknowledge) replayed through the C ABI:
+ * every output must have the same bits. */
+static void replays_the_rust_trace_bit_for_bit(const char *path) {
+    FILE *f = fopen(path, "r");
+    CHECK(f != NULL, "no reference trace %s (cargo test -p contactroll-control-ffi --test trace)",
+          path);
+    if (!f) return;
+    CrDriveParams p;
+    cr_drive_params_default(&p, T);
+    double *fields[] = { &p.params.sample_time, &p.params.encoder_resolution,
+                         &p.params.speed_filter_time_constant, &p.params.suppression_time_constant,
+                         &p.params.integral_time, &p.params.force_ramp, &p.params.peak_force,
+                         &p.params.continuous_force, &p.params.thermal_time_constant,
+                         &p.params.standstill_derating, &p.params.standstill_speed,
+                         &p.params.velocity_limit };
+    char word[32];
+    int ok = fscanf(f, "%31s", word) == 1 && strcmp(word, "params") == 0;
+    for (size_t i = 0; ok && i < sizeof fields / sizeof fields[0]; i++) ok = read_double(f, fields[i]);
+    unsigned delay = 0;
+    ok = ok && fscanf(f, "%u", &delay) == 1;
+    p.params.computation_delay = (uint8_t)delay;
+    CrDriveController *c = (CrDriveController *)storage;
+    CHECK(ok && cr_drive_init(c, &p) == CR_OK && cr_drive_reset(c, 0.0, 0.0, 0.0) == CR_OK,
+          "trace parameters");
+    int samples = 0, mismatches = 0, limited = 0, tripped = 0;
+    while (ok && fscanf(f, "%31s", word) == 1) {
+        if (strcmp(word, "acknowledge") == 0) {
+            cr_drive_acknowledge(c);
+            continue;
+        }
+        CrDriveInputs in;
+        CrDriveOutputs want;
+        unsigned en, lim, inf, err, code;
+        ok = read_double(f, &in.position) && read_double(f, &in.force_set)
+             && read_double(f, &in.damping_constant) && fscanf(f, "%u", &en) == 1
+             && read_double(f, &want.force_command) && read_double(f, &want.speed_act)
+             && read_double(f, &want.diff_speed) && read_double(f, &want.damping_force)
+             && read_double(f, &want.force_set_ramped)
+             && fscanf(f, "%u %u %u %u", &lim, &inf, &err, &code) == 4;
+        if (!ok) break;
+        in.damping_enabled = (uint8_t)en;
+        CrDriveOutputs out;
+        cr_drive_step(c, &in, &out);
+        int same = memcmp(&out.force_command, &want.force_command, sizeof(double)) == 0
+                   && memcmp(&out.speed_act, &want.speed_act, sizeof(double)) == 0
+                   && memcmp(&out.diff_speed, &want.diff_speed, sizeof(double)) == 0
+                   && memcmp(&out.damping_force, &want.damping_force, sizeof(double)) == 0
+                   && memcmp(&out.force_set_ramped, &want.force_set_ramped, sizeof(double)) == 0
+                   && out.limited == lim && out.in_force == inf && out.error == err
+                   && out.error_code == code;
+        if (!same && mismatches++ < 3)
+            printf("sample %d: force %.17g (Rust %.17g), error %u (Rust %u)\n", samples,
+                   out.force_command, want.force_command, out.error, err);
+        limited |= out.limited;
+        tripped |= out.error;
+        samples++;
+    }
+    fclose(f);
+    CHECK(ok, "trace unreadable after %d samples", samples);
+    CHECK(mismatches == 0, "%d of %d samples differ from Rust", mismatches, samples);
+    CHECK(samples > 1000 && limited && tripped, "trace too short: %d samples, limit %d, trip %d",
+          samples, limited, tripped);
+}
+
+int main(int argc, char **argv) {
     sizes_match_the_library();
     damping_force_and_peak_limit();
     invalid_parameters_are_refused_with_their_code();
     params_struct_versions();
     non_finite_inputs_trip_with_reason();
+    replays_the_rust_trace_bit_for_bit(argc > 1 ? argv[1] : "target/controller_trace.txt");
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;
 }

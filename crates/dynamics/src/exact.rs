@@ -287,6 +287,7 @@ unsafe fn remainder_avx(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
     (l[0] + l[1]) + (l[2] + l[3])
 }
 
+#[derive(Clone)]
 pub struct ExactStepper {
     enabled: bool,
     /// Some excitation is a step (the held-1 column is multiplied).

@@ -3,6 +3,7 @@
 
 pub mod config;
 pub mod contact;
+pub mod cosim;
 pub mod denormals;
 pub mod error;
 pub mod exact;

@@ -28,6 +28,7 @@ pub const COLUMNS: [&str; 21] = [
     "drive_error",
 ];
 
+#[derive(Clone)]
 pub struct Recorder {
     every: u64,
     countdown: u64,

@@ -36,8 +36,8 @@ pub fn sample_in_force(t: f64, start: f64, sample_time: f64) -> i64 {
 
 /// Magnitudes past which a state counts as diverged: displacements and speeds of 1 km and
 /// 1 km/s, drive forces of 1 GN (no winder gets near; NaN fails the comparison too).
-const DIVERGENCE_MOTION: f64 = 1e3;
-const DIVERGENCE_FORCE: f64 = 1e9;
+pub(crate) const DIVERGENCE_MOTION: f64 = 1e3;
+pub(crate) const DIVERGENCE_FORCE: f64 = 1e9;
 
 /// RK4 is stable on the imaginary axis up to |λ|h = 2√2; keep a margin.
 const RK4_STABILITY: f64 = 2.5;
@@ -117,6 +117,8 @@ impl SetPoints {
     }
 }
 
+/// Clonable: an FMU saves and restores its state (`fmi2GetFMUstate`) as a copy.
+#[derive(Clone)]
 pub struct Simulation {
     pub plant: Lumped,
     /// The drive controllers; read them through `drive(i)` (while `drives_identical` only
@@ -164,7 +166,8 @@ pub struct Simulation {
     pub exact: ExactStepper,
 }
 
-fn drive_params(c: &Config) -> DriveParams {
+/// The parameters of each drive controller (the force ramp shared among the drives).
+pub fn drive_params(c: &Config) -> DriveParams {
     let d = &c.drive;
     let count = d.count as f64;
     DriveParams {
@@ -185,7 +188,7 @@ fn drive_params(c: &Config) -> DriveParams {
 }
 
 /// The last finite state, named, for the error message of a diverging run.
-fn describe_state(y: &State, outputs: &[DriveOutputs]) -> String {
+pub(crate) fn describe_state(y: &State, outputs: &[DriveOutputs]) -> String {
     const NAMES: [&str; N_STATE] = [
         "x_w", "x_cw", "x_s", "x_p", "v_w", "v_cw", "v_s", "v_p", "f_1", "f_2",
     ];

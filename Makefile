@@ -15,10 +15,14 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 
-# Native core (release build) + Python package, editable.
+# Native core (release build) + Python package, editable; the FMU library beside the package
+# (contactroll export-fmu packs it).
 install: $(PY)
 	$(PIP) install -q "maturin>=1.5,<2"
 	$(PIP) install -q --no-build-isolation -e ".[test]"
+	cargo build --release -q -p contactroll-fmu
+	cp target/release/libcontactroll_fmu.so python/contactroll/libcontactroll_fmu.so.tmp
+	mv python/contactroll/libcontactroll_fmu.so.tmp python/contactroll/libcontactroll_fmu.so
 
 run: install
 	$(VENV)/bin/contactroll simulate paper-winder --out $(OUT)

@@ -394,6 +394,15 @@ def _register_analyse() -> None:
 _register_analyse()
 
 
+def _register_fmu() -> None:
+    from .cli_fmu import export_fmu
+
+    app.command("export-fmu")(export_fmu)
+
+
+_register_fmu()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``contactroll`` script; usage errors become one line too.
 

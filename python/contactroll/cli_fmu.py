@@ -1,0 +1,44 @@
+"""``contactroll export-fmu controller|plant|winder --out FILE.fmu [SCENARIO]``.
+
+Writes an FMI 2.0 Co-Simulation FMU of the scenario (:mod:`contactroll.fmu`), atomically.
+Errors as in :mod:`contactroll.cli`: one line, exit code 2 for bad input.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .cli_common import EXIT_FAILED, fail
+
+__all__ = ["export_fmu"]
+
+
+def export_fmu(
+    kind: Annotated[str, typer.Argument(help="Which FMU: controller, plant or winder.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The FMU file to write (.fmu).")],
+    scenario: Annotated[
+        str,
+        typer.Argument(help="Scenario file (TOML) or a shipped name; paper-winder if omitted."),
+    ] = "paper-winder",
+) -> None:
+    """Export an FMI 2.0 Co-Simulation FMU of SCENARIO: the drive controller, the plant or
+    the whole winder, built from the Rust core (see docs/embed.md)."""
+    from .cli import load_scenario_arg
+    from .fmu import KINDS, FmuError
+    from .fmu import export_fmu as export
+
+    if kind not in KINDS:
+        fail(f"kind: '{kind}' is not one of {', '.join(KINDS)}")
+    if out.suffix != ".fmu":
+        fail(f"--out: '{out}' must end in .fmu")
+    sc = load_scenario_arg(scenario)
+    try:
+        path = export(kind, sc, out)
+    except FmuError as exc:
+        fail(str(exc), EXIT_FAILED)
+    except OSError as exc:
+        fail(f"--out: {out}: {exc}", EXIT_FAILED)
+    typer.echo(f"fmu: {path} ({kind} of {sc.name}, FMI 2.0 Co-Simulation)")

@@ -1,0 +1,346 @@
+"""FMI 2.0 Co-Simulation FMUs of a scenario: the controller, the plant, the whole winder.
+
+The binary is the Rust crate ``crates/fmu`` (``libcontactroll_fmu.so``, built by ``make
+install``): the same code ``contactroll simulate`` runs. This module only packs it: a zip laid
+out like the FMI Reference FMUs::
+
+    modelDescription.xml
+    binaries/linux64/contactroll_<kind>.so
+    resources/fmu.json        the kind, the scenario's core config, the parameter records
+    documentation/index.html
+
+The inputs and outputs come from the library itself (``cr_fmu_describe``, with the scenario's
+start values); the parameters from the parameter table (:mod:`contactroll.parameters`) with
+their SI units, declared in ``UnitDefinitions``, and ranges (the FMU refuses a value outside
+its range with ``fmi2Error`` naming the variable).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import datetime
+import html
+import json
+import math
+import os
+import tempfile
+import uuid
+import zipfile
+from functools import cache
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from .parameters import PARAMETERS, Parameter
+from .scenario import JSON_INF, Scenario
+
+__all__ = ["KINDS", "FmuError", "export_fmu", "fmu_library", "describe", "fmu_parameters"]
+
+#: The FMUs: kind -> one line.
+KINDS = {
+    "controller": "one drive's feeding-drive controller (paper Fig. 3), at its sample time",
+    "plant": "the lumped winder (paper Fig. 9) with the drives' force command as input",
+    "winder": "plant and drive controllers, the scenario's schedule acting inside",
+}
+
+#: Value reference of the first parameter (crates/fmu/src/variables.rs FIRST_PARAMETER).
+FIRST_PARAMETER = 1000
+
+#: Parameters of each kind, by section (drive keys split: the controller's and the plant's).
+_PLANT_DRIVE_KEYS = ("current_loop_bandwidth", "force_ripple", "ripple_period")
+_INPUT_KEYS = ("force_set", "damping_constant")
+_PLATFORM = "linux64"
+
+
+class FmuError(ValueError):
+    """An FMU cannot be built (no library, a bad kind, a scenario the core refuses)."""
+
+
+def fmu_library() -> Path:
+    """The FMU shared library: ``$CONTACTROLL_FMU_LIBRARY``, else the one ``make install``
+    places beside this package."""
+    env = os.environ.get("CONTACTROLL_FMU_LIBRARY")
+    path = Path(env) if env else Path(__file__).with_name("libcontactroll_fmu.so")
+    if not path.is_file():
+        raise FmuError(
+            f"FMU library {path} not found: build it with `make install` (cargo build "
+            "--release -p contactroll-fmu) or set CONTACTROLL_FMU_LIBRARY"
+        )
+    return path
+
+
+@cache
+def _library(path: str) -> ctypes.CDLL:
+    lib = ctypes.CDLL(path)
+    lib.cr_fmu_describe.restype = ctypes.c_void_p
+    lib.cr_fmu_describe.argtypes = [ctypes.c_char_p, ctypes.c_char_p]
+    lib.cr_fmu_free_text.argtypes = [ctypes.c_void_p]
+    return lib
+
+
+def describe(kind: str, core_config: dict) -> dict:
+    """The inputs and outputs of FMU ``kind`` for ``core_config``, from the library (with the
+    inputs' start values), and the scenario's times."""
+    lib = _library(str(fmu_library()))
+    ptr = lib.cr_fmu_describe(kind.encode(), json.dumps(core_config, allow_nan=False).encode())
+    try:
+        answer = json.loads(ctypes.string_at(ptr).decode())
+    finally:
+        lib.cr_fmu_free_text(ptr)
+    if "error" in answer:
+        raise FmuError(f"{kind} FMU: {answer['error']}")
+    return answer
+
+
+def _in_kind(p: Parameter, kind: str) -> bool:
+    if p.kind != "float":
+        return False
+    section, key = p.section, p.key
+    plant_side = section in ("plant", "winding") or (
+        section == "drive" and key in _PLANT_DRIVE_KEYS
+    )
+    controller_side = section == "drive" and key not in _PLANT_DRIVE_KEYS and key not in _INPUT_KEYS
+    return {"plant": plant_side, "controller": controller_side}.get(
+        kind, plant_side or controller_side
+    )
+
+
+def fmu_parameters(kind: str, core_config: dict) -> list[Parameter]:
+    """The FMI parameters of FMU ``kind``: the float records of the parameter table the core
+    config holds as a number (tables, switches and the time base are not parameters)."""
+
+    def held(p: Parameter) -> bool:
+        section = core_config.get(p.section)
+        return isinstance(section, dict) and isinstance(section.get(p.key), int | float)
+
+    return [p for p in PARAMETERS if _in_kind(p, kind) and held(p)]
+
+
+def _bound(x: float) -> float | None:
+    return None if math.isinf(x) else float(x)
+
+
+def _record(p: Parameter) -> dict:
+    r = p.range
+    return {
+        "name": p.name,
+        "unit": p.unit,
+        "min": _bound(r.min) if r else None,
+        "max": _bound(r.max) if r else None,
+        "min_closed": bool(r.min_closed) if r else True,
+        "max_closed": bool(r.max_closed) if r else True,
+    }
+
+
+# -- modelDescription.xml -------------------------------------------------------------------
+
+_BASE = {"[mass]": "kg", "[length]": "m", "[time]": "s", "[current]": "A", "[temperature]": "K"}
+
+
+def _base_unit(unit: str) -> str:
+    """The ``BaseUnit`` attributes of an SI unit string (``"N*s/m"`` -> ``kg="1" s="-1"``)."""
+    from .units import ureg
+
+    dims = ureg.Unit(unit).dimensionality
+    attrs = []
+    for dim, exponent in sorted(dims.items()):
+        if dim not in _BASE:
+            raise FmuError(f"unit {unit}: dimension {dim} has no FMI base unit")
+        attrs.append(f'{_BASE[dim]}="{int(exponent)}"')
+    return " ".join(attrs)
+
+
+def _number(x: float) -> str:
+    return repr(float(min(max(x, -JSON_INF), JSON_INF)))
+
+
+def _unit_attr(unit: str) -> str:
+    return f" unit={quoteattr(unit)}" if unit not in ("", "1") else ""
+
+
+def _io_variable(v: dict) -> str:
+    kind = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}[v["type"]]
+    sampled = v["type"] != "real"
+    variability = "discrete" if sampled else "continuous"
+    attrs = ""
+    if v["causality"] == "input":
+        start = v["start"]
+        attrs = (
+            f' start="{"true" if start else "false"}"'
+            if kind == "Boolean"
+            else (f' start="{_number(start)}"')
+        )
+    if kind == "Real":
+        attrs += _unit_attr(v["unit"])
+    return (
+        f'    <ScalarVariable name={quoteattr(v["name"])} valueReference="{v["value_reference"]}"'
+        f' causality="{v["causality"]}" variability="{variability}"'
+        f" description={quoteattr(v['description'])}>\n"
+        f"      <{kind}{attrs}/>\n    </ScalarVariable>"
+    )
+
+
+def _parameter_variable(p: Parameter, vr: int, value: float) -> str:
+    r = p.range
+    limits = ""
+    if r is not None:
+        if not math.isinf(r.min):
+            limits += f' min="{_number(r.min)}"'
+        if not math.isinf(r.max):
+            limits += f' max="{_number(r.max)}"'
+    description = f"{p.description}; allowed {r}" if r else p.description
+    return (
+        f'    <ScalarVariable name="{p.name}" valueReference="{vr}" causality="parameter"'
+        f' variability="fixed" initial="exact" description={quoteattr(description)}>\n'
+        f'      <Real start="{_number(value)}"{_unit_attr(p.unit)}{limits}/>\n'
+        "    </ScalarVariable>"
+    )
+
+
+def model_description(
+    kind: str, scenario: Scenario, described: dict, params: list[Parameter], guid: str
+) -> str:
+    """The ``modelDescription.xml`` of FMU ``kind`` for ``scenario``."""
+    from . import __version__
+
+    cfg = scenario.to_core_config()
+    variables = described["variables"]
+    units = sorted(
+        {v["unit"] for v in variables if v["type"] == "real"} | {p.unit for p in params} - {"", "1"}
+    )
+    unit_xml = "\n".join(
+        f"    <Unit name={quoteattr(u)}>\n      <BaseUnit {_base_unit(u)}/>\n    </Unit>"
+        for u in units
+    )
+    rows = [_io_variable(v) for v in variables]
+    rows += [
+        _parameter_variable(p, FIRST_PARAMETER + i, cfg[p.section][p.key])
+        for i, p in enumerate(params)
+    ]
+    outputs = [i + 1 for i, v in enumerate(variables) if v["causality"] == "output"]
+    unknowns = "\n".join(f'      <Unknown index="{i}"/>' for i in outputs)
+    fixed_step = kind == "controller"
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    ident = f"contactroll_{kind}"
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="{ident}"
+  description={quoteattr(f"{KINDS[kind]}; scenario {scenario.name}")}
+  generationTool="contactroll {__version__}"
+  generationDateAndTime="{now}"
+  guid="{guid}"
+  variableNamingConvention="flat"
+  numberOfEventIndicators="0">
+
+  <CoSimulation
+    modelIdentifier="{ident}"
+    canHandleVariableCommunicationStepSize="{"false" if fixed_step else "true"}"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="false"
+    providesDirectionalDerivative="false"/>
+
+  <UnitDefinitions>
+{unit_xml}
+  </UnitDefinitions>
+
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: refused values, failed steps"/>
+    <Category name="logAll" description="Everything else (with debug logging on)"/>
+  </LogCategories>
+
+  <DefaultExperiment startTime="{_number(described["start_time"])}" \
+stopTime="{_number(described["stop_time"])}" stepSize="{_number(described["sample_time"])}"/>
+
+  <ModelVariables>
+{chr(10).join(rows)}
+  </ModelVariables>
+
+  <ModelStructure>
+    <Outputs>
+{unknowns}
+    </Outputs>
+    <InitialUnknowns>
+{unknowns}
+    </InitialUnknowns>
+  </ModelStructure>
+
+</fmiModelDescription>
+"""
+
+
+def _documentation(kind: str, scenario: Scenario, described: dict, params: list) -> str:
+    rows = "".join(
+        f"<tr><td>{v['value_reference']}</td><td>{html.escape(v['name'])}</td>"
+        f"<td>{v['causality']}</td><td>{html.escape(v['unit'])}</td>"
+        f"<td>{html.escape(v['description'])}</td></tr>"
+        for v in described["variables"]
+    )
+    prows = "".join(
+        f"<tr><td>{FIRST_PARAMETER + i}</td><td>{p.name}</td><td>parameter</td>"
+        f"<td>{html.escape(p.unit)}</td><td>{html.escape(p.description)}; allowed "
+        f"{html.escape(str(p.range))}</td></tr>"
+        for i, p in enumerate(params)
+    )
+    step = described["sample_time"]
+    stepping = (
+        f"The communication step is the controller's sample time, {step} s, and no other: "
+        "the inputs are sampled at the start of a step and the outputs are the response "
+        "(a master feeding them to the plant for the same step reproduces the sampled loop)."
+        if kind == "controller"
+        else f"Communication steps are whole numbers of controller samples of {step} s; "
+        "another step is refused with fmi2Error. Inputs are held over a step."
+    )
+    return f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>contactroll_{kind}</title></head><body>
+<h1>contactroll_{kind}</h1>
+<p>{html.escape(KINDS[kind])}. Scenario <code>{html.escape(scenario.name)}</code>: its core
+config is in <code>resources/fmu.json</code>. FMI 2.0 Co-Simulation, built from the Rust crates
+of contactroll (the code <code>contactroll simulate</code> runs). See docs/embed.md of
+contactroll.</p>
+<p>{html.escape(stepping)} A parameter outside its range, or a NaN, is refused with fmi2Error
+and a logged message naming it; the FMU state can be got and set (not serialised).</p>
+<table border="1"><tr><th>vr</th><th>name</th><th>causality</th><th>unit</th>
+<th>description</th></tr>{rows}{prows}</table>
+</body></html>
+"""
+
+
+def export_fmu(kind: str, scenario: Scenario, out: str | Path) -> Path:
+    """Write the FMU ``kind`` (``controller``, ``plant``, ``winder``) of ``scenario`` to
+    ``out`` (atomically: a failed export leaves no file)."""
+    if kind not in KINDS:
+        raise FmuError(f"kind: '{kind}' is not one of {', '.join(KINDS)}")
+    if scenario.to_core_config().get("model", "lumped") != "lumped":
+        raise FmuError(f"model: the FMUs hold the lumped model, not '{scenario.model}'")
+    cfg = scenario.to_core_config()
+    described = describe(kind, cfg)
+    params = fmu_parameters(kind, cfg)
+    guid = "{" + str(uuid.uuid4()) + "}"
+    resources = {
+        "kind": kind,
+        "guid": guid,
+        "config": cfg,
+        "parameters": [_record(p) for p in params],
+    }
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".fmu-", suffix=".tmp", dir=out.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr(
+                "modelDescription.xml", model_description(kind, scenario, described, params, guid)
+            )
+            z.write(fmu_library(), f"binaries/{_PLATFORM}/contactroll_{kind}.so")
+            z.writestr("resources/fmu.json", json.dumps(resources, indent=1, allow_nan=False))
+            z.writestr(
+                "documentation/index.html", _documentation(kind, scenario, described, params)
+            )
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return out

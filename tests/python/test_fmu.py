@@ -1,0 +1,180 @@
+"""The FMI 2.0 Co-Simulation FMUs, imported by FMPy (an independent importer)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+
+from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+import contactroll  # noqa: E402
+from contactroll.cli import main  # noqa: E402
+from contactroll.fmu import export_fmu  # noqa: E402
+from contactroll.scenario import set_point_at  # noqa: E402
+
+KINDS = ("controller", "plant", "winder")
+
+
+@pytest.fixture(scope="module")
+def paper():
+    """The paper winder, 3 s: the pressing-force ramp at 3500 s, the 10 Hz excitation from
+    3502 s."""
+    return contactroll.load_scenario("paper-winder").with_changes(
+        {"time.end": 3503.0, "time.analysis_window": [3500.0, 3503.0]}
+    )
+
+
+@pytest.fixture(scope="module")
+def fmus(paper, tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmu")
+    return {k: str(export_fmu(k, paper, out / f"{k}.fmu")) for k in KINDS}
+
+
+@pytest.fixture(scope="module")
+def native(paper):
+    return contactroll.simulate(paper)
+
+
+def test_fmpy_validates_every_fmu_without_problems(fmus):
+    for kind, path in fmus.items():
+        assert validate_fmu(path) == [], kind
+
+
+def test_model_description_lists_the_variables_with_units(fmus):
+    md = read_model_description(fmus["winder"])
+    by_name = {v.name: v for v in md.modelVariables}
+    assert by_name["delta"].unit == "m" and by_name["delta"].causality == "output"
+    assert by_name["f_nip"].unit == "N"
+    assert by_name["damping_constant"].unit == "N*s/m"
+    assert by_name["damping_constant"].causality == "input"
+    mass = by_name["plant.contact_roll_mass"]
+    assert (mass.causality, mass.unit, float(mass.start)) == ("parameter", "kg", 1200.0)
+    units = {u.name: u.baseUnit for u in md.unitDefinitions}
+    assert (units["N*s/m"].kg, units["N*s/m"].s, units["N*s/m"].m) == (1, -1, 0)
+    ctrl = read_model_description(fmus["controller"])
+    assert not ctrl.coSimulation.canHandleVariableCommunicationStepSize
+    assert float(ctrl.defaultExperiment.stepSize) == 125e-6
+    names = {v.name for v in ctrl.modelVariables}
+    assert {"position", "force_set", "force_command", "speed_act", "drive_error"} <= names
+    assert "plant.contact_roll_mass" not in names, "the controller has only drive parameters"
+
+
+def test_winder_fmu_gives_contactrolls_own_delta_and_nip_force(fmus, native):
+    res = simulate_fmu(fmus["winder"], output_interval=125e-6, output=["delta", "f_nip"])
+    n = len(native.t)
+    np.testing.assert_allclose(res["time"][:n], native.t, rtol=0, atol=1e-9)
+    for name in ("delta", "f_nip"):
+        ours = np.asarray(native.columns[name])
+        worst = np.max(np.abs(res[name][:n] - ours))
+        assert worst <= 1e-6 * np.ptp(ours), f"{name}: {worst} of {np.ptp(ours)}"
+
+
+def _slave(path, name):
+    md = read_model_description(path)
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(path),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=name,
+    )
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def cosimulate(fmus, scenario, jacobi=False):
+    """The controller and plant FMUs connected at the controller's sample time. Gauss-Seidel
+    (``jacobi=False``): the controller steps first and the plant gets its command for the same
+    step, as in the native sampled loop. Jacobi: both step from the other's last outputs, the
+    plant a communication step late. Returns delta and f_nip at the sample instants."""
+    cfg = scenario.to_core_config()
+    t0, ts = cfg["time"]["start"], cfg["time"]["sample_time"]
+    n = round((cfg["time"]["end"] - t0) / ts)
+    share = 1.0 / cfg["drive"]["count"]
+    (ctrl, cv), (plant, pv) = _slave(fmus["controller"], "c"), _slave(fmus["plant"], "p")
+    for fmu in (ctrl, plant):
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=t0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+    rows = np.empty((n + 1, 2))
+    command = plant.getReal([pv["force_command"]])[0]
+    for k in range(n):
+        t = t0 + k * ts
+        out = plant.getReal([pv["delta"], pv["f_nip"], pv["x_act"]])
+        rows[k] = out[:2]
+        ctrl.setReal(
+            [cv["position"], cv["force_set"], cv["damping_constant"]],
+            [
+                out[2],
+                set_point_at(cfg, "force_set", t) * share,
+                set_point_at(cfg, "damping_constant", t) * share,
+            ],
+        )
+        ctrl.setBoolean([cv["damping_enabled"]], [set_point_at(cfg, "damping_enabled", t)])
+        ctrl.doStep(t, ts)
+        new_command = ctrl.getReal([cv["force_command"]])[0]
+        plant.setReal([pv["force_command"]], [command if jacobi else new_command])
+        command = new_command
+        plant.doStep(t, ts)
+    rows[n] = plant.getReal([pv["delta"], pv["f_nip"]])
+    for fmu in (ctrl, plant):
+        fmu.terminate()
+        fmu.freeInstance()
+    return rows
+
+
+def test_controller_and_plant_fmus_cosimulated_reproduce_the_native_run(fmus, paper, native):
+    # Gauss-Seidel at the sample time is the native sampled loop: the same bits. Jacobi adds
+    # one sample of delay to the loop (on top of the drive's own computation delay): 0.35 %
+    # of the peak-to-peak on the paper winder (docs/embed.md), bounded here at 1 %.
+    n = len(native.t)
+    for jacobi, bound in ((False, 0.0), (True, 0.01)):
+        rows = cosimulate(fmus, paper, jacobi=jacobi)
+        for j, name in enumerate(("delta", "f_nip")):
+            ours = np.asarray(native.columns[name])
+            worst = np.max(np.abs(rows[:n, j] - ours))
+            assert worst <= bound * np.ptp(ours), f"jacobi={jacobi} {name}: {worst}"
+
+
+def test_a_bad_parameter_through_fmi_is_refused_with_an_error_naming_it(fmus):
+    for bad, shown in ((-1200.0, "-1200"), (math.nan, "NaN")):
+        log = []
+
+        def logger(c, name, status, category, message, log=log):
+            log.append((status, message.decode()))
+
+        with pytest.raises(Exception, match="fmi2SetReal"):
+            simulate_fmu(
+                fmus["plant"], start_values={"plant.contact_roll_mass": bad}, logger=logger
+            )
+        errors = [m for s, m in log if s == 3]
+        assert any(
+            f"plant.contact_roll_mass = {shown} is outside the allowed range (0, inf) kg" in m
+            for m in errors
+        ), log
+
+
+def test_the_controller_fmu_refuses_another_step_size_with_a_message(fmus):
+    log = []
+    with pytest.raises(Exception, match="fmi2DoStep"):
+        simulate_fmu(
+            fmus["controller"],
+            output_interval=250e-6,
+            stop_time=3500.01,
+            logger=lambda c, name, status, cat, msg: log.append(msg.decode()),
+        )
+    assert any("steps at its sample time 0.000125 s only" in m for m in log), log
+
+
+def test_export_fmu_command_writes_the_fmu_and_refuses_a_bad_kind(tmp_path, capsys):
+    out = tmp_path / "w.fmu"
+    assert main(["export-fmu", "winder", "--out", str(out), "paper-winder"]) == 0
+    assert validate_fmu(str(out)) == []
+    assert main(["export-fmu", "motor", "--out", str(tmp_path / "m.fmu")]) == 2
+    assert "kind: 'motor' is not one of controller, plant, winder" in capsys.readouterr().err
+    assert not (tmp_path / "m.fmu").exists()

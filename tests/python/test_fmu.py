@@ -6,17 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
 
-fmpy = pytest.importorskip("fmpy")
-
-from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
-from fmpy.validation import validate_fmu  # noqa: E402
-
-import contactroll  # noqa: E402
-from contactroll.cli import main  # noqa: E402
-from contactroll.fmu import export_fmu  # noqa: E402
-from contactroll.scenario import set_point_at  # noqa: E402
+import contactroll
+from contactroll.cli import main
+from contactroll.fmu import export_fmu
+from contactroll.scenario import set_point_at
 
 KINDS = ("controller", "plant", "winder")
 

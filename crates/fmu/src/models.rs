@@ -32,16 +32,11 @@ impl ControllerModel {
     /// them in: at the plant's initial encoder position, moving with the retreat of the
     /// growing roll, pressing with the initial set point of each drive.
     fn new(c: &Config) -> Result<Self, CoreError> {
-        let params = drive_params(c);
-        let mut drive = DriveController::new(params).map_err(|e| {
-            CoreError::Config(format!(
-                "drive controller {}: {} is outside the allowed range {}",
-                e.name(),
-                e.value(&params),
-                e.allowed()
-            ))
-        })?;
+        // The plant as `Simulation::new` builds it, which refuses a bad drive parameter with
+        // the core's message first.
         let plant = PlantCosim::new(c)?;
+        let mut drive =
+            DriveController::new(drive_params(c)).map_err(|e| CoreError::Config(e.to_string()))?;
         let share = 1.0 / c.drive.count as f64;
         let inputs = DriveInputs {
             position: plant.state[XS] - plant.state[XP],

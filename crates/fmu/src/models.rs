@@ -25,6 +25,8 @@ pub struct ControllerModel {
     retreat: f64,
     pub inputs: DriveInputs,
     pub outputs: DriveOutputs,
+    /// The last value of the `acknowledge` input (its rising edge acknowledges).
+    acknowledge: bool,
 }
 
 impl ControllerModel {
@@ -57,6 +59,7 @@ impl ControllerModel {
             retreat,
             inputs,
             outputs,
+            acknowledge: false,
         })
     }
 }
@@ -151,6 +154,7 @@ impl Model {
                 ForceSet => Some(c.inputs.force_set),
                 DampingConstant => Some(c.inputs.damping_constant),
                 DampingEnabled => Some(flag(c.inputs.damping_enabled != 0)),
+                Acknowledge => Some(flag(c.acknowledge)),
                 _ => controller_output(&c.outputs, s),
             },
             Model::Plant(p) => match s {
@@ -189,6 +193,13 @@ impl Model {
             (Model::Controller(c), ForceSet) => c.inputs.force_set = v,
             (Model::Controller(c), DampingConstant) => c.inputs.damping_constant = v,
             (Model::Controller(c), DampingEnabled) => c.inputs.damping_enabled = (v != 0.0) as u8,
+            (Model::Controller(c), Acknowledge) => {
+                // A rising edge acknowledges before the next sample, as an operator would.
+                if v != 0.0 && !c.acknowledge {
+                    c.drive.acknowledge();
+                }
+                c.acknowledge = v != 0.0;
+            }
             (Model::Plant(p), ForceCommand) => p.force_command = v,
             (Model::Plant(p), ExcitationForce) => p.excitation_force = v,
             (Model::Winder(sim), ForceSet) => sim.set_points.force_set = v,

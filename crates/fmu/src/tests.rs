@@ -13,8 +13,11 @@ fn resources(kind: &str) -> Resources {
             {{"name": "plant.contact_roll_mass", "unit": "kg", "min": 0.0, "max": null,
               "min_closed": false, "max_closed": false}},
             {{"name": "drive.peak_force", "unit": "N", "min": 0.0, "max": null,
+              "min_closed": false, "max_closed": true}},
+            {{"name": "drive.velocity_limit", "unit": "m/s", "min": 0.0, "max": null,
               "min_closed": false, "max_closed": true}}],
           "config": {{
+            "record": {{"every": 1, "windows": []}},
             "time": {{"start": 10.0, "end": 10.1, "sample_time": 125e-6, "substeps": 2}},
             "winding": {{"frozen": false, "core_radius": 0.15, "film_thickness": 14.8e-6,
                          "speed": 8.33, "width": 10.0, "film_density": 1390.0}},
@@ -26,7 +29,8 @@ fn resources(kind: &str) -> Resources {
                        "frame_stiffness": 1.4e8, "frame_damping": 3e4,
                        "contact_roll_radius": 0.15}},
             "drive": {{"force_set": 3000.0, "damping_constant": 5000.0, "count": 2,
-                      "peak_force": 10000.0, "computation_delay": true}},
+                      "peak_force": 10000.0, "computation_delay": true,
+                      "velocity_limit": 1e300}},
             "excitation": [{{"kind": "sine", "target": "contact_roll", "amplitude": 2000.0,
                              "frequency": 10.0}}]}}}}"#
     ))
@@ -192,4 +196,66 @@ fn resource_uris_of_importers_are_read() {
         );
     }
     assert!(uri_path("http://x/").is_none());
+}
+
+fn vr_of(kind: Kind, name: &str) -> u32 {
+    1 + variables::signals(kind)
+        .iter()
+        .position(|(s, _)| variables::info(*s).0 == name)
+        .unwrap() as u32
+}
+
+#[test]
+fn a_tripped_controller_is_acknowledged_through_its_input() {
+    // A velocity limit of 1 m/s and a 1 mm jump of the encoder in one sample (8 m/s): the
+    // drive trips, its force is 0; a rising edge of `acknowledge` leaves the error state.
+    let f = callbacks();
+    let c = instance("controller", &f);
+    let limit = variables::FIRST_PARAMETER + 2;
+    let one = 1.0;
+    let (position, ack) = (
+        vr_of(Kind::Controller, "position"),
+        vr_of(Kind::Controller, "acknowledge"),
+    );
+    let (error, force) = (
+        vr_of(Kind::Controller, "drive_error"),
+        vr_of(Kind::Controller, "force_command"),
+    );
+    let flag = |vr: u32| {
+        let mut b: c_int = -1;
+        assert_eq!(unsafe { fmi2GetBoolean(c, &vr, 1, &mut b) }, OK);
+        b
+    };
+    let set_flag = |vr: u32, v: c_int| assert_eq!(unsafe { fmi2SetBoolean(c, &vr, 1, &v) }, OK);
+    unsafe {
+        assert_eq!(fmi2SetReal(c, &limit, 1, &one), OK);
+        initialise(c);
+        let x = value(c, position);
+        assert_eq!(fmi2DoStep(c, 10.0, 125e-6, 1), OK);
+        assert_eq!(flag(error), 0);
+        let jump = x + 1e-3;
+        assert_eq!(fmi2SetReal(c, &position, 1, &jump), OK);
+        assert_eq!(fmi2DoStep(c, 10.000125, 125e-6, 1), OK);
+        assert_eq!(
+            (flag(error), value(c, force)),
+            (1, 0.0),
+            "tripped, no force"
+        );
+        // Held there until the filtered speed has settled below the limit, still tripped.
+        for k in 2..40 {
+            assert_eq!(fmi2DoStep(c, 10.0 + k as f64 * 125e-6, 125e-6, 1), OK);
+        }
+        assert_eq!(flag(error), 1, "the error state holds");
+        set_flag(ack, 1);
+        assert_eq!(fmi2DoStep(c, 10.0 + 40.0 * 125e-6, 125e-6, 1), OK);
+        assert_eq!(flag(error), 0, "acknowledged");
+        // The command of the sample after acknowledging, one sample late (computation delay).
+        assert_eq!(fmi2DoStep(c, 10.0 + 41.0 * 125e-6, 125e-6, 1), OK);
+        let f = value(c, force);
+        assert!(
+            (f - 1500.0).abs() < 10.0,
+            "pressing again with the set point: {f}"
+        );
+        fmi2FreeInstance(c);
+    }
 }

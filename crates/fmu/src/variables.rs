@@ -52,6 +52,7 @@ pub enum Signal {
     ForceSet,
     DampingConstant,
     DampingEnabled,
+    Acknowledge,
     ExcitationForce,
     ForceCommand,
     SpeedAct,
@@ -88,6 +89,7 @@ pub const fn info(s: Signal) -> (&'static str, Type, &'static str, &'static str)
         ForceSet => ("force_set", Real, "N", "force set point (pressing force)"),
         DampingConstant => ("damping_constant", Real, "N*s/m", "damping constant B_L of the speed controller"),
         DampingEnabled => ("damping_enabled", Boolean, "", "electronic damping (speed controller) on"),
+        Acknowledge => ("acknowledge", Boolean, "", "a change from false to true leaves the drive's error state (the force then ramps up from 0)"),
         ExcitationForce => ("excitation_force", Real, "N", "external force on the contact roll (+z away from the mill roll), added to the scenario's excitations"),
         ForceCommand => ("force_command", Real, "N", "force command of each drive to its current loop"),
         SpeedAct => ("speed_act", Real, "m/s", "filtered actual speed of the drive"),
@@ -152,6 +154,7 @@ pub fn signals(kind: Kind) -> Vec<(Signal, Causality)> {
             Signal::ForceSet,
             Signal::DampingConstant,
             Signal::DampingEnabled,
+            Signal::Acknowledge,
         ],
         Kind::Plant => &[Signal::ForceCommand, Signal::ExcitationForce],
         Kind::Winder => &[

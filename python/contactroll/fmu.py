@@ -1,11 +1,11 @@
-"""FMI 2.0 Co-Simulation FMUs of a scenario: the controller, the plant, the whole winder.
+"""FMI 2.0 (and 3.0) Co-Simulation FMUs of a scenario: the controller, the plant, the winder.
 
 The binary is the Rust crate ``crates/fmu`` (``libcontactroll_fmu.so``, built by ``make
 install``): the same code ``contactroll simulate`` runs. This module only packs it: a zip laid
 out like the FMI Reference FMUs::
 
     modelDescription.xml
-    binaries/linux64/contactroll_<kind>.so
+    binaries/linux64/contactroll_<kind>.so       (FMI 3.0: binaries/x86_64-linux/)
     resources/fmu.json        the kind, the scenario's core config, the parameter records
     documentation/index.html
 
@@ -48,7 +48,6 @@ FIRST_PARAMETER = 1000
 #: Parameters of each kind, by section (drive keys split: the controller's and the plant's).
 _PLANT_DRIVE_KEYS = ("current_loop_bandwidth", "force_ripple", "ripple_period")
 _INPUT_KEYS = ("force_set", "damping_constant")
-_PLATFORM = "linux64"
 
 
 class FmuError(ValueError):
@@ -157,29 +156,62 @@ def _unit_attr(unit: str) -> str:
     return f" unit={quoteattr(unit)}" if unit not in ("", "1") else ""
 
 
-def _io_variable(v: dict) -> str:
-    kind = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}[v["type"]]
-    sampled = v["type"] != "real"
-    variability = "discrete" if sampled else "continuous"
+#: FMI type names of the library's types, per FMI version.
+_TYPES = {
+    "2.0": {"real": "Real", "integer": "Integer", "boolean": "Boolean"},
+    "3.0": {"real": "Float64", "integer": "Int32", "boolean": "Boolean"},
+}
+#: Where the binary goes, per FMI version.
+_PLATFORM = {"2.0": "linux64", "3.0": "x86_64-linux"}
+
+
+def _variable(
+    version: str,
+    name: str,
+    vr: int,
+    causality: str,
+    variability: str,
+    kind: str,
+    attrs: str,
+    description: str,
+) -> str:
+    """One variable: FMI 2.0 a ScalarVariable holding a type element, FMI 3.0 the type
+    element itself."""
+    head = (
+        f'name={quoteattr(name)} valueReference="{vr}" causality="{causality}"'
+        f' variability="{variability}" description={quoteattr(description)}'
+    )
+    if version == "3.0":
+        return f"    <{kind} {head}{attrs}/>"
+    initial = ' initial="exact"' if causality == "parameter" else ""
+    return f"    <ScalarVariable {head}{initial}>\n      <{kind}{attrs}/>\n    </ScalarVariable>"
+
+
+def _io_variable(v: dict, version: str) -> str:
+    kind = _TYPES[version][v["type"]]
+    variability = "continuous" if v["type"] == "real" else "discrete"
     attrs = ""
     if v["causality"] == "input":
         start = v["start"]
+        boolean = v["type"] == "boolean"
         attrs = (
-            f' start="{"true" if start else "false"}"'
-            if kind == "Boolean"
-            else (f' start="{_number(start)}"')
+            f' start="{"true" if start else "false"}"' if boolean else f' start="{_number(start)}"'
         )
-    if kind == "Real":
+    if v["type"] == "real":
         attrs += _unit_attr(v["unit"])
-    return (
-        f'    <ScalarVariable name={quoteattr(v["name"])} valueReference="{v["value_reference"]}"'
-        f' causality="{v["causality"]}" variability="{variability}"'
-        f" description={quoteattr(v['description'])}>\n"
-        f"      <{kind}{attrs}/>\n    </ScalarVariable>"
+    return _variable(
+        version,
+        v["name"],
+        v["value_reference"],
+        v["causality"],
+        variability,
+        kind,
+        attrs,
+        v["description"],
     )
 
 
-def _parameter_variable(p: Parameter, vr: int, value: float) -> str:
+def _parameter_variable(p: Parameter, vr: int, value: float, version: str) -> str:
     r = p.range
     limits = ""
     if r is not None:
@@ -188,18 +220,21 @@ def _parameter_variable(p: Parameter, vr: int, value: float) -> str:
         if not math.isinf(r.max):
             limits += f' max="{_number(r.max)}"'
     description = f"{p.description}; allowed {r}" if r else p.description
-    return (
-        f'    <ScalarVariable name="{p.name}" valueReference="{vr}" causality="parameter"'
-        f' variability="fixed" initial="exact" description={quoteattr(description)}>\n'
-        f'      <Real start="{_number(value)}"{_unit_attr(p.unit)}{limits}/>\n'
-        "    </ScalarVariable>"
-    )
+    attrs = f' start="{_number(value)}"{_unit_attr(p.unit)}{limits}'
+    kind = _TYPES[version]["real"]
+    return _variable(version, p.name, vr, "parameter", "fixed", kind, attrs, description)
 
 
 def model_description(
-    kind: str, scenario: Scenario, described: dict, params: list[Parameter], guid: str
+    kind: str,
+    scenario: Scenario,
+    described: dict,
+    params: list[Parameter],
+    guid: str,
+    version: str = "2.0",
 ) -> str:
-    """The ``modelDescription.xml`` of FMU ``kind`` for ``scenario``."""
+    """The ``modelDescription.xml`` of FMU ``kind`` for ``scenario``, FMI ``version``
+    (``"2.0"`` or ``"3.0"``)."""
     from . import __version__
 
     cfg = scenario.to_core_config()
@@ -207,40 +242,73 @@ def model_description(
     units = sorted(
         {v["unit"] for v in variables if v["type"] == "real"} | {p.unit for p in params} - {"", "1"}
     )
+    rows = [_io_variable(v, version) for v in variables]
+    if version == "3.0":  # FMI 3.0 names its independent variable (the FMU answers vr 0)
+        units = sorted(set(units) | {"s"})
+        rows.insert(
+            0,
+            '    <Float64 name="time" valueReference="0" causality="independent"'
+            ' variability="continuous" unit="s" description="winding time"/>',
+        )
     unit_xml = "\n".join(
         f"    <Unit name={quoteattr(u)}>\n      <BaseUnit {_base_unit(u)}/>\n    </Unit>"
         for u in units
     )
-    rows = [_io_variable(v) for v in variables]
     rows += [
-        _parameter_variable(p, FIRST_PARAMETER + i, cfg[p.section][p.key])
+        _parameter_variable(p, FIRST_PARAMETER + i, cfg[p.section][p.key], version)
         for i, p in enumerate(params)
     ]
-    outputs = [i + 1 for i, v in enumerate(variables) if v["causality"] == "output"]
-    unknowns = "\n".join(f'      <Unknown index="{i}"/>' for i in outputs)
+    outputs = [
+        (i + 1, v["value_reference"]) for i, v in enumerate(variables) if v["causality"] == "output"
+    ]
+    if version == "3.0":
+        structure = "\n".join(f'    <Output valueReference="{vr}"/>' for _, vr in outputs)
+        structure += "\n" + "\n".join(
+            f'    <InitialUnknown valueReference="{vr}"/>' for _, vr in outputs
+        )
+    else:
+        unknowns = "\n".join(f'      <Unknown index="{i}"/>' for i, _ in outputs)
+        structure = (
+            f"    <Outputs>\n{unknowns}\n    </Outputs>\n"
+            f"    <InitialUnknowns>\n{unknowns}\n    </InitialUnknowns>"
+        )
+    step = _number(described["sample_time"])
     fixed_step = kind == "controller"
-    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    variable_step = "false" if fixed_step else "true"
     ident = f"contactroll_{kind}"
-    return f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription
-  fmiVersion="2.0"
-  modelName="{ident}"
-  description={quoteattr(f"{KINDS[kind]}; scenario {scenario.name}")}
-  generationTool="contactroll {__version__}"
-  generationDateAndTime="{now}"
-  guid="{guid}"
-  variableNamingConvention="flat"
-  numberOfEventIndicators="0">
-
-  <CoSimulation
+    if version == "3.0":
+        token = f'instantiationToken="{guid}"'
+        co_simulation = f"""<CoSimulation
     modelIdentifier="{ident}"
-    canHandleVariableCommunicationStepSize="{"false" if fixed_step else "true"}"
+    canHandleVariableCommunicationStepSize="{variable_step}"
+    fixedInternalStepSize="{step}"
+    canGetAndSetFMUState="true"
+    canSerializeFMUState="false"
+    providesIntermediateUpdate="false"
+    hasEventMode="false"/>"""
+    else:
+        token = f'guid="{guid}"\n  numberOfEventIndicators="0"'
+        co_simulation = f"""<CoSimulation
+    modelIdentifier="{ident}"
+    canHandleVariableCommunicationStepSize="{variable_step}"
     canInterpolateInputs="false"
     maxOutputDerivativeOrder="0"
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="false"
-    providesDirectionalDerivative="false"/>
+    providesDirectionalDerivative="false"/>"""
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="{version}"
+  modelName="{ident}"
+  description={quoteattr(f"{KINDS[kind]}; scenario {scenario.name}")}
+  generationTool="contactroll {__version__}"
+  generationDateAndTime="{now}"
+  {token}
+  variableNamingConvention="flat">
+
+  {co_simulation}
 
   <UnitDefinitions>
 {unit_xml}
@@ -252,19 +320,14 @@ def model_description(
   </LogCategories>
 
   <DefaultExperiment startTime="{_number(described["start_time"])}" \
-stopTime="{_number(described["stop_time"])}" stepSize="{_number(described["sample_time"])}"/>
+stopTime="{_number(described["stop_time"])}" stepSize="{step}"/>
 
   <ModelVariables>
 {chr(10).join(rows)}
   </ModelVariables>
 
   <ModelStructure>
-    <Outputs>
-{unknowns}
-    </Outputs>
-    <InitialUnknowns>
-{unknowns}
-    </InitialUnknowns>
+{structure}
   </ModelStructure>
 
 </fmiModelDescription>
@@ -308,11 +371,14 @@ and a logged message naming it; the FMU state can be got and set (not serialised
 """
 
 
-def export_fmu(kind: str, scenario: Scenario, out: str | Path) -> Path:
+def export_fmu(kind: str, scenario: Scenario, out: str | Path, fmi_version: str = "2.0") -> Path:
     """Write the FMU ``kind`` (``controller``, ``plant``, ``winder``) of ``scenario`` to
-    ``out`` (atomically: a failed export leaves no file)."""
+    ``out`` (atomically: a failed export leaves no file), for FMI ``fmi_version`` (``"2.0"``,
+    or ``"3.0"``: Co-Simulation without event mode or clocks)."""
     if kind not in KINDS:
         raise FmuError(f"kind: '{kind}' is not one of {', '.join(KINDS)}")
+    if fmi_version not in _TYPES:
+        raise FmuError(f"fmi version: '{fmi_version}' is not one of {', '.join(_TYPES)}")
     if scenario.to_core_config().get("model", "lumped") != "lumped":
         raise FmuError(f"model: the FMUs hold the lumped model, not '{scenario.model}'")
     cfg = scenario.to_core_config()
@@ -332,9 +398,10 @@ def export_fmu(kind: str, scenario: Scenario, out: str | Path) -> Path:
     try:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(
-                "modelDescription.xml", model_description(kind, scenario, described, params, guid)
+                "modelDescription.xml",
+                model_description(kind, scenario, described, params, guid, fmi_version),
             )
-            z.write(fmu_library(), f"binaries/{_PLATFORM}/contactroll_{kind}.so")
+            z.write(fmu_library(), f"binaries/{_PLATFORM[fmi_version]}/contactroll_{kind}.so")
             z.writestr("resources/fmu.json", json.dumps(resources, indent=1, allow_nan=False))
             z.writestr(
                 "documentation/index.html", _documentation(kind, scenario, described, params)

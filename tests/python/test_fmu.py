@@ -172,6 +172,39 @@ def test_export_fmu_command_writes_the_fmu_and_refuses_a_bad_kind(tmp_path, caps
     out = tmp_path / "w.fmu"
     assert main(["export-fmu", "winder", "--out", str(out), "paper-winder"]) == 0
     assert validate_fmu(str(out)) == []
+    assert main(["export-fmu", "plant", "--out", str(out), "--fmi", "3"]) == 0
+    assert read_model_description(str(out)).fmiVersion == "3.0"
+    assert main(["export-fmu", "plant", "--out", str(out), "--fmi", "4"]) == 2
     assert main(["export-fmu", "motor", "--out", str(tmp_path / "m.fmu")]) == 2
     assert "kind: 'motor' is not one of controller, plant, winder" in capsys.readouterr().err
     assert not (tmp_path / "m.fmu").exists()
+
+
+@pytest.fixture(scope="module")
+def fmus3(paper, tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmu3")
+    return {k: str(export_fmu(k, paper, out / f"{k}.fmu", "3.0")) for k in KINDS}
+
+
+def test_fmi3_fmus_validate_and_the_winder_gives_the_native_run(fmus3, native):
+    for kind, path in fmus3.items():
+        assert validate_fmu(path) == [], kind
+    md = read_model_description(fmus3["winder"])
+    assert md.fmiVersion == "3.0"
+    assert {v.name: v.unit for v in md.modelVariables}["f_nip"] == "N"
+    res = simulate_fmu(fmus3["winder"], output_interval=125e-6, output=["delta", "f_nip"])
+    n = len(native.t)
+    for name in ("delta", "f_nip"):
+        ours = np.asarray(native.columns[name])
+        assert np.max(np.abs(res[name][:n] - ours)) <= 1e-6 * np.ptp(ours), name
+
+
+def test_fmi3_refuses_a_bad_parameter_with_a_logged_message(fmus3):
+    log = []
+    with pytest.raises(Exception, match="fmi3SetFloat64"):
+        simulate_fmu(
+            fmus3["plant"],
+            start_values={"plant.contact_roll_mass": -1.0},
+            logger=lambda *args: log.append(args[-1].decode()),
+        )
+    assert "plant.contact_roll_mass = -1 is outside the allowed range (0, inf) kg" in log

@@ -27,6 +27,36 @@ pub type Logger = unsafe extern "C" fn(
     ...
 );
 
+/// `fmi3LogMessageCallback`.
+pub type Logger3 = unsafe extern "C" fn(
+    env: *mut c_void,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+);
+
+/// Where the log goes: the importer's FMI 2.0 or FMI 3.0 logger and its environment.
+#[derive(Clone, Copy)]
+pub enum LogSink {
+    None,
+    Fmi2(Logger, *mut c_void),
+    Fmi3(Logger3, *mut c_void),
+}
+
+impl LogSink {
+    /// The sink of FMI 2.0 callbacks.
+    pub fn of_fmi2(callbacks: Option<&CallbackFunctions>) -> LogSink {
+        match callbacks {
+            Some(CallbackFunctions {
+                logger: Some(l),
+                component_environment,
+                ..
+            }) => LogSink::Fmi2(*l, *component_environment),
+            _ => LogSink::None,
+        }
+    }
+}
+
 /// `fmi2CallbackFunctions`.
 #[repr(C)]
 pub struct CallbackFunctions {
@@ -105,8 +135,7 @@ pub struct Saved {
 
 pub struct Instance {
     name: CString,
-    logger: Option<Logger>,
-    environment: *mut c_void,
+    sink: LogSink,
     debug_logging: bool,
     pub kind: Kind,
     resources: Resources,
@@ -162,7 +191,7 @@ impl Instance {
         name: &str,
         guid: &str,
         resources: Resources,
-        callbacks: Option<&CallbackFunctions>,
+        sink: LogSink,
         debug_logging: bool,
     ) -> Result<Instance, String> {
         let kind = Kind::parse(&resources.kind)
@@ -188,8 +217,7 @@ impl Instance {
         let model = Model::new(kind, &c).map_err(|e| e.to_string())?;
         Ok(Instance {
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
-            logger: callbacks.and_then(|f| f.logger),
-            environment: callbacks.map_or(std::ptr::null_mut(), |f| f.component_environment),
+            sink,
             debug_logging,
             kind,
             start: c.time.start,
@@ -209,11 +237,10 @@ impl Instance {
         if status < ERROR && !self.debug_logging {
             return;
         }
-        // SAFETY: the logger and environment the importer gave `fmi2Instantiate`.
+        // SAFETY: the logger and environment the importer gave at instantiation.
         unsafe {
             log_to(
-                self.logger,
-                self.environment,
+                self.sink,
                 &self.name,
                 status,
                 if status >= ERROR {
@@ -310,12 +337,10 @@ impl Instance {
             &self.name.to_string_lossy(),
             &fresh.guid.clone(),
             fresh,
-            None,
+            self.sink,
             self.debug_logging,
         ) {
-            Ok(mut i) => {
-                i.logger = self.logger;
-                i.environment = self.environment;
+            Ok(i) => {
                 *self = i;
                 OK
             }
@@ -339,8 +364,11 @@ impl Instance {
         }
     }
 
-    /// The value of `vr`, checking its type.
+    /// The value of `vr`, checking its type (vr 0: the time, FMI 3.0's independent variable).
     pub fn get(&self, vr: u32, want: Type) -> Result<Value, String> {
+        if vr == 0 && want == Type::Real {
+            return Ok(self.time());
+        }
         if let Some(i) = self.parameter_index(vr) {
             return if want == Type::Real {
                 Ok(self.parameter_values[i])
@@ -468,23 +496,19 @@ impl Instance {
 /// it is written out.
 ///
 /// # Safety
-/// `logger` the importer's, taking `env`.
-pub unsafe fn log_to(
-    logger: Option<Logger>,
-    env: *mut c_void,
-    name: &CString,
-    status: c_int,
-    category: &str,
-    message: &str,
-) {
-    let Some(logger) = logger else {
-        return;
-    };
+/// `sink` the importer's logger with its environment.
+pub unsafe fn log_to(sink: LogSink, name: &CString, status: c_int, category: &str, message: &str) {
     let text = CString::new(message.replace('%', " percent").replace('\0', "")).unwrap_or_default();
     let category = CString::new(category).unwrap_or_default();
     // The importer's logger, called with valid NUL-terminated strings and no format
     // directive in the message.
-    logger(env, name.as_ptr(), status, category.as_ptr(), text.as_ptr());
+    match sink {
+        LogSink::None => {}
+        LogSink::Fmi2(logger, env) => {
+            logger(env, name.as_ptr(), status, category.as_ptr(), text.as_ptr())
+        }
+        LogSink::Fmi3(logger, env) => logger(env, status, category.as_ptr(), text.as_ptr()),
+    }
 }
 
 /// The inputs' start values and the variables of `kind` for the core config `json`.

@@ -1,4 +1,4 @@
-//! FMI 2.0 Co-Simulation FMUs of contactroll, built from the same Rust code the simulation
+//! FMI 2.0 (and 3.0, `fmi3.rs`) Co-Simulation FMUs of contactroll, built from the same Rust code the simulation
 //! runs (nothing re-implemented): `controller` (one drive's controller, stepping at its sample
 //! time), `plant` (the lumped winder with the drives' force command and an external force as
 //! inputs) and `winder` (plant and controllers, the scenario's schedule acting inside).
@@ -8,23 +8,27 @@
 //! records. The FMI functions are declared here in Rust after the FMI 2.0 standard's
 //! `fmi2Functions.h`; every one catches a panic (logged, `fmi2Error`), so none crosses the C
 //! ABI. Communication steps are whole numbers of controller samples (the controller FMU: one).
+//! The same instances answer the FMI 3.0 Co-Simulation functions (`fmi3.rs`).
 //! `fmi2GetFMUstate`/`fmi2SetFMUstate` copy the model; serialising it is not supported.
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+mod fmi3;
 pub mod instance;
 mod models;
 pub mod variables;
 
-pub use instance::{describe, read_resources, uri_path, CallbackFunctions, Instance, Mode};
+pub use instance::{
+    describe, read_resources, uri_path, CallbackFunctions, Instance, LogSink, Mode,
+};
 use instance::{log_to, Saved, ERROR, OK};
 use variables::{Kind, Type};
 
 /// fmi2Status codes with no constant above.
 const DISCARD: c_int = 2;
 
-fn message_of(panic: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn message_of(panic: &(dyn std::any::Any + Send)) -> String {
     panic
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -37,7 +41,10 @@ fn message_of(panic: &(dyn std::any::Any + Send)) -> String {
 ///
 /// # Safety
 /// `c` null or an instance from `fmi2Instantiate` not yet freed.
-unsafe fn with_instance(c: *mut c_void, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
+pub(crate) unsafe fn with_instance(
+    c: *mut c_void,
+    f: impl FnOnce(&mut Instance) -> c_int,
+) -> c_int {
     let Some(inst) = (c as *mut Instance).as_mut() else {
         return ERROR;
     };
@@ -56,7 +63,7 @@ unsafe fn with_instance(c: *mut c_void, f: impl FnOnce(&mut Instance) -> c_int) 
 }
 
 /// The `n` entries of a C array (none for a null pointer or n = 0).
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> &'a [T] {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> &'a [T] {
     if p.is_null() || n == 0 {
         &[]
     } else {
@@ -64,7 +71,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> &'a [T] {
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
     if p.is_null() || n == 0 {
         &mut []
     } else {
@@ -72,7 +79,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
     }
 }
 
-unsafe fn text(p: *const c_char) -> String {
+pub(crate) unsafe fn text(p: *const c_char) -> String {
     if p.is_null() {
         String::new()
     } else {
@@ -112,7 +119,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let dir = uri_path(&location)
             .ok_or_else(|| format!("fmuResourceLocation '{location}' is not a file: URI"))?;
         let resources = read_resources(&dir)?;
-        Instance::new(&name, &text(guid), resources, callbacks, logging_on != 0)
+        Instance::new(
+            &name,
+            &text(guid),
+            resources,
+            LogSink::of_fmi2(callbacks),
+            logging_on != 0,
+        )
     }));
     let failed = match made {
         Ok(Ok(inst)) => return Box::into_raw(Box::new(inst)) as *mut c_void,
@@ -124,8 +137,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     };
     let cname = CString::new(name.replace('\0', "")).unwrap_or_default();
     log_to(
-        callbacks.and_then(|f| f.logger),
-        callbacks.map_or(std::ptr::null_mut(), |f| f.component_environment),
+        LogSink::of_fmi2(callbacks),
         &cname,
         ERROR,
         "logStatusError",

@@ -75,7 +75,14 @@ fn callbacks() -> CallbackFunctions {
 }
 
 fn instance(kind: &str, f: &CallbackFunctions) -> *mut c_void {
-    let inst = Instance::new(kind, "{test}", resources(kind), Some(f), false).unwrap();
+    let inst = Instance::new(
+        kind,
+        "{test}",
+        resources(kind),
+        LogSink::of_fmi2(Some(f)),
+        false,
+    )
+    .unwrap();
     Box::into_raw(Box::new(inst)) as *mut c_void
 }
 

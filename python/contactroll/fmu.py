@@ -23,6 +23,8 @@ import html
 import json
 import math
 import os
+import platform
+import sys
 import tempfile
 import uuid
 import zipfile
@@ -161,8 +163,19 @@ _TYPES = {
     "2.0": {"real": "Real", "integer": "Integer", "boolean": "Boolean"},
     "3.0": {"real": "Float64", "integer": "Int32", "boolean": "Boolean"},
 }
-#: Where the binary goes, per FMI version.
-_PLATFORM = {"2.0": "linux64", "3.0": "x86_64-linux"}
+
+
+def _platform(version: str) -> str:
+    """The binaries folder of this machine's library: FMI 2.0 names only x86-64 Linux
+    (``linux64``); FMI 3.0 names the architecture (``x86_64-linux``, ``aarch64-linux``)."""
+    machine = platform.machine().lower().replace("amd64", "x86_64").replace("arm64", "aarch64")
+    if not sys.platform.startswith("linux"):
+        raise FmuError(f"the FMU library is built for Linux only, not {sys.platform}")
+    if version == "3.0":
+        return f"{machine}-linux"
+    if machine != "x86_64":
+        raise FmuError(f"FMI 2.0 names no platform for {machine} Linux: export with --fmi 3")
+    return "linux64"
 
 
 def _variable(
@@ -401,7 +414,7 @@ def export_fmu(kind: str, scenario: Scenario, out: str | Path, fmi_version: str 
                 "modelDescription.xml",
                 model_description(kind, scenario, described, params, guid, fmi_version),
             )
-            z.write(fmu_library(), f"binaries/{_PLATFORM[fmi_version]}/contactroll_{kind}.so")
+            z.write(fmu_library(), f"binaries/{_platform(fmi_version)}/contactroll_{kind}.so")
             z.writestr("resources/fmu.json", json.dumps(resources, indent=1, allow_nan=False))
             z.writestr(
                 "documentation/index.html", _documentation(kind, scenario, described, params)

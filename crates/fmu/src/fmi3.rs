@@ -9,7 +9,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::instance::{log_to, read_resources, LogSink, Logger3, ERROR, OK};
 use crate::variables::Type;
-use crate::{message_of, slice, slice_mut, text, with_instance, Instance, Mode};
+use crate::{get_values, message_of, set_values, text, with_instance, Instance, Mode};
 
 #[no_mangle]
 pub extern "C" fn fmi3GetVersion() -> *const c_char {
@@ -159,43 +159,6 @@ pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> c_int {
     with_instance(instance, |i| i.reset())
 }
 
-unsafe fn get<T>(
-    instance: *mut c_void,
-    vr: *const u32,
-    n: usize,
-    out: *mut T,
-    t: Type,
-    convert: impl Fn(f64) -> T,
-) -> c_int {
-    with_instance(instance, |i| {
-        for (slot, &r) in slice_mut(out, n).iter_mut().zip(slice(vr, n)) {
-            match i.get(r, t) {
-                Ok(v) => *slot = convert(v),
-                Err(e) => return i.fail(&e),
-            }
-        }
-        OK
-    })
-}
-
-unsafe fn set<T: Copy>(
-    instance: *mut c_void,
-    vr: *const u32,
-    n: usize,
-    values: *const T,
-    t: Type,
-    convert: impl Fn(T) -> f64,
-) -> c_int {
-    with_instance(instance, |i| {
-        for (&r, &v) in slice(vr, n).iter().zip(slice(values, n)) {
-            if let Err(e) = i.set(r, convert(v), t) {
-                return i.fail(&e);
-            }
-        }
-        OK
-    })
-}
-
 /// # Safety
 /// FMI 3.0: `vr` of `n` and `values` of `n_values` elements (scalars only: n = n_values).
 #[no_mangle]
@@ -206,7 +169,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut f64,
     n_values: usize,
 ) -> c_int {
-    get(instance, vr, n.min(n_values), values, Type::Real, |v| v)
+    get_values(instance, vr, n.min(n_values), values, Type::Real, |v| v)
 }
 
 /// # Safety
@@ -219,7 +182,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const f64,
     n_values: usize,
 ) -> c_int {
-    set(instance, vr, n.min(n_values), values, Type::Real, |v| v)
+    set_values(instance, vr, n.min(n_values), values, Type::Real, |v| v)
 }
 
 /// # Safety
@@ -232,7 +195,7 @@ pub unsafe extern "C" fn fmi3GetInt32(
     values: *mut i32,
     n_values: usize,
 ) -> c_int {
-    get(instance, vr, n.min(n_values), values, Type::Integer, |v| {
+    get_values(instance, vr, n.min(n_values), values, Type::Integer, |v| {
         v as i32
     })
 }
@@ -247,7 +210,7 @@ pub unsafe extern "C" fn fmi3SetInt32(
     values: *const i32,
     n_values: usize,
 ) -> c_int {
-    set(
+    set_values(
         instance,
         vr,
         n.min(n_values),
@@ -267,7 +230,7 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     values: *mut bool,
     n_values: usize,
 ) -> c_int {
-    get(instance, vr, n.min(n_values), values, Type::Boolean, |v| {
+    get_values(instance, vr, n.min(n_values), values, Type::Boolean, |v| {
         v != 0.0
     })
 }
@@ -282,7 +245,7 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     values: *const bool,
     n_values: usize,
 ) -> c_int {
-    set(instance, vr, n.min(n_values), values, Type::Boolean, |v| {
+    set_values(instance, vr, n.min(n_values), values, Type::Boolean, |v| {
         f64::from(u8::from(v))
     })
 }

@@ -215,7 +215,7 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> c_int {
 }
 
 /// Get `n` values of type `t` into `out` through `convert`.
-unsafe fn get_values<T>(
+pub(crate) unsafe fn get_values<T>(
     c: *mut c_void,
     vr: *const u32,
     n: usize,
@@ -236,7 +236,7 @@ unsafe fn get_values<T>(
 }
 
 /// Set `n` values of type `t` from `values`.
-unsafe fn set_values<T: Copy>(
+pub(crate) unsafe fn set_values<T: Copy>(
     c: *mut c_void,
     vr: *const u32,
     n: usize,

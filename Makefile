@@ -15,10 +15,14 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 
-# Native core (release build) + Python package, editable.
+# Native core (release build) + Python package, editable; the FMU library beside the package
+# (contactroll export-fmu packs it).
 install: $(PY)
 	$(PIP) install -q "maturin>=1.5,<2"
 	$(PIP) install -q --no-build-isolation -e ".[test]"
+	cargo build --release -q -p contactroll-fmu
+	cp target/release/libcontactroll_fmu.so python/contactroll/libcontactroll_fmu.so.tmp
+	mv python/contactroll/libcontactroll_fmu.so.tmp python/contactroll/libcontactroll_fmu.so
 
 run: install
 	$(VENV)/bin/contactroll simulate paper-winder --out $(OUT)
@@ -32,11 +36,12 @@ lint: install
 rust-test:
 	cargo test --workspace -q
 
-# The controller through its C ABI, compiled and linked as a drive's firmware would; then
-# fuzzed through the same ABI.
+# The controller through its C ABI, compiled and linked as a drive's firmware would (replaying
+# the Rust controller's trace bit for bit); then fuzzed through the same ABI.
 C_TESTS := test_controller fuzz_controller
 c-test:
 	cargo build --release -q -p contactroll-control-ffi
+	cargo test -q -p contactroll-control-ffi --test trace
 	for t in $(C_TESTS); do \
 	  gcc -std=c11 -O2 -Wall -Wextra -Werror -Icrates/control/include tests/c/$$t.c \
 	    target/release/libcontactroll_control.a -lm -lpthread -ldl -o target/$${t}_c \

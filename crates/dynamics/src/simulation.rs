@@ -544,18 +544,31 @@ impl Simulation {
         self.recorder.push(&row);
     }
 
+    /// Step `n` controller samples with subnormals flushed to zero: the one entry of batch
+    /// runs (`run`), the twin and an FMU. Open-ended: the span of the config is not checked.
+    pub fn step(&mut self, n: u64) -> Result<(), CoreError> {
+        let _ftz = FlushToZero::enable();
+        for _ in 0..n {
+            self.step_sample()?;
+        }
+        Ok(())
+    }
+
+    /// Acknowledge every drive's error state (an operator's Acknowledge; the drives resume
+    /// at their next sample).
+    pub fn acknowledge(&mut self) {
+        for d in &mut self.drives {
+            d.acknowledge();
+        }
+    }
+
     /// Run to the end. `progress(fraction)` is called about 100 times; returning false aborts.
     pub fn run(&mut self, mut progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
         let chunk = (self.n_samples / 100).max(1);
         // Report in chunks: a countdown, not a 64-bit division per sample.
         while self.sample < self.n_samples {
             let until = (self.sample + chunk).min(self.n_samples);
-            {
-                let _ftz = FlushToZero::enable();
-                while self.sample < until {
-                    self.step_sample()?;
-                }
-            }
+            self.step(until - self.sample)?;
             if !progress(self.sample as f64 / self.n_samples as f64) {
                 return Err(CoreError::Config("interrupted".into()));
             }

@@ -17,6 +17,8 @@ use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::simulation::SetPoints;
 use contactroll_dynamics::{Config, CoreError, Simulation};
 
+mod stepping;
+
 create_exception!(
     contactroll._core,
     NumericalError,
@@ -193,6 +195,7 @@ fn expm<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
+    m.add_class::<stepping::Stepping>()?;
     m.add_function(wrap_pyfunction!(expm, m)?)?;
     m.add("NumericalError", m.py().get_type_bound::<NumericalError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -9,7 +9,7 @@ PY_DIRS := $(wildcard python tests benchmarks tools)
 # maturin (the build backend) and the tools run from the venv.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: run test install lint rust-test c-test py-test bench clean
+.PHONY: run test install lint rust-test c-test py-test bench clean twin-deps
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -18,7 +18,7 @@ $(PY):
 # Native core (release build) + Python package, editable.
 install: $(PY)
 	$(PIP) install -q "maturin>=1.5,<2"
-	$(PIP) install -q --no-build-isolation -e ".[test]"
+	$(PIP) install -q --no-build-isolation -e ".[test,twin]"
 
 run: install
 	$(VENV)/bin/contactroll simulate paper-winder --out $(OUT)
@@ -43,7 +43,13 @@ c-test:
 	  && ./target/$${t}_c || exit 1; \
 	done
 
-py-test: install
+# What the twin's tests need beyond PyPI: node-opcua (the independent OPC UA client) and uPlot
+# from npm, Debian's chromium for the HMI test (driven by playwright with this executable).
+twin-deps:
+	test -d tests/opcua/node_modules || npm ci --prefix tests/opcua --no-audit --no-fund
+	test -x /usr/bin/chromium || (apt-get update && apt-get install -y chromium)
+
+py-test: install twin-deps
 	$(VENV)/bin/pytest -q
 
 test: lint rust-test c-test py-test

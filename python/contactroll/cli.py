@@ -389,6 +389,9 @@ def _register_analyse() -> None:
     from .cli_analyse import analyse_app
 
     app.add_typer(analyse_app, name="analyse")
+    from .cli_twin import twin_command
+
+    app.command(name="twin")(twin_command)
 
 
 _register_analyse()

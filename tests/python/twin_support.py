@@ -38,7 +38,8 @@ def twin_config(state_dir: Path, hmi: bool = False, **opcua: Any):
 
 
 def client_certificate(folder: Path, name: str = "client") -> tuple[Path, Path]:
-    """A self-signed client certificate (DER) and key (PEM)."""
+    """A self-signed client certificate (DER; PEM beside it as ``NAME.cert.pem``) and its key
+    (PEM), for the application URI ``urn:contactroll:test:NAME``."""
     from asyncua.crypto.cert_gen import (
         dump_private_key_as_pem,
         generate_private_key,
@@ -61,6 +62,7 @@ def client_certificate(folder: Path, name: str = "client") -> tuple[Path, Path]:
     folder.mkdir(parents=True, exist_ok=True)
     cert_path, key_path = folder / f"{name}.der", folder / f"{name}.pem"
     cert_path.write_bytes(cert.public_bytes(serialization.Encoding.DER))
+    (folder / f"{name}.cert.pem").write_bytes(cert.public_bytes(serialization.Encoding.PEM))
     key_path.write_bytes(dump_private_key_as_pem(key))
     return cert_path, key_path
 

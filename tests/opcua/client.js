@@ -1,0 +1,81 @@
+// An independent OPC UA client (node-opcua) for contactroll's twin tests.
+// Usage: node client.js SPEC.json  — runs the steps of SPEC and prints one JSON line:
+// {"connected": bool, "error": "...", "steps": [{op, node, status, value}, ...]}.
+"use strict";
+const fs = require("fs");
+const {
+  OPCUAClient, MessageSecurityMode, SecurityPolicy, AttributeIds, DataType, UserTokenType,
+} = require("node-opcua-client");
+const { OPCUACertificateManager } = require("node-opcua-certificate-manager");
+
+async function main() {
+  const spec = JSON.parse(fs.readFileSync(process.argv[2], "utf8"));
+  const out = { connected: false, steps: [] };
+  const manager = new OPCUACertificateManager({
+    rootFolder: spec.pki, automaticallyAcceptUnknownCertificate: false,
+  });
+  await manager.initialize();
+  if (spec.serverCert) await manager.trustCertificate(fs.readFileSync(spec.serverCert));
+  const secure = spec.security !== "None";
+  const client = OPCUAClient.create({
+    applicationName: "contactroll-node-test",
+    applicationUri: spec.applicationUri,
+    securityMode: secure ? MessageSecurityMode.SignAndEncrypt : MessageSecurityMode.None,
+    securityPolicy: secure ? SecurityPolicy[spec.policy || "Basic256Sha256"] : SecurityPolicy.None,
+    certificateFile: spec.cert,
+    privateKeyFile: spec.key,
+    clientCertificateManager: manager,
+    endpointMustExist: false,
+    connectionStrategy: { maxRetry: 0, initialDelay: 100, maxDelay: 200 },
+    requestedSessionTimeout: 30000,
+  });
+  let session;
+  try {
+    await client.connect(spec.url);
+    const identity = spec.user
+      ? { type: UserTokenType.UserName, userName: spec.user, password: spec.password }
+      : { type: UserTokenType.Anonymous };
+    session = await client.createSession(identity);
+    out.connected = true;
+    const ns = (await session.readNamespaceArray()).indexOf("urn:contactroll");
+    const id = (node) => `ns=${ns};s=ContactRollDrive.${node}`;
+    for (const step of spec.steps || []) {
+      const r = { op: step.op, node: step.node };
+      if (step.op === "write") {
+        const type = step.type === "Boolean" ? DataType.Boolean : DataType.Double;
+        const status = await session.write({
+          nodeId: id(step.node), attributeId: AttributeIds.Value,
+          value: { value: { dataType: type, value: step.value } },
+        });
+        r.status = status.name;
+      } else if (step.op === "read") {
+        const dv = await session.read({ nodeId: id(step.node), attributeId: AttributeIds.Value });
+        r.status = dv.statusCode.name;
+        r.value = dv.value.value;
+      } else if (step.op === "waitFor") {
+        // Poll until |value - target| <= tol or the timeout: the time it took is `after_s`.
+        const started = Date.now();
+        for (;;) {
+          const dv = await session.read({ nodeId: id(step.node), attributeId: AttributeIds.Value });
+          r.value = dv.value.value;
+          if (Math.abs(r.value - step.value) <= step.tol) { r.status = "Good"; break; }
+          if (Date.now() - started > step.timeout * 1000) { r.status = "Timeout"; break; }
+          await new Promise((res) => setTimeout(res, 20));
+        }
+        r.after_s = (Date.now() - started) / 1000;
+      }
+      out.steps.push(r);
+    }
+  } catch (err) {
+    out.error = String(err && err.message ? err.message : err).split("\n")[0];
+  } finally {
+    try { if (session) await session.close(); } catch (e) { /* closing after a refusal */ }
+    try { await client.disconnect(); } catch (e) { /* idem */ }
+  }
+  process.stdout.write(JSON.stringify(out) + "\n");
+}
+
+main().then(() => process.exit(0), (err) => {
+  process.stdout.write(JSON.stringify({ connected: false, error: String(err) }) + "\n");
+  process.exit(0);
+});

@@ -9,14 +9,14 @@ PY_DIRS := $(wildcard python tests benchmarks tools)
 # maturin (the build backend) and the tools run from the venv.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: run test install lint rust-test c-test py-test bench clean twin-deps
+.PHONY: run test install lint rust-test c-test py-test bench clean twin-deps hmi-assets
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 
 # Native core (release build) + Python package, editable.
-install: $(PY)
+install: $(PY) hmi-assets
 	$(PIP) install -q "maturin>=1.5,<2"
 	$(PIP) install -q --no-build-isolation -e ".[test,twin]"
 
@@ -42,6 +42,11 @@ c-test:
 	    target/release/libcontactroll_control.a -lm -lpthread -ldl -o target/$${t}_c \
 	  && ./target/$${t}_c || exit 1; \
 	done
+
+# The HMI's chart library (uPlot) from npm, served by `contactroll twin` itself (no CDN).
+hmi-assets:
+	test -d python/contactroll/twin/web/node_modules || \
+	  npm ci --prefix python/contactroll/twin/web --no-audit --no-fund
 
 # What the twin's tests need beyond PyPI: node-opcua (the independent OPC UA client) and uPlot
 # from npm, Debian's chromium for the HMI test (driven by playwright with this executable).

@@ -15,6 +15,7 @@ port = 8080                 # 0: no HMI
 [twin]
 state_dir = "twin-state"    # relative to this file; server certificate, trust list, audit log
 batch = 0.002               # s of simulated time stepped per wall-clock deadline
+lead = 0.01                 # s the simulated time may run ahead of the wall clock
 time_scale = 1.0            # simulated seconds per wall-clock second
 nip_force_max = 20000.0     # N, MaxValue of NipForce (default: the drives' peak force)
 damping_constant_max = 1e6  # N·s/m, MaxValue of DampingConstant
@@ -61,6 +62,7 @@ class TwinConfig:
     hmi_port: int = 8080
     state_dir: Path = Path("twin-state")
     batch: float = 0.002
+    lead: float = 0.01
     time_scale: float = 1.0
     nip_force_max: float | None = None
     damping_constant_max: float = 1e6
@@ -70,7 +72,7 @@ class TwinConfig:
 _SECTIONS = {
     "opcua": {"host", "port", "anonymous", "max_message_size", "max_nodes_per_request"},
     "hmi": {"host", "port"},
-    "twin": {"state_dir", "batch", "time_scale", "nip_force_max", "damping_constant_max"},
+    "twin": {"state_dir", "batch", "lead", "time_scale", "nip_force_max", "damping_constant_max"},
     "users": None,
 }
 
@@ -132,6 +134,7 @@ def parse_twin_config(data: dict[str, Any], base: Path) -> TwinConfig:
     state = Path(_string("twin.state_dir", t.get("state_dir", str(c.state_dir)))).expanduser()
     c.state_dir = state if state.is_absolute() else base / state
     c.batch = _number("twin.batch", t.get("batch", c.batch), 1e-4, 0.1)
+    c.lead = _number("twin.lead", t.get("lead", c.lead), 0.0, 1.0)
     c.time_scale = _number("twin.time_scale", t.get("time_scale", c.time_scale), 0.01, 100.0)
     if "nip_force_max" in t:
         c.nip_force_max = _number("twin.nip_force_max", t["nip_force_max"], 1.0, 1e7)

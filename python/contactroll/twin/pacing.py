@@ -2,9 +2,10 @@
 
 The core steps in batches of ``n`` controller samples (the sample time stays exact in
 simulated time: the batch only groups samples). Batch ``i`` covers the simulated interval
-``[i·n·Ts, (i+1)·n·Ts]`` (on the wall clock scaled by ``time_scale``); it may be computed one
-batch ahead, from the start of the interval before, and must be done when the wall clock
-reaches the end of its own interval: its deadline. The pacer sleeps until a batch is due,
+``[i·n·Ts, (i+1)·n·Ts]`` (on the wall clock scaled by ``time_scale``); it may be computed up
+to ``lead`` ahead (default 10 ms: the simulated time runs at most that much ahead of the wall
+clock) and must be done when the wall clock reaches the end of its own interval: its
+deadline. The pacer sleeps until a batch is due,
 steps it with the GIL released, and measures
 
 - the lateness of each batch: how long after its due instant it started (scheduler jitter,
@@ -39,6 +40,7 @@ class Pacer:
         sample_time: float,
         batch: float = 0.002,
         time_scale: float = 1.0,
+        lead: float = 0.01,
         resync_after: float = 1.0,
         clock: Callable[[], float] = time.perf_counter,
     ) -> None:
@@ -48,6 +50,9 @@ class Pacer:
         self.sample_time = sample_time
         self.samples_per_batch = max(1, round(batch / sample_time))
         self.time_scale = time_scale
+        #: Batches that may be computed ahead of their interval (wall-clock stalls shorter
+        #: than the lead, a GIL held by the servers, cost no deadline).
+        self.lead_batches = max(1, round(lead / (self.samples_per_batch * sample_time)))
         self.resync_after = resync_after
         self._clock = clock
         self._stop = threading.Event()
@@ -82,14 +87,14 @@ class Pacer:
         n, period = self.samples_per_batch, self.batch_wall_time
         base, done = self._clock(), 0
         while not self._stop.is_set():
-            # A batch may be computed one period ahead of its interval (its result is then
-            # ready when the interval starts); its deadline is the end of its interval.
-            due = base + max(0, done - 1) * period
+            # A batch may be computed `lead_batches` ahead of its interval; its deadline is
+            # the end of its interval.
+            due = base + max(0, done - self.lead_batches) * period
             wait = due - self._clock()
             if wait > 0 and self._stop.wait(wait):
                 break
             woke = self._clock()
-            if woke - due > self.resync_after:
+            if woke - due > self.resync_after + self.lead_batches * period:
                 base, done, due = woke, 0, woke
                 self.resyncs += 1
             try:
@@ -106,6 +111,12 @@ class Pacer:
                 if late_by > 0:
                     self.missed_deadlines += 1
                     self.missed_samples += min(n, math.ceil(late_by / (period / n)))
+
+    def reset_stats(self) -> None:
+        """Start a new measurement window (after clients connected, say)."""
+        with self._lock:
+            self.missed_deadlines = self.missed_samples = 0
+            self._lateness.clear()
 
     def stats(self) -> dict[str, Any]:
         """Counts and lateness percentiles (ms) so far."""

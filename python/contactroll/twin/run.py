@@ -52,7 +52,7 @@ async def start_twin(core_config: dict[str, Any], config: TwinConfig) -> Running
     audit = AuditLog(config.state_dir / "audit.jsonl")
     users = Users(config.users, anonymous_read_only=config.anonymous == "read-only")
     twin = Twin(core_config, audit, config.nip_force_max, config.damping_constant_max)
-    pacer = Pacer(twin.sim, twin.sample_time, config.batch, config.time_scale)
+    pacer = Pacer(twin.sim, twin.sample_time, config.batch, config.time_scale, config.lead)
     opcua = TwinServer(
         twin,
         users,

@@ -9,7 +9,7 @@ PY_DIRS := $(wildcard python tests benchmarks tools)
 # maturin (the build backend) and the tools run from the venv.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: run test install lint rust-test c-test py-test bench clean twin-deps hmi-assets
+.PHONY: run test install lint rust-test c-test py-test bench clean twin-deps hmi-assets bench-twin
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -61,6 +61,10 @@ test: lint rust-test c-test py-test
 
 bench: install
 	$(PY) benchmarks/run.py
+
+# The twin under load: 20 OPC UA clients subscribed at 10 Hz and a browser on the HMI, 60 s.
+bench-twin: install twin-deps
+	$(PY) benchmarks/twin_load.py --clients 20 --seconds 60 --out benchmarks/twin-load.json
 
 clean:
 	rm -rf out target $(VENV)

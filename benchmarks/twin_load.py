@@ -27,43 +27,37 @@ sys.path.insert(0, str(ROOT / "tests" / "python"))
 
 async def _clients(url: str, cert: str, key: str, count: int, seconds: float) -> None:
     """Child process: ``count`` subscribed clients; prints 'connected', then the counts."""
-    from asyncua import Client
+    from twin_support import subscribed_viewer
 
     received = [0] * count
-    ready = asyncio.Event()
+    started, ended = [0] * count, [0] * count
+    all_ready = asyncio.Event()
     connected = 0
 
-    async def one(i: int) -> None:
-        nonlocal connected
-        c = Client(url, timeout=60)
-        c.application_uri = "urn:contactroll:test:bench"
-        c.set_user("victor")
-        c.set_password("victor-secret")
-        await c.set_security_string(f"Basic256Sha256,SignAndEncrypt,{cert},{key}")
-        async with c:
-            idx = await c.get_namespace_index("urn:contactroll")
-            nodes = [
-                c.get_node(f"ns={idx};s=ContactRollDrive.{p}")
-                for p in ("ContactForce", "Penetration", "Position", "NipForce.ActualValue")
-            ]
+    def one(i: int):
+        def on_change() -> None:
+            received[i] += 1
 
-            class Count:
-                def datachange_notification(self, node, val, data):
-                    received[i] += 1
-
-            sub = await c.create_subscription(100, Count())
-            await sub.subscribe_data_change(nodes)
+        def ready() -> None:
+            nonlocal connected
             connected += 1
             if connected == count:
                 print("connected", flush=True)
-                ready.set()
-            await ready.wait()
-            before = received[i]
+                all_ready.set()
+
+        async def done() -> None:
+            await all_ready.wait()
+            started[i] = received[i]
             await asyncio.sleep(seconds)
-            received[i] -= before
+            ended[i] = received[i]
+
+        return subscribed_viewer(url, cert, key, on_change, ready, done)
 
     await asyncio.gather(*(one(i) for i in range(count)))
-    print(json.dumps({"notifications": received}), flush=True)
+    print(
+        json.dumps({"notifications": [e - s for e, s in zip(ended, started, strict=True)]}),
+        flush=True,
+    )
 
 
 def main() -> None:

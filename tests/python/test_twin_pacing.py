@@ -89,8 +89,13 @@ def test_a_short_load_holds_every_controller_sample(small_scenario, tmp_path):
     pytest.importorskip("asyncua")
     httpx = pytest.importorskip("httpx")
     import websockets
-    from asyncua import Client
-    from twin_support import PASSWORDS, TwinThread, client_certificate, twin_config
+    from twin_support import (
+        PASSWORDS,
+        TwinThread,
+        client_certificate,
+        subscribed_viewer,
+        twin_config,
+    )
 
     twin = TwinThread(small_scenario.to_core_config(), twin_config(tmp_path / "s", hmi=True))
     cert, key = client_certificate(tmp_path / "c", "load")
@@ -100,27 +105,16 @@ def test_a_short_load_holds_every_controller_sample(small_scenario, tmp_path):
     connected: list[str] = []
 
     async def opcua_client():
-        c = Client(twin.url, timeout=20)
-        c.application_uri = "urn:contactroll:test:load"
-        c.set_user("victor")
-        c.set_password(PASSWORDS["victor"])
-        await c.set_security_string(f"Basic256Sha256,SignAndEncrypt,{cert},{key}")
-        async with c:
-            idx = await c.get_namespace_index("urn:contactroll")
-            nodes = [
-                c.get_node(f"ns={idx};s=ContactRollDrive.{p}")
-                for p in ("ContactForce", "Penetration", "Position", "NipForce.ActualValue")
-            ]
+        def count():
+            received["opcua"] += 1
 
-            class Count:
-                def datachange_notification(self, node, val, data):
-                    received["opcua"] += 1
-
-            sub = await c.create_subscription(100, Count())
-            await sub.subscribe_data_change(nodes)
-            connected.append("opcua")
+        async def until_stopped():
             while not stop.is_set():
                 await asyncio.sleep(0.1)
+
+        await subscribed_viewer(
+            twin.url, cert, key, count, lambda: connected.append("opcua"), until_stopped
+        )
 
     async def hmi_client():
         http = httpx.AsyncClient(base_url=twin.running.hmi.url)

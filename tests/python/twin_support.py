@@ -90,3 +90,32 @@ class TwinThread:
         asyncio.run_coroutine_threadsafe(self.running.stop(), self.loop).result(timeout=30)
         self.loop.call_soon_threadsafe(self.loop.stop)
         self.thread.join(timeout=10)
+
+
+#: Values a load client subscribes to.
+LOAD_VALUES = ("ContactForce", "Penetration", "Position", "NipForce.ActualValue")
+
+
+async def subscribed_viewer(url: str, cert: Path, key: Path, on_change, ready, done) -> None:
+    """An asyncua client logged in as the viewer over Basic256Sha256/SignAndEncrypt,
+    subscribed to :data:`LOAD_VALUES` at 10 Hz; calls ``on_change()`` per notification,
+    ``ready()`` once subscribed, and holds the session until ``await done()`` returns."""
+    from asyncua import Client
+
+    c = Client(url, timeout=60)
+    c.application_uri = f"urn:contactroll:test:{Path(cert).stem}"
+    c.set_user("victor")
+    c.set_password(PASSWORDS["victor"])
+    await c.set_security_string(f"Basic256Sha256,SignAndEncrypt,{cert},{key}")
+    async with c:
+        idx = await c.get_namespace_index("urn:contactroll")
+        nodes = [c.get_node(f"ns={idx};s=ContactRollDrive.{p}") for p in LOAD_VALUES]
+
+        class Count:
+            def datachange_notification(self, node, val, data):
+                on_change()
+
+        sub = await c.create_subscription(100, Count())
+        await sub.subscribe_data_change(nodes)
+        ready()
+        await done()

@@ -87,9 +87,9 @@ class Pacer:
         n, period = self.samples_per_batch, self.batch_wall_time
         base, done = self._clock(), 0
         while not self._stop.is_set():
-            # A batch may be computed `lead_batches` ahead of its interval; its deadline is
-            # the end of its interval.
-            due = base + max(0, done - self.lead_batches) * period
+            # Batch `done` may start once the wall clock is within the lead of its end (the
+            # simulated time then runs at most `lead` ahead); its deadline is its end.
+            due = base + max(0, done + 1 - self.lead_batches) * period
             wait = due - self._clock()
             if wait > 0 and self._stop.wait(wait):
                 break

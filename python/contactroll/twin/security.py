@@ -65,22 +65,27 @@ APPLICATION_URI = "urn:contactroll:twin"
 _OFFERED = ", ".join(p.rsplit("#")[-1] for p in ALLOWED_POLICIES)
 
 _OID = ua.ObjectIds
-_SESSIONLESS = {
-    ua.NodeId(getattr(_OID, f"{n}Request_Encoding_DefaultBinary"))
-    for n in (
-        "CreateSession",
-        "ActivateSession",
-        "CloseSession",
-        "GetEndpoints",
-        "FindServers",
-        "CloseSecureChannel",
-    )
-}
+
+
+def _request_id(name: str) -> ua.NodeId:
+    """The binary encoding id of service request ``name`` (``"Read"``)."""
+    return ua.NodeId(getattr(_OID, f"{name}Request_Encoding_DefaultBinary"))
+
+
+def _request_ids(*names: str) -> set[ua.NodeId]:
+    return {_request_id(n) for n in names}
+
+
+_SESSIONLESS = _request_ids(
+    "CreateSession",
+    "ActivateSession",
+    "CloseSession",
+    "GetEndpoints",
+    "FindServers",
+    "CloseSecureChannel",
+)
 #: What an unsecured (None) channel may carry: discovery, nothing else.
-_DISCOVERY = {
-    ua.NodeId(getattr(_OID, f"{n}Request_Encoding_DefaultBinary"))
-    for n in ("GetEndpoints", "FindServers", "CloseSecureChannel")
-}
+_DISCOVERY = _request_ids("GetEndpoints", "FindServers", "CloseSecureChannel")
 #: Requests that list nodes (or items): the field counted against the per-request limit.
 _LISTS = {
     "Read": (ua.ReadParameters, "NodesToRead"),
@@ -98,27 +103,19 @@ _LISTS = {
     "HistoryRead": (ua.HistoryReadParameters, "NodesToRead"),
     "DeleteSubscriptions": (ua.DeleteSubscriptionsParameters, "SubscriptionIds"),
 }
-_LIST_IDS = {
-    ua.NodeId(getattr(_OID, f"{n}Request_Encoding_DefaultBinary")): (n, *v)
-    for n, v in _LISTS.items()
-}
+_LIST_IDS = {_request_id(n): (n, *v) for n, v in _LISTS.items()}
 #: Services that change the address space or history: refused to everyone.
-_REFUSED = {
-    ua.NodeId(getattr(_OID, f"{n}Request_Encoding_DefaultBinary"))
-    for n in (
-        "AddNodes",
-        "DeleteNodes",
-        "AddReferences",
-        "DeleteReferences",
-        "HistoryUpdate",
-        "RegisterServer",
-        "RegisterServer2",
-        "TransferSubscriptions",
-    )
-}
-_CREATE_SESSION = ua.NodeId(_OID.CreateSessionRequest_Encoding_DefaultBinary)
-_WRITE = ua.NodeId(_OID.WriteRequest_Encoding_DefaultBinary)
-_CALL = ua.NodeId(_OID.CallRequest_Encoding_DefaultBinary)
+_REFUSED = _request_ids(
+    "AddNodes",
+    "DeleteNodes",
+    "AddReferences",
+    "DeleteReferences",
+    "HistoryUpdate",
+    "RegisterServer",
+    "RegisterServer2",
+    "TransferSubscriptions",
+)
+_CREATE_SESSION, _WRITE, _CALL = (_request_id(n) for n in ("CreateSession", "Write", "Call"))
 
 
 def transport_limits(max_message_size: int) -> TransportLimits:

@@ -45,6 +45,7 @@ def _login(twin, user: str | None) -> httpx.Client:
 
 
 def test_without_a_session_only_the_login_page_is_served(twin):
+    assert twin.running.hmi.url.startswith("http://127.0.0.1:"), "127.0.0.1 unless configured"
     c = _login(twin, None)
     assert 'id="login"' in c.get("/").text
     r = c.post("/api/write", json={"node": "DampingConstant.SetValue", "value": 1.0})

@@ -89,6 +89,12 @@ def test_the_endpoints_are_only_sign_and_encrypt_with_the_two_policies(twin):
     assert tokens == {ua.UserTokenType.UserName}, "anonymous off by default"
 
 
+def test_the_server_listens_on_127_0_0_1_unless_configured(twin):
+    sockets = twin.running.opcua.server.bserver._server.sockets
+    assert {s.getsockname()[0] for s in sockets} == {"127.0.0.1"}
+    assert twin.url.startswith("opc.tcp://127.0.0.1:")
+
+
 def test_a_login_over_a_none_channel_is_refused(twin):
     async def go():
         c, _ = _client(twin, secure=False)

@@ -90,6 +90,8 @@ async def serve(
     """Run the twin until ``until()`` returns (default: forever, Ctrl-C); the pacer's stats."""
     logging.getLogger("asyncua").setLevel(logging.ERROR)
     running = await start_twin(core_config, config)
+    if not config.users:
+        say("warning: no [users] in the config: nobody can log in (see docs/operate.md)")
     say(f"OPC UA  {running.opcua.url}  (SignAndEncrypt: Basic256Sha256, Aes256_Sha256_RsaPss)")
     if running.hmi is not None:
         say(f"HMI     {running.hmi.url}")

@@ -1,0 +1,83 @@
+"""The twin's operator path without a server: writes validated and audited, commands, alarms."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from contactroll.twin.twin import NOT_IN_BUILD, AlarmWatch, Twin
+from contactroll.twin.users import ANONYMOUS, AuditLog, User
+
+
+@pytest.fixture
+def twin(small_scenario, tmp_path):
+    return Twin(
+        small_scenario.to_core_config(),
+        AuditLog(tmp_path / "audit.jsonl"),
+        nip_force_max=8000.0,
+        damping_constant_max=50_000.0,
+    )
+
+
+OPERATOR = User("alice", "operator")
+
+
+@pytest.mark.parametrize(
+    ("node", "value", "status"),
+    [
+        ("NipForce.SetValue", 8000.0, "Good"),
+        ("NipForce.SetValue", 8000.5, "BadOutOfRange"),
+        ("NipForce.SetValue", math.nan, "BadOutOfRange"),
+        ("NipForce.SetValue", True, "BadTypeMismatch"),
+        ("DampingConstant.SetValue", 0.0, "Good"),
+        ("DampingConstant.SetValue", -0.1, "BadOutOfRange"),
+        ("DampingEnabled", 1.0, "BadTypeMismatch"),
+        ("DampingEnabled", False, "Good"),
+        ("ContactForce", 1.0, "BadNotWritable"),
+    ],
+)
+def test_a_write_is_checked_against_type_and_limits_and_logged(twin, node, value, status):
+    before = twin.snapshot()
+    outcome = twin.write(node, value, OPERATOR, "test")
+    assert outcome.status == status
+    entry = twin.audit.entries()[-1]
+    assert (entry["user"], entry["node"], entry["result"]) == ("alice", node, status)
+    if status != "Good":
+        assert twin.snapshot()["force_set"] == before["force_set"], "refused, not clamped"
+
+
+def test_an_accepted_write_is_announced_with_old_new_and_user(twin):
+    seen = []
+    twin.listeners.append(seen.append)
+    twin.write("DampingConstant.SetValue", 7000.0, OPERATOR, "test")
+    assert seen == [
+        {
+            "kind": "parameter_change",
+            "node": "DampingConstant.SetValue",
+            "old": 5000.0,
+            "new": 7000.0,
+            "user": "alice",
+        }
+    ]
+    twin.write("DampingConstant.SetValue", 7000.0, ANONYMOUS, "test")
+    assert len(seen) == 1, "a refused write is not a change"
+
+
+def test_commands_go_through_one_path_and_approach_waits_for_the_state_machine(twin):
+    assert twin.command("Acknowledge", OPERATOR, "test").good
+    outcome = twin.command("Approach", OPERATOR, "test")
+    assert (outcome.status, outcome.message) == ("BadNotImplemented", f"Approach: {NOT_IN_BUILD}")
+    assert twin.command("Retract", User("victor", "viewer"), "test").status == "BadUserAccessDenied"
+    assert twin.command("Explode", OPERATOR, "test").status == "BadMethodInvalid"
+
+
+def test_alarms_are_raised_and_cleared_once_per_transition():
+    watch = AlarmWatch()
+    calm = {"error": 0.0, "bouncing": 0.0, "error_codes": [0, 0], "t": 1.0}
+    tripped = dict(calm, error=1.0, error_codes=[3, 3], t=2.0)
+    assert watch.update(calm) == []
+    raised = watch.update(tripped)
+    assert [(e["name"], e["active"]) for e in raised] == [("DriveError", True)]
+    assert watch.update(tripped) == []
+    assert [(e["name"], e["active"]) for e in watch.update(calm)] == [("DriveError", False)]

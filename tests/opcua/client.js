@@ -1,6 +1,8 @@
 // An independent OPC UA client (node-opcua) for contactroll's twin tests.
-// Usage: node client.js SPEC.json  — runs the steps of SPEC and prints one JSON line:
-// {"connected": bool, "error": "...", "steps": [{op, node, status, value}, ...]}.
+// Usage: node client.js SPEC.json — SPEC has the common fields (url, cert, key, pki,
+// serverCert, applicationUri) and `sessions`: {name: {user, password, security, policy,
+// steps}}, run one after the other. Prints one JSON line: {name: {"connected": bool,
+// "error": "...", "steps": [{op, node, status, value}, ...]}}.
 "use strict";
 const fs = require("fs");
 const {
@@ -9,13 +11,21 @@ const {
 const { OPCUACertificateManager } = require("node-opcua-certificate-manager");
 
 async function main() {
-  const spec = JSON.parse(fs.readFileSync(process.argv[2], "utf8"));
-  const out = { connected: false, steps: [] };
+  const common = JSON.parse(fs.readFileSync(process.argv[2], "utf8"));
   const manager = new OPCUACertificateManager({
-    rootFolder: spec.pki, automaticallyAcceptUnknownCertificate: false,
+    rootFolder: common.pki, automaticallyAcceptUnknownCertificate: false,
   });
   await manager.initialize();
-  if (spec.serverCert) await manager.trustCertificate(fs.readFileSync(spec.serverCert));
+  if (common.serverCert) await manager.trustCertificate(fs.readFileSync(common.serverCert));
+  const results = {};
+  for (const [name, session] of Object.entries(common.sessions)) {
+    results[name] = await run({ ...common, ...session }, manager);
+  }
+  process.stdout.write(JSON.stringify(results) + "\n");
+}
+
+async function run(spec, manager) {
+  const out = { connected: false, steps: [] };
   const secure = spec.security !== "None";
   const client = OPCUAClient.create({
     applicationName: "contactroll-node-test",
@@ -29,6 +39,19 @@ async function main() {
     connectionStrategy: { maxRetry: 0, initialDelay: 100, maxDelay: 200 },
     requestedSessionTimeout: 30000,
   });
+  if (spec.forgeNoneEndpoint) {
+    // An attacker's client: pretend the server offered a None endpoint, so node-opcua goes
+    // on to CreateSession on the unsecured channel (it refuses to by itself otherwise).
+    client.__resolveEndPoint = function forged() {
+      const real = (this._serverEndpoints || [])[0];
+      if (!real) return false;
+      this.endpoint = Object.assign(Object.create(Object.getPrototypeOf(real)), real, {
+        securityMode: MessageSecurityMode.None, securityPolicyUri: SecurityPolicy.None,
+        serverCertificate: real.serverCertificate,
+      });
+      return true;
+    };
+  }
   let session;
   try {
     await client.connect(spec.url);
@@ -72,10 +95,10 @@ async function main() {
     try { if (session) await session.close(); } catch (e) { /* closing after a refusal */ }
     try { await client.disconnect(); } catch (e) { /* idem */ }
   }
-  process.stdout.write(JSON.stringify(out) + "\n");
+  return out;
 }
 
 main().then(() => process.exit(0), (err) => {
-  process.stdout.write(JSON.stringify({ connected: false, error: String(err) }) + "\n");
+  process.stdout.write(JSON.stringify({ error: String(err) }) + "\n");
   process.exit(0);
 });

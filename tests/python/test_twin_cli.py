@@ -85,11 +85,11 @@ def test_hash_makes_a_hash_that_verifies(monkeypatch, capsys):
 
 def test_a_short_run_serves_and_reports_its_pacing(tmp_path, capsys, small_toml):
     config = _config(tmp_path, free_port())
-    assert main(["twin", str(small_toml), "--config", str(config), "--duration", "2"]) == 0
+    assert main(["twin", str(small_toml), "--config", str(config), "--duration", "1"]) == 0
     out = capsys.readouterr().out
     assert "opc.tcp://127.0.0.1:" in out
     stats = json.loads(out.split("pacing  ", 1)[1].splitlines()[0])
-    # 2 s of wall time in batches of 2 ms: about 1000 batches stepped.
-    assert stats["batches"] > 500 and stats["samples_per_batch"] == 16
+    # 1 s of wall time in batches of 2 ms: about 500 batches stepped.
+    assert stats["batches"] > 250 and stats["samples_per_batch"] == 16
     assert stats["error"] is None
     assert (tmp_path / "state/pki/own/cert.der").is_file()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -41,25 +40,25 @@ def twin(tmp_path_factory, request):
     t.stop()
 
 
-def _node_client(twin, name: str, steps: list[dict], **spec) -> dict:
+def _node_client(twin, sessions: dict[str, dict]) -> dict[str, dict]:
+    """Run the ``sessions`` one after the other in one node process; their results."""
     cert, key = twin.cert
-    full = {
+    spec = {
         "url": twin.url,
         "applicationUri": "urn:contactroll:test:node",
         "cert": str(cert.with_name("node.cert.pem")),
         "key": str(key),
-        "pki": str(twin.tmp / f"pki-{name}"),
+        "pki": str(twin.tmp / "pki-node"),
         "serverCert": str(twin.config.state_dir / "pki/own/cert.der"),
-        "steps": steps,
-        **spec,
+        "sessions": sessions,
     }
-    path = twin.tmp / f"{name}.json"
-    path.write_text(json.dumps(full))
+    path = twin.tmp / "node-spec.json"
+    path.write_text(json.dumps(spec))
     done = subprocess.run(
         ["node", str(NODE_DIR / "client.js"), str(path)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=180,
         cwd=NODE_DIR,
     )
     lines = [x for x in done.stdout.splitlines() if x.startswith("{")]
@@ -67,71 +66,59 @@ def _node_client(twin, name: str, steps: list[dict], **spec) -> dict:
     return json.loads(lines[-1])
 
 
-def _parallel(*runs):
-    with ThreadPoolExecutor(len(runs)) as pool:
-        return list(pool.map(lambda r: _node_client(*r[:3], **r[3]), runs))
+def _wait_for(node: str, value: float, tol: float) -> dict:
+    return {"op": "waitFor", "node": node, "value": value, "tol": tol, "timeout": 10}
 
 
 def test_node_opcua_writes_set_points_and_reads_them_followed_others_are_refused(twin):
     alice, victor = PASSWORDS["alice"], PASSWORDS["victor"]
-    operator, viewer, anonymous, unsecured, pss = _parallel(
-        (
-            twin,
-            "operator",
-            [
-                {"op": "write", "node": "DampingConstant.SetValue", "value": 9000.0},
-                {"op": "write", "node": "NipForce.SetValue", "value": 3600.0},
-                {
-                    "op": "waitFor",
-                    "node": "NipForce.ActualValue",
-                    "value": 3600.0,
-                    "tol": 1e-6,
-                    "timeout": 10,
-                },
-                {
-                    "op": "waitFor",
-                    "node": "ContactForce",
-                    "value": 3600.0,
-                    "tol": 36.0,
-                    "timeout": 10,
-                },
-                {"op": "read", "node": "DampingConstant.ActualValue"},
-                {"op": "write", "node": "NipForce.SetValue", "value": 1e7},
-                {"op": "read", "node": "NipForce.SetValue"},
-            ],
-            {"user": "alice", "password": alice},
-        ),
-        (
-            twin,
-            "viewer",
-            [
-                {"op": "read", "node": "ContactForce"},
-                {"op": "write", "node": "NipForce.SetValue", "value": 1000.0},
-            ],
-            {"user": "victor", "password": victor},
-        ),
-        (
-            twin,
-            "anonymous",
-            [
-                {"op": "read", "node": "WoundRollRadius"},
-                {"op": "write", "node": "DampingConstant.SetValue", "value": 1.0},
-            ],
-            {},
-        ),
-        (
-            twin,
-            "unsecured",
-            [{"op": "read", "node": "ContactForce"}],
-            {"user": "alice", "password": alice, "security": "None"},
-        ),
-        (
-            twin,
-            "pss",
-            [{"op": "read", "node": "State"}],
-            {"user": "alice", "password": alice, "policy": "Aes256_Sha256_RsaPss"},
-        ),
+    results = _node_client(
+        twin,
+        {
+            "operator": {
+                "user": "alice",
+                "password": alice,
+                "steps": [
+                    {"op": "write", "node": "DampingConstant.SetValue", "value": 9000.0},
+                    {"op": "write", "node": "NipForce.SetValue", "value": 3600.0},
+                    _wait_for("NipForce.ActualValue", 3600.0, 1e-6),
+                    _wait_for("ContactForce", 3600.0, 36.0),
+                    {"op": "read", "node": "DampingConstant.ActualValue"},
+                    {"op": "write", "node": "NipForce.SetValue", "value": 1e7},
+                    {"op": "read", "node": "NipForce.SetValue"},
+                ],
+            },
+            "viewer": {
+                "user": "victor",
+                "password": victor,
+                "steps": [
+                    {"op": "read", "node": "ContactForce"},
+                    {"op": "write", "node": "NipForce.SetValue", "value": 1000.0},
+                ],
+            },
+            "anonymous": {
+                "steps": [
+                    {"op": "read", "node": "WoundRollRadius"},
+                    {"op": "write", "node": "DampingConstant.SetValue", "value": 1.0},
+                ],
+            },
+            "unsecured": {
+                "user": "alice",
+                "password": alice,
+                "security": "None",
+                "forgeNoneEndpoint": True,
+                "steps": [{"op": "read", "node": "ContactForce"}],
+            },
+            "pss": {
+                "user": "alice",
+                "password": alice,
+                "policy": "Aes256_Sha256_RsaPss",
+                "steps": [{"op": "read", "node": "State"}],
+            },
+        },
     )
+    operator, viewer, anonymous = results["operator"], results["viewer"], results["anonymous"]
+    unsecured, pss = results["unsecured"], results["pss"]
     assert operator["connected"], operator
     s = operator["steps"]
     assert [x["status"] for x in s[:2]] == ["Good", "Good"]
@@ -147,6 +134,7 @@ def test_node_opcua_writes_set_points_and_reads_them_followed_others_are_refused
     assert anonymous["connected"] and anonymous["steps"][0]["value"] > 0
     assert anonymous["steps"][1]["status"] == "BadUserAccessDenied"
     assert not unsecured["connected"], unsecured
+    assert "End point must exist" not in unsecured["error"], "refused by the server"
     assert pss["connected"] and pss["steps"][0]["value"] == "Pressing", pss
 
     log = [

@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import errno
 import logging
+import socket
 import sys
 from collections.abc import Awaitable, Callable
 from pathlib import Path
@@ -43,8 +44,25 @@ def _port_error(exc: OSError, what: str, host: str, port: int) -> TwinStartError
     return TwinStartError(f"{what}: cannot listen on {host}:{port}: {exc.strerror or exc}")
 
 
+def _check_port(what: str, host: str, port: int) -> None:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            raise _port_error(exc, what, host, port) from None
+
+
 async def start_twin(core_config: dict[str, Any], config: TwinConfig) -> RunningTwin:
     """Start the twin of a scenario's core config with ``config``'s ports, users and limits."""
+    # A port in use is reported before anything is built (asyncua's init takes seconds).
+    for what, host, port in (
+        ("opcua.port", config.opcua_host, config.opcua_port),
+        ("hmi.port", config.hmi_host, config.hmi_port),
+    ):
+        if port:
+            _check_port(what, host, port)
     config.state_dir.mkdir(parents=True, exist_ok=True)
     # The pacer thread waits for the GIL while the servers' thread holds it: hand it over
     # every 0.5 ms instead of Python's 5 ms, so a batch starts within a fraction of a period.

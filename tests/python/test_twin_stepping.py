@@ -155,3 +155,16 @@ def test_acknowledge_clears_a_drive_trip_and_the_drives_press_again(config):
     snap = sim.snapshot()
     assert snap["error"] == 0.0 and snap["error_codes"] == [0, 0]
     assert snap["f_mot"] > 1000.0, "pressing again"
+
+
+def test_an_accelerated_winding_grows_the_roll_that_many_times_faster(config):
+    from contactroll.scenario import wound_radius
+
+    sim = _core.Simulation(_json(config))
+    t0 = config["time"]["start"]
+    sim.set_winding_acceleration(100.0)
+    sim.step(8000)  # 1 s simulated: 100 s of winding
+    assert sim.snapshot()["radius"] == pytest.approx(wound_radius(config, t0 + 100.0), rel=1e-12)
+    assert sim.snapshot()["delta"] > 0, "the contact roll follows the faster retreat"
+    with pytest.raises(ValueError, match="^winding_acceleration: .* allowed range"):
+        sim.set_winding_acceleration(0.0)

@@ -14,6 +14,13 @@ pub struct Winding {
     pub mass_per_r2: f64,
     /// If set, time is frozen at this instant (constant radius, mass and film stiffness).
     pub frozen_at: Option<f64>,
+    /// Winding-clock seconds per simulated second (1: real time; the twin may accelerate the
+    /// winding progress, `set_acceleration`), the simulated time it was set and the winding
+    /// clock then, and the angle offset that keeps the roll angle continuous across it.
+    acceleration: f64,
+    accelerated_from: f64,
+    clock_then: f64,
+    angle_offset: f64,
 }
 
 impl Winding {
@@ -24,11 +31,37 @@ impl Winding {
             speed: c.speed,
             mass_per_r2: c.film_density * c.width * core::f64::consts::PI,
             frozen_at: if c.frozen { Some(start) } else { None },
+            acceleration: 1.0,
+            accelerated_from: 0.0,
+            clock_then: 0.0,
+            angle_offset: 0.0,
         }
     }
 
+    /// The winding clock at simulated time t: t itself unless accelerated (then
+    /// `clock_then + k·(t − accelerated_from)`; with k = 1 and both 0 the same bits as t).
     fn clock(&self, t: f64) -> f64 {
-        self.frozen_at.unwrap_or(t).max(0.0)
+        self.frozen_at
+            .unwrap_or(self.clock_then + self.acceleration * (t - self.accelerated_from))
+            .max(0.0)
+    }
+
+    /// From simulated time `t` on, the winding progresses `k` times faster (radius, film
+    /// mass and retreat speed follow the accelerated clock, continuous at t); the mill roll
+    /// still turns at the web speed (angle rate v/R_W), so per-revolution excitations keep
+    /// their frequency. No effect on a frozen winding.
+    pub fn set_acceleration(&mut self, t: f64, k: f64) {
+        let angle = self.angle(t);
+        self.clock_then = self.clock(t);
+        self.accelerated_from = t;
+        self.acceleration = k;
+        self.angle_offset = 0.0;
+        self.angle_offset = angle - self.angle(t);
+    }
+
+    /// Winding-clock seconds per simulated second.
+    pub fn acceleration(&self) -> f64 {
+        self.acceleration
     }
 
     /// Wound-roll radius R_W (m).
@@ -49,7 +82,7 @@ impl Winding {
         if self.frozen_at.is_some() {
             0.0
         } else {
-            self.growth / (2.0 * radius)
+            self.acceleration * self.growth / (2.0 * radius)
         }
     }
 
@@ -63,8 +96,12 @@ impl Winding {
     pub fn angle(&self, t: f64) -> f64 {
         match self.frozen_at {
             Some(_) => self.speed * t / self.radius(t),
+            // One layer per revolution on the winding clock: dθ/dt = k·v/R, so θ/k turns at v/R.
             None if self.growth > 0.0 => {
-                2.0 * self.speed * (self.radius(t) - self.core_radius) / self.growth
+                2.0 * self.speed * (self.radius(t) - self.core_radius)
+                    / self.growth
+                    / self.acceleration
+                    + self.angle_offset
             }
             None => self.speed * t / self.core_radius,
         }
@@ -118,6 +155,41 @@ mod tests {
         let dt = 1e-2;
         let num = (w.radius(3500.0 + dt) - w.radius(3500.0 - dt)) / (2.0 * dt);
         assert!((num / w.radius_rate(3500.0) - 1.0).abs() < 1e-8);
+    }
+
+    #[test]
+    fn an_accelerated_winding_grows_k_times_faster_and_the_roll_turns_at_web_speed() {
+        let mut w = Winding::new(&paper(), 0.0);
+        let plain = w.clone();
+        let (t0, k) = (3500.0, 50.0);
+        let (r0, angle0) = (w.radius(t0), w.angle(t0));
+        w.set_acceleration(t0, k);
+        assert_eq!(w.radius(t0), r0, "continuous at the switch");
+        assert!((w.angle(t0) - angle0).abs() < 1e-9);
+        // 2 s accelerated 50 times: the radius of 100 s of real winding.
+        assert!((w.radius(t0 + 2.0) / plain.radius(t0 + 100.0) - 1.0).abs() < 1e-12);
+        assert!((w.film_mass(t0 + 2.0) / plain.film_mass(t0 + 100.0) - 1.0).abs() < 1e-12);
+        let dt = 1e-3;
+        let t = t0 + 1.0;
+        let rate = (w.angle(t + dt) - w.angle(t - dt)) / (2.0 * dt);
+        assert!(
+            (rate / (w.speed / w.radius(t)) - 1.0).abs() < 1e-6,
+            "dθ/dt = v/R"
+        );
+        let num = (w.radius(t + dt) - w.radius(t - dt)) / (2.0 * dt);
+        assert!(
+            (num / w.radius_rate(t) - 1.0).abs() < 1e-8,
+            "retreat speed k times"
+        );
+    }
+
+    #[test]
+    fn an_unaccelerated_winding_is_the_same_bits_as_before() {
+        let w = Winding::new(&paper(), 0.0);
+        for t in [0.0, 1e-3, 3500.0, 7199.999] {
+            let hv = 14.8e-6 * (500.0 / 60.0) / core::f64::consts::PI;
+            assert_eq!(w.radius(t), (0.15f64 * 0.15 + hv * t).sqrt());
+        }
     }
 
     #[test]

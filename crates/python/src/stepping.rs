@@ -218,6 +218,16 @@ impl Stepping {
         self.lock().sim.set_points.damping_enabled = value;
     }
 
+    /// From now on the winding progresses `factor` times faster than the simulated time
+    /// (radius, film mass, retreat speed; the roll still turns at the web speed).
+    fn set_winding_acceleration(&self, factor: f64) -> PyResult<()> {
+        check_finite_range("winding_acceleration", factor, 0.01, 1000.0)?;
+        let mut inner = self.lock();
+        let t = inner.sim.t;
+        inner.sim.plant.winding.set_acceleration(t, factor);
+        Ok(())
+    }
+
     /// Acknowledge the drives' error state.
     fn acknowledge(&self) {
         self.lock().sim.acknowledge();

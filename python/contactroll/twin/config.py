@@ -17,6 +17,7 @@ state_dir = "twin-state"    # relative to this file; server certificate, trust l
 batch = 0.002               # s of simulated time stepped per wall-clock deadline
 lead = 0.01                 # s the simulated time may run ahead of the wall clock
 time_scale = 1.0            # simulated seconds per wall-clock second
+winding_acceleration = 1.0  # winding-clock seconds per simulated second (the roll grows faster)
 nip_force_max = 20000.0     # N, MaxValue of NipForce (default: the drives' peak force)
 damping_constant_max = 1e6  # N·s/m, MaxValue of DampingConstant
 
@@ -64,6 +65,7 @@ class TwinConfig:
     batch: float = 0.002
     lead: float = 0.01
     time_scale: float = 1.0
+    winding_acceleration: float = 1.0
     nip_force_max: float | None = None
     damping_constant_max: float = 1e6
     users: dict[str, UserEntry] = field(default_factory=dict)
@@ -72,7 +74,15 @@ class TwinConfig:
 _SECTIONS = {
     "opcua": {"host", "port", "anonymous", "max_message_size", "max_nodes_per_request"},
     "hmi": {"host", "port"},
-    "twin": {"state_dir", "batch", "lead", "time_scale", "nip_force_max", "damping_constant_max"},
+    "twin": {
+        "state_dir",
+        "batch",
+        "lead",
+        "time_scale",
+        "winding_acceleration",
+        "nip_force_max",
+        "damping_constant_max",
+    },
     "users": None,
 }
 
@@ -136,6 +146,9 @@ def parse_twin_config(data: dict[str, Any], base: Path) -> TwinConfig:
     c.batch = _number("twin.batch", t.get("batch", c.batch), 1e-4, 0.1)
     c.lead = _number("twin.lead", t.get("lead", c.lead), 0.0, 1.0)
     c.time_scale = _number("twin.time_scale", t.get("time_scale", c.time_scale), 0.01, 100.0)
+    c.winding_acceleration = _number(
+        "twin.winding_acceleration", t.get("winding_acceleration", 1.0), 0.01, 1000.0
+    )
     if "nip_force_max" in t:
         c.nip_force_max = _number("twin.nip_force_max", t["nip_force_max"], 1.0, 1e7)
     c.damping_constant_max = _number(

@@ -70,6 +70,8 @@ async def start_twin(core_config: dict[str, Any], config: TwinConfig) -> Running
     audit = AuditLog(config.state_dir / "audit.jsonl")
     users = Users(config.users, anonymous_read_only=config.anonymous == "read-only")
     twin = Twin(core_config, audit, config.nip_force_max, config.damping_constant_max)
+    if config.winding_acceleration != 1.0:
+        twin.sim.set_winding_acceleration(config.winding_acceleration)
     pacer = Pacer(twin.sim, twin.sample_time, config.batch, config.time_scale, config.lead)
     opcua = TwinServer(
         twin,

@@ -31,6 +31,9 @@ async def _clients(url: str, cert: str, key: str, count: int, seconds: float) ->
 
     received = [0] * count
     started, ended = [0] * count, [0] * count
+    # At most four handshakes at once: twenty RSA handshakes together on a loaded 2-core
+    # machine can outlast the server's 30 s activation window.
+    handshakes = asyncio.Semaphore(4)
     all_ready = asyncio.Event()
     connected = 0
 
@@ -40,6 +43,7 @@ async def _clients(url: str, cert: str, key: str, count: int, seconds: float) ->
 
         def ready() -> None:
             nonlocal connected
+            handshakes.release()
             connected += 1
             if connected == count:
                 print("connected", flush=True)
@@ -53,7 +57,11 @@ async def _clients(url: str, cert: str, key: str, count: int, seconds: float) ->
 
         return subscribed_viewer(url, cert, key, on_change, ready, done)
 
-    await asyncio.gather(*(one(i) for i in range(count)))
+    async def gated(i: int) -> None:
+        await handshakes.acquire()
+        await one(i)
+
+    await asyncio.gather(*(gated(i) for i in range(count)))
     print(
         json.dumps({"notifications": [e - s for e, s in zip(ended, started, strict=True)]}),
         flush=True,

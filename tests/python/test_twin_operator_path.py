@@ -81,3 +81,18 @@ def test_alarms_are_raised_and_cleared_once_per_transition():
     assert [(e["name"], e["active"]) for e in raised] == [("DriveError", True)]
     assert watch.update(tripped) == []
     assert [(e["name"], e["active"]) for e in watch.update(calm)] == [("DriveError", False)]
+
+
+def test_a_certificate_sent_with_its_chain_is_judged_by_its_own_certificate(tmp_path):
+    from twin_support import client_certificate
+
+    from contactroll.twin.security import TrustList
+
+    own, _ = client_certificate(tmp_path, "leaf")
+    ca, _ = client_certificate(tmp_path, "ca")
+    trust = TrustList(tmp_path / "state")
+    chain = own.read_bytes() + ca.read_bytes()
+    assert not trust.is_trusted(chain)
+    trust.trust(own.read_bytes())
+    assert trust.is_trusted(chain) and trust.is_trusted(own.read_bytes())
+    assert not trust.is_trusted(ca.read_bytes() + own.read_bytes())

@@ -145,6 +145,9 @@ class HmiServer:
                 _log.warning("HMI login refused for %r", name)
                 return JSONResponse({"error": "wrong username or password"}, 401)
             token = secrets.token_urlsafe(32)
+            now = time.monotonic()
+            for old in [k for k, (_, until) in hmi.sessions.items() if until < now]:
+                del hmi.sessions[old]
             hmi.sessions[token] = (user, time.monotonic() + SESSION_SECONDS)
             response = JSONResponse({"user": user.label, "role": user.role})
             response.set_cookie(

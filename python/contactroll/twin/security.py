@@ -148,6 +148,16 @@ def certificate_der(data: bytes) -> bytes:
         raise ValueError(f"not a PEM or DER X.509 certificate ({exc})") from None
 
 
+def leaf_certificate(blob: bytes) -> bytes:
+    """The first certificate of a DER chain (a client may send its CA certificates after its
+    own): the DER SEQUENCE header gives its length."""
+    if len(blob) > 4 and blob[0] == 0x30 and blob[1] & 0x80:
+        n = blob[1] & 0x7F
+        if 1 <= n <= 4 and len(blob) >= 2 + n:
+            return blob[: 2 + n + int.from_bytes(blob[2 : 2 + n], "big")]
+    return blob
+
+
 def thumbprint(der: bytes) -> str:
     return hashlib.sha256(der).hexdigest()
 
@@ -167,7 +177,9 @@ class TrustList:
         return path
 
     def is_trusted(self, der: bytes | None) -> bool:
-        return bool(der) and (self.trusted / f"{thumbprint(der)}.der").is_file()
+        if not der:
+            return False
+        return (self.trusted / f"{thumbprint(leaf_certificate(der))}.der").is_file()
 
     def reject(self, der: bytes) -> Path:
         path = self.rejected / f"{thumbprint(der)}.der"
@@ -300,7 +312,7 @@ class GuardedProcessor(UaProcessor):
             if not self.guard.trust.is_trusted(cert):
                 if cert:
                     try:
-                        self.guard.trust.reject(certificate_der(cert))
+                        self.guard.trust.reject(certificate_der(leaf_certificate(cert)))
                     except ValueError:
                         pass
                 return self._refuse_connection(

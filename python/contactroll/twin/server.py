@@ -28,6 +28,8 @@ from .users import Users
 __all__ = ["TwinServer"]
 
 _log = logging.getLogger("contactroll.twin.opcua")
+#: Connections the server accepts at once (a bound on what clients can make it hold).
+MAX_CONNECTIONS = 64
 
 
 class _UserManager:
@@ -126,6 +128,7 @@ class TwinServer:
         cert, key = ensure_server_certificate(self.state_dir, self.host)
         server = _Server(user_manager=_UserManager(self.users))
         await server.init()
+        server.iserver.max_connections = MAX_CONNECTIONS  # asyncua: 1000
         server.set_endpoint(self.url)
         server.set_server_name("contactroll twin")
         await server.set_application_uri(APPLICATION_URI)

@@ -38,7 +38,7 @@ def test_simulated_time_follows_the_wall_clock_in_whole_batches(sim):
     assert core.t == pytest.approx(t0 + core.sample * 125e-6, abs=1e-9)
     simulated = core.t - t0
     # At most `lead` ahead of the wall clock; behind only by what a loaded machine stalls.
-    assert simulated <= wall + 0.01 + 1e-6
+    assert simulated <= wall + pacer.lead_batches * pacer.batch_wall_time + 1e-6
     assert simulated >= 0.8 * wall - 0.1, (simulated, wall, stats)
 
 

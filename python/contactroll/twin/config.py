@@ -15,7 +15,7 @@ port = 8080                 # 0: no HMI
 [twin]
 state_dir = "twin-state"    # relative to this file; server certificate, trust list, audit log
 batch = 0.002               # s of simulated time stepped per wall-clock deadline
-lead = 0.01                 # s the simulated time may run ahead of the wall clock
+lead = 0.05                 # s the simulated time may run ahead (one 20 Hz publishing period)
 time_scale = 1.0            # simulated seconds per wall-clock second
 winding_acceleration = 1.0  # winding-clock seconds per simulated second (the roll grows faster)
 nip_force_max = 20000.0     # N, MaxValue of NipForce (default: the drives' peak force)
@@ -63,7 +63,7 @@ class TwinConfig:
     hmi_port: int = 8080
     state_dir: Path = Path("twin-state")
     batch: float = 0.002
-    lead: float = 0.01
+    lead: float = 0.05
     time_scale: float = 1.0
     winding_acceleration: float = 1.0
     nip_force_max: float | None = None

@@ -3,10 +3,10 @@
 The core steps in batches of ``n`` controller samples (the sample time stays exact in
 simulated time: the batch only groups samples). Batch ``i`` covers the simulated interval
 ``[i·n·Ts, (i+1)·n·Ts]`` (on the wall clock scaled by ``time_scale``); it may be computed up
-to ``lead`` ahead (default 10 ms: the simulated time runs at most that much ahead of the wall
-clock) and must be done when the wall clock reaches the end of its own interval: its
-deadline. The pacer sleeps until a batch is due,
-steps it with the GIL released, and measures
+to ``lead`` ahead (default 50 ms, one period of the servers' 20 Hz publishing: the simulated
+time runs at most that much ahead of the wall clock) and must be done when the wall clock
+reaches the end of its own interval: its deadline. The pacer sleeps until a batch is due, steps
+it with the GIL released, and measures
 
 - the lateness of each batch: how long after its due instant it started (scheduler jitter,
   the GIL held by the servers' thread),
@@ -40,7 +40,7 @@ class Pacer:
         sample_time: float,
         batch: float = 0.002,
         time_scale: float = 1.0,
-        lead: float = 0.01,
+        lead: float = 0.05,
         resync_after: float = 1.0,
         clock: Callable[[], float] = time.perf_counter,
     ) -> None:

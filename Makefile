@@ -9,7 +9,7 @@ PY_DIRS := $(wildcard python tests benchmarks tools)
 # maturin (the build backend) and the tools run from the venv.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: run test install lint rust-test c-test py-test bench clean
+.PHONY: run test install lint rust-test c-test py-test bench clean twin-deps hmi-assets bench-twin
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -17,9 +17,9 @@ $(PY):
 
 # Native core (release build) + Python package, editable; the FMU library beside the package
 # (contactroll export-fmu packs it).
-install: $(PY)
+install: $(PY) hmi-assets
 	$(PIP) install -q "maturin>=1.5,<2"
-	$(PIP) install -q --no-build-isolation -e ".[test]"
+	$(PIP) install -q --no-build-isolation -e ".[test,twin]"
 	cargo build --release -q -p contactroll-fmu
 	cp target/release/libcontactroll_fmu.so python/contactroll/libcontactroll_fmu.so.tmp
 	mv python/contactroll/libcontactroll_fmu.so.tmp python/contactroll/libcontactroll_fmu.so
@@ -48,13 +48,28 @@ c-test:
 	  && ./target/$${t}_c || exit 1; \
 	done
 
-py-test: install
+# The HMI's chart library (uPlot) from npm, served by `contactroll twin` itself (no CDN).
+hmi-assets:
+	test -d python/contactroll/twin/web/node_modules || \
+	  npm ci --prefix python/contactroll/twin/web --no-audit --no-fund
+
+# What the twin's tests need beyond PyPI: node-opcua (the independent OPC UA client) and uPlot
+# from npm, Debian's chromium for the HMI test (driven by playwright with this executable).
+twin-deps:
+	test -d tests/opcua/node_modules || npm ci --prefix tests/opcua --no-audit --no-fund
+	test -x /usr/bin/chromium || (apt-get update && apt-get install -y chromium)
+
+py-test: install twin-deps
 	$(VENV)/bin/pytest -q
 
 test: lint rust-test c-test py-test
 
 bench: install
 	$(PY) benchmarks/run.py
+
+# The twin under load: 20 OPC UA clients subscribed at 10 Hz and a browser on the HMI, 60 s.
+bench-twin: install twin-deps
+	$(PY) benchmarks/twin_load.py --clients 20 --seconds 60 --out benchmarks/twin-load.json
 
 clean:
 	rm -rf out target $(VENV)

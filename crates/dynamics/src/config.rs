@@ -204,6 +204,69 @@ pub struct DriveConfig {
     pub force_ripple: f64,
     #[serde(default = "d_ripple_period")]
     pub ripple_period: f64,
+    // The drive kind and the conventional drives' fields (crate::drive, docs/parameters.md).
+    #[serde(default = "crate::drive::d_type", rename = "type")]
+    pub kind: String,
+    #[serde(default = "crate::drive::d_moving_mass")]
+    pub moving_mass: f64,
+    #[serde(default)]
+    pub backlash: f64,
+    #[serde(default = "crate::drive::d_place")]
+    pub backlash_place: String,
+    #[serde(default)]
+    pub wear_rate: f64,
+    #[serde(default)]
+    pub operating_hours: f64,
+    #[serde(default = "crate::drive::d_contact_stiffness")]
+    pub contact_stiffness: f64,
+    #[serde(default = "crate::drive::d_contact_damping")]
+    pub contact_damping: f64,
+    #[serde(default)]
+    pub coulomb_friction: f64,
+    #[serde(default)]
+    pub breakaway_friction: f64,
+    #[serde(default = "crate::drive::d_stribeck_velocity")]
+    pub stribeck_velocity: f64,
+    #[serde(default)]
+    pub viscous_friction: f64,
+    #[serde(default = "crate::drive::d_bore")]
+    pub bore: f64,
+    #[serde(default = "crate::drive::d_rod")]
+    pub rod: f64,
+    #[serde(default = "crate::drive::d_stroke")]
+    pub stroke: f64,
+    #[serde(default = "crate::drive::d_stroke_position")]
+    pub stroke_position: f64,
+    #[serde(default = "crate::drive::d_dead_volume")]
+    pub dead_volume_a: f64,
+    #[serde(default = "crate::drive::d_dead_volume")]
+    pub dead_volume_b: f64,
+    #[serde(default = "crate::drive::d_back_pressure")]
+    pub back_pressure: f64,
+    #[serde(default = "crate::drive::d_polytropic_index")]
+    pub polytropic_index: f64,
+    #[serde(default = "crate::drive::d_regulator_time_constant")]
+    pub regulator_time_constant: f64,
+    #[serde(default = "crate::drive::d_regulator_conductance")]
+    pub regulator_conductance: f64,
+    #[serde(default)]
+    pub damper_damping: f64,
+    #[serde(default = "crate::drive::d_bulk_modulus")]
+    pub bulk_modulus: f64,
+    #[serde(default = "crate::drive::d_valve_time_constant")]
+    pub valve_time_constant: f64,
+    #[serde(default = "crate::drive::d_valve_conductance")]
+    pub valve_conductance: f64,
+    #[serde(default)]
+    pub leakage: f64,
+    #[serde(default)]
+    pub cylinder_damping: f64,
+    #[serde(default = "crate::drive::d_spring_rate")]
+    pub spring_rate: f64,
+    #[serde(default = "crate::drive::d_spring_prestress")]
+    pub spring_prestress: f64,
+    #[serde(default = "crate::drive::d_spindle_time_constant")]
+    pub spindle_time_constant: f64,
 }
 
 fn d_encoder() -> f64 {
@@ -433,7 +496,7 @@ fn fix_inf(x: &mut f64) {
     }
 }
 
-fn check(ok: bool, field: &str, value: f64, range: &str) -> Result<(), CoreError> {
+pub(crate) fn check(ok: bool, field: &str, value: f64, range: &str) -> Result<(), CoreError> {
     if ok && !value.is_nan() {
         Ok(())
     } else {
@@ -443,11 +506,11 @@ fn check(ok: bool, field: &str, value: f64, range: &str) -> Result<(), CoreError
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), CoreError> {
+pub(crate) fn positive(field: &str, v: f64) -> Result<(), CoreError> {
     check(v > 0.0 && v.is_finite(), field, v, "(0, inf)")
 }
 
-fn non_negative(field: &str, v: f64) -> Result<(), CoreError> {
+pub(crate) fn non_negative(field: &str, v: f64) -> Result<(), CoreError> {
     check(v >= 0.0 && v.is_finite(), field, v, "[0, inf)")
 }
 
@@ -703,6 +766,7 @@ impl Config {
             "[0, 1)",
         )?;
         positive("drive.ripple_period", d.ripple_period)?;
+        crate::drive::validate(d)?;
         for (i, e) in self.schedule.iter().enumerate() {
             check(
                 e.time.is_finite(),

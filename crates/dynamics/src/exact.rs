@@ -335,7 +335,11 @@ impl ExactStepper {
     pub fn new(c: &Config, plant: &Lumped) -> Self {
         let mut oscillators = Vec::new();
         let mut spans = Vec::new();
-        let mut enabled = c.time.stepper == "auto" && plant.force_ripple == 0.0;
+        // Linear between samples only with the linear motor and without ripple: conventional
+        // drives (friction, play) always go to RK4 with located events.
+        let mut enabled = c.time.stepper == "auto"
+            && plant.drive.exact_steppable()
+            && plant.drive.motor.force_ripple == 0.0;
         for (i, e) in c.excitation.iter().enumerate() {
             use ExcitationConfig as E;
             let span = |start: f64, stop: f64, sine: bool| Span {
@@ -421,7 +425,7 @@ impl ExactStepper {
             oscillators,
             spans,
             sample_time: c.time.sample_time,
-            decay: (-plant.current_loop_rate * c.time.sample_time).exp(),
+            decay: (-plant.drive.motor.current_loop_rate * c.time.sample_time).exp(),
             step: None,
             avx: has_avx(),
             tolerance: PARAMETER_TOLERANCE,
@@ -499,7 +503,7 @@ impl ExactStepper {
             }
         }
         a[VW][Z_MILL] += 1.0;
-        let w = plant.current_loop_rate;
+        let w = plant.drive.motor.current_loop_rate;
         a[Z_F][Z_F] = -w;
         a[Z_F][Z_CMD] = w;
         a[Z_RHO][Z_RATE] = 1.0;

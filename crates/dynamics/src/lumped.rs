@@ -9,17 +9,19 @@
 //! unloaded configuration at `t0`, where the rolls just touch. Penetration
 //! `delta = (R_W(t) − R_W(t0)) + u_surface + x_w − x_cw`.
 //!
-//! State: `[x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p, f_1, f_2]`, `f_i` the force of drive i
-//! after its current loop (first-order lag of the held command).
+//! State: `[x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p, f_1, f_2, x_d, v_d, d_a, d_b, d_s]`,
+//! `f_i` the force of linear motor i after its current loop (first-order lag of the held
+//! command), then the states of a conventional drive (`crate::drive`; 0 for the linear motor).
 
 use crate::config::{Config, Target};
 use crate::contact::nip_force;
+use crate::drive::{backlash, Drive, Place, DA, DS, N_DRIVE_STATES, VD, XD};
 use crate::excitation::Excitation;
 use crate::lut::Table;
 use crate::stepper::System;
 use crate::winding::Winding;
 
-pub const N_STATE: usize = 10;
+pub const N_STATE: usize = 10 + N_DRIVE_STATES;
 pub type State = [f64; N_STATE];
 
 pub const XW: usize = 0;
@@ -87,11 +89,8 @@ pub struct Lumped {
     pub nip_damping: Table,
     pub excitations: Vec<Excitation>,
     pub drive_count: usize,
-    /// Current-loop corner (rad/s); 0 = ideal: the force state is the command itself
-    /// (set at each sample) and has zero rate.
-    pub current_loop_rate: f64,
-    pub force_ripple: f64,
-    pub ripple_period: f64,
+    /// The feeding drive: the linear motor, or a conventional drive with its own states.
+    pub drive: Drive,
     // Parameters refreshed once per controller sample (the winding changes over hours).
     pub m_w: f64,
     /// 1/M of M_W (at this sample), M_CW, M_S, M_P: the right-hand side multiplies.
@@ -110,6 +109,9 @@ pub struct Lumped {
     nip_segment: NipSegment,
     /// Force commands of the drives, held over the sample (zero-order hold).
     pub force_command: [f64; 2],
+    /// The largest force set point per drive of the run (N): the pressures a cylinder
+    /// reaches, for the stability bound.
+    force_max_per_drive: f64,
 }
 
 impl Lumped {
@@ -117,7 +119,6 @@ impl Lumped {
         let t0 = c.time.start;
         let winding = Winding::new(&c.winding, t0);
         let p = &c.plant;
-        let bandwidth = c.drive.current_loop_bandwidth;
         let mut plant = Lumped {
             radius0: winding.radius(t0),
             winding,
@@ -144,13 +145,7 @@ impl Lumped {
                 })
                 .collect(),
             drive_count: c.drive.count,
-            current_loop_rate: if bandwidth.is_finite() {
-                2.0 * core::f64::consts::PI * bandwidth
-            } else {
-                0.0
-            },
-            force_ripple: c.drive.force_ripple,
-            ripple_period: c.drive.ripple_period,
+            drive: Drive::new(&c.drive, t0),
             m_w: 0.0,
             inverse_mass: [
                 0.0,
@@ -166,6 +161,13 @@ impl Lumped {
             table_hint: 0,
             nip_segment: NipSegment::NONE,
             force_command: [0.0; 2],
+            force_max_per_drive: c
+                .schedule
+                .iter()
+                .filter_map(|e| e.force_set)
+                .fold(c.drive.force_set, f64::max)
+                .max(0.0)
+                / c.drive.count as f64,
         };
         plant.on_sample(t0, 0);
         plant
@@ -201,6 +203,49 @@ impl Lumped {
         for e in &mut self.excitations {
             e.on_sample(t, sample, &self.winding);
         }
+        if let Some(d) = &mut self.drive.conventional {
+            d.on_sample(t);
+        }
+    }
+
+    /// Hold drive `i`'s command (N) over the sample; a spindle's extension target follows
+    /// (the extension that presses with it in static equilibrium, retreating with the roll).
+    #[inline]
+    pub fn hold_command(&mut self, i: usize, command: f64) {
+        self.force_command[i] = command;
+        if let Some(d) = &self.drive.conventional {
+            if i == 0 && matches!(d.actuator, crate::drive::Actuator::SpindleSpring(_)) {
+                let total = command * self.drive_count as f64;
+                let y = self.static_positions(total);
+                let growth = self.radius_sample - self.radius0;
+                let target = d.spindle_extension(command, y[XS], y[XP]) - growth;
+                let rate = -self.radius_rate_sample;
+                if let Some(d) = &mut self.drive.conventional {
+                    d.spindle_target = target;
+                    d.spindle_target_rate = rate;
+                }
+            }
+        }
+    }
+
+    /// Whether the play of a conventional drive is open at state y.
+    #[inline]
+    pub fn play_open(&self, y: &State) -> bool {
+        self.drive
+            .conventional
+            .as_ref()
+            .is_some_and(|d| d.play > 0.0 && d.play_open(y))
+    }
+
+    /// The state at rest without force: the rolls just touching (the unloaded
+    /// configuration), a conventional drive's play in the middle of its dead zone.
+    pub fn at_rest(&self) -> State {
+        let mut y = [0.0; N_STATE];
+        if let Some(d) = &self.drive.conventional {
+            y[XS] = 0.5 * d.play_at(Place::RollBearing);
+            d.at_rest(y[XS], &mut y);
+        }
+        y
     }
 
     /// The nip tables' segment holding radius `r` (the cached one while it does), or
@@ -225,7 +270,7 @@ impl Lumped {
     }
 
     pub fn ideal_current_loop(&self) -> bool {
-        self.current_loop_rate == 0.0
+        self.drive.conventional.is_none() && self.drive.motor.ideal_current_loop()
     }
 
     #[inline]
@@ -257,18 +302,22 @@ impl Lumped {
         (delta, rate)
     }
 
-    /// Total motor force (N) acting on the slider toward the mill roll, ripple included.
+    /// Total actuator force (N) of the drives toward the mill roll: the linear motors' force
+    /// (ripple included), a cylinder's piston force or a spindle's thread force.
     #[inline]
     pub fn motor_force(&self, y: &State) -> f64 {
-        // The force states hold the commands themselves with an ideal current loop (set at
-        // each sample, zero rate), and stay 0 for a missing second drive.
-        let total = y[F1] + y[F1 + 1];
-        if self.force_ripple > 0.0 {
-            let x_act = y[XS] - y[XP];
-            let phase = 2.0 * core::f64::consts::PI * x_act / self.ripple_period;
-            total * (1.0 + self.force_ripple * phase.sin())
-        } else {
-            total
+        match &self.drive.conventional {
+            None => self.drive.motor.force(y),
+            Some(d) => d.count * d.forces(y, self.force_command[0], 0.0).push,
+        }
+    }
+
+    /// Total force (N) with which the drives push the slider toward the mill roll: the
+    /// motor force of the linear motor, the link force of a conventional drive.
+    pub fn link_force(&self, t: f64, y: &State) -> f64 {
+        match &self.drive.conventional {
+            None => self.drive.motor.force(y),
+            Some(d) => d.count * d.forces(y, self.force_command[0], t - self.t_sample).link,
         }
     }
 
@@ -282,6 +331,25 @@ impl Lumped {
     /// Static equilibrium under a total pressing force `force` (N) at t0, the contact-roll
     /// side retreating with the growing roll.
     pub fn equilibrium(&self, force: f64) -> State {
+        let mut y = self.static_positions(force);
+        let retreat = self.winding.radius_rate(self.t0);
+        y[VCW] = retreat;
+        y[VS] = retreat;
+        let per_drive = force / self.drive_count as f64;
+        if let Some(d) = &self.drive.conventional {
+            d.equilibrium(per_drive, y[XS], y[XP], retreat, &mut y);
+            return y;
+        }
+        y[F1] = per_drive;
+        if self.drive_count > 1 {
+            y[F1 + 1] = per_drive;
+        }
+        y
+    }
+
+    /// Positions of the four masses in static equilibrium under a total pressing force
+    /// `force` (N) at t0 (the other states 0).
+    fn static_positions(&self, force: f64) -> State {
         let mut y = [0.0; N_STATE];
         y[XP] = force / self.c_p;
         y[XW] = -force / self.c_w;
@@ -290,14 +358,6 @@ impl Lumped {
         // The slider pushes the contact roll toward the mill roll through C_S:
         // C_S·(x_cw − x_s) = F, the slider sits F/C_S further toward the mill roll.
         y[XS] = y[XCW] - force / self.c_s;
-        let retreat = self.winding.radius_rate(self.t0);
-        y[VCW] = retreat;
-        y[VS] = retreat;
-        let per_drive = force / self.drive_count as f64;
-        y[F1] = per_drive;
-        if self.drive_count > 1 {
-            y[F1 + 1] = per_drive;
-        }
         y
     }
 
@@ -322,7 +382,11 @@ impl Lumped {
         ];
         let w = k.iter().cloned().fold(0.0, f64::max).sqrt();
         let d = c.iter().cloned().fold(0.0, f64::max);
-        (w + d).max(self.current_loop_rate)
+        let plant = (w + d).max(self.drive.motor.current_loop_rate);
+        match &self.drive.conventional {
+            None => plant,
+            Some(drive) => plant.max(drive.eigenvalue_bound(self.m_s, self.force_max_per_drive)),
+        }
     }
 
     /// Continuous state matrix (8×8, states [x_w, x_cw, x_s, x_p, v_w, v_cw, v_s, v_p]) at
@@ -379,10 +443,26 @@ impl System<N_STATE> for Lumped {
 
     #[inline]
     fn rhs(&self, t: f64, y: &State, e: &ExcitationValues) -> State {
+        match &self.drive.conventional {
+            None => self.rhs_linear_motor(t, y, e),
+            Some(d) => self.rhs_conventional(d, t, y, e),
+        }
+    }
+
+    #[inline]
+    fn event(&self, t: f64, y: &State, e: &ExcitationValues) -> f64 {
+        self.penetration(t, y, e).0
+    }
+}
+
+impl Lumped {
+    /// The right-hand side with the linear motor (the paper's plant).
+    #[inline]
+    fn rhs_linear_motor(&self, t: f64, y: &State, e: &ExcitationValues) -> State {
         let (delta, delta_rate) = self.penetration(t, y, e);
         let f_nip = nip_force(delta, delta_rate, self.k_cw, self.b_cw);
         let f_s = self.c_s * (y[XCW] - y[XS]) + self.b_s * (y[VCW] - y[VS]);
-        let f_mot = self.motor_force(y);
+        let f_mot = self.drive.motor.force(y);
         let mut dy = [0.0; N_STATE];
         dy[XW] = y[VW];
         dy[XCW] = y[VCW];
@@ -394,15 +474,58 @@ impl System<N_STATE> for Lumped {
         dy[VS] = (f_s - f_mot + e.force[2]) * inv[2];
         dy[VP] = (-self.c_p * y[XP] - self.b_p * y[VP] + f_mot + e.force[3]) * inv[3];
         // First-order current loop; rate 0 when ideal (the state is the command).
-        let w = self.current_loop_rate;
-        dy[F1] = w * (self.force_command[0] - y[F1]);
-        dy[F1 + 1] = w * (self.force_command[1] - y[F1 + 1]);
+        let [r1, r2] = self.drive.motor.force_rates(&self.force_command, y);
+        dy[F1] = r1;
+        dy[F1 + 1] = r2;
         dy
     }
 
+    /// The right-hand side with a conventional drive: its moving mass between frame and
+    /// slider (`count` in parallel), friction against the frame, the play at its place.
     #[inline]
-    fn event(&self, t: f64, y: &State, e: &ExcitationValues) -> f64 {
-        self.penetration(t, y, e).0
+    fn rhs_conventional(
+        &self,
+        d: &crate::drive::Conventional,
+        t: f64,
+        y: &State,
+        e: &ExcitationValues,
+    ) -> State {
+        let (delta, delta_rate) = self.penetration(t, y, e);
+        let f_nip = nip_force(delta, delta_rate, self.k_cw, self.b_cw);
+        let play_bearing = d.play_at(Place::RollBearing);
+        let f_s = backlash::force(
+            y[XCW] - y[XS],
+            y[VCW] - y[VS],
+            play_bearing,
+            self.c_s,
+            self.b_s,
+        );
+        let drive = d.forces(y, self.force_command[0], t - self.t_sample);
+        let n = d.count;
+        let inv = &self.inverse_mass;
+        let mut dy = [0.0; N_STATE];
+        dy[XW] = y[VW];
+        dy[XCW] = y[VCW];
+        dy[XS] = y[VS];
+        dy[XP] = y[VP];
+        dy[XD] = y[VD];
+        dy[VW] = (-self.c_w * y[XW] - self.b_w * y[VW] - f_nip + e.force[0]) * inv[0];
+        dy[VCW] = (f_nip - f_s + e.force[1]) * inv[1];
+        dy[VS] = (f_s - n * drive.link + e.force[2]) * inv[2];
+        // On the moving mass along +z: the link's reaction, the actuator's push toward the
+        // mill roll, the hardware damper; friction against the frame (Karnopp: what sticking
+        // takes is the force beyond following the frame's acceleration).
+        let f_other = drive.link - drive.push + drive.damper;
+        let frame =
+            -self.c_p * y[XP] - self.b_p * y[VP] + n * (drive.push - drive.damper) + e.force[3];
+        let a_frame = frame * inv[3];
+        let f_friction = d
+            .friction
+            .force(y[VD] - y[VP], f_other - d.mass * a_frame, d.mass);
+        dy[VD] = (f_other + f_friction) * d.inverse_mass;
+        dy[VP] = (frame - n * f_friction) * inv[3];
+        dy[DA..=DS].copy_from_slice(&drive.rates);
+        dy
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::config::RecordConfig;
 
 /// Recorded columns, in order (docs/scenario-format.md).
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; 25] = [
     "t",
     "x_w",
     "x_cw",
@@ -26,6 +26,10 @@ pub const COLUMNS: [&str; 21] = [
     "diff_speed",
     "limited",
     "drive_error",
+    "play_open",
+    "p_a",
+    "p_b",
+    "f_link",
 ];
 
 pub struct Recorder {

@@ -64,6 +64,8 @@ pub struct Stats {
     pub force_limited_time: f64,
     /// First sample instant (s) at which a drive was in its error state (a trip).
     pub drive_trip_time: Option<f64>,
+    /// Time (s, counted per sample) the play of a conventional drive was open.
+    pub play_open_time: f64,
 }
 
 /// Set points an operator (or the schedule) may change while running.
@@ -187,7 +189,8 @@ fn drive_params(c: &Config) -> DriveParams {
 /// The last finite state, named, for the error message of a diverging run.
 fn describe_state(y: &State, outputs: &[DriveOutputs]) -> String {
     const NAMES: [&str; N_STATE] = [
-        "x_w", "x_cw", "x_s", "x_p", "v_w", "v_cw", "v_s", "v_p", "f_1", "f_2",
+        "x_w", "x_cw", "x_s", "x_p", "v_w", "v_cw", "v_s", "v_p", "f_1", "f_2", "x_d", "v_d",
+        "d_a", "d_b", "d_s",
     ];
     let mut text = NAMES
         .iter()
@@ -236,7 +239,7 @@ impl Simulation {
         let state = if c.initial.equilibrium {
             plant.equilibrium(set_points.force_set)
         } else {
-            [0.0; N_STATE]
+            plant.at_rest()
         };
         let params = drive_params(c);
         let drive = DriveController::new(params).map_err(|e| {
@@ -261,7 +264,14 @@ impl Simulation {
         let span = c.time.end - t0;
         let n_samples = (span / c.time.sample_time).round() as u64;
         let mut plant = plant;
-        plant.force_command = [state[F1], state[F1 + 1]];
+        for i in 0..2 {
+            let command = if plant.drive.exact_steppable() {
+                state[F1 + i]
+            } else {
+                set_points.force_set / count as f64
+            };
+            plant.hold_command(i, command);
+        }
         let delta = plant.event(t0, &state, &plant.input(t0));
         let recorder = Recorder::new(&c.record, t0, c.time.sample_time, n_samples);
         let exact = ExactStepper::new(c, &plant);
@@ -393,14 +403,15 @@ impl Simulation {
         if self.drives_identical {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
             let out = self.drives[0].step(&inputs);
+            let command = self.plant.drive.command(&out);
             for i in 0..count {
-                self.plant.force_command[i] = out.force_command;
+                self.plant.hold_command(i, command);
                 self.last_outputs[i] = out;
             }
         } else {
             for i in 0..count {
                 let out = self.drives[i].step(&inputs);
-                self.plant.force_command[i] = out.force_command;
+                self.plant.hold_command(i, self.plant.drive.command(&out));
                 self.last_outputs[i] = out;
             }
         }
@@ -419,6 +430,9 @@ impl Simulation {
         }
         if self.last_outputs.iter().any(|o| o.limited != 0) {
             self.stats.force_limited_time += self.sample_time;
+        }
+        if self.plant.play_open(&self.state) {
+            self.stats.play_open_time += self.sample_time;
         }
         // The excitation at the sample instant: the last substep of the previous sample ended
         // here (up to the round-off of t), so its input is reused, unless the refresh above
@@ -518,6 +532,10 @@ impl Simulation {
         let f_set: f64 = outs.iter().map(|o| o.force_set_ramped).sum();
         let limited = outs.iter().any(|o| o.limited != 0) as u8 as f64;
         let drive_error = outs.iter().any(|o| o.error != 0) as u8 as f64;
+        let (p_a, p_b) = match &self.plant.drive.conventional {
+            Some(d) => d.pressures(y),
+            None => (0.0, 0.0),
+        };
         let row: [f64; COLUMNS.len()] = [
             self.t,
             y[0] - y0[0],
@@ -540,6 +558,10 @@ impl Simulation {
             outs[0].diff_speed,
             limited,
             drive_error,
+            self.plant.play_open(y) as u8 as f64,
+            p_a,
+            p_b,
+            self.plant.link_force(self.t, y),
         ];
         self.recorder.push(&row);
     }

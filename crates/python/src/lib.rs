@@ -100,6 +100,7 @@ impl Simulator {
         stats.set_item("n_samples", sim.stats.n_samples)?;
         stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
         stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
+        stats.set_item("play_open_time", sim.stats.play_open_time)?;
         stats.set_item("exact_samples", sim.exact.exact_samples)?;
         stats.set_item("wall_time_s", wall)?;
         out.set_item("stats", stats)?;

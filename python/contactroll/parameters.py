@@ -24,6 +24,9 @@ __all__ = [
     "Parameter",
     "PARAMETERS",
     "EXCITATION_KINDS",
+    "DRIVE_TYPES",
+    "CONVENTIONAL_DRIVES",
+    "BACKLASH_PLACES",
     "ROLL_KINDS",
     "ROLL_TARGETS",
     "MATERIAL_NAMES",
@@ -74,6 +77,13 @@ SURFACE_ONLY_KINDS = ("film_stack", "runout")
 #: Kinds that sit on a roll: the wound roll (``mill_roll``, the default) or the contact roll.
 ROLL_KINDS = ("unbalance",)
 ROLL_TARGETS = ("mill_roll", "contact_roll")
+
+#: Values of ``drive.type``; the conventional drives and those with a cylinder.
+DRIVE_TYPES = ("linear_motor", "pneumatic", "hydraulic", "spindle_spring")
+CONVENTIONAL_DRIVES = DRIVE_TYPES[1:]
+CYLINDERS = ("pneumatic", "hydraulic")
+#: Values of ``drive.backlash_place``.
+BACKLASH_PLACES = ("drive_slider", "roll_bearing", "spindle_nut")
 
 #: Table sections in file order (``excitation`` and ``schedule`` are arrays of tables).
 SECTIONS = (
@@ -176,7 +186,8 @@ class Parameter:
     choices : tuple of str
         Allowed strings of a ``"choice"``.
     kinds : tuple of str
-        For excitation parameters: the kinds that take this key.
+        For excitation parameters: the kinds that take this key; for drive parameters: the
+        drive types that take it (empty: every type).
     required_for : tuple of str
         For excitation parameters: the kinds for which the key is required.
     """
@@ -619,6 +630,274 @@ PARAMETERS: tuple[Parameter, ...] = (
         0.032,
         "spatial period (pole pitch) of the ripple",
     ),
+    # -- drive: the kind and the conventional drives (crates/dynamics/src/drive) -----------
+    P(
+        "drive.type",
+        "",
+        "choice",
+        None,
+        "linear_motor",
+        "feeding drive: the linear motor with electronic damping, or a conventional drive"
+        " (its own moving mass, friction, play; damping fixed by its hardware)",
+        choices=DRIVE_TYPES,
+    ),
+    P(
+        "drive.moving_mass",
+        "kg",
+        "float",
+        positive(),
+        15.0,
+        "moving mass of one drive between frame and slider (piston, rod and lever; nut)",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.backlash",
+        "m",
+        "float",
+        nonneg(0.01, True),
+        0.0,
+        "play (dead zone) at `drive.backlash_place` when new",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.backlash_place",
+        "",
+        "choice",
+        None,
+        "drive_slider",
+        "where the play sits: between moving mass and slider (spindle: spring package to"
+        " slider), in the roll's bearing or lever (contact roll to slider; flanks C_S, b_S),"
+        " or between spindle and nut (spindle only)",
+        choices=BACKLASH_PLACES,
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.wear_rate",
+        "m/h",
+        "float",
+        nonneg(1e-5, True),
+        0.0,
+        "growth of the play per operating hour (wear)",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.operating_hours",
+        "h",
+        "float",
+        nonneg(2e5, True),
+        0.0,
+        "operating hours before the run: play = backlash + wear_rate × hours",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.contact_stiffness",
+        "N/m",
+        "float",
+        positive(),
+        1e8,
+        "stiffness of the drive's links when closed (play flanks, thread, spring cage)",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.contact_damping",
+        "N*s/m",
+        "float",
+        nonneg(),
+        1e3,
+        "damping of the drive's links when closed",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.coulomb_friction",
+        "N",
+        "float",
+        nonneg(),
+        0.0,
+        "sliding (Coulomb) friction of the moving mass (seals, guides, nut)",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.breakaway_friction",
+        "N",
+        "float",
+        nonneg(),
+        0.0,
+        "breakaway (static) friction, at least the Coulomb friction: stick below it",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.stribeck_velocity",
+        "m/s",
+        "float",
+        positive(),
+        5e-3,
+        "speed over which friction falls from breakaway to Coulomb (Stribeck)",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P(
+        "drive.viscous_friction",
+        "N*s/m",
+        "float",
+        nonneg(),
+        0.0,
+        "viscous friction of the moving mass",
+        kinds=CONVENTIONAL_DRIVES,
+    ),
+    P("drive.bore", "m", "float", positive(1.0, True), 0.1, "cylinder bore", kinds=CYLINDERS),
+    P(
+        "drive.rod",
+        "m",
+        "float",
+        nonneg(1.0),
+        0.025,
+        "piston-rod diameter, below the bore (0: a bellows or plunger)",
+        kinds=CYLINDERS,
+    ),
+    P("drive.stroke", "m", "float", positive(2.0, True), 0.1, "cylinder stroke", kinds=CYLINDERS),
+    P(
+        "drive.stroke_position",
+        "m",
+        "float",
+        nonneg(2.0, True),
+        0.05,
+        "piston position in its stroke (from the A end) when unloaded, at most the stroke",
+        kinds=CYLINDERS,
+    ),
+    P(
+        "drive.dead_volume_a",
+        "m^3",
+        "float",
+        positive(),
+        5e-5,
+        "dead volume of chamber A (pressing side: ports, hoses)",
+        kinds=CYLINDERS,
+    ),
+    P(
+        "drive.dead_volume_b",
+        "m^3",
+        "float",
+        positive(),
+        5e-5,
+        "dead volume of chamber B (rod side)",
+        kinds=CYLINDERS,
+    ),
+    P(
+        "drive.back_pressure",
+        "Pa",
+        "float",
+        positive(),
+        101325.0,
+        "absolute pressure chamber B is held at (ambient, tank)",
+        kinds=CYLINDERS,
+    ),
+    P(
+        "drive.polytropic_index",
+        "1",
+        "float",
+        closed(1.0, 1.4),
+        1.3,
+        "polytropic index n of the air (1 isothermal, 1.4 adiabatic): stiffness n·p·A²/V",
+        kinds=("pneumatic",),
+    ),
+    P(
+        "drive.regulator_time_constant",
+        "s",
+        "float",
+        positive(),
+        0.05,
+        "first-order time constant of the pressure regulator",
+        kinds=("pneumatic",),
+    ),
+    P(
+        "drive.regulator_conductance",
+        "m^3/(s*Pa)",
+        "float",
+        nonneg(),
+        5e-8,
+        "volume flow per pressure difference from regulator into the chamber (0: closed)",
+        kinds=("pneumatic",),
+    ),
+    P(
+        "drive.damper_damping",
+        "N*s/m",
+        "float",
+        nonneg(),
+        0.0,
+        "separate damper cylinder with orifice, linearised (0: none)",
+        kinds=("pneumatic",),
+    ),
+    P(
+        "drive.bulk_modulus",
+        "Pa",
+        "float",
+        positive(),
+        1.2e9,
+        "effective bulk modulus of the oil (hoses included): stiffness β·A²/V",
+        kinds=("hydraulic",),
+    ),
+    P(
+        "drive.valve_time_constant",
+        "s",
+        "float",
+        positive(),
+        0.01,
+        "first-order time constant of the proportional pressure valve",
+        kinds=("hydraulic",),
+    ),
+    P(
+        "drive.valve_conductance",
+        "m^3/(s*Pa)",
+        "float",
+        nonneg(),
+        1e-10,
+        "volume flow per pressure difference from valve into the chamber (0: closed)",
+        kinds=("hydraulic",),
+    ),
+    P(
+        "drive.leakage",
+        "m^3/(s*Pa)",
+        "float",
+        nonneg(),
+        0.0,
+        "internal leakage from chamber A to chamber B",
+        kinds=("hydraulic",),
+    ),
+    P(
+        "drive.cylinder_damping",
+        "N*s/m",
+        "float",
+        nonneg(),
+        0.0,
+        "damping in the pressure cylinders (throttled ports, linearised)",
+        kinds=("hydraulic",),
+    ),
+    P(
+        "drive.spring_rate",
+        "N/m",
+        "float",
+        positive(),
+        2e5,
+        "rate c_F of the spring package: force = pre-stress + c_F × compression",
+        kinds=("spindle_spring",),
+    ),
+    P(
+        "drive.spring_prestress",
+        "N",
+        "float",
+        nonneg(),
+        1000.0,
+        "pre-stress F_0 of the spring package (per drive)",
+        kinds=("spindle_spring",),
+    ),
+    P(
+        "drive.spindle_time_constant",
+        "s",
+        "float",
+        positive(),
+        0.02,
+        "first-order lag of the spindle's position loop",
+        kinds=("spindle_spring",),
+    ),
     # -- initial --------------------------------------------------------------------------
     P(
         "initial.equilibrium",
@@ -1024,7 +1303,10 @@ def parameters_markdown() -> str:
                 if p.required_for:
                     cells[3] = "required*" if p.default is REQUIRED else cells[3]
             cells.append("yes" if p.runtime_writable else "")
-            cells.append(p.description.replace("|", "\\|"))
+            description = p.description
+            if section == "drive" and p.kinds:
+                description += f" (`{'`, `'.join(p.kinds)}`)"
+            cells.append(description.replace("|", "\\|"))
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
         if section == "excitation":

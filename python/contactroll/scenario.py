@@ -33,6 +33,7 @@ from pydantic import (
     model_validator,
 )
 
+from .drive_section import drive_problems, foreign_fields
 from .parameters import (
     EXCITATION_KINDS,
     FORCE_TARGETS,
@@ -388,7 +389,32 @@ TimeSection = _section_model("time")
 RecordSection = _section_model("record")
 WindingSection = _section_model("winding")
 PlantSection = _section_model("plant")
-DriveSection = _section_model("drive")
+
+
+class _DriveBase(_Section):
+    """The drive's checks between fields (:mod:`contactroll.drive_section`)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _fields_of_its_type(cls, data: Any) -> Any:
+        _raise_all(foreign_fields(data))
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        _raise_all(drive_problems(self))
+        return self
+
+
+def _raise_all(problems: list[tuple[str, str]]) -> None:
+    errors = [_FieldError(reason, key) for key, reason in problems]
+    if len(errors) == 1:
+        raise errors[0]
+    if errors:
+        raise _FieldErrors(errors)
+
+
+DriveSection = _section_model("drive", _DriveBase)
 InitialSection = _section_model("initial")
 
 

@@ -35,6 +35,10 @@ def _n(name: str, description: str) -> Signal:
     return Signal(name, "N", description, "N")
 
 
+def _bar(name: str, description: str) -> Signal:
+    return Signal(name, "Pa", description, "bar", 1e-5)
+
+
 SIGNALS: dict[str, Signal] = {
     s.name: s
     for s in (
@@ -59,6 +63,10 @@ SIGNALS: dict[str, Signal] = {
         _ms("diff_speed", "speed_act less its continuous part, the input of F_d = B_L·diff_speed"),
         Signal("limited", "1", "1 while a force limit was active", "1"),
         Signal("drive_error", "1", "1 while a drive is in its error state (a trip: no force)", "1"),
+        Signal("play_open", "1", "1 while the play of a conventional drive is open", "1"),
+        _bar("p_a", "chamber-A pressure of a cylinder drive, absolute (0: none)"),
+        _bar("p_b", "chamber-B pressure of a cylinder drive, absolute (0: none)"),
+        _n("f_link", "force of the drives on the slider, total (a linear motor's: f_mot)"),
     )
 }
 

@@ -181,6 +181,12 @@ def simulate(
     def linearised(t: float, damping: bool) -> np.ndarray:
         return np.asarray(sim.linearised(t, damping))
 
+    if scenario.drive.type != "linear_motor":
+        # The linearised plant (modes, damping loop) is the linear motor's; a conventional
+        # drive (friction, play, its own states) has none of its own yet.
+        summary = build_summary(columns, events, stats, echo, None)
+        summary["damping_loop"] = {"error": f"no damping loop: drive.type = {scenario.drive.type}"}
+        return Result(columns=columns, events=events, stats=stats, scenario=echo, summary=summary)
     summary = build_summary(columns, events, stats, echo, linearised)
     summary["damping_loop"] = damping_loop_summary(scenario, summary["eigen_time"], linearised)
     return Result(columns=columns, events=events, stats=stats, scenario=echo, summary=summary)

@@ -271,6 +271,16 @@ def _delta_min_window(
     return min(values) if values else None
 
 
+def _play_open_fraction(stats: dict[str, Any], scenario: dict[str, Any]) -> float | None:
+    """Fraction of the simulated span the play of a conventional drive was open (the core
+    counts it per sample); ``None`` without the count."""
+    open_time = stats.get("play_open_time")
+    t = scenario.get("time", {})
+    if open_time is None or "end" not in t:
+        return None
+    return float(open_time) / (t["end"] - t.get("start", 0.0))
+
+
 def build_summary(
     columns: dict[str, np.ndarray],
     events: Sequence[dict[str, float]],
@@ -308,7 +318,8 @@ def build_summary(
         ``force_limited_time`` (s), ``warnings`` (lines: an excitation aliased by the
         recording leaves the dominant frequencies empty and says so here), ``drive_tripped``
         (a drive went into its error state) and ``drive_trip_time`` (s, its first sample
-        there; ``None`` without a trip).
+        there; ``None`` without a trip), ``play_open_fraction`` (of the simulated span, the
+        play of a conventional drive open; 0 for the linear motor).
     """
     t = np.asarray(columns.get("t", np.empty(0)), dtype=float)
     first_touch = stats.get("first_touch")
@@ -385,6 +396,8 @@ def build_summary(
         # A drive in its error state delivers no force: the run is a trip, not a bounce.
         "drive_tripped": stats.get("drive_trip_time") is not None,
         "drive_trip_time": stats.get("drive_trip_time"),
+        # A play that never opens cannot matter: the share of the run it was open.
+        "play_open_fraction": _play_open_fraction(stats, scenario),
     }
     if linearised is not None:
         try:

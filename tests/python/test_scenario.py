@@ -286,6 +286,10 @@ def test_every_closed_end_python_accepts_the_core_accepts(base, section):
             data.setdefault(section, {})[p.key] = v
             if p.name == "drive.line_load":  # the alternative to force_set, never both
                 data["drive"].pop("force_set", None)
+            if section == "drive" and p.kinds:  # a field of some drive types: one of them
+                data["drive"]["type"] = p.kinds[0]
+            if p.name == "drive.stroke_position":  # within the stroke
+                data["drive"]["stroke"] = max(v, 0.1)
             compile_scenario(Scenario.from_dict(data))  # raises ScenarioError if refused
 
 

@@ -394,6 +394,15 @@ def _register_analyse() -> None:
 _register_analyse()
 
 
+def _register_compare() -> None:
+    from .cli_compare import compare
+
+    app.command(name="compare")(compare)
+
+
+_register_compare()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``contactroll`` script; usage errors become one line too.
 

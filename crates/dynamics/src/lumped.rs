@@ -213,6 +213,13 @@ impl Lumped {
     #[inline]
     pub fn hold_command(&mut self, i: usize, command: f64) {
         self.force_command[i] = command;
+        if let Some(d) = &mut self.drive.conventional {
+            if let crate::drive::Actuator::Pneumatic(c) | crate::drive::Actuator::Hydraulic(c) =
+                &d.actuator
+            {
+                d.source_command = c.pressure_for(command);
+            }
+        }
         if let Some(d) = &self.drive.conventional {
             if i == 0 && matches!(d.actuator, crate::drive::Actuator::SpindleSpring(_)) {
                 let total = command * self.drive_count as f64;
@@ -294,7 +301,7 @@ impl Lumped {
 
     /// Penetration delta (m) and its rate (m/s).
     #[inline]
-    pub fn penetration(&self, t: f64, y: &State, e: &ExcitationValues) -> (f64, f64) {
+    pub fn penetration(&self, t: f64, y: &[f64], e: &ExcitationValues) -> (f64, f64) {
         let rate_r = self.radius_rate_sample;
         let growth = self.radius_sample - self.radius0 + rate_r * (t - self.t_sample);
         let delta = growth + e.surface + y[XW] - y[XCW];
@@ -308,7 +315,7 @@ impl Lumped {
     pub fn motor_force(&self, y: &State) -> f64 {
         match &self.drive.conventional {
             None => self.drive.motor.force(y),
-            Some(d) => d.count * d.forces(y, self.force_command[0], 0.0).push,
+            Some(d) => d.count * d.forces(y, 0.0).push,
         }
     }
 
@@ -317,7 +324,7 @@ impl Lumped {
     pub fn link_force(&self, t: f64, y: &State) -> f64 {
         match &self.drive.conventional {
             None => self.drive.motor.force(y),
-            Some(d) => d.count * d.forces(y, self.force_command[0], t - self.t_sample).link,
+            Some(d) => d.count * d.forces(y, t - self.t_sample).link,
         }
     }
 
@@ -458,12 +465,17 @@ impl System<N_STATE> for Lumped {
 impl Lumped {
     /// The right-hand side with the linear motor (the paper's plant).
     #[inline]
-    fn rhs_linear_motor(&self, t: f64, y: &State, e: &ExcitationValues) -> State {
+    fn rhs_linear_motor<const N: usize>(
+        &self,
+        t: f64,
+        y: &[f64; N],
+        e: &ExcitationValues,
+    ) -> [f64; N] {
         let (delta, delta_rate) = self.penetration(t, y, e);
         let f_nip = nip_force(delta, delta_rate, self.k_cw, self.b_cw);
         let f_s = self.c_s * (y[XCW] - y[XS]) + self.b_s * (y[VCW] - y[VS]);
         let f_mot = self.drive.motor.force(y);
-        let mut dy = [0.0; N_STATE];
+        let mut dy = [0.0; N];
         dy[XW] = y[VW];
         dy[XCW] = y[VCW];
         dy[XS] = y[VS];
@@ -500,7 +512,7 @@ impl Lumped {
             self.c_s,
             self.b_s,
         );
-        let drive = d.forces(y, self.force_command[0], t - self.t_sample);
+        let drive = d.forces(y, t - self.t_sample);
         let n = d.count;
         let inv = &self.inverse_mass;
         let mut dy = [0.0; N_STATE];
@@ -526,6 +538,33 @@ impl Lumped {
         dy[VP] = (frame - n * f_friction) * inv[3];
         dy[DA..=DS].copy_from_slice(&drive.rates);
         dy
+    }
+}
+
+/// States of the plant with the linear motor (0–9: no drive states).
+pub const N_LINEAR: usize = 10;
+
+/// The plant with the linear motor on its own ten states: RK4 on it does the work it did
+/// before the conventional drives' states were appended (the same arithmetic, so the same
+/// bits as stepping the full state, whose drive states stay 0).
+pub struct LinearMotorPlant<'a>(pub &'a Lumped);
+
+impl System<N_LINEAR> for LinearMotorPlant<'_> {
+    type Input = ExcitationValues;
+
+    #[inline]
+    fn input(&self, t: f64) -> ExcitationValues {
+        self.0.excitation(t)
+    }
+
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64; N_LINEAR], e: &ExcitationValues) -> [f64; N_LINEAR] {
+        self.0.rhs_linear_motor(t, y, e)
+    }
+
+    #[inline]
+    fn event(&self, t: f64, y: &[f64; N_LINEAR], e: &ExcitationValues) -> f64 {
+        self.0.penetration(t, y, e).0
     }
 }
 
@@ -593,6 +632,31 @@ mod tests {
             assert_eq!(plant.b_cw, plant.nip_damping.eval(r), "r = {r}");
         }
         assert!(plant.winding.radius(199.99) > 0.6);
+    }
+
+    #[test]
+    fn the_linear_motor_on_its_ten_states_steps_like_the_full_state_bit_for_bit() {
+        // A 2 kN pull at 10 Hz, the current loop at 1 kHz: RK4 over 0.1 s both ways.
+        use crate::stepper::rk4;
+        let mut c = config(3000.0);
+        c.excitation = serde_json::from_str(
+            r#"[{"kind": "sine", "target": "contact_roll", "amplitude": 2000.0,
+                 "frequency": 10.0}]"#,
+        )
+        .unwrap();
+        let mut plant = Lumped::new(&c);
+        let mut full = plant.equilibrium(3000.0);
+        plant.force_command = [1400.0, 1600.0];
+        let mut ten = [0.0; N_LINEAR];
+        ten.copy_from_slice(&full[..N_LINEAR]);
+        let h = 31.25e-6;
+        for k in 0..3200 {
+            let t = c.time.start + k as f64 * h;
+            full = rk4(&plant, t, &full, h);
+            ten = rk4(&LinearMotorPlant(&plant), t, &ten, h);
+        }
+        assert_eq!(full[..N_LINEAR], ten);
+        assert!(full[N_LINEAR..].iter().all(|&x| x == 0.0));
     }
 
     #[test]

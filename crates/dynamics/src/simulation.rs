@@ -10,7 +10,9 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::ExactStepper;
 use crate::excitation::SAMPLE_SNAP;
-use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
+use crate::lumped::{
+    ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XP, XS,
+};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, Crossings, System};
 
@@ -477,15 +479,28 @@ impl Simulation {
                 } else {
                     t_start + (s + 1) as f64 * h
                 };
-                let (y, g, u1) = step_located(
-                    &self.plant,
-                    t,
-                    &self.state,
-                    self.delta,
-                    &u,
-                    t_end,
-                    &mut self.crossings,
-                );
+                let (y, g, u1) = if self.plant.drive.exact_steppable() {
+                    // The linear motor on its ten states (LinearMotorPlant); the drive states
+                    // stay 0.
+                    let mut y = [0.0; N_LINEAR];
+                    y.copy_from_slice(&self.state[..N_LINEAR]);
+                    let plant = LinearMotorPlant(&self.plant);
+                    let (y10, g, u1) =
+                        step_located(&plant, t, &y, self.delta, &u, t_end, &mut self.crossings);
+                    let mut y = self.state;
+                    y[..N_LINEAR].copy_from_slice(&y10);
+                    (y, g, u1)
+                } else {
+                    step_located(
+                        &self.plant,
+                        t,
+                        &self.state,
+                        self.delta,
+                        &u,
+                        t_end,
+                        &mut self.crossings,
+                    )
+                };
                 u = u1;
                 if !self.crossings.is_empty() {
                     let crossings = self.crossings;

@@ -171,6 +171,7 @@ fn zero_backlash_reproduces_the_backlash_free_drive_to_round_off() {
         ("pneumatic", "drive_slider"),
         ("hydraulic", "roll_bearing"),
         ("spindle_spring", "spindle_nut"),
+        ("spindle_spring", "drive_slider"),
     ] {
         let runs: Vec<Simulation> = [0.0, 1e-13]
             .iter()

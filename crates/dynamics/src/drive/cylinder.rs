@@ -39,8 +39,9 @@ pub struct Cylinder {
     pub volume_b: f64,
     /// Port conductance (m³/(s·Pa)) between the source and each chamber.
     pub conductance: f64,
-    /// Time constant (s) of the source's pressure toward its command.
+    /// Time constant (s) of the source's pressure toward its command, and its inverse.
     pub time_constant: f64,
+    pub rate: f64,
     /// Internal leakage A → B (m³/(s·Pa)).
     pub leakage: f64,
     /// Damping (N·s/m) against the piston's relative speed: a damper cylinder with an
@@ -70,6 +71,7 @@ impl Cylinder {
             volume_b: d.dead_volume_b + area_b * (d.stroke - d.stroke_position),
             conductance,
             time_constant,
+            rate: 1.0 / time_constant,
             leakage: d.leakage,
             damping: 0.0,
             back_pressure: d.back_pressure,
@@ -122,13 +124,16 @@ impl Cylinder {
         p_command: f64,
     ) -> ChamberRates {
         let (va, vb) = self.chamber_volumes(e);
+        // One division for both chambers: 1/V_A = V_B/(V_A·V_B) (a division costs as much as
+        // the rest of the chamber law).
+        let inv = 1.0 / (va * vb);
         let leak = self.leakage * (p_a - p_b);
         let q_a = self.conductance * (p_s - p_a) - leak;
         let q_b = self.conductance * (self.back_pressure - p_b) + leak;
         ChamberRates {
-            a: self.compliance(p_a) / va * (q_a - self.area_a * e_rate),
-            b: self.compliance(p_b) / vb * (q_b + self.area_b * e_rate),
-            source: (p_command - p_s) / self.time_constant,
+            a: self.compliance(p_a) * (vb * inv) * (q_a - self.area_a * e_rate),
+            b: self.compliance(p_b) * (va * inv) * (q_b + self.area_b * e_rate),
+            source: (p_command - p_s) * self.rate,
         }
     }
 
@@ -156,6 +161,7 @@ mod tests {
             volume_b: 4.2e-4,
             conductance: 0.0,
             time_constant: 0.05,
+            rate: 20.0,
             leakage: 0.0,
             damping: 0.0,
             back_pressure: AMBIENT,

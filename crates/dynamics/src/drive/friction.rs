@@ -7,8 +7,9 @@
 
 /// Relative speed (m/s) below which the mass may stick.
 pub const STICK_VELOCITY: f64 = 1e-4;
-/// Time constant (s) of the pull of the relative speed to zero while stuck.
+/// Time constant (s) of the pull of the relative speed to zero while stuck, and its inverse.
 pub const STICK_TIME: f64 = 2e-3;
+const STICK_RATE: f64 = 1.0 / STICK_TIME;
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Friction {
@@ -16,6 +17,8 @@ pub struct Friction {
     pub breakaway: f64,
     pub stribeck_velocity: f64,
     pub viscous: f64,
+    /// 1/stribeck_velocity (s/m).
+    pub inverse_stribeck_velocity: f64,
 }
 
 impl Friction {
@@ -26,7 +29,7 @@ impl Friction {
     /// Sliding friction (N) at relative speed `w` (m/s), opposing it.
     #[inline]
     pub fn sliding(&self, w: f64) -> f64 {
-        let x = w / self.stribeck_velocity;
+        let x = w * self.inverse_stribeck_velocity;
         let level = self.coulomb + (self.breakaway - self.coulomb) * (-x * x).exp();
         -(w.signum() * level + self.viscous * w)
     }
@@ -40,7 +43,7 @@ impl Friction {
             return 0.0;
         }
         if w.abs() < STICK_VELOCITY && f_other.abs() <= self.breakaway {
-            -f_other - mass * w / STICK_TIME
+            -f_other - mass * w * STICK_RATE
         } else if w.abs() < STICK_VELOCITY {
             // Breaking away: the friction drops from the breakaway level.
             -f_other.signum() * self.breakaway
@@ -64,6 +67,7 @@ mod tests {
         breakaway: 150.0,
         stribeck_velocity: 5e-3,
         viscous: 200.0,
+        inverse_stribeck_velocity: 200.0,
     };
 
     /// A mass of 10 kg on the frame, pulled by a spring of `stiffness` (N/m) whose end moves

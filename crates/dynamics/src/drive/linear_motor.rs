@@ -3,7 +3,7 @@
 //! has no moving mass of its own (the primary is part of the slider mass M_S).
 
 use crate::config::DriveConfig;
-use crate::lumped::{State, F1, XP, XS};
+use crate::lumped::{F1, XP, XS};
 
 #[derive(Clone, Debug)]
 pub struct LinearMotor {
@@ -34,7 +34,7 @@ impl LinearMotor {
 
     /// Total motor force (N) acting on the slider toward the mill roll, ripple included.
     #[inline]
-    pub fn force(&self, y: &State) -> f64 {
+    pub fn force(&self, y: &[f64]) -> f64 {
         // The force states hold the commands themselves with an ideal current loop (set at
         // each sample, zero rate), and stay 0 for a missing second drive.
         let total = y[F1] + y[F1 + 1];
@@ -50,7 +50,7 @@ impl LinearMotor {
     /// Rates of the force states: the first-order current loop toward the held commands;
     /// rate 0 when ideal (the state is the command).
     #[inline]
-    pub fn force_rates(&self, command: &[f64; 2], y: &State) -> [f64; 2] {
+    pub fn force_rates(&self, command: &[f64; 2], y: &[f64]) -> [f64; 2] {
         let w = self.current_loop_rate;
         [w * (command[0] - y[F1]), w * (command[1] - y[F1 + 1])]
     }

@@ -10,7 +10,7 @@
 //!
 //! Every conventional drive has a play (backlash, a dead zone with contact stiffness and
 //! damping) whose place is a parameter: between the drive's moving mass and the slider
-//! (`drive_slider`), in the roll's bearing or lever between contact roll and slider
+//! (`drive_slider`; for the spindle between spring package and slider), in the roll's bearing or lever between contact roll and slider
 //! (`roll_bearing`, the flanks take C_S and b_S) or between spindle and nut (`spindle_nut`).
 //! Wear grows it over operating hours: `play = backlash + wear_rate·hours`.
 //!
@@ -160,6 +160,8 @@ pub struct Conventional {
     t0: f64,
     /// Play (m) at this sample.
     pub play: f64,
+    /// A cylinder's source pressure command (Pa) for the held force command.
+    pub source_command: f64,
     /// The spindle's commanded extension at the sample instant (m) and its rate (m/s).
     pub spindle_target: f64,
     pub spindle_target_rate: f64,
@@ -179,6 +181,7 @@ impl Drive {
             breakaway: d.breakaway_friction.max(d.coulomb_friction),
             stribeck_velocity: d.stribeck_velocity,
             viscous: d.viscous_friction,
+            inverse_stribeck_velocity: 1.0 / d.stribeck_velocity,
         };
         let actuator = match d.kind.as_str() {
             "pneumatic" => Some(Actuator::Pneumatic(pneumatic::cylinder(d))),
@@ -207,6 +210,7 @@ impl Drive {
                 wear_per_second: d.wear_rate / 3600.0,
                 t0,
                 play: play0,
+                source_command: 0.0,
                 spindle_target: 0.0,
                 spindle_target_rate: 0.0,
             }),
@@ -251,11 +255,21 @@ impl Conventional {
     /// Compression (m) of the play's link and whether it is open, from the state.
     pub fn play_open(&self, y: &[f64]) -> bool {
         let q = match self.place {
-            Place::DriveSlider => y[crate::lumped::XS] - y[XD],
+            Place::DriveSlider => y[crate::lumped::XS] - y[XD] - self.link_offset(),
             Place::RollBearing => y[crate::lumped::XCW] - y[crate::lumped::XS],
             Place::SpindleNut => y[XD] - y[crate::lumped::XP] + y[DA],
         };
         backlash::is_open(q, self.play)
+    }
+
+    /// Compression (m) of the link to the slider at which its pressing flank closes: 0 for a
+    /// cylinder's rod, the package's cage for a spindle (where the package's force is 0).
+    #[inline]
+    fn link_offset(&self) -> f64 {
+        match &self.actuator {
+            Actuator::SpindleSpring(s) => s.compression_for(0.0),
+            _ => 0.0,
+        }
     }
 
     /// Chamber pressures (Pa) of a cylinder drive, (0, 0) otherwise.
@@ -266,10 +280,11 @@ impl Conventional {
         }
     }
 
-    /// One drive's forces and state rates; `command` its force set point (N), `t_in_sample`
-    /// the time since the sample instant (the spindle's target moves with the roll).
+    /// One drive's forces and state rates at the held command (`source_command`,
+    /// `spindle_target`, see `Lumped::hold_command`); `t_in_sample` the time since the sample
+    /// instant (the spindle's target moves with the roll).
     #[inline]
-    pub fn forces(&self, y: &[f64], command: f64, t_in_sample: f64) -> DriveForces {
+    pub fn forces(&self, y: &[f64], t_in_sample: f64) -> DriveForces {
         use crate::lumped::{VP, VS, XP, XS};
         let k = self.contact_stiffness;
         let b = self.contact_damping;
@@ -278,7 +293,7 @@ impl Conventional {
                 let (e, e_rate) = (y[XP] - y[XD], y[VP] - y[VD]);
                 let (q, q_rate) = (y[XS] - y[XD], y[VS] - y[VD]);
                 let play = self.play_at(Place::DriveSlider);
-                let r = c.rates(e, e_rate, [y[DA], y[DB], y[DS]], c.pressure_for(command));
+                let r = c.rates(e, e_rate, [y[DA], y[DB], y[DS]], self.source_command);
                 DriveForces {
                     link: backlash::force(q, q_rate, play, k, b),
                     push: c.piston_force(y[DA], y[DB]),
@@ -288,12 +303,22 @@ impl Conventional {
             }
             Actuator::SpindleSpring(s) => {
                 let target = self.spindle_target + self.spindle_target_rate * t_in_sample;
-                let extension_rate = (target - y[DA]) / s.time_constant;
+                let extension_rate = (target - y[DA]) * s.rate;
                 let q_thread = y[XD] - y[XP] + y[DA];
                 let rate_thread = y[VD] - y[VP] + extension_rate;
                 let play = self.play_at(Place::SpindleNut);
+                // The package presses down to its cage; below, the link to the slider is a
+                // play (if it sits there) and a pulling flank.
+                let q = y[XS] - y[XD];
+                let cage = self.link_offset();
+                let link = if q >= cage {
+                    s.package_force(q)
+                } else {
+                    let play_link = self.play_at(Place::DriveSlider);
+                    backlash::force(q - cage, y[VS] - y[VD], play_link, k, b)
+                };
                 DriveForces {
-                    link: s.package_force(y[XS] - y[XD]),
+                    link,
                     push: backlash::force(q_thread, rate_thread, play, k, b),
                     damper: 0.0,
                     rates: [extension_rate, 0.0, 0.0],
@@ -332,7 +357,7 @@ impl Conventional {
                 y[DS] = c.back_pressure;
             }
             Actuator::SpindleSpring(s) => {
-                y[XD] = x_s - s.compression_for(0.0);
+                y[XD] = x_s - s.compression_for(0.0) + 0.5 * self.play_at(Place::DriveSlider);
                 y[DA] = -0.5 * self.play_at(Place::SpindleNut) - y[XD];
             }
         }
@@ -395,7 +420,7 @@ pub fn validate(d: &DriveConfig) -> Result<(), CoreError> {
         return Ok(());
     }
     let allowed: &[&str] = if d.kind == "spindle_spring" {
-        &["spindle_nut", "roll_bearing"]
+        &PLACES
     } else {
         &["drive_slider", "roll_bearing"]
     };

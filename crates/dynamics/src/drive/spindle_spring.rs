@@ -14,8 +14,9 @@ pub struct SpindleSpring {
     pub prestress: f64,
     /// Stiffness (N/m) of the package's cage below the pre-stress.
     pub cage_stiffness: f64,
-    /// Time constant (s) of the spindle's position loop.
+    /// Time constant (s) of the spindle's position loop, and its inverse.
     pub time_constant: f64,
+    pub rate: f64,
 }
 
 impl SpindleSpring {
@@ -25,6 +26,7 @@ impl SpindleSpring {
             prestress: d.spring_prestress,
             cage_stiffness: d.contact_stiffness,
             time_constant: d.spindle_time_constant,
+            rate: 1.0 / d.spindle_time_constant,
         }
     }
 
@@ -59,6 +61,7 @@ mod tests {
             prestress: 1000.0,
             cage_stiffness: 1e8,
             time_constant: 0.02,
+            rate: 50.0,
         };
         assert_eq!(s.package_force(2.5e-3), 1000.0 + 2e5 * 2.5e-3);
         assert_eq!(s.package_force(-1.0), 0.0);

@@ -80,8 +80,9 @@ def test_only_the_linear_drives_damping_is_adjustable(study):
     for level in ("a1k", "a6k"):
         pneu = table.loc[[f"{level}-pneu-0.00mm", f"{level}-pneu-0.00mm-BL2500"]]
         assert pneu["f_nip_rms_variation"].nunique() == 1, level
-    lin = table.loc[["a6k-linear-BL2500", "a6k-linear-BL5000"]]["bouncing_fraction"]
-    assert lin.iloc[1] < lin.iloc[0]
+    lin = table.loc[["a6k-linear-BL2500", "a6k-linear-BL5000", "a6k-linear-BL40000"]]
+    assert lin["bouncing_fraction"].is_monotonic_decreasing
+    assert lin["bouncing_fraction"].nunique() == 3
 
 
 def test_compare_reads_result_directories_without_simulating(tmp_path, small_toml):

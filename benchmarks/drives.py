@@ -2,6 +2,11 @@
 (issue 12 target: a conventional drive at most 2x the linear drive's time per sample).
 
     .venv/bin/python benchmarks/drives.py [--span 20] [--repeat 5] [--out benchmarks/drives.json]
+    .venv/bin/python benchmarks/drives.py --span 1 --write-configs /tmp/drives   # core configs
+
+The second form writes each case's core config (``<i>.json``) for a run outside Python, e.g.
+instructions per sample, which a loaded machine does not change (docs/benchmarks.md):
+``valgrind --tool=callgrind target/release/examples/run_config /tmp/drives/2.json``.
 
 The cases are the shipped comparison's (scenarios/compare-drives, the paper winder with the
 film stack and 1000 N at 10 Hz), run for ``--span`` seconds recording every 800th sample; each
@@ -33,9 +38,9 @@ CASES = [
 ]
 
 
-def ns_per_sample(case: str, changes: dict, span: float, repeat: int) -> tuple[float, int]:
-    """Fastest of ``repeat`` runs (ns per sample) and the samples stepped exactly."""
-    from contactroll import _core, load_scenario
+def core_config(case: str, changes: dict, span: float) -> str:
+    """The core config (JSON) of a case run for ``span`` seconds, recording every 800th."""
+    from contactroll import load_scenario
 
     sc = load_scenario(STUDY / f"{case}.toml")
     end = sc.time.start + span
@@ -47,7 +52,14 @@ def ns_per_sample(case: str, changes: dict, span: float, repeat: int) -> tuple[f
             "record.every": 800,
         }
     )
-    config = json.dumps(sc.to_core_config(), allow_nan=False)
+    return json.dumps(sc.to_core_config(), allow_nan=False)
+
+
+def ns_per_sample(case: str, changes: dict, span: float, repeat: int) -> tuple[float, int]:
+    """Fastest of ``repeat`` runs (ns per sample) and the samples stepped exactly."""
+    from contactroll import _core
+
+    config = core_config(case, changes, span)
     best, exact = float("inf"), 0
     for _ in range(repeat):
         sim = _core.Simulator(config)
@@ -65,7 +77,14 @@ def main() -> None:
     ap.add_argument("--span", type=float, default=20.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--out", type=Path, default=HERE / "drives.json")
+    ap.add_argument("--write-configs", type=Path, help="only write the cases' core configs")
     args = ap.parse_args()
+    if args.write_configs:
+        args.write_configs.mkdir(parents=True, exist_ok=True)
+        for i, (label, case, changes) in enumerate(CASES):
+            (args.write_configs / f"{i}.json").write_text(core_config(case, changes, args.span))
+            print(f"{args.write_configs / f'{i}.json'}: {label}")
+        return
     load0 = os.getloadavg()
     rows = []
     for label, case, changes in CASES:

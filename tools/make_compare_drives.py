@@ -2,8 +2,9 @@
 
 Every case is the calibrated paper winder of ``scenarios/film-stack.toml`` (10 m PET at
 500 m/min, half diameter, 0.5 mm film stack, one bump per revolution) with the same 10 Hz
-force on the contact roll, for 3 s: the linear drive at the two damping constants of Table 1 and a high one (40 000 N s/m), and the
-conventional drives (parameters and their reasoning in docs/drive-comparison.md) with a
+force on the contact roll, for 3 s: the linear drive at the two damping constants of Table 1
+and a high one (40 000 N s/m), and the conventional drives (parameters and their reasoning in
+docs/drive-comparison.md) with a
 play of 0, 0.05, 0.2 and 0.5 mm at each of its places, at the two excitation levels of the
 paper's Table 1 (1000 N and 6000 N); plus press-on cases (from rest, the play half open, the
 force ramped from 0 to 3 kN). Run: ``.venv/bin/python tools/make_compare_drives.py``.

@@ -7,10 +7,10 @@ use contactroll_dynamics::lumped::XS;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::{Config, Simulation};
 
-/// A small frozen winder pressing 3 kN with two drives; `drive` and `extra` spliced into the
-/// drive table and the top level.
-fn config(drive: &str, extra: &str, end: f64) -> Config {
-    let json = format!(
+/// The JSON of a small frozen winder pressing 3 kN with two drives from t = 10 s to `end`;
+/// `drive` and `extra` spliced into the drive table and the top level.
+fn json(drive: &str, extra: &str, end: f64) -> String {
+    format!(
         r#"{{
         "time": {{"start": 10.0, "end": {end}, "sample_time": 125e-6, "substeps": 4}},
         "winding": {{"frozen": true, "core_radius": 0.15, "film_thickness": 14.8e-6,
@@ -25,8 +25,11 @@ fn config(drive: &str, extra: &str, end: f64) -> Config {
         "drive": {{"force_set": 3000.0, "damping_constant": 5000.0 {drive}}}
         {extra}
     }}"#
-    );
-    Config::from_json(&json).unwrap()
+    )
+}
+
+fn config(drive: &str, extra: &str, end: f64) -> Config {
+    Config::from_json(&json(drive, extra, end)).unwrap()
 }
 
 fn run(c: &Config) -> Simulation {
@@ -251,25 +254,9 @@ fn inconsistent_drive_parameters_are_refused_naming_the_field() {
         ),
         (r#", "type": "gearbox""#, "drive.type"),
     ] {
-        let json = serde_like(drive);
-        let err = Config::from_json(&json).unwrap_err().to_string();
+        let err = Config::from_json(&json(drive, "", 11.0))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains(field), "{drive}: {err}");
     }
-}
-
-/// The JSON of `config` with `drive` spliced in (not parsed).
-fn serde_like(drive: &str) -> String {
-    format!(
-        r#"{{"time": {{"start": 0.0, "end": 1.0}},
-        "winding": {{"core_radius": 0.15, "film_thickness": 14.8e-6, "speed": 8.33,
-                     "width": 10.0, "film_density": 1390.0}},
-        "nip": {{"radius": [0.15], "stiffness": [8e6], "damping": [5e3]}},
-        "plant": {{"mill_roll_mass": 8000.0, "contact_roll_mass": 1200.0,
-                   "slider_mass": 600.0, "frame_mass": 4000.0,
-                   "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 2e4,
-                   "slider_stiffness": 5e8, "slider_damping": 4e4,
-                   "frame_stiffness": 1.4e8, "frame_damping": 3e4,
-                   "contact_roll_radius": 0.15}},
-        "drive": {{"force_set": 3000.0 {drive}}}}}"#
-    )
 }

@@ -64,3 +64,14 @@ def test_the_linear_motor_has_no_play_and_no_pressures(small_scenario):
     assert r.summary["play_open_fraction"] == 0.0
     assert not r.columns["p_a"].any() and not r.columns["play_open"].any()
     assert r.columns["f_link"] == pytest.approx(r.columns["f_mot"])
+
+
+def test_the_linearised_analyses_refuse_a_conventional_drive_naming_it(tmp_path, small_toml):
+    # The state matrix is the linear motor's plant: modes, stability and tuning of a
+    # pneumatic drive would silently be the linear drive's.
+    p = write_variant(tmp_path, small_toml, DRIVE, f'{DRIVE}\ntype = "pneumatic"')
+    out = tmp_path / "out"
+    proc = run("analyse", "stability", p, "--out", out)
+    assert proc.returncode == 2, proc.stderr
+    assert "drive.type" in proc.stderr and "pneumatic" in proc.stderr
+    assert not out.exists()

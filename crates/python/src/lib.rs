@@ -118,6 +118,13 @@ impl Simulator {
         damping: bool,
         damping_constant: Option<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if !self.plant.drive.exact_steppable() {
+            // The matrix is the linear motor's plant; a conventional drive has no linear model.
+            return Err(PyValueError::new_err(format!(
+                "drive.type: '{}' has no linearised model (only linear_motor)",
+                self.config.drive.kind
+            )));
+        }
         let b =
             damping_constant.unwrap_or_else(|| SetPoints::at(&self.config, t).damping_in_force());
         let a = self.plant.state_matrix(t, if damping { b } else { 0.0 });

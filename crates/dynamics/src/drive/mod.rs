@@ -485,3 +485,41 @@ pub fn validate(d: &DriveConfig) -> Result<(), CoreError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drive_config(json: &str) -> DriveConfig {
+        serde_json::from_str(json).unwrap()
+    }
+
+    #[test]
+    fn wear_grows_the_play_over_operating_hours_and_over_the_run() {
+        let d = drive_config(
+            r#"{"type": "pneumatic", "backlash": 1e-4, "wear_rate": 1e-6,
+                "operating_hours": 100.0}"#,
+        );
+        let mut drive = Drive::new(&d, 3500.0);
+        let c = drive.conventional.as_mut().unwrap();
+        assert!((c.play - 2e-4).abs() < 1e-15, "{}", c.play);
+        c.on_sample(3500.0 + 3600.0);
+        assert!((c.play - 2.01e-4).abs() < 1e-15, "{}", c.play);
+    }
+
+    #[test]
+    fn the_linear_motor_has_no_conventional_part_and_takes_the_force_command() {
+        let drive = Drive::new(&drive_config("{}"), 0.0);
+        assert!(drive.exact_steppable());
+        let out = DriveOutputs {
+            force_command: 1200.0,
+            force_set_ramped: 1500.0,
+            ..DriveOutputs::default()
+        };
+        assert_eq!(drive.command(&out), 1200.0);
+        let pneumatic = Drive::new(&drive_config(r#"{"type": "pneumatic"}"#), 0.0);
+        assert!(!pneumatic.exact_steppable());
+        // The set point alone: the electronic damping does not act on a conventional drive.
+        assert_eq!(pneumatic.command(&out), 1500.0);
+    }
+}

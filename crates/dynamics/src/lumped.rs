@@ -460,6 +460,15 @@ impl System<N_STATE> for Lumped {
     fn event(&self, t: f64, y: &State, e: &ExcitationValues) -> f64 {
         self.penetration(t, y, e).0
     }
+
+    /// A conventional drive's play closing or opening splits the RK4 step there.
+    #[inline]
+    fn switch(&self, _t: f64, y: &State, _e: &ExcitationValues) -> f64 {
+        match &self.drive.conventional {
+            Some(d) => d.switch(y),
+            None => 1.0,
+        }
+    }
 }
 
 impl Lumped {

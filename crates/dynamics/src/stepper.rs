@@ -14,6 +14,12 @@ pub trait System<const N: usize> {
     fn rhs(&self, t: f64, y: &[f64; N], u: &Self::Input) -> [f64; N];
     /// Event function whose sign changes are located (here: the penetration delta).
     fn event(&self, t: f64, y: &[f64; N], u: &Self::Input) -> f64;
+    /// A switch of the right-hand side inside the system (a play closing or opening): a step
+    /// in which it changes sign is split there too, not reported. Default: none (> 0).
+    #[inline]
+    fn switch(&self, _t: f64, _y: &[f64; N], _u: &Self::Input) -> f64 {
+        1.0
+    }
 }
 
 #[inline]
@@ -54,6 +60,10 @@ pub fn rk4<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], h: f64) 
 
 fn event_after<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], theta: f64) -> f64 {
     sys.event(t + theta, &rk4(sys, t, y, theta), &sys.input(t + theta))
+}
+
+fn switch_after<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], theta: f64) -> f64 {
+    sys.switch(t + theta, &rk4(sys, t, y, theta), &sys.input(t + theta))
 }
 
 /// A located passage of the event function through its level.
@@ -103,17 +113,10 @@ impl Crossings {
     }
 }
 
-/// Illinois regula falsi on θ ↦ event(rk4(y, θ)) − level, θ ∈ (0, h), from `g0` at 0 and `g1`
-/// at h on opposite sides of `level`. Returns the first θ found on the far side and the
-/// event value there.
-fn locate<const N: usize, S: System<N>>(
-    sys: &S,
-    t: f64,
-    y: &[f64; N],
-    (g0, g1): (f64, f64),
-    h: f64,
-    level: f64,
-) -> (f64, f64) {
+/// Illinois regula falsi on θ ↦ g_after(θ) − level, θ ∈ (0, h) (g_after: the event function
+/// after an RK4 step of θ), from `g0` at 0 and `g1` at h on opposite sides of `level`.
+/// Returns the first θ found on the far side and the function's value there.
+fn locate(g_after: impl Fn(f64) -> f64, (g0, g1): (f64, f64), h: f64, level: f64) -> (f64, f64) {
     let (mut a, mut ga, mut b, mut gb) = (0.0, g0 - level, h, g1 - level);
     let mut g_b = g1;
     let mut side = 0i8;
@@ -122,7 +125,7 @@ fn locate<const N: usize, S: System<N>>(
         if !(theta > a && theta < b) {
             theta = 0.5 * (a + b);
         }
-        let g_theta = event_after(sys, t, y, theta);
+        let g_theta = g_after(theta);
         let g = g_theta - level;
         if (g > 0.0) == (gb > 0.0) {
             b = theta;
@@ -172,10 +175,58 @@ pub fn step_located<const N: usize, S: System<N>>(
     let y1 = rk4_with(sys, t, y, h, [u0, &u_half, &u1]);
     let g1 = sys.event(t_end, &y1, &u1);
     if (g0 > level) == (g1 > level) {
-        return (y1, g1, u1);
+        let s0 = sys.switch(t, y, u0);
+        let s1 = sys.switch(t_end, &y1, &u1);
+        if (s0 > 0.0) == (s1 > 0.0) {
+            return (y1, g1, u1);
+        }
+        let (y, g) = split_at_switches(sys, (t, *y, s0), (t_end, s1, &u1), crossings);
+        return (y, g, u1);
     }
     let (y, g) = split_at_crossings(sys, (t, *y, g0), (t_end, g1, &u1), crossings);
     (y, g, u1)
+}
+
+/// The rest of `step_located` when the whole step kept the event's side but the switch
+/// changed sign: locate the switch, step to it, and step the rest with the events located,
+/// checking the switch again (up to `MAX_CROSSINGS` switches; a rest with an event located
+/// is taken as it is).
+#[cold]
+fn split_at_switches<const N: usize, S: System<N>>(
+    sys: &S,
+    (mut t, mut y, mut s0): (f64, [f64; N], f64),
+    (t_end, mut s1, u1): (f64, f64, &S::Input),
+    crossings: &mut Crossings,
+) -> ([f64; N], f64) {
+    for _ in 0..MAX_CROSSINGS {
+        let h = t_end - t;
+        let (theta, s_theta) = locate(|th| switch_after(sys, t, &y, th), (s0, s1), h, 0.0);
+        y = rk4(sys, t, &y, theta);
+        t += theta;
+        let u = sys.input(t);
+        let g = sys.event(t, &y, &u);
+        if h - theta <= 1e-15 * h {
+            return (y, g);
+        }
+        let rest = t_end - t;
+        let u_half = sys.input(t + 0.5 * rest);
+        let y1 = rk4_with(sys, t, &y, rest, [&u, &u_half, u1]);
+        let g1 = sys.event(t_end, &y1, u1);
+        let level = crossings.level;
+        if (g > level) != (g1 > level) {
+            return split_at_crossings(sys, (t, y, g), (t_end, g1, u1), crossings);
+        }
+        s0 = s_theta;
+        s1 = sys.switch(t_end, &y1, u1);
+        if (s0 > 0.0) == (s1 > 0.0) {
+            return (y1, g1);
+        }
+    }
+    // More switches than located: the rest of the step whole.
+    let rest = t_end - t;
+    let y1 = rk4(sys, t, &y, rest);
+    let g1 = sys.event(t_end, &y1, u1);
+    (y1, g1)
 }
 
 /// The rest of `step_located` once the whole step has changed sides: locate, step to the
@@ -190,7 +241,7 @@ fn split_at_crossings<const N: usize, S: System<N>>(
     let level = crossings.level;
     loop {
         let h = t_end - t;
-        let (theta, g_theta) = locate(sys, t, &y, (g0, g1), h, level);
+        let (theta, g_theta) = locate(|th| event_after(sys, t, &y, th), (g0, g1), h, level);
         crossings.push(Crossing {
             time: t + theta,
             rising: g1 > level,
@@ -215,6 +266,55 @@ fn split_at_crossings<const N: usize, S: System<N>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A mass meeting a wall spring k for x < 0 (a play's flank), free for x ≥ 0; the switch
+    /// is x when `located`, none otherwise; no event.
+    struct Wall {
+        k: f64,
+        located: bool,
+    }
+    impl System<2> for Wall {
+        type Input = ();
+        fn input(&self, _t: f64) {}
+        fn rhs(&self, _t: f64, y: &[f64; 2], _u: &()) -> [f64; 2] {
+            [y[1], if y[0] < 0.0 { -self.k * y[0] } else { 0.0 }]
+        }
+        fn event(&self, _t: f64, _y: &[f64; 2], _u: &()) -> f64 {
+            1.0
+        }
+        fn switch(&self, _t: f64, y: &[f64; 2], _u: &()) -> f64 {
+            if self.located {
+                y[0]
+            } else {
+                1.0
+            }
+        }
+    }
+
+    /// |x(4) − exact| from x = 1 moving at −1 into the wall (k = 4), steps of 0.03.
+    fn wall_error(located: bool) -> f64 {
+        let sys = Wall { k: 4.0, located };
+        let mut crossings = Crossings::through(0.0);
+        let (h, end): (f64, f64) = (0.03, 4.0);
+        let (mut t, mut y): (f64, [f64; 2]) = (0.0, [1.0, -1.0]);
+        while t < end - 1e-12 {
+            let t1 = (t + h).min(end);
+            let (y1, _, _) = step_located(&sys, t, &y, 1.0, &(), t1, &mut crossings);
+            assert!(crossings.is_empty());
+            (t, y) = (t1, y1);
+        }
+        // In contact from t = 1 for half a period π/ω, out again at speed 1.
+        let exit = 1.0 + core::f64::consts::PI / 2.0;
+        (y[0] - (end - exit)).abs()
+    }
+
+    #[test]
+    fn a_switch_of_the_right_hand_side_splits_the_step_and_restores_the_accuracy() {
+        let (located, whole) = (wall_error(true), wall_error(false));
+        assert!(located < 1e-6, "located switch: error {located}");
+        // Measured: 1.9e-7 against 1.9e-5 (the kink costs RK4 its order in the unsplit step).
+        assert!(located < 0.05 * whole, "{located} vs {whole} unsplit");
+    }
 
     /// Harmonic oscillator x'' = −x; event x.
     struct Oscillator;

@@ -252,14 +252,31 @@ impl Conventional {
         self.play = self.play0 + self.wear_per_second * (t - self.t0);
     }
 
-    /// Compression (m) of the play's link and whether it is open, from the state.
-    pub fn play_open(&self, y: &[f64]) -> bool {
-        let q = match self.place {
+    /// Compression (m) of the play's link (0 where its pressing flank closes).
+    #[inline]
+    fn play_compression(&self, y: &[f64]) -> f64 {
+        match self.place {
             Place::DriveSlider => y[crate::lumped::XS] - y[XD] - self.link_offset(),
             Place::RollBearing => y[crate::lumped::XCW] - y[crate::lumped::XS],
             Place::SpindleNut => y[XD] - y[crate::lumped::XP] + y[DA],
-        };
-        backlash::is_open(q, self.play)
+        }
+    }
+
+    /// Whether the play is open at state y.
+    pub fn play_open(&self, y: &[f64]) -> bool {
+        backlash::is_open(self.play_compression(y), self.play)
+    }
+
+    /// The stepper's switch (`System::switch`): > 0 while a flank of the play is closed,
+    /// < 0 while it is open, so RK4 steps are split where it closes or opens.
+    #[inline]
+    pub fn switch(&self, y: &[f64]) -> f64 {
+        if self.play > 0.0 {
+            let q = self.play_compression(y);
+            q * (q + self.play)
+        } else {
+            1.0
+        }
     }
 
     /// Compression (m) of the link to the slider at which its pressing flank closes: 0 for a

@@ -267,16 +267,24 @@ impl Conventional {
         backlash::is_open(self.play_compression(y), self.play)
     }
 
-    /// The stepper's switch (`System::switch`): > 0 while a flank of the play is closed,
-    /// < 0 while it is open, so RK4 steps are split where it closes or opens.
+    /// The stepper's switch (`System::switch`): its sign changes where the play closes or
+    /// opens (q·(q + play) > 0 while a flank is closed) and where the moving mass enters or
+    /// leaves the friction's stick band (|w| − STICK_VELOCITY), so RK4 steps are split there
+    /// (two switches inside one step cancel: that step is taken whole).
     #[inline]
     pub fn switch(&self, y: &[f64]) -> f64 {
-        if self.play > 0.0 {
+        let play = if self.play > 0.0 {
             let q = self.play_compression(y);
             q * (q + self.play)
         } else {
             1.0
-        }
+        };
+        let stick = if self.friction.is_none() {
+            1.0
+        } else {
+            (y[VD] - y[crate::lumped::VP]).abs() - friction::STICK_VELOCITY
+        };
+        play * stick
     }
 
     /// Compression (m) of the link to the slider at which its pressing flank closes: 0 for a
@@ -522,6 +530,36 @@ mod tests {
         assert!((c.play - 2e-4).abs() < 1e-15, "{}", c.play);
         c.on_sample(3500.0 + 3600.0);
         assert!((c.play - 2.01e-4).abs() < 1e-15, "{}", c.play);
+    }
+
+    #[test]
+    fn the_switch_changes_sign_where_the_play_closes_and_where_the_mass_sticks() {
+        use crate::lumped::{N_STATE, XS};
+        let d =
+            drive_config(r#"{"type": "pneumatic", "backlash": 1e-4, "coulomb_friction": 50.0}"#);
+        let drive = Drive::new(&d, 0.0);
+        let c = drive.conventional.as_ref().unwrap();
+        let state = |q: f64, w: f64| {
+            let mut y = [0.0; N_STATE];
+            y[XS] = q; // compression of the drive–slider link: x_s − x_d
+            y[VD] = w;
+            y
+        };
+        let sliding = 10.0 * friction::STICK_VELOCITY;
+        assert!(
+            c.switch(&state(1e-5, sliding)) > 0.0,
+            "pressing flank closed, sliding"
+        );
+        assert!(c.switch(&state(-5e-5, sliding)) < 0.0, "inside the play");
+        assert!(
+            c.switch(&state(-2e-4, sliding)) > 0.0,
+            "pulling flank closed"
+        );
+        assert!(c.switch(&state(1e-5, 0.0)) < 0.0, "stuck");
+        assert!(
+            c.switch(&state(-5e-5, 0.0)) > 0.0,
+            "open and stuck: both switched"
+        );
     }
 
     #[test]

@@ -267,24 +267,24 @@ impl Conventional {
         backlash::is_open(self.play_compression(y), self.play)
     }
 
-    /// The stepper's switch (`System::switch`): its sign changes where the play closes or
-    /// opens (q·(q + play) > 0 while a flank is closed) and where the moving mass enters or
-    /// leaves the friction's stick band (|w| − STICK_VELOCITY), so RK4 steps are split there
-    /// (two switches inside one step cancel: that step is taken whole).
+    /// The stepper's switch (`System::switch`): its sign changes where the moving mass
+    /// enters or leaves the friction's stick band (|w| − STICK_VELOCITY, Karnopp) and where
+    /// the play closes or opens (the sign flipped while it is open), so RK4 steps are split
+    /// there; two switches inside one step cancel and that step is taken whole. While the play
+    /// stays closed the switch is the stick band's alone, bit for bit as without a play: a
+    /// play that never opens changes nothing.
     #[inline]
     pub fn switch(&self, y: &[f64]) -> f64 {
-        let play = if self.play > 0.0 {
-            let q = self.play_compression(y);
-            q * (q + self.play)
-        } else {
-            1.0
-        };
         let stick = if self.friction.is_none() {
             1.0
         } else {
             (y[VD] - y[crate::lumped::VP]).abs() - friction::STICK_VELOCITY
         };
-        play * stick
+        if self.play > 0.0 && backlash::is_open(self.play_compression(y), self.play) {
+            -stick
+        } else {
+            stick
+        }
     }
 
     /// Compression (m) of the link to the slider at which its pressing flank closes: 0 for a

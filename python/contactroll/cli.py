@@ -406,6 +406,15 @@ def _register_fmu() -> None:
 _register_fmu()
 
 
+def _register_compare() -> None:
+    from .cli_compare import compare
+
+    app.command(name="compare")(compare)
+
+
+_register_compare()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``contactroll`` script; usage errors become one line too.
 

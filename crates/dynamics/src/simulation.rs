@@ -10,7 +10,9 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::ExactStepper;
 use crate::excitation::SAMPLE_SNAP;
-use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
+use crate::lumped::{
+    ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XP, XS,
+};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, Crossings, System};
 
@@ -64,6 +66,8 @@ pub struct Stats {
     pub force_limited_time: f64,
     /// First sample instant (s) at which a drive was in its error state (a trip).
     pub drive_trip_time: Option<f64>,
+    /// Time (s, counted per sample) the play of a conventional drive was open.
+    pub play_open_time: f64,
 }
 
 /// Set points an operator (or the schedule) may change while running.
@@ -190,7 +194,8 @@ pub fn drive_params(c: &Config) -> DriveParams {
 /// The last finite state, named, for the error message of a diverging run.
 pub(crate) fn describe_state(y: &State, outputs: &[DriveOutputs]) -> String {
     const NAMES: [&str; N_STATE] = [
-        "x_w", "x_cw", "x_s", "x_p", "v_w", "v_cw", "v_s", "v_p", "f_1", "f_2",
+        "x_w", "x_cw", "x_s", "x_p", "v_w", "v_cw", "v_s", "v_p", "f_1", "f_2", "x_d", "v_d",
+        "d_a", "d_b", "d_s",
     ];
     let mut text = NAMES
         .iter()
@@ -239,7 +244,7 @@ impl Simulation {
         let state = if c.initial.equilibrium {
             plant.equilibrium(set_points.force_set)
         } else {
-            [0.0; N_STATE]
+            plant.at_rest()
         };
         let params = drive_params(c);
         let drive = DriveController::new(params).map_err(|e| {
@@ -264,7 +269,14 @@ impl Simulation {
         let span = c.time.end - t0;
         let n_samples = (span / c.time.sample_time).round() as u64;
         let mut plant = plant;
-        plant.force_command = [state[F1], state[F1 + 1]];
+        for i in 0..2 {
+            let command = if plant.drive.exact_steppable() {
+                state[F1 + i]
+            } else {
+                set_points.force_set / count as f64
+            };
+            plant.hold_command(i, command);
+        }
         let delta = plant.event(t0, &state, &plant.input(t0));
         let recorder = Recorder::new(&c.record, t0, c.time.sample_time, n_samples);
         let exact = ExactStepper::new(c, &plant);
@@ -396,14 +408,15 @@ impl Simulation {
         if self.drives_identical {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
             let out = self.drives[0].step(&inputs);
+            let command = self.plant.drive.command(&out);
             for i in 0..count {
-                self.plant.force_command[i] = out.force_command;
+                self.plant.hold_command(i, command);
                 self.last_outputs[i] = out;
             }
         } else {
             for i in 0..count {
                 let out = self.drives[i].step(&inputs);
-                self.plant.force_command[i] = out.force_command;
+                self.plant.hold_command(i, self.plant.drive.command(&out));
                 self.last_outputs[i] = out;
             }
         }
@@ -422,6 +435,9 @@ impl Simulation {
         }
         if self.last_outputs.iter().any(|o| o.limited != 0) {
             self.stats.force_limited_time += self.sample_time;
+        }
+        if self.plant.play_open(&self.state) {
+            self.stats.play_open_time += self.sample_time;
         }
         // The excitation at the sample instant: the last substep of the previous sample ended
         // here (up to the round-off of t), so its input is reused, unless the refresh above
@@ -466,15 +482,28 @@ impl Simulation {
                 } else {
                     t_start + (s + 1) as f64 * h
                 };
-                let (y, g, u1) = step_located(
-                    &self.plant,
-                    t,
-                    &self.state,
-                    self.delta,
-                    &u,
-                    t_end,
-                    &mut self.crossings,
-                );
+                let (y, g, u1) = if self.plant.drive.exact_steppable() {
+                    // The linear motor on its ten states (LinearMotorPlant); the drive states
+                    // stay 0.
+                    let mut y = [0.0; N_LINEAR];
+                    y.copy_from_slice(&self.state[..N_LINEAR]);
+                    let plant = LinearMotorPlant(&self.plant);
+                    let (y10, g, u1) =
+                        step_located(&plant, t, &y, self.delta, &u, t_end, &mut self.crossings);
+                    let mut y = self.state;
+                    y[..N_LINEAR].copy_from_slice(&y10);
+                    (y, g, u1)
+                } else {
+                    step_located(
+                        &self.plant,
+                        t,
+                        &self.state,
+                        self.delta,
+                        &u,
+                        t_end,
+                        &mut self.crossings,
+                    )
+                };
                 u = u1;
                 if !self.crossings.is_empty() {
                     let crossings = self.crossings;
@@ -521,6 +550,10 @@ impl Simulation {
         let f_set: f64 = outs.iter().map(|o| o.force_set_ramped).sum();
         let limited = outs.iter().any(|o| o.limited != 0) as u8 as f64;
         let drive_error = outs.iter().any(|o| o.error != 0) as u8 as f64;
+        let (p_a, p_b) = match &self.plant.drive.conventional {
+            Some(d) => d.pressures(y),
+            None => (0.0, 0.0),
+        };
         let row: [f64; COLUMNS.len()] = [
             self.t,
             y[0] - y0[0],
@@ -543,6 +576,10 @@ impl Simulation {
             outs[0].diff_speed,
             limited,
             drive_error,
+            self.plant.play_open(y) as u8 as f64,
+            p_a,
+            p_b,
+            self.plant.link_force(self.t, y),
         ];
         self.recorder.push(&row);
     }

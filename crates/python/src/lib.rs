@@ -102,6 +102,7 @@ impl Simulator {
         stats.set_item("n_samples", sim.stats.n_samples)?;
         stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
         stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
+        stats.set_item("play_open_time", sim.stats.play_open_time)?;
         stats.set_item("exact_samples", sim.exact.exact_samples)?;
         stats.set_item("wall_time_s", wall)?;
         out.set_item("stats", stats)?;
@@ -119,6 +120,13 @@ impl Simulator {
         damping: bool,
         damping_constant: Option<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if !self.plant.drive.exact_steppable() {
+            // The matrix is the linear motor's plant; a conventional drive has no linear model.
+            return Err(PyValueError::new_err(format!(
+                "drive.type: '{}' has no linearised model (only linear_motor)",
+                self.config.drive.kind
+            )));
+        }
         let b =
             damping_constant.unwrap_or_else(|| SetPoints::at(&self.config, t).damping_in_force());
         let a = self.plant.state_matrix(t, if damping { b } else { 0.0 });

@@ -35,10 +35,19 @@ pub mod ffi;
 mod filter;
 mod limits;
 mod params;
+mod profile;
+mod state_machine;
+mod state_machine_params;
 
 pub use filter::{first_order_gain, quantise};
 pub use limits::ForceLimiter;
 pub use params::{DriveParams, ParamError};
+pub use profile::{rate_limited, Profile, ProfileLimits};
+pub use state_machine::{
+    CommandRefused, DriveCommand, DriveState, DriveStateMachine, Fault, Reaction,
+    StateMachineError, StateMachineInputs, StateMachineOutputs,
+};
+pub use state_machine_params::{StateMachineParamError, StateMachineParams};
 
 /// Inputs of one sample.
 #[repr(C)]
@@ -149,7 +158,7 @@ impl Gains {
 /// `x` within ±`limit` without `f64::clamp` (which panics on a NaN bound); `limit` > 0 is
 /// validated, a NaN `x` gives −`limit`. Callers pass only finite or infinite `x`.
 #[inline]
-fn within(x: f64, limit: f64) -> f64 {
+pub(crate) fn within(x: f64, limit: f64) -> f64 {
     x.max(-limit).min(limit)
 }
 
@@ -203,6 +212,12 @@ impl DriveController {
 
     pub fn params(&self) -> &DriveParams {
         &self.params
+    }
+
+    /// The force command computed at the last sample (with a computation delay: the one the
+    /// next sample applies). The state machine carries it into a position mode bumplessly.
+    pub fn held_command(&self) -> f64 {
+        self.delayed_command
     }
 
     /// Why the drive is in its error state (`ErrorReason::None` when it is not).
@@ -376,3 +391,6 @@ impl DriveController {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod state_machine_tests;

@@ -34,7 +34,7 @@ rust-test:
 
 # The controller through its C ABI, compiled and linked as a drive's firmware would; then
 # fuzzed through the same ABI.
-C_TESTS := test_controller fuzz_controller
+C_TESTS := test_controller test_state_machine fuzz_controller
 c-test:
 	cargo build --release -q -p contactroll-control-ffi
 	for t in $(C_TESTS); do \

@@ -1,5 +1,7 @@
 /* Fuzz of the C ABI: thousands of random parameter sets and inputs, NaN, +-inf, negatives, 0,
- * subnormals and 1e300 included, through init / reset / step / acknowledge / set_params.
+ * subnormals and 1e300 included, through init / reset / step / acknowledge / set_params, and
+ * through the state machine (init / start_pressing / command / step / set_ramps) with random
+ * commands: outputs finite, within the peak force, 0 with the torque off, codes documented.
  * Asserts: no crash or abort, init accepts or returns a documented code, every output finite,
  * |force command| within the peak force in force, 0 in the error state, and the error state
  * entered on every non-finite (or negative damping) input. Seeded: failures reproduce. */
@@ -54,6 +56,76 @@ static int documented(int rc) { return rc == CR_OK || rc == CR_ERR_STRUCT_SIZE |
 
 static int failures = 0;
 #define CHECK(cond, ...) do { if (!(cond)) { if (failures++ < 20) { printf("FAIL (case %d, sample %d): ", n, k); printf(__VA_ARGS__); printf("\n"); } } } while (0)
+
+static void random_state_machine_params(CrStateMachineParams *p) {
+    cr_state_machine_params_default(p);
+    double *field = &p->force_ramp_up;
+    const int n = (int)((sizeof *p - offsetof(CrStateMachineParams, force_ramp_up)) / sizeof(double));
+    for (int i = 0; i < n; i++)
+        if (chance(0.15)) field[i] = value(field[i] != 0.0 && isfinite(field[i]) ? fabs(field[i]) : 1.0);
+    if (chance(0.02)) p->struct_size = (uint32_t)(next() % 256);
+}
+
+static int sm_documented(int rc) { return rc == CR_OK || rc == CR_ERR_STRUCT_SIZE || (rc <= -10 && rc >= -45); }
+
+/* The state machine under random parameters, commands and inputs. */
+static int fuzz_state_machine(void) {
+    static alignas(8) unsigned char storage[2048];
+    CrDriveStateMachine *sm = (CrDriveStateMachine *)storage;
+    int failures = 0, accepted = 0, samples = 0, n = 0, k = -1;
+    (void)k;
+#undef CHECK
+#define CHECK(cond, ...) do { if (!(cond)) { if (failures++ < 20) { printf("FAIL (state machine case %d, sample %d): ", n, k); printf(__VA_ARGS__); printf("\n"); } } } while (0)
+    for (n = 0; n < 3000; n++, k = -1) {
+        CrDriveParams d;
+        CrStateMachineParams p;
+        random_params(&d);
+        random_state_machine_params(&p);
+        int rc = cr_state_machine_init(sm, &d, &p);
+        CHECK(sm_documented(rc), "init returned %d", rc);
+        if (rc != CR_OK) continue;
+        accepted++;
+        double peak = peak_in_force(&d);
+        if (chance(0.5)) cr_state_machine_start_pressing(sm, value(0.01), value(1e-3), value(1000.0), value(1e4));
+        else cr_state_machine_command(sm, CR_CMD_ENABLE);
+        double x = 0.0, force_set = value(1000.0), b = value(1e4);
+        for (k = 0; k < 400; k++) {
+            if (chance(0.02)) {
+                rc = cr_state_machine_command(sm, (int)(next() % 8));
+                CHECK(rc == CR_OK || rc == CR_ERR_COMMAND_REFUSED || rc == CR_ERR_UNKNOWN_COMMAND, "command %d", rc);
+            }
+            if (chance(0.005)) {
+                rc = cr_state_machine_set_ramps(sm, value(1e4), value(1e4), value(1e6), value(1e6));
+                CHECK(rc == CR_OK || (rc <= -23 && rc >= -26), "set_ramps %d", rc);
+            }
+            x += chance(0.05) ? value(1e-3) : 1e-4 * (uniform() - 0.5);
+            if (chance(0.02)) force_set = value(1000.0);
+            if (chance(0.02)) b = value(1e4);
+            CrStateMachineInputs in = { .drive = { .position = chance(0.01) ? value(1.0) : x,
+                                                   .force_set = force_set, .damping_constant = b,
+                                                   .damping_enabled = chance(0.95) },
+                                        .set_point_alive = chance(0.99) };
+            CrStateMachineOutputs out;
+            CHECK(cr_state_machine_step(sm, &in, &out) == CR_OK, "step");
+            samples++;
+            CHECK(isfinite(out.drive.force_command) && isfinite(out.drive.speed_act)
+                  && isfinite(out.drive.force_set_ramped) && isfinite(out.damping_constant_ramped)
+                  && isfinite(out.position_ref) && isfinite(out.speed_ref) && isfinite(out.following_error),
+                  "non-finite output in state %d", out.state);
+            CHECK(fabs(out.drive.force_command) <= peak, "force %g beyond peak %g", out.drive.force_command, peak);
+            CHECK(out.state <= CR_STATE_FAULT && out.fault <= CR_FAULT_CONTROLLER
+                  && out.reaction <= CR_REACTION_TORQUE_OFF, "codes %d %d %d", out.state, out.fault, out.reaction);
+            CHECK((out.state == CR_STATE_FAULT) == (out.fault != CR_FAULT_NONE) || out.state == CR_STATE_DISABLED,
+                  "state %d with fault %d", out.state, out.fault);
+            if (out.state == CR_STATE_DISABLED || out.reaction == CR_REACTION_TORQUE_OFF)
+                CHECK(out.drive.force_command == 0.0, "torque off but force %g", out.drive.force_command);
+            CHECK(cr_state_machine_state(sm) == out.state, "getter disagrees");
+        }
+    }
+    printf("fuzz: 3000 state-machine parameter sets (%d accepted), %d samples, %d failures\n", accepted,
+           samples, failures);
+    return failures;
+}
 
 int main(void) {
     static alignas(8) unsigned char storage[1024];
@@ -114,5 +186,6 @@ int main(void) {
     }
     printf("fuzz: %d parameter sets (%d accepted, %d refused), %d samples, %d in error state, %d failures\n",
            cases, accepted, refused, samples, trips, failures);
+    failures += fuzz_state_machine();
     return failures ? 1 : 0;
 }

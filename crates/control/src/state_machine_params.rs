@@ -3,6 +3,15 @@
 
 use core::fmt;
 
+/// Bounds of the positions (m), speeds (m/s), accelerations (m/s²) and jerks (m/s³): far
+/// beyond any feeding drive, and the profile's arithmetic stays finite within them.
+const MAX_POSITION: f64 = 1e3;
+const MAX_SPEED: f64 = 1e3;
+const MIN_ACCELERATION: f64 = 1e-6;
+const MAX_ACCELERATION: f64 = 1e6;
+const MIN_JERK: f64 = 1e-6;
+const MAX_JERK: f64 = 1e9;
+
 /// Parameters of the state machine around one drive controller. SI units. Every fault limit
 /// may be infinite: that fault is then off.
 #[repr(C)]
@@ -17,9 +26,9 @@ pub struct StateMachineParams {
     pub damping_ramp_up: f64,
     /// Fall rate of the damping constant ((N·s/m)/s), (0, inf]; inf = a step.
     pub damping_ramp_down: f64,
-    /// Park position x_act (m, finite): where Retract ends.
+    /// Park position x_act (m), [-1000, 1000]: where Retract ends.
     pub park_position: f64,
-    /// End of the approach profile (m, finite, below `park_position`): beyond the expected
+    /// End of the approach profile (m), [-1000, `park_position`): beyond the expected
     /// contact, toward the mill roll.
     pub approach_position: f64,
     /// Where the contact roll waits during a roll change (m), in (`approach_position`,
@@ -32,13 +41,13 @@ pub struct StateMachineParams {
     /// Contact from force: the position loop pushing with at least this force (N), (0, inf];
     /// inf = off.
     pub contact_force: f64,
-    /// Speed limit of the approach profile (m/s), (0, inf): the speed at touch-down.
+    /// Speed limit of the approach profile (m/s), (0, 1000]: the speed at touch-down.
     pub approach_speed: f64,
-    /// Speed limit of the retract and roll-change profiles (m/s), (0, inf).
+    /// Speed limit of the retract and roll-change profiles (m/s), (0, 1000].
     pub max_speed: f64,
-    /// Acceleration limit of the profiles (m/s²), (0, inf).
+    /// Acceleration limit of the profiles (m/s²), [1e-6, 1e6].
     pub max_acceleration: f64,
-    /// Jerk limit of the profiles (m/s³), (0, inf).
+    /// Jerk limit of the profiles (m/s³), [1e-6, 1e9].
     pub max_jerk: f64,
     /// Position gain of the position loop (N/m), [0, inf).
     pub position_gain: f64,
@@ -97,7 +106,9 @@ impl StateMachineParams {
     pub fn validate(&self) -> Result<(), StateMachineParamError> {
         use StateMachineParamError::*;
         let positive_or_inf = |v: f64| v > 0.0;
-        let positive_finite = |v: f64| v > 0.0 && v.is_finite();
+        // Bounded ranges keep the profile's arithmetic finite (A/J squared, t³ terms).
+        let position = |v: f64| (-MAX_POSITION..=MAX_POSITION).contains(&v);
+        let speed = |v: f64| v > 0.0 && v <= MAX_SPEED;
         let finite_non_negative = |v: f64| v >= 0.0 && v.is_finite();
         let park = self.park_position;
         let approach = self.approach_position;
@@ -107,8 +118,8 @@ impl StateMachineParams {
             (positive_or_inf(self.force_ramp_down), ForceRampDown),
             (positive_or_inf(self.damping_ramp_up), DampingRampUp),
             (positive_or_inf(self.damping_ramp_down), DampingRampDown),
-            (park.is_finite(), ParkPosition),
-            (approach.is_finite() && approach < park, ApproachPosition),
+            (position(park), ParkPosition),
+            (position(approach) && approach < park, ApproachPosition),
             (
                 roll_change > approach && roll_change <= park,
                 RollChangePosition,
@@ -119,10 +130,13 @@ impl StateMachineParams {
                 ContactPosition,
             ),
             (positive_or_inf(self.contact_force), ContactForce),
-            (positive_finite(self.approach_speed), ApproachSpeed),
-            (positive_finite(self.max_speed), MaxSpeed),
-            (positive_finite(self.max_acceleration), MaxAcceleration),
-            (positive_finite(self.max_jerk), MaxJerk),
+            (speed(self.approach_speed), ApproachSpeed),
+            (speed(self.max_speed), MaxSpeed),
+            (
+                (MIN_ACCELERATION..=MAX_ACCELERATION).contains(&self.max_acceleration),
+                MaxAcceleration,
+            ),
+            ((MIN_JERK..=MAX_JERK).contains(&self.max_jerk), MaxJerk),
             (finite_non_negative(self.position_gain), PositionGain),
             (finite_non_negative(self.velocity_gain), VelocityGain),
             (finite_non_negative(self.feedforward_mass), FeedforwardMass),
@@ -245,15 +259,15 @@ impl StateMachineParamError {
         match self {
             ForceRampUp | ForceRampDown => "(0, inf] N/s",
             DampingRampUp | DampingRampDown => "(0, inf] (N*s/m)/s",
-            ParkPosition => "(-inf, inf) m",
-            ApproachPosition => "(-inf, park_position) m",
+            ParkPosition => "[-1000, 1000] m",
+            ApproachPosition => "[-1000, park_position) m",
             RollChangePosition => "(approach_position, park_position] m",
             RollChangeDwell => "[0, inf) s",
             ContactPosition => "[-inf, inf) m",
             ContactForce => "(0, inf] N",
-            ApproachSpeed | MaxSpeed => "(0, inf) m/s",
-            MaxAcceleration => "(0, inf) m/s^2",
-            MaxJerk => "(0, inf) m/s^3",
+            ApproachSpeed | MaxSpeed => "(0, 1000] m/s",
+            MaxAcceleration => "[1e-6, 1e6] m/s^2",
+            MaxJerk => "[1e-6, 1e9] m/s^3",
             PositionGain => "[0, inf) N/m",
             VelocityGain => "[0, inf) N*s/m",
             FeedforwardMass => "[0, inf) kg",

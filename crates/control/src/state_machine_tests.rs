@@ -831,3 +831,67 @@ fn commands_are_refused_where_the_state_does_not_take_them() {
     assert_eq!(DriveCommand::from_code(0), None);
     assert_eq!(DriveCommand::from_code(7), None);
 }
+
+#[test]
+fn state_machine_c_abi_layout_matches_the_header() {
+    // The offsets tests/c/test_state_machine.c pins on the C side.
+    use core::mem::{offset_of, size_of};
+    use ffi::CrStateMachineParams as P;
+    assert_eq!(offset_of!(P, params), 8);
+    assert_eq!(
+        offset_of!(P, params) + offset_of!(StateMachineParams, park_position),
+        40
+    );
+    assert_eq!(
+        offset_of!(P, params) + offset_of!(StateMachineParams, contact_force),
+        80
+    );
+    assert_eq!(
+        offset_of!(P, params) + offset_of!(StateMachineParams, watchdog_time),
+        184
+    );
+    assert_eq!(size_of::<P>(), 192);
+    assert_eq!(offset_of!(StateMachineInputs, set_point_alive), 32);
+    assert_eq!(offset_of!(StateMachineOutputs, damping_constant_ramped), 48);
+    assert_eq!(offset_of!(StateMachineOutputs, following_error), 72);
+    assert_eq!(offset_of!(StateMachineOutputs, state), 80);
+    assert_eq!(offset_of!(StateMachineOutputs, reaction), 82);
+}
+
+#[test]
+fn profile_limits_are_bounded_so_its_arithmetic_stays_finite() {
+    use StateMachineParamError as E;
+    let ok = machine_params();
+    for (p, e) in [
+        (
+            StateMachineParams {
+                max_jerk: 1e-9,
+                ..ok
+            },
+            E::MaxJerk,
+        ),
+        (
+            StateMachineParams {
+                max_acceleration: 1e7,
+                ..ok
+            },
+            E::MaxAcceleration,
+        ),
+        (
+            StateMachineParams {
+                max_speed: 1e4,
+                ..ok
+            },
+            E::MaxSpeed,
+        ),
+        (
+            StateMachineParams {
+                park_position: 2e3,
+                ..ok
+            },
+            E::ParkPosition,
+        ),
+    ] {
+        assert_eq!(p.validate(), Err(e), "{}", e.name());
+    }
+}

@@ -33,6 +33,7 @@ from pydantic import (
     model_validator,
 )
 
+from .command_section import command_warnings, operation_problems
 from .parameters import (
     EXCITATION_KINDS,
     FORCE_TARGETS,
@@ -46,6 +47,7 @@ from .parameters import (
     excitation_parameters,
     section_parameters,
 )
+from .signals import SIGNALS
 from .units import UnitError, show, to_si, to_si_list
 
 __all__ = [
@@ -449,6 +451,19 @@ class _NipBase(_Section):
 NipSection = _section_model("nip", _NipBase)
 
 
+class _OperationBase(_Section):
+    @model_validator(mode="after")
+    def _positions_in_order(self):
+        problems = operation_problems(self)
+        if problems:
+            raise _FieldErrors([_FieldError(reason, key) for key, reason in problems])
+        return self
+
+
+OperationSection = _section_model("operation", _OperationBase)
+CommandEntry = _section_model("command")
+
+
 class _ScheduleBase(_Section):
     @model_validator(mode="after")
     def _changes_something(self):
@@ -618,6 +633,8 @@ class Scenario(BaseModel):
     initial: InitialSection = Field(default_factory=InitialSection)  # type: ignore[valid-type]
     excitation: list[Excitation] = Field(default_factory=list)
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
+    operation: OperationSection = Field(default_factory=OperationSection)  # type: ignore[valid-type]
+    command: list[CommandEntry] = Field(default_factory=list)  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
     # The fields derived from nip.material (the nip tables, and the radii and pressing force
@@ -878,7 +895,7 @@ class Scenario(BaseModel):
         """Things that are allowed but probably not meant, one line each (the CLI prints
         them as ``warning: ...``): excitations and schedule entries outside the simulated
         span, a run beyond ``winding.final_diameter``."""
-        return _span_warnings(self)
+        return _span_warnings(self) + command_warnings(self.command, self.time.start, self.time.end)
 
     @property
     def analysis_window(self) -> tuple[float, float]:
@@ -1021,11 +1038,12 @@ def _resolve_start_diameter(data: dict[str, Any]) -> dict[str, Any]:
             else e
             for e in data["excitation"]
         ]
-    if isinstance(data.get("schedule"), list):
-        data["schedule"] = [
-            dict(e, time=_shifted(e["time"], t0)) if isinstance(e, dict) and "time" in e else e
-            for e in data["schedule"]
-        ]
+    for key in ("schedule", "command"):
+        if isinstance(data.get(key), list):
+            data[key] = [
+                dict(e, time=_shifted(e["time"], t0)) if isinstance(e, dict) and "time" in e else e
+                for e in data[key]
+            ]
     return data
 
 
@@ -1061,7 +1079,7 @@ def _time_at_start_diameter(raw: Any, winding: Any) -> float | None:
 # The longest span the core simulates (crates/dynamics/src/config.rs MAX_SPAN), s.
 MAX_SPAN = 1e6
 # Recorded columns of the core (crates/dynamics/src/recorder.rs) and the most a run may record.
-RECORDED_COLUMNS = 20
+RECORDED_COLUMNS = len(SIGNALS)
 MAX_RECORDED_BYTES = 4 * 1024**3
 
 
@@ -1281,6 +1299,8 @@ def _section_keys(field: str, data: Any, loc: tuple[Any, ...]) -> tuple[str, lis
         "drive": DriveSection,
         "initial": InitialSection,
         "schedule": ScheduleEntry,
+        "operation": OperationSection,
+        "command": CommandEntry,
     }.get(section)
     return None if model is None else ("", list(model.model_fields))
 

@@ -59,6 +59,20 @@ SIGNALS: dict[str, Signal] = {
         _ms("diff_speed", "speed_act less its continuous part, the input of F_d = B_L·diff_speed"),
         Signal("limited", "1", "1 while a force limit was active", "1"),
         Signal("drive_error", "1", "1 while a drive is in its error state (a trip: no force)", "1"),
+        Signal(
+            "drive_state",
+            "1",
+            "state of the drives' state machine (0 disabled, 1 standstill, 2 approach, 3 pressing,"
+            " 4 retract, 5 roll_change, 6 fault)",
+            "1",
+        ),
+        Signal(
+            "drive_fault",
+            "1",
+            "latched fault (0 none, 1 encoder_jump, 2 encoder_frozen, 3 following_error,"
+            " 4 force_at_limit, 5 bouncing, 6 set_point_watchdog, 7 controller)",
+            "1",
+        ),
     )
 }
 

@@ -184,6 +184,7 @@ SHIPPED = [
     "test-stand",
     "film-stack",
     "paper-winder-full",
+    "press-on-roll-change",
 ]
 
 

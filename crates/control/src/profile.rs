@@ -26,24 +26,38 @@ pub struct ProfileLimits {
     pub jerk: f64,
 }
 
-/// Within this distance (m) and speed (m/s) of the target the profile stops on it.
+/// Within this distance (m) and speed (m/s) of the target, and the acceleration within one
+/// sample's change, the profile stops on it (so the jerk limit holds there too).
 const ARRIVAL_DISTANCE: f64 = 1e-9;
 const ARRIVAL_SPEED: f64 = 1e-6;
 /// Margin on the jerk term of the stop distance (see `Profile`).
 const BRAKE_MARGIN: f64 = 1.2;
 
+/// The speed (m/s) from which a jerk-limited stop (acceleration `a`, jerk `j`, starting at
+/// zero acceleration) covers `distance` (m): the inverse of the stop distance
+/// `v²/(2a) + v·a/(2j)` when the stop reaches `a` (v ≥ a²/j, distance ≥ a³/j²), else of
+/// the triangular stop's `v·√(v/j)`, `v = (j·d²)^(1/3)` (which ends in finite time).
+fn stop_speed(distance: f64, a: f64, j: f64) -> f64 {
+    if distance >= a * a * a / (j * j) {
+        let c = a / (2.0 * j);
+        a * (libm::sqrt(c * c + 2.0 * distance / a) - c)
+    } else {
+        libm::cbrt(j * distance * distance)
+    }
+}
+
 /// Reference of the position loop: position (m), speed (m/s), acceleration (m/s²), moved
 /// toward a target one sample at a time (online, so the target may change at any sample).
 ///
 /// Per sample, from the state predicted once the acceleration is brought back to 0 at the
-/// jerk limit (speed `v + a·|a|/(2J)`, remaining distance less what that covers): the speed
-/// from which a jerk-limited stop covers the remaining distance d,
-/// `v_stop = A·(√(c² + 2|d|/A) − c)` with `c = 1.2·A/(2J)` (the stop distance from v at zero
-/// acceleration is `v²/(2A) + v·A/(2J)`; the factor 1.2 is a margin for the one-sample lag
-/// of the discrete law, found to leave no overshoot over moves of 1 µm to 0.3 m and limits
-/// over two decades), limited to the speed limit, is the wanted speed; the acceleration
-/// that reaches it with the acceleration back at 0 is `√(2J|Δv|)`, limited to A; the
-/// acceleration moves toward it by at most J·T. So |jerk| ≤ J and |a| ≤ A by construction.
+/// jerk limit (speed `v + a·|a|/(2J)`, the remaining distance less what that covers): the
+/// speed from which a jerk-limited stop covers the remaining distance (`stop_speed`, with
+/// the jerk taken 1.2 times lower: a margin for the one-sample lag of the discrete law,
+/// found to leave no overshoot over moves of 1 µm to 0.3 m and limits over two decades),
+/// limited to the speed limit, is the wanted speed; the acceleration that reaches it with
+/// the acceleration back at 0 is `√(2J|Δv|)`, limited to A; the acceleration moves toward
+/// it by at most J·T. So |jerk| ≤ J and |a| ≤ A by construction, and the move ends in
+/// finite time.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Profile {
@@ -76,8 +90,7 @@ impl Profile {
         let covered = self.speed * t_zero + 0.5 * a * t_zero * t_zero
             - libm::copysign(j_max, a) * t_zero * t_zero * t_zero / 6.0;
         let d = target - self.position - covered;
-        let c = BRAKE_MARGIN * a_max / (2.0 * j_max);
-        let v_stop = a_max * (libm::sqrt(c * c + 2.0 * libm::fabs(d) / a_max) - c);
+        let v_stop = stop_speed(libm::fabs(d), a_max, j_max / BRAKE_MARGIN);
         let v_wanted = libm::copysign(v_stop.min(v_max), d);
         let dv = v_wanted - speed_ahead;
         let a_wanted = libm::copysign(libm::sqrt(2.0 * j_max * libm::fabs(dv)).min(a_max), dv);
@@ -88,6 +101,7 @@ impl Profile {
         self.position += self.speed * sample_time;
         if libm::fabs(target - self.position) <= ARRIVAL_DISTANCE
             && libm::fabs(self.speed) <= ARRIVAL_SPEED
+            && libm::fabs(a) <= da_max
         {
             *self = Profile::at(target);
         }

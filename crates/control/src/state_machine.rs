@@ -331,6 +331,11 @@ impl DriveStateMachine {
         self.reaction
     }
 
+    /// The state in which the latched fault occurred.
+    pub fn fault_origin(&self) -> DriveState {
+        self.fault_state
+    }
+
     /// The force controller of the Pressing state.
     pub fn controller(&self) -> &DriveController {
         &self.controller

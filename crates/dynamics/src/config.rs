@@ -52,6 +52,11 @@ pub struct Config {
     pub excitation: Vec<ExcitationConfig>,
     #[serde(default)]
     pub schedule: Vec<ScheduleEntry>,
+    /// The drive's state machine (`[operation]`) and the scripted commands (`[[command]]`).
+    #[serde(default)]
+    pub operation: crate::operation::OperationConfig,
+    #[serde(default)]
+    pub command: Vec<crate::operation::CommandEntry>,
 }
 
 fn lumped() -> String {
@@ -473,6 +478,7 @@ impl Config {
         ] {
             fix_inf(x);
         }
+        self.operation.normalise();
         for e in &mut self.excitation {
             match e {
                 ExcitationConfig::Sine { stop, .. }

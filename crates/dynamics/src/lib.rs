@@ -10,6 +10,7 @@ pub mod excitation;
 pub mod expm;
 pub mod lumped;
 pub mod lut;
+pub mod operation;
 pub mod recorder;
 pub mod simulation;
 pub mod stepper;

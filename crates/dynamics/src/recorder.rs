@@ -4,7 +4,7 @@
 use crate::config::RecordConfig;
 
 /// Recorded columns, in order (docs/scenario-format.md).
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; 23] = [
     "t",
     "x_w",
     "x_cw",
@@ -26,6 +26,8 @@ pub const COLUMNS: [&str; 21] = [
     "diff_speed",
     "limited",
     "drive_error",
+    "drive_state",
+    "drive_fault",
 ];
 
 pub struct Recorder {

@@ -2,7 +2,10 @@
 //! controllers sampled with a zero-order hold, schedules applied at sample instants, bounce
 //! events located, the recorder fed. Batch runs, the twin and an FMU all call `step_sample`.
 
-use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParams};
+use contactroll_control::{
+    CommandRefused, DriveCommand, DriveController, DriveInputs, DriveOutputs, DriveParams,
+    DriveState, DriveStateMachine, Fault, Reaction, StateMachineInputs, StateMachineParamError,
+};
 
 use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
@@ -10,7 +13,8 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::ExactStepper;
 use crate::excitation::SAMPLE_SNAP;
-use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XP, XS};
+use crate::lumped::{ExcitationValues, Lumped, State, F1, N_STATE, XCW, XP, XS};
+use crate::operation::{state_machine_params, InitialState};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, Crossings, System};
 
@@ -64,6 +68,8 @@ pub struct Stats {
     pub force_limited_time: f64,
     /// First sample instant (s) at which a drive was in its error state (a trip).
     pub drive_trip_time: Option<f64>,
+    /// Scripted commands the drives' state did not accept (nothing changed).
+    pub commands_refused: u64,
 }
 
 /// Set points an operator (or the schedule) may change while running.
@@ -119,9 +125,9 @@ impl SetPoints {
 
 pub struct Simulation {
     pub plant: Lumped,
-    /// The drive controllers; read them through `drive(i)` (while `drives_identical` only
-    /// the first is stepped).
-    drives: Vec<DriveController>,
+    /// The drives' state machines (each around its force controller); read them through
+    /// `machine(i)` / `drive(i)` (while `drives_identical` only the first is stepped).
+    drives: Vec<DriveStateMachine>,
     /// The drives have equal parameters, were reset alike and get the same inputs every
     /// sample (one `DriveInputs` for all: the lumped model's one x_act and shared set
     /// points), so their states and outputs stay equal bit for bit: drive 0 is stepped and
@@ -142,6 +148,9 @@ pub struct Simulation {
     /// Schedule entries in time order with the sample at which each acts.
     schedule: Vec<(u64, ScheduleEntry)>,
     next_schedule: usize,
+    /// Scripted commands in time order with the sample at which each acts.
+    commands: Vec<(u64, DriveCommand)>,
+    next_command: usize,
     pub last_outputs: Vec<DriveOutputs>,
     pub stats: Stats,
     pub events: Vec<BounceEvent>,
@@ -150,6 +159,11 @@ pub struct Simulation {
     /// Whether the pressing force is applied (the ramped set point has reached the set
     /// point once): from then on `Stats.delta_min` is the margin against bouncing.
     loaded: bool,
+    /// Whether the drives are meant to hold the nip closed (force control: Pressing, or a
+    /// fault reaction that keeps or just drops the force): only then is an open nip a bounce
+    /// and delta part of the extremes (an approach, retract or roll change opens it on
+    /// purpose).
+    pressing: bool,
     /// Excitation at the end of the last sample, i.e. at the next sample instant.
     input_at_sample: Option<ExcitationValues>,
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
@@ -166,14 +180,14 @@ pub struct Simulation {
 
 fn drive_params(c: &Config) -> DriveParams {
     let d = &c.drive;
-    let count = d.count as f64;
     DriveParams {
         sample_time: c.time.sample_time,
         encoder_resolution: d.encoder_resolution,
         speed_filter_time_constant: d.speed_filter_time_constant,
         suppression_time_constant: d.suppression_time_constant,
         integral_time: d.integral_time,
-        force_ramp: d.force_ramp / count,
+        // The state machine rate-limits the set points (drive.force_ramp its rise rate).
+        force_ramp: f64::INFINITY,
         peak_force: d.peak_force,
         continuous_force: d.continuous_force,
         thermal_time_constant: d.thermal_time_constant,
@@ -182,6 +196,32 @@ fn drive_params(c: &Config) -> DriveParams {
         velocity_limit: d.velocity_limit,
         computation_delay: d.computation_delay as u8,
     }
+}
+
+/// Whether a drive holds the nip closed by force control (Pressing, or a fault while pressing
+/// that holds the force or turned it off), not opening it on purpose (position modes,
+/// Disabled, a retract).
+fn force_controlled(m: &DriveStateMachine) -> bool {
+    match m.state() {
+        DriveState::Pressing => true,
+        DriveState::Fault => {
+            m.reaction() != Reaction::Retract && m.fault_origin() == DriveState::Pressing
+        }
+        _ => false,
+    }
+}
+
+/// A state-machine parameter outside its range, named as the scenario names it.
+fn operation_error(e: StateMachineParamError, value: f64) -> CoreError {
+    // `value` is what the caller gave (a total for the runtime ramps, per drive otherwise).
+    let name = match e {
+        StateMachineParamError::ForceRampUp => "drive.force_ramp".to_string(),
+        _ => format!("operation.{}", e.name()),
+    };
+    CoreError::Config(format!(
+        "{name}: {value} is outside the allowed range {}",
+        e.allowed()
+    ))
 }
 
 /// The last finite state, named, for the error message of a diverging run.
@@ -233,10 +273,23 @@ impl Simulation {
             damping_constant: c.drive.damping_constant,
             damping_enabled: c.drive.damping_enabled,
         };
-        let state = if c.initial.equilibrium {
+        let equilibrium = if c.initial.equilibrium {
             plant.equilibrium(set_points.force_set)
         } else {
             [0.0; N_STATE]
+        };
+        let initial_state = c.operation.initial_state;
+        let park = c.operation.park_position;
+        let state = match initial_state {
+            InitialState::Pressing => equilibrium,
+            // At rest at the park position, the nip open (displacements from the unloaded
+            // configuration, where the rolls just touch).
+            InitialState::Standstill | InitialState::Disabled => {
+                let mut y = [0.0; N_STATE];
+                y[XS] = park;
+                y[XCW] = park;
+                y
+            }
         };
         let params = drive_params(c);
         let drive = DriveController::new(params).map_err(|e| {
@@ -247,16 +300,43 @@ impl Simulation {
                 e.allowed()
             ))
         })?;
+        let machine_params = state_machine_params(c);
+        machine_params
+            .validate()
+            .map_err(|e| operation_error(e, e.value(&machine_params)))?;
+        let machine = DriveStateMachine::new(*drive.params(), machine_params)
+            .map_err(|_| CoreError::Config("drive state machine: invalid parameters".into()))?;
         let count = c.drive.count;
+        let share = 1.0 / count as f64;
         let x_act = state[XS] - state[XP];
         let retreat = plant.winding.radius_rate(t0);
         let drives = (0..count)
             .map(|_| {
-                let mut d = drive;
-                d.reset(x_act, retreat, set_points.force_set / count as f64);
+                let mut d = machine;
+                match initial_state {
+                    InitialState::Pressing => d.start_pressing(
+                        x_act,
+                        retreat,
+                        set_points.force_set * share,
+                        set_points.damping_constant * share,
+                    ),
+                    InitialState::Standstill => d.start_standstill(x_act),
+                    InitialState::Disabled => {}
+                }
                 d
             })
             .collect::<Vec<_>>();
+        let mut commands: Vec<(u64, f64, DriveCommand)> = c
+            .command
+            .iter()
+            .map(|e| {
+                let k = schedule_sample(e.time, t0, c.time.sample_time).max(0) as u64;
+                (k, e.time, e.command.command())
+            })
+            .collect();
+        // Stable: commands of equal time keep their file order.
+        commands.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let commands = commands.into_iter().map(|(k, _, cmd)| (k, cmd)).collect();
         let drives_identical = drives.len() > 1 && drives.iter().all(|d| *d == drives[0]);
         let span = c.time.end - t0;
         let n_samples = (span / c.time.sample_time).round() as u64;
@@ -282,7 +362,7 @@ impl Simulation {
             drive_share: 1.0 / count as f64,
             set_points,
             state,
-            equilibrium_state: state,
+            equilibrium_state: equilibrium,
             t: t0,
             sample: 0,
             n_samples,
@@ -290,6 +370,8 @@ impl Simulation {
             substeps: c.time.substeps,
             schedule,
             next_schedule: 0,
+            commands,
+            next_command: 0,
             last_outputs: vec![DriveOutputs::default(); count],
             stats: Stats {
                 delta_min: delta,
@@ -301,6 +383,7 @@ impl Simulation {
             open_event: None,
             delta,
             loaded: false,
+            pressing: initial_state == InitialState::Pressing,
             input_at_sample: None,
             refresh_changes_input,
             surface_excited,
@@ -310,12 +393,84 @@ impl Simulation {
         })
     }
 
-    /// Drive controller `i` as it stands after the last sample.
-    pub fn drive(&self, i: usize) -> &DriveController {
+    /// The state machine of drive `i` as it stands after the last sample.
+    pub fn machine(&self, i: usize) -> &DriveStateMachine {
         &self.drives[if self.drives_identical { 0 } else { i }]
     }
 
+    /// Drive controller `i` (the force control of the Pressing state) after the last sample.
+    pub fn drive(&self, i: usize) -> &DriveController {
+        self.machine(i).controller()
+    }
+
+    /// The state of drive `i` (`DriveState`, `as u8` the recorded `drive_state`).
+    pub fn drive_state(&self, i: usize) -> DriveState {
+        self.machine(i).state()
+    }
+
+    /// The latched fault of drive `i` (`Fault::None` when there is none).
+    pub fn drive_fault(&self, i: usize) -> Fault {
+        self.machine(i).fault()
+    }
+
+    /// A command to every drive (they move the one slider together), acting from the next
+    /// sample; refused, with nothing changed, when a drive's state does not accept it.
+    pub fn command(&mut self, command: DriveCommand) -> Result<(), CommandRefused> {
+        if let Some(d) = self.drives.iter().find(|d| !d.accepts(command)) {
+            return Err(CommandRefused {
+                command,
+                state: d.state(),
+            });
+        }
+        for d in &mut self.drives {
+            // Accepted by each (checked above).
+            let _ = d.command(command);
+        }
+        Ok(())
+    }
+
+    /// The set-point ramps at run time (totals over the drives): force rise and fall (N/s),
+    /// damping-constant rise and fall ((N·s/m)/s), each in (0, inf]; refused, the old rates
+    /// kept, naming the first outside.
+    pub fn set_ramps(
+        &mut self,
+        force_up: f64,
+        force_down: f64,
+        damping_up: f64,
+        damping_down: f64,
+    ) -> Result<(), CoreError> {
+        let s = self.drive_share;
+        for d in &mut self.drives {
+            d.set_ramps(
+                force_up * s,
+                force_down * s,
+                damping_up * s,
+                damping_down * s,
+            )
+            .map_err(|e| {
+                let value = match e {
+                    StateMachineParamError::ForceRampUp => force_up,
+                    StateMachineParamError::ForceRampDown => force_down,
+                    StateMachineParamError::DampingRampUp => damping_up,
+                    _ => damping_down,
+                };
+                operation_error(e, value)
+            })?;
+        }
+        Ok(())
+    }
+
     fn apply_schedule(&mut self) {
+        while let Some((k, cmd)) = self.commands.get(self.next_command) {
+            if *k > self.sample {
+                break;
+            }
+            let cmd = *cmd;
+            if self.command(cmd).is_err() {
+                self.stats.commands_refused += 1;
+            }
+            self.next_command += 1;
+        }
         while let Some((k, e)) = self.schedule.get(self.next_schedule) {
             if *k > self.sample {
                 break;
@@ -323,7 +478,8 @@ impl Simulation {
             self.set_points.apply(e);
             if e.acknowledge == Some(true) {
                 for d in &mut self.drives {
-                    d.acknowledge();
+                    // Accepted in every state.
+                    let _ = d.command(DriveCommand::Acknowledge);
                 }
             }
             self.next_schedule += 1;
@@ -342,7 +498,7 @@ impl Simulation {
                     self.events.push(ev);
                 }
             }
-        } else if self.stats.first_touch.is_some() && self.open_event.is_none() {
+        } else if self.pressing && self.stats.first_touch.is_some() && self.open_event.is_none() {
             self.open_event = Some(BounceEvent {
                 t_start: time,
                 t_end: f64::NAN,
@@ -367,8 +523,10 @@ impl Simulation {
     }
 
     fn track_delta(&mut self, delta: f64) {
-        self.stats.delta_min = self.stats.delta_min.min(delta);
-        self.stats.delta_max = self.stats.delta_max.max(delta);
+        if self.pressing {
+            self.stats.delta_min = self.stats.delta_min.min(delta);
+            self.stats.delta_max = self.stats.delta_max.max(delta);
+        }
         if let Some(ev) = &mut self.open_event {
             ev.min_delta = ev.min_delta.min(delta);
         }
@@ -390,20 +548,37 @@ impl Simulation {
             damping_constant: self.set_points.damping_constant * share,
             damping_enabled: self.set_points.damping_enabled as u8,
         };
+        // The scenario's set points are always fresh: the watchdog guards the twin's writers.
+        let machine_inputs = StateMachineInputs {
+            drive: inputs,
+            set_point_alive: 1,
+        };
         if self.drives_identical {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
-            let out = self.drives[0].step(&inputs);
+            let out = self.drives[0].step(&machine_inputs).drive;
             for i in 0..count {
                 self.plant.force_command[i] = out.force_command;
                 self.last_outputs[i] = out;
             }
         } else {
             for i in 0..count {
-                let out = self.drives[i].step(&inputs);
+                let out = self.drives[i].step(&machine_inputs).drive;
                 self.plant.force_command[i] = out.force_command;
                 self.last_outputs[i] = out;
             }
         }
+        let pressing = force_controlled(self.machine(0));
+        if self.pressing && !pressing {
+            // Leaving force control ends a bounce in progress: the nip opens on purpose.
+            if let Some(mut ev) = self.open_event.take() {
+                if ev.min_delta < -BOUNCE_TOLERANCE {
+                    ev.t_end = self.t;
+                    ev.open = false;
+                    self.events.push(ev);
+                }
+            }
+        }
+        self.pressing = pressing;
         if self.last_outputs[..count].iter().any(|o| o.error != 0)
             && self.stats.drive_trip_time.is_none()
         {
@@ -518,6 +693,8 @@ impl Simulation {
         let f_set: f64 = outs.iter().map(|o| o.force_set_ramped).sum();
         let limited = outs.iter().any(|o| o.limited != 0) as u8 as f64;
         let drive_error = outs.iter().any(|o| o.error != 0) as u8 as f64;
+        let machine = self.machine(0);
+        let (drive_state, drive_fault) = (machine.state() as u8, machine.fault() as u8);
         let row: [f64; COLUMNS.len()] = [
             self.t,
             y[0] - y0[0],
@@ -540,6 +717,8 @@ impl Simulation {
             outs[0].diff_speed,
             limited,
             drive_error,
+            drive_state as f64,
+            drive_fault as f64,
         ];
         self.recorder.push(&row);
     }
@@ -881,13 +1060,14 @@ pub(crate) mod tests {
             shared.step_sample().unwrap();
             apart.step_sample().unwrap();
             for i in 0..2 {
+                // The whole state machine (its controller included).
                 assert_eq!(
-                    shared.drive(i),
+                    shared.machine(i),
                     &apart.drives[i],
                     "sample {}",
                     shared.sample
                 );
-                assert_eq!(apart.drive(i), &apart.drives[i]);
+                assert_eq!(apart.machine(i), &apart.drives[i]);
             }
             assert_eq!(shared.last_outputs, apart.last_outputs);
             assert_eq!(apart.drives[0], apart.drives[1]);

@@ -20,6 +20,7 @@ from .figures import (
     spectrum_figure,
     window_figure,
 )
+from .state import state_figure
 from .winding import (
     bouncing_band_figure,
     spans_winding,
@@ -287,6 +288,7 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
         ("window.png", "The analysis window", window_figure(result)),
         ("forces.png", "Forces", force_figure(result)),
         ("drive.png", "Drive signals: displacement, speed, force", drive_figure(result)),
+        ("state.png", "Drive state machine", state_figure(result)),
         ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure(result)),
     ]
     if spans_winding(result):  # over the diameter, the winder engineer's axis

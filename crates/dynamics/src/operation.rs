@@ -1,0 +1,420 @@
+//! Operating the drive in a simulation: the `[operation]` table (the state machine's
+//! parameters, totals over the drives like the set points) and the scripted `[[command]]`
+//! entries (docs/scenario-format.md, docs/controller.md).
+
+use contactroll_control::{DriveCommand, StateMachineParams};
+use serde::Deserialize;
+
+use crate::config::{Config, JSON_INFINITY};
+
+fn inf() -> f64 {
+    f64::INFINITY
+}
+fn neg_inf() -> f64 {
+    f64::NEG_INFINITY
+}
+macro_rules! default_of {
+    ($($name:ident: $field:ident),* $(,)?) => {
+        $(fn $name() -> f64 {
+            StateMachineParams::defaults().$field
+        })*
+    };
+}
+default_of!(
+    d_park: park_position,
+    d_approach: approach_position,
+    d_roll_change: roll_change_position,
+    d_contact_force: contact_force,
+    d_approach_speed: approach_speed,
+    d_max_speed: max_speed,
+    d_max_acceleration: max_acceleration,
+    d_max_jerk: max_jerk,
+    d_position_gain: position_gain,
+    d_velocity_gain: velocity_gain,
+);
+
+/// The state the drives start in.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    /// Pressing from the start, the rolls touching (the simulations before the state machine).
+    #[default]
+    Pressing,
+    /// Enabled at the park position, holding.
+    Standstill,
+    /// Torque off at the park position.
+    Disabled,
+}
+
+/// The `[operation]` table. Forces, force rates, gains and the moving mass are totals over
+/// the drives (each drive takes its share, as of `drive.force_set`); positions, speeds and
+/// times are those of the slider.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperationConfig {
+    #[serde(default)]
+    pub initial_state: InitialState,
+    /// Fall rate of the force set point (N/s); None: `drive.force_ramp` (the rise rate).
+    #[serde(default)]
+    pub force_ramp_down: Option<f64>,
+    #[serde(default = "inf")]
+    pub damping_ramp_up: f64,
+    #[serde(default = "inf")]
+    pub damping_ramp_down: f64,
+    #[serde(default = "d_park")]
+    pub park_position: f64,
+    #[serde(default = "d_approach")]
+    pub approach_position: f64,
+    #[serde(default = "d_roll_change")]
+    pub roll_change_position: f64,
+    #[serde(default)]
+    pub roll_change_dwell: f64,
+    #[serde(default = "neg_inf")]
+    pub contact_position: f64,
+    #[serde(default = "d_contact_force")]
+    pub contact_force: f64,
+    #[serde(default = "d_approach_speed")]
+    pub approach_speed: f64,
+    #[serde(default = "d_max_speed")]
+    pub max_speed: f64,
+    #[serde(default = "d_max_acceleration")]
+    pub max_acceleration: f64,
+    #[serde(default = "d_max_jerk")]
+    pub max_jerk: f64,
+    #[serde(default = "d_position_gain")]
+    pub position_gain: f64,
+    #[serde(default = "d_velocity_gain")]
+    pub velocity_gain: f64,
+    #[serde(default)]
+    pub feedforward_mass: f64,
+    #[serde(default = "inf")]
+    pub following_error_limit: f64,
+    #[serde(default = "inf")]
+    pub encoder_jump_limit: f64,
+    #[serde(default = "inf")]
+    pub encoder_frozen_time: f64,
+    #[serde(default = "inf")]
+    pub force_limit_time: f64,
+    #[serde(default = "inf")]
+    pub bounce_speed: f64,
+    #[serde(default = "inf")]
+    pub watchdog_time: f64,
+}
+
+impl Default for OperationConfig {
+    fn default() -> Self {
+        // The serde defaults of an empty table.
+        serde_json::from_str("{}").unwrap_or_else(|_| unreachable!("an empty table parses"))
+    }
+}
+
+impl OperationConfig {
+    /// JSON has no infinity: ±1e300 and beyond read as ±inf.
+    pub fn normalise(&mut self) {
+        let o = self;
+        let mut fields = [
+            &mut o.damping_ramp_up,
+            &mut o.damping_ramp_down,
+            &mut o.contact_position,
+            &mut o.contact_force,
+            &mut o.following_error_limit,
+            &mut o.encoder_jump_limit,
+            &mut o.encoder_frozen_time,
+            &mut o.force_limit_time,
+            &mut o.bounce_speed,
+            &mut o.watchdog_time,
+        ];
+        for x in fields.iter_mut() {
+            if x.abs() >= JSON_INFINITY {
+                **x = f64::INFINITY.copysign(**x);
+            }
+        }
+        if let Some(r) = o.force_ramp_down.as_mut() {
+            if *r >= JSON_INFINITY {
+                *r = f64::INFINITY;
+            }
+        }
+    }
+}
+
+/// A command of a scripted `[[command]]` entry.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CommandKind {
+    Enable,
+    Disable,
+    Approach,
+    Retract,
+    RollChange,
+    Acknowledge,
+}
+
+impl CommandKind {
+    pub fn command(self) -> DriveCommand {
+        match self {
+            CommandKind::Enable => DriveCommand::Enable,
+            CommandKind::Disable => DriveCommand::Disable,
+            CommandKind::Approach => DriveCommand::Approach,
+            CommandKind::Retract => DriveCommand::Retract,
+            CommandKind::RollChange => DriveCommand::RollChange,
+            CommandKind::Acknowledge => DriveCommand::Acknowledge,
+        }
+    }
+}
+
+/// One `[[command]]` entry: `command` at `time` (s), acting at the first sample at or after
+/// it (the schedule's rule).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandEntry {
+    pub time: f64,
+    pub command: CommandKind,
+}
+
+/// The state machine's parameters of one of `c.drive.count` drives.
+pub fn state_machine_params(c: &Config) -> StateMachineParams {
+    let o = &c.operation;
+    let share = 1.0 / c.drive.count as f64;
+    let force_ramp_up = c.drive.force_ramp * share;
+    StateMachineParams {
+        force_ramp_up,
+        force_ramp_down: o.force_ramp_down.map_or(force_ramp_up, |r| r * share),
+        damping_ramp_up: o.damping_ramp_up * share,
+        damping_ramp_down: o.damping_ramp_down * share,
+        park_position: o.park_position,
+        approach_position: o.approach_position,
+        roll_change_position: o.roll_change_position,
+        roll_change_dwell: o.roll_change_dwell,
+        contact_position: o.contact_position,
+        contact_force: o.contact_force * share,
+        approach_speed: o.approach_speed,
+        max_speed: o.max_speed,
+        max_acceleration: o.max_acceleration,
+        max_jerk: o.max_jerk,
+        position_gain: o.position_gain * share,
+        velocity_gain: o.velocity_gain * share,
+        feedforward_mass: o.feedforward_mass * share,
+        following_error_limit: o.following_error_limit,
+        encoder_jump_limit: o.encoder_jump_limit,
+        encoder_frozen_time: o.encoder_frozen_time,
+        force_limit_time: o.force_limit_time,
+        bounce_speed: o.bounce_speed,
+        watchdog_time: o.watchdog_time,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use contactroll_control::{DriveCommand, DriveState, Fault};
+
+    use crate::config::Config;
+    use crate::simulation::tests::{column, run};
+    use crate::Simulation;
+
+    /// A small frozen winder (the plant of the simulation tests), parked 10 mm off unless
+    /// `extra` says otherwise; `extra` is spliced into the top level (operation, command,
+    /// schedule).
+    fn config(extra: &str) -> Config {
+        Config::from_json(&format!(
+            r#"{{
+            "time": {{"start": 10.0, "end": 13.0, "sample_time": 125e-6, "substeps": 2}},
+            "winding": {{"frozen": true, "core_radius": 0.15, "film_thickness": 14.8e-6,
+                         "speed": 8.33, "width": 10.0, "film_density": 1390.0}},
+            "nip": {{"radius": [0.15], "stiffness": [8e6], "damping": [5e3]}},
+            "plant": {{"mill_roll_mass": 8000.0, "contact_roll_mass": 1200.0,
+                       "slider_mass": 600.0, "frame_mass": 4000.0,
+                       "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 2e4,
+                       "slider_stiffness": 5e8, "slider_damping": 4e4,
+                       "frame_stiffness": 1.4e8, "frame_damping": 3e4,
+                       "contact_roll_radius": 0.15}},
+            "drive": {{"force_set": 3000.0, "damping_constant": 5000.0,
+                       "force_ramp": 20000.0}},
+            "operation": {{"initial_state": "standstill", "park_position": 0.01,
+                           "approach_position": -0.005, "roll_change_position": 0.005,
+                           "approach_speed": 0.02, "max_acceleration": 0.2, "max_jerk": 2.0,
+                           "position_gain": 2e6, "velocity_gain": 6e4,
+                           "feedforward_mass": 1800.0, "contact_force": 1000.0,
+                           "force_ramp_down": 10000.0}}
+            {extra}
+        }}"#
+        ))
+        .unwrap()
+    }
+
+    /// The states of the recorded `drive_state` column in order, repeats dropped.
+    fn states(sim: &Simulation) -> Vec<u8> {
+        let mut seq: Vec<u8> = Vec::new();
+        for &s in column(sim, "drive_state") {
+            if seq.last() != Some(&(s as u8)) {
+                seq.push(s as u8);
+            }
+        }
+        seq
+    }
+
+    const fn s(state: DriveState) -> u8 {
+        state as u8
+    }
+
+    #[test]
+    fn scripted_commands_approach_press_retract_without_a_bounce() {
+        let sim = run(&config(
+            r#", "command": [{"time": 10.1, "command": "approach"},
+                             {"time": 12.0, "command": "retract"}]"#,
+        ));
+        use DriveState::*;
+        assert_eq!(
+            states(&sim),
+            [
+                s(Standstill),
+                s(Approach),
+                s(Pressing),
+                s(Retract),
+                s(Standstill)
+            ]
+        );
+        // Opened on purpose: no bounce event, and the extremes are those of pressing.
+        assert!(sim.events.is_empty(), "{:?}", sim.events);
+        assert!(sim.stats.delta_min > 0.0, "{}", sim.stats.delta_min);
+        assert!(sim.stats.first_touch.is_some());
+        // The command acts at its sample: approach from 10.1 s.
+        let (t, st) = (column(&sim, "t"), column(&sim, "drive_state"));
+        let k = t.iter().position(|&x| x >= 10.1 - 1e-9).unwrap();
+        assert_eq!(
+            (st[k - 1], st[k]),
+            (s(Standstill) as f64, s(Approach) as f64)
+        );
+        // Pressing at the set point before the retract; back at park 10 mm off after it.
+        let f_nip = column(&sim, "f_nip");
+        let before = t.iter().position(|&x| x >= 11.9).unwrap();
+        assert!((f_nip[before] - 3000.0).abs() < 150.0, "{}", f_nip[before]);
+        let x_act = sim.state[crate::lumped::XS] - sim.state[crate::lumped::XP];
+        assert!((x_act - 0.01).abs() < 1e-4, "{x_act}");
+        assert_eq!(sim.stats.commands_refused, 0);
+    }
+
+    #[test]
+    fn a_roll_change_waits_off_the_roll_then_presses_again() {
+        let mut c = config(
+            r#", "command": [{"time": 10.1, "command": "approach"},
+                             {"time": 11.5, "command": "roll_change"}]"#,
+        );
+        c.operation.roll_change_dwell = 0.2;
+        let sim = run(&c);
+        use DriveState::*;
+        assert_eq!(
+            states(&sim),
+            [
+                s(Standstill),
+                s(Approach),
+                s(Pressing),
+                s(RollChange),
+                s(Approach),
+                s(Pressing)
+            ]
+        );
+        assert!(sim.events.is_empty(), "{:?}", sim.events);
+    }
+
+    #[test]
+    fn command_is_refused_where_the_state_does_not_take_it_and_a_scripted_one_is_counted() {
+        let c = config(r#", "command": [{"time": 10.1, "command": "enable"}]"#);
+        let mut sim = Simulation::new(&c).unwrap();
+        assert_eq!(sim.drive_state(0), DriveState::Standstill);
+        let mut pressing = config("");
+        pressing.operation.initial_state = super::InitialState::Pressing;
+        let mut p = Simulation::new(&pressing).unwrap();
+        let e = p.command(DriveCommand::Approach).unwrap_err();
+        assert_eq!(e.state, DriveState::Pressing);
+        assert_eq!(p.drive_state(1), DriveState::Pressing, "nothing changed");
+        p.command(DriveCommand::Retract).unwrap();
+        p.step_sample().unwrap();
+        assert_eq!(
+            (p.drive_state(0), p.drive_state(1)),
+            (DriveState::Retract, DriveState::Retract)
+        );
+        assert_eq!(p.drive_fault(0), Fault::None);
+        // Enable at standstill is accepted (nothing to do); Approach is refused in Disabled.
+        sim.command(DriveCommand::Disable).unwrap();
+        assert!(sim.command(DriveCommand::Approach).is_err());
+        let mut c = config(r#", "command": [{"time": 10.1, "command": "retract"}]"#);
+        c.operation.initial_state = super::InitialState::Disabled;
+        c.time.end = 10.2;
+        let sim = run(&c);
+        assert_eq!(sim.stats.commands_refused, 1, "retract while disabled");
+        assert!(
+            column(&sim, "f_mot").iter().all(|&f| f == 0.0),
+            "torque off"
+        );
+    }
+
+    #[test]
+    fn the_force_set_point_rises_and_falls_at_its_rates_and_the_ramps_change_at_run_time() {
+        let mut c = config(
+            r#", "schedule": [{"time": 10.2, "force_set": 4000.0},
+                              {"time": 10.5, "force_set": 2000.0}]"#,
+        );
+        c.operation.initial_state = super::InitialState::Pressing;
+        c.time.end = 11.5;
+        let mut sim = Simulation::new(&c).unwrap();
+        while sim.t < 10.7 - 1e-9 {
+            sim.step_sample().unwrap();
+        }
+        // From 10.7 s: rise at 40 kN/s, fall at 5 kN/s (totals).
+        sim.set_ramps(40000.0, 5000.0, f64::INFINITY, f64::INFINITY)
+            .unwrap();
+        sim.set_points.force_set = 3000.0;
+        let err = sim.set_ramps(0.0, 1.0, 1.0, 1.0).unwrap_err().to_string();
+        assert!(
+            err.contains("drive.force_ramp") && err.contains("(0, inf]"),
+            "{err}"
+        );
+        sim.run(|_| true).unwrap();
+        let (t, f) = (column(&sim, "t"), column(&sim, "f_set"));
+        let rate = |a: f64, b: f64| {
+            let (i, j) = (
+                t.iter().position(|&x| x >= a).unwrap(),
+                t.iter().position(|&x| x >= b).unwrap(),
+            );
+            (f[j] - f[i]) / (t[j] - t[i])
+        };
+        assert!(
+            (rate(10.21, 10.24) - 20000.0).abs() < 1.0,
+            "rise {}",
+            rate(10.21, 10.24)
+        );
+        assert!(
+            (rate(10.51, 10.6) + 10000.0).abs() < 1.0,
+            "fall {}",
+            rate(10.51, 10.6)
+        );
+        assert!(
+            (rate(10.701, 10.72) - 40000.0).abs() < 1.0,
+            "new rise {}",
+            rate(10.701, 10.72)
+        );
+    }
+
+    #[test]
+    fn an_operation_parameter_outside_its_range_is_named() {
+        let mut c = config("");
+        c.operation.approach_position = 0.02;
+        let e = Simulation::new(&c).err().unwrap().to_string();
+        assert!(
+            e.contains("operation.approach_position") && e.contains("park_position"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn starting_in_pressing_records_pressing_and_no_fault() {
+        let mut c = config("");
+        c.operation.initial_state = super::InitialState::Pressing;
+        c.time.end = 10.1;
+        let sim = run(&c);
+        assert!(column(&sim, "drive_state")
+            .iter()
+            .all(|&x| x == s(DriveState::Pressing) as f64));
+        assert!(column(&sim, "drive_fault").iter().all(|&x| x == 0.0));
+    }
+}

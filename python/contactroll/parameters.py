@@ -75,7 +75,8 @@ SURFACE_ONLY_KINDS = ("film_stack", "runout")
 ROLL_KINDS = ("unbalance",)
 ROLL_TARGETS = ("mill_roll", "contact_roll")
 
-#: Table sections in file order (``excitation`` and ``schedule`` are arrays of tables).
+#: Table sections in file order (``excitation``, ``schedule`` and ``command`` are arrays of
+#: tables).
 SECTIONS = (
     "",
     "time",
@@ -87,6 +88,8 @@ SECTIONS = (
     "initial",
     "excitation",
     "schedule",
+    "operation",
+    "command",
 )
 
 
@@ -1177,6 +1180,9 @@ _SECTION_TITLES = {
     "initial": "`[initial]`",
     "excitation": "`[[excitation]]`",
     "schedule": "`[[schedule]]`",
+    "operation": "`[operation]` (the drive's state machine, docs/controller.md; forces, rates,"
+    " gains and mass are totals)",
+    "command": "`[[command]]` (commands to the drives over time)",
 }
 
 

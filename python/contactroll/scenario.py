@@ -877,6 +877,12 @@ class Scenario(BaseModel):
             {k: v for k, v in entry.items() if v is not None}
             for entry in sorted(data["schedule"], key=lambda s: s["time"])
         ]
+        # A scenario that does not operate the drive (pressing from the start, no commands)
+        # keeps the tree it had before the state machine.
+        if not data["command"]:
+            del data["command"]
+        if self.operation == OperationSection():
+            del data["operation"]
         return _lists(data)
 
     def to_core_config(self) -> dict[str, Any]:

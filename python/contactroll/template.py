@@ -213,7 +213,7 @@ def scenario_template(name: str, options: dict[str, Any] | None = None) -> str:
         "",
     ]
     for section in SECTIONS:
-        if section in ("excitation", "schedule"):
+        if section in ("excitation", "schedule", "command"):
             continue
         if section:
             lines += ["", f"[{section}]"]
@@ -261,6 +261,12 @@ def _excitation_example(values: dict[str, Any]) -> list[str]:
         "# [[schedule]]",
         "# time = 1.0  # s after the start of the run",
         "# damping_constant = 10000.0  # N*s/m",
+        "",
+        "# Commands to the drives' state machine (any number of [[command]] tables; with",
+        '# operation.initial_state = "standstill" the run starts parked):',
+        "# [[command]]",
+        "# time = 0.1  # s after the start of the run",
+        '# command = "approach"  # enable, disable, approach, retract, roll_change, acknowledge',
     ]
 
 

@@ -53,8 +53,8 @@ def test_the_set_point_is_rate_limited_and_the_nip_force_follows_it(operated):
     assert rate.min() == pytest.approx(-10000.0, rel=1e-6)
     # The writes to 4500 N at 3502.5 s and 2000 N at 3503.0 s take 0.075 s and 0.25 s.
     for start, end, value in ((3502.5, 3502.575, 4500.0), (3503.0, 3503.25, 2000.0)):
-        before = f_set[np.searchsorted(t, end - 0.01)]
-        assert before != value, "not a step"
+        assert f_set[np.searchsorted(t, start + 0.01)] != value, "not a step"
+        assert f_set[np.searchsorted(t, end - 0.01)] != value, "not before the ramp time"
         assert f_set[np.searchsorted(t, end + 0.002)] == value
     # Averaged over the settled spans, the nip force is the set point within 1.5 %.
     for a, b, value in (
@@ -90,3 +90,31 @@ def test_state_and_fault_names_match_the_core_codes():
     # The recorded codes (crates/control DriveState, Fault) and their names.
     assert DRIVE_STATES.index("pressing") == 3 and DRIVE_STATES[-1] == "fault"
     assert DRIVE_FAULTS.index("controller") == 7
+
+
+def test_the_core_defaults_of_operation_are_the_parameter_tables(small_scenario):
+    # A scenario without [operation] leaves the table out of the core config: the core's own
+    # defaults must then be the table's. A retract and a new approach mid-run use the
+    # position-mode ones and the contact force.
+    import json
+
+    from contactroll import _core
+    from contactroll.parameters import section_parameters
+    from contactroll.scenario import json_safe
+
+    commands = [{"time": 3500.1, "command": "retract"}, {"time": 3500.2, "command": "approach"}]
+    s = small_scenario.with_changes({"command": commands})
+    cfg = s.to_core_config()
+    assert "operation" not in cfg
+    explicit = dict(
+        cfg, operation=json_safe({p.key: p.default for p in section_parameters("operation")})
+    )
+    a = _core.Simulator(json.dumps(cfg)).run()["columns"]
+    b = _core.Simulator(json.dumps(explicit)).run()["columns"]
+    assert _runs(a["drive_state"]) == ["pressing", "retract", "approach", "pressing"]
+    for name in ("x_cw", "f_mot", "drive_state"):
+        assert np.array_equal(a[name], b[name]), name
+    # And the comparison sees a changed default: half the contact force switches earlier.
+    explicit["operation"]["contact_force"] *= 0.5
+    c = _core.Simulator(json.dumps(explicit)).run()["columns"]
+    assert not np.array_equal(a["drive_state"], c["drive_state"])

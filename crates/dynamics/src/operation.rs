@@ -13,25 +13,38 @@ fn inf() -> f64 {
 fn neg_inf() -> f64 {
     f64::NEG_INFINITY
 }
-macro_rules! default_of {
-    ($($name:ident: $field:ident),* $(,)?) => {
-        $(fn $name() -> f64 {
-            StateMachineParams::defaults().$field
-        })*
-    };
+// The defaults of the parameter table (python/contactroll/parameters.py, `operation.*`),
+// as DriveConfig's mirror `drive.*`: a scenario without `[operation]` omits the table.
+fn d_park() -> f64 {
+    0.05
 }
-default_of!(
-    d_park: park_position,
-    d_approach: approach_position,
-    d_roll_change: roll_change_position,
-    d_contact_force: contact_force,
-    d_approach_speed: approach_speed,
-    d_max_speed: max_speed,
-    d_max_acceleration: max_acceleration,
-    d_max_jerk: max_jerk,
-    d_position_gain: position_gain,
-    d_velocity_gain: velocity_gain,
-);
+fn d_approach() -> f64 {
+    -0.01
+}
+fn d_roll_change() -> f64 {
+    0.03
+}
+fn d_contact_force() -> f64 {
+    1000.0
+}
+fn d_approach_speed() -> f64 {
+    0.01
+}
+fn d_max_speed() -> f64 {
+    0.1
+}
+fn d_max_acceleration() -> f64 {
+    0.5
+}
+fn d_max_jerk() -> f64 {
+    5.0
+}
+fn d_position_gain() -> f64 {
+    1e6
+}
+fn d_velocity_gain() -> f64 {
+    5e4
+}
 
 /// The state the drives start in.
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
@@ -208,37 +221,21 @@ mod tests {
     use contactroll_control::{DriveCommand, DriveState, Fault};
 
     use crate::config::Config;
-    use crate::simulation::tests::{column, run};
+    use crate::simulation::tests::{column, config as simulation_config, run};
     use crate::Simulation;
 
-    /// A small frozen winder (the plant of the simulation tests), parked 10 mm off unless
-    /// `extra` says otherwise; `extra` is spliced into the top level (operation, command,
-    /// schedule).
+    /// The small frozen winder of the simulation tests (3 kN, 5000 N·s/m, 20 kN/s), over
+    /// 3 s and parked 10 mm off; `extra` is spliced into the top level (command, schedule).
     fn config(extra: &str) -> Config {
-        Config::from_json(&format!(
-            r#"{{
-            "time": {{"start": 10.0, "end": 13.0, "sample_time": 125e-6, "substeps": 2}},
-            "winding": {{"frozen": true, "core_radius": 0.15, "film_thickness": 14.8e-6,
-                         "speed": 8.33, "width": 10.0, "film_density": 1390.0}},
-            "nip": {{"radius": [0.15], "stiffness": [8e6], "damping": [5e3]}},
-            "plant": {{"mill_roll_mass": 8000.0, "contact_roll_mass": 1200.0,
-                       "slider_mass": 600.0, "frame_mass": 4000.0,
-                       "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 2e4,
-                       "slider_stiffness": 5e8, "slider_damping": 4e4,
-                       "frame_stiffness": 1.4e8, "frame_damping": 3e4,
-                       "contact_roll_radius": 0.15}},
-            "drive": {{"force_set": 3000.0, "damping_constant": 5000.0,
-                       "force_ramp": 20000.0}},
-            "operation": {{"initial_state": "standstill", "park_position": 0.01,
+        let operation = r#", "operation": {"initial_state": "standstill", "park_position": 0.01,
                            "approach_position": -0.005, "roll_change_position": 0.005,
                            "approach_speed": 0.02, "max_acceleration": 0.2, "max_jerk": 2.0,
                            "position_gain": 2e6, "velocity_gain": 6e4,
                            "feedforward_mass": 1800.0, "contact_force": 1000.0,
-                           "force_ramp_down": 10000.0}}
-            {extra}
-        }}"#
-        ))
-        .unwrap()
+                           "force_ramp_down": 10000.0}"#;
+        let mut c = simulation_config(&format!("{operation}{extra}"), r#", "force_ramp": 20000.0"#);
+        c.time.end = 13.0;
+        c
     }
 
     /// The states of the recorded `drive_state` column in order, repeats dropped.

@@ -767,7 +767,7 @@ pub(crate) mod tests {
 
     /// A small winder (frozen unless `growing`), pressing 3 kN from the start; `extra` is
     /// spliced into the top level of the JSON (excitation, schedule, record).
-    fn config(extra: &str, drive: &str) -> Config {
+    pub(crate) fn config(extra: &str, drive: &str) -> Config {
         let json = format!(
             r#"{{
             "time": {{"start": 10.0, "end": 11.0, "sample_time": 125e-6, "substeps": 2}},

@@ -537,6 +537,7 @@ impl DriveStateMachine {
         self.state = DriveState::Fault;
     }
 
+    #[inline]
     fn mode(&self) -> Mode {
         match (self.state, self.reaction) {
             (DriveState::Disabled, _) | (DriveState::Fault, Reaction::TorqueOff) => Mode::Off,
@@ -546,6 +547,7 @@ impl DriveStateMachine {
     }
 
     /// One sample. Every output is finite whatever the inputs.
+    #[inline]
     pub fn step(&mut self, input: &StateMachineInputs) -> StateMachineOutputs {
         let x = input.drive.position;
         if !self.started {
@@ -594,6 +596,7 @@ impl DriveStateMachine {
     /// Force control (Pressing, or holding the force on a fault): the controller, its set
     /// points rate-limited (frozen while holding). A non-finite or negative target passes
     /// unchanged so the controller trips on it.
+    #[inline]
     fn force_control(&mut self, input: &StateMachineInputs) -> StateMachineOutputs {
         let target = input.drive;
         if self.state == DriveState::Pressing {

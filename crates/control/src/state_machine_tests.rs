@@ -895,3 +895,145 @@ fn profile_limits_are_bounded_so_its_arithmetic_stays_finite() {
         assert_eq!(p.validate(), Err(e), "{}", e.name());
     }
 }
+
+/// A machine in `state` (Fault: a held watchdog fault while pressing).
+fn in_state(state: DriveState) -> DriveStateMachine {
+    let p = StateMachineParams {
+        watchdog_time: 0.001,
+        ..machine_params()
+    };
+    let mut m = machine(p);
+    match state {
+        DriveState::Disabled => {}
+        DriveState::Pressing => m.start_pressing(0.0, 0.0, 1000.0, 0.0),
+        DriveState::Fault => {
+            m.start_pressing(0.0, 0.0, 1000.0, 0.0);
+            let mut stale = inputs(0.0, 1000.0, 0.0);
+            stale.set_point_alive = 0;
+            for _ in 0..20 {
+                m.step(&stale);
+            }
+        }
+        _ => {
+            m.start_standstill(0.0);
+            match state {
+                DriveState::Approach => m.command(DriveCommand::Approach).unwrap(),
+                DriveState::Retract => m.command(DriveCommand::Retract).unwrap(),
+                DriveState::RollChange => m.command(DriveCommand::RollChange).unwrap(),
+                _ => {}
+            }
+        }
+    }
+    assert_eq!(m.state(), state);
+    m
+}
+
+#[test]
+fn every_command_in_every_state_is_taken_or_refused_as_documented() {
+    use DriveCommand as C;
+    use DriveState::*;
+    // (state, command, the state after it; None: refused). docs/controller.md.
+    let table: [(DriveState, [Option<DriveState>; 6]); 7] = [
+        //           Enable            Disable         Approach        Retract        RollChange        Acknowledge
+        (
+            Disabled,
+            [
+                Some(Standstill),
+                Some(Disabled),
+                None,
+                None,
+                None,
+                Some(Disabled),
+            ],
+        ),
+        (
+            Standstill,
+            [
+                Some(Standstill),
+                Some(Disabled),
+                Some(Approach),
+                Some(Retract),
+                Some(RollChange),
+                Some(Standstill),
+            ],
+        ),
+        (
+            Approach,
+            [
+                None,
+                Some(Disabled),
+                Some(Approach),
+                Some(Retract),
+                Some(RollChange),
+                Some(Approach),
+            ],
+        ),
+        (
+            Pressing,
+            [
+                None,
+                Some(Disabled),
+                None,
+                Some(Retract),
+                Some(RollChange),
+                Some(Pressing),
+            ],
+        ),
+        (
+            Retract,
+            [
+                None,
+                Some(Disabled),
+                Some(Approach),
+                Some(Retract),
+                Some(RollChange),
+                Some(Retract),
+            ],
+        ),
+        (
+            RollChange,
+            [
+                None,
+                Some(Disabled),
+                Some(Approach),
+                Some(Retract),
+                Some(RollChange),
+                Some(RollChange),
+            ],
+        ),
+        (
+            Fault,
+            [None, Some(Disabled), None, None, None, Some(Pressing)],
+        ),
+    ];
+    let commands = [
+        C::Enable,
+        C::Disable,
+        C::Approach,
+        C::Retract,
+        C::RollChange,
+        C::Acknowledge,
+    ];
+    for (state, after) in table {
+        for (command, expected) in commands.iter().zip(after) {
+            let mut m = in_state(state);
+            let got = m.command(*command).ok().map(|_| m.state());
+            assert_eq!(got, expected, "{command:?} in {state:?}");
+            if expected.is_none() {
+                assert_eq!(m.state(), state, "a refused {command:?} changes nothing");
+            }
+        }
+    }
+    // A latched fault survives Disable and blocks Enable until acknowledged.
+    let mut m = in_state(Fault);
+    m.command(C::Disable).unwrap();
+    assert_eq!(
+        (m.state(), m.fault()),
+        (Disabled, crate::Fault::SetPointWatchdog)
+    );
+    assert!(m.command(C::Enable).is_err());
+    m.command(C::Acknowledge).unwrap();
+    assert_eq!((m.state(), m.fault()), (Disabled, crate::Fault::None));
+    m.command(C::Enable).unwrap();
+    assert_eq!(m.state(), Standstill);
+}

@@ -579,7 +579,7 @@ impl DriveStateMachine {
             self.damping_ramped =
                 rate_limited(self.damping_ramped, b, s.damping_rise, s.damping_fall);
         }
-        if self.mode() != Mode::Off && jump {
+        if jump && self.mode() != Mode::Off {
             self.enter_fault(Fault::EncoderJump);
         }
         let mut out = match self.mode() {

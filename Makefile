@@ -38,7 +38,7 @@ rust-test:
 
 # The controller through its C ABI, compiled and linked as a drive's firmware would (replaying
 # the Rust controller's trace bit for bit); then fuzzed through the same ABI.
-C_TESTS := test_controller fuzz_controller
+C_TESTS := test_controller test_state_machine fuzz_controller
 c-test:
 	cargo build --release -q -p contactroll-control-ffi
 	cargo test -q -p contactroll-control-ffi --test trace

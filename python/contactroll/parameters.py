@@ -85,7 +85,8 @@ CYLINDERS = ("pneumatic", "hydraulic")
 #: Values of ``drive.backlash_place``.
 BACKLASH_PLACES = ("drive_slider", "roll_bearing", "spindle_nut")
 
-#: Table sections in file order (``excitation`` and ``schedule`` are arrays of tables).
+#: Table sections in file order (``excitation``, ``schedule`` and ``command`` are arrays of
+#: tables).
 SECTIONS = (
     "",
     "time",
@@ -97,6 +98,8 @@ SECTIONS = (
     "initial",
     "excitation",
     "schedule",
+    "operation",
+    "command",
 )
 
 
@@ -907,6 +910,210 @@ PARAMETERS: tuple[Parameter, ...] = (
         True,
         "start in static equilibrium under the initial set points",
     ),
+    # -- operation: the drive's state machine and scripted commands (docs/controller.md) --
+    # Forces, force rates, gains and the mass are totals over the drives (as drive.force_set).
+    P(
+        "operation.initial_state",
+        "",
+        "choice",
+        None,
+        "pressing",
+        "state the drives start in: pressing (the rolls touching), standstill or disabled (at"
+        " operation.park_position, the nip open)",
+        choices=("pressing", "standstill", "disabled"),
+    ),
+    P(
+        "operation.force_ramp_down",
+        "N/s",
+        "float",
+        positive(inf, True),
+        None,
+        "fall rate of the force set point (SetRampDown; drive.force_ramp is the rise rate,"
+        " SetRampUp; default: drive.force_ramp); also the fade of the force into a position mode",
+        runtime_writable=True,
+    ),
+    P(
+        "operation.damping_ramp_up",
+        "N*s/m/s",
+        "float",
+        positive(inf, True),
+        inf,
+        "rise rate of the damping constant (SetRampUp; inf: a step)",
+        runtime_writable=True,
+    ),
+    P(
+        "operation.damping_ramp_down",
+        "N*s/m/s",
+        "float",
+        positive(inf, True),
+        inf,
+        "fall rate of the damping constant (SetRampDown; inf: a step)",
+        runtime_writable=True,
+    ),
+    P(
+        "operation.park_position",
+        "m",
+        "float",
+        closed(-1000.0, 1000.0),
+        0.05,
+        "slider position x_act where Retract ends (0: the rolls just touch, unloaded)",
+    ),
+    P(
+        "operation.approach_position",
+        "m",
+        "float",
+        closed(-1000.0, 1000.0),
+        -0.01,
+        "end of the approach profile, beyond the expected contact (below park_position)",
+    ),
+    P(
+        "operation.roll_change_position",
+        "m",
+        "float",
+        closed(-1000.0, 1000.0),
+        0.03,
+        "where a roll change waits, in (approach_position, park_position]",
+    ),
+    P(
+        "operation.roll_change_dwell",
+        "s",
+        "float",
+        nonneg(),
+        0.0,
+        "wait at roll_change_position before approaching the new mill roll",
+    ),
+    P(
+        "operation.contact_position",
+        "m",
+        "float",
+        Range(-inf, inf, True, False),
+        -inf,
+        "contact from position: x_act at or below it ends the approach (-inf: off)",
+    ),
+    P(
+        "operation.contact_force",
+        "N",
+        "float",
+        positive(inf, True),
+        1000.0,
+        "contact from force: the position loop pushing with at least this ends the approach"
+        " (inf: off; above the accelerating force the feed-forward leaves to the loop)",
+    ),
+    P(
+        "operation.approach_speed",
+        "m/s",
+        "float",
+        positive(1000.0, True),
+        0.01,
+        "speed limit of the approach profile: the speed at touch-down",
+    ),
+    P(
+        "operation.max_speed",
+        "m/s",
+        "float",
+        positive(1000.0, True),
+        0.1,
+        "speed limit of the retract and roll-change profiles",
+    ),
+    P(
+        "operation.max_acceleration",
+        "m/s^2",
+        "float",
+        closed(1e-6, 1e6),
+        0.5,
+        "acceleration limit of the position profiles",
+    ),
+    P(
+        "operation.max_jerk",
+        "m/s^3",
+        "float",
+        closed(1e-6, 1e9),
+        5.0,
+        "jerk limit of the position profiles",
+    ),
+    P(
+        "operation.position_gain",
+        "N/m",
+        "float",
+        nonneg(),
+        1e6,
+        "position gain of the position loop (approach, retract, roll change, standstill)",
+    ),
+    P(
+        "operation.velocity_gain",
+        "N*s/m",
+        "float",
+        nonneg(),
+        5e4,
+        "speed gain of the position loop",
+    ),
+    P(
+        "operation.feedforward_mass",
+        "kg",
+        "float",
+        nonneg(),
+        0.0,
+        "moving mass of the acceleration feed-forward (slider + contact roll; 0: none)",
+    ),
+    P(
+        "operation.following_error_limit",
+        "m",
+        "float",
+        positive(inf, True),
+        inf,
+        "fault: |x_act - x_ref| above it in a position mode (torque off; inf: off)",
+    ),
+    P(
+        "operation.encoder_jump_limit",
+        "m",
+        "float",
+        positive(inf, True),
+        inf,
+        "fault: the encoder changing more than this in one sample (torque off; inf: off)",
+    ),
+    P(
+        "operation.encoder_frozen_time",
+        "s",
+        "float",
+        positive(inf, True),
+        inf,
+        "fault: the encoder standing still this long while the profile moves (torque off)",
+    ),
+    P(
+        "operation.force_limit_time",
+        "s",
+        "float",
+        positive(inf, True),
+        inf,
+        "fault: the force at its limit longer than this while pressing (retract; inf: off)",
+    ),
+    P(
+        "operation.bounce_speed",
+        "m/s",
+        "float",
+        positive(inf, True),
+        inf,
+        "fault: diff_speed away from the mill roll above it while pressing (hold force)",
+    ),
+    P(
+        "operation.watchdog_time",
+        "s",
+        "float",
+        positive(inf, True),
+        inf,
+        "fault: set points not refreshed for this long while pressing (hold force; the"
+        " twin's writers, a scenario is always fresh)",
+    ),
+    P("command.time", "s", "float", ANY, REQUIRED, "time of the command"),
+    P(
+        "command.command",
+        "",
+        "choice",
+        None,
+        REQUIRED,
+        "command to the drives' state machines",
+        choices=("enable", "disable", "approach", "retract", "roll_change", "acknowledge"),
+    ),
     # -- excitation -----------------------------------------------------------------------
     P(
         "excitation.kind",
@@ -1201,6 +1408,9 @@ _UNIT_DISPLAY = {
     "N*s|m*s": "N·s or m·s",
     "N|m": "N or m",
     "kg/m^3": "kg/m³",
+    "N*s/m/s": "(N·s/m)/s",
+    "m/s^2": "m/s²",
+    "m/s^3": "m/s³",
 }
 
 
@@ -1249,6 +1459,9 @@ _SECTION_TITLES = {
     "initial": "`[initial]`",
     "excitation": "`[[excitation]]`",
     "schedule": "`[[schedule]]`",
+    "operation": "`[operation]` (the drive's state machine, docs/controller.md; forces, rates,"
+    " gains and mass are totals)",
+    "command": "`[[command]]` (commands to the drives over time)",
 }
 
 

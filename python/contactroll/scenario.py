@@ -33,6 +33,7 @@ from pydantic import (
     model_validator,
 )
 
+from .command_section import command_warnings, operation_problems
 from .drive_section import drive_problems, foreign_fields
 from .parameters import (
     EXCITATION_KINDS,
@@ -47,6 +48,7 @@ from .parameters import (
     excitation_parameters,
     section_parameters,
 )
+from .signals import SIGNALS
 from .units import UnitError, show, to_si, to_si_list
 
 __all__ = [
@@ -475,6 +477,19 @@ class _NipBase(_Section):
 NipSection = _section_model("nip", _NipBase)
 
 
+class _OperationBase(_Section):
+    @model_validator(mode="after")
+    def _positions_in_order(self):
+        problems = operation_problems(self)
+        if problems:
+            raise _FieldErrors([_FieldError(reason, key) for key, reason in problems])
+        return self
+
+
+OperationSection = _section_model("operation", _OperationBase)
+CommandEntry = _section_model("command")
+
+
 class _ScheduleBase(_Section):
     @model_validator(mode="after")
     def _changes_something(self):
@@ -644,6 +659,8 @@ class Scenario(BaseModel):
     initial: InitialSection = Field(default_factory=InitialSection)  # type: ignore[valid-type]
     excitation: list[Excitation] = Field(default_factory=list)
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
+    operation: OperationSection = Field(default_factory=OperationSection)  # type: ignore[valid-type]
+    command: list[CommandEntry] = Field(default_factory=list)  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
     # The fields derived from nip.material (the nip tables, and the radii and pressing force
@@ -793,6 +810,21 @@ class Scenario(BaseModel):
                         f"excitation[{i}].band[1]",
                     )
                 )
+        if self.drive.type != "linear_motor":
+            # Position modes and scripted commands are the linear motor's state machine.
+            why = (
+                "is the linear motor's state machine; a "
+                f"{self.drive.type} drive presses from the start"
+            )
+            if self.operation.initial_state != "pressing":
+                problems.append(
+                    _FieldError(
+                        f'"{self.operation.initial_state}" {why} (allowed: "pressing")',
+                        "operation.initial_state",
+                    )
+                )
+            if self.command:
+                problems.append(_FieldError(f"{why} (no commands)", "command[0]"))
         if len(problems) == 1:
             raise problems[0]
         if problems:
@@ -887,6 +919,12 @@ class Scenario(BaseModel):
             {k: v for k, v in entry.items() if v is not None}
             for entry in sorted(data["schedule"], key=lambda s: s["time"])
         ]
+        # A scenario that does not operate the drive (pressing from the start, no commands)
+        # keeps the tree it had before the state machine.
+        if not data["command"]:
+            del data["command"]
+        if self.operation == OperationSection():
+            del data["operation"]
         return _lists(data)
 
     def to_core_config(self) -> dict[str, Any]:
@@ -905,7 +943,7 @@ class Scenario(BaseModel):
         """Things that are allowed but probably not meant, one line each (the CLI prints
         them as ``warning: ...``): excitations and schedule entries outside the simulated
         span, a run beyond ``winding.final_diameter``."""
-        return _span_warnings(self)
+        return _span_warnings(self) + command_warnings(self.command, self.time.start, self.time.end)
 
     @property
     def analysis_window(self) -> tuple[float, float]:
@@ -1055,11 +1093,14 @@ def _shift_times(data: dict[str, Any], offset: float) -> dict[str, Any]:
             else e
             for e in data["excitation"]
         ]
-    if isinstance(data.get("schedule"), list):
-        data["schedule"] = [
-            dict(e, time=_shifted(e["time"], offset)) if isinstance(e, dict) and "time" in e else e
-            for e in data["schedule"]
-        ]
+    for key in ("schedule", "command"):
+        if isinstance(data.get(key), list):
+            data[key] = [
+                dict(e, time=_shifted(e["time"], offset))
+                if isinstance(e, dict) and "time" in e
+                else e
+                for e in data[key]
+            ]
     return data
 
 
@@ -1110,7 +1151,7 @@ def _time_at_start_diameter(raw: Any, winding: Any) -> float | None:
 # The longest span the core simulates (crates/dynamics/src/config.rs MAX_SPAN), s.
 MAX_SPAN = 1e6
 # Recorded columns of the core (crates/dynamics/src/recorder.rs) and the most a run may record.
-RECORDED_COLUMNS = 20
+RECORDED_COLUMNS = len(SIGNALS)
 MAX_RECORDED_BYTES = 4 * 1024**3
 
 
@@ -1330,6 +1371,8 @@ def _section_keys(field: str, data: Any, loc: tuple[Any, ...]) -> tuple[str, lis
         "drive": DriveSection,
         "initial": InitialSection,
         "schedule": ScheduleEntry,
+        "operation": OperationSection,
+        "command": CommandEntry,
     }.get(section)
     return None if model is None else ("", list(model.model_fields))
 

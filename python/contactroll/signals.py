@@ -67,6 +67,20 @@ SIGNALS: dict[str, Signal] = {
         _bar("p_a", "chamber-A pressure of a cylinder drive, absolute (0: none)"),
         _bar("p_b", "chamber-B pressure of a cylinder drive, absolute (0: none)"),
         _n("f_link", "force of the drives on the slider, total (a linear motor's: f_mot)"),
+        Signal(
+            "drive_state",
+            "1",
+            "state of the drives' state machine (0 disabled, 1 standstill, 2 approach, 3 pressing,"
+            " 4 retract, 5 roll_change, 6 fault)",
+            "1",
+        ),
+        Signal(
+            "drive_fault",
+            "1",
+            "latched fault (0 none, 1 encoder_jump, 2 encoder_frozen, 3 following_error,"
+            " 4 force_at_limit, 5 bouncing, 6 set_point_watchdog, 7 controller)",
+            "1",
+        ),
     )
 }
 

@@ -75,3 +75,23 @@ def test_the_linearised_analyses_refuse_a_conventional_drive_naming_it(tmp_path,
     assert proc.returncode == 2, proc.stderr
     assert "drive.type" in proc.stderr and "pneumatic" in proc.stderr
     assert not out.exists()
+
+
+def test_a_conventional_drive_refuses_the_linear_motors_state_machine(small_scenario):
+    """Position modes and scripted commands are the linear motor's state machine: a pneumatic
+    drive presses through its own physics from the start, named at the edge (and in the core)."""
+    from contactroll import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"operation\.initial_state: .*pneumatic drive"):
+        small_scenario.with_changes(
+            {"drive.type": "pneumatic", "operation.initial_state": "standstill"}
+        )
+    data = small_scenario.to_core_config()
+    data["drive"]["type"] = "pneumatic"
+    data["operation"] = {"initial_state": "standstill"}
+    import json
+
+    from contactroll import _core
+
+    with pytest.raises(ValueError, match="a conventional drive.type presses from the start"):
+        _core.Simulator(json.dumps(data))

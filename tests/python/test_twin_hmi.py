@@ -61,14 +61,14 @@ def test_a_viewer_may_not_write_and_the_refusal_is_logged(twin):
     assert (last["user"], last["via"], last["result"]) == ("victor", "hmi", "BadUserAccessDenied")
 
 
-def test_an_operator_write_out_of_range_is_refused_and_approach_is_not_in_this_build(twin):
+def test_an_operator_write_out_of_range_and_a_command_the_state_refuses_are_refused(twin):
     c = _login(twin, "alice")
     r = c.post("/api/write", json={"node": "DampingConstant.SetValue", "value": -3.0})
     assert r.json()["status"] == "BadOutOfRange"
     r = c.post("/api/command", json={"name": "Approach"})
     assert r.json() == {
-        "status": "BadNotImplemented",
-        "message": "Approach: the drive state machine is not in this build",
+        "status": "BadInvalidState",
+        "message": "Approach: refused in the state Pressing",
     }
     form = c.post("/api/write", data={"node": "NipForce.SetValue", "value": "1"})
     assert form.status_code == 415, "only JSON: a cross-site form cannot write"

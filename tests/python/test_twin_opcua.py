@@ -278,7 +278,7 @@ def test_an_operator_writes_and_the_actual_value_follows_a_viewer_may_only_read(
                     ua.NodeId("ContactRollDrive.Acknowledge", idx)
                 )
             assert await drive.call_method(ua.NodeId("ContactRollDrive.Acknowledge", idx))
-            with pytest.raises(ua.uaerrors.BadNotImplemented):
+            with pytest.raises(ua.uaerrors.BadInvalidState):  # pressing: no approach
                 await drive.call_method(ua.NodeId("ContactRollDrive.Approach", idx))
         finally:
             await op.disconnect()

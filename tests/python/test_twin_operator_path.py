@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from contactroll.twin.twin import NOT_IN_BUILD, AlarmWatch, Twin
+from contactroll.twin.twin import AlarmWatch, Twin, drive_state
 from contactroll.twin.users import ANONYMOUS, AuditLog, User
 
 
@@ -64,11 +64,19 @@ def test_an_accepted_write_is_announced_with_old_new_and_user(twin):
     assert len(seen) == 1, "a refused write is not a change"
 
 
-def test_commands_go_through_one_path_and_approach_waits_for_the_state_machine(twin):
+def test_commands_go_through_one_path_and_the_state_machine_judges_them(twin):
     assert twin.command("Acknowledge", OPERATOR, "test").good
     outcome = twin.command("Approach", OPERATOR, "test")
-    assert (outcome.status, outcome.message) == ("BadNotImplemented", f"Approach: {NOT_IN_BUILD}")
+    assert (outcome.status, outcome.message) == (
+        "BadInvalidState",
+        "Approach: refused in the state Pressing",
+    )
     assert twin.command("Retract", User("victor", "viewer"), "test").status == "BadUserAccessDenied"
+    assert drive_state(twin.sim.snapshot()) == "Pressing"
+    assert twin.command("Retract", OPERATOR, "test").good
+    twin.sim.step(8)
+    assert drive_state(twin.sim.snapshot()) == "Retract"
+    assert twin.command("Approach", OPERATOR, "test").good, "from Retract the approach is taken"
     assert twin.command("Explode", OPERATOR, "test").status == "BadMethodInvalid"
 
 

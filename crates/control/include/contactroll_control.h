@@ -14,6 +14,8 @@
 #include <stdint.h>
 /* Opaque; storage of cr_drive_controller_size() bytes, 8-aligned, owned by the caller. */
 typedef struct CrDriveController CrDriveController;
+/* Opaque; storage of cr_state_machine_size() bytes, 8-aligned, owned by the caller. */
+typedef struct CrDriveStateMachine CrDriveStateMachine;
 
 /**
  * Success.
@@ -34,6 +36,16 @@ typedef struct CrDriveController CrDriveController;
  * A NaN or infinite argument of `cr_drive_reset` (the drive is then in its error state).
  */
 #define CR_ERR_NON_FINITE_ARGUMENT -3
+
+/**
+ * `cr_state_machine_command`: the state does not accept the command (nothing changed).
+ */
+#define CR_ERR_COMMAND_REFUSED -4
+
+/**
+ * `cr_state_machine_command`: no such command code.
+ */
+#define CR_ERR_UNKNOWN_COMMAND -5
 
 /**
  * The parameter outside its allowed range. The discriminant is the C ABI's error code
@@ -106,6 +118,210 @@ enum CrReason
 typedef enum CrReason CrReason;
 #else
 typedef uint8_t CrReason;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * The state-machine parameter outside its allowed range. The discriminant is the C ABI's
+ * error code (`CR_ERR_*` in `contactroll_control.h`), continuing `ParamError`'s −10 … −22.
+ */
+enum CrStateMachineErr
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : int32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  CR_STATE_MACHINE_ERR_FORCE_RAMP_UP = -23,
+  CR_STATE_MACHINE_ERR_FORCE_RAMP_DOWN = -24,
+  CR_STATE_MACHINE_ERR_DAMPING_RAMP_UP = -25,
+  CR_STATE_MACHINE_ERR_DAMPING_RAMP_DOWN = -26,
+  CR_STATE_MACHINE_ERR_PARK_POSITION = -27,
+  CR_STATE_MACHINE_ERR_APPROACH_POSITION = -28,
+  CR_STATE_MACHINE_ERR_ROLL_CHANGE_POSITION = -29,
+  CR_STATE_MACHINE_ERR_ROLL_CHANGE_DWELL = -30,
+  CR_STATE_MACHINE_ERR_CONTACT_POSITION = -31,
+  CR_STATE_MACHINE_ERR_CONTACT_FORCE = -32,
+  CR_STATE_MACHINE_ERR_APPROACH_SPEED = -33,
+  CR_STATE_MACHINE_ERR_MAX_SPEED = -34,
+  CR_STATE_MACHINE_ERR_MAX_ACCELERATION = -35,
+  CR_STATE_MACHINE_ERR_MAX_JERK = -36,
+  CR_STATE_MACHINE_ERR_POSITION_GAIN = -37,
+  CR_STATE_MACHINE_ERR_VELOCITY_GAIN = -38,
+  CR_STATE_MACHINE_ERR_FEEDFORWARD_MASS = -39,
+  CR_STATE_MACHINE_ERR_FOLLOWING_ERROR_LIMIT = -40,
+  CR_STATE_MACHINE_ERR_ENCODER_JUMP_LIMIT = -41,
+  CR_STATE_MACHINE_ERR_ENCODER_FROZEN_TIME = -42,
+  CR_STATE_MACHINE_ERR_FORCE_LIMIT_TIME = -43,
+  CR_STATE_MACHINE_ERR_BOUNCE_SPEED = -44,
+  CR_STATE_MACHINE_ERR_WATCHDOG_TIME = -45,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CrStateMachineErr CrStateMachineErr;
+#else
+typedef int32_t CrStateMachineErr;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * State of the drive (`StateMachineOutputs::state`, `CR_STATE_*`).
+ */
+enum CrState
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint8_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Torque off.
+   */
+  CR_STATE_DISABLED = 0,
+  /**
+   * Position loop holding the contact roll where it is (after Enable, or at park).
+   */
+  CR_STATE_STANDSTILL = 1,
+  /**
+   * Position loop on the approach profile toward the mill roll, until contact.
+   */
+  CR_STATE_APPROACH = 2,
+  /**
+   * Force control: nip force + electronic damping, following the growing roll.
+   */
+  CR_STATE_PRESSING = 3,
+  /**
+   * Position loop on the profile back to the park position.
+   */
+  CR_STATE_RETRACT = 4,
+  /**
+   * Position loop to the roll-change position, a dwell, then Approach (the new mill roll).
+   */
+  CR_STATE_ROLL_CHANGE = 5,
+  /**
+   * A fault: its reaction runs until Acknowledge.
+   */
+  CR_STATE_FAULT = 6,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CrState CrState;
+#else
+typedef uint8_t CrState;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * A command of the line's control system (`CR_CMD_*`).
+ */
+enum CrCmd
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint8_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Disabled → Standstill (position loop on, holding).
+   */
+  CR_CMD_ENABLE = 1,
+  /**
+   * Any state → Disabled (torque off; a fault stays latched until Acknowledge).
+   */
+  CR_CMD_DISABLE = 2,
+  /**
+   * Standstill, Retract, RollChange → Approach.
+   */
+  CR_CMD_APPROACH = 3,
+  /**
+   * Standstill, Approach, Pressing, RollChange → Retract.
+   */
+  CR_CMD_RETRACT = 4,
+  /**
+   * Standstill, Approach, Pressing, Retract → RollChange.
+   */
+  CR_CMD_ROLL_CHANGE = 5,
+  /**
+   * Clear the fault (and the controller's error state); accepted in every state.
+   */
+  CR_CMD_ACKNOWLEDGE = 6,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CrCmd CrCmd;
+#else
+typedef uint8_t CrCmd;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * The first fault since the last Acknowledge (`StateMachineOutputs::fault`, `CR_FAULT_*`).
+ */
+enum CrFault
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint8_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  CR_FAULT_NONE = 0,
+  /**
+   * The encoder changed by more than `encoder_jump_limit` in one sample.
+   */
+  CR_FAULT_ENCODER_JUMP = 1,
+  /**
+   * The encoder reading stood still for `encoder_frozen_time` while the profile moved.
+   */
+  CR_FAULT_ENCODER_FROZEN = 2,
+  /**
+   * |x_act − x_ref| above `following_error_limit` in a position mode.
+   */
+  CR_FAULT_FOLLOWING_ERROR = 3,
+  /**
+   * The force at its limit for longer than `force_limit_time` while pressing.
+   */
+  CR_FAULT_FORCE_AT_LIMIT = 4,
+  /**
+   * diff_speed away from the mill roll above `bounce_speed` while pressing.
+   */
+  CR_FAULT_BOUNCING = 5,
+  /**
+   * No set-point refresh (`set_point_alive`) for longer than `watchdog_time` while pressing.
+   */
+  CR_FAULT_SET_POINT_WATCHDOG = 6,
+  /**
+   * The force controller's error state (its `ErrorReason` in `drive.error_code`).
+   */
+  CR_FAULT_CONTROLLER = 7,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CrFault CrFault;
+#else
+typedef uint8_t CrFault;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * What the drive does about a fault (`StateMachineOutputs::reaction`, `CR_REACTION_*`),
+ * ordered: a later fault only ever escalates it.
+ */
+enum CrReaction
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint8_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  CR_REACTION_NONE = 0,
+  /**
+   * Keep pressing with the set points frozen at their ramped values.
+   */
+  CR_REACTION_HOLD_FORCE = 1,
+  /**
+   * Position loop back to the park position (the pressing force fading at its fall rate).
+   */
+  CR_REACTION_RETRACT = 2,
+  /**
+   * Force 0.
+   */
+  CR_REACTION_TORQUE_OFF = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CrReaction CrReaction;
+#else
+typedef uint8_t CrReaction;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
@@ -250,6 +466,179 @@ typedef struct {
   uint8_t error_code;
 } CrDriveOutputs;
 
+/**
+ * Parameters of the state machine around one drive controller. SI units. Every fault limit
+ * may be infinite: that fault is then off.
+ */
+typedef struct {
+  /**
+   * Rise rate of the force set point (N/s, SetRampUp), (0, inf]; inf = a step.
+   */
+  double force_ramp_up;
+  /**
+   * Fall rate of the force set point (N/s, SetRampDown), (0, inf]; inf = a step. Also the
+   * rate at which the pressing force fades when a position mode takes over.
+   */
+  double force_ramp_down;
+  /**
+   * Rise rate of the damping constant ((N·s/m)/s), (0, inf]; inf = a step.
+   */
+  double damping_ramp_up;
+  /**
+   * Fall rate of the damping constant ((N·s/m)/s), (0, inf]; inf = a step.
+   */
+  double damping_ramp_down;
+  /**
+   * Park position x_act (m), [-1000, 1000]: where Retract ends.
+   */
+  double park_position;
+  /**
+   * End of the approach profile (m), [-1000, `park_position`): beyond the expected
+   * contact, toward the mill roll.
+   */
+  double approach_position;
+  /**
+   * Where the contact roll waits during a roll change (m), in (`approach_position`,
+   * `park_position`].
+   */
+  double roll_change_position;
+  /**
+   * Wait at `roll_change_position` before approaching the new mill roll (s), [0, inf).
+   */
+  double roll_change_dwell;
+  /**
+   * Contact from position: x_act at or below it (m), [-inf, inf); -inf = off.
+   */
+  double contact_position;
+  /**
+   * Contact from force: the position loop pushing with at least this force (N), (0, inf];
+   * inf = off.
+   */
+  double contact_force;
+  /**
+   * Speed limit of the approach profile (m/s), (0, 1000]: the speed at touch-down.
+   */
+  double approach_speed;
+  /**
+   * Speed limit of the retract and roll-change profiles (m/s), (0, 1000].
+   */
+  double max_speed;
+  /**
+   * Acceleration limit of the profiles (m/s²), [1e-6, 1e6].
+   */
+  double max_acceleration;
+  /**
+   * Jerk limit of the profiles (m/s³), [1e-6, 1e9].
+   */
+  double max_jerk;
+  /**
+   * Position gain of the position loop (N/m), [0, inf).
+   */
+  double position_gain;
+  /**
+   * Speed gain of the position loop (N·s/m), [0, inf).
+   */
+  double velocity_gain;
+  /**
+   * Moving mass for the acceleration feed-forward (kg), [0, inf); 0 = none.
+   */
+  double feedforward_mass;
+  /**
+   * Following error |x_act − x_ref| in the position modes that trips (m), (0, inf].
+   */
+  double following_error_limit;
+  /**
+   * Encoder change within one sample that is implausible (m), (0, inf].
+   */
+  double encoder_jump_limit;
+  /**
+   * Encoder reading unchanged this long while the profile moves (s), (0, inf].
+   */
+  double encoder_frozen_time;
+  /**
+   * Force at its limit longer than this while pressing (s), (0, inf].
+   */
+  double force_limit_time;
+  /**
+   * diff_speed away from the mill roll above this while pressing: bouncing (m/s), (0, inf].
+   */
+  double bounce_speed;
+  /**
+   * Set points not refreshed (`set_point_alive`) for longer than this while pressing (s),
+   * (0, inf].
+   */
+  double watchdog_time;
+} CrStateMachineParamValues;
+
+/**
+ * The state machine's parameters as the C ABI passes them, versioned like `CrDriveParams`
+ * (a size header; parameters only appended, each a double; a missing tail takes
+ * `StateMachineParams::defaults()`).
+ */
+typedef struct {
+  /**
+   * sizeof(CrStateMachineParams) of the caller's header (bytes).
+   */
+  uint32_t struct_size;
+  /**
+   * 0; keeps the doubles 8-aligned on every target.
+   */
+  uint32_t reserved;
+  CrStateMachineParamValues params;
+} CrStateMachineParams;
+
+/**
+ * Inputs of one sample.
+ */
+typedef struct {
+  /**
+   * Encoder position and the set points, as for the force controller. The set points are
+   * the targets: the state machine rate-limits them.
+   */
+  CrDriveInputs drive;
+  /**
+   * 1 = the line's control system wrote (or confirmed) the set points since the last
+   * sample: the heartbeat of the set-point watchdog.
+   */
+  uint8_t set_point_alive;
+} CrStateMachineInputs;
+
+/**
+ * Outputs of one sample.
+ */
+typedef struct {
+  /**
+   * The force command and the controller's signals; in the position modes the position
+   * loop's force command, `damping_force` 0 and `force_set_ramped` 0.
+   */
+  CrDriveOutputs drive;
+  /**
+   * Rate-limited damping constant in use (N·s/m).
+   */
+  double damping_constant_ramped;
+  /**
+   * Profile position, speed (the position loop's reference; in force control the position).
+   */
+  double position_ref;
+  double speed_ref;
+  /**
+   * x_act − x_ref in the position modes (m), else 0.
+   */
+  double following_error;
+  /**
+   * `DriveState` as u8.
+   */
+  uint8_t state;
+  /**
+   * `Fault` as u8.
+   */
+  uint8_t fault;
+  /**
+   * `Reaction` as u8.
+   */
+  uint8_t reaction;
+} CrStateMachineOutputs;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -339,6 +728,122 @@ int32_t cr_drive_acknowledge(CrDriveController *ctrl);
  */
 int32_t cr_drive_error_code(const CrDriveController *ctrl);
 
+/**
+ * sizeof(DriveStateMachine): the storage the caller provides, 8-aligned.
+ */
+size_t cr_state_machine_size(void);
+
+/**
+ * sizeof(CrStateMachineParams) of this library's version.
+ */
+size_t cr_state_machine_params_size(void);
+
+/**
+ * sizeof(CrStateMachineInputs).
+ */
+size_t cr_state_machine_inputs_size(void);
+
+/**
+ * sizeof(CrStateMachineOutputs).
+ */
+size_t cr_state_machine_outputs_size(void);
+
+/**
+ * Fill `params` (of `struct_size` bytes) with `StateMachineParams::defaults()` and set
+ * `params->struct_size`. `CR_OK`, `CR_ERR_NULL` or `CR_ERR_STRUCT_SIZE`.
+ *
+ * # Safety
+ * `params` null or pointing to `struct_size` writable bytes.
+ */
+int32_t cr_state_machine_params_fill(CrStateMachineParams *params, size_t struct_size);
+
+/**
+ * Initialise `sm` in Disabled. `CR_OK`, `CR_ERR_NULL`, `CR_ERR_STRUCT_SIZE`, or the code of
+ * the first parameter outside its range (drive −10 … −22, then state machine −23 … −45);
+ * on an error `sm` is left untouched.
+ *
+ * # Safety
+ * `sm` writable storage of `cr_state_machine_size()` bytes aligned to 8; `drive` and
+ * `params` versioned structs of their `struct_size` bytes.
+ */
+int32_t cr_state_machine_init(CrDriveStateMachine *sm,
+                              const CrDriveParams *drive,
+                              const CrStateMachineParams *params);
+
+/**
+ * Replace both parameter sets at run time, keeping the state. Codes as
+ * `cr_state_machine_init`; on an error the old parameters stay.
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`; the structs as there.
+ */
+int32_t cr_state_machine_set_params(CrDriveStateMachine *sm,
+                                    const CrDriveParams *drive,
+                                    const CrStateMachineParams *params);
+
+/**
+ * The set-point ramps at run time (SetRampUp / SetRampDown): force rise and fall (N/s),
+ * damping rise and fall ((N·s/m)/s), each in (0, inf]. `CR_OK`, `CR_ERR_NULL`, or the
+ * code of the first rate outside its range (−23 … −26; the old rates stay).
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`.
+ */
+int32_t cr_state_machine_set_ramps(CrDriveStateMachine *sm,
+                                   double force_up,
+                                   double force_down,
+                                   double damping_up,
+                                   double damping_down);
+
+/**
+ * Start pressing in a steady state at `position` (m), `speed` (m/s), `force` (N) and
+ * `damping_constant` (N·s/m). `CR_OK`, `CR_ERR_NULL`, or `CR_ERR_NON_FINITE_ARGUMENT` (the
+ * machine is then in its Controller fault).
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`.
+ */
+int32_t cr_state_machine_start_pressing(CrDriveStateMachine *sm,
+                                        double position,
+                                        double speed,
+                                        double force,
+                                        double damping_constant);
+
+/**
+ * A command (`CR_CMD_*`), acting from the next sample. `CR_OK`, `CR_ERR_NULL`,
+ * `CR_ERR_UNKNOWN_COMMAND`, or `CR_ERR_COMMAND_REFUSED` (the state does not take it).
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`.
+ */
+int32_t cr_state_machine_command(CrDriveStateMachine *sm, int32_t command);
+
+/**
+ * One sample. `CR_OK` or `CR_ERR_NULL`.
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`; `input` and `output` valid.
+ */
+int32_t cr_state_machine_step(CrDriveStateMachine *sm,
+                              const CrStateMachineInputs *input,
+                              CrStateMachineOutputs *output);
+
+/**
+ * The state (`CR_STATE_*`), or `CR_ERR_NULL`.
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`.
+ */
+int32_t cr_state_machine_state(const CrDriveStateMachine *sm);
+
+/**
+ * The latched fault (`CR_FAULT_*`, 0 = none), or `CR_ERR_NULL`.
+ *
+ * # Safety
+ * `sm` initialised by `cr_state_machine_init`.
+ */
+int32_t cr_state_machine_fault(const CrDriveStateMachine *sm);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus
@@ -350,5 +855,9 @@ int32_t cr_drive_error_code(const CrDriveController *ctrl);
 /* Ideal parameters (every non-ideal element off) of this header's version. */
 static inline int32_t cr_drive_params_default(CrDriveParams *params, double sample_time) {
     return cr_drive_params_fill(params, sizeof *params, sample_time);
+}
+/* Default state-machine parameters of this header's version. */
+static inline int32_t cr_state_machine_params_default(CrStateMachineParams *params) {
+    return cr_state_machine_params_fill(params, sizeof *params);
 }
 #endif

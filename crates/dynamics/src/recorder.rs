@@ -4,7 +4,7 @@
 use crate::config::RecordConfig;
 
 /// Recorded columns, in order (docs/scenario-format.md).
-pub const COLUMNS: [&str; 25] = [
+pub const COLUMNS: [&str; 27] = [
     "t",
     "x_w",
     "x_cw",
@@ -30,6 +30,8 @@ pub const COLUMNS: [&str; 25] = [
     "p_a",
     "p_b",
     "f_link",
+    "drive_state",
+    "drive_fault",
 ];
 
 #[derive(Clone)]

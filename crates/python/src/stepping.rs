@@ -11,6 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use contactroll_control::DriveCommand;
 use contactroll_dynamics::contact::nip_force;
 use contactroll_dynamics::lumped::{F1, VCW, XCW, XP, XS};
 use contactroll_dynamics::recorder::COLUMNS;
@@ -114,6 +115,9 @@ fn snapshot_of(sim: &Simulation) -> Snapshot {
             ("limited", outs.iter().any(|o| o.limited != 0) as u8 as f64),
             ("error", outs.iter().any(|o| o.error != 0) as u8 as f64),
             ("bounce_events", sim.events.len() as f64),
+            // The state machine's state and latched fault (codes of crates/control).
+            ("drive_state", sim.drive_state(0) as u8 as f64),
+            ("drive_fault", sim.drive_fault(0) as u8 as f64),
         ],
         // The lumped model has one slider: both drives see its position and speed; their
         // forces are the force states (the current loops' outputs).
@@ -231,6 +235,29 @@ impl Stepping {
     /// Acknowledge the drives' error state.
     fn acknowledge(&self) {
         self.lock().sim.acknowledge();
+    }
+
+    /// Give every drive a state-machine command: `enable`, `disable`, `approach`, `retract`,
+    /// `roll_change` or `acknowledge`; a command a drive's state does not take is refused
+    /// (ValueError naming the state), nothing changed.
+    fn command(&self, name: &str) -> PyResult<()> {
+        let command = match name {
+            "enable" => DriveCommand::Enable,
+            "disable" => DriveCommand::Disable,
+            "approach" => DriveCommand::Approach,
+            "retract" => DriveCommand::Retract,
+            "roll_change" => DriveCommand::RollChange,
+            "acknowledge" => DriveCommand::Acknowledge,
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "command: {name:?} is not one of enable, disable, approach, retract, \
+                     roll_change, acknowledge"
+                )))
+            }
+        };
+        self.lock().sim.command(command).map_err(|r| {
+            PyValueError::new_err(format!("{name}: refused in the state {:?}", r.state))
+        })
     }
 
     /// The latest values after the last step: scalars (SI) and per-drive lists

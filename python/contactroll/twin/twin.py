@@ -3,8 +3,9 @@ OPC UA and the HMI alike. Every write is validated (type, finite, within the lim
 with a Bad status and never clamped, and goes to the audit log with its result; an accepted
 write is announced to the listeners as a parameter change (old, new, user).
 
-Approach and Retract belong to the drive state machine (crates/control), which is not in this
-build: they are refused with ``BadNotImplemented`` and that message.
+Approach, Retract, RollChange and Acknowledge are the drive state machine's commands
+(crates/control); one its state does not take is refused with ``BadInvalidState`` naming the
+state, nothing changed.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 from .. import _core
 from .users import AuditLog, User
 
-__all__ = ["Twin", "Limits", "WRITABLE", "COMMANDS", "NOT_IN_BUILD"]
+__all__ = ["Twin", "Limits", "WRITABLE", "COMMANDS"]
 
 #: Writable nodes (names in the address space) and the core setter of each.
 WRITABLE = {
@@ -26,8 +27,15 @@ WRITABLE = {
     "DampingConstant.SetValue": "set_damping_constant",
     "DampingEnabled": "set_damping_enabled",
 }
-COMMANDS = ("Approach", "Retract", "Acknowledge")
-NOT_IN_BUILD = "the drive state machine is not in this build"
+#: Commands (method names in the address space) and the core's name of each.
+COMMANDS = {
+    "Approach": "approach",
+    "Retract": "retract",
+    "RollChange": "roll_change",
+    "Acknowledge": "acknowledge",
+}
+#: ``drive_state`` code -> the State node's text (crates/control ``DriveState``).
+STATES = ("Disabled", "Standstill", "Approach", "Pressing", "Retract", "RollChange", "Fault")
 #: Snapshot key of each writable node (its current value).
 _SNAPSHOT_KEY = {
     "NipForce.SetValue": "force_set",
@@ -161,23 +169,20 @@ class Twin:
             outcome = Outcome(
                 "BadUserAccessDenied", f"{name}: {user.label} ({user.role}) may not command"
             )
-        elif name == "Acknowledge":
-            self.sim.acknowledge()
-            outcome = Outcome("Good")
         else:
-            outcome = Outcome("BadNotImplemented", f"{name}: {NOT_IN_BUILD}")
+            try:
+                self.sim.command(COMMANDS[name])
+                outcome = Outcome("Good")
+            except ValueError:  # the state does not take it: nothing changed
+                state = drive_state(self.sim.snapshot())
+                outcome = Outcome("BadInvalidState", f"{name}: refused in the state {state}")
         self.audit.write(user, via, name, None, None, outcome.status)
         return outcome
 
 
 def drive_state(snapshot: dict[str, Any]) -> str:
-    """The drive's state in words from the latest values (until the state machine supplies
-    it): Error, Bouncing, Pressing or Open."""
-    if snapshot["error"]:
-        return "Error"
-    if snapshot["bouncing"]:
-        return "Bouncing"
-    return "Pressing" if snapshot["delta"] > 0 and snapshot["f_set_ramped"] > 0 else "Open"
+    """The drive state machine's state in words (``STATES``)."""
+    return STATES[int(snapshot["drive_state"])]
 
 
 class AlarmWatch:

@@ -3,7 +3,7 @@
 //! native `Simulation`). Each reads and writes its signals by name and steps a whole number
 //! of controller samples; all are clonable (FMU state).
 
-use contactroll_control::{DriveController, DriveInputs, DriveOutputs};
+use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParams};
 use contactroll_dynamics::cosim::{without_recording, PlantCosim, PlantOutputs};
 use contactroll_dynamics::denormals::FlushToZero;
 use contactroll_dynamics::lumped::{XP, XS};
@@ -37,9 +37,15 @@ impl ControllerModel {
         // The plant as `Simulation::new` builds it, which refuses a bad drive parameter with
         // the core's message first.
         let plant = PlantCosim::new(c)?;
-        let mut drive =
-            DriveController::new(drive_params(c)).map_err(|e| CoreError::Config(e.to_string()))?;
         let share = 1.0 / c.drive.count as f64;
+        // The controller alone ramps the set point itself (in the simulation the state
+        // machine does, with the same arithmetic at equal rise and fall rates).
+        let params = DriveParams {
+            force_ramp: c.drive.force_ramp * share,
+            ..drive_params(c)
+        };
+        let mut drive =
+            DriveController::new(params).map_err(|e| CoreError::Config(e.to_string()))?;
         let inputs = DriveInputs {
             position: plant.state[XS] - plant.state[XP],
             force_set: c.drive.force_set * share,

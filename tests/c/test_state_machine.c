@@ -1,10 +1,13 @@
 /* The drive's state machine through its C ABI: a transition (approach until contact, then
  * pressing), a fault (the set-point watchdog) and its acknowledge, a refused command, the
- * ramps at run time and the parameter codes. */
+ * ramps at run time and the parameter codes; then the Rust state machine's trace replayed
+ * bit for bit (crates/control-ffi/tests/trace.rs writes it). */
+#include <inttypes.h>
 #include <math.h>
 #include <stdalign.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <string.h>
 #include "contactroll_control.h"
 
 #define AT(type, field, offset) _Static_assert(offsetof(type, field) == (offset), #type "." #field)
@@ -128,11 +131,140 @@ static void invalid_parameters_are_refused_with_their_code(void) {
     CHECK(cr_state_machine_step(NULL, NULL, NULL) == CR_ERR_NULL, "null step");
 }
 
-int main(void) {
+static int read_double(FILE *f, double *x) {
+    uint64_t bits;
+    if (fscanf(f, "%" SCNx64, &bits) != 1) return 0;
+    memcpy(x, &bits, sizeof *x);
+    return 1;
+}
+
+static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* What a replay of the trace found. */
+typedef struct {
+    int ok, samples, mismatches, first_mismatch, commands, command_mismatches;
+    unsigned states_seen, faults_seen; /* bit n: state / fault n occurred */
+} Replay;
+
+/* Replay the trace through the C ABI: the parameters, then per line a command (its code and
+ * the answer Rust got) or a sample (the inputs and every output Rust gave, doubles as the hex
+ * of their bits). `perturb` >= 0: that sample's encoder reading moved by one count (1 um),
+ * to show the comparison catches a difference. */
+static Replay replay(const char *path, int perturb) {
+    Replay r = { .first_mismatch = -1 };
+    FILE *f = fopen(path, "r");
+    if (!f) return r;
+    CrDriveParams d;
+    CrStateMachineParams p;
+    cr_drive_params_default(&d, T);
+    cr_state_machine_params_default(&p);
+    double *drive[] = { &d.params.sample_time, &d.params.encoder_resolution,
+                        &d.params.speed_filter_time_constant, &d.params.suppression_time_constant,
+                        &d.params.integral_time, &d.params.force_ramp, &d.params.peak_force,
+                        &d.params.continuous_force, &d.params.thermal_time_constant,
+                        &d.params.standstill_derating, &d.params.standstill_speed,
+                        &d.params.velocity_limit };
+    CrStateMachineParamValues *m = &p.params;
+    double *machine[] = { &m->force_ramp_up, &m->force_ramp_down, &m->damping_ramp_up,
+                          &m->damping_ramp_down, &m->park_position, &m->approach_position,
+                          &m->roll_change_position, &m->roll_change_dwell, &m->contact_position,
+                          &m->contact_force, &m->approach_speed, &m->max_speed,
+                          &m->max_acceleration, &m->max_jerk, &m->position_gain,
+                          &m->velocity_gain, &m->feedforward_mass, &m->following_error_limit,
+                          &m->encoder_jump_limit, &m->encoder_frozen_time, &m->force_limit_time,
+                          &m->bounce_speed, &m->watchdog_time };
+    char word[32];
+    int ok = fscanf(f, "%31s", word) == 1 && strcmp(word, "params") == 0;
+    for (size_t i = 0; ok && i < sizeof drive / sizeof drive[0]; i++) ok = read_double(f, drive[i]);
+    unsigned delay = 0;
+    ok = ok && fscanf(f, "%u", &delay) == 1;
+    d.params.computation_delay = (uint8_t)delay;
+    ok = ok && fscanf(f, "%31s", word) == 1 && strcmp(word, "machine") == 0;
+    for (size_t i = 0; ok && i < sizeof machine / sizeof machine[0]; i++) ok = read_double(f, machine[i]);
+    CrDriveStateMachine *sm = (CrDriveStateMachine *)storage;
+    ok = ok && cr_state_machine_init(sm, &d, &p) == CR_OK;
+    while (ok && fscanf(f, "%31s", word) == 1) {
+        if (strcmp(word, "command") == 0) {
+            int code, want;
+            ok = fscanf(f, "%d %d", &code, &want) == 2;
+            r.command_mismatches += ok && cr_state_machine_command(sm, code) != want;
+            r.commands++;
+            continue;
+        }
+        ok = strcmp(word, "step") == 0;
+        CrStateMachineInputs in;
+        CrStateMachineOutputs want;
+        unsigned en, alive, lim, inf, err, code, state, fault, reaction;
+        ok = ok && read_double(f, &in.drive.position) && read_double(f, &in.drive.force_set)
+             && read_double(f, &in.drive.damping_constant) && fscanf(f, "%u %u", &en, &alive) == 2
+             && read_double(f, &want.drive.force_command) && read_double(f, &want.drive.speed_act)
+             && read_double(f, &want.drive.diff_speed) && read_double(f, &want.drive.damping_force)
+             && read_double(f, &want.drive.force_set_ramped)
+             && fscanf(f, "%u %u %u %u", &lim, &inf, &err, &code) == 4
+             && read_double(f, &want.damping_constant_ramped) && read_double(f, &want.position_ref)
+             && read_double(f, &want.speed_ref) && read_double(f, &want.following_error)
+             && fscanf(f, "%u %u %u", &state, &fault, &reaction) == 3;
+        if (!ok) break;
+        in.drive.damping_enabled = (uint8_t)en;
+        in.set_point_alive = (uint8_t)alive;
+        if (r.samples == perturb) in.drive.position += 1e-6;
+        CrStateMachineOutputs out;
+        cr_state_machine_step(sm, &in, &out);
+        const CrDriveOutputs *o = &out.drive;
+        int same = same_bits(o->force_command, want.drive.force_command)
+                   && same_bits(o->speed_act, want.drive.speed_act)
+                   && same_bits(o->diff_speed, want.drive.diff_speed)
+                   && same_bits(o->damping_force, want.drive.damping_force)
+                   && same_bits(o->force_set_ramped, want.drive.force_set_ramped)
+                   && o->limited == lim && o->in_force == inf && o->error == err
+                   && o->error_code == code
+                   && same_bits(out.damping_constant_ramped, want.damping_constant_ramped)
+                   && same_bits(out.position_ref, want.position_ref)
+                   && same_bits(out.speed_ref, want.speed_ref)
+                   && same_bits(out.following_error, want.following_error)
+                   && out.state == state && out.fault == fault && out.reaction == reaction;
+        if (!same && r.mismatches++ == 0) r.first_mismatch = r.samples;
+        if (!same && r.mismatches <= 3 && perturb < 0)
+            printf("sample %d: force %.17g (Rust %.17g), state %u (Rust %u)\n", r.samples,
+                   o->force_command, want.drive.force_command, out.state, state);
+        r.states_seen |= 1u << (out.state & 31);
+        r.faults_seen |= 1u << (out.fault & 31);
+        r.samples++;
+    }
+    fclose(f);
+    r.ok = ok;
+    return r;
+}
+
+static void replays_the_rust_trace_bit_for_bit(const char *path) {
+    Replay r = replay(path, -1);
+    CHECK(r.samples > 0, "no reference trace %s (cargo test -p contactroll-control-ffi --test trace)",
+          path);
+    if (r.samples == 0) return;
+    CHECK(r.ok, "trace unreadable after %d samples", r.samples);
+    CHECK(r.mismatches == 0, "%d of %d samples differ from Rust (first %d)", r.mismatches,
+          r.samples, r.first_mismatch);
+    CHECK(r.command_mismatches == 0 && r.commands >= 5, "%d of %d commands answered otherwise",
+          r.command_mismatches, r.commands);
+    unsigned states = 1u << CR_STATE_STANDSTILL | 1u << CR_STATE_APPROACH | 1u << CR_STATE_PRESSING
+                      | 1u << CR_STATE_FAULT | 1u << CR_STATE_RETRACT;
+    unsigned faults = 1u << CR_FAULT_SET_POINT_WATCHDOG | 1u << CR_FAULT_FORCE_AT_LIMIT;
+    CHECK((r.states_seen & states) == states && (r.faults_seen & faults) == faults,
+          "trace covers states %#x, faults %#x", r.states_seen, r.faults_seen);
+    /* The comparison can fail: one encoder count more at one sample in pressing. */
+    int k = r.samples / 3;
+    Replay bad = replay(path, k);
+    CHECK(bad.mismatches > 0 && bad.first_mismatch == k, "a perturbed sample %d went unnoticed", k);
+    printf("state machine trace: %d samples, %d commands, bit for bit; one count more at sample "
+           "%d: %d samples differ\n", r.samples, r.commands, k, bad.mismatches);
+}
+
+int main(int argc, char **argv) {
     sizes_match_the_library();
     approach_until_contact_then_pressing();
     watchdog_fault_holds_force_until_acknowledged();
     invalid_parameters_are_refused_with_their_code();
+    replays_the_rust_trace_bit_for_bit(argc > 1 ? argv[1] : "target/state_machine_trace.txt");
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;
 }

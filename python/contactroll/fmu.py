@@ -33,7 +33,7 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from .parameters import PARAMETERS, Parameter
-from .scenario import JSON_INF, Scenario
+from .scenario import JSON_INF, Scenario, json_safe
 
 __all__ = ["KINDS", "FmuError", "export_fmu", "fmu_library", "describe", "fmu_parameters"]
 
@@ -99,10 +99,22 @@ def _in_kind(p: Parameter, kind: str) -> bool:
     plant_side = section in ("plant", "winding") or (
         section == "drive" and key in _PLANT_DRIVE_KEYS
     )
-    controller_side = section == "drive" and key not in _PLANT_DRIVE_KEYS and key not in _INPUT_KEYS
+    controller_side = section == "operation" or (
+        section == "drive" and key not in _PLANT_DRIVE_KEYS and key not in _INPUT_KEYS
+    )
     return {"plant": plant_side, "controller": controller_side}.get(
         kind, plant_side or controller_side
     )
+
+
+def fmu_config(scenario: Scenario) -> dict:
+    """The core config the FMUs are built from: the scenario's, the ``[operation]`` table (the
+    drive's state machine) always written out, with its defaults where the scenario leaves
+    it out, so that its parameters are FMI parameters."""
+    cfg = scenario.to_core_config()
+    if "operation" not in cfg:
+        cfg["operation"] = json_safe(scenario.operation.model_dump(mode="python"))
+    return cfg
 
 
 def fmu_parameters(kind: str, core_config: dict) -> list[Parameter]:
@@ -250,7 +262,7 @@ def model_description(
     (``"2.0"`` or ``"3.0"``)."""
     from . import __version__
 
-    cfg = scenario.to_core_config()
+    cfg = fmu_config(scenario)
     variables = described["variables"]
     units = sorted(
         {v["unit"] for v in variables if v["type"] == "real"} | {p.unit for p in params} - {"", "1"}
@@ -329,6 +341,7 @@ def model_description(
 
   <LogCategories>
     <Category name="logStatusError" description="Errors: refused values, failed steps"/>
+    <Category name="logStatusWarning" description="Warnings: refused commands"/>
     <Category name="logAll" description="Everything else (with debug logging on)"/>
   </LogCategories>
 
@@ -394,7 +407,7 @@ def export_fmu(kind: str, scenario: Scenario, out: str | Path, fmi_version: str 
         raise FmuError(f"fmi version: '{fmi_version}' is not one of {', '.join(_TYPES)}")
     if scenario.to_core_config().get("model", "lumped") != "lumped":
         raise FmuError(f"model: the FMUs hold the lumped model, not '{scenario.model}'")
-    cfg = scenario.to_core_config()
+    cfg = fmu_config(scenario)
     described = describe(kind, cfg)
     params = fmu_parameters(kind, cfg)
     guid = "{" + str(uuid.uuid4()) + "}"

@@ -15,6 +15,7 @@ use crate::variables::{signal, signals, Causality, Kind, Signal, Type, FIRST_PAR
 
 /// `fmi2Status`.
 pub const OK: c_int = 0;
+pub const WARNING: c_int = 1;
 pub const ERROR: c_int = 3;
 
 /// `fmi2CallbackLogger` (variadic in C; called here with a message that holds no `%`).
@@ -232,9 +233,9 @@ impl Instance {
         })
     }
 
-    /// Log `message` (errors always, the rest when debug logging is on).
+    /// Log `message` (warnings and errors always, the rest when debug logging is on).
     pub fn log(&self, status: c_int, message: &str) {
-        if status < ERROR && !self.debug_logging {
+        if status < WARNING && !self.debug_logging {
             return;
         }
         // SAFETY: the logger and environment the importer gave at instantiation.
@@ -243,10 +244,10 @@ impl Instance {
                 self.sink,
                 &self.name,
                 status,
-                if status >= ERROR {
-                    "logStatusError"
-                } else {
-                    "logAll"
+                match status {
+                    ERROR.. => "logStatusError",
+                    WARNING => "logStatusWarning",
+                    _ => "logAll",
                 },
                 message,
             )
@@ -300,14 +301,23 @@ impl Instance {
                 *slot = (*v).into();
             }
         }
+        let is_command = |s: Signal| crate::variables::command_of(s).is_some();
+        let mut warnings = Vec::new();
         let model = build_config(&json).and_then(|c| {
             let mut m = Model::new(self.kind, &c).map_err(|e| e.to_string())?;
-            for &(s, v) in &self.pending_inputs {
+            // The inputs, the start from them, then the commands given so far.
+            for &(s, v) in self.pending_inputs.iter().filter(|(s, _)| !is_command(*s)) {
                 m.set(s, v);
             }
             m.restart();
+            for &(s, v) in self.pending_inputs.iter().filter(|(s, _)| is_command(*s)) {
+                warnings.extend(m.set(s, v));
+            }
             Ok(m)
         });
+        for w in &warnings {
+            self.log(WARNING, w);
+        }
         match model {
             Ok(m) => {
                 self.model = m;
@@ -391,8 +401,9 @@ impl Instance {
     }
 
     /// Set `vr` to `v`: a parameter before initialisation ends, checked against its range; an
-    /// input at any time, finite.
-    pub fn set(&mut self, vr: u32, v: Value, given: Type) -> Result<(), String> {
+    /// input at any time, finite. `Ok(Some(warning))`: a command input whose command the
+    /// drive's state refused (counted in `commands_refused`; nothing else changed).
+    pub fn set(&mut self, vr: u32, v: Value, given: Type) -> Result<Option<String>, String> {
         let name = self.name_of(vr);
         if let Some(i) = self.parameter_index(vr) {
             let p = &self.resources.parameters[i];
@@ -411,7 +422,7 @@ impl Instance {
                 ));
             }
             self.parameter_values[i] = v;
-            return Ok(());
+            return Ok(None);
         }
         let (s, causality) = signal(self.kind, vr)
             .ok_or_else(|| format!("value reference {vr} is no variable of this FMU"))?;
@@ -426,15 +437,15 @@ impl Instance {
             return Err(format!("input {name} = {v} {unit} is not finite"));
         }
         match self.mode {
-            Mode::Instantiated | Mode::Initialization => self.pending_inputs.push((s, v)),
-            Mode::Step => {
-                self.model.set(s, v);
+            Mode::Instantiated | Mode::Initialization => {
+                self.pending_inputs.push((s, v));
+                Ok(None)
             }
+            Mode::Step => Ok(self.model.set(s, v).map(|w| format!("{name}: {w}"))),
             Mode::Terminated | Mode::Error => {
-                return Err(format!("{name}: the FMU is terminated or failed"))
+                Err(format!("{name}: the FMU is terminated or failed"))
             }
         }
-        Ok(())
     }
 
     /// The FMU's time: the start plus the samples stepped.

@@ -22,7 +22,7 @@ pub mod variables;
 pub use instance::{
     describe, read_resources, uri_path, CallbackFunctions, Instance, LogSink, Mode,
 };
-use instance::{log_to, Saved, ERROR, OK};
+use instance::{log_to, Saved, ERROR, OK, WARNING};
 use variables::{Kind, Type};
 
 /// fmi2Status codes with no constant above.
@@ -245,12 +245,19 @@ pub(crate) unsafe fn set_values<T: Copy>(
     convert: impl Fn(T) -> f64,
 ) -> c_int {
     with_instance(c, |i| {
+        let mut status = OK;
         for (&r, &v) in slice(vr, n).iter().zip(slice(values, n)) {
-            if let Err(e) = i.set(r, convert(v), t) {
-                return i.fail(&e);
+            match i.set(r, convert(v), t) {
+                Ok(None) => {}
+                Ok(Some(warning)) => {
+                    // A refused command: logged, fmi2Warning, the FMU goes on.
+                    i.log(WARNING, &warning);
+                    status = WARNING;
+                }
+                Err(e) => return i.fail(&e),
             }
         }
-        OK
+        status
     })
 }
 

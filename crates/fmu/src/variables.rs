@@ -52,6 +52,12 @@ pub enum Signal {
     ForceSet,
     DampingConstant,
     DampingEnabled,
+    SetPointAlive,
+    Enable,
+    Disable,
+    Approach,
+    Retract,
+    RollChange,
     Acknowledge,
     ExcitationForce,
     ForceCommand,
@@ -62,6 +68,11 @@ pub enum Signal {
     Limited,
     DriveError,
     ErrorCode,
+    DriveState,
+    DriveFault,
+    DriveReaction,
+    PositionRef,
+    CommandsRefused,
     XAct,
     XW,
     XCw,
@@ -89,7 +100,13 @@ pub const fn info(s: Signal) -> (&'static str, Type, &'static str, &'static str)
         ForceSet => ("force_set", Real, "N", "force set point (pressing force)"),
         DampingConstant => ("damping_constant", Real, "N*s/m", "damping constant B_L of the speed controller"),
         DampingEnabled => ("damping_enabled", Boolean, "", "electronic damping (speed controller) on"),
-        Acknowledge => ("acknowledge", Boolean, "", "a change from false to true leaves the drive's error state (the force then ramps up from 0)"),
+        SetPointAlive => ("set_point_alive", Boolean, "", "the set points were written (or confirmed) since the last step: the heartbeat of the set-point watchdog (operation.watchdog_time)"),
+        Enable => ("enable", Boolean, "", "command Enable on a change from false to true: Disabled -> Standstill (position loop holding)"),
+        Disable => ("disable", Boolean, "", "command Disable on a change from false to true: torque off (a fault stays latched)"),
+        Approach => ("approach", Boolean, "", "command Approach on a change from false to true: the approach profile toward the mill roll, pressing from contact"),
+        Retract => ("retract", Boolean, "", "command Retract on a change from false to true: the profile back to operation.park_position"),
+        RollChange => ("roll_change", Boolean, "", "command RollChange on a change from false to true: to operation.roll_change_position, the dwell, then Approach"),
+        Acknowledge => ("acknowledge", Boolean, "", "command Acknowledge on a change from false to true: clears the fault and the controller's error state (docs/controller.md, the fault table)"),
         ExcitationForce => ("excitation_force", Real, "N", "external force on the contact roll (+z away from the mill roll), added to the scenario's excitations"),
         ForceCommand => ("force_command", Real, "N", "force command of each drive to its current loop"),
         SpeedAct => ("speed_act", Real, "m/s", "filtered actual speed of the drive"),
@@ -99,6 +116,11 @@ pub const fn info(s: Signal) -> (&'static str, Type, &'static str, &'static str)
         Limited => ("limited", Boolean, "", "the demanded force exceeded the force limit in the last sample"),
         DriveError => ("drive_error", Boolean, "", "the drive is in its error state (force 0 until acknowledged)"),
         ErrorCode => ("error_code", Integer, "", "why the drive is in its error state (CR_REASON_*: 0 none, 1 velocity limit, 2..6 non-finite inputs)"),
+        DriveState => ("drive_state", Integer, "", "state of the drive's state machine (CR_STATE_*: 0 disabled, 1 standstill, 2 approach, 3 pressing, 4 retract, 5 roll change, 6 fault)"),
+        DriveFault => ("drive_fault", Integer, "", "the first fault since the last acknowledge (CR_FAULT_*: 0 none, 1 encoder jump, 2 encoder frozen, 3 following error, 4 force at limit, 5 bouncing, 6 set-point watchdog, 7 controller)"),
+        DriveReaction => ("drive_reaction", Integer, "", "the reaction to the fault (CR_REACTION_*: 0 none, 1 hold force, 2 retract, 3 torque off)"),
+        PositionRef => ("position_ref", Real, "m", "reference position of the position loop (in force control: the encoder position)"),
+        CommandsRefused => ("commands_refused", Integer, "", "commands the drive's state did not accept so far (each logged as a warning; winder: the scenario's scripted ones too)"),
         XAct => ("x_act", Real, "m", "encoder position x_act = x_s - x_p (absolute): the controller's input"),
         XW => ("x_w", Real, "m", "mill-roll displacement from the initial state"),
         XCw => ("x_cw", Real, "m", "contact-roll displacement from the initial state"),
@@ -146,29 +168,75 @@ const CONTROLLER_OUTPUTS: [Signal; 8] = [
     Signal::ErrorCode,
 ];
 
+/// The state machine's outputs (the controller FMU adds `position_ref`).
+const MACHINE_OUTPUTS: [Signal; 4] = [
+    Signal::DriveState,
+    Signal::DriveFault,
+    Signal::DriveReaction,
+    Signal::CommandsRefused,
+];
+
+/// The commands of the drive's state machine, one Boolean input each (its rising edge).
+const COMMANDS: [Signal; 6] = [
+    Signal::Enable,
+    Signal::Disable,
+    Signal::Approach,
+    Signal::Retract,
+    Signal::RollChange,
+    Signal::Acknowledge,
+];
+
+/// The state machine's command of a command input.
+pub fn command_of(s: Signal) -> Option<contactroll_control::DriveCommand> {
+    use contactroll_control::DriveCommand as C;
+    Some(match s {
+        Signal::Enable => C::Enable,
+        Signal::Disable => C::Disable,
+        Signal::Approach => C::Approach,
+        Signal::Retract => C::Retract,
+        Signal::RollChange => C::RollChange,
+        Signal::Acknowledge => C::Acknowledge,
+        _ => return None,
+    })
+}
+
 /// The inputs, then the outputs, of `kind`; value reference = index + 1.
 pub fn signals(kind: Kind) -> Vec<(Signal, Causality)> {
-    let inputs: &[Signal] = match kind {
-        Kind::Controller => &[
+    let inputs: Vec<Signal> = match kind {
+        Kind::Controller => [
             Signal::Position,
             Signal::ForceSet,
             Signal::DampingConstant,
             Signal::DampingEnabled,
-            Signal::Acknowledge,
-        ],
-        Kind::Plant => &[Signal::ForceCommand, Signal::ExcitationForce],
-        Kind::Winder => &[
+            Signal::SetPointAlive,
+        ]
+        .iter()
+        .chain(&COMMANDS)
+        .copied()
+        .collect(),
+        Kind::Plant => vec![Signal::ForceCommand, Signal::ExcitationForce],
+        Kind::Winder => [
             Signal::ForceSet,
             Signal::DampingConstant,
             Signal::DampingEnabled,
-        ],
+        ]
+        .iter()
+        .chain(&COMMANDS)
+        .copied()
+        .collect(),
     };
     let outputs: Vec<Signal> = match kind {
-        Kind::Controller => CONTROLLER_OUTPUTS.to_vec(),
+        Kind::Controller => CONTROLLER_OUTPUTS
+            .iter()
+            .chain(&MACHINE_OUTPUTS)
+            .chain(&[Signal::PositionRef])
+            .copied()
+            .collect(),
         Kind::Plant => PLANT_OUTPUTS.to_vec(),
         Kind::Winder => PLANT_OUTPUTS
             .iter()
-            .chain(CONTROLLER_OUTPUTS.iter())
+            .chain(&CONTROLLER_OUTPUTS)
+            .chain(&MACHINE_OUTPUTS)
             .copied()
             .collect(),
     };

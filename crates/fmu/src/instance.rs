@@ -311,7 +311,8 @@ impl Instance {
             }
             m.restart();
             for &(s, v) in self.pending_inputs.iter().filter(|(s, _)| is_command(*s)) {
-                warnings.extend(m.set(s, v));
+                let name = crate::variables::info(s).0;
+                warnings.extend(m.set(s, v).map(|w| format!("{name}: {w}")));
             }
             Ok(m)
         });

@@ -266,3 +266,43 @@ fn a_tripped_controller_is_acknowledged_through_its_input() {
         fmi2FreeInstance(c);
     }
 }
+
+#[test]
+fn commands_given_during_initialisation_act_from_the_first_step_refused_ones_are_warnings() {
+    // The small winder presses from the start: Retract is taken, Enable refused (logged as a
+    // warning naming the input, counted), and neither is lost to the start at the end of
+    // initialisation.
+    let f = callbacks();
+    let c = instance("controller", &f);
+    let vr = |name| vr_of(Kind::Controller, name);
+    let integer = |vr: u32| {
+        let mut v: c_int = -1;
+        assert_eq!(unsafe { fmi2GetInteger(c, &vr, 1, &mut v) }, OK);
+        v
+    };
+    let on: c_int = 1;
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 10.0, 1, 10.1), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2SetBoolean(c, &vr("retract"), 1, &on), OK);
+        assert_eq!(
+            fmi2SetBoolean(c, &vr("enable"), 1, &on),
+            OK,
+            "checked later"
+        );
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        assert!(logged(
+            "1: enable: command Enable refused in state Retract (nothing changed"
+        ));
+        assert_eq!(integer(vr("commands_refused")), 1);
+        assert_eq!(fmi2DoStep(c, 10.0, 125e-6, 1), OK);
+        assert_eq!(integer(vr("drive_state")), 4, "retracting");
+        // Held high: no new edge, no new command; a second rising edge is one.
+        assert_eq!(fmi2SetBoolean(c, &vr("enable"), 1, &on), OK);
+        let off: c_int = 0;
+        assert_eq!(fmi2SetBoolean(c, &vr("enable"), 1, &off), OK);
+        assert_eq!(fmi2SetBoolean(c, &vr("enable"), 1, &on), WARNING);
+        assert_eq!(integer(vr("commands_refused")), 2);
+        fmi2FreeInstance(c);
+    }
+}

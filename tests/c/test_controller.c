@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "contactroll_control.h"
+#include "trace_reader.h"
 
 /* The header's layout, pinned at compile time; crates/control/src/tests.rs pins the same
  * offsets on the Rust side (c_abi_layout_matches_the_header), so the two cannot drift. */
@@ -176,19 +177,6 @@ static void non_finite_inputs_trip_with_reason(void) {
           && cr_drive_error_code(c) == CR_REASON_NON_FINITE_POSITION, "reset with NaN");
 }
 
-static double from_bits(uint64_t bits) {
-    double x;
-    memcpy(&x, &bits, sizeof x);
-    return x;
-}
-
-static int read_double(FILE *f, double *x) {
-    uint64_t bits;
-    if (fscanf(f, "%" SCNx64, &bits) != 1) return 0;
-    *x = from_bits(bits);
-    return 1;
-}
-
 /* The Rust controller's trace (crates/control-ffi/tests/trace.rs writes it: a set-point step
  * response, the peak limit, a velocity trip and its acknowledge) replayed through the C ABI:
  * every output must have the same bits. */
@@ -199,18 +187,8 @@ static void replays_the_rust_trace_bit_for_bit(const char *path) {
     if (!f) return;
     CrDriveParams p;
     cr_drive_params_default(&p, T);
-    double *fields[] = { &p.params.sample_time, &p.params.encoder_resolution,
-                         &p.params.speed_filter_time_constant, &p.params.suppression_time_constant,
-                         &p.params.integral_time, &p.params.force_ramp, &p.params.peak_force,
-                         &p.params.continuous_force, &p.params.thermal_time_constant,
-                         &p.params.standstill_derating, &p.params.standstill_speed,
-                         &p.params.velocity_limit };
     char word[32];
-    int ok = fscanf(f, "%31s", word) == 1 && strcmp(word, "params") == 0;
-    for (size_t i = 0; ok && i < sizeof fields / sizeof fields[0]; i++) ok = read_double(f, fields[i]);
-    unsigned delay = 0;
-    ok = ok && fscanf(f, "%u", &delay) == 1;
-    p.params.computation_delay = (uint8_t)delay;
+    int ok = read_drive_params(f, &p);
     CrDriveController *c = (CrDriveController *)storage;
     CHECK(ok && cr_drive_init(c, &p) == CR_OK && cr_drive_reset(c, 0.0, 0.0, 0.0) == CR_OK,
           "trace parameters");

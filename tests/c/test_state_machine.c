@@ -2,13 +2,13 @@
  * pressing), a fault (the set-point watchdog) and its acknowledge, a refused command, the
  * ramps at run time and the parameter codes; then the Rust state machine's trace replayed
  * bit for bit (crates/control-ffi/tests/trace.rs writes it). */
-#include <inttypes.h>
 #include <math.h>
 #include <stdalign.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 #include "contactroll_control.h"
+#include "trace_reader.h"
 
 #define AT(type, field, offset) _Static_assert(offsetof(type, field) == (offset), #type "." #field)
 AT(CrStateMachineParams, struct_size, 0); AT(CrStateMachineParams, params.force_ramp_up, 8);
@@ -131,13 +131,6 @@ static void invalid_parameters_are_refused_with_their_code(void) {
     CHECK(cr_state_machine_step(NULL, NULL, NULL) == CR_ERR_NULL, "null step");
 }
 
-static int read_double(FILE *f, double *x) {
-    uint64_t bits;
-    if (fscanf(f, "%" SCNx64, &bits) != 1) return 0;
-    memcpy(x, &bits, sizeof *x);
-    return 1;
-}
-
 static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
 /* What a replay of the trace found. */
@@ -158,12 +151,6 @@ static Replay replay(const char *path, int perturb) {
     CrStateMachineParams p;
     cr_drive_params_default(&d, T);
     cr_state_machine_params_default(&p);
-    double *drive[] = { &d.params.sample_time, &d.params.encoder_resolution,
-                        &d.params.speed_filter_time_constant, &d.params.suppression_time_constant,
-                        &d.params.integral_time, &d.params.force_ramp, &d.params.peak_force,
-                        &d.params.continuous_force, &d.params.thermal_time_constant,
-                        &d.params.standstill_derating, &d.params.standstill_speed,
-                        &d.params.velocity_limit };
     CrStateMachineParamValues *m = &p.params;
     double *machine[] = { &m->force_ramp_up, &m->force_ramp_down, &m->damping_ramp_up,
                           &m->damping_ramp_down, &m->park_position, &m->approach_position,
@@ -174,11 +161,7 @@ static Replay replay(const char *path, int perturb) {
                           &m->encoder_jump_limit, &m->encoder_frozen_time, &m->force_limit_time,
                           &m->bounce_speed, &m->watchdog_time };
     char word[32];
-    int ok = fscanf(f, "%31s", word) == 1 && strcmp(word, "params") == 0;
-    for (size_t i = 0; ok && i < sizeof drive / sizeof drive[0]; i++) ok = read_double(f, drive[i]);
-    unsigned delay = 0;
-    ok = ok && fscanf(f, "%u", &delay) == 1;
-    d.params.computation_delay = (uint8_t)delay;
+    int ok = read_drive_params(f, &d);
     ok = ok && fscanf(f, "%31s", word) == 1 && strcmp(word, "machine") == 0;
     for (size_t i = 0; ok && i < sizeof machine / sizeof machine[0]; i++) ok = read_double(f, machine[i]);
     CrDriveStateMachine *sm = (CrDriveStateMachine *)storage;

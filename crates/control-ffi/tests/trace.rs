@@ -62,6 +62,26 @@ fn params() -> DriveParams {
     }
 }
 
+/// The `params` line: the drive's parameters in the order of `CrDriveParamValues`.
+fn params_line(p: &DriveParams) -> String {
+    let doubles = [
+        p.sample_time,
+        p.encoder_resolution,
+        p.speed_filter_time_constant,
+        p.suppression_time_constant,
+        p.integral_time,
+        p.force_ramp,
+        p.peak_force,
+        p.continuous_force,
+        p.thermal_time_constant,
+        p.standstill_derating,
+        p.standstill_speed,
+        p.velocity_limit,
+    ];
+    let fields: Vec<String> = doubles.iter().map(|&x| hex(x)).collect();
+    format!("params {} {}", fields.join(" "), p.computation_delay)
+}
+
 fn outputs_line(o: &DriveOutputs) -> String {
     let doubles = [
         o.force_command,
@@ -82,22 +102,7 @@ fn reference_trace_for_the_c_test_covers_response_limit_and_trip() {
     let mut c = DriveController::new(p).unwrap();
     c.reset(0.0, 0.0, 0.0);
     let mut text = String::new();
-    let doubles = [
-        p.sample_time,
-        p.encoder_resolution,
-        p.speed_filter_time_constant,
-        p.suppression_time_constant,
-        p.integral_time,
-        p.force_ramp,
-        p.peak_force,
-        p.continuous_force,
-        p.thermal_time_constant,
-        p.standstill_derating,
-        p.standstill_speed,
-        p.velocity_limit,
-    ];
-    let fields: Vec<String> = doubles.iter().map(|&x| hex(x)).collect();
-    writeln!(text, "params {} {}", fields.join(" "), p.computation_delay).unwrap();
+    writeln!(text, "{}", params_line(&p)).unwrap();
     let (mut limited, mut tripped) = (false, false);
     for k in 0..3200u32 {
         if k == 3000 {
@@ -217,24 +222,7 @@ fn state_machine_trace_for_the_c_test_covers_approach_faults_acknowledge_and_ret
     let p = machine_params();
     let mut m = DriveStateMachine::new(d, p).unwrap();
     let mut text = String::new();
-    let drive: Vec<String> = [
-        d.sample_time,
-        d.encoder_resolution,
-        d.speed_filter_time_constant,
-        d.suppression_time_constant,
-        d.integral_time,
-        d.force_ramp,
-        d.peak_force,
-        d.continuous_force,
-        d.thermal_time_constant,
-        d.standstill_derating,
-        d.standstill_speed,
-        d.velocity_limit,
-    ]
-    .iter()
-    .map(|&x| hex(x))
-    .collect();
-    writeln!(text, "params {} {}", drive.join(" "), d.computation_delay).unwrap();
+    writeln!(text, "{}", params_line(&d)).unwrap();
     let machine: Vec<String> = [
         p.force_ramp_up,
         p.force_ramp_down,

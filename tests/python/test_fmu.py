@@ -345,3 +345,26 @@ def test_a_refused_command_is_logged_as_a_warning_and_the_fmu_goes_on(fmus):
         assert fmu.getInteger([vr["drive_state"]]) == [3], f"{kind}: still pressing"
         fmu.terminate()
         fmu.freeInstance()
+
+
+def test_a_bad_state_machine_parameter_through_fmi_is_refused_naming_it(parked_fmus):
+    # Outside its own range: refused when set; beyond park (a range over two parameters):
+    # refused when the model is built, with the core's message.
+    for start, function, shown in (
+        ({"operation.max_jerk": 0.0}, "fmi2SetReal", "operation.max_jerk = 0 is outside"),
+        (
+            {"operation.approach_position": 0.01},
+            "fmi2ExitInitializationMode",
+            "operation.approach_position: 0.01 is outside the allowed range [-1000, "
+            "park_position) m",
+        ),
+    ):
+        log = []
+        with pytest.raises(Exception, match=function):
+            simulate_fmu(
+                parked_fmus["controller"],
+                start_values=start,
+                stop_time=3500.001,
+                logger=lambda c, name, status, cat, msg, log=log: log.append(msg.decode()),
+            )
+        assert any(shown in m for m in log), log

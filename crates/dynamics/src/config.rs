@@ -52,7 +52,13 @@ pub struct Config {
     pub excitation: Vec<ExcitationConfig>,
     #[serde(default)]
     pub schedule: Vec<ScheduleEntry>,
+    /// The beams, contact line and drives of `model = "distributed"` (crate::distributed).
+    #[serde(default)]
+    pub distributed: Option<crate::distributed::DistributedConfig>,
 }
+
+/// The allowed values of `model`.
+pub const MODELS: [&str; 2] = ["lumped", "distributed"];
 
 fn lumped() -> String {
     "lumped".into()
@@ -492,11 +498,20 @@ impl Config {
 
     pub fn validate(&self) -> Result<(), CoreError> {
         let t = &self.time;
-        if self.model != "lumped" {
+        if !MODELS.contains(&self.model.as_str()) {
             return Err(CoreError::Config(format!(
-                "model: '{}' is not one of ['lumped']",
+                "model: '{}' is not one of {MODELS:?}",
                 self.model
             )));
+        }
+        match (&self.distributed, self.model.as_str()) {
+            (Some(d), "distributed") => d.validate(self.winding.width, self.excitation.len())?,
+            (None, "distributed") => {
+                return Err(CoreError::Config(
+                    "distributed: missing (model = \"distributed\" needs the section)".into(),
+                ))
+            }
+            _ => {}
         }
         check(
             t.start.is_finite() && (t.start >= 0.0 || self.winding.frozen),

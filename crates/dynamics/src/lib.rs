@@ -4,6 +4,7 @@
 pub mod config;
 pub mod contact;
 pub mod denormals;
+pub mod distributed;
 pub mod error;
 pub mod exact;
 pub mod excitation;

@@ -1,0 +1,18 @@
+//! The distributed model (DESIGN.md §2, paper Fig. 4/5/8, docs/distributed.md): contact roll
+//! and mill roll as Euler–Bernoulli beams along the width, the wound film between them as a
+//! unilateral line foundation lumped to the nodes, bearings, two sliders, two drives and two
+//! C-frames.
+
+pub mod beam;
+pub mod config;
+pub mod linalg;
+pub mod model;
+pub mod section;
+pub mod statics;
+
+#[cfg(test)]
+mod tests;
+
+pub use config::DistributedConfig;
+pub use model::Winder;
+pub use statics::{static_equilibrium, StaticSolution};

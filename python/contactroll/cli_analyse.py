@@ -303,3 +303,11 @@ def reduction(
     from .analysis import jobs
 
     _run("reduction", source, out, report, lambda sc, _: jobs.reduction(sc, ratio))
+
+
+@analyse_app.command("static")
+def static_(source: Source, out: Out = None, report: Report = False) -> None:
+    """Static bending lines, line load and drive forces of a distributed scenario (paper Fig. 8)."""
+    from .analysis.static import static
+
+    _run("static", source, out, report, lambda sc, _: static(sc))

@@ -33,6 +33,7 @@ from pydantic import (
     model_validator,
 )
 
+from .distributed_section import check_distributed, section_model
 from .parameters import (
     EXCITATION_KINDS,
     FORCE_TARGETS,
@@ -392,6 +393,9 @@ DriveSection = _section_model("drive")
 InitialSection = _section_model("initial")
 
 
+DistributedSection = section_model(_field, _Section)
+
+
 class _NipBase(_Section):
     @model_validator(mode="before")
     @classmethod
@@ -618,6 +622,7 @@ class Scenario(BaseModel):
     initial: InitialSection = Field(default_factory=InitialSection)  # type: ignore[valid-type]
     excitation: list[Excitation] = Field(default_factory=list)
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
+    distributed: DistributedSection | None = None  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
     # The fields derived from nip.material (the nip tables, and the radii and pressing force
@@ -647,6 +652,11 @@ class Scenario(BaseModel):
                 )
             density = material_law(self.nip.material).density
             object.__setattr__(self, "winding", w.model_copy(update={"film_density": density}))
+        return self
+
+    @model_validator(mode="after")
+    def _distributed_consistent(self):
+        check_distributed(self, _FieldError, _FieldErrors)
         return self
 
     @model_validator(mode="after")
@@ -848,6 +858,8 @@ class Scenario(BaseModel):
         for dotted in PYTHON_ONLY:
             section, _, key = dotted.partition(".")
             data[section].pop(key, None)
+        if data["distributed"] is None:  # a lumped scenario's tree as before
+            del data["distributed"]
         t = data["time"]
         if t["analysis_window"] is None:
             t["analysis_window"] = [t["start"], t["end"]]

@@ -216,7 +216,9 @@ def scenario_template(name: str, options: dict[str, Any] | None = None) -> str:
         if section in ("excitation", "schedule"):
             continue
         if section:
-            lines += ["", f"[{section}]"]
+            # The distributed tables only for model = "distributed": left commented out.
+            header = f"# [{section}]" if section.startswith("distributed") else f"[{section}]"
+            lines += ["", header]
         for p in section_parameters(section):
             if p.name == "name":
                 value: Any = name

@@ -4,6 +4,8 @@
 // pyo3 0.22's #[pymethods] expansion converts PyErr into itself.
 #![allow(clippy::useless_conversion)]
 
+mod distributed;
+
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray,
 };
@@ -43,6 +45,12 @@ impl Simulator {
     #[new]
     fn new(config_json: &str) -> PyResult<Self> {
         let config = Config::from_json(config_json).map_err(to_py_err)?;
+        if config.model != "lumped" {
+            return Err(PyValueError::new_err(format!(
+                "model: '{}' is not the lumped model (it runs in DistributedSimulator)",
+                config.model
+            )));
+        }
         // Build once to surface stability errors at construction; keep the plant.
         let plant = Simulation::new(&config).map_err(to_py_err)?.plant;
         Ok(Simulator { config, plant })
@@ -193,6 +201,7 @@ fn expm<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
+    distributed::register(m)?;
     m.add_function(wrap_pyfunction!(expm, m)?)?;
     m.add("NumericalError", m.py().get_type_bound::<NumericalError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -19,6 +19,16 @@ fn d_cutoff() -> f64 {
     300.0
 }
 
+/// A table that may be given as `null`: its defaults.
+fn null_is_default<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ProfileConfig, D::Error> {
+    Ok(Option::<ProfileConfig>::deserialize(d)?.unwrap_or_default())
+}
+
+/// A list that may be given as `null` (Python's "not given"): empty.
+fn null_is_empty<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Option::<Vec<f64>>::deserialize(d)?.unwrap_or_default())
+}
+
 /// How the two drives act together.
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -35,9 +45,9 @@ pub enum Coupling {
 #[serde(deny_unknown_fields)]
 pub struct RollConfig {
     pub segments: Vec<Segment>,
-    /// Per journal (N/m, N·s/m): the mill roll's bearings to ground; default half of
-    /// `plant.mill_roll_stiffness` / `_damping`. The contact roll's journals sit on the
-    /// sliders through half of `plant.slider_stiffness` / `_damping` each.
+    /// Per journal (N/m, N·s/m): the mill roll's bearings to ground (default half of
+    /// `plant.mill_roll_stiffness` / `_damping`), the contact roll's journals to their
+    /// sliders (default half of `plant.slider_stiffness` / `_damping`).
     #[serde(default)]
     pub bearing_stiffness: Option<f64>,
     #[serde(default)]
@@ -78,7 +88,7 @@ pub struct ProfileConfig {
     pub edge_drop_length: f64,
     /// Relative film-thickness deviation per node (gauge bands): the wound depth
     /// R_W − R_core grows by that fraction there. Empty, or one value per node.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_empty")]
     pub thickness_variation: Vec<f64>,
     /// A local bump: height (m), centre and full width (m) of a raised cosine.
     #[serde(default)]
@@ -123,7 +133,7 @@ pub struct DistributedConfig {
     pub mill_roll: RollConfig,
     #[serde(default)]
     pub shaft: Option<ShaftConfig>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_default")]
     pub profile: ProfileConfig,
     #[serde(default)]
     pub drives: Coupling,
@@ -134,7 +144,7 @@ pub struct DistributedConfig {
     #[serde(default)]
     pub rocking_stiffness: f64,
     /// Position y (m) of each excitation (one per `excitation` entry; default the middle).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_empty")]
     pub excitation_positions: Vec<f64>,
     /// Bending modes of each roll kept up to this frequency (Hz) in the reduced model.
     #[serde(default = "d_cutoff")]

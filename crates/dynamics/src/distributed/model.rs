@@ -154,13 +154,21 @@ impl Winder {
             k.add_spring(&[(j, 1.0)], kb);
             cm.add_spring(&[(j, 1.0)], bb);
         }
-        // Contact-roll journals (the shaft's ends if there is one) on the sliders: half of
-        // the lumped C_S/b_S each; sliders and frames of half the lumped masses.
+        // Contact-roll journals (the shaft's ends if there is one) on the sliders: by default
+        // half of the lumped C_S/b_S each; sliders and frames of half the lumped masses.
         let journal_at = shaft_at.unwrap_or(contact_at);
+        let ks = d
+            .contact_roll
+            .bearing_stiffness
+            .unwrap_or(p.slider_stiffness / 2.0);
+        let bs = d
+            .contact_roll
+            .bearing_damping
+            .unwrap_or(p.slider_damping / 2.0);
         for (side, j) in [journal_at, journal_at + last].into_iter().enumerate() {
             let s = [(j, 1.0), (slider[side], -1.0)];
-            k.add_spring(&s, p.slider_stiffness / 2.0);
-            cm.add_spring(&s, p.slider_damping / 2.0);
+            k.add_spring(&s, ks);
+            cm.add_spring(&s, bs);
             m.add(slider[side], slider[side], p.slider_mass / 2.0);
             m.add(frame[side], frame[side], p.frame_mass / 2.0);
             k.add_spring(&[(frame[side], 1.0)], p.frame_stiffness / 2.0);

@@ -1,0 +1,141 @@
+"""The ``[distributed]`` section of a scenario (``model = "distributed"``, docs/distributed.md):
+its schema, built from the parameter table's ``distributed.*`` records, and the checks
+between its fields and the rest of the scenario (width, node count, excitations).
+
+:mod:`contactroll.scenario` builds the section with :func:`section_model` and calls
+:func:`check_distributed` once the scenario is valid otherwise.
+"""
+
+from typing import Any
+
+from pydantic import Field, create_model
+
+from .parameters import section_parameters
+
+__all__ = ["section_model", "check_distributed"]
+
+
+def section_model(field, base):
+    """The pydantic model of ``[distributed]``.
+
+    Parameters
+    ----------
+    field : callable
+        ``scenario._field``: (annotation, default) of a parameter record.
+    base : type
+        ``scenario._Section``: frozen, no unknown keys.
+    """
+
+    def make(section: str, name: str, **extra: Any):
+        fields = {p.key: field(p) for p in section_parameters(section)}
+        return create_model(name, __base__=base, **fields, **extra)
+
+    segment = make("distributed.segment", "DistributedSegment")
+    segments = (list[segment], ...)
+    roll = make("distributed.roll", "DistributedRoll", segments=segments)
+    shaft = make("distributed.shaft", "DistributedShaft", segments=segments)
+    profile = make("distributed.profile", "DistributedProfile")
+    return make(
+        "distributed",
+        "DistributedSection",
+        contact_roll=(roll, ...),
+        mill_roll=(roll, ...),
+        shaft=(shaft | None, None),
+        profile=(profile, Field(default_factory=profile)),
+    )
+
+
+def _segment_problems(name: str, segments, width: float, nodes: int):
+    """(reason, field) of each segment outside the width and of a gap in the cover."""
+    for i, s in enumerate(segments):
+        at = f"distributed.{name}.segments[{i}]"
+        if not s.start < width:
+            yield f"{s.start:g} m is not inside the width [0, {width:g}) m", f"{at}.start"
+        if not s.start < s.end <= width * (1 + 1e-12):
+            yield (
+                f"{s.end:g} m is outside the allowed range (start, {width:g}] m (the width)",
+                f"{at}.end",
+            )
+        if not s.inner_radius < s.outer_radius:
+            yield (
+                f"{s.inner_radius:g} m is not below outer_radius = {s.outer_radius:g} m",
+                f"{at}.inner_radius",
+            )
+    h = width / (nodes - 1)
+    for e in range(nodes - 1):
+        middle = (e + 0.5) * h
+        if not any(s.start <= middle <= s.end for s in segments):
+            yield (
+                f"no segment holds y = {middle:g} m: the segments must cover the width "
+                f"[0, {width:g}] m",
+                f"distributed.{name}.segments",
+            )
+            return
+
+
+def _problems(scenario):
+    d = scenario.distributed
+    if d is None:
+        if scenario.model == "distributed":
+            yield (
+                'missing (model = "distributed" needs the [distributed] table with '
+                "contact_roll and mill_roll)",
+                "distributed",
+            )
+        return
+    width = scenario.winding.width
+    for name in ("contact_roll", "mill_roll"):
+        yield from _segment_problems(name, getattr(d, name).segments, width, d.nodes)
+    if d.shaft is not None:
+        yield from _segment_problems("shaft", d.shaft.segments, width, d.nodes)
+        lo = min(s.start for s in d.contact_roll.segments)
+        hi = max(s.end for s in d.contact_roll.segments)
+        for i, y in enumerate(d.shaft.bearings):
+            if not lo <= y <= hi:
+                yield (
+                    f"{y:g} m is outside the shell [{lo:g}, {hi:g}] m",
+                    f"distributed.shaft.bearings[{i}]",
+                )
+    p = d.profile
+    if p.thickness_variation is not None and len(p.thickness_variation) != d.nodes:
+        yield (
+            f"{len(p.thickness_variation)} values, but distributed.nodes = {d.nodes} (one per "
+            "node)",
+            "distributed.profile.thickness_variation",
+        )
+    if not p.edge_drop_length <= width / 2:
+        yield (
+            f"{p.edge_drop_length:g} m is outside the allowed range [0, {width / 2:g}] m "
+            "(half the width)",
+            "distributed.profile.edge_drop_length",
+        )
+    for key in ("bump_position", "bump_width"):
+        if not getattr(p, key) <= width:
+            yield (
+                f"{getattr(p, key):g} m is outside the allowed range [0, {width:g}] m",
+                f"distributed.profile.{key}",
+            )
+    positions = d.excitation_positions
+    if positions is not None:
+        if len(positions) != len(scenario.excitation):
+            yield (
+                f"{len(positions)} positions for {len(scenario.excitation)} excitations (one "
+                "per excitation)",
+                "distributed.excitation_positions",
+            )
+        for i, y in enumerate(positions):
+            if not y <= width:
+                yield (
+                    f"{y:g} m is outside the allowed range [0, {width:g}] m (the width)",
+                    f"distributed.excitation_positions[{i}]",
+                )
+
+
+def check_distributed(scenario, field_error, field_errors) -> None:
+    """Raise every problem of the distributed section at once (``field_errors`` of
+    ``field_error(reason, field)``), or return."""
+    problems = [field_error(reason, at) for reason, at in _problems(scenario)]
+    if len(problems) == 1:
+        raise problems[0]
+    if problems:
+        raise field_errors(problems)

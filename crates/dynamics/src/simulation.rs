@@ -75,7 +75,7 @@ pub struct SetPoints {
 }
 
 impl SetPoints {
-    fn apply(&mut self, e: &ScheduleEntry) {
+    pub(crate) fn apply(&mut self, e: &ScheduleEntry) {
         if let Some(f) = e.force_set {
             self.force_set = f;
         }
@@ -164,7 +164,7 @@ pub struct Simulation {
     pub exact: ExactStepper,
 }
 
-fn drive_params(c: &Config) -> DriveParams {
+pub(crate) fn drive_params(c: &Config) -> DriveParams {
     let d = &c.drive;
     let count = d.count as f64;
     DriveParams {

@@ -110,6 +110,41 @@ pub fn solve_spd(a: &Square, b: &[f64]) -> Option<Vec<f64>> {
     Some(x)
 }
 
+/// x with A·x = b for a general square A, by Gaussian elimination with partial pivoting, or
+/// None if A is singular.
+pub fn solve_general(a: &Square, b: &[f64]) -> Option<Vec<f64>> {
+    let n = a.n;
+    let mut m = a.a.clone();
+    let mut x = b.to_vec();
+    for col in 0..n {
+        let pivot =
+            (col..n).max_by(|&i, &j| m[i * n + col].abs().total_cmp(&m[j * n + col].abs()))?;
+        if m[pivot * n + col] == 0.0 {
+            return None;
+        }
+        if pivot != col {
+            for j in 0..n {
+                m.swap(col * n + j, pivot * n + j);
+            }
+            x.swap(col, pivot);
+        }
+        for i in col + 1..n {
+            let factor = m[i * n + col] / m[col * n + col];
+            if factor != 0.0 {
+                for j in col..n {
+                    m[i * n + j] -= factor * m[col * n + j];
+                }
+                x[i] -= factor * x[col];
+            }
+        }
+    }
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|j| m[i * n + j] * x[j]).sum();
+        x[i] = (x[i] - s) / m[i * n + i];
+    }
+    Some(x)
+}
+
 /// Eigenvalues (ascending) and eigenvectors (columns of the returned matrix, orthonormal) of a
 /// symmetric matrix.
 pub fn symmetric_eigen(a: &Square) -> (Vec<f64>, Square) {
@@ -341,6 +376,62 @@ pub fn generalized_eigen(k: &Square, m: &Square) -> Option<(Vec<f64>, Square)> {
     Some((values, phi))
 }
 
+/// C = A·B.
+pub fn mul(a: &Square, b: &Square) -> Square {
+    let n = a.n;
+    let mut c = Square::zeros(n);
+    for i in 0..n {
+        for k in 0..n {
+            let aik = a.a[i * n + k];
+            if aik == 0.0 {
+                continue;
+            }
+            let (row_b, row_c) = (&b.a[k * n..(k + 1) * n], &mut c.a[i * n..(i + 1) * n]);
+            for (x, y) in row_c.iter_mut().zip(row_b) {
+                *x += aik * y;
+            }
+        }
+    }
+    c
+}
+
+/// Matrix exponential e^A of a dense matrix of any order, by scaling and squaring with a
+/// Taylor polynomial: A/2^s has ‖·‖₁ ≤ 1/2, where 18 terms leave a remainder below
+/// 0.5¹⁹/19! ≈ 2e-23 (relative). Built once per parameter refresh of the exact stepper.
+pub fn expm(a: &Square) -> Square {
+    let n = a.n;
+    let norm = (0..n)
+        .map(|j| (0..n).map(|i| a.at(i, j).abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scale = 0.5f64.powi(s);
+    let x = Square {
+        n,
+        a: a.a.iter().map(|v| v * scale).collect(),
+    };
+    // Horner: I + X(I + X/2(I + X/3(...))).
+    let mut e = Square::zeros(n);
+    for i in 0..n {
+        e.a[i * n + i] = 1.0;
+    }
+    for k in (1..=18).rev() {
+        let mut t = mul(&x, &e);
+        t.a.iter_mut().for_each(|v| *v /= k as f64);
+        for i in 0..n {
+            t.a[i * n + i] += 1.0;
+        }
+        e = t;
+    }
+    for _ in 0..s {
+        e = mul(&e, &e);
+    }
+    e
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,6 +485,18 @@ mod tests {
                 let want = if a == b { 1.0 } else { 0.0 };
                 assert!((dot - want).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn the_exponential_of_a_rotation_generator_is_the_rotation() {
+        // e^{[[0, w], [-w, 0]]·t} = [[cos, sin], [-sin, cos]], here over many turns.
+        let (w, t) = (2.0 * core::f64::consts::PI * 13.5, 0.37);
+        let a = from_rows(&[&[0.0, w * t], &[-w * t, 0.0]]);
+        let e = expm(&a);
+        let (c, s) = ((w * t).cos(), (w * t).sin());
+        for (got, want) in e.a.iter().zip([c, s, -s, c]) {
+            assert!((got - want).abs() < 1e-11, "{got} vs {want}");
         }
     }
 

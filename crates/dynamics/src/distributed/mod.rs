@@ -4,12 +4,18 @@
 //! C-frames.
 
 pub mod beam;
+pub mod closed_step;
 pub mod config;
 pub mod linalg;
 pub mod model;
+pub mod plant;
+pub mod reduction;
 pub mod section;
+pub mod simulation;
 pub mod statics;
 
+#[cfg(test)]
+mod dynamics_tests;
 #[cfg(test)]
 mod tests;
 

@@ -1,0 +1,221 @@
+//! The exact transition of the reduced plant over one controller sample while the whole
+//! contact line is closed and linear (every node pressing, its damping inside the ElastoGap
+//! clamp): then ẋ = A·x + B·u(t) with x = [q, q̇, f_tending, f_drive] and the inputs
+//! u = [c_tending, c_drive (held), excitation values, gap offset, its rate, 1, depth, depth
+//! rate], taken linear over the sample (first-order hold: exact for the held commands, the
+//! growth and the constant terms; for a 10 Hz sine the error is of order (ωT)²/12 ≈ 6e-6 of
+//! its change over a sample). Van Loan: e^{[[A, B, 0], [0, 0, I], [0, 0, 0]]·T} =
+//! [[Φ, Γ₀, Γ₁], …], x(T) = Φ·x + Γ₀·u(0) + Γ₁·(u(T) − u(0))/T. Rebuilt when the film
+//! stiffness or the mass refresh moves.
+
+// Index loops read as the matrix equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+use super::linalg::{expm, Square};
+use super::plant::{dot, Plant};
+
+/// Relative change of the film stiffness past which Φ, Γ are rebuilt.
+pub const STIFFNESS_TOLERANCE: f64 = 1e-3;
+/// A node counts as surely closed while its gap exceeds this (m) and its damping force stays
+/// within this fraction of its spring force (the clamp).
+const CLOSED_MARGIN: f64 = 1e-9;
+const CLAMP_MARGIN: f64 = 0.9;
+
+#[derive(Clone, Debug)]
+pub struct ClosedStep {
+    /// Dimension of x and of u.
+    n: usize,
+    m: usize,
+    phi: Square,
+    /// Γ₀ and Γ₁/T, row-major n × m.
+    gamma0: Vec<f64>,
+    gamma1: Vec<f64>,
+    built_stiffness: f64,
+    built_mass: f64,
+    built: bool,
+    pub exact_samples: u64,
+    x: Vec<f64>,
+}
+
+impl ClosedStep {
+    pub fn new(plant: &Plant) -> Self {
+        let n = plant.state_len();
+        let m = 2 + plant.excitations.len() + 5;
+        ClosedStep {
+            n,
+            m,
+            phi: Square::zeros(0),
+            gamma0: Vec::new(),
+            gamma1: Vec::new(),
+            built_stiffness: f64::NAN,
+            built_mass: f64::NAN,
+            built: false,
+            exact_samples: 0,
+            x: vec![0.0; n],
+        }
+    }
+
+    /// The continuous system (A, B) of the closed line.
+    pub fn system(plant: &Plant) -> (Square, Vec<f64>) {
+        let r = plant.r;
+        let n = plant.state_len();
+        let ne = plant.excitations.len();
+        let m = 2 + ne + 5;
+        // Reduced stiffness and damping with every node closed: K_r + Σ k_i g_i g_iᵀ, and the
+        // load columns of the offsets.
+        let mut k = plant.red.k.clone();
+        let mut c = plant.red.c.clone();
+        let mut cols = vec![vec![0.0; r]; 5]; // offset, rate, 1 (profile), depth, depth rate
+        for i in 0..plant.nodes {
+            let g = &plant.gap[i * r..(i + 1) * r];
+            let (ki, bi) = (plant.node_stiffness[i], plant.node_damping[i]);
+            let v = plant.thickness_variation[i];
+            for a in 0..r {
+                for b in 0..r {
+                    k.a[a * r + b] += ki * g[a] * g[b];
+                    c.a[a * r + b] += bi * g[a] * g[b];
+                }
+                cols[0][a] -= ki * g[a];
+                cols[1][a] -= bi * g[a];
+                cols[2][a] -= ki * plant.profile_base[i] * g[a];
+                cols[3][a] -= ki * v * g[a];
+                cols[4][a] -= bi * v * g[a];
+            }
+        }
+        let minv = &plant.inverse_mass;
+        let mut a_mat = Square::zeros(n);
+        let mut b_mat = vec![0.0; n * m];
+        for i in 0..r {
+            a_mat.a[i * n + r + i] = 1.0;
+        }
+        // Rows of q̈ = M⁻¹·(−K q − C q̇ − Σ f_s e_s + B_u u).
+        for a in 0..r {
+            for b in 0..r {
+                let (mut ka, mut ca) = (0.0, 0.0);
+                for j in 0..r {
+                    ka += minv.at(a, j) * k.at(j, b);
+                    ca += minv.at(a, j) * c.at(j, b);
+                }
+                a_mat.a[(r + a) * n + b] = -ka;
+                a_mat.a[(r + a) * n + r + b] = -ca;
+            }
+            for s in 0..2 {
+                let e = dot(&minv.a[a * r..(a + 1) * r], &plant.encoder[s]);
+                a_mat.a[(r + a) * n + 2 * r + s] = -e;
+            }
+            for (j, col) in plant.excitation_columns.iter().enumerate() {
+                if let Some(p) = col {
+                    b_mat[(r + a) * m + 2 + j] = dot(&minv.a[a * r..(a + 1) * r], p);
+                }
+            }
+            for (k_col, col) in cols.iter().enumerate() {
+                b_mat[(r + a) * m + 2 + ne + k_col] = dot(&minv.a[a * r..(a + 1) * r], col);
+            }
+        }
+        let w = plant.current_loop_rate;
+        for s in 0..2 {
+            a_mat.a[(2 * r + s) * n + 2 * r + s] = -w;
+            b_mat[(2 * r + s) * m + s] = w;
+        }
+        (a_mat, b_mat)
+    }
+
+    fn build(&mut self, plant: &Plant, sample_time: f64) {
+        let (a, b) = Self::system(plant);
+        let (n, m) = (self.n, self.m);
+        let big = n + 2 * m;
+        let mut z = Square::zeros(big);
+        for i in 0..n {
+            for j in 0..n {
+                z.a[i * big + j] = a.at(i, j) * sample_time;
+            }
+            for j in 0..m {
+                z.a[i * big + n + j] = b[i * m + j] * sample_time;
+            }
+        }
+        for j in 0..m {
+            z.a[(n + j) * big + n + m + j] = sample_time;
+        }
+        let e = expm(&z);
+        self.phi = Square::zeros(n);
+        self.gamma0 = vec![0.0; n * m];
+        self.gamma1 = vec![0.0; n * m];
+        for i in 0..n {
+            for j in 0..n {
+                self.phi.a[i * n + j] = e.at(i, j);
+            }
+            for j in 0..m {
+                self.gamma0[i * m + j] = e.at(i, n + j);
+                // Γ₁ multiplies (u(T) − u(0))/T.
+                self.gamma1[i * m + j] = e.at(i, n + m + j) / sample_time;
+            }
+        }
+        self.built_stiffness = plant.node_stiffness.iter().sum();
+        self.built_mass = plant.film_mass_at;
+        self.built = true;
+    }
+
+    /// The inputs u at t (commands held from the plant).
+    fn inputs(plant: &Plant, t: f64, scratch: &mut [f64], u: &mut [f64]) {
+        let ne = plant.excitations.len();
+        let surface = plant.excitation(t, scratch);
+        let o = plant.gap_offsets(t, surface);
+        u[0] = plant.force_command[0];
+        u[1] = plant.force_command[1];
+        u[2..2 + ne].copy_from_slice(&scratch[..ne]);
+        u[2 + ne] = o[0];
+        u[3 + ne] = o[1];
+        u[4 + ne] = 1.0;
+        u[5 + ne] = o[2];
+        u[6 + ne] = o[3];
+    }
+
+    /// Whether every node presses with its damping inside the clamp, with margins.
+    pub fn surely_closed(plant: &Plant, t: f64, y: &[f64], scratch: &mut [f64]) -> bool {
+        let r = plant.r;
+        let (q, v) = (&y[..r], &y[r..2 * r]);
+        let o = plant.gap_offsets(t, plant.excitation(t, scratch));
+        (0..plant.nodes).all(|i| {
+            let (d, rate) = plant.node_gap(i, q, v, &o);
+            d > CLOSED_MARGIN
+                && (plant.node_damping[i] * rate).abs()
+                    <= CLAMP_MARGIN * plant.node_stiffness[i] * d
+        })
+    }
+
+    /// Step `y` from t to t_next exactly if the line is surely closed at both ends; false
+    /// (y unchanged) otherwise.
+    pub fn step(&mut self, plant: &Plant, t: f64, t_next: f64, y: &mut [f64]) -> bool {
+        let ne = plant.excitations.len();
+        let mut scratch = vec![0.0; ne.max(1)];
+        if !Self::surely_closed(plant, t, y, &mut scratch) {
+            return false;
+        }
+        let stiffness: f64 = plant.node_stiffness.iter().sum();
+        if !self.built
+            || (stiffness - self.built_stiffness).abs() > STIFFNESS_TOLERANCE * stiffness
+            || plant.film_mass_at != self.built_mass
+        {
+            self.build(plant, t_next - t);
+        }
+        let (n, m) = (self.n, self.m);
+        let mut u0 = vec![0.0; m];
+        let mut u1 = vec![0.0; m];
+        Self::inputs(plant, t, &mut scratch, &mut u0);
+        Self::inputs(plant, t_next, &mut scratch, &mut u1);
+        for (a, b) in u1.iter_mut().zip(&u0) {
+            *a -= b;
+        }
+        for i in 0..n {
+            self.x[i] = dot(&self.phi.a[i * n..(i + 1) * n], y)
+                + dot(&self.gamma0[i * m..(i + 1) * m], &u0)
+                + dot(&self.gamma1[i * m..(i + 1) * m], &u1);
+        }
+        if !Self::surely_closed(plant, t_next, &self.x, &mut scratch) {
+            return false;
+        }
+        y.copy_from_slice(&self.x);
+        self.exact_samples += 1;
+        true
+    }
+}

@@ -1,0 +1,219 @@
+//! Behaviour of the distributed model in time and of its reduction.
+
+// Index loops read as the matrix equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+use super::linalg::{solve_general, Square};
+use super::plant::{dot, Plant};
+use super::reduction::closed_stiffness;
+use super::simulation::DistributedSimulation;
+use super::tests::config;
+use crate::config::{Config, ExcitationConfig, Target};
+use crate::recorder::COLUMNS;
+use crate::simulation::Simulation;
+
+const WIDTH: f64 = 8.0;
+
+/// Tubes of the test winder's masses (1200 kg contact roll, 8000 kg mill roll); `e` scales
+/// Young's modulus.
+fn rolls(e: f64, extra: &str) -> String {
+    let pi = core::f64::consts::PI;
+    let contact_density = 1200.0 / WIDTH / (pi * (0.15f64.powi(2) - 0.12f64.powi(2)));
+    let mill_density = 8000.0 / WIDTH / (pi * (0.2f64.powi(2) - 0.17f64.powi(2)));
+    format!(
+        r#""contact_roll": {{"segments": [{{"start": 0, "end": {WIDTH}, "outer_radius": 0.15,
+            "inner_radius": 0.12, "youngs_modulus": {}, "density": {contact_density}}}]}},
+           "mill_roll": {{"segments": [{{"start": 0, "end": {WIDTH}, "outer_radius": 0.2,
+            "inner_radius": 0.17, "youngs_modulus": {}, "density": {mill_density}}}]}} {extra}"#,
+        2.1e11 * e,
+        2.1e11 * e
+    )
+}
+
+fn with_excitation(mut c: Config, e: ExcitationConfig, end: f64) -> Config {
+    c.excitation = vec![e];
+    c.time.end = end;
+    if let Some(d) = &mut c.distributed {
+        if d.excitation_positions.len() > 1 {
+            d.excitation_positions.truncate(1);
+        }
+    }
+    c
+}
+
+fn sine(amplitude: f64, frequency: f64, start: f64) -> ExcitationConfig {
+    ExcitationConfig::Sine {
+        target: Target::ContactRoll,
+        amplitude,
+        frequency,
+        phase: 0.0,
+        start,
+        stop: f64::INFINITY,
+    }
+}
+
+fn impulse(start: f64) -> ExcitationConfig {
+    ExcitationConfig::Impulse {
+        target: Target::ContactRoll,
+        impulse: 20.0,
+        duration: Some(2e-3),
+        start,
+    }
+}
+
+fn column<'a>(data: &'a [Vec<f64>], name: &str) -> &'a [f64] {
+    &data[COLUMNS.iter().position(|c| *c == name).unwrap()]
+}
+
+fn run(c: &Config) -> DistributedSimulation {
+    let mut sim = DistributedSimulation::new(c).unwrap();
+    sim.run(|_| true).unwrap();
+    sim
+}
+
+#[test]
+fn very_stiff_rolls_reproduce_the_lumped_delta_nip_force_and_drive_forces_within_1_percent() {
+    let c = with_excitation(config(&rolls(1e4, "")), sine(1000.0, 10.0, 100.05), 100.4);
+    let mut lumped_config = c.clone();
+    lumped_config.model = "lumped".into();
+    let mut lumped = Simulation::new(&lumped_config).unwrap();
+    lumped.run(|_| true).unwrap();
+    let dist = run(&c);
+    assert!(dist.exact.exact_samples > dist.n_samples / 2);
+    for name in ["delta", "f_nip", "f_mot", "x_cw", "x_w"] {
+        let (a, b) = (
+            column(&lumped.recorder.data, name),
+            column(&dist.recorder.data, name),
+        );
+        assert_eq!(a.len(), b.len());
+        let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let worst = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(worst <= 0.01 * scale, "{name}: {worst:e} of {scale:e}");
+    }
+}
+
+/// The contact roll's rocking: half the difference of its end displacements, from the node
+/// data (m), its largest value after `from` rows.
+fn rocking(sim: &DistributedSimulation, from: f64) -> Vec<f64> {
+    let n = sim.plant.nodes;
+    let rec = &sim.nodes;
+    rec.t
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| **t >= from)
+        .map(|(k, _)| 0.5 * (rec.contact_roll[k * n] - rec.contact_roll[k * n + n - 1]))
+        .collect()
+}
+
+fn peak(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+#[test]
+fn an_excitation_off_the_middle_excites_the_rocking_mode_and_rocking_damping_damps_it() {
+    let at = |y: f64, extra: &str| {
+        let mut c = with_excitation(config(&rolls(1.0, extra)), impulse(100.02), 100.6);
+        c.distributed.as_mut().unwrap().excitation_positions = vec![y];
+        c
+    };
+    let middle = run(&at(WIDTH / 2.0, ""));
+    let off = run(&at(0.15 * WIDTH, ""));
+    let (r_mid, r_off) = (
+        peak(&rocking(&middle, 100.02)),
+        peak(&rocking(&off, 100.02)),
+    );
+    assert!(r_off > 1e-7, "rocking {r_off:e} m");
+    assert!(r_mid < 1e-3 * r_off, "centred {r_mid:e} vs off {r_off:e}");
+    // Independent drives damp the rocking like coupled ones with rocking damping = B_L;
+    // coupled with four times that damps it faster.
+    let coupled = run(&at(
+        0.15 * WIDTH,
+        r#", "drives": "coupled", "rocking_damping": 20000.0"#,
+    ));
+    let late = |s: &DistributedSimulation| peak(&rocking(s, 100.35));
+    assert!(
+        late(&coupled) < 0.7 * late(&off),
+        "coupled {:e} vs independent {:e}",
+        late(&coupled),
+        late(&off)
+    );
+}
+
+/// Complex amplitude (re, im) of the displacement under a unit harmonic load `f` at ω for
+/// M·ü + C·u̇ + K·u = f·e^{iωt}: [[K − ω²M, −ωC], [ωC, K − ω²M]]·[re; im] = [f; 0].
+fn harmonic(k: &Square, c: &Square, m: &Square, f: &[f64], omega: f64) -> Vec<f64> {
+    let n = k.n;
+    let mut a = Square::zeros(2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            let d = k.at(i, j) - omega * omega * m.at(i, j);
+            let w = omega * c.at(i, j);
+            a.a[i * 2 * n + j] = d;
+            a.a[i * 2 * n + n + j] = -w;
+            a.a[(n + i) * 2 * n + j] = w;
+            a.a[(n + i) * 2 * n + n + j] = d;
+        }
+    }
+    let mut b = f.to_vec();
+    b.extend(vec![0.0; n]);
+    solve_general(&a, &b).unwrap()
+}
+
+#[test]
+fn the_reduction_agrees_with_the_full_fe_model_over_the_bandwidth_kept() {
+    // The closed winder's response to a force off the middle of the contact roll, 2 to
+    // 200 Hz: the contact roll's ends and middle, reduced against full FE within 2 % of the
+    // largest response at that frequency (the tolerance docs/distributed.md states).
+    let mut c = with_excitation(config(&rolls(1.0, "")), sine(1.0, 10.0, 0.0), 101.0);
+    c.distributed.as_mut().unwrap().excitation_positions = vec![0.3 * WIDTH];
+    let plant = Plant::new(&c, 3000.0).unwrap();
+    let w = &plant.winder;
+    let kc = closed_stiffness(w, 0.0);
+    let mut cc = w.c.clone();
+    for i in 0..w.nodes {
+        cc.add_spring(&w.gap_weights(i), w.node_damping(i));
+    }
+    let mut f = vec![0.0; w.dofs];
+    for (j, v) in w.contact_roll.point(w.contact_at, 0.3 * WIDTH) {
+        f[j] += v;
+    }
+    let r = plant.r;
+    let reduce = |a: &Square| {
+        let mut out = Square::zeros(r);
+        let av: Vec<Vec<f64>> = plant.red.vectors.iter().map(|v| a.mul_vec(v)).collect();
+        for i in 0..r {
+            for j in 0..r {
+                out.a[i * r + j] = dot(&plant.red.vectors[i], &av[j]);
+            }
+        }
+        out
+    };
+    let (kr, cr, mr) = (reduce(&kc), reduce(&cc), reduce(&w.m));
+    let fr: Vec<f64> = plant.red.vectors.iter().map(|v| dot(v, &f)).collect();
+    let probes = [0, w.nodes / 2, w.nodes - 1].map(|i| w.contact_node(i));
+    for hz in [2.0, 8.0, 13.0, 30.0, 60.0, 120.0, 200.0] {
+        let omega = 2.0 * core::f64::consts::PI * hz;
+        let full = harmonic(&kc, &cc, &w.m, &f, omega);
+        let red = harmonic(&kr, &cr, &mr, &fr, omega);
+        let expand = |x: &[f64], dof: usize| {
+            let row = plant.red.row(dof);
+            (dot(&row, &x[..r]), dot(&row, &x[r..]))
+        };
+        let magnitude = |re: f64, im: f64| (re * re + im * im).sqrt();
+        let scale = probes
+            .iter()
+            .map(|&d| magnitude(full[d], full[w.dofs + d]))
+            .fold(0.0, f64::max);
+        for &d in &probes {
+            let (re, im) = expand(&red, d);
+            let err = magnitude(re - full[d], im - full[w.dofs + d]);
+            assert!(
+                err <= 0.02 * scale,
+                "{hz} Hz, dof {d}: {err:e} of {scale:e}"
+            );
+        }
+    }
+}

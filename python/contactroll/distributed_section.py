@@ -84,6 +84,12 @@ def _problems(scenario):
             )
         return
     width = scenario.winding.width
+    if scenario.drive.count != 2:
+        yield (
+            f"{scenario.drive.count} is outside the allowed range {{2}} for model = "
+            '"distributed" (one drive at each end)',
+            "drive.count",
+        )
     for name in ("contact_roll", "mill_roll"):
         yield from _segment_problems(name, getattr(d, name).segments, width, d.nodes)
     if d.shaft is not None:

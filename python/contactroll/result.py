@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .nodes import NODES, read_nodes, write_nodes
 from .result_dir import ResultDirError, check_complete, default_mode, write_folder
 from .scenario import from_json_safe, json_safe, json_text
 from .signals import SIGNALS
@@ -71,6 +72,8 @@ class Result:
     stats: dict[str, Any] = field(default_factory=dict)
     scenario: dict[str, Any] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
+    #: Distributed model: the decimated node data (:mod:`contactroll.nodes`), else None.
+    nodes: dict[str, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         self.columns = {k: np.asarray(v) for k, v in self.columns.items()}
@@ -164,7 +167,14 @@ class Result:
         writers: dict[str, Callable[[Path], None]] = {}
         if summary:
             names = (SUMMARY,) if summary_only else tuple(RESULT_FILES)
-            writers["result"] = lambda d: [RESULT_FILES[n](self, d / n) for n in names]
+            writers["result"] = lambda d: (
+                [RESULT_FILES[n](self, d / n) for n in names]
+                + (
+                    []
+                    if summary_only or self.nodes is None
+                    else [write_nodes(self.nodes, d / NODES)]
+                )
+            )
         extra = list(extra_writers)
         if extra:
             writers["report"] = lambda d: [w(self, d) for w in extra]
@@ -241,7 +251,10 @@ class Result:
             except (OSError, ValueError) as exc:
                 raise ResultDirError(f"{d / EVENTS}: cannot be read ({exc})") from None
             events = [dict(zip(ev, row, strict=True)) for row in zip(*ev.values(), strict=True)]
-        return cls(columns=columns, events=events, stats=stats, scenario=scenario, summary=doc)
+        nodes = read_nodes(d / NODES) if (d / NODES).is_file() else None
+        return cls(
+            columns=columns, events=events, stats=stats, scenario=scenario, summary=doc, nodes=nodes
+        )
 
 
 #: The files of a result and the function writing each one: the one list to extend when a

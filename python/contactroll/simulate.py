@@ -121,8 +121,9 @@ def compile_scenario(scenario: Scenario):
 
     core = _core()
     config = json.dumps(scenario.to_core_config(), allow_nan=False)
+    build = core.DistributedSimulator if scenario.model == "distributed" else core.Simulator
     try:
-        return core.Simulator(config)
+        return build(config)
     except ValueError as exc:
         field, sep, reason = _one_line(str(exc)).partition(": ")
         if not sep:
@@ -182,5 +183,12 @@ def simulate(
         return np.asarray(sim.linearised(t, damping))
 
     summary = build_summary(columns, events, stats, echo, linearised)
-    summary["damping_loop"] = damping_loop_summary(scenario, summary["eigen_time"], linearised)
-    return Result(columns=columns, events=events, stats=stats, scenario=echo, summary=summary)
+    nodes = out.get("nodes")
+    if nodes is None:
+        summary["damping_loop"] = damping_loop_summary(scenario, summary["eigen_time"], linearised)
+    else:  # the sampled-loop analysis knows the lumped plant only
+        summary["damping_loop"] = {"error": "not computed for model = distributed"}
+        nodes = {k: np.asarray(v) for k, v in nodes.items()}
+    return Result(
+        columns=columns, events=events, stats=stats, scenario=echo, summary=summary, nodes=nodes
+    )

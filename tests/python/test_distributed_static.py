@@ -129,3 +129,29 @@ def test_a_distributed_model_without_its_section_names_it(distributed_data):
     with pytest.raises(ScenarioError) as exc:
         Scenario.from_dict(data)
     assert exc.value.field == "distributed"
+
+
+def test_simulate_a_distributed_scenario_writes_the_usual_files_and_the_node_data(
+    tmp_path, distributed_data
+):
+    from contactroll.result import Result
+
+    data = copy.deepcopy(distributed_data)
+    data["time"].update(end=3500.3, analysis_window=[3500.0, 3500.3])
+    data["excitation"][0]["start"] = 3500.1
+    path = write(tmp_path, data)
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--out", str(out), "--no-report"]) == 0
+    result = Result.load(out)
+    assert (out / "nodes.parquet").is_file() and (out / "events.parquet").is_file()
+    for name in ("x_cw", "delta", "f_nip", "f_mot", "open_fraction"):
+        assert len(result.columns[name]) == len(result.t)
+    nodes = result.nodes
+    assert nodes["contact_roll"].shape == (len(nodes["t"]), 51)
+    assert len(nodes["t"]) < len(result.t)  # decimated
+    # delta is the smallest gap along the line: the line load is 0 where it is open.
+    q = nodes["line_load"]
+    assert q.min() >= 0.0 and q.max() > 0.0
+    assert result.summary["eigenfrequencies_hz"]
+    fraction = result.columns["open_fraction"]
+    assert 0.0 <= fraction.min() <= fraction.max() <= 1.0

@@ -1,15 +1,28 @@
 //! Bindings of the distributed model (crate::distributed): the static equilibrium for
-//! `contactroll analyse static`. No logic here.
+//! `contactroll analyse static` and `DistributedSimulator` for `model = "distributed"`.
+//! No logic here.
 
+use numpy::{PyArray1, PyArray2, PyArrayMethods, ToPyArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
+use contactroll_dynamics::distributed::closed_step::linearised;
+use contactroll_dynamics::distributed::config::Coupling;
+use contactroll_dynamics::distributed::plant::Plant;
+use contactroll_dynamics::distributed::simulation::DistributedSimulation;
 use contactroll_dynamics::distributed::{static_equilibrium, Winder};
+use contactroll_dynamics::recorder::COLUMNS;
+use contactroll_dynamics::simulation::SetPoints;
 use contactroll_dynamics::{Config, CoreError};
 
+use crate::NumericalError;
+
 fn value_error(e: CoreError) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    match e {
+        e @ CoreError::NonFinite { .. } => NumericalError::new_err(e.to_string()),
+        e => PyValueError::new_err(e.to_string()),
+    }
 }
 
 /// The distributed winder of `config_json` at winding time `t` (default `time.start`)
@@ -45,6 +58,149 @@ fn distributed_static<'py>(
     Ok(d)
 }
 
+/// A compiled distributed scenario: build once from the core config (JSON), run, linearise.
+#[pyclass]
+struct DistributedSimulator {
+    config: Config,
+    plant: Plant,
+    coupling: Coupling,
+}
+
+/// `data` (row-major, `cols` per row) as a 2-D array.
+fn matrix<'py>(py: Python<'py>, cols: usize, data: &[f64]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows = data.len().checked_div(cols).unwrap_or(0);
+    data.to_pyarray_bound(py).reshape([rows, cols])
+}
+
+#[pymethods]
+impl DistributedSimulator {
+    #[new]
+    fn new(config_json: &str) -> PyResult<Self> {
+        let config = Config::from_json(config_json).map_err(value_error)?;
+        let sim = DistributedSimulation::new(&config).map_err(value_error)?;
+        Ok(DistributedSimulator {
+            coupling: sim.coupling,
+            plant: sim.plant,
+            config,
+        })
+    }
+
+    /// Run the whole span. `progress(fraction)` is called about 100 times.
+    #[pyo3(signature = (progress=None))]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        progress: Option<PyObject>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut sim = DistributedSimulation::new(&self.config).map_err(value_error)?;
+        let started = std::time::Instant::now();
+        let mut callback_error: Option<PyErr> = None;
+        let result = sim.run(|fraction| {
+            if let Err(e) = py.check_signals() {
+                callback_error = Some(e);
+                return false;
+            }
+            if let Some(cb) = &progress {
+                if let Err(e) = cb.call1(py, (fraction,)) {
+                    callback_error = Some(e);
+                    return false;
+                }
+            }
+            true
+        });
+        if let Some(e) = callback_error {
+            return Err(e);
+        }
+        result.map_err(value_error)?;
+        let wall = started.elapsed().as_secs_f64();
+        let out = PyDict::new_bound(py);
+        let columns = PyDict::new_bound(py);
+        for (name, data) in COLUMNS.iter().zip(&sim.recorder.data) {
+            columns.set_item(*name, PyArray1::from_slice_bound(py, data))?;
+        }
+        columns.set_item(
+            "open_fraction",
+            PyArray1::from_slice_bound(py, &sim.open_fraction),
+        )?;
+        out.set_item("columns", columns)?;
+        let events = PyList::empty_bound(py);
+        for ev in &sim.events {
+            let d = PyDict::new_bound(py);
+            d.set_item("t_start", ev.t_start)?;
+            d.set_item("t_end", ev.t_end)?;
+            d.set_item("min_delta", ev.min_delta)?;
+            d.set_item("open", ev.open)?;
+            events.append(d)?;
+        }
+        out.set_item("events", events)?;
+        let nodes = PyDict::new_bound(py);
+        let rec = &sim.nodes;
+        nodes.set_item("t", PyArray1::from_slice_bound(py, &rec.t))?;
+        nodes.set_item("y", PyArray1::from_slice_bound(py, &sim.plant.winder.y))?;
+        let n = sim.plant.nodes;
+        nodes.set_item("contact_roll", matrix(py, n, &rec.contact_roll)?)?;
+        nodes.set_item("mill_roll", matrix(py, n, &rec.mill_roll)?)?;
+        nodes.set_item("line_load", matrix(py, n, &rec.line_load)?)?;
+        out.set_item("nodes", nodes)?;
+        let stats = PyDict::new_bound(py);
+        stats.set_item("delta_min", sim.stats.delta_min)?;
+        stats.set_item("delta_max", sim.stats.delta_max)?;
+        stats.set_item("first_touch", sim.stats.first_touch)?;
+        stats.set_item("n_samples", sim.stats.n_samples)?;
+        stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
+        stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
+        stats.set_item("exact_samples", sim.exact.exact_samples)?;
+        stats.set_item("substeps", sim.substeps)?;
+        stats.set_item("reduced_coordinates", sim.plant.r)?;
+        stats.set_item("wall_time_s", wall)?;
+        out.set_item("stats", stats)?;
+        Ok(out)
+    }
+
+    /// Continuous state matrix (2r × 2r, [q, q̇]) with the whole line closed and the drives'
+    /// damping as ideal velocity feedback with the B_L in force at t (or `damping_constant`).
+    #[pyo3(signature = (t, damping=true, damping_constant=None))]
+    fn linearised<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        damping: bool,
+        damping_constant: Option<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let b =
+            damping_constant.unwrap_or_else(|| SetPoints::at(&self.config, t).damping_in_force());
+        let d = self.config.distributed.as_ref();
+        let (b_r, k_r) = d.map_or((0.0, 0.0), |d| (d.rocking_damping, d.rocking_stiffness));
+        let mut plant = self.plant.clone();
+        plant.on_sample(t, 0);
+        let (b, b_r) = if damping { (b, b_r) } else { (0.0, 0.0) };
+        let a = linearised(&plant, self.coupling, b, b_r, k_r);
+        matrix(py, a.n, &a.a)
+    }
+
+    /// Rows (nodes × r) mapping the reduced coordinates q onto the contact roll's and the
+    /// mill roll's node displacements, and the node positions y (m).
+    fn node_rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new_bound(py);
+        d.set_item("y", self.plant.winder.y.clone())?;
+        let r = self.plant.r;
+        d.set_item("contact_roll", matrix(py, r, &self.plant.contact_rows)?)?;
+        d.set_item("mill_roll", matrix(py, r, &self.plant.mill_rows)?)?;
+        Ok(d)
+    }
+
+    /// The set points in force at time `t`.
+    fn set_points<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyDict>> {
+        let sp = SetPoints::at(&self.config, t);
+        let d = PyDict::new_bound(py);
+        d.set_item("force_set", sp.force_set)?;
+        d.set_item("damping_constant", sp.damping_constant)?;
+        d.set_item("damping_enabled", sp.damping_enabled)?;
+        Ok(d)
+    }
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<DistributedSimulator>()?;
     m.add_function(wrap_pyfunction!(distributed_static, m)?)
 }

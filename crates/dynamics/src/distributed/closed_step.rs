@@ -219,3 +219,52 @@ impl ClosedStep {
         true
     }
 }
+
+/// The continuous state matrix (2r × 2r, states [q, q̇]) of the closed line with the drives'
+/// damping as ideal velocity feedback and the coupled drives' rocking stiffness: drive forces
+/// f = D_x·x_act + D_v·ẋ_act on the encoders. Independent: D_v = diag(B/2); coupled:
+/// D_v = ¼·[[B + B_r, B − B_r], [B − B_r, B + B_r]], D_x = ¼·K_r·[[1, −1], [−1, 1]].
+pub fn linearised(
+    plant: &Plant,
+    coupling: super::config::Coupling,
+    b: f64,
+    b_r: f64,
+    k_r: f64,
+) -> Square {
+    let (a_full, _) = ClosedStep::system(plant);
+    let r = plant.r;
+    let (dx, dv) = match coupling {
+        super::config::Coupling::Independent => ([[0.0; 2]; 2], [[0.5 * b, 0.0], [0.0, 0.5 * b]]),
+        super::config::Coupling::Coupled => (
+            [[0.25 * k_r, -0.25 * k_r], [-0.25 * k_r, 0.25 * k_r]],
+            [
+                [0.25 * (b + b_r), 0.25 * (b - b_r)],
+                [0.25 * (b - b_r), 0.25 * (b + b_r)],
+            ],
+        ),
+    };
+    let n = 2 * r;
+    let mut a = Square::zeros(n);
+    for i in 0..n {
+        for j in 0..n {
+            a.a[i * n + j] = a_full.at(i, j);
+        }
+    }
+    // q̈ gains −M⁻¹·e_s·f_s, f_s = Σ_t (D_x[s][t]·e_t·q + D_v[s][t]·e_t·q̇).
+    for i in 0..r {
+        for s in 0..2 {
+            let col = a_full.at(r + i, 2 * r + s); // −(M⁻¹·e_s)_i
+            if col == 0.0 {
+                continue;
+            }
+            for t in 0..2 {
+                for j in 0..r {
+                    let e = plant.encoder[t][j];
+                    a.a[(r + i) * n + j] += col * dx[s][t] * e;
+                    a.a[(r + i) * n + r + j] += col * dv[s][t] * e;
+                }
+            }
+        }
+    }
+    a
+}

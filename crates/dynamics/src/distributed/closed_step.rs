@@ -18,8 +18,7 @@ use super::plant::{dot, Plant};
 pub const STIFFNESS_TOLERANCE: f64 = 1e-3;
 /// A node counts as surely closed while its gap exceeds this (m) and its damping force stays
 /// within this fraction of its spring force (the clamp).
-const CLOSED_MARGIN: f64 = 1e-9;
-const CLAMP_MARGIN: f64 = 0.9;
+pub const MARGINS: (f64, f64) = (1e-9, 0.9);
 
 #[derive(Clone, Debug)]
 pub struct ClosedStep {
@@ -35,6 +34,9 @@ pub struct ClosedStep {
     built: bool,
     pub exact_samples: u64,
     x: Vec<f64>,
+    u0: Vec<f64>,
+    u1: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 impl ClosedStep {
@@ -52,6 +54,9 @@ impl ClosedStep {
             built: false,
             exact_samples: 0,
             x: vec![0.0; n],
+            u0: vec![0.0; m],
+            u1: vec![0.0; m],
+            scratch: vec![0.0; plant.excitations.len().max(1)],
         }
     }
 
@@ -170,26 +175,20 @@ impl ClosedStep {
         u[6 + ne] = o[3];
     }
 
-    /// Whether every node presses with its damping inside the clamp, with margins.
-    pub fn surely_closed(plant: &Plant, t: f64, y: &[f64], scratch: &mut [f64]) -> bool {
-        let r = plant.r;
-        let (q, v) = (&y[..r], &y[r..2 * r]);
-        let o = plant.gap_offsets(t, plant.excitation(t, scratch));
-        (0..plant.nodes).all(|i| {
-            let (d, rate) = plant.node_gap(i, q, v, &o);
-            d > CLOSED_MARGIN
-                && (plant.node_damping[i] * rate).abs()
-                    <= CLAMP_MARGIN * plant.node_stiffness[i] * d
-        })
-    }
-
-    /// Step `y` from t to t_next exactly if the line is surely closed at both ends; false
-    /// (y unchanged) otherwise.
-    pub fn step(&mut self, plant: &Plant, t: f64, t_next: f64, y: &mut [f64]) -> bool {
-        let ne = plant.excitations.len();
-        let mut scratch = vec![0.0; ne.max(1)];
-        if !Self::surely_closed(plant, t, y, &mut scratch) {
-            return false;
+    /// Step `y` from t to t_next exactly if the line is surely closed at t (`closed_at_start`,
+    /// from the last line evaluation) and at t_next: then the line at t_next (its gaps in
+    /// `gaps`, as `Plant::line`), else None with y unchanged.
+    pub fn step(
+        &mut self,
+        plant: &Plant,
+        t: f64,
+        t_next: f64,
+        y: &mut [f64],
+        closed_at_start: bool,
+        gaps: &mut [f64],
+    ) -> Option<[f64; 3]> {
+        if !closed_at_start {
+            return None;
         }
         let stiffness: f64 = plant.node_stiffness.iter().sum();
         if !self.built
@@ -199,24 +198,23 @@ impl ClosedStep {
             self.build(plant, t_next - t);
         }
         let (n, m) = (self.n, self.m);
-        let mut u0 = vec![0.0; m];
-        let mut u1 = vec![0.0; m];
-        Self::inputs(plant, t, &mut scratch, &mut u0);
-        Self::inputs(plant, t_next, &mut scratch, &mut u1);
-        for (a, b) in u1.iter_mut().zip(&u0) {
+        Self::inputs(plant, t, &mut self.scratch, &mut self.u0);
+        Self::inputs(plant, t_next, &mut self.scratch, &mut self.u1);
+        for (a, b) in self.u1.iter_mut().zip(&self.u0) {
             *a -= b;
         }
         for i in 0..n {
             self.x[i] = dot(&self.phi.a[i * n..(i + 1) * n], y)
-                + dot(&self.gamma0[i * m..(i + 1) * m], &u0)
-                + dot(&self.gamma1[i * m..(i + 1) * m], &u1);
+                + dot(&self.gamma0[i * m..(i + 1) * m], &self.u0)
+                + dot(&self.gamma1[i * m..(i + 1) * m], &self.u1);
         }
-        if !Self::surely_closed(plant, t_next, &self.x, &mut scratch) {
-            return false;
+        let (line, closed) = plant.line(t_next, &self.x, &mut self.scratch, gaps, MARGINS);
+        if !closed {
+            return None;
         }
         y.copy_from_slice(&self.x);
         self.exact_samples += 1;
-        true
+        Some(line)
     }
 }
 

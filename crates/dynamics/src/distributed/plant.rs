@@ -100,6 +100,22 @@ pub struct Plant {
     pub force_command: [f64; 2],
 }
 
+/// The contact-roll side's translation by 1 m (contact roll, shaft, sliders): the retreat
+/// with the growing roll moves the winder so, and the basis holds it exactly.
+pub fn retreat_shape(w: &Winder) -> Vec<f64> {
+    let mut v = vec![0.0; w.dofs];
+    for i in 0..w.nodes {
+        v[w.contact_node(i)] = 1.0;
+        if let Some(at) = w.shaft_at {
+            v[at + 2 * i] = 1.0;
+        }
+    }
+    for s in w.slider {
+        v[s] = 1.0;
+    }
+    v
+}
+
 /// Inverse of a symmetric positive definite matrix (small: r×r).
 fn inverse(a: &Square) -> Square {
     let n = a.n;
@@ -165,7 +181,7 @@ impl Plant {
             d.cutoff_frequency,
             k_rock,
             &patterns,
-            std::slice::from_ref(&equilibrium.u),
+            &[equilibrium.u.clone(), retreat_shape(&w)],
         )?;
         let r = red.size();
         let n = w.nodes;
@@ -391,21 +407,33 @@ impl Plant {
     }
 
     /// Gaps at every node into `out` (m); returns (smallest, sum of node forces N, open
-    /// width m).
-    pub fn line(&self, t: f64, y: &[f64], scratch: &mut [f64], out: &mut [f64]) -> [f64; 3] {
+    /// width m) and whether every node presses with its damping inside the ElastoGap clamp,
+    /// with the margins of the exact stepper (`closed`: gap above it, damping force below
+    /// `clamp` times the spring force).
+    pub fn line(
+        &self,
+        t: f64,
+        y: &[f64],
+        scratch: &mut [f64],
+        out: &mut [f64],
+        margins: (f64, f64),
+    ) -> ([f64; 3], bool) {
         let r = self.r;
         let (q, v) = (&y[..r], &y[r..2 * r]);
         let o = self.gap_offsets(t, self.excitation(t, scratch));
         let (mut smallest, mut total, mut open) = (f64::INFINITY, 0.0, 0.0);
+        let mut closed = true;
         for i in 0..self.nodes {
             let (d, rate) = self.node_gap(i, q, v, &o);
             out[i] = d;
             smallest = smallest.min(d);
-            total += nip_force(d, rate, self.node_stiffness[i], self.node_damping[i]);
+            let (k, b) = (self.node_stiffness[i], self.node_damping[i]);
+            total += nip_force(d, rate, k, b);
             if d <= 0.0 {
                 open += self.winder.node_width[i];
             }
+            closed &= d > margins.0 && (b * rate).abs() <= margins.1 * k * d;
         }
-        [smallest, total, open]
+        ([smallest, total, open], closed)
     }
 }

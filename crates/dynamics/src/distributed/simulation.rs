@@ -21,10 +21,10 @@
 
 use contactroll_control::{DriveController, DriveInputs, DriveOutputs, DriveParams};
 
-use super::closed_step::ClosedStep;
+use super::closed_step::{ClosedStep, MARGINS};
 use super::config::Coupling;
 use super::linalg::{symmetric_eigen, Square};
-use super::plant::{dot, Plant};
+use super::plant::{dot, retreat_shape, Plant};
 use crate::config::{Config, ScheduleEntry};
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
@@ -91,6 +91,10 @@ pub struct DistributedSimulation {
     scratch: Vec<f64>,
     force: Vec<f64>,
     gaps: Vec<f64>,
+    /// The line was surely closed at the last evaluation (at the state's instant).
+    closed: bool,
+    /// That evaluation (smallest gap, nip force, open width) while the state is unchanged.
+    line_now: Option<[f64; 3]>,
 }
 
 fn controller(params: DriveParams) -> Result<DriveController, CoreError> {
@@ -163,16 +167,10 @@ impl DistributedSimulation {
         // The contact-roll side retreats with the growing roll: the free assembly of contact
         // roll, shaft and sliders translates at dR/dt.
         let retreat = plant.winding.radius_rate(t0);
-        let mut v = vec![0.0; plant.winder.dofs];
-        for i in 0..plant.nodes {
-            v[plant.winder.contact_node(i)] = retreat;
-            if let Some(at) = plant.winder.shaft_at {
-                v[at + 2 * i] = retreat;
-            }
-        }
-        for s in plant.winder.slider {
-            v[s] = retreat;
-        }
+        let v: Vec<f64> = retreat_shape(&plant.winder)
+            .iter()
+            .map(|x| x * retreat)
+            .collect();
         let v0 = plant.red.coordinates(&plant.winder.m, &v);
         state[r..2 * r].copy_from_slice(&v0);
         state[2 * r] = force0 / 2.0;
@@ -258,21 +256,31 @@ impl DistributedSimulation {
             scratch: vec![0.0; ne],
             force: vec![0.0; r],
             gaps: vec![0.0; plant.nodes],
+            closed: false,
+            line_now: None,
             plant,
         };
         let line = sim.line(t0);
         sim.delta = line[0];
         sim.stats.delta_min = line[0];
         sim.stats.delta_max = line[0];
-        if line[0] >= -BOUNCE_TOLERANCE {
+        // The line touches once every node presses: a start at exact touching (no preload)
+        // closes the line over the load ramp, and a node that lags behind then is not a
+        // bounce yet.
+        if line[0] > BOUNCE_TOLERANCE {
             sim.stats.first_touch = Some(t0);
         }
         Ok(sim)
     }
 
+    /// The line now (t, the state): smallest gap, nip force, open width; remembers whether it
+    /// is surely closed (the exact stepper's condition at the next sample's start).
     fn line(&mut self, t: f64) -> [f64; 3] {
-        self.plant
-            .line(t, &self.state, &mut self.scratch, &mut self.gaps)
+        let (line, closed) =
+            self.plant
+                .line(t, &self.state, &mut self.scratch, &mut self.gaps, MARGINS);
+        self.closed = closed;
+        line
     }
 
     /// Drive controller `i` (independent: tending, drive; coupled: common, differential).
@@ -447,13 +455,22 @@ impl DistributedSimulation {
             self.record();
         }
         let t_start = self.t;
-        let before = self.state.clone();
+        let before_q = self.state[..r].iter().map(|x| x * x).sum::<f64>().sqrt();
+        let before_f = [self.state[2 * r], self.state[2 * r + 1]];
         let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
-        if self
-            .exact
-            .step(&self.plant, t_start, t_next, &mut self.state)
-        {
-            self.delta = self.line(t_next)[0];
+        let exact = self.exact.step(
+            &self.plant,
+            t_start,
+            t_next,
+            &mut self.state,
+            self.closed,
+            &mut self.gaps,
+        );
+        self.line_now = None;
+        if let Some(line) = exact {
+            // Closed at both ends: no crossing to locate.
+            self.delta = line[0];
+            self.line_now = Some(line);
             self.track_delta(self.delta);
         } else {
             let h = self.sample_time / self.substeps as f64;
@@ -476,7 +493,11 @@ impl DistributedSimulation {
                 }
                 self.delta = g;
                 self.track_delta(g);
+                if self.stats.first_touch.is_none() && g > BOUNCE_TOLERANCE {
+                    self.stats.first_touch = Some(t_end);
+                }
             }
+            self.line_now = None;
         }
         self.sample += 1;
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
@@ -487,14 +508,12 @@ impl DistributedSimulation {
             .iter()
             .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_FORCE));
         if !(motion_ok & force_ok) {
-            let q: f64 = before[..r].iter().map(|x| x * x).sum::<f64>().sqrt();
             return Err(CoreError::NonFinite {
                 time: t_start,
                 state: format!(
-                    "|q| = {q:.4e}, drive forces = [{:.4e}, {:.4e}] N (a growing oscillation: \
-                     is a damping constant above the stability limit?)",
-                    before[2 * r],
-                    before[2 * r + 1]
+                    "|q| = {before_q:.4e}, drive forces = [{:.4e}, {:.4e}] N (a growing \
+                     oscillation: is a damping constant above the stability limit?)",
+                    before_f[0], before_f[1]
                 ),
             });
         }
@@ -505,7 +524,12 @@ impl DistributedSimulation {
     fn record(&mut self) {
         let t = self.t;
         let ne = self.plant.excitations.len();
-        let line = self.line(t);
+        // The line at the end of the last sample holds (the gaps do not depend on the
+        // refresh); the nip force takes the refreshed film stiffness only from the next one.
+        let line = match self.line_now {
+            Some(line) => line,
+            None => self.line(t),
+        };
         let (surface, _) = self.plant.excitation(t, &mut self.scratch);
         let f_exc: f64 = (0..ne)
             .filter(|&j| self.plant.excitation_columns[j].is_some())

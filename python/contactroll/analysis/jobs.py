@@ -311,6 +311,10 @@ def modal(
     """Closed-loop eigenfrequencies and damping ratios over the wound-roll diameter (core to
     ``winding.final_diameter``, else to the end of the nip table), with the
     revolution-frequency harmonics and their crossings."""
+    if scenario.model == "distributed":  # mode shapes along the width, in-phase or rocking
+        from .distributed_modal import modal as distributed_modal
+
+        return distributed_modal(scenario)
     from .modal import crossings, modal_over_winding, modes_at
     from .plots_transfer_modal import campbell_figure
     from .transfer import core_config_of

@@ -116,7 +116,8 @@ fn solution(
         line_load,
         drive_forces: [force / 2.0 + diff, force / 2.0 - diff],
         nip_force,
-        opened_length: stretches.iter().map(|s| s[1] - s[0]).sum(),
+        // fold from +0: an empty f64 sum is −0.
+        opened_length: stretches.iter().fold(0.0, |a, s| a + (s[1] - s[0])),
         open_stretches: stretches,
         iterations,
         u,

@@ -131,7 +131,7 @@ def test_a_distributed_model_without_its_section_names_it(distributed_data):
     assert exc.value.field == "distributed"
 
 
-def test_simulate_a_distributed_scenario_writes_the_usual_files_and_the_node_data(
+def test_simulate_a_distributed_scenario_writes_the_usual_files_the_node_data_and_report(
     tmp_path, distributed_data
 ):
     from contactroll.result import Result
@@ -141,7 +141,7 @@ def test_simulate_a_distributed_scenario_writes_the_usual_files_and_the_node_dat
     data["excitation"][0]["start"] = 3500.1
     path = write(tmp_path, data)
     out = tmp_path / "out"
-    assert main(["simulate", str(path), "--out", str(out), "--no-report"]) == 0
+    assert main(["simulate", str(path), "--out", str(out)]) == 0
     result = Result.load(out)
     assert (out / "nodes.parquet").is_file() and (out / "events.parquet").is_file()
     for name in ("x_cw", "delta", "f_nip", "f_mot", "open_fraction"):
@@ -153,5 +153,8 @@ def test_simulate_a_distributed_scenario_writes_the_usual_files_and_the_node_dat
     q = nodes["line_load"]
     assert q.min() >= 0.0 and q.max() > 0.0
     assert result.summary["eigenfrequencies_hz"]
+    # The report adds the line load, the envelope along the width and the mode shapes.
+    for png in ("line_load.png", "node_envelope.png", "mode_shapes.png"):
+        assert (out / png).stat().st_size > 5_000, png
     fraction = result.columns["open_fraction"]
     assert 0.0 <= fraction.min() <= fraction.max() <= 1.0

@@ -307,6 +307,10 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
                 spectrogram_figure(result),
             ),
         ]
+    if result.nodes is not None:  # the distributed model: along the width
+        from .distributed import distributed_figures
+
+        figures += distributed_figures(result)
     blocks = []
     for name, title, png in figures:
         if png is None:

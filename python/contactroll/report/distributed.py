@@ -1,0 +1,73 @@
+"""The report's figures of a distributed result: the line-load distribution along the width,
+the envelope of the node displacements, and the mode shapes (in-phase and rocking)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..result import Result
+from .figures import _png
+
+__all__ = ["distributed_figures"]
+
+
+def _window(result: Result) -> np.ndarray:
+    """Rows of the node data inside the analysis window (all if it holds none)."""
+    t = result.nodes["t"]
+    w = (result.scenario.get("time") or {}).get("analysis_window")
+    if not w:
+        return np.ones(len(t), dtype=bool)
+    m = (t >= w[0]) & (t <= w[1])
+    return m if m.any() else np.ones(len(t), dtype=bool)
+
+
+def line_load_figure(result: Result) -> bytes:
+    import matplotlib.pyplot as plt
+
+    n = result.nodes
+    m = _window(result)
+    q = n["line_load"][m]
+    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    ax.fill_between(n["y"], q.min(axis=0), q.max(axis=0), alpha=0.3, label="range")
+    ax.plot(n["y"], q.mean(axis=0), label="mean")
+    ax.set_xlabel("y (m), tending side at 0")
+    ax.set_ylabel("line load q (N/m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def envelope_figure(result: Result) -> bytes:
+    import matplotlib.pyplot as plt
+
+    n = result.nodes
+    m = _window(result)
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    for key, label in (("contact_roll", "contact roll"), ("mill_roll", "mill roll")):
+        x = 1e3 * n[key][m]
+        ax.fill_between(n["y"], x.min(axis=0), x.max(axis=0), alpha=0.3, label=label)
+    ax.set_xlabel("y (m), tending side at 0")
+    ax.set_ylabel("displacement from the start (mm)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def distributed_figures(result: Result) -> list[tuple[str, str, bytes | None]]:
+    """(file, title, png) of the distributed figures; the mode shapes are left out (None)
+    if the modes cannot be computed from the echoed scenario."""
+    from ..analysis.distributed_modal import _figure, distributed_modes
+    from ..scenario import Scenario, ScenarioError
+
+    try:
+        modes = distributed_modes(Scenario.from_dict(result.scenario))
+        shapes = _png(_figure(modes))
+    except (ScenarioError, ValueError, ArithmeticError):
+        shapes = None
+    return [
+        ("line_load.png", "Line load along the width (analysis window)", line_load_figure(result)),
+        ("node_envelope.png", "Envelope of the node displacements", envelope_figure(result)),
+        ("mode_shapes.png", "Mode shapes: in-phase and rocking", shapes),
+    ]

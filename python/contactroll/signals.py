@@ -59,7 +59,6 @@ SIGNALS: dict[str, Signal] = {
         _ms("diff_speed", "speed_act less its continuous part, the input of F_d = B_L·diff_speed"),
         Signal("limited", "1", "1 while a force limit was active", "1"),
         Signal("drive_error", "1", "1 while a drive is in its error state (a trip: no force)", "1"),
-        Signal("open_fraction", "1", "distributed model: fraction of the line's width open", "1"),
     )
 }
 

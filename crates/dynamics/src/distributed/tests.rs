@@ -13,7 +13,13 @@ const K_LINE: f64 = 8e6;
 /// A winder of width 8 m: `rolls` holds the JSON of the distributed section's rolls and
 /// options (spliced after `"nodes"`).
 pub(crate) fn config(rolls: &str) -> Config {
-    let json = format!(
+    Config::from_json(&json(rolls)).unwrap()
+}
+
+/// The JSON of `config`, whole distributed section given (`rolls` includes the node count
+/// or not).
+fn json(rolls: &str) -> String {
+    format!(
         r#"{{
         "model": "distributed",
         "time": {{"start": 100.0, "end": 101.0}},
@@ -27,10 +33,9 @@ pub(crate) fn config(rolls: &str) -> Config {
                    "frame_stiffness": 1.4e8, "frame_damping": 3e4,
                    "contact_roll_radius": 0.15}},
         "drive": {{"force_set": {FORCE}, "damping_constant": 5000.0}},
-        "distributed": {{"nodes": {DEFAULT_NODES}, {rolls}}}
+        "distributed": {{{rolls}}}
     }}"#
-    );
-    Config::from_json(&json).unwrap()
+    )
 }
 
 /// Steel tubes of the paper winder's size; `e` scales Young's modulus (1e4: "very stiff").
@@ -209,21 +214,7 @@ fn a_low_bending_shell_on_a_shaft_bends_less_in_the_middle_than_a_plain_tube() {
 }
 
 fn error(rolls: &str) -> String {
-    let text = format!(
-        r#"{{"model": "distributed", "time": {{"end": 1.0}},
-        "winding": {{"frozen": true, "core_radius": 0.15, "film_thickness": 1e-5,
-                     "speed": 8.0, "width": {WIDTH}, "film_density": 1390.0}},
-        "nip": {{"radius": [0.15], "stiffness": [8e6], "damping": [5e3]}},
-        "plant": {{"mill_roll_mass": 8000.0, "contact_roll_mass": 1200.0,
-                   "slider_mass": 600.0, "frame_mass": 4000.0,
-                   "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 2e4,
-                   "slider_stiffness": 5e8, "slider_damping": 4e4,
-                   "frame_stiffness": 1.4e8, "frame_damping": 3e4,
-                   "contact_roll_radius": 0.15}},
-        "drive": {{"force_set": 3000.0}},
-        "distributed": {{{rolls}}}}}"#
-    );
-    Config::from_json(&text).unwrap_err().to_string()
+    Config::from_json(&json(rolls)).unwrap_err().to_string()
 }
 
 #[test]

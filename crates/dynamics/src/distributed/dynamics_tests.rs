@@ -217,3 +217,32 @@ fn the_reduction_agrees_with_the_full_fe_model_over_the_bandwidth_kept() {
         }
     }
 }
+
+#[test]
+fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
+    // Flexible rolls, the sine off the middle (in-phase and rocking modes), growing roll.
+    let mut c = with_excitation(config(&rolls(1.0, "")), sine(500.0, 10.0, 100.02), 100.15);
+    c.winding.frozen = false;
+    c.distributed.as_mut().unwrap().excitation_positions = vec![0.3 * WIDTH];
+    let exact = run(&c);
+    assert_eq!(exact.exact.exact_samples, exact.n_samples);
+    let mut rk = c.clone();
+    rk.time.stepper = "rk4".into();
+    rk.time.substeps = 16;
+    let reference = run(&rk);
+    assert_eq!(reference.exact.exact_samples, 0);
+    for name in ["x_cw", "delta", "f_nip"] {
+        let (a, b) = (
+            column(&exact.recorder.data, name),
+            column(&reference.recorder.data, name),
+        );
+        let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - b.iter().cloned().fold(f64::INFINITY, f64::min);
+        let worst = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        // The exact step holds the sine linear over a sample: (ωT)²/12 ≈ 5e-6 of its change.
+        assert!(worst <= 1e-5 * span, "{name}: {worst:e} of {span:e}");
+    }
+}

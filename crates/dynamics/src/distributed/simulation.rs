@@ -13,7 +13,7 @@
 //!   common/2 ± differential/2.
 //!
 //! Per sample: the exact transition while the whole line is surely closed
-//! (`closed_step`), else RK4 substeps with the crossings of the smallest gap through
+//! (`closed_step`; with `time.stepper = "auto"`), else RK4 substeps with the crossings of the smallest gap through
 //! −BOUNCE_TOLERANCE located between the substep ends (linear interpolation).
 
 // Index loops read as the matrix equations they implement.
@@ -85,6 +85,8 @@ pub struct DistributedSimulation {
     /// Node data every this many recorded rows.
     node_rows: u64,
     pub exact: ClosedStep,
+    /// `time.stepper = "auto"`: the exact transition while the line is surely closed.
+    use_exact: bool,
     // Scratch buffers of the RK4 stages.
     k: [Vec<f64>; 4],
     tmp: Vec<f64>,
@@ -251,6 +253,7 @@ impl DistributedSimulation {
             node_countdown: 0,
             node_rows,
             exact,
+            use_exact: c.time.stepper == "auto",
             k: core::array::from_fn(|_| vec![0.0; n]),
             tmp: vec![0.0; n],
             scratch: vec![0.0; ne],
@@ -463,7 +466,7 @@ impl DistributedSimulation {
             t_start,
             t_next,
             &mut self.state,
-            self.closed,
+            self.closed && self.use_exact,
             &mut self.gaps,
         );
         self.line_now = None;

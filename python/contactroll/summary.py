@@ -89,6 +89,8 @@ def bounce_events_after_touch(
                     "t_start": float(e["t_start"]),
                     "t_end": float(e["t_end"]),
                     "min_delta": float(e["min_delta"]),
+                    # distributed model: where along the width the deepest gap was (m)
+                    **({"y_min": float(e["y_min"])} if "y_min" in e else {}),
                 }
             )
     return out

@@ -53,3 +53,27 @@ def test_analyse_modal_of_a_distributed_scenario_writes_the_modes_and_their_shap
     assert labels == {"in-phase", "rocking"}
     assert len(data["modes"][0]["contact_roll"]) == 51
     assert (out / "mode_shapes.png").stat().st_size > 10_000
+
+
+def test_off_the_middle_the_rocking_lifts_an_end_unless_coupled_drives_damp_it():
+    # docs/distributed.md, "Independent or coupled drives": paper-winder-rocking.
+    from contactroll import simulate
+
+    scenario = load_scenario("paper-winder-rocking")
+    independent = simulate(scenario)
+    coupled = simulate(
+        scenario.with_changes(
+            {"distributed.drives": "coupled", "distributed.rocking_damping": 50000.0}
+        )
+    )
+    assert independent.summary["bouncing"] and not coupled.summary["bouncing"]
+    assert independent.columns["open_fraction"].max() > 0.05
+    # Each bounce event says where along the width its deepest gap was: at an end.
+    assert {e["y_min"] for e in independent.events} <= {0.0, 10.0}
+
+    def rocking_rms(result):
+        c, t = result.nodes["contact_roll"], result.nodes["t"]
+        r = 0.5 * (c[:, 0] - c[:, -1])[t >= 3502.5]
+        return np.sqrt(np.mean((r - r.mean()) ** 2))
+
+    assert rocking_rms(coupled) < 0.6 * rocking_rms(independent)

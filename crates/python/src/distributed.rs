@@ -124,12 +124,13 @@ impl DistributedSimulator {
         )?;
         out.set_item("columns", columns)?;
         let events = PyList::empty_bound(py);
-        for ev in &sim.events {
+        for (ev, y) in sim.events.iter().zip(&sim.event_positions) {
             let d = PyDict::new_bound(py);
             d.set_item("t_start", ev.t_start)?;
             d.set_item("t_end", ev.t_end)?;
             d.set_item("min_delta", ev.min_delta)?;
             d.set_item("open", ev.open)?;
+            d.set_item("y_min", *y)?;
             events.append(d)?;
         }
         out.set_item("events", events)?;

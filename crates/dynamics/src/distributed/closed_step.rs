@@ -186,7 +186,7 @@ impl ClosedStep {
         y: &mut [f64],
         closed_at_start: bool,
         gaps: &mut [f64],
-    ) -> Option<[f64; 3]> {
+    ) -> Option<[f64; 4]> {
         if !closed_at_start {
             return None;
         }

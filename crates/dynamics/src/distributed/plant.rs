@@ -407,7 +407,7 @@ impl Plant {
     }
 
     /// Gaps at every node into `out` (m); returns (smallest, sum of node forces N, open
-    /// width m) and whether every node presses with its damping inside the ElastoGap clamp,
+    /// width m, position y of the smallest m) and whether every node presses with its damping inside the ElastoGap clamp,
     /// with the margins of the exact stepper (`closed`: gap above it, damping force below
     /// `clamp` times the spring force).
     pub fn line(
@@ -417,16 +417,20 @@ impl Plant {
         scratch: &mut [f64],
         out: &mut [f64],
         margins: (f64, f64),
-    ) -> ([f64; 3], bool) {
+    ) -> ([f64; 4], bool) {
         let r = self.r;
         let (q, v) = (&y[..r], &y[r..2 * r]);
         let o = self.gap_offsets(t, self.excitation(t, scratch));
         let (mut smallest, mut total, mut open) = (f64::INFINITY, 0.0, 0.0);
+        let mut deepest = 0;
         let mut closed = true;
         for i in 0..self.nodes {
             let (d, rate) = self.node_gap(i, q, v, &o);
             out[i] = d;
-            smallest = smallest.min(d);
+            if d < smallest {
+                smallest = d;
+                deepest = i;
+            }
             let (k, b) = (self.node_stiffness[i], self.node_damping[i]);
             total += nip_force(d, rate, k, b);
             if d <= 0.0 {
@@ -434,6 +438,6 @@ impl Plant {
             }
             closed &= d > margins.0 && (b * rate).abs() <= margins.1 * k * d;
         }
-        ([smallest, total, open], closed)
+        ([smallest, total, open, self.winder.y[deepest]], closed)
     }
 }

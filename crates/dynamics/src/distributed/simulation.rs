@@ -74,7 +74,10 @@ pub struct DistributedSimulation {
     next_schedule: usize,
     pub stats: Stats,
     pub events: Vec<BounceEvent>,
+    /// Per event, where along the width its deepest gap was (m).
+    pub event_positions: Vec<f64>,
     open_event: Option<BounceEvent>,
+    open_event_position: f64,
     delta: f64,
     loaded: bool,
     pub recorder: Recorder,
@@ -96,7 +99,7 @@ pub struct DistributedSimulation {
     /// The line was surely closed at the last evaluation (at the state's instant).
     closed: bool,
     /// That evaluation (smallest gap, nip force, open width) while the state is unchanged.
-    line_now: Option<[f64; 3]>,
+    line_now: Option<[f64; 4]>,
 }
 
 fn controller(params: DriveParams) -> Result<DriveController, CoreError> {
@@ -241,7 +244,9 @@ impl DistributedSimulation {
             next_schedule: 0,
             stats: Stats::default(),
             events: Vec::new(),
+            event_positions: Vec::new(),
             open_event: None,
+            open_event_position: f64::NAN,
             delta: 0.0,
             loaded: false,
             recorder,
@@ -276,9 +281,10 @@ impl DistributedSimulation {
         Ok(sim)
     }
 
-    /// The line now (t, the state): smallest gap, nip force, open width; remembers whether it
+    /// The line now (t, the state): smallest gap, nip force, open width, where the smallest
+    /// gap is; remembers whether it
     /// is surely closed (the exact stepper's condition at the next sample's start).
-    fn line(&mut self, t: f64) -> [f64; 3] {
+    fn line(&mut self, t: f64) -> [f64; 4] {
         let (line, closed) =
             self.plant
                 .line(t, &self.state, &mut self.scratch, &mut self.gaps, MARGINS);
@@ -366,6 +372,7 @@ impl DistributedSimulation {
                 ev.open = false;
                 if ev.min_delta < -BOUNCE_TOLERANCE {
                     self.events.push(ev);
+                    self.event_positions.push(self.open_event_position);
                 }
             }
         } else if self.stats.first_touch.is_some() && self.open_event.is_none() {
@@ -485,7 +492,11 @@ impl DistributedSimulation {
                     t_start + (s + 1) as f64 * h
                 };
                 self.rk4(t, t_end - t);
-                let g = self.line(t_end)[0];
+                let line = self.line(t_end);
+                let g = line[0];
+                if self.open_event.is_some_and(|ev| g < ev.min_delta) {
+                    self.open_event_position = line[3];
+                }
                 let level = -BOUNCE_TOLERANCE;
                 let (a, b) = (self.delta - level, g - level);
                 if (a >= 0.0) != (b >= 0.0) {
@@ -628,6 +639,7 @@ impl DistributedSimulation {
             if ev.min_delta < -BOUNCE_TOLERANCE {
                 ev.t_end = self.t;
                 self.events.push(ev);
+                self.event_positions.push(self.open_event_position);
             }
         }
         for x in [&mut self.stats.delta_min, &mut self.stats.delta_max] {

@@ -11,9 +11,11 @@ measured side by side in one run:
     linear part as its Jacobian: an explicit method is bound by the element modes
     above 1 MHz), on a short window;
 (c) the reduction's accuracy: the core against that full FE model on the window (largest
-    difference of the smallest gap, the nip force and the contact roll's middle).
+    difference of the smallest gap, the nip force and the contact roll's middle);
+(d) with ``--winding``: the whole two-hour winding (``paper-winder-full`` with the distributed
+    section: 0 → 7200 s, the sine throughout, recording every 800 samples).
 
-    python benchmarks/distributed.py [--span 120] [--window 0.02] [--out FILE]
+    python benchmarks/distributed.py [--span 120] [--window 0.01] [--winding] [--out FILE]
 
 Timings are on one core of a shared machine (the load average is recorded); nothing here is a
 pass/fail test.
@@ -57,6 +59,20 @@ def benchmark_config(t0: float, span: float, every: int) -> dict:
     cfg["schedule"] = []
     cfg["excitation"][0]["start"] = t0 + 0.002
     return cfg
+
+
+def winding_config() -> dict:
+    """The two-hour winding of ``paper-winder-full`` with the distributed paper winder's
+    section (docs/distributed.md), recording every 800 samples."""
+    import tomllib
+
+    from contactroll.scenario import Scenario
+    from contactroll.shipped import scenario_path
+
+    full = tomllib.loads(scenario_path("paper-winder-full").read_text(encoding="utf-8"))
+    dist = tomllib.loads(SCENARIO.read_text(encoding="utf-8"))
+    full.update(model="distributed", distributed=dist["distributed"], record={"every": 800})
+    return Scenario.from_dict(full).to_core_config()
 
 
 # -- (b) the full FE model written with numpy/scipy ----------------------------------------
@@ -263,6 +279,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--span", type=float, default=120.0, help="core span, s")
     ap.add_argument("--window", type=float, default=0.02, help="baseline window, s")
+    ap.add_argument("--winding", action="store_true", help="also the two-hour winding")
     ap.add_argument("--out", type=Path, default=HERE / "results_distributed.json")
     args = ap.parse_args()
     load0 = os.getloadavg()[0]
@@ -322,6 +339,20 @@ def main() -> None:
         "reduction_vs_full_fe": errors,
         "date": time.strftime("%Y-%m-%d %H:%M"),
     }
+    if args.winding:
+        wsim = _core.DistributedSimulator(json.dumps(winding_config(), allow_nan=False))
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        st = wsim.run()["stats"]
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+        result["two_hour_winding"] = {
+            "samples": st["n_samples"],
+            "exact_samples": st["exact_samples"],
+            "wall_s": wall,
+            "cpu_s": cpu,
+            "real_time_factor_cpu": 7200.0 / cpu,
+            "real_time_factor_wall": 7200.0 / wall,
+        }
+        result["machine"]["load_end"] = os.getloadavg()[0]
     args.out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     print(json.dumps(result, indent=2))
 

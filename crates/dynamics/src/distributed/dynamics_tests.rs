@@ -246,3 +246,33 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
         assert!(worst <= 1e-5 * span, "{name}: {worst:e} of {span:e}");
     }
 }
+
+#[test]
+fn a_run_without_excitation_stays_at_its_static_equilibrium() {
+    // Frozen winding, pressing from the start: the reduced start is the equilibrium, for a
+    // plain tube with independent drives and for a shell on a shaft with coupled drives.
+    let shell = format!(
+        r#""contact_roll": {{"segments": [{{"start": 0, "end": {WIDTH}, "outer_radius": 0.15,
+            "inner_radius": 0.14, "youngs_modulus": 2.1e12}}]}},
+           "mill_roll": {{"segments": [{{"start": 0, "end": {WIDTH}, "outer_radius": 0.2,
+            "inner_radius": 0.17, "youngs_modulus": 2.1e12}}]}},
+           "shaft": {{"segments": [{{"start": 0, "end": {WIDTH}, "outer_radius": 0.1,
+            "youngs_modulus": 2.1e12}}], "bearings": [1.8, 6.2], "bearing_stiffness": 1e9}},
+           "drives": "coupled", "rocking_damping": 1e4, "rocking_stiffness": 1e6"#
+    );
+    for rolls_json in [rolls(1.0, ""), shell] {
+        let mut c = config(&rolls_json);
+        c.time.end = 100.05;
+        let sim = run(&c);
+        for name in ["x_cw", "x_w", "x_s", "f_nip"] {
+            let x = column(&sim.recorder.data, name);
+            let drift = x.iter().fold(0.0f64, |m, v| m.max((v - x[0]).abs()));
+            // Round-off of the static solve (bearings 1e3x the film per node): 1e-5 of the
+            // deflections (about 0.1 mm) and of the force; a start off the equilibrium
+            // oscillates by its whole offset.
+            let scale = if name == "f_nip" { 3000.0 } else { 1e-4 };
+            assert!(drift < 1e-5 * scale, "{name}: drift {drift:e}");
+        }
+        assert_eq!(sim.exact.exact_samples, sim.n_samples);
+    }
+}

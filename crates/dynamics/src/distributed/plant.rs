@@ -16,7 +16,7 @@ use super::beam::Beam;
 use super::linalg::{solve_spd, Square};
 use super::model::Winder;
 use super::reduction::{load_patterns, reduce, Reduction};
-use super::statics::{static_equilibrium, StaticSolution};
+use super::statics::static_equilibrium;
 use crate::config::{Config, Target};
 use crate::contact::nip_force;
 use crate::error::CoreError;
@@ -72,8 +72,9 @@ pub struct Plant {
     pub excitations: Vec<Excitation>,
     /// Load column p_j of each excitation (None: the surface).
     pub excitation_columns: Vec<Option<Vec<f64>>>,
-    /// The static equilibrium the reduction was built with (under the initial force).
-    pub equilibrium: StaticSolution,
+    /// The static equilibrium (DOF displacements) the reduction was built with, under the
+    /// initial force.
+    pub equilibrium: Vec<f64>,
     // Slowly varying parameters, refreshed once per controller sample.
     pub winding: Winding,
     pub t0: f64,
@@ -167,13 +168,11 @@ impl Plant {
             super::config::Coupling::Coupled => w.rocking_stiffness,
             super::config::Coupling::Independent => 0.0,
         };
+        // Unloaded (no pressing force), the rolls just touch and nothing deflects.
         let equilibrium = if force > 0.0 {
-            static_equilibrium(&w, force)?
+            static_equilibrium(&w, force)?.u
         } else {
-            // Unloaded: the rolls just touch, nothing deflects.
-            let mut s = static_equilibrium(&w, 1.0)?;
-            s.u.iter_mut().for_each(|x| *x = 0.0);
-            s
+            vec![0.0; w.dofs]
         };
         let patterns = load_patterns(&w, &points);
         let red = reduce(
@@ -181,7 +180,7 @@ impl Plant {
             d.cutoff_frequency,
             k_rock,
             &patterns,
-            &[equilibrium.u.clone(), retreat_shape(&w)],
+            &[equilibrium.clone(), retreat_shape(&w)],
         )?;
         let r = red.size();
         let n = w.nodes;

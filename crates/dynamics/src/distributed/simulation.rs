@@ -167,7 +167,7 @@ impl DistributedSimulation {
         let r = plant.r;
         let n = plant.state_len();
         let mut state = vec![0.0; n];
-        let q0 = plant.red.coordinates(&plant.winder.m, &plant.equilibrium.u);
+        let q0 = plant.red.coordinates(&plant.winder.m, &plant.equilibrium);
         state[..r].copy_from_slice(&q0);
         // The contact-roll side retreats with the growing roll: the free assembly of contact
         // roll, shaft and sliders translates at dR/dt.

@@ -121,6 +121,20 @@ def _problems(scenario):
                 f"{getattr(p, key):g} m is outside the allowed range [0, {width:g}] m",
                 f"distributed.profile.{key}",
             )
+    widths = d.excitation_widths
+    if widths is not None:
+        if len(widths) != len(scenario.excitation):
+            yield (
+                f"{len(widths)} widths for {len(scenario.excitation)} excitations (one per "
+                "excitation)",
+                "distributed.excitation_widths",
+            )
+        for i, w in enumerate(widths):
+            if not w <= width:
+                yield (
+                    f"{w:g} m is outside the allowed range [0, {width:g}] m (the width)",
+                    f"distributed.excitation_widths[{i}]",
+                )
     positions = d.excitation_positions
     if positions is not None:
         if len(positions) != len(scenario.excitation):

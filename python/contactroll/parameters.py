@@ -685,6 +685,14 @@ PARAMETERS: tuple[Parameter, ...] = (
         "position y of each excitation along the width, one per excitation (default middle)",
     ),
     P(
+        "distributed.excitation_widths",
+        "m",
+        "float_list",
+        nonneg(),
+        None,
+        "width of each surface excitation's band around its position (0: the whole width)",
+    ),
+    P(
         "distributed.roll.bearing_stiffness",
         "N/m",
         "float",

@@ -103,6 +103,7 @@ BAD = {
     "distributed.profile.thickness_variation": lambda d: d.update(
         profile={"thickness_variation": [0.01] * 7}
     ),
+    "distributed.excitation_widths": lambda d: d.update(excitation_widths=[1.0, 2.0]),
 }
 
 

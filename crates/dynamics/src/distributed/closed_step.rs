@@ -42,7 +42,7 @@ pub struct ClosedStep {
 impl ClosedStep {
     pub fn new(plant: &Plant) -> Self {
         let n = plant.state_len();
-        let m = 2 + plant.excitations.len() + 5;
+        let m = Self::inputs_len(plant);
         ClosedStep {
             n,
             m,
@@ -56,8 +56,14 @@ impl ClosedStep {
             x: vec![0.0; n],
             u0: vec![0.0; m],
             u1: vec![0.0; m],
-            scratch: vec![0.0; plant.excitations.len().max(1)],
+            scratch: vec![0.0; plant.excitation_buffer()],
         }
+    }
+
+    /// Inputs: the two commands, each excitation's value, the five offsets, and the value and
+    /// rate of each banded surface excitation.
+    fn inputs_len(plant: &Plant) -> usize {
+        2 + plant.excitations.len() + 5 + 2 * plant.banded.len()
     }
 
     /// The continuous system (A, B) of the closed line.
@@ -65,12 +71,13 @@ impl ClosedStep {
         let r = plant.r;
         let n = plant.state_len();
         let ne = plant.excitations.len();
-        let m = 2 + ne + 5;
+        let m = Self::inputs_len(plant);
         // Reduced stiffness and damping with every node closed: K_r + Σ k_i g_i g_iᵀ, and the
         // load columns of the offsets.
         let mut k = plant.red.k.clone();
         let mut c = plant.red.c.clone();
-        let mut cols = vec![vec![0.0; r]; 5]; // offset, rate, 1 (profile), depth, depth rate
+        // offset, rate, 1 (profile), depth, depth rate, then per band its value and rate
+        let mut cols = vec![vec![0.0; r]; 5 + 2 * plant.banded.len()];
         for i in 0..plant.nodes {
             let g = &plant.gap[i * r..(i + 1) * r];
             let (ki, bi) = (plant.node_stiffness[i], plant.node_damping[i]);
@@ -85,6 +92,10 @@ impl ClosedStep {
                 cols[2][a] -= ki * plant.profile_base[i] * g[a];
                 cols[3][a] -= ki * v * g[a];
                 cols[4][a] -= bi * v * g[a];
+                for (k, (_, w)) in plant.banded.iter().enumerate() {
+                    cols[5 + 2 * k][a] -= ki * w[i] * g[a];
+                    cols[6 + 2 * k][a] -= bi * w[i] * g[a];
+                }
             }
         }
         let minv = &plant.inverse_mass;
@@ -173,6 +184,10 @@ impl ClosedStep {
         u[4 + ne] = 1.0;
         u[5 + ne] = o[2];
         u[6 + ne] = o[3];
+        for (k, (j, _)) in plant.banded.iter().enumerate() {
+            u[7 + ne + 2 * k] = scratch[*j];
+            u[8 + ne + 2 * k] = scratch[ne + j];
+        }
     }
 
     /// Step `y` from t to t_next exactly if the line is surely closed at t (`closed_at_start`,

@@ -146,6 +146,11 @@ pub struct DistributedConfig {
     /// Position y (m) of each excitation (one per `excitation` entry; default the middle).
     #[serde(default, deserialize_with = "null_is_empty")]
     pub excitation_positions: Vec<f64>,
+    /// Width (m) of each surface excitation along the width, centred at its position: a film
+    /// stack or a bump on a band of the wound roll, turning with it (one per `excitation`;
+    /// empty or 0: the whole width).
+    #[serde(default, deserialize_with = "null_is_empty")]
+    pub excitation_widths: Vec<f64>,
     /// Bending modes of each roll kept up to this frequency (Hz) in the reduced model.
     #[serde(default = "d_cutoff")]
     pub cutoff_frequency: f64,
@@ -335,6 +340,20 @@ impl DistributedConfig {
                 (0.0..=width).contains(&y),
                 &format!("excitation_positions[{i}]"),
                 y,
+                &format!("[0, {width}] m (the width)"),
+            )?;
+        }
+        check(
+            self.excitation_widths.is_empty() || self.excitation_widths.len() == excitations,
+            "excitation_widths",
+            self.excitation_widths.len() as f64,
+            &format!("empty or one per excitation ({excitations})"),
+        )?;
+        for (i, &w) in self.excitation_widths.iter().enumerate() {
+            check(
+                (0.0..=width).contains(&w),
+                &format!("excitation_widths[{i}]"),
+                w,
                 &format!("[0, {width}] m (the width)"),
             )?;
         }

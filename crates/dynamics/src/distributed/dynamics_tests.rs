@@ -276,3 +276,64 @@ fn a_run_without_excitation_stays_at_its_static_equilibrium() {
         assert_eq!(sim.exact.exact_samples, sim.n_samples);
     }
 }
+
+fn surface_sine(amplitude: f64) -> ExcitationConfig {
+    ExcitationConfig::Sine {
+        target: Target::Surface,
+        amplitude,
+        frequency: 10.0,
+        phase: 0.0,
+        start: 100.02,
+        stop: f64::INFINITY,
+    }
+}
+
+#[test]
+fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_centre_rocks() {
+    let base = with_excitation(config(&rolls(1.0, "")), surface_sine(2e-5), 100.3);
+    let banded = |y: f64, width: f64| {
+        let mut c = base.clone();
+        let d = c.distributed.as_mut().unwrap();
+        d.excitation_positions = vec![y];
+        d.excitation_widths = vec![width];
+        run(&c)
+    };
+    let uniform = run(&base);
+    let whole = banded(WIDTH / 2.0, WIDTH);
+    let (a, b) = (
+        column(&uniform.recorder.data, "delta"),
+        column(&whole.recorder.data, "delta"),
+    );
+    let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let worst = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(worst <= 1e-9 * scale, "{worst:e} of {scale:e}");
+    // A 1 m band near the drive side: the line load follows it, the roll rocks.
+    let off = banded(0.85 * WIDTH, 1.0);
+    let centred = banded(WIDTH / 2.0, 1.0);
+    assert!(peak(&rocking(&off, 100.02)) > 100.0 * peak(&rocking(&centred, 100.02)));
+    assert!(off.exact.exact_samples == off.n_samples);
+    // The exact transition's band inputs against RK4.
+    let mut c = base.clone();
+    let d = c.distributed.as_mut().unwrap();
+    d.excitation_positions = vec![0.85 * WIDTH];
+    d.excitation_widths = vec![1.0];
+    c.time.stepper = "rk4".into();
+    c.time.substeps = 8;
+    let reference = run(&c);
+    let (a, b) = (
+        column(&off.recorder.data, "delta"),
+        column(&reference.recorder.data, "delta"),
+    );
+    let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - b.iter().cloned().fold(f64::INFINITY, f64::min);
+    let worst = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    // The hold of the surface sine over a sample, (ωT)²/8 of its amplitude, builds up near
+    // the modes (Q ≈ 20): a few 1e-5 of the swing here, 2e-4 for the whole surface.
+    assert!(worst <= 1e-4 * span, "exact vs RK4: {worst:e} of {span:e}");
+}

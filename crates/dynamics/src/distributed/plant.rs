@@ -72,6 +72,9 @@ pub struct Plant {
     pub excitations: Vec<Excitation>,
     /// Load column p_j of each excitation (None: the surface).
     pub excitation_columns: Vec<Option<Vec<f64>>>,
+    /// Surface excitations on a band of the width: (excitation, weight per node); the others
+    /// move the whole surface.
+    pub banded: Vec<(usize, Vec<f64>)>,
     /// The static equilibrium (DOF displacements) the reduction was built with, under the
     /// initial force.
     pub equilibrium: Vec<f64>,
@@ -115,6 +118,20 @@ pub fn retreat_shape(w: &Winder) -> Vec<f64> {
         v[s] = 1.0;
     }
     v
+}
+
+/// Weight of each node in a band [y − w/2, y + w/2] of the surface: the covered fraction of
+/// the node's tributary stretch (so a band moving between nodes moves its load smoothly).
+pub fn band_weights(w: &Winder, y: f64, width: f64) -> Vec<f64> {
+    let (a, b) = (y - width / 2.0, y + width / 2.0);
+    let h = w.width / (w.nodes - 1) as f64;
+    (0..w.nodes)
+        .map(|i| {
+            let lo = (w.y[i] - h / 2.0).max(0.0);
+            let hi = (w.y[i] + h / 2.0).min(w.width);
+            ((hi.min(b) - lo.max(a)).max(0.0)) / (hi - lo)
+        })
+        .collect()
 }
 
 /// Inverse of a symmetric positive definite matrix (small: r×r).
@@ -199,6 +216,13 @@ impl Plant {
             red.combination(&[(w.slider[0], 0.5), (w.slider[1], 0.5)]),
             red.combination(&[(w.frame[0], 0.5), (w.frame[1], 0.5)]),
         ];
+        let banded = (0..excitations.len())
+            .filter(|&j| weights[j].is_none())
+            .filter_map(|j| {
+                let width = d.excitation_widths.get(j).copied().unwrap_or(0.0);
+                (width > 0.0).then(|| (j, band_weights(&w, positions[j], width)))
+            })
+            .collect();
         let excitation_columns = weights
             .iter()
             .map(|p| p.as_ref().map(|p| red.combination(p)))
@@ -246,6 +270,7 @@ impl Plant {
             centre,
             excitations,
             excitation_columns,
+            banded,
             equilibrium,
             radius0: winding.radius(t0),
             winding,
@@ -321,14 +346,21 @@ impl Plant {
         (r - self.core_radius, self.radius_rate_sample)
     }
 
-    /// Excitation values at t: per excitation its value, and the surface displacement and
-    /// rate summed.
+    /// Length of the excitation buffer: each excitation's value, then each one's rate.
+    pub fn excitation_buffer(&self) -> usize {
+        (2 * self.excitations.len()).max(1)
+    }
+
+    /// Excitation values at t into `values` (value j at j, its rate at n + j), and the
+    /// displacement and rate of the whole surface summed (the banded ones apart).
     pub fn excitation(&self, t: f64, values: &mut [f64]) -> (f64, f64) {
+        let n = self.excitations.len();
         let (mut s, mut s_rate) = (0.0, 0.0);
         for (j, e) in self.excitations.iter().enumerate() {
             let (v, rate) = e.eval(t, &self.winding);
             values[j] = v;
-            if self.excitation_columns[j].is_none() {
+            values[n + j] = rate;
+            if self.excitation_columns[j].is_none() && !self.banded.iter().any(|(b, _)| *b == j) {
                 s += v;
                 s_rate += rate;
             }
@@ -350,14 +382,27 @@ impl Plant {
         ]
     }
 
-    /// Penetration and its rate at node i.
+    /// Penetration and its rate at node i (`values`: the excitation buffer at the instant).
     #[inline]
-    pub fn node_gap(&self, i: usize, q: &[f64], v: &[f64], o: &[f64; 4]) -> (f64, f64) {
+    pub fn node_gap(
+        &self,
+        i: usize,
+        q: &[f64],
+        v: &[f64],
+        o: &[f64; 4],
+        values: &[f64],
+    ) -> (f64, f64) {
         let g = &self.gap[i * self.r..(i + 1) * self.r];
         let profile = self.profile_base[i] + self.thickness_variation[i] * o[2];
+        let n = self.excitations.len();
+        let (mut band, mut band_rate) = (0.0, 0.0);
+        for (j, w) in &self.banded {
+            band += w[i] * values[*j];
+            band_rate += w[i] * values[n + j];
+        }
         (
-            o[0] + profile + dot(g, q),
-            o[1] + self.thickness_variation[i] * o[3] + dot(g, v),
+            o[0] + profile + band + dot(g, q),
+            o[1] + self.thickness_variation[i] * o[3] + band_rate + dot(g, v),
         )
     }
 
@@ -373,7 +418,7 @@ impl Plant {
                 - dot(&self.red.c.a[a * r..(a + 1) * r], v);
         }
         for i in 0..self.nodes {
-            let (d, rate) = self.node_gap(i, q, v, &o);
+            let (d, rate) = self.node_gap(i, q, v, &o, scratch);
             let f = nip_force(d, rate, self.node_stiffness[i], self.node_damping[i]);
             if f != 0.0 {
                 let g = &self.gap[i * r..(i + 1) * r];
@@ -424,7 +469,7 @@ impl Plant {
         let mut deepest = 0;
         let mut closed = true;
         for i in 0..self.nodes {
-            let (d, rate) = self.node_gap(i, q, v, &o);
+            let (d, rate) = self.node_gap(i, q, v, &o, scratch);
             out[i] = d;
             if d < smallest {
                 smallest = d;

@@ -224,7 +224,7 @@ impl DistributedSimulation {
         let node_rows = (NODE_DECIMATION as u64).max(by_size);
         let substeps = needed_substeps(&plant, c.time.sample_time, c.time.substeps);
         let exact = ClosedStep::new(&plant);
-        let ne = plant.excitations.len().max(1);
+        let ne = plant.excitation_buffer();
         let mut sim = DistributedSimulation {
             coupling: d.drives,
             drives,

@@ -121,34 +121,26 @@ def _problems(scenario):
                 f"{getattr(p, key):g} m is outside the allowed range [0, {width:g}] m",
                 f"distributed.profile.{key}",
             )
-    widths = d.excitation_widths
-    if widths is not None:
-        if len(widths) != len(scenario.excitation):
+    for key, what in (("excitation_widths", "widths"), ("excitation_positions", "positions")):
+        yield from _per_excitation(key, what, getattr(d, key), len(scenario.excitation), width)
+
+
+def _per_excitation(key: str, what: str, values, excitations: int, width: float):
+    """(reason, field) of a per-excitation list of lengths (m) not one per excitation or
+    beyond the width."""
+    if values is None:
+        return
+    if len(values) != excitations:
+        yield (
+            f"{len(values)} {what} for {excitations} excitations (one per excitation)",
+            f"distributed.{key}",
+        )
+    for i, y in enumerate(values):
+        if not y <= width:
             yield (
-                f"{len(widths)} widths for {len(scenario.excitation)} excitations (one per "
-                "excitation)",
-                "distributed.excitation_widths",
+                f"{y:g} m is outside the allowed range [0, {width:g}] m (the width)",
+                f"distributed.{key}[{i}]",
             )
-        for i, w in enumerate(widths):
-            if not w <= width:
-                yield (
-                    f"{w:g} m is outside the allowed range [0, {width:g}] m (the width)",
-                    f"distributed.excitation_widths[{i}]",
-                )
-    positions = d.excitation_positions
-    if positions is not None:
-        if len(positions) != len(scenario.excitation):
-            yield (
-                f"{len(positions)} positions for {len(scenario.excitation)} excitations (one "
-                "per excitation)",
-                "distributed.excitation_positions",
-            )
-        for i, y in enumerate(positions):
-            if not y <= width:
-                yield (
-                    f"{y:g} m is outside the allowed range [0, {width:g}] m (the width)",
-                    f"distributed.excitation_positions[{i}]",
-                )
 
 
 def check_distributed(scenario, field_error, field_errors) -> None:

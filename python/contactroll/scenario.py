@@ -34,6 +34,7 @@ from pydantic import (
 )
 
 from .command_section import command_warnings, operation_problems
+from .distributed_section import check_distributed, section_model
 from .drive_section import drive_problems, foreign_fields
 from .parameters import (
     EXCITATION_KINDS,
@@ -420,6 +421,9 @@ DriveSection = _section_model("drive", _DriveBase)
 InitialSection = _section_model("initial")
 
 
+DistributedSection = section_model(_field, _Section)
+
+
 class _NipBase(_Section):
     @model_validator(mode="before")
     @classmethod
@@ -661,6 +665,7 @@ class Scenario(BaseModel):
     schedule: list[ScheduleEntry] = Field(default_factory=list)  # type: ignore[valid-type]
     operation: OperationSection = Field(default_factory=OperationSection)  # type: ignore[valid-type]
     command: list[CommandEntry] = Field(default_factory=list)  # type: ignore[valid-type]
+    distributed: DistributedSection | None = None  # type: ignore[valid-type]
 
     _source: str | None = PrivateAttr(default=None)
     # The fields derived from nip.material (the nip tables, and the radii and pressing force
@@ -690,6 +695,11 @@ class Scenario(BaseModel):
                 )
             density = material_law(self.nip.material).density
             object.__setattr__(self, "winding", w.model_copy(update={"film_density": density}))
+        return self
+
+    @model_validator(mode="after")
+    def _distributed_consistent(self):
+        check_distributed(self, _FieldError, _FieldErrors)
         return self
 
     @model_validator(mode="after")
@@ -810,6 +820,24 @@ class Scenario(BaseModel):
                         f"excitation[{i}].band[1]",
                     )
                 )
+        if self.model == "distributed":
+            # The beams carry two linear motors pressing from the start.
+            for field, value, allowed in (
+                ("drive.type", self.drive.type, "linear_motor"),
+                ("operation.initial_state", self.operation.initial_state, "pressing"),
+            ):
+                if value != allowed:
+                    problems.append(
+                        _FieldError(
+                            f'"{value}" is not available with model = "distributed" '
+                            f'(allowed: "{allowed}")',
+                            field,
+                        )
+                    )
+            if self.command:
+                problems.append(
+                    _FieldError('not available with model = "distributed"', "command[0]")
+                )
         if self.drive.type != "linear_motor":
             # Position modes and scripted commands are the linear motor's state machine.
             why = (
@@ -907,6 +935,8 @@ class Scenario(BaseModel):
         for dotted in PYTHON_ONLY:
             section, _, key = dotted.partition(".")
             data[section].pop(key, None)
+        if data["distributed"] is None:  # a lumped scenario's tree as before
+            del data["distributed"]
         t = data["time"]
         if t["analysis_window"] is None:
             t["analysis_window"] = [t["start"], t["end"]]

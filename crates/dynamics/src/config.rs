@@ -57,7 +57,13 @@ pub struct Config {
     pub operation: crate::operation::OperationConfig,
     #[serde(default)]
     pub command: Vec<crate::operation::CommandEntry>,
+    /// The beams, contact line and drives of `model = "distributed"` (crate::distributed).
+    #[serde(default)]
+    pub distributed: Option<crate::distributed::DistributedConfig>,
 }
+
+/// The allowed values of `model`.
+pub const MODELS: [&str; 2] = ["lumped", "distributed"];
 
 fn lumped() -> String {
     "lumped".into()
@@ -561,11 +567,20 @@ impl Config {
 
     pub fn validate(&self) -> Result<(), CoreError> {
         let t = &self.time;
-        if self.model != "lumped" {
+        if !MODELS.contains(&self.model.as_str()) {
             return Err(CoreError::Config(format!(
-                "model: '{}' is not one of ['lumped']",
+                "model: '{}' is not one of {MODELS:?}",
                 self.model
             )));
+        }
+        match (&self.distributed, self.model.as_str()) {
+            (Some(d), "distributed") => d.validate(self.winding.width, self.excitation.len())?,
+            (None, "distributed") => {
+                return Err(CoreError::Config(
+                    "distributed: missing (model = \"distributed\" needs the section)".into(),
+                ))
+            }
+            _ => {}
         }
         check(
             t.start.is_finite() && (t.start >= 0.0 || self.winding.frozen),

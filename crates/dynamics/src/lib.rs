@@ -5,6 +5,7 @@ pub mod config;
 pub mod contact;
 pub mod cosim;
 pub mod denormals;
+pub mod distributed;
 pub mod drive;
 pub mod error;
 pub mod exact;

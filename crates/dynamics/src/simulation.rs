@@ -85,7 +85,7 @@ pub struct SetPoints {
 }
 
 impl SetPoints {
-    fn apply(&mut self, e: &ScheduleEntry) {
+    pub(crate) fn apply(&mut self, e: &ScheduleEntry) {
         if let Some(f) = e.force_set {
             self.force_set = f;
         }

@@ -13,6 +13,7 @@ from typing import Any
 __all__ = [
     "DRIVE_STATES",
     "DRIVE_FAULTS",
+    "DRIVE_REACTIONS",
     "operation_problems",
     "command_warnings",
     "state_name",
@@ -40,6 +41,9 @@ DRIVE_FAULTS = (
     "set_point_watchdog",
     "controller",
 )
+
+#: ``Reaction`` code -> name (crates/control ``Reaction``): what the drive does about a fault.
+DRIVE_REACTIONS = ("none", "hold_force", "retract", "torque_off")
 
 
 def state_name(code: float) -> str:

@@ -336,6 +336,11 @@ impl DriveStateMachine {
         self.fault_state
     }
 
+    /// The rate-limited damping constant in use (N·s/m), as the last `step` output it.
+    pub fn damping_constant_ramped(&self) -> f64 {
+        self.damping_ramped
+    }
+
     /// The force controller of the Pressing state.
     pub fn controller(&self) -> &DriveController {
         &self.controller

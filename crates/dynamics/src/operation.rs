@@ -414,4 +414,54 @@ mod tests {
             .all(|&x| x == s(DriveState::Pressing) as f64));
         assert!(column(&sim, "drive_fault").iter().all(|&x| x == 0.0));
     }
+
+    #[test]
+    fn the_ramps_in_use_read_back_as_totals_and_a_refused_change_keeps_them() {
+        let mut sim = Simulation::new(&config("")).unwrap();
+        // drive.force_ramp 20 kN/s, operation.force_ramp_down 10 kN/s, damping steps.
+        let steps = [20000.0, 10000.0, f64::INFINITY, f64::INFINITY];
+        assert_eq!(sim.ramps(), steps);
+        sim.set_ramps(40000.0, 5000.0, 3000.0, 1500.0).unwrap();
+        assert_eq!(sim.ramps(), [40000.0, 5000.0, 3000.0, 1500.0]);
+        assert!(sim.set_ramps(1.0, -1.0, 1.0, 1.0).is_err());
+        assert_eq!(sim.ramps(), [40000.0, 5000.0, 3000.0, 1500.0]);
+    }
+
+    /// Samples stepped until the set-point watchdog trips (None: not within `n`).
+    fn samples_to_watchdog(sim: &mut Simulation, n: u64, refresh_every: Option<u64>) -> Option<u64> {
+        for k in 0..n {
+            if refresh_every.is_some_and(|m| k % m == 0) {
+                sim.set_point_refresh = Some(true);
+            }
+            sim.step(1).unwrap();
+            if sim.drive_fault(0) == Fault::SetPointWatchdog {
+                return Some(k);
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_live_writer_gone_silent_trips_the_set_point_watchdog_one_refreshing_does_not() {
+        let mut c = config("");
+        c.operation.initial_state = super::InitialState::Pressing;
+        c.operation.watchdog_time = 0.05;
+        let ts = c.time.sample_time;
+        let n = (0.3 / ts).round() as u64;
+        // The scenario's set points are always fresh.
+        let mut sim = Simulation::new(&c).unwrap();
+        assert_eq!(samples_to_watchdog(&mut sim, n, None), None);
+        // A writer refreshing every 20 ms keeps it alive.
+        let mut sim = Simulation::new(&c).unwrap();
+        sim.set_point_refresh = Some(false);
+        let every = (0.02 / ts).round() as u64;
+        assert_eq!(samples_to_watchdog(&mut sim, n, Some(every)), None);
+        // Silent after one refresh: the fault after watchdog_time, holding the force.
+        let mut sim = Simulation::new(&c).unwrap();
+        sim.set_point_refresh = Some(true);
+        let k = samples_to_watchdog(&mut sim, n, None).expect("the watchdog trips");
+        assert!((k as f64 * ts - 0.05).abs() <= 2.0 * ts, "after {} s", k as f64 * ts);
+        assert_eq!(sim.drive_state(0), DriveState::Fault);
+        assert_eq!(sim.machine(0).reaction(), contactroll_control::Reaction::HoldForce);
+    }
 }

@@ -144,6 +144,10 @@ pub struct Simulation {
     /// 1/drive.count (1 or 0.5): each drive's share of the set points.
     drive_share: f64,
     pub set_points: SetPoints,
+    /// Who keeps the set-point watchdog alive (`set_point_alive`): `None` the scenario, whose
+    /// set points are always fresh; `Some(fresh)` a live writer (the twin), `fresh` set by its
+    /// write or heartbeat and consumed by the next sample.
+    pub set_point_refresh: Option<bool>,
     pub state: State,
     pub equilibrium_state: State,
     pub t: f64,
@@ -388,6 +392,7 @@ impl Simulation {
             drives_identical,
             drive_share: 1.0 / count as f64,
             set_points,
+            set_point_refresh: None,
             state,
             equilibrium_state: equilibrium,
             t: t0,
@@ -487,6 +492,19 @@ impl Simulation {
         Ok(())
     }
 
+    /// The set-point ramps in use (totals over the drives, as `set_ramps` takes them):
+    /// `[force_up, force_down, damping_up, damping_down]`.
+    pub fn ramps(&self) -> [f64; 4] {
+        let p = self.machine(0).params();
+        let n = self.drives.len() as f64;
+        [
+            p.force_ramp_up * n,
+            p.force_ramp_down * n,
+            p.damping_ramp_up * n,
+            p.damping_ramp_down * n,
+        ]
+    }
+
     fn apply_schedule(&mut self) {
         while let Some((k, cmd)) = self.commands.get(self.next_command) {
             if *k > self.sample {
@@ -576,9 +594,13 @@ impl Simulation {
             damping_enabled: self.set_points.damping_enabled as u8,
         };
         // The scenario's set points are always fresh: the watchdog guards the twin's writers.
+        let set_point_alive = match self.set_point_refresh.as_mut() {
+            None => 1,
+            Some(fresh) => std::mem::take(fresh) as u8,
+        };
         let machine_inputs = StateMachineInputs {
             drive: inputs,
-            set_point_alive: 1,
+            set_point_alive,
         };
         if self.drives_identical {
             // Same parameters, state and inputs: the same arithmetic, the same bits.

@@ -102,6 +102,12 @@ fn snapshot_of(sim: &Simulation) -> Snapshot {
             ("force_set", sim.set_points.force_set),
             ("damping_constant", sim.set_points.damping_constant),
             (
+                "damping_constant_ramped",
+                (0..count)
+                    .map(|i| sim.machine(i).damping_constant_ramped())
+                    .sum(),
+            ),
+            (
                 "damping_enabled",
                 sim.set_points.damping_enabled as u8 as f64,
             ),
@@ -118,6 +124,7 @@ fn snapshot_of(sim: &Simulation) -> Snapshot {
             // The state machine's state and latched fault (codes of crates/control).
             ("drive_state", sim.drive_state(0) as u8 as f64),
             ("drive_fault", sim.drive_fault(0) as u8 as f64),
+            ("drive_reaction", sim.machine(0).reaction() as u8 as f64),
         ],
         // The lumped model has one slider: both drives see its position and speed; their
         // forces are the force states (the current loops' outputs).
@@ -215,6 +222,51 @@ impl Stepping {
         check_finite_range("damping_constant", value, 0.0, 1e12)?;
         self.lock().sim.set_points.damping_constant = value;
         Ok(())
+    }
+
+    /// The set-point ramps (totals over the drives, each in (0, inf]): force rise and fall
+    /// (N/s), damping-constant rise and fall ((N·s/m)/s), from the next sample; refused
+    /// (ValueError naming the first outside), the old rates kept.
+    fn set_ramps(
+        &self,
+        force_up: f64,
+        force_down: f64,
+        damping_up: f64,
+        damping_down: f64,
+    ) -> PyResult<()> {
+        self.lock()
+            .sim
+            .set_ramps(force_up, force_down, damping_up, damping_down)
+            .map_err(to_py_err)
+    }
+
+    /// The set-point ramps in use (totals): `{force_up, force_down, damping_up, damping_down}`.
+    fn ramps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = self.lock().sim.ramps();
+        let d = PyDict::new_bound(py);
+        for (k, v) in ["force_up", "force_down", "damping_up", "damping_down"]
+            .iter()
+            .zip(r)
+        {
+            d.set_item(*k, v)?;
+        }
+        Ok(d)
+    }
+
+    /// From now on the set-point watchdog (`operation.watchdog_time`) is fed by
+    /// `set_point_heartbeat()` alone: a live writer that goes silent trips it (a scenario's
+    /// set points are always fresh).
+    fn watch_set_point_writer(&self) {
+        self.lock().sim.set_point_refresh = Some(true);
+    }
+
+    /// The writer wrote or confirmed the set points: the watchdog's heartbeat, taken by the
+    /// next sample.
+    fn set_point_heartbeat(&self) {
+        let mut inner = self.lock();
+        if let Some(fresh) = inner.sim.set_point_refresh.as_mut() {
+            *fresh = true;
+        }
     }
 
     /// Electronic damping on or off, from the next sample.

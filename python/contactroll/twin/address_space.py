@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from asyncua import Server, ua
+from asyncua.server.event_generator import EventGenerator
 
-from .twin import COMMANDS, WRITABLE, Twin, drive_state
+from .twin import ALARMS, COMMANDS, HEARTBEAT, RAMPS, WRITABLE, Twin, drive_state
 
 __all__ = ["NAMESPACE", "ROOT", "AddressSpace", "build_address_space", "VALUES"]
 
@@ -34,7 +35,7 @@ VALUES: list[tuple[str, ua.VariantType, str, Any]] = [
         "DampingConstant.ActualValue",
         _D,
         "N·s/m",
-        lambda s: s["damping_constant"] if s["damping_enabled"] else 0.0,
+        lambda s: s["damping_constant_ramped"] if s["damping_enabled"] else 0.0,
     ),
     ("ContactForce", _D, "N", lambda s: s["f_nip"]),
     ("MotorForce", _D, "N", lambda s: s["f_mot"]),
@@ -71,7 +72,8 @@ class AddressSpace:
     readable: dict[str, tuple[ua.NodeId, ua.VariantType]] = field(default_factory=dict)
     drive: Any = None
     change_events: Any = None
-    alarm_events: Any = None
+    #: One event generator per alarm (``ALARMS``): each its own condition (ConditionId).
+    alarms: dict[str, Any] = field(default_factory=dict)
 
     def nodeid(self, path: str) -> ua.NodeId:
         return ua.NodeId(f"{ROOT}.{path}", self.idx)
@@ -112,6 +114,7 @@ async def build_address_space(server: Server, twin: Twin) -> AddressSpace:
     drive = await objects.add_object(ua.NodeId(ROOT, idx), ua.QualifiedName(ROOT, idx))
     space.drive = drive
     snap = twin.snapshot()
+    ramps = twin.ramps()
     for name, limits, initial in (
         ("NipForce", twin.limits["NipForce"], snap["force_set"]),
         ("DampingConstant", twin.limits["DampingConstant"], snap["damping_constant"]),
@@ -125,11 +128,14 @@ async def build_address_space(server: Server, twin: Twin) -> AddressSpace:
         for key, value in (
             ("MinValue", limits.min_value),
             ("MaxValue", limits.max_value),
-            ("SetRampUp", limits.ramp_up),
-            ("SetRampDown", limits.ramp_down),
+            ("SetRampUp", ramps[f"{name}.SetRampUp"]),
+            ("SetRampDown", ramps[f"{name}.SetRampDown"]),
         ):
             unit = limits.unit if key.endswith("Value") else f"{limits.unit}/s"
-            await _variable(space, param, f"{name}.{key}", float(value), _D, unit)
+            node = await _variable(space, param, f"{name}.{key}", float(value), _D, unit)
+            if f"{name}.{key}" in RAMPS:  # OPC 40083: the ramps are set points too
+                await node.set_writable()
+                space.writable[space.nodeid(f"{name}.{key}")] = f"{name}.{key}"
     enabled = await _variable(space, drive, "DampingEnabled", bool(snap["damping_enabled"]), _B)
     await enabled.set_writable()
     space.writable[space.nodeid("DampingEnabled")] = "DampingEnabled"
@@ -155,7 +161,7 @@ async def build_address_space(server: Server, twin: Twin) -> AddressSpace:
     def _refuse(parent: Any) -> list[ua.Variant]:  # Calls are answered by the processor
         raise ua.uaerrors.BadUserAccessDenied
 
-    for name in COMMANDS:
+    for name in (*COMMANDS, HEARTBEAT):
         await drive.add_method(space.nodeid(name), ua.QualifiedName(name, idx), _refuse, [], [_S])
         space.methods[space.nodeid(name)] = name
 
@@ -165,16 +171,44 @@ async def build_address_space(server: Server, twin: Twin) -> AddressSpace:
         ua.ObjectIds.BaseEventType,
         [("Parameter", _S), ("OldValue", _D), ("NewValue", _D), ("User", _S)],
     )
+    # The alarms are conditions (AlarmConditionType) with the drive fault's name and reaction.
     alarm_type = await server.create_custom_event_type(
         idx,
-        "DriveAlarmEventType",
-        ua.ObjectIds.SystemEventType,
-        [("AlarmName", _S), ("Active", _B)],
+        "DriveAlarmConditionType",
+        ua.ObjectIds.AlarmConditionType,
+        [("Fault", _S), ("Reaction", _S)],
     )
     await drive.set_event_notifier([ua.EventNotifier.SubscribeToEvents])
     space.change_events = await server.get_event_generator(change_type, drive)
-    space.alarm_events = await server.get_event_generator(alarm_type, drive)
+    for i, name in enumerate(ALARMS):
+        gen = EventGenerator(server.iserver.isession)
+        # The drive generates the type once (a second HasGeneratesEvent would be a duplicate).
+        await gen.init(alarm_type, drive, add_generates_event=i == 0)
+        gen.event.NodeId = space.nodeid(f"Alarms.{name}")  # the ConditionId
+        gen.event.ConditionName = name
+        space.alarms[name] = gen
     return space
+
+
+async def trigger_alarm(space: AddressSpace, event: dict[str, Any]) -> None:
+    """Report an alarm event (``AlarmWatch``) as its condition's new state: active and
+    retained while raised (ConditionRefresh replays it), inactive once cleared. The drive's
+    Acknowledge method clears a fault; the condition's own methods are not offered."""
+    gen = space.alarms[event["name"]]
+    e, on = gen.event, bool(event["active"])
+    e.Severity = int(event["severity"])
+    e.Fault = event.get("fault", "")
+    e.Reaction = event.get("reaction", "")
+    e.Retain = on
+    for state, value, true, false in (
+        ("EnabledState", True, "Enabled", "Disabled"),
+        ("ActiveState", on, "Active", "Inactive"),
+        ("AckedState", not on, "Acknowledged", "Unacknowledged"),
+        ("ConfirmedState", not on, "Confirmed", "Unconfirmed"),
+    ):
+        setattr(e, state, ua.LocalizedText(true if value else false))
+        setattr(e, f"{state}/Id", value)
+    await gen.trigger(message=event["message"])
 
 
 def snapshot_values(
@@ -204,6 +238,8 @@ def snapshot_values(
         ("DampingConstant.SetValue", "damping_constant"),
     ):
         out.append((space.nodeid(path), ua.DataValue(ua.Variant(float(snap[key]), _D))))
+    for path, rate in twin.ramps().items():
+        out.append((space.nodeid(path), ua.DataValue(ua.Variant(float(rate), _D))))
     out.append(
         (
             space.nodeid("DampingEnabled"),

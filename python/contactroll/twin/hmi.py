@@ -23,7 +23,7 @@ from typing import Any
 from fastapi import FastAPI, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 
-from .twin import Twin, drive_state
+from .twin import AlarmWatch, Twin, drive_fault, drive_state
 from .users import User, Users
 
 __all__ = ["HmiServer", "WEB", "TREND_COLUMNS"]
@@ -73,6 +73,7 @@ class HmiServer:
         self.sessions: dict[str, tuple[User, float]] = {}
         self.clients: set[Any] = set()
         self.alarms: list[dict[str, Any]] = []
+        self.alarm_watch = AlarmWatch()
         self.sent = 0
         self._server: Any = None
         self._tasks: list[asyncio.Task[Any]] = []
@@ -83,6 +84,12 @@ class HmiServer:
     @property
     def url(self) -> str:
         return f"http://{self.host}:{self.port}/"
+
+    def _watch_alarms(self, snap: dict[str, Any]) -> None:
+        """Raised and cleared alarms into the list of events shown."""
+        for alarm in self.alarm_watch.update(snap):
+            self.alarms.append({"t": time.time(), "message": alarm["message"], "alarm": True})
+        del self.alarms[:-50]
 
     def _on_event(self, event: dict[str, Any]) -> None:
         if event["kind"] == "parameter_change":
@@ -235,6 +242,8 @@ class HmiServer:
     def message(self) -> str:
         """The JSON every browser gets this tick: latest values, new trend points, alarms."""
         snap = self.twin.snapshot()
+        self._watch_alarms(snap)
+        fault, reaction = drive_fault(snap)
         cols, self._cursor = self.twin.sim.rows_since(self._cursor)
         every = self.every
         trend = {k: [_finite(float(x)) for x in cols[k][::every]] for k in TREND_COLUMNS}
@@ -246,6 +255,11 @@ class HmiServer:
                 "motor_forces": snap["motor_forces"],
                 "error_codes": snap["error_codes"],
                 "state": drive_state(snap),
+                "fault": fault,
+                "reaction": reaction,
+                "alarms": [a["message"] for a in self.alarm_watch.raised.values()],
+                # Per second; None: a step (inf).
+                "ramps": {k: _finite(v) for k, v in self.twin.ramps().items()},
                 "diameter": 2 * snap["radius"],
                 "progress": winding_progress(self.twin.core_config, snap["radius"]),
                 "trend": trend,
@@ -272,6 +286,7 @@ class HmiServer:
                             self.clients.discard(ws)
                     self.sent += 1
                 else:
+                    self._watch_alarms(self.twin.snapshot())
                     self._cursor = self.twin.sim.rows_since(self._cursor)[1]
             except asyncio.CancelledError:
                 raise

@@ -116,6 +116,12 @@ _REFUSED = _request_ids(
     "TransferSubscriptions",
 )
 _CREATE_SESSION, _WRITE, _CALL = (_request_id(n) for n in ("CreateSession", "Write", "Call"))
+#: Standard methods asyncua answers itself: ConditionRefresh replays the active alarms to a
+#: subscription (it reads, changes nothing).
+_REFRESH = {
+    ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh),
+    ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh2),
+}
 
 
 def transport_limits(max_message_size: int) -> TransportLimits:
@@ -368,7 +374,7 @@ class GuardedProcessor(UaProcessor):
                 raise ServiceError(ua.StatusCodes.BadTooManyOperations)
             if typeid == _WRITE:
                 return self._write(params, requesthdr, seqhdr)
-            if typeid == _CALL:
+            if typeid == _CALL and not all(c.MethodId in _REFRESH for c in params.MethodsToCall):
                 return self._call(params, requesthdr, seqhdr)
         return await super()._process_message(typeid, requesthdr, seqhdr, body)
 

@@ -13,7 +13,7 @@ from asyncua.crypto.permission_rules import User as UaUser
 from asyncua.crypto.permission_rules import UserRole
 from asyncua.server.binary_server_asyncio import BinaryServer, OPCUAProtocol
 
-from .address_space import AddressSpace, build_address_space, snapshot_values
+from .address_space import AddressSpace, build_address_space, snapshot_values, trigger_alarm
 from .security import (
     APPLICATION_URI,
     Guard,
@@ -127,6 +127,8 @@ class TwinServer:
     async def start(self) -> None:
         cert, key = ensure_server_certificate(self.state_dir, self.host)
         server = _Server(user_manager=_UserManager(self.users))
+        # ConditionRefresh (and its Refresh Start/End events) for the alarm conditions.
+        server.iserver.bind_condition_methods = True
         await server.init()
         server.iserver.max_connections = MAX_CONNECTIONS  # asyncua: 1000
         server.set_endpoint(self.url)
@@ -218,8 +220,4 @@ class TwinServer:
                 message=f"{event['node']}: {event['old']} -> {event['new']} by {event['user']}"
             )
         else:
-            gen = self.space.alarm_events
-            gen.event.AlarmName = event["name"]
-            gen.event.Active = event["active"]
-            gen.event.Severity = event["severity"]
-            await gen.trigger(message=event["message"])
+            await trigger_alarm(self.space, event)

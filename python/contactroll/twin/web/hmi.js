@@ -39,6 +39,11 @@ function show(m) {
   const v = m.values;
   $("state").textContent = m.state;
   $("state").className = "state " + m.state;
+  $("fault").textContent = m.fault === "none" ? "" : `fault ${m.fault} (reaction ${m.reaction})`;
+  for (const [node, rate] of Object.entries(m.ramps)) {
+    $("r-" + node).textContent = rate === null ? "step" : fmt(rate, 0);
+  }
+  list("alarms", m.alarms);
   $("v-t").textContent = fmt(v.t, 3);
   $("v-f_nip").textContent = fmt(v.f_nip, 0);
   $("v-f_set_ramped").textContent = fmt(v.f_set_ramped, 0);
@@ -58,11 +63,15 @@ function show(m) {
     append(charts.motor, t, [m.trend.f_mot, m.trend.f_d]);
     append(charts.position, t, [m.trend.x_cw.map((x) => x * 1e3)]);
   }
-  $("events").innerHTML = "";
-  for (const e of m.events.slice().reverse()) {
+  list("events", m.events.slice().reverse().map((e) => e.message));
+}
+
+function list(id, lines) {
+  $(id).innerHTML = "";
+  for (const text of lines) {
     const li = document.createElement("li");
-    li.textContent = e.message;
-    $("events").appendChild(li);
+    li.textContent = text;
+    $(id).appendChild(li);
   }
 }
 
@@ -94,6 +103,10 @@ $("form-damping").addEventListener("submit", (e) => {
   e.preventDefault();
   post("/api/write", { node: "DampingConstant.SetValue", value: number($("in-damping")) });
 });
+$("form-ramp").addEventListener("submit", (e) => {
+  e.preventDefault();
+  post("/api/write", { node: $("in-ramp-node").value, value: number($("in-ramp")) });
+});
 $("in-enabled").addEventListener("change", (e) => {
   post("/api/write", { node: "DampingEnabled", value: e.target.checked });
 });
@@ -107,7 +120,7 @@ $("logout").addEventListener("click", async () => {
 (async function start() {
   const me = await (await fetch("/api/me")).json();
   $("who").textContent = `${me.user} (${me.role})`;
-  if (me.role !== "operator") document.querySelectorAll("aside form button, aside input, .commands button")
+  if (me.role !== "operator") document.querySelectorAll("aside form button, aside input, aside select, .commands button")
     .forEach((el) => { el.disabled = true; });
   let ws;
   const connect = () => {

@@ -2,7 +2,8 @@
 // Usage: node client.js SPEC.json — SPEC has the common fields (url, cert, key, pki,
 // serverCert, applicationUri) and `sessions`: {name: {user, password, security, policy,
 // steps}}, run one after the other. Prints one JSON line: {name: {"connected": bool,
-// "error": "...", "steps": [{op, node, status, value}, ...]}}.
+// "error": "...", "steps": [{op, node, status, value}, ...]}}. Ops: write, read, waitFor,
+// trace.
 "use strict";
 const fs = require("fs");
 const {
@@ -86,6 +87,20 @@ async function run(spec, manager) {
           await new Promise((res) => setTimeout(res, 20));
         }
         r.after_s = (Date.now() - started) / 1000;
+      } else if (step.op === "trace") {
+        // Read `node` with SimulatedTime (one request, one snapshot of the twin) every 20 ms
+        // for `seconds`: r.points = [[t, value], ...] in simulated time.
+        const started = Date.now();
+        r.points = [];
+        while (Date.now() - started < step.seconds * 1000) {
+          const dvs = await session.read([
+            { nodeId: id("SimulatedTime"), attributeId: AttributeIds.Value },
+            { nodeId: id(step.node), attributeId: AttributeIds.Value },
+          ]);
+          r.points.push([dvs[0].value.value, dvs[1].value.value]);
+          await new Promise((res) => setTimeout(res, 20));
+        }
+        r.status = "Good";
       }
       out.steps.push(r);
     }

@@ -81,6 +81,36 @@ def test_the_chart_library_is_served_locally():
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="chromium not installed (make twin-deps)")
+def test_the_hmi_shows_the_state_the_fault_with_its_reaction_its_alarm_and_the_ramps(
+    small_scenario, tmp_path
+):
+    import json
+
+    from contactroll.twin.hmi import HmiServer
+    from contactroll.twin.twin import Twin
+    from contactroll.twin.users import User, Users
+
+    core = small_scenario.to_core_config()
+    core["operation"] = {"watchdog_time": 0.05}  # a silent writer trips it after 50 ms
+    twin = Twin(core, AuditLog(tmp_path / "audit.jsonl"))
+    hmi = HmiServer(twin, Users({}))
+    operator = User("alice", "operator")
+    assert twin.write("NipForce.SetRampDown", 1500.0, operator, "test").good
+    twin.sim.step(round(0.1 / twin.sample_time))
+    m = json.loads(hmi.message())
+    assert (m["state"], m["fault"], m["reaction"]) == ("Fault", "set_point_watchdog", "hold_force")
+    assert m["alarms"] == ["DriveFault set_point_watchdog raised (reaction hold_force)"]
+    assert m["ramps"]["NipForce.SetRampDown"] == 1500.0
+    assert m["ramps"]["DampingConstant.SetRampUp"] is None, "inf (a step) is sent as null"
+    assert twin.command("Acknowledge", operator, "test").good
+    twin.sim.step(8)
+    m = json.loads(hmi.message())
+    assert (m["state"], m["fault"], m["alarms"]) == ("Pressing", "none", [])
+    assert "DriveFault set_point_watchdog cleared (reaction hold_force)" in [
+        e["message"] for e in m["events"]
+    ]
+
+
 def test_in_chromium_an_operator_logs_in_changes_the_damping_and_sees_it(twin, tmp_path):
     from playwright.sync_api import sync_playwright
 
@@ -97,6 +127,12 @@ def test_in_chromium_an_operator_logs_in_changes_the_damping_and_sees_it(twin, t
             page.wait_for_function("charts.delta.data[0].length > 20")
             first_t = float(page.inner_text("#v-t"))
             points = page.evaluate("charts.force.data[0].length")
+            page.select_option("#in-ramp-node", "NipForce.SetRampUp")
+            page.fill("#in-ramp", "5000")
+            page.click("#set-ramp")
+            page.wait_for_function(
+                "document.getElementById('r-NipForce.SetRampUp').textContent === '5000'"
+            )
             page.fill("#in-damping", "15000")
             page.click("#set-damping")
             page.wait_for_function(

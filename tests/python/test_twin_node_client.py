@@ -145,3 +145,66 @@ def test_node_opcua_writes_set_points_and_reads_them_followed_others_are_refused
     assert ("alice", "NipForce.SetValue", 1e7, "BadOutOfRange") in log
     assert ("victor", "NipForce.SetValue", 1000.0, "BadUserAccessDenied") in log
     assert ("anonymous", "DampingConstant.SetValue", 1.0, "BadUserAccessDenied") in log
+
+
+def _slope(points: list[list[float]], lo: float, hi: float) -> tuple[float, int]:
+    """Least-squares rate (per simulated second) of the traced values strictly between lo and
+    hi (inside the ramp), and how many distinct samples it rests on."""
+    inner = sorted({t: v for t, v in points if lo < v < hi}.items())
+    n = len(inner)
+    assert n >= 4, f"{n} samples inside the ramp: {points}"
+    mt = sum(t for t, _ in inner) / n
+    mv = sum(v for _, v in inner) / n
+    num = sum((t - mt) * (v - mv) for t, v in inner)
+    return num / sum((t - mt) ** 2 for t, _ in inner), n
+
+
+def test_node_opcua_writes_the_ramps_and_the_actual_force_follows_at_the_written_rates(twin):
+    up, down = 5000.0, 1500.0  # N/s; the fixture's drive.force_ramp is 2000 N/s
+    results = _node_client(
+        twin,
+        {
+            "operator": {
+                "user": "alice",
+                "password": PASSWORDS["alice"],
+                "steps": [
+                    {"op": "write", "node": "NipForce.SetValue", "value": 3600.0},
+                    _wait_for("NipForce.ActualValue", 3600.0, 1e-6),
+                    {"op": "write", "node": "NipForce.SetRampUp", "value": up},
+                    {"op": "write", "node": "NipForce.SetRampDown", "value": down},
+                    _wait_for("NipForce.SetRampUp", up, 0.0),
+                    {"op": "write", "node": "NipForce.SetValue", "value": 6600.0},
+                    {"op": "trace", "node": "NipForce.ActualValue", "seconds": 1.2},
+                    {"op": "write", "node": "NipForce.SetValue", "value": 5100.0},
+                    {"op": "trace", "node": "NipForce.ActualValue", "seconds": 1.6},
+                    {"op": "write", "node": "NipForce.SetRampUp", "value": -1.0},
+                    {"op": "read", "node": "NipForce.SetRampUp"},
+                ],
+            },
+            "viewer": {
+                "user": "victor",
+                "password": PASSWORDS["victor"],
+                "steps": [{"op": "write", "node": "NipForce.SetRampDown", "value": 100.0}],
+            },
+        },
+    )
+    s = results["operator"]["steps"]
+    assert results["operator"]["connected"], results["operator"]
+    assert [x["status"] for x in s[2:4]] == ["Good", "Good"], s
+    assert s[4]["status"] == "Good" and s[4]["value"] == up, s[4]
+    rise, n_rise = _slope(s[6]["points"], 3700.0, 6500.0)
+    fall, n_fall = _slope(s[8]["points"], 5200.0, 6500.0)
+    print(f"rise {rise:.1f} N/s over {n_rise} samples, fall {fall:.1f} N/s over {n_fall}")
+    # rate·t: the ActualValue moves at the written rates (20 Hz publishing: whole samples).
+    assert rise == pytest.approx(up, rel=0.02)
+    assert fall == pytest.approx(-down, rel=0.02)
+    assert s[6]["points"][-1][1] == 6600.0 and s[8]["points"][-1][1] == 5100.0
+    assert s[9]["status"] == "BadOutOfRange" and s[10]["value"] == up, "refused, kept"
+    assert results["viewer"]["steps"][0]["status"] == "BadUserAccessDenied"
+    log = [
+        (e["user"], e["node"], e["new"], e["result"])
+        for e in AuditLog(twin.config.state_dir / "audit.jsonl").entries()
+    ]
+    assert ("alice", "NipForce.SetRampUp", up, "Good") in log
+    assert ("alice", "NipForce.SetRampUp", -1.0, "BadOutOfRange") in log
+    assert ("victor", "NipForce.SetRampDown", 100.0, "BadUserAccessDenied") in log

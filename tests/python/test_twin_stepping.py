@@ -168,3 +168,36 @@ def test_an_accelerated_winding_grows_the_roll_that_many_times_faster(config):
     assert sim.snapshot()["delta"] > 0, "the contact roll follows the faster retreat"
     with pytest.raises(ValueError, match="^winding_acceleration: .* allowed range"):
         sim.set_winding_acceleration(0.0)
+
+
+def test_the_ramps_are_set_and_read_back_as_totals_and_refused_out_of_range(config):
+    config["drive"]["force_ramp"] = 2000.0
+    sim = _core.Simulation(_json(config))
+    assert sim.ramps() == {
+        "force_up": 2000.0,
+        "force_down": 2000.0,
+        "damping_up": float("inf"),
+        "damping_down": float("inf"),
+    }
+    sim.set_ramps(8000.0, 4000.0, 1e4, 5e3)
+    assert sim.ramps() == {
+        "force_up": 8000.0,
+        "force_down": 4000.0,
+        "damping_up": 1e4,
+        "damping_down": 5e3,
+    }
+    with pytest.raises(ValueError, match=r"damping_ramp_down: -1 is outside .*\(0, inf\]"):
+        sim.set_ramps(8000.0, 4000.0, 1e4, -1.0)
+    assert sim.ramps()["damping_down"] == 5e3, "refused, the old rates kept"
+
+
+def test_a_watched_writer_keeps_the_set_point_watchdog_alive_by_its_heartbeats(config):
+    config["operation"] = {"watchdog_time": 0.01}
+    fed, silent, scenario = (_core.Simulation(_json(config)) for _ in range(3))
+    fed.watch_set_point_writer()
+    silent.watch_set_point_writer()
+    for _ in range(40):  # 0.2 s in pieces of 5 ms
+        fed.set_point_heartbeat()
+        for sim in (fed, silent, scenario):
+            sim.step(40)
+    assert [s.snapshot()["drive_fault"] for s in (fed, silent, scenario)] == [0.0, 6.0, 0.0]

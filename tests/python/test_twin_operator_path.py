@@ -80,16 +80,20 @@ def test_commands_go_through_one_path_and_the_state_machine_judges_them(twin):
     assert twin.command("Explode", OPERATOR, "test").status == "BadMethodInvalid"
 
 
+#: A snapshot's alarm keys without any alarm.
+CALM = {
+    "error": 0.0,
+    "bouncing": 0.0,
+    "error_codes": [0, 0],
+    "drive_fault": 0.0,
+    "drive_reaction": 0.0,
+    "t": 1.0,
+}
+
+
 def test_alarms_are_raised_and_cleared_once_per_transition():
     watch = AlarmWatch()
-    calm = {
-        "error": 0.0,
-        "bouncing": 0.0,
-        "error_codes": [0, 0],
-        "drive_fault": 0.0,
-        "drive_reaction": 0.0,
-        "t": 1.0,
-    }
+    calm = dict(CALM)
     tripped = dict(calm, error=1.0, error_codes=[3, 3], t=2.0)
     assert watch.update(calm) == []
     raised = watch.update(tripped)
@@ -100,14 +104,7 @@ def test_alarms_are_raised_and_cleared_once_per_transition():
 
 def test_the_drive_fault_alarm_names_its_fault_and_reaction_when_raised_and_cleared():
     watch = AlarmWatch()
-    calm = {
-        "error": 0.0,
-        "bouncing": 0.0,
-        "error_codes": [0, 0],
-        "drive_fault": 0.0,
-        "drive_reaction": 0.0,
-        "t": 1.0,
-    }
+    calm = dict(CALM)
     at_limit = dict(calm, drive_fault=4.0, drive_reaction=2.0)  # force_at_limit: retract
     frozen = dict(calm, drive_fault=2.0, drive_reaction=3.0)  # encoder_frozen: torque off
     raised = watch.update(at_limit)

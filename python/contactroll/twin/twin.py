@@ -1,7 +1,8 @@
-"""The twin's operator path: one place where set points are written and commands given, for
-OPC UA and the HMI alike. Every write is validated (type, finite, within the limits), refused
-with a Bad status and never clamped, and goes to the audit log with its result; an accepted
-write is announced to the listeners as a parameter change (old, new, user).
+"""The twin's operator path: one place where set points and their ramps (OPC 40083 SetRampUp,
+SetRampDown) are written and commands given, for OPC UA and the HMI alike. Every write is
+validated (type, finite, within the limits), refused with a Bad status and never clamped, and
+goes to the audit log with its result; an accepted write is announced to the listeners as a
+parameter change (old, new, user).
 
 Approach, Retract, RollChange and Acknowledge are the drive state machine's commands
 (crates/control); one its state does not take is refused with ``BadInvalidState`` naming the

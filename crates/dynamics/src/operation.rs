@@ -428,7 +428,11 @@ mod tests {
     }
 
     /// Samples stepped until the set-point watchdog trips (None: not within `n`).
-    fn samples_to_watchdog(sim: &mut Simulation, n: u64, refresh_every: Option<u64>) -> Option<u64> {
+    fn samples_to_watchdog(
+        sim: &mut Simulation,
+        n: u64,
+        refresh_every: Option<u64>,
+    ) -> Option<u64> {
         for k in 0..n {
             if refresh_every.is_some_and(|m| k % m == 0) {
                 sim.set_point_refresh = Some(true);
@@ -460,8 +464,15 @@ mod tests {
         let mut sim = Simulation::new(&c).unwrap();
         sim.set_point_refresh = Some(true);
         let k = samples_to_watchdog(&mut sim, n, None).expect("the watchdog trips");
-        assert!((k as f64 * ts - 0.05).abs() <= 2.0 * ts, "after {} s", k as f64 * ts);
+        assert!(
+            (k as f64 * ts - 0.05).abs() <= 2.0 * ts,
+            "after {} s",
+            k as f64 * ts
+        );
         assert_eq!(sim.drive_state(0), DriveState::Fault);
-        assert_eq!(sim.machine(0).reaction(), contactroll_control::Reaction::HoldForce);
+        assert_eq!(
+            sim.machine(0).reaction(),
+            contactroll_control::Reaction::HoldForce
+        );
     }
 }

@@ -466,6 +466,8 @@ class _ScheduleBase(_Section):
 
 
 ScheduleEntry = _section_model("schedule", _ScheduleBase)
+# pickle finds a class by its name in its module (studies send scenarios to other processes).
+ScheduleSection = ScheduleEntry
 
 
 # -- excitations: a discriminated union over `kind` ---------------------------------------
@@ -578,6 +580,7 @@ def _excitation_model(kind: str) -> type[BaseModel]:
 
 
 EXCITATION_MODELS: dict[str, type[BaseModel]] = {k: _excitation_model(k) for k in EXCITATION_KINDS}
+globals().update({m.__name__: m for m in EXCITATION_MODELS.values()})  # for pickle, as above
 
 Excitation = Annotated[
     Union[tuple(EXCITATION_MODELS.values())],  # noqa: UP007 - a runtime-built union

@@ -4,18 +4,18 @@
 // pyo3 0.22's #[pymethods] expansion converts PyErr into itself.
 #![allow(clippy::useless_conversion)]
 
-use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray,
-};
+use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 use contactroll_dynamics::lumped::Lumped;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::simulation::SetPoints;
 use contactroll_dynamics::{Config, CoreError, Simulation};
+
+mod batch;
 
 create_exception!(
     contactroll._core,
@@ -48,7 +48,9 @@ impl Simulator {
         Ok(Simulator { config, plant })
     }
 
-    /// Run the whole span. `progress(fraction)` is called about 100 times.
+    /// Run the whole span. `progress(fraction)` is called about 100 times. The GIL is
+    /// released while the core steps (taken back for each progress call), so other Python
+    /// threads run meanwhile.
     #[pyo3(signature = (progress=None))]
     fn run<'py>(
         &self,
@@ -58,52 +60,22 @@ impl Simulator {
         let mut sim = Simulation::new(&self.config).map_err(to_py_err)?;
         let started = std::time::Instant::now();
         let mut callback_error: Option<PyErr> = None;
-        let result = sim.run(|fraction| {
-            if let Err(e) = py.check_signals() {
-                callback_error = Some(e);
-                return false;
-            }
-            if let Some(cb) = &progress {
-                if let Err(e) = cb.call1(py, (fraction,)) {
-                    callback_error = Some(e);
-                    return false;
-                }
-            }
-            true
+        let result = py.allow_threads(|| {
+            sim.run(|fraction| {
+                Python::with_gil(|py| {
+                    let called = py.check_signals().and_then(|_| match &progress {
+                        Some(cb) => cb.call1(py, (fraction,)).map(|_| ()),
+                        None => Ok(()),
+                    });
+                    called.map_err(|e| callback_error = Some(e)).is_ok()
+                })
+            })
         });
         if let Some(e) = callback_error {
             return Err(e);
         }
         result.map_err(to_py_err)?;
-        let wall = started.elapsed().as_secs_f64();
-
-        let out = PyDict::new_bound(py);
-        let columns = PyDict::new_bound(py);
-        for (name, data) in COLUMNS.iter().zip(&sim.recorder.data) {
-            columns.set_item(*name, PyArray1::from_slice_bound(py, data))?;
-        }
-        out.set_item("columns", columns)?;
-        let events = PyList::empty_bound(py);
-        for ev in &sim.events {
-            let d = PyDict::new_bound(py);
-            d.set_item("t_start", ev.t_start)?;
-            d.set_item("t_end", ev.t_end)?;
-            d.set_item("min_delta", ev.min_delta)?;
-            d.set_item("open", ev.open)?;
-            events.append(d)?;
-        }
-        out.set_item("events", events)?;
-        let stats = PyDict::new_bound(py);
-        stats.set_item("delta_min", sim.stats.delta_min)?;
-        stats.set_item("delta_max", sim.stats.delta_max)?;
-        stats.set_item("first_touch", sim.stats.first_touch)?;
-        stats.set_item("n_samples", sim.stats.n_samples)?;
-        stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
-        stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
-        stats.set_item("exact_samples", sim.exact.exact_samples)?;
-        stats.set_item("wall_time_s", wall)?;
-        out.set_item("stats", stats)?;
-        Ok(out)
+        batch::output(py, &sim, started.elapsed().as_secs_f64())
     }
 
     /// Continuous state matrix (8×8) at time `t`, contact closed; with `damping` the
@@ -194,6 +166,7 @@ fn expm<'py>(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
     m.add_function(wrap_pyfunction!(expm, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::run_many, m)?)?;
     m.add("NumericalError", m.py().get_type_bound::<NumericalError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

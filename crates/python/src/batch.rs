@@ -1,0 +1,77 @@
+//! Many small cases in one call (a study's chunk): the GIL is released for all of them, and
+//! a case that fails gives its exception in its place instead of losing the others.
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use contactroll_dynamics::recorder::COLUMNS;
+use contactroll_dynamics::{CoreError, Simulation};
+
+use crate::{to_py_err, Simulator};
+
+/// What a finished run gives Python: columns, bounce events and statistics.
+pub(crate) fn output<'py>(
+    py: Python<'py>,
+    sim: &Simulation,
+    wall: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new_bound(py);
+    let columns = PyDict::new_bound(py);
+    for (name, data) in COLUMNS.iter().zip(&sim.recorder.data) {
+        columns.set_item(*name, PyArray1::from_slice_bound(py, data))?;
+    }
+    out.set_item("columns", columns)?;
+    let events = PyList::empty_bound(py);
+    for ev in &sim.events {
+        let d = PyDict::new_bound(py);
+        d.set_item("t_start", ev.t_start)?;
+        d.set_item("t_end", ev.t_end)?;
+        d.set_item("min_delta", ev.min_delta)?;
+        d.set_item("open", ev.open)?;
+        events.append(d)?;
+    }
+    out.set_item("events", events)?;
+    let stats = PyDict::new_bound(py);
+    stats.set_item("delta_min", sim.stats.delta_min)?;
+    stats.set_item("delta_max", sim.stats.delta_max)?;
+    stats.set_item("first_touch", sim.stats.first_touch)?;
+    stats.set_item("n_samples", sim.stats.n_samples)?;
+    stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
+    stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
+    stats.set_item("exact_samples", sim.exact.exact_samples)?;
+    stats.set_item("wall_time_s", wall)?;
+    out.set_item("stats", stats)?;
+    Ok(out)
+}
+
+/// Run every simulator's whole span, one after the other, with the GIL released. Returns a
+/// list in the same order: the dict `Simulator.run()` gives, or the exception the run
+/// raised (`NumericalError`, `ValueError`) as a value.
+#[pyfunction]
+pub(crate) fn run_many(
+    py: Python<'_>,
+    simulators: Vec<PyRef<'_, Simulator>>,
+) -> PyResult<PyObject> {
+    let configs: Vec<_> = simulators.iter().map(|s| s.config.clone()).collect();
+    drop(simulators);
+    let runs: Vec<Result<(Simulation, f64), CoreError>> = py.allow_threads(|| {
+        configs
+            .iter()
+            .map(|c| {
+                let started = std::time::Instant::now();
+                let mut sim = Simulation::new(c)?;
+                sim.run(|_| true)?;
+                Ok((sim, started.elapsed().as_secs_f64()))
+            })
+            .collect()
+    });
+    let out = PyList::empty_bound(py);
+    for run in runs {
+        match run {
+            Ok((sim, wall)) => out.append(output(py, &sim, wall)?)?,
+            Err(e) => out.append(to_py_err(e).value_bound(py))?,
+        }
+    }
+    Ok(out.into_any().unbind())
+}

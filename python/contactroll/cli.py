@@ -394,6 +394,15 @@ def _register_analyse() -> None:
 _register_analyse()
 
 
+def _register_study() -> None:
+    from .cli_study import study
+
+    app.command(name="study")(study)
+
+
+_register_study()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``contactroll`` script; usage errors become one line too.
 

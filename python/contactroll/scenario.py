@@ -64,6 +64,7 @@ __all__ = [
     "schedule_sample",
     "sample_in_force",
     "set_point_at",
+    "field_of",
 ]
 
 #: Infinity in every JSON file contactroll writes (JSON has no inf): the core reads values of
@@ -1219,6 +1220,34 @@ def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
         node[last] = copy.deepcopy(value)
     else:
         raise ScenarioError(dotted, "no such parameter")
+
+
+def field_of(scenario: Scenario, dotted: str) -> tuple[Parameter, str]:
+    """The record of a field of ``scenario`` by its dotted name (``drive.damping_constant``,
+    ``excitation[0].amplitude``) and the unit its values take there (an amplitude's unit
+    follows its excitation's target: N on a mass, m on the surface).
+
+    Raises
+    ------
+    ScenarioError
+        If the scenario has no such field.
+    """
+    data = scenario.model_dump(mode="python")
+    _set_dotted(data, dotted, None)  # raises for a name the scenario does not have
+    parts = _parse_dotted(dotted)
+    name = ".".join(str(x) for x in parts if not isinstance(x, int))
+    section = name.rpartition(".")[0]
+    records = [p for p in section_parameters(section) if p.name == name]
+    if section == "excitation" and isinstance(parts[1], int):
+        exc = data["excitation"][parts[1]]
+        records = [p for p in records if exc["kind"] in p.kinds] or records
+        for p in records:
+            if p.unit in _TARGET_UNITS:
+                units = _TARGET_UNITS[p.unit]
+                return p, units[1] if exc.get("target") == "surface" else units[0]
+    if not records:
+        raise ScenarioError(dotted, "is not a parameter of its own (name a field inside it)")
+    return records[0], records[0].unit
 
 
 # -- ValidationError -> one line ----------------------------------------------------------

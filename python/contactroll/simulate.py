@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from .result import Result
     from .scenario import Scenario
 
-__all__ = ["simulate", "SimulationError", "compile_scenario"]
+__all__ = ["simulate", "SimulationError", "compile_scenario", "result_of", "run_error"]
 
 
 class SimulationError(RuntimeError):
@@ -155,23 +155,35 @@ def simulate(
     SimulationError
         If the run fails numerically (``contactroll._core.NumericalError``).
     """
-    import numpy as np
-
-    from .result import Result
     from .scenario import Scenario, load_scenario
-    from .summary import bounce_event_table, build_summary
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     core = _core()
     sim = compile_scenario(scenario)
-    numerical = getattr(core, "NumericalError", ())
     try:
         out = sim.run(progress)
-    except numerical as exc:  # type: ignore[misc]
-        raise SimulationError(f"numerical failure: {_one_line(str(exc))}") from None
-    except ValueError as exc:
-        raise SimulationError(f"the core refused to run: {_one_line(str(exc))}") from None
+    except (core.NumericalError, ValueError) as exc:
+        raise run_error(exc) from None
+    return result_of(scenario, sim, out)
+
+
+def run_error(exc: Exception) -> SimulationError:
+    """The core's error of a run (``NumericalError``, ``ValueError``) as one line."""
+    if isinstance(exc, _core().NumericalError):
+        return SimulationError(f"numerical failure: {_one_line(str(exc))}")
+    return SimulationError(f"the core refused to run: {_one_line(str(exc))}")
+
+
+def result_of(scenario: Scenario, sim: Any, out: dict[str, Any]) -> Result:
+    """The :class:`~contactroll.result.Result` of a finished core run ``out`` (what
+    ``Simulator.run`` or ``_core.run_many`` gives) of ``sim``, compiled from ``scenario``:
+    the summary with its eigenvalues and damping-loop margins."""
+    import numpy as np
+
+    from .result import Result
+    from .summary import bounce_event_table, build_summary
+
     columns = {k: np.asarray(v) for k, v in out["columns"].items()}
     stats = dict(out.get("stats", {}))
     echo = scenario.to_si_dict()

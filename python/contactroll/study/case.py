@@ -1,0 +1,69 @@
+"""One chunk of a study's cases, run where the pool puts it (a local process, a Dask
+worker): each case is the base scenario with its parameters replaced, compiled, and all the
+chunk's cases run in one call into the core (``_core.run_many``, GIL released); then the
+metrics. A case that fails gives a row with its error; the others go on."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from ..scenario import Scenario
+
+__all__ = ["run_chunk", "OK", "FAILED"]
+
+#: A case's status in the table.
+OK, FAILED = "ok", "failed"
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+def run_chunk(
+    base: Scenario,
+    chunk: list[tuple[int, dict[str, Any]]],
+    metrics: tuple[str, ...],
+    keep_results: bool = False,
+) -> list[dict[str, Any]]:
+    """Run the cases ``(index, {dotted name: SI value})`` of a chunk.
+
+    Returns
+    -------
+    list of dict
+        Per case, in order: ``index``, ``status`` (``ok`` or ``failed``), ``error`` (one
+        line, empty if ok), ``wall_time_s`` (this case's building, run and metrics), the
+        metrics' columns; with ``keep_results`` also ``result`` (the
+        :class:`~contactroll.result.Result`, for the runner to write).
+    """
+    from .. import _core
+    from ..simulate import compile_scenario, result_of, run_error
+    from .metrics import measure
+
+    rows: list[dict[str, Any]] = []
+    built: list[tuple[dict[str, Any], Scenario, Any]] = []
+    for index, changes in chunk:
+        started = time.perf_counter()
+        row: dict[str, Any] = {"index": index, "status": OK, "error": ""}
+        rows.append(row)
+        try:
+            scenario = base.with_changes(changes)
+            built.append((row, scenario, compile_scenario(scenario)))
+        except Exception as exc:  # noqa: BLE001 - an invalid case is recorded, not fatal
+            row.update(status=FAILED, error=_one_line(exc))
+        row["wall_time_s"] = time.perf_counter() - started
+    outs = _core.run_many([sim for _, _, sim in built])
+    for (row, scenario, sim), out in zip(built, outs, strict=True):
+        started = time.perf_counter()
+        try:
+            if isinstance(out, Exception):
+                raise run_error(out)
+            result = result_of(scenario, sim, out)
+            row.update(measure(result, metrics))
+            if keep_results:
+                row["result"] = result
+        except Exception as exc:  # noqa: BLE001 - as above
+            row.update(status=FAILED, error=_one_line(exc))
+        core = 0.0 if isinstance(out, Exception) else float(out["stats"]["wall_time_s"])
+        row["wall_time_s"] += core + time.perf_counter() - started
+    return rows

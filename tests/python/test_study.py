@@ -1,0 +1,249 @@
+"""Studies: the study file checked at the edge, the same table on the local pool and on a
+Dask cluster, resume after a kill, a lost Dask worker's case retried, a failing case
+recorded."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from contactroll.cli import main
+from contactroll.study import load_study, run_study
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _study(tmp_path: Path, body: str, name: str = "s.toml", scenario: Path | None = None) -> Path:
+    path = tmp_path / name
+    path.write_text(f'scenario = "{scenario or DATA / "small-winder.toml"}"\n' + body)
+    return path
+
+
+GRID = """
+metrics = ["bouncing", "largest_gap", "nip_force_variation", "amplitudes", "margins"]
+[[parameter]]
+name = "excitation[0].amplitude"
+values = ["500 N", "2 kN", "5 kN"]
+[[parameter]]
+name = "drive.damping_constant"
+from = "2000 N*s/m"
+to = "2e5 N*s/m"
+steps = 3
+spacing = "log"
+"""
+
+
+def _table(folder: Path) -> pd.DataFrame:
+    return pd.read_parquet(folder / "study.parquet").drop(columns=["wall_time_s"])
+
+
+@pytest.mark.parametrize(
+    "body, named",
+    [
+        (
+            '[[parameter]]\nname = "drive.dampin_constant"\nvalues = [1.0]\n',
+            "drive.dampin_constant",
+        ),
+        ('[[parameter]]\nname = "drive.damping_constant"\nvalues = ["3 kN"]\n', "values[0]"),
+        ('[[parameter]]\nname = "drive.damping_constant"\nvalues = []\n', "values"),
+        (
+            '[[parameter]]\nname = "drive.force_set"\nfrom = "3 kN"\nto = "1 kN"\nsteps = 3\n',
+            "parameter[0].to",
+        ),
+        (
+            'metrics = ["bounce"]\n[[parameter]]\nname = "drive.force_set"\nvalues = [1e3]\n',
+            "metrics[0]",
+        ),
+        ('colour = 1\n[[parameter]]\nname = "drive.force_set"\nvalues = [1e3]\n', "colour"),
+    ],
+)
+def test_invalid_study_file_is_one_line_naming_it_exit_2_nothing_written(
+    tmp_path, capsys, body, named
+):
+    out = tmp_path / "out"
+    code = main(["study", str(_study(tmp_path, body)), "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert err.startswith("error: ") and "\n" not in err and named in err, err
+    assert not out.exists()
+
+
+def test_a_grid_gives_a_row_per_combination_with_parameters_in_si(tmp_path):
+    out = tmp_path / "out"
+    summary = run_study(load_study(_study(tmp_path, GRID)), out, workers=1, progress=False)
+    table = pd.read_parquet(out / "study.parquet")
+    assert summary["ok"] == len(table) == 9 and (table["status"] == "ok").all()
+    assert sorted(set(table["excitation[0].amplitude"])) == [500.0, 2000.0, 5000.0]
+    assert sorted(set(table["drive.damping_constant"])) == pytest.approx([2e3, 2e4, 2e5])
+    assert table["bouncing"].dtype == "bool"
+    # More disturbance, more nip-force variation (B_L fixed).
+    row = table[table["drive.damping_constant"] == table["drive.damping_constant"].min()]
+    assert row["nip_force_variation_n"].is_monotonic_increasing
+    info = json.loads((out / "study.json").read_text())
+    assert info["kind"] == "contactroll-study" and info["status"] == "complete"
+    assert info["study"]["parameters"][0]["values"] == [500.0, 2000.0, 5000.0]
+    assert {"core", "python", "contactroll"} <= set(info["versions"])
+
+
+def test_latin_hypercube_is_seeded_and_fills_every_stratum(tmp_path):
+    body = """
+[sampling]
+kind = "latin_hypercube"
+samples = 8
+seed = 3
+[[parameter]]
+name = "excitation[0].amplitude"
+from = "100 N"
+to = "900 N"
+"""
+    from contactroll.study.cases import study_cases
+
+    a = study_cases(load_study(_study(tmp_path, body)))
+    b = study_cases(load_study(_study(tmp_path, body)))
+    assert a == b and len(a) == 8
+    strata = sorted(int((c["excitation[0].amplitude"] - 100) // 100) for c in a)
+    assert strata == list(range(8))
+
+
+def test_a_case_with_an_invalid_value_is_recorded_as_failed_and_the_study_goes_on(tmp_path):
+    body = '[[parameter]]\nname = "plant.slider_mass"\nvalues = ["150 kg", "-3 kg", "200 kg"]\n'
+    out = tmp_path / "out"
+    summary = run_study(load_study(_study(tmp_path, body)), out, workers=1, progress=False)
+    table = pd.read_parquet(out / "study.parquet")
+    assert list(table["status"]) == ["ok", "failed", "ok"]
+    assert summary["failed"] == 1
+    error = table["error"][1]
+    assert "plant.slider_mass" in error and "-3" in error and "\n" not in error
+
+
+def test_keep_results_writes_each_case_result_folder(tmp_path):
+    body = 'keep = "results"\n[[parameter]]\nname = "drive.force_set"\nvalues = [2e3, 3e3]\n'
+    out = tmp_path / "out"
+    run_study(load_study(_study(tmp_path, body)), out, workers=1, progress=False)
+    from contactroll import Result
+
+    r = Result.load(out / "cases" / "case-000001")
+    assert r.scenario["drive"]["force_set"] == 3e3
+
+
+SLOW = """
+[[parameter]]
+name = "excitation[0].amplitude"
+from = "100 N"
+to = "1 kN"
+steps = 24
+"""
+
+
+def test_resume_after_the_runner_is_killed_runs_each_case_exactly_once(tmp_path):
+    scenario = tmp_path / "slow.toml"
+    text = (DATA / "small-winder.toml").read_text()
+    scenario.write_text(
+        text.replace("end = 3500.5", "end = 3530.0").replace("every = 2", "every = 200")
+    )
+    study = _study(tmp_path, SLOW, scenario=scenario)
+    out = tmp_path / "out"
+    cmd = [
+        sys.executable,
+        "-m",
+        "contactroll",
+        "study",
+        str(study),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--chunk",
+        "1",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cases = out / "cases"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(list(cases.glob("case-*.json"))) < 4:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = {p.name: p.stat().st_mtime_ns for p in cases.glob("case-*.json")}
+    assert 4 <= len(before) < 24, len(before)
+    assert not (out / "study.parquet").exists()
+    summary = run_study(load_study(study), out, workers=1, progress=False)
+    table = pd.read_parquet(out / "study.parquet")
+    assert sorted(table["index"]) == list(range(24)) and (table["status"] == "ok").all()
+    assert summary["skipped"] == len(before) and summary["run_now"] == 24 - len(before)
+    after = {p.name: p.stat().st_mtime_ns for p in cases.glob("case-*.json")}
+    assert all(after[n] == t for n, t in before.items())  # no finished case recomputed
+
+
+def test_another_study_into_the_same_folder_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    run_study(load_study(_study(tmp_path, GRID)), out, workers=1, progress=False)
+    other = _study(tmp_path, GRID.replace('"5 kN"', '"6 kN"'), name="other.toml")
+    assert main(["study", str(other), "--out", str(out)]) == 2
+    assert "holds another study" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=40,
+    ) as c:
+        yield c
+
+
+def test_local_pool_and_dask_give_identical_tables(tmp_path, cluster):
+    spec = load_study(_study(tmp_path, GRID))
+    run_study(spec, tmp_path / "local", workers=2, progress=False)
+    run_study(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    pd.testing.assert_frame_equal(_table(tmp_path / "local"), _table(tmp_path / "dask"))
+    where = json.loads((tmp_path / "dask" / "study.json").read_text())["where"]
+    assert "Dask scheduler" in where
+
+
+def test_a_dask_worker_killed_mid_case_loses_no_case(tmp_path, cluster):
+    from distributed import Client
+
+    scenario = tmp_path / "slow.toml"
+    text = (DATA / "small-winder.toml").read_text()
+    scenario.write_text(
+        text.replace("end = 3500.5", "end = 3560.0").replace("every = 2", "every = 500")
+    )
+    body = SLOW.replace("steps = 24", "steps = 6")
+    spec = load_study(_study(tmp_path, body, scenario=scenario))
+    out = tmp_path / "out"
+    result: dict = {}
+    runner = threading.Thread(
+        target=lambda: result.update(
+            run_study(spec, out, scheduler=cluster.scheduler_address, chunk=1, progress=False)
+        )
+    )
+    with Client(cluster.scheduler_address) as client:
+        pids = client.run(os.getpid)
+        runner.start()
+        killed = None
+        deadline = time.monotonic() + 60
+        while killed is None and time.monotonic() < deadline:
+            busy = [w for w, tasks in client.processing().items() if tasks]
+            if busy and (out / "cases").is_dir():  # one case finished: the others are mid-run
+                killed = pids[busy[0]]
+                os.kill(killed, signal.SIGKILL)
+            time.sleep(0.01)
+        runner.join(120)
+    assert killed is not None
+    table = pd.read_parquet(out / "study.parquet")
+    assert sorted(table["index"]) == list(range(6)) and (table["status"] == "ok").all()
+    assert result["lost"] == 0

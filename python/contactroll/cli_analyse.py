@@ -29,6 +29,10 @@ Source = Annotated[
 Out = Annotated[Path | None, typer.Option("--out", "-o", help="Output directory.")]
 Report = Annotated[bool, typer.Option("--report/--no-report", help="Also write report.html.")]
 Workers = Annotated[int, typer.Option(help="Processes for the time simulations.", min=1)]
+Scheduler = Annotated[
+    str | None,
+    typer.Option(help="A Dask scheduler's address (tcp://HOST:PORT): run the simulations there."),
+]
 Time = Annotated[
     str | None, typer.Option(help="Winding time to analyse, s or a unit string ('1889 s').")
 ]
@@ -244,6 +248,7 @@ def operating_range(
     out: Out = None,
     report: Report = False,
     workers: Workers = 2,
+    scheduler: Scheduler = None,
     frequencies: Annotated[
         str | None,
         typer.Option(
@@ -273,7 +278,7 @@ def operating_range(
         out,
         report,
         lambda sc, _: jobs.operating_range(
-            sc, frequencies=freqs, damping_constants=bls, workers=workers
+            sc, frequencies=freqs, damping_constants=bls, workers=workers, scheduler=scheduler
         ),
     )
 
@@ -284,12 +289,19 @@ def tune(
     out: Out = None,
     report: Report = False,
     workers: Workers = 2,
+    scheduler: Scheduler = None,
 ) -> None:
     """Recommend B_L: largest bouncing margin with gain margin ≥ 6 dB and phase margin ≥ 45°
     at every diameter of the winding."""
     from .analysis import jobs
 
-    _run("tune", source, out, report, lambda sc, _: jobs.tune(sc, workers=workers))
+    _run(
+        "tune",
+        source,
+        out,
+        report,
+        lambda sc, _: jobs.tune(sc, workers=workers, scheduler=scheduler),
+    )
 
 
 @analyse_app.command()

@@ -698,6 +698,16 @@ PARAMETERS: tuple[Parameter, ...] = (
         kinds=("sine", "unbalance"),
     ),
     P(
+        "excitation.fade_in",
+        "s",
+        "float",
+        nonneg(),
+        0.0,
+        "time over which the amplitude fades in from the start (raised cosine; 0: switched "
+        "on at once): a persistent disturbance without the switch-on transient",
+        kinds=("sine",),
+    ),
+    P(
         "excitation.duty",
         "1",
         "float",

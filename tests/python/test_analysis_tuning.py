@@ -155,3 +155,9 @@ def test_a_diameter_that_bounces_without_the_disturbance_does_not_choose_the_b_l
     assert rec["bouncing_margin_operating_point"] == max(at_point)
     assert rec["recommended_damping_constant"] > rec["candidates"][0]["damping_constant"]
     assert "even without the disturbance" in rec["reasoning"]
+
+
+def test_tune_states_which_disturbance_it_judged(recommendation):
+    """The bouncing margins are those of the scenario's sine switched on at its start."""
+    assert recommendation["disturbance_model"].startswith("suddenly applied disturbance")
+    assert "suddenly applied disturbance" in recommendation["reasoning"]

@@ -158,8 +158,14 @@ def test_operating_range_of_the_test_stand_with_default_damping_constants_comple
     assert code == 0
     data = json.loads((out / "operating_range.json").read_text())
     assert data["frequency_hz"] == [7.95, 9.0]
-    assert data["failed"] == [] and not any(any(row) for row in data["unstable"])
-    assert all(a > 0 for row in data["max_amplitude"] for a in row)
+    sudden, persistent = data["suddenly_applied"], data["persistent"]
+    assert sudden["disturbance"] == "suddenly applied disturbance"
+    assert persistent["disturbance"] == "persistent disturbance"
+    assert data["failed"] == [] and not any(any(row) for row in sudden["unstable"])
+    assert all(a > 0 for row in sudden["max_amplitude"] for a in row)
+    assert all(a > 0 for row in persistent["max_amplitude"] for a in row)
+    # The faded-in time simulations agree with the steady threshold (persistent).
+    assert all(abs(c["deviation"]) < 0.01 for c in persistent["faded_in_checks"])
 
 
 def test_operating_range_takes_the_damping_constants_and_reports_unstable_ones(tmp_path, capsys):
@@ -175,7 +181,8 @@ def test_operating_range_takes_the_damping_constants_and_reports_unstable_ones(t
     assert code == 0
     data = json.loads((out / "operating_range.json").read_text())
     assert data["damping_constant"] == [5500.0, 7e5]
-    assert data["unstable"] == [[False], [True]]
+    assert data["suddenly_applied"]["unstable"] == [[False], [True]]
+    assert data["persistent"]["max_amplitude"][1] == [None]  # no steady state: unstable
     assert "unstable" in capsys.readouterr().out
 
 

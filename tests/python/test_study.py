@@ -4,6 +4,7 @@ recorded."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
@@ -13,6 +14,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -247,3 +249,23 @@ def test_a_dask_worker_killed_mid_case_loses_no_case(tmp_path, cluster):
     table = pd.read_parquet(out / "study.parquet")
     assert sorted(table["index"]) == list(range(6)) and (table["status"] == "ok").all()
     assert result["lost"] == 0
+
+
+def test_the_operating_range_runs_on_the_dask_cluster_and_inside_its_workers(cluster):
+    """Through --scheduler the bisections go to the cluster; an analysis run inside a Dask
+    worker (daemonic: it may not start processes) runs its cases in that worker."""
+    from distributed import Client
+
+    from contactroll import load_scenario
+    from contactroll.analysis.operating_range import operating_range_map
+
+    cfg = load_scenario("paper-winder").to_core_config()
+    args = (cfg, [10.0], [5000.0, 1e5])
+    here = operating_range_map(*args, workers=1)
+    there = operating_range_map(*args, scheduler=cluster.scheduler_address)
+    with Client(cluster.scheduler_address) as client:
+        # (submit's own ``workers`` picks Dask workers: bind the analysis's through partial)
+        inside = client.submit(functools.partial(operating_range_map, workers=2), *args).result()
+    for got in (there, inside):
+        for key in ("amplitude", "bouncing_amplitude", "persistent_amplitude"):
+            np.testing.assert_array_equal(got[key], here[key])

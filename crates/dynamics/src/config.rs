@@ -291,6 +291,10 @@ pub enum ExcitationConfig {
         start: f64,
         #[serde(default = "inf")]
         stop: f64,
+        /// Raised-cosine fade-in of the amplitude over this time from the start, s (0: the
+        /// sine switches on at once): a persistent disturbance without a switch-on transient.
+        #[serde(default)]
+        fade_in: f64,
     },
     Sweep {
         #[serde(default = "d_target")]
@@ -736,9 +740,19 @@ impl ExcitationConfig {
             ExcitationConfig::Sine {
                 amplitude,
                 frequency,
+                fade_in,
                 ..
+            } => {
+                check(amplitude.is_finite(), &f("amplitude"), *amplitude, "finite")?;
+                positive(&f("frequency"), *frequency)?;
+                check(
+                    fade_in.is_finite() && *fade_in >= 0.0,
+                    &f("fade_in"),
+                    *fade_in,
+                    "finite and >= 0",
+                )?;
             }
-            | ExcitationConfig::Triangle {
+            ExcitationConfig::Triangle {
                 amplitude,
                 frequency,
                 ..

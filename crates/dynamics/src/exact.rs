@@ -349,6 +349,7 @@ impl ExactStepper {
                     frequency,
                     start,
                     stop,
+                    fade_in,
                     ..
                 } => {
                     oscillators.push(Oscillator {
@@ -359,7 +360,12 @@ impl ExactStepper {
                         start: *start,
                         stop: *stop,
                     });
-                    spans.push(span(*start, *stop, true));
+                    // RK4 while the amplitude fades in; exact once it is constant.
+                    let faded = (*start + *fade_in).min(*stop);
+                    if *fade_in > 0.0 {
+                        spans.push(span(*start, faded, false));
+                    }
+                    spans.push(span(faded, *stop, true));
                 }
                 E::Multisine {
                     target,

@@ -25,6 +25,7 @@ enum Shape {
         amplitude: f64,
         omega: f64,
         phase: f64,
+        fade_in: f64,
     },
     Sweep {
         amplitude: f64,
@@ -257,6 +258,7 @@ impl Excitation {
                 phase,
                 start,
                 stop,
+                fade_in,
             } => (
                 *target,
                 *start,
@@ -265,6 +267,7 @@ impl Excitation {
                     amplitude: *amplitude,
                     omega: 2.0 * PI * frequency,
                     phase: *phase,
+                    fade_in: *fade_in,
                 },
             ),
             E::Sweep {
@@ -584,7 +587,9 @@ impl Excitation {
     pub fn sine_at_sample(&self, t: f64) -> Option<(f64, f64)> {
         let at_sample = t == self.t_sample && t >= self.start && t < self.stop;
         match self.shape {
-            Shape::Sine { amplitude, .. } if at_sample && self.period.is_finite() => {
+            Shape::Sine {
+                amplitude, fade_in, ..
+            } if at_sample && self.period.is_finite() && t - self.start >= fade_in => {
                 let (s, c) = self.sample_sin_cos;
                 Some((amplitude * s, amplitude * c))
             }
@@ -608,6 +613,7 @@ impl Excitation {
                 amplitude,
                 omega,
                 phase,
+                fade_in,
             } => {
                 let d = t - self.t_sample;
                 // At a stage time (t = t_k + j·h/2 up to the round-off of t, ~1e-12 s at hours
@@ -622,6 +628,14 @@ impl Excitation {
                     }
                     _ => (omega * tau + phase).sin_cos(),
                 };
+                let since = t - self.start;
+                if since < *fade_in {
+                    // w = (1 − cos(π·since/fade))/2 rises from 0 to 1 with zero slope at both
+                    // ends; d/dt (A·w·sin) = A·(w·ω·cos + w'·sin).
+                    let (ws, wc) = (PI * since / fade_in).sin_cos();
+                    let (w, dw) = (0.5 * (1.0 - wc), 0.5 * PI / fade_in * ws);
+                    return (amplitude * w * s, amplitude * (w * omega * c + dw * s));
+                }
                 (amplitude * s, amplitude * omega * c)
             }
             _ => self.eval_other(tau, t, winding),

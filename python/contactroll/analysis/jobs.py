@@ -446,11 +446,14 @@ def operating_range(
     scenario: Scenario,
     frequencies: tuple[float, ...] | None = None,
     damping_constants: tuple[float, ...] | None = None,
-    workers: int = 2,
+    workers: int | None = 2,
+    scheduler: str | None = None,
 ) -> Analysis:
-    """Largest excitation amplitude without bouncing versus frequency for several B_L (time
-    simulations, bisection on the amplitude), and the smallest B_L that keeps contact against
-    the scenario's own disturbance.
+    """Largest excitation amplitude without bouncing versus frequency for several B_L, for a
+    persistent disturbance (steady threshold of the linearised sampled loop, checked at the
+    scenario's frequency by a faded-in time simulation) and a suddenly applied one (time
+    simulations of the sine switched on at once, bisection on the amplitude), and the
+    smallest B_L that keeps contact against the scenario's own (suddenly applied) disturbance.
 
     ``frequencies`` (Hz) default to :func:`.operating_range.frequency_grid` (dense around the
     scenario's eigenfrequencies and its excitation), ``damping_constants`` (N·s/m) to
@@ -459,6 +462,8 @@ def operating_range(
     loses the others.
     """
     from .operating_range import (
+        PERSISTENT,
+        SUDDEN,
         damping_grid,
         frequency_grid,
         min_damping_for_contact,
@@ -470,7 +475,7 @@ def operating_range(
     cfg = core_config_of(scenario)
     kinds = {e["kind"] for e in cfg["excitation"]}
     if "sine" not in kinds and "film_stack" in kinds:
-        return _film_stack_operating_range(scenario, cfg, workers)
+        return _film_stack_operating_range(scenario, cfg, workers, scheduler)
     if "sine" not in kinds:
         raise ValueError(
             "excitation: the operating range needs a 'sine' (force map over frequency) or a "
@@ -480,22 +485,38 @@ def operating_range(
         frequencies = tuple(frequency_grid(cfg))
     if damping_constants is None:
         damping_constants = tuple(damping_grid(cfg))
-    rng = operating_range_map(scenario, list(frequencies), list(damping_constants), workers=workers)
+    rng = operating_range_map(
+        scenario, list(frequencies), list(damping_constants), workers=workers, scheduler=scheduler
+    )
     need = min_damping_for_contact(scenario)
     exc = next(e for e in cfg["excitation"] if e["kind"] == "sine")
     f_exc = float(exc["frequency"])
+    checks = _faded_in_checks(scenario, f_exc, rng["damping_constant"], workers, scheduler)
     png = operating_range_figure(
         rng, marks=[(f_exc, float(exc["amplitude"]), "scenario disturbance")]
     )
     amp = np.asarray(rng["amplitude"])
     unstable = np.asarray(rng["unstable"])
     unit = "m" if rng["target"] == "surface" else "N"
+    persistent = np.asarray(rng["persistent_amplitude"])
     numbers = {
         "frequency_hz": rng["frequency"],
         "damping_constant": rng["damping_constant"],
-        "max_amplitude": amp.tolist(),
-        "bouncing_amplitude": np.asarray(rng["bouncing_amplitude"]).tolist(),
-        "unstable": unstable.tolist(),
+        "persistent": {
+            "disturbance": PERSISTENT,
+            "method": "steady penetration of the linearised sampled loop reaches the static "
+            "one: (F_press / C_CW) / |H_delta(jω)|; checked by faded-in time simulations",
+            "max_amplitude": np.where(np.isfinite(persistent), persistent, None).tolist(),
+            "faded_in_checks": checks,
+        },
+        "suddenly_applied": {
+            "disturbance": SUDDEN,
+            "method": "bisection of time simulations, the sine switched on at its start "
+            "(switch-on transient included)",
+            "max_amplitude": amp.tolist(),
+            "bouncing_amplitude": np.asarray(rng["bouncing_amplitude"]).tolist(),
+            "unstable": unstable.tolist(),
+        },
         "failed": rng["failed"],
         "target": rng["target"],
         "pressing_force": rng["pressing_force"],
@@ -503,10 +524,26 @@ def operating_range(
         "min_damping_for_contact": need,
     }
     freqs = rng["frequency"]
-    summary = [("smallest B_L keeping contact against the scenario's disturbance", _need(need))]
-    for b, row, bad in zip(rng["damping_constant"], amp, unstable, strict=True):
-        summary.append((f"B_L = {b:.3g} N·s/m", _range_line(freqs, row, bad, f_exc, unit)))
-    summary.append(("time simulations", str(rng["simulations"] + need.get("simulations", 0))))
+    summary = [
+        (
+            "smallest B_L keeping contact against the scenario's disturbance (suddenly applied)",
+            _need(need),
+        )
+    ]
+    for b, row, steady, bad, check in zip(
+        rng["damping_constant"], amp, persistent, unstable, checks, strict=True
+    ):
+        summary.append(
+            (
+                f"B_L = {b:.3g} N·s/m, {PERSISTENT}",
+                _range_line(freqs, steady, bad, f_exc, unit) + _check_line(check, unit),
+            )
+        )
+        summary.append(
+            (f"B_L = {b:.3g} N·s/m, {SUDDEN}", _range_line(freqs, row, bad, f_exc, unit))
+        )
+    runs = rng["simulations"] + need.get("simulations", 0) + sum(c["simulations"] for c in checks)
+    summary.append(("time simulations", str(runs)))
     warnings = [f"a case failed and is left out: {f}" for f in rng["failed"]]
     return Analysis(
         "operating_range",
@@ -514,6 +551,35 @@ def operating_range(
         [("operating_range.png", "Operating range: largest excitation without bouncing", png)],
         summary,
         warnings=warnings,
+    )
+
+
+def _faded_in_checks(scenario, frequency, damping_constants, workers, scheduler) -> list[dict]:
+    """Per B_L: the steady threshold at ``frequency`` and the faded-in time simulation's
+    bracket around it (they agree within ~1 % where the loop is linear in contact)."""
+    from .operating_range import _faded_case, _pool_map
+
+    cfg = scenario.to_core_config()
+    cases = [(cfg, float(frequency), float(b)) for b in damping_constants]
+    return [
+        {"damping_constant": float(b), "error": f"{type(r).__name__}: {r}"}
+        if isinstance(r, Exception)
+        else r
+        for b, r in zip(
+            damping_constants, _pool_map(_faded_case, cases, workers, scheduler), strict=True
+        )
+    ]
+
+
+def _check_line(check: dict, unit: str) -> str:
+    if "error" in check:
+        return f" (faded-in check failed: {check['error']})"
+    if check.get("steady") is None or not math.isfinite(check["steady"]):
+        return ""
+    return (
+        f"; faded-in simulation at {check['frequency']:g} Hz: contact kept at "
+        f"{check['amplitude']:.4g} {unit}, bounces at {check['bouncing_amplitude']:.4g} {unit} "
+        f"({100 * check['deviation']:+.2f} % from the steady threshold)"
     )
 
 
@@ -532,9 +598,9 @@ def _need(need: dict) -> str:
 def _range_line(freqs, row, unstable, f_exc: float, unit: str) -> str:
     """One B_L's row of the map: unstable, or the amplitude at the excitation frequency and
     the smallest over the grid (the dip at a mode)."""
-    if np.all(unstable):
-        return "unstable: the run diverges (B_L above the loop's limit)"
     row = np.asarray(row, dtype=float)
+    if np.all(unstable) or not np.any(np.isfinite(row) | np.isinf(row)):
+        return "unstable: the run diverges (B_L above the loop's limit)"
     parts = []
     if f_exc in freqs:
         parts.append(f"{row[freqs.index(f_exc)]:.4g} {unit} at {f_exc:g} Hz")
@@ -547,7 +613,9 @@ def _range_line(freqs, row, unstable, f_exc: float, unit: str) -> str:
     return "largest amplitude without bouncing " + ", ".join(parts)
 
 
-def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> Analysis:
+def _film_stack_operating_range(
+    scenario: Scenario, cfg: dict, workers: int | None, scheduler: str | None
+) -> Analysis:
     """Per-revolution disturbance: the largest film-stack height without bouncing versus web
     speed at several wound-roll diameters over the winding."""
     from .operating_range import film_stack_range
@@ -558,7 +626,7 @@ def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> 
     r_end = final_radius(cfg) or max(float(max(cfg["nip"]["radius"])), 1.5 * r_core)
     speeds = [v0 * k for k in (0.4, 0.6, 0.8, 1.0, 1.2)]
     radii = list(np.linspace(1.5 * r_core, r_end, 4))
-    rng = film_stack_range(scenario, speeds, radii, workers=workers)
+    rng = film_stack_range(scenario, speeds, radii, workers=workers, scheduler=scheduler)
     png = film_stack_range_figure(rng)
     h = np.asarray(rng["height"])
     numbers = {
@@ -590,13 +658,13 @@ def _film_stack_operating_range(scenario: Scenario, cfg: dict, workers: int) -> 
 # -- tuning ----------------------------------------------------------------------------
 
 
-def tune(scenario: Scenario, workers: int = 2) -> Analysis:
+def tune(scenario: Scenario, workers: int | None = 2, scheduler: str | None = None) -> Analysis:
     """Recommended B_L: the largest bouncing margin against the scenario's disturbance while
     gain margin ≥ 6 dB and phase margin ≥ 45° hold at every diameter of the winding."""
     from .plots_stability import tuning_figure
     from .tuning import margins_over_damping, recommend_damping_constant
 
-    rec = recommend_damping_constant(scenario, workers=workers)
+    rec = recommend_damping_constant(scenario, workers=workers, scheduler=scheduler)
     b = rec["recommended_damping_constant"]
     curve = margins_over_damping(
         scenario, rec["binding_diameter"], np.geomspace(b / 100, rec["admissible_limit"] * 3, 40)
@@ -604,6 +672,7 @@ def tune(scenario: Scenario, workers: int = 2) -> Analysis:
     png = tuning_figure(rec, curve)
     summary = [
         ("recommended damping constant", f"{b:.4g} N·s/m"),
+        ("disturbance judged as", rec["disturbance_model"]),
         ("bouncing margin there", f"{rec['bouncing_margin']:.3g} × the disturbance")
         if rec["worst_bouncing_diameter"] is None
         else (

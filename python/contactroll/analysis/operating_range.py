@@ -13,8 +13,21 @@ with a ``sine`` excitation works. Per-revolution disturbances (``film_stack``) a
 over the winding: web speed and wound-roll radius, at the winding time where the roll has that
 radius.
 
-Many independent cases run in a :class:`concurrent.futures.ProcessPoolExecutor`
-(``workers``); each case is a whole bisection, Python only steers it.
+Two disturbances, two answers, both named wherever they appear:
+
+- **persistent disturbance**: the sine has acted for long; the rolls lift off when the
+  steady dynamic penetration reaches the static one, ``A* = (F_press / C_CW) / |H_δ(jω)|``
+  with ``H_δ`` the penetration per unit excitation of the linearised sampled loop
+  (:func:`.transfer.linear_frf`, exact for the linear in-contact system), instant
+  (:func:`steady_threshold`). A time simulation whose sine fades in over many periods
+  (``fade_in``: no switch-on transient) checks it (:func:`max_amplitude_without_bouncing`
+  with ``fade_in``);
+- **suddenly applied disturbance**: the scenario's sine switched on at its start; the free
+  vibration excited at switch-on adds to the forced one (up to ~3× the steady nip force,
+  :data:`TRANSIENT_FACTOR`), found by bisection of time simulations.
+
+Many independent cases run on :class:`contactroll.study.Pool` (``workers`` local processes
+or a Dask ``scheduler``); each case is a whole bisection, Python only steers it.
 """
 
 from __future__ import annotations
@@ -23,7 +36,6 @@ import copy
 import json
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,6 +52,10 @@ __all__ = [
     "bounces",
     "nip_force_ratio",
     "max_amplitude_without_bouncing",
+    "steady_threshold",
+    "fade_in_time",
+    "PERSISTENT",
+    "SUDDEN",
     "operating_range_map",
     "frequency_grid",
     "damping_grid",
@@ -57,6 +73,10 @@ __all__ = [
 #: steady at 1000 N (3.3); the simulated boundaries of the paper winder at 10 Hz give 3.1 at
 #: B_L = 5000 and 3.3 at 3e5 N·s/m. Used only to seed brackets.
 TRANSIENT_FACTOR = 3.0
+
+#: The names of the two disturbances in maps, json and reports.
+PERSISTENT = "persistent disturbance"
+SUDDEN = "suddenly applied disturbance"
 
 #: Record so sparsely that a bisection step costs only the stepping (events are located by the
 #: stepper, not from the recorded samples).
@@ -241,8 +261,10 @@ def max_amplitude_without_bouncing(
     excitation: int | None = None,
     rel_tol: float = 0.01,
     max_amplitude: float = 1e7,
+    fade_in: float | None = None,
 ) -> dict:
-    """Largest amplitude of a sine disturbance that keeps the rolls in contact.
+    """Largest amplitude of a sine disturbance that keeps the rolls in contact: suddenly
+    applied (the scenario's sine as it is), or persistent with ``fade_in``.
 
     Parameters
     ----------
@@ -259,6 +281,11 @@ def max_amplitude_without_bouncing(
         Relative width of the final bracket.
     max_amplitude : float
         Give up (``inf``) above this amplitude (N, or m on the surface).
+    fade_in : float, optional
+        Fade the sine in over this time (s, raised cosine; :func:`fade_in_time` is long
+        enough to leave no switch-on transient) and run on for as long again after it: the
+        time-simulation check of the persistent threshold (:func:`steady_threshold`), which
+        then seeds the bracket. None: the sine switches on at once.
 
     Returns
     -------
@@ -277,8 +304,17 @@ def max_amplitude_without_bouncing(
     if damping_constant is not None:
         _set_damping(cfg, damping_constant)
     b = _damping_constant(cfg)
-    ratio = nip_force_ratio(cfg, float(exc["start"]), exc["frequency"], b, exc["target"])
-    seed = _pressing_force(cfg) / (TRANSIENT_FACTOR * ratio)
+    if fade_in:
+        _settled(cfg)
+        exc["fade_in"] = float(fade_in)
+        settle = max(float(fade_in), 2.0)
+        cfg["time"]["end"] = float(exc["start"]) + float(fade_in) + settle
+        exc["stop"] = min(float(exc.get("stop", JSON_INF)), cfg["time"]["end"] + 1.0)
+        cfg["time"]["analysis_window"] = [cfg["time"]["start"], cfg["time"]["end"]]
+        seed = float(steady_threshold(cfg, [exc["frequency"]], b, excitation=index)[0])
+    else:
+        ratio = nip_force_ratio(cfg, float(exc["start"]), exc["frequency"], b, exc["target"])
+        seed = _pressing_force(cfg) / (TRANSIENT_FACTOR * ratio)
     out = _amplitude_case(cfg, index, seed, rel_tol, max_amplitude)
     return {
         "frequency": float(exc["frequency"]),
@@ -288,7 +324,99 @@ def max_amplitude_without_bouncing(
         "unstable": out["unstable"],
         "seed": float(seed),
         "simulations": out["simulations"],
+        "disturbance": PERSISTENT if fade_in else SUDDEN,
+        "fade_in": float(fade_in or 0.0),
     }
+
+
+def _settled(cfg: dict) -> None:
+    """The drive as the schedule leaves it (force, B_L, damping on or off), for the whole
+    run: a persistent disturbance acts on the winder in that state."""
+    from .transfer import damping_constant_at
+
+    drive = cfg["drive"]
+    drive["force_set"] = _pressing_force(cfg)
+    drive["damping_constant"] = damping_constant_at(cfg, math.inf)
+    drive["damping_enabled"] = True
+    cfg["schedule"] = []
+
+
+def fade_in_time(core_config: dict, frequency: float, periods: float = 40.0) -> float:
+    """A fade-in (s) long enough that the start leaves no trace: ``periods`` of the sine,
+    and at least 8 time constants 1/(ζω) of the least damped mode below 2.5× the
+    excitation frequency (the free vibration a fade excites falls as the fade grows), at
+    most 60 s."""
+    from contactroll import _core
+
+    from ..summary import modal_summary
+
+    cfg = _config(core_config)
+    exc = cfg["excitation"][_sine_index(cfg, None)]
+    a = _core.Simulator(json.dumps(cfg, allow_nan=False)).linearised(float(exc["start"]), True)
+    modes = modal_summary(np.asarray(a))
+    slowest = max(
+        (
+            1.0 / (z * 2 * math.pi * f)
+            for f, z in zip(modes["natural_frequencies_hz"], modes["damping_ratios"], strict=False)
+            if f <= 2.5 * frequency and z > 0
+        ),
+        default=0.0,
+    )
+    return float(min(60.0, max(periods / frequency, 8.0 * slowest)))
+
+
+def steady_threshold(
+    scenario: Scenario | Result | dict,
+    frequencies: Sequence[float],
+    damping_constant: float | None = None,
+    *,
+    excitation: int | None = None,
+    t: float | None = None,
+) -> np.ndarray:
+    """Persistent disturbance: the sine amplitude at which the steady dynamic penetration of
+    the linearised sampled loop reaches the static one, ``(F_press / C_CW) / |H_δ(jω)|``
+    (``H_δ``: penetration per unit excitation, :func:`.transfer.linear_frf`).
+
+    Parameters
+    ----------
+    scenario : Scenario, Result or core config dict
+        With a ``sine`` excitation (its target is used).
+    frequencies : sequence of float
+        Hz.
+    damping_constant : float, optional
+        Total B_L, N·s/m (default: the scenario's, at the end of its schedule). The drive
+        is taken as the schedule leaves it (damping on or off, pressing force).
+    excitation : int, optional
+        Index of the sine (default: the first).
+    t : float, optional
+        Winding time of the linearisation, s (default: the sine's start).
+
+    Returns
+    -------
+    ndarray
+        N (or m for a ``surface`` target); ``inf`` where the nip force does not respond,
+        NaN where the sampled loop is unstable at this B_L (no steady state).
+    """
+    from .stability import sampled_loop, spectral_radius
+    from .transfer import damping_constant_at, linear_frf, nip_coefficients
+
+    cfg = _config(scenario)
+    exc = cfg["excitation"][_sine_index(cfg, excitation)]
+    if damping_constant is not None:
+        _set_damping(cfg, damping_constant)
+    _settled(cfg)
+    b = damping_constant_at(cfg, math.inf)
+    t = float(exc["start"]) if t is None else float(t)
+    f = np.asarray(frequencies, dtype=float)
+    if spectral_radius(sampled_loop(cfg, t), b) >= 1.0:
+        return np.full(f.shape, math.nan)
+    # Lift-off is delta < 0 (summary.json's bouncing): the dynamic penetration reaches the
+    # static one, F_press / C_CW. (The nip force reaches 0 a little earlier, by
+    # |1 + jω·b_CW/C_CW|: the core clamps the nip damping there, it does not lift off.)
+    stiffness, _ = nip_coefficients(cfg, t)
+    h = np.abs(linear_frf(cfg, t, f, exc["target"], "delta", sampled=True, damping_constant=b))
+    with np.errstate(divide="ignore"):
+        return _pressing_force(cfg) / stiffness / h
 
 
 def frequency_grid(
@@ -351,32 +479,43 @@ def round_down(x: float, digits: int = 2) -> float:
     return math.floor(x / scale * (1 + 1e-12)) * scale
 
 
+def _faded_case(args) -> dict:
+    """The persistent threshold at one frequency and B_L, and its faded-in check."""
+    cfg, frequency, damping_constant = args
+    steady = float(steady_threshold(cfg, [frequency], damping_constant)[0])
+    out = {"frequency": frequency, "damping_constant": damping_constant, "steady": steady}
+    if not math.isfinite(steady):
+        return {**out, "steady": None, "simulations": 0}
+    fade = fade_in_time(cfg, frequency)
+    sim = max_amplitude_without_bouncing(
+        cfg, frequency, damping_constant, rel_tol=0.004, fade_in=fade
+    )
+    middle = math.sqrt(sim["amplitude"] * sim["bouncing_amplitude"])
+    return {
+        **out,
+        "fade_in_s": fade,
+        "amplitude": sim["amplitude"],
+        "bouncing_amplitude": sim["bouncing_amplitude"],
+        "deviation": middle / steady - 1.0,
+        "simulations": sim["simulations"],
+    }
+
+
 def _map_case(args) -> dict:
     cfg, frequency, damping_constant, rel_tol = args
     return max_amplitude_without_bouncing(cfg, frequency, damping_constant, rel_tol=rel_tol)
 
 
-def _pool_map(fun, cases: list, workers: int) -> list:
-    """``fun`` of every case, in order, in ``workers`` processes. A case that raises gives
-    its exception in its place; the finished cases are kept."""
+def _pool_map(fun, cases: list, workers: int | None, scheduler: str | None = None) -> list:
+    """``fun`` of every case, in order, on :class:`contactroll.study.Pool` (``workers``
+    local processes, or the Dask cluster at ``scheduler``). A case that raises gives its
+    exception in its place; the finished cases are kept."""
+    from ..study.pool import Pool
 
-    def one(case):
-        try:
-            return fun(case)
-        except Exception as exc:  # noqa: BLE001 - one failed case must not lose the others
-            return exc
-
-    if workers <= 1 or len(cases) <= 1:
-        return [one(c) for c in cases]
-    with ProcessPoolExecutor(max_workers=min(workers, len(cases))) as pool:
-        futures = [pool.submit(fun, c) for c in cases]
-        out = []
-        for f in futures:
-            try:
-                out.append(f.result())
-            except Exception as exc:  # noqa: BLE001 - as above; also a broken worker
-                out.append(exc)
-        return out
+    if len(cases) <= 1 and scheduler is None:
+        workers = 1
+    with Pool(workers, scheduler) as pool:
+        return pool.map(fun, [(c,) for c in cases])
 
 
 def _failed(results: list) -> list[str]:
@@ -392,9 +531,11 @@ def operating_range_map(
     damping_constants: Sequence[float],
     *,
     rel_tol: float = 0.02,
-    workers: int = 2,
+    workers: int | None = 2,
+    scheduler: str | None = None,
 ) -> dict:
-    """The largest sine amplitude without bouncing over frequency, for several B_L.
+    """The largest sine amplitude without bouncing over frequency, for several B_L: for a
+    suddenly applied disturbance (time simulations) and a persistent one (steady threshold).
 
     Parameters
     ----------
@@ -408,12 +549,16 @@ def operating_range_map(
         Relative width of each bisection bracket.
     workers : int
         Processes running the cases (1: in this process).
+    scheduler : str, optional
+        A Dask scheduler's address: the cases run there.
 
     Returns
     -------
     dict
-        ``frequency`` (Hz), ``damping_constant`` (N·s/m), ``amplitude``: ndarray of shape
-        ``(len(damping_constants), len(frequencies))`` (N, or m on the surface), the largest
+        ``persistent_amplitude``: ndarray ``(len(damping_constants), len(frequencies))``,
+        :func:`steady_threshold` (NaN where the loop is unstable); and for the suddenly
+        applied disturbance: ``frequency`` (Hz), ``damping_constant`` (N·s/m),
+        ``amplitude``: same shape (N, or m on the surface), the largest
         amplitude that kept contact (NaN for a case that failed); ``bouncing_amplitude``, same
         shape, the smallest that bounced; ``unstable``, same shape: the run diverged at that
         B_L; ``failed``: one line per case that raised (the others are kept); ``target`` of
@@ -422,8 +567,9 @@ def operating_range_map(
     cfg = _config(scenario)
     index = _sine_index(cfg, None)
     cases = [(cfg, float(f), float(b), rel_tol) for b in damping_constants for f in frequencies]
-    results = _pool_map(_map_case, cases, workers)
+    results = _pool_map(_map_case, cases, workers, scheduler)
     shape = (len(damping_constants), len(frequencies))
+    persistent = np.array([steady_threshold(cfg, frequencies, b) for b in damping_constants])
 
     def grid(key, failed):
         return np.array([failed if isinstance(r, Exception) else r[key] for r in results]).reshape(
@@ -433,6 +579,7 @@ def operating_range_map(
     return {
         "frequency": [float(f) for f in frequencies],
         "damping_constant": [float(b) for b in damping_constants],
+        "persistent_amplitude": persistent.reshape(shape),
         "amplitude": grid("amplitude", math.nan),
         "bouncing_amplitude": grid("bouncing_amplitude", math.nan),
         "unstable": grid("unstable", False).astype(bool),
@@ -647,7 +794,8 @@ def film_stack_range(
     *,
     revolutions: float = 6.0,
     rel_tol: float = 0.03,
-    workers: int = 2,
+    workers: int | None = 2,
+    scheduler: str | None = None,
 ) -> dict:
     """Largest film-stack height without bouncing versus web speed, at several radii of the
     winding (per-revolution disturbance).
@@ -665,7 +813,7 @@ def film_stack_range(
         for r in radii
         for v in speeds
     ]
-    results = _pool_map(_height_case, cases, workers)
+    results = _pool_map(_height_case, cases, workers, scheduler)
     shape = (len(radii), len(speeds))
 
     def grid(key):

@@ -154,8 +154,25 @@ def operating_range_figure(
     scale, unit = (1e3, "mm") if surface else (1e-3, "kN")
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     colours = plt.cm.plasma(np.linspace(0.0, 0.8, len(result["damping_constant"])))
+    persistent = result.get("persistent_amplitude")
     for i, b in enumerate(result["damping_constant"]):
-        ax.plot(f, amp[i] * scale, marker="o", ms=3, color=colours[i], label=f"B_L = {b:.3g} N·s/m")
+        if persistent is not None:  # solid: persistent disturbance; dashed: suddenly applied
+            ax.plot(
+                f,
+                np.asarray(persistent)[i] * scale,
+                color=colours[i],
+                lw=1.6,
+                label=f"B_L = {b:.3g} N·s/m, persistent",
+            )
+        ax.plot(
+            f,
+            amp[i] * scale,
+            marker="o",
+            ms=3,
+            color=colours[i],
+            ls="--" if persistent is not None else "-",
+            label=f"B_L = {b:.3g} N·s/m" + (", suddenly applied" if persistent is not None else ""),
+        )
         ax.fill_between(f, 0, amp[i] * scale, color=colours[i], alpha=0.05)
     for fx, ax_amp, label in marks or []:
         ax.plot(fx, ax_amp * scale, marker="x", ms=9, mew=2, ls="none", label=label)

@@ -32,6 +32,7 @@ from ..scenario import Scenario, final_radius
 if TYPE_CHECKING:
     from ..result import Result
 from .operating_range import (
+    SUDDEN,
     _config,
     _pool_map,
     at_winding_time,
@@ -200,7 +201,9 @@ def _scores(results: list) -> list[float]:
     return [math.nan if isinstance(r, Exception) else float(r) for r in results]
 
 
-def _score_over_winding(cfg, kind, index, size, grid, at_operating_point, rows, rel_tol, workers):
+def _score_over_winding(
+    cfg, kind, index, size, grid, at_operating_point, rows, rel_tol, workers, scheduler=None
+):
     """Candidate scores over the winding. A candidate's score is the smallest of its bouncing
     margins at the operating point and at the diameters of ``rows`` where it was simulated
     (the scenario's span and disturbance moved there). The best candidate is simulated at
@@ -225,13 +228,15 @@ def _score_over_winding(cfg, kind, index, size, grid, at_operating_point, rows, 
     while (best := _best(scores(), at_operating_point)) not in checked:
         checked.add(best)
         cases = [(c, kind, index, size, grid[best], rel_tol) for c in moved]
-        per_diameter[best] = _scores(_pool_map(_margin_case, cases, workers))
+        per_diameter[best] = _scores(_pool_map(_margin_case, cases, workers, scheduler))
         worst = int(np.nanargmin(per_diameter[best]))
         if not per_diameter[best][worst] < at_operating_point[best]:
             break
         others = [i for i in range(len(grid)) if math.isnan(per_diameter[i][worst])]
         cases = [(moved[worst], kind, index, size, grid[i], rel_tol) for i in others]
-        for i, m in zip(others, _scores(_pool_map(_margin_case, cases, workers)), strict=True):
+        for i, m in zip(
+            others, _scores(_pool_map(_margin_case, cases, workers, scheduler)), strict=True
+        ):
             per_diameter[i][worst] = m
     return scores(), per_diameter
 
@@ -264,9 +269,14 @@ def recommend_damping_constant(
     candidates: int = 8,
     lowest: float | None = None,
     rel_tol: float = 0.01,
-    workers: int = 2,
+    workers: int | None = 2,
+    scheduler: str | None = None,
 ) -> dict:
     """Recommend the total damping constant B_L for a scenario and a disturbance.
+
+    The bouncing margins judge the disturbance as the scenario applies it: suddenly applied
+    (its sine switched on at its start, the switch-on transient included; ``disturbance_model``
+    in the result says so).
 
     Parameters
     ----------
@@ -291,6 +301,8 @@ def recommend_damping_constant(
         Relative accuracy of each bouncing-margin bisection.
     workers : int
         Processes for the candidates' time simulations.
+    scheduler : str, optional
+        A Dask scheduler's address: the time simulations run there.
 
     Returns
     -------
@@ -316,12 +328,23 @@ def recommend_damping_constant(
     lo = limit / 300.0 if lowest is None else float(lowest)
     grid = np.geomspace(lo, limit, candidates) if candidates > 1 else np.array([limit])
     grid = [round_down(float(b)) for b in grid]
-    results = _pool_map(_margin_case, [(cfg, kind, index, size, b, rel_tol) for b in grid], workers)
+    results = _pool_map(
+        _margin_case, [(cfg, kind, index, size, b, rel_tol) for b in grid], workers, scheduler
+    )
     at_operating_point = _scores(results)
     if all(math.isnan(x) for x in at_operating_point):
         raise ValueError(f"no candidate B_L could be simulated: {results[0]}")
     scores, over_winding = _score_over_winding(
-        cfg, kind, index, size, grid, at_operating_point, limits["rows"], rel_tol, workers
+        cfg,
+        kind,
+        index,
+        size,
+        grid,
+        at_operating_point,
+        limits["rows"],
+        rel_tol,
+        workers,
+        scheduler,
     )
     best = _best(scores, at_operating_point)
     recommended = grid[best]
@@ -380,7 +403,14 @@ def recommend_damping_constant(
         else f"the one diameter {rows[0]['diameter']:.3g} m of the frozen winding up to B_L = "
         f"{limit:.4g} N·s/m, where the {limits['binding']} binds"
     )
+    model = (
+        f"{SUDDEN} (the scenario's sine switched on at {exc['start']:g} s, switch-on "
+        "transient included)"
+        if kind == "sine"
+        else "the scenario's film stack, once per revolution from its start"
+    )
     reasoning = (
+        f"Bouncing is judged for the {model}. "
         f"Margins (GM ≥ {min_gain_margin_db:g} dB, PM ≥ {min_phase_margin_deg:g}°) hold at "
         f"{where}. Against the {described}, the "
         f"bouncing margin over {len(grid)} candidates is largest at {recommended:.3g} N·s/m "
@@ -416,6 +446,7 @@ def recommend_damping_constant(
             for b, s, o in zip(grid, scores, at_operating_point, strict=True)
         ],
         "disturbance": {"kind": kind, **{k: exc[k] for k in exc if k not in ("kind",)}},
+        "disturbance_model": model,
         "reasoning": reasoning,
     }
 

@@ -278,9 +278,17 @@ def report(
         typer.Option("--tune", help="Also recommend B_L and add it to summary.json and report."),
     ] = False,
 ) -> None:
-    """Rebuild report.html (and its PNGs) from a result DIR; the other files stay."""
+    """Rebuild report.html (and its PNGs) from a result DIR; the other files stay. On a
+    study folder: maps of every metric over the varied parameters (study.html)."""
     from .report import REPORT, write_report
     from .result import Result, ResultDirError
+    from .study.store import is_study_folder
+
+    if is_study_folder(directory):
+        from .report.study_maps import write_study_report
+
+        typer.echo(f"report:  {write_study_report(directory)}")
+        return
 
     try:
         result = Result.load(directory)

@@ -269,3 +269,28 @@ def test_the_operating_range_runs_on_the_dask_cluster_and_inside_its_workers(clu
     for got in (there, inside):
         for key in ("amplitude", "bouncing_amplitude", "persistent_amplitude"):
             np.testing.assert_array_equal(got[key], here[key])
+
+
+def test_report_on_a_study_draws_a_map_of_every_metric(tmp_path, capsys):
+    out = tmp_path / "out"
+    run_study(load_study(_study(tmp_path, GRID)), out, workers=1, progress=False)
+    assert main(["report", str(out)]) == 0
+    page = (out / "study.html").read_text()
+    for metric in ("largest_gap_m", "nip_force_variation_n", "gain_margin_db", "bouncing"):
+        png = out / "maps" / f"{metric}.png"
+        assert png.read_bytes().startswith(b"\x89PNG") and f"maps/{metric}.png" in page
+    assert "study.html" in capsys.readouterr().out
+
+
+def test_report_on_a_one_parameter_study_draws_lines(tmp_path):
+    from contactroll.report.study_maps import study_map
+
+    body = '[[parameter]]\nname = "drive.force_set"\nvalues = [2e3, 3e3, 4e3]\n'
+    out = tmp_path / "out"
+    run_study(load_study(_study(tmp_path, body)), out, workers=1, progress=False)
+    table = pd.read_parquet(out / "study.parquet")
+    table.attrs["parameters"] = ["drive.force_set"]
+    fig = study_map(table, "nip_force_variation_n", "drive.force_set")
+    (line,) = fig.axes[0].get_lines()
+    assert list(line.get_xdata()) == [2e3, 3e3, 4e3]
+    assert main(["report", str(out)]) == 0 and (out / "maps" / "bouncing.png").is_file()

@@ -16,7 +16,15 @@ from typing import Any
 from .cases import case_id
 from .spec import Study, StudyError
 
-__all__ = ["StudyFolder", "STUDY_JSON", "TABLE", "CASES", "KIND", "is_study_folder"]
+__all__ = [
+    "StudyFolder",
+    "STUDY_JSON",
+    "TABLE",
+    "CASES",
+    "KIND",
+    "is_study_folder",
+    "write_atomic",
+]
 
 STUDY_JSON = "study.json"
 TABLE = "study.parquet"
@@ -37,12 +45,12 @@ def is_study_folder(folder: str | os.PathLike[str]) -> bool:
         return False
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """``text`` into ``path``: a complete old or new file at every instant."""
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """``data`` (text as UTF-8) into ``path``: a complete old or new file at every instant."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode("utf-8") if isinstance(data, str) else data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)

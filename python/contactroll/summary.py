@@ -271,6 +271,37 @@ def _delta_min_window(
     return min(values) if values else None
 
 
+def dominant_frequencies(
+    columns: dict[str, np.ndarray], scenario: dict[str, Any]
+) -> tuple[list[float], list[float], list[str]]:
+    """``summary.json``'s ``dominant_frequencies_hz`` and ``dominant_amplitudes_m`` (of
+    ``x_cw`` in the analysis window, strongest first) and its aliasing ``warnings``."""
+    t = np.asarray(columns.get("t", np.empty(0)), dtype=float)
+    t0, t1 = _analysis_window(scenario, t)
+    sl = window_slice(t, t0, t1)
+    # Peaks closer than 3 bins are one Hann lobe; below 4 bins sits the leakage of the removed
+    # trend (the retreat of the growing roll), not a vibration.
+    freqs_hz: list[float] = []
+    amps_m: list[float] = []
+    tw = t[sl]
+    # An excitation above the recording's Nyquist frequency folds into a false peak: no
+    # dominant frequencies then, and a warning that says why.
+    warnings = aliased_excitations(scenario.get("excitation", []), _record_rate(scenario), (t0, t1))
+    if "x_cw" in columns and tw.size >= 16 and not warnings:
+        try:
+            f, a = amplitude_spectrum(tw, np.asarray(columns["x_cw"], dtype=float)[sl])
+        except ValueError:
+            f = a = None  # gaps between recording windows: no spectrum of this window
+        if f is not None:
+            df = float(f[1] - f[0])
+            peaks = dominant_peaks(
+                f, a, n=N_DOMINANT, min_separation_hz=3 * df, fmin=4 * df, rel_height=0.02
+            )
+            freqs_hz = [p[0] for p in peaks]
+            amps_m = [p[1] for p in peaks]
+    return freqs_hz, amps_m, warnings
+
+
 def build_summary(
     columns: dict[str, np.ndarray],
     events: Sequence[dict[str, float]],
@@ -334,26 +365,7 @@ def build_summary(
         peak_dyn[name] = float(np.max(np.abs(x - mean[name])))
         rms_dyn[name] = float(np.std(x))
 
-    # Peaks closer than 3 bins are one Hann lobe; below 4 bins sits the leakage of the removed
-    # trend (the retreat of the growing roll), not a vibration.
-    freqs_hz: list[float] = []
-    amps_m: list[float] = []
-    tw = t[sl]
-    # An excitation above the recording's Nyquist frequency folds into a false peak: no
-    # dominant frequencies then, and a warning that says why.
-    warnings = aliased_excitations(scenario.get("excitation", []), _record_rate(scenario), (t0, t1))
-    if "x_cw" in columns and tw.size >= 16 and not warnings:
-        try:
-            f, a = amplitude_spectrum(tw, np.asarray(columns["x_cw"], dtype=float)[sl])
-        except ValueError:
-            f = a = None  # gaps between recording windows: no spectrum of this window
-        if f is not None:
-            df = float(f[1] - f[0])
-            peaks = dominant_peaks(
-                f, a, n=N_DOMINANT, min_separation_hz=3 * df, fmin=4 * df, rel_height=0.02
-            )
-            freqs_hz = [p[0] for p in peaks]
-            amps_m = [p[1] for p in peaks]
+    freqs_hz, amps_m, warnings = dominant_frequencies(columns, scenario)
 
     summary: dict[str, Any] = {
         "bouncing": bool(bounces),

@@ -127,14 +127,29 @@ def test_a_case_with_an_invalid_value_is_recorded_as_failed_and_the_study_goes_o
     assert "plant.slider_mass" in error and "-3" in error and "\n" not in error
 
 
-def test_keep_results_writes_each_case_result_folder(tmp_path):
-    body = 'keep = "results"\n[[parameter]]\nname = "drive.force_set"\nvalues = [2e3, 3e3]\n'
+def test_keep_results_writes_each_case_result_folder_and_the_metrics_are_its_summary(tmp_path):
+    body = (
+        'keep = "results"\nmetrics = ["bouncing", "bouncing_fraction", "largest_gap", '
+        '"nip_force_variation", "amplitudes", "dominant_frequencies", "margins"]\n'
+        '[[parameter]]\nname = "excitation[0].amplitude"\nvalues = ["1 kN", "8 kN"]\n'
+    )
     out = tmp_path / "out"
     run_study(load_study(_study(tmp_path, body)), out, workers=1, progress=False)
     from contactroll import Result
 
-    r = Result.load(out / "cases" / "case-000001")
-    assert r.scenario["drive"]["force_set"] == 3e3
+    table = pd.read_parquet(out / "study.parquet")
+    assert list(table["bouncing"]) == [False, True]
+    for i, row in table.iterrows():
+        s = Result.load(out / "cases" / row["case"]).summary
+        assert row["bouncing"] == s["bouncing"] and row["bounce_count"] == s["bounce_count"]
+        gap = s["bounce_largest_gap"]
+        assert row["largest_gap_m"] == (0.0 if gap is None else -gap["min_delta"])
+        assert row["nip_force_variation_n"] == pytest.approx(s["peak_dynamic"]["f_nip"])
+        assert row["amplitude_x_cw_m"] == pytest.approx(s["peak_dynamic"]["x_cw"])
+        assert row["dominant_frequency_1_hz"] == s["dominant_frequencies_hz"][0]
+        assert row["gain_margin_db"] == pytest.approx(s["damping_loop"]["gain_margin_db"])
+        after_touch = 3500.5 - s["first_touch"]  # small-winder ends at 3500.5 s
+        assert row["bouncing_fraction"] == pytest.approx(s["bounce_time_lost"] / after_touch)
 
 
 SLOW = """

@@ -38,7 +38,7 @@ def run_chunk(
     """
     from .. import _core
     from ..simulate import compile_scenario, result_of, run_error
-    from .metrics import measure
+    from .metrics import CaseRun, measure
 
     rows: list[dict[str, Any]] = []
     built: list[tuple[dict[str, Any], Scenario, Any]] = []
@@ -58,10 +58,9 @@ def run_chunk(
         try:
             if isinstance(out, Exception):
                 raise run_error(out)
-            result = result_of(scenario, sim, out)
-            row.update(measure(result, metrics))
+            row.update(measure(CaseRun(scenario, sim, out), metrics))
             if keep_results:
-                row["result"] = result
+                row["result"] = result_of(scenario, sim, out)
         except Exception as exc:  # noqa: BLE001 - as above
             row.update(status=FAILED, error=_one_line(exc))
         core = 0.0 if isinstance(out, Exception) else float(out["stats"]["wall_time_s"])

@@ -1,58 +1,107 @@
-"""What a study collects per case, from the case's :class:`~contactroll.result.Result`
-(its ``summary.json`` numbers): a metric name gives one or more table columns, each named
-with its unit."""
+"""What a study collects per case: a metric name gives one or more table columns, each named
+with its unit. Each is the number ``summary.json`` would hold, computed from the case's core
+run alone, so a case pays only for the metrics asked for (the spectrum and the damping-loop
+margins cost several runs' worth; bouncing and amplitudes next to nothing)."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from functools import cached_property
+from typing import Any
 
-if TYPE_CHECKING:
-    from ..result import Result
+import numpy as np
 
-__all__ = ["METRICS", "metric_columns", "measure"]
-
-
-def _bouncing(r: Result) -> dict[str, Any]:
-    return {"bouncing": bool(r.summary["bouncing"]), "bounce_count": int(r.summary["bounce_count"])}
+__all__ = ["METRICS", "CaseRun", "measure", "metric_columns"]
 
 
-def _bouncing_fraction(r: Result) -> dict[str, Any]:
+class CaseRun:
+    """One finished case: the scenario, its compiled simulator and the core's output (what
+    ``Simulator.run`` or ``_core.run_many`` gives), with the summary's numbers on demand."""
+
+    def __init__(self, scenario: Any, sim: Any, out: dict[str, Any]) -> None:
+        self.scenario, self.sim, self.out = scenario, sim, out
+
+    @cached_property
+    def echo(self) -> dict[str, Any]:
+        return self.scenario.to_si_dict()
+
+    @cached_property
+    def columns(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.out["columns"].items()}
+
+    @cached_property
+    def bounces(self) -> list[dict[str, Any]]:
+        from ..summary import bounce_event_table
+
+        return bounce_event_table(
+            self.out["events"], self.out["stats"].get("first_touch"), self.echo
+        )
+
+    @cached_property
+    def window(self) -> slice:
+        from ..analysis.spectrum import window_slice
+
+        t0, t1 = self.echo["time"]["analysis_window"]
+        return window_slice(self.columns["t"], t0, t1)
+
+    def dynamic_peak(self, name: str) -> float:
+        """Largest deviation from the mean in the analysis window (``peak_dynamic``)."""
+        x = np.asarray(self.columns[name], dtype=float)[self.window]
+        return float(np.max(np.abs(x - np.mean(x)))) if x.size else math.nan
+
+    @cached_property
+    def damping_loop(self) -> dict[str, Any]:
+        from ..simulate import damping_loop_summary
+
+        t0, t1 = self.echo["time"]["analysis_window"]
+
+        def linearised(t: float, damping: bool) -> np.ndarray:
+            return np.asarray(self.sim.linearised(t, damping))
+
+        return damping_loop_summary(self.scenario, 0.5 * (t0 + t1), linearised)
+
+
+def _bouncing(r: CaseRun) -> dict[str, Any]:
+    return {"bouncing": bool(r.bounces), "bounce_count": len(r.bounces)}
+
+
+def _bouncing_fraction(r: CaseRun) -> dict[str, Any]:
     """Time without contact over the time after the first touch."""
-    t = r.scenario["time"]
-    touch = r.summary.get("first_touch")
+    t = r.echo["time"]
+    touch = r.out["stats"].get("first_touch")
     span = t["end"] - (t["start"] if touch is None else touch)
-    lost = float(r.summary["bounce_time_lost"])
-    return {"bouncing_fraction": lost / span if span > 0 else math.nan}
+    lost = sum(e["t_end"] - e["t_start"] for e in r.bounces)
+    return {"bouncing_fraction": float(lost / span) if span > 0 else math.nan}
 
 
-def _largest_gap(r: Result) -> dict[str, Any]:
-    event = r.summary.get("bounce_largest_gap")  # the event with the most negative delta
-    return {"largest_gap_m": 0.0 if event is None else -float(event["min_delta"])}
+def _largest_gap(r: CaseRun) -> dict[str, Any]:
+    gap = max((-float(e["min_delta"]) for e in r.bounces), default=0.0)
+    return {"largest_gap_m": gap}
 
 
-def _nip_force_variation(r: Result) -> dict[str, Any]:
+def _nip_force_variation(r: CaseRun) -> dict[str, Any]:
     """Largest deviation of the nip force from its mean in the analysis window."""
-    return {"nip_force_variation_n": float(r.summary["peak_dynamic"]["f_nip"])}
+    return {"nip_force_variation_n": r.dynamic_peak("f_nip")}
 
 
-def _amplitudes(r: Result) -> dict[str, Any]:
+def _amplitudes(r: CaseRun) -> dict[str, Any]:
     """Largest dynamic displacement of the wound and contact roll in the analysis window."""
-    peak = r.summary["peak_dynamic"]
-    return {"amplitude_x_w_m": float(peak["x_w"]), "amplitude_x_cw_m": float(peak["x_cw"])}
+    return {"amplitude_x_w_m": r.dynamic_peak("x_w"), "amplitude_x_cw_m": r.dynamic_peak("x_cw")}
 
 
-def _dominant_frequencies(r: Result) -> dict[str, Any]:
+def _dominant_frequencies(r: CaseRun) -> dict[str, Any]:
     """The three strongest spectral peaks of x_cw in the analysis window (NaN if fewer)."""
-    f = list(r.summary.get("dominant_frequencies_hz") or [])[:3]
+    from ..summary import dominant_frequencies
+
+    f = dominant_frequencies(r.columns, r.echo)[0][:3]
     f += [math.nan] * (3 - len(f))
     return {f"dominant_frequency_{i + 1}_hz": float(x) for i, x in enumerate(f)}
 
 
-def _margins(r: Result) -> dict[str, Any]:
+def _margins(r: CaseRun) -> dict[str, Any]:
     """The sampled damping loop's margins at the scenario's B_L (summary ``damping_loop``)."""
-    loop = r.summary.get("damping_loop", {})
+    loop = r.damping_loop
     return {
         "gain_margin_db": float(loop.get("gain_margin_db", math.nan)),
         "phase_margin_deg": float(loop.get("phase_margin_deg", math.nan)),
@@ -63,7 +112,7 @@ def _margins(r: Result) -> dict[str, Any]:
 
 
 #: Metric name → (columns of a case, what they are).
-METRICS: dict[str, tuple[Callable[[Result], dict[str, Any]], str]] = {
+METRICS: dict[str, tuple[Callable[[CaseRun], dict[str, Any]], str]] = {
     "bouncing": (_bouncing, "lift-off after the first touch (bool) and the bounce count"),
     "bouncing_fraction": (_bouncing_fraction, "time without contact / time after first touch"),
     "largest_gap": (_largest_gap, "largest gap of a bounce, m (0 without bouncing)"),
@@ -73,27 +122,26 @@ METRICS: dict[str, tuple[Callable[[Result], dict[str, Any]], str]] = {
     "margins": (_margins, "gain and phase margin, critical B_L of the sampled damping loop"),
 }
 
+#: The columns of each metric (the rows of failed cases hold NaN there).
+_COLUMNS = {
+    "bouncing": ["bouncing", "bounce_count"],
+    "bouncing_fraction": ["bouncing_fraction"],
+    "largest_gap": ["largest_gap_m"],
+    "nip_force_variation": ["nip_force_variation_n"],
+    "amplitudes": ["amplitude_x_w_m", "amplitude_x_cw_m"],
+    "dominant_frequencies": [f"dominant_frequency_{i}_hz" for i in (1, 2, 3)],
+    "margins": ["gain_margin_db", "phase_margin_deg", "critical_damping_constant_n_s_per_m"],
+}
 
-def measure(result: Result, metrics: tuple[str, ...]) -> dict[str, Any]:
+
+def measure(run: CaseRun, metrics: tuple[str, ...]) -> dict[str, Any]:
     """The table columns of ``metrics`` for one case."""
     row: dict[str, Any] = {}
     for name in metrics:
-        row.update(METRICS[name][0](result))
+        row.update(METRICS[name][0](run))
     return row
 
 
 def metric_columns(metrics: tuple[str, ...]) -> list[str]:
-    """The column names ``metrics`` give (for the rows of failed cases)."""
-    from types import SimpleNamespace
-
-    blank = SimpleNamespace(
-        summary={
-            "bouncing": False,
-            "bounce_count": 0,
-            "first_touch": 0.0,
-            "bounce_time_lost": 0.0,
-            "peak_dynamic": {"x_w": 0.0, "x_cw": 0.0, "f_nip": 0.0},
-        },
-        scenario={"time": {"start": 0.0, "end": 1.0}},
-    )
-    return [c for m in metrics for c in METRICS[m][0](blank)]  # type: ignore[arg-type]
+    """The column names ``metrics`` give, in order."""
+    return [c for m in metrics for c in _COLUMNS[m]]

@@ -139,7 +139,7 @@ def test_keep_results_writes_each_case_result_folder_and_the_metrics_are_its_sum
 
     table = pd.read_parquet(out / "study.parquet")
     assert list(table["bouncing"]) == [False, True]
-    for i, row in table.iterrows():
+    for _, row in table.iterrows():
         s = Result.load(out / "cases" / row["case"]).summary
         assert row["bouncing"] == s["bouncing"] and row["bounce_count"] == s["bounce_count"]
         gap = s["bounce_largest_gap"]

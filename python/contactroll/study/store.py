@@ -45,14 +45,19 @@ def is_study_folder(folder: str | os.PathLike[str]) -> bool:
         return False
 
 
-def write_atomic(path: Path, data: str | bytes) -> None:
-    """``data`` (text as UTF-8) into ``path``: a complete old or new file at every instant."""
+def write_atomic(path: Path, data: str | bytes, durable: bool = True) -> None:
+    """``data`` (text as UTF-8) into ``path``: a complete old or new file at every instant.
+
+    ``durable=False`` skips the fsync: still atomic against a killed process (the rename is),
+    but a power cut may lose the file; the case files of a study take that (a lost or
+    unreadable case file is run again), since an fsync costs a third of a 4 s case's run."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode("utf-8") if isinstance(data, str) else data)
-            fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                fh.flush()
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -135,7 +140,7 @@ class StudyFolder:
             result.save(self.cases_dir / name)
         data = {"index": int(row["index"]), "case": name, **parameters, **row}
         text = json.dumps({k: _json_value(v) for k, v in data.items()}, allow_nan=False)
-        write_atomic(self.cases_dir / f"{name}.json", text)
+        write_atomic(self.cases_dir / f"{name}.json", text, durable=False)
 
     def write_table(self, columns: list[str]) -> Path:
         """``study.parquet`` from the case files: a row per case (case order), parameters,

@@ -309,3 +309,12 @@ def test_report_on_a_one_parameter_study_draws_lines(tmp_path):
     (line,) = fig.axes[0].get_lines()
     assert list(line.get_xdata()) == [2e3, 3e3, 4e3]
     assert main(["report", str(out)]) == 0 and (out / "maps" / "bouncing.png").is_file()
+
+
+def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_nothing_written(tmp_path, capsys):
+    out = tmp_path / "out"
+    study = _study(tmp_path, GRID)
+    code = main(["study", str(study), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and err.startswith("error: --scheduler:") and "\n" not in err, err
+    assert not out.exists()

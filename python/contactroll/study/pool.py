@@ -69,7 +69,7 @@ class Pool:
             from distributed import Client
 
             try:
-                self._client = Client(self.scheduler, timeout="10s")
+                self._client = Client(self.scheduler, timeout="5s")
             except OSError as exc:
                 raise ValueError(
                     f"--scheduler: no Dask scheduler answers at {self.scheduler} ({exc})"

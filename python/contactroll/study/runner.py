@@ -69,10 +69,10 @@ def run_study(
     finished = folder.finished()
     pending = [(i, c) for i, c in enumerate(cases) if i not in finished]
     counts = {"ok": 0, "failed": 0, "lost": 0}
-    folder.write_study_json({"status": "running", "cases": len(cases)})
-    bar = Progress(len(cases), already=len(finished)) if progress else None
     where = "nothing to run"
-    with Pool(workers, scheduler) as pool:
+    with Pool(workers, scheduler) as pool:  # a scheduler that does not answer: nothing written
+        folder.write_study_json({"status": "running", "cases": len(cases)})
+        bar = Progress(len(cases), already=len(finished)) if progress else None
         size = chunk or chunk_size(len(pending), pool.workers)
         chunks = [pending[k : k + size] for k in range(0, len(pending), size)]
         tasks = [(study.scenario, c, study.metrics, study.keep == "results") for c in chunks]

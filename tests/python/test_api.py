@@ -36,6 +36,7 @@ CALLS = {
     "operating_range_map": lambda s: analysis.operating_range_map(
         s, [10.0], [5000.0], rel_tol=0.3, workers=1
     ),
+    "steady_threshold": lambda s: analysis.steady_threshold(s, [8.0, 10.0]),
     "damping_for_reduction": lambda s: analysis.damping_for_reduction(s, 1.5, rel_tol=0.1),
     "vibration_reduction": lambda s: analysis.vibration_reduction(s),
     "critical_damping_constant": lambda s: analysis.critical_damping_constant(s, points=40),

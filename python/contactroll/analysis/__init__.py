@@ -21,6 +21,7 @@ _LAZY = {
     "max_amplitude_without_bouncing": "operating_range",
     "min_damping_for_contact": "operating_range",
     "operating_range_map": "operating_range",
+    "steady_threshold": "operating_range",
     "damping_for_reduction": "reduction",
     "vibration_reduction": "reduction",
     "critical_damping_constant": "stability",

@@ -45,29 +45,24 @@ pub(crate) fn output<'py>(
     Ok(out)
 }
 
-/// Run every simulator's whole span, one after the other, with the GIL released. Returns a
-/// list in the same order: the dict `Simulator.run()` gives, or the exception the run
-/// raised (`NumericalError`, `ValueError`) as a value.
+/// Run every simulator's whole span, one after the other, each with the GIL released (its
+/// output is handed to Python before the next starts, so one run's recording is held at a
+/// time). Returns a list in the same order: the dict `Simulator.run()` gives, or the
+/// exception the run raised (`NumericalError`, `ValueError`) as a value.
 #[pyfunction]
 pub(crate) fn run_many(
     py: Python<'_>,
     simulators: Vec<PyRef<'_, Simulator>>,
 ) -> PyResult<PyObject> {
-    let configs: Vec<_> = simulators.iter().map(|s| s.config.clone()).collect();
-    drop(simulators);
-    let runs: Vec<Result<(Simulation, f64), CoreError>> = py.allow_threads(|| {
-        configs
-            .iter()
-            .map(|c| {
-                let started = std::time::Instant::now();
-                let mut sim = Simulation::new(c)?;
-                sim.run(|_| true)?;
-                Ok((sim, started.elapsed().as_secs_f64()))
-            })
-            .collect()
-    });
     let out = PyList::empty_bound(py);
-    for run in runs {
+    for simulator in simulators {
+        let config = &simulator.config;
+        let run = py.allow_threads(|| {
+            let started = std::time::Instant::now();
+            let mut sim = Simulation::new(config)?;
+            sim.run(|_| true)?;
+            Ok::<_, CoreError>((sim, started.elapsed().as_secs_f64()))
+        });
         match run {
             Ok((sim, wall)) => out.append(output(py, &sim, wall)?)?,
             Err(e) => out.append(to_py_err(e).value_bound(py))?,

@@ -48,7 +48,10 @@ class CaseRun:
     def dynamic_peak(self, name: str) -> float:
         """Largest deviation from the mean in the analysis window (``peak_dynamic``)."""
         x = np.asarray(self.columns[name], dtype=float)[self.window]
-        return float(np.max(np.abs(x - np.mean(x)))) if x.size else math.nan
+        if not x.size:
+            return math.nan
+        mean = float(np.mean(x))
+        return max(float(np.max(x)) - mean, mean - float(np.min(x)))  # max |x − mean|
 
     @cached_property
     def damping_loop(self) -> dict[str, Any]:

@@ -318,3 +318,41 @@ def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_nothing_written(tmp
     err = capsys.readouterr().err.strip()
     assert code == 2 and err.startswith("error: --scheduler:") and "\n" not in err, err
     assert not out.exists()
+
+
+def test_a_local_worker_killed_mid_study_loses_cases_a_rerun_finishes(tmp_path):
+    """A killed local worker breaks the process pool: the cases it had not finished are
+    recorded as lost (exit 1 from the CLI), and the rerun runs exactly those."""
+    import multiprocessing
+
+    scenario = tmp_path / "slow.toml"
+    text = (DATA / "small-winder.toml").read_text()
+    scenario.write_text(
+        text.replace("end = 3500.5", "end = 3530.0").replace("every = 2", "every = 200")
+    )
+    spec = load_study(_study(tmp_path, SLOW, scenario=scenario))
+    out = tmp_path / "out"
+    result: dict = {}
+    runner = threading.Thread(
+        target=lambda: result.update(run_study(spec, out, workers=2, chunk=1, progress=False))
+    )
+    runner.start()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(list((out / "cases").glob("case-*.json"))) < 2:
+        time.sleep(0.01)
+    workers = multiprocessing.active_children()
+    assert workers
+    os.kill(workers[0].pid, signal.SIGKILL)
+    runner.join(120)
+    table = pd.read_parquet(out / "study.parquet")
+    lost = set(table.loc[table["status"] == "lost", "index"])
+    assert result["lost"] == len(lost) > 0 and "worker process died" in table["error"].max()
+    done = {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("case-*.json")}
+    again = run_study(spec, out, workers=1, progress=False)
+    assert again["lost"] == 0 and again["run_now"] == len(lost)
+    table = pd.read_parquet(out / "study.parquet")
+    assert sorted(table["index"]) == list(range(24)) and (table["status"] == "ok").all()
+    for name, t in done.items():
+        index = int(name[5:11])
+        if index not in lost:
+            assert (out / "cases" / name).stat().st_mtime_ns == t

@@ -96,3 +96,21 @@ def test_the_map_names_both_disturbances():
     lines = dict(a.summary)
     assert "B_L = 5e+03 N·s/m, persistent disturbance" in lines
     assert "faded-in simulation" in lines["B_L = 5e+03 N·s/m, persistent disturbance"]
+
+
+def test_a_faded_in_sine_is_stepped_exactly_once_its_amplitude_is_constant():
+    """RK4 while the amplitude fades in, the exact in-contact stepper after: the same run as
+    RK4 throughout, to the exact stepper's tolerance."""
+    import json
+
+    from contactroll import _core
+
+    scenario = load_scenario("paper-winder").with_changes({"excitation[0].fade_in": 1.5})
+    runs = {}
+    for stepper in ("auto", "rk4"):
+        cfg = scenario.with_changes({"time.stepper": stepper}).to_core_config()
+        runs[stepper] = _core.Simulator(json.dumps(cfg)).run()
+    exact = runs["auto"]["stats"]["exact_samples"]
+    assert 0 < exact < runs["auto"]["stats"]["n_samples"]
+    a, b = runs["auto"]["columns"]["x_cw"], runs["rk4"]["columns"]["x_cw"]
+    assert np.max(np.abs(a - b)) < 1e-9 * np.ptp(b)

@@ -336,11 +336,12 @@ def test_a_local_worker_killed_mid_study_loses_cases_a_rerun_finishes(tmp_path):
     runner = threading.Thread(
         target=lambda: result.update(run_study(spec, out, workers=2, chunk=1, progress=False))
     )
+    others = {p.pid for p in multiprocessing.active_children()}  # a Dask cluster's, say
     runner.start()
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(list((out / "cases").glob("case-*.json"))) < 2:
         time.sleep(0.01)
-    workers = multiprocessing.active_children()
+    workers = [p for p in multiprocessing.active_children() if p.pid not in others]
     assert workers
     os.kill(workers[0].pid, signal.SIGKILL)
     runner.join(120)

@@ -49,6 +49,7 @@ fn sine(amplitude: f64, frequency: f64, start: f64) -> ExcitationConfig {
         phase: 0.0,
         start,
         stop: f64::INFINITY,
+        fade_in: 0.0,
     }
 }
 
@@ -285,6 +286,7 @@ fn surface_sine(amplitude: f64) -> ExcitationConfig {
         phase: 0.0,
         start: 100.02,
         stop: f64::INFINITY,
+        fade_in: 0.0,
     }
 }
 

@@ -95,3 +95,14 @@ def test_run_many_lets_other_threads_run():
 def test_run_many_takes_simulators_only(bad):
     with pytest.raises(TypeError):
         _core.run_many(bad)
+
+
+def test_a_distributed_run_lets_other_threads_run():
+    from contactroll import load_scenario
+
+    s = load_scenario("paper-winder-distributed")  # 6 s with the 10 Hz disturbance
+    sim = _core.DistributedSimulator(json.dumps(s.to_core_config(), allow_nan=False))
+    started = time.perf_counter()
+    sim.run()
+    alone = time.perf_counter() - started
+    assert _largest_stall_while(sim.run) < 0.3 * alone

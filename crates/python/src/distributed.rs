@@ -5,18 +5,17 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, ToPyArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 use contactroll_dynamics::distributed::closed_step::linearised;
 use contactroll_dynamics::distributed::config::Coupling;
 use contactroll_dynamics::distributed::plant::Plant;
 use contactroll_dynamics::distributed::simulation::DistributedSimulation;
 use contactroll_dynamics::distributed::{static_equilibrium, Winder};
-use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::simulation::SetPoints;
 use contactroll_dynamics::{Config, CoreError};
 
-use crate::NumericalError;
+use crate::{batch, NumericalError};
 
 fn value_error(e: CoreError) -> PyErr {
     match e {
@@ -94,45 +93,18 @@ impl DistributedSimulator {
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut sim = DistributedSimulation::new(&self.config).map_err(value_error)?;
         let started = std::time::Instant::now();
-        let mut callback_error: Option<PyErr> = None;
-        let result = sim.run(|fraction| {
-            if let Err(e) = py.check_signals() {
-                callback_error = Some(e);
-                return false;
-            }
-            if let Some(cb) = &progress {
-                if let Err(e) = cb.call1(py, (fraction,)) {
-                    callback_error = Some(e);
-                    return false;
-                }
-            }
-            true
-        });
-        if let Some(e) = callback_error {
-            return Err(e);
-        }
-        result.map_err(value_error)?;
+        // The GIL released while the core steps, as the lumped run.
+        crate::run_releasing_the_gil(py, progress.as_ref(), |cb| sim.run(cb))?
+            .map_err(value_error)?;
         let wall = started.elapsed().as_secs_f64();
         let out = PyDict::new_bound(py);
-        let columns = PyDict::new_bound(py);
-        for (name, data) in COLUMNS.iter().zip(&sim.recorder.data) {
-            columns.set_item(*name, PyArray1::from_slice_bound(py, data))?;
-        }
+        let columns = batch::columns(py, &sim.recorder.data)?;
         columns.set_item(
             "open_fraction",
             PyArray1::from_slice_bound(py, &sim.open_fraction),
         )?;
         out.set_item("columns", columns)?;
-        let events = PyList::empty_bound(py);
-        for (ev, y) in sim.events.iter().zip(&sim.event_positions) {
-            let d = PyDict::new_bound(py);
-            d.set_item("t_start", ev.t_start)?;
-            d.set_item("t_end", ev.t_end)?;
-            d.set_item("min_delta", ev.min_delta)?;
-            d.set_item("open", ev.open)?;
-            d.set_item("y_min", *y)?;
-            events.append(d)?;
-        }
+        let events = batch::events(py, &sim.events, Some(&sim.event_positions))?;
         out.set_item("events", events)?;
         let nodes = PyDict::new_bound(py);
         let rec = &sim.nodes;
@@ -143,17 +115,9 @@ impl DistributedSimulator {
         nodes.set_item("mill_roll", matrix(py, n, &rec.mill_roll)?)?;
         nodes.set_item("line_load", matrix(py, n, &rec.line_load)?)?;
         out.set_item("nodes", nodes)?;
-        let stats = PyDict::new_bound(py);
-        stats.set_item("delta_min", sim.stats.delta_min)?;
-        stats.set_item("delta_max", sim.stats.delta_max)?;
-        stats.set_item("first_touch", sim.stats.first_touch)?;
-        stats.set_item("n_samples", sim.stats.n_samples)?;
-        stats.set_item("force_limited_time", sim.stats.force_limited_time)?;
-        stats.set_item("drive_trip_time", sim.stats.drive_trip_time)?;
-        stats.set_item("exact_samples", sim.exact.exact_samples)?;
+        let stats = batch::stats(py, &sim.stats, sim.exact.exact_samples, wall)?;
         stats.set_item("substeps", sim.substeps)?;
         stats.set_item("reduced_coordinates", sim.plant.r)?;
-        stats.set_item("wall_time_s", wall)?;
         out.set_item("stats", stats)?;
         Ok(out)
     }

@@ -34,6 +34,33 @@ fn to_py_err(e: CoreError) -> PyErr {
 }
 
 /// A compiled scenario: build once from the core config (JSON), run, linearise.
+/// Run `run` (a core run to the end taking a `progress(fraction) -> keep going` callback)
+/// with the GIL released; the GIL is taken back for each progress call, which checks for
+/// Ctrl-C and calls the Python `progress`. A callback's error (or KeyboardInterrupt) is
+/// returned before the run's own result.
+pub(crate) fn run_releasing_the_gil<R: Send>(
+    py: Python<'_>,
+    progress: Option<&PyObject>,
+    run: impl FnOnce(&mut dyn FnMut(f64) -> bool) -> R + Send,
+) -> PyResult<R> {
+    let mut callback_error: Option<PyErr> = None;
+    let result = py.allow_threads(|| {
+        run(&mut |fraction| {
+            Python::with_gil(|py| {
+                let called = py.check_signals().and_then(|_| match progress {
+                    Some(cb) => cb.call1(py, (fraction,)).map(|_| ()),
+                    None => Ok(()),
+                });
+                called.map_err(|e| callback_error = Some(e)).is_ok()
+            })
+        })
+    });
+    match callback_error {
+        Some(e) => Err(e),
+        None => Ok(result),
+    }
+}
+
 #[pyclass]
 struct Simulator {
     config: Config,
@@ -68,22 +95,7 @@ impl Simulator {
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut sim = Simulation::new(&self.config).map_err(to_py_err)?;
         let started = std::time::Instant::now();
-        let mut callback_error: Option<PyErr> = None;
-        let result = py.allow_threads(|| {
-            sim.run(|fraction| {
-                Python::with_gil(|py| {
-                    let called = py.check_signals().and_then(|_| match &progress {
-                        Some(cb) => cb.call1(py, (fraction,)).map(|_| ()),
-                        None => Ok(()),
-                    });
-                    called.map_err(|e| callback_error = Some(e)).is_ok()
-                })
-            })
-        });
-        if let Some(e) = callback_error {
-            return Err(e);
-        }
-        result.map_err(to_py_err)?;
+        run_releasing_the_gil(py, progress.as_ref(), |cb| sim.run(cb))?.map_err(to_py_err)?;
         batch::output(py, &sim, started.elapsed().as_secs_f64())
     }
 

@@ -91,9 +91,13 @@ impl DistributedSimulator {
         py: Python<'py>,
         progress: Option<PyObject>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut sim = DistributedSimulation::new(&self.config).map_err(value_error)?;
+        // The GIL released while the model is built (FE assembly, modal reduction) and while
+        // the core steps, as the lumped run.
+        let config = &self.config;
+        let mut sim = py
+            .allow_threads(|| DistributedSimulation::new(config))
+            .map_err(value_error)?;
         let started = std::time::Instant::now();
-        // The GIL released while the core steps, as the lumped run.
         crate::run_releasing_the_gil(py, progress.as_ref(), |cb| sim.run(cb))?
             .map_err(value_error)?;
         let wall = started.elapsed().as_secs_f64();

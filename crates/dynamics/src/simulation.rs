@@ -57,6 +57,57 @@ pub struct BounceEvent {
     pub open: bool,
 }
 
+impl BounceEvent {
+    /// An event opening at `t`: the nip opened after the first touch.
+    pub(crate) fn opening(t: f64) -> Self {
+        BounceEvent {
+            t_start: t,
+            t_end: f64::NAN,
+            min_delta: 0.0,
+            open: true,
+        }
+    }
+
+    /// This event ended at `t` (`open`: the nip still open, the end of a run); kept only if
+    /// the gap went deeper than `BOUNCE_TOLERANCE` (a touch within round-off is no bounce).
+    pub(crate) fn ended(self, t: f64, open: bool) -> Option<Self> {
+        (self.min_delta < -BOUNCE_TOLERANCE).then_some(BounceEvent {
+            t_end: t,
+            open,
+            ..self
+        })
+    }
+}
+
+/// A simulation stepped sample by sample to the end of its span (lumped and distributed).
+pub(crate) trait SampleStepped {
+    fn sample(&self) -> u64;
+    fn n_samples(&self) -> u64;
+    /// Step `n` controller samples.
+    fn step_samples(&mut self, n: u64) -> Result<(), CoreError>;
+    /// Close what is open at the end of the run.
+    fn finish(&mut self);
+}
+
+/// Run `sim` to the end. `progress(fraction)` is called about 100 times (in chunks: a
+/// countdown, not a 64-bit division per sample); returning false aborts.
+pub(crate) fn run_to_end(
+    sim: &mut impl SampleStepped,
+    mut progress: impl FnMut(f64) -> bool,
+) -> Result<(), CoreError> {
+    let n_samples = sim.n_samples();
+    let chunk = (n_samples / 100).max(1);
+    while sim.sample() < n_samples {
+        let until = (sim.sample() + chunk).min(n_samples);
+        sim.step_samples(until - sim.sample())?;
+        if !progress(sim.sample() as f64 / n_samples as f64) {
+            return Err(CoreError::Config("interrupted".into()));
+        }
+    }
+    sim.finish();
+    Ok(())
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Stats {
     /// Extremes of the penetration (m) once the rolls touch and the pressing force is applied
@@ -74,6 +125,17 @@ pub struct Stats {
     pub play_open_time: f64,
     /// Scripted commands the drives' state did not accept (nothing changed).
     pub commands_refused: u64,
+}
+
+impl Stats {
+    /// Extremes of delta within round-off of touching read 0 (not −9e-23 m).
+    pub(crate) fn round_touching_extremes(&mut self) {
+        for x in [&mut self.delta_min, &mut self.delta_max] {
+            if x.abs() <= BOUNCE_TOLERANCE {
+                *x = 0.0;
+            }
+        }
+    }
 }
 
 /// Set points an operator (or the schedule) may change while running.
@@ -536,20 +598,11 @@ impl Simulation {
             if self.stats.first_touch.is_none() {
                 self.stats.first_touch = Some(time);
             }
-            if let Some(mut ev) = self.open_event.take() {
-                ev.t_end = time;
-                ev.open = false;
-                if ev.min_delta < -BOUNCE_TOLERANCE {
-                    self.events.push(ev);
-                }
+            if let Some(ev) = self.open_event.take().and_then(|ev| ev.ended(time, false)) {
+                self.events.push(ev);
             }
         } else if self.pressing && self.stats.first_touch.is_some() && self.open_event.is_none() {
-            self.open_event = Some(BounceEvent {
-                t_start: time,
-                t_end: f64::NAN,
-                min_delta: 0.0,
-                open: true,
-            });
+            self.open_event = Some(BounceEvent::opening(time));
         }
     }
 
@@ -620,12 +673,12 @@ impl Simulation {
         let pressing = force_controlled(self.machine(0));
         if self.pressing && !pressing {
             // Leaving force control ends a bounce in progress: the nip opens on purpose.
-            if let Some(mut ev) = self.open_event.take() {
-                if ev.min_delta < -BOUNCE_TOLERANCE {
-                    ev.t_end = self.t;
-                    ev.open = false;
-                    self.events.push(ev);
-                }
+            if let Some(ev) = self
+                .open_event
+                .take()
+                .and_then(|ev| ev.ended(self.t, false))
+            {
+                self.events.push(ev);
             }
         }
         self.pressing = pressing;
@@ -815,34 +868,32 @@ impl Simulation {
     }
 
     /// Run to the end. `progress(fraction)` is called about 100 times; returning false aborts.
-    pub fn run(&mut self, mut progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
-        let chunk = (self.n_samples / 100).max(1);
-        // Report in chunks: a countdown, not a 64-bit division per sample.
-        while self.sample < self.n_samples {
-            let until = (self.sample + chunk).min(self.n_samples);
-            self.step(until - self.sample)?;
-            if !progress(self.sample as f64 / self.n_samples as f64) {
-                return Err(CoreError::Config("interrupted".into()));
-            }
-        }
-        self.finish();
-        Ok(())
+    pub fn run(&mut self, progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
+        run_to_end(self, progress)
     }
 
     /// Close an open bounce event at the end of the run; extremes of delta within round-off
     /// of touching read 0 (not −9e-23 m).
     pub fn finish(&mut self) {
-        if let Some(mut ev) = self.open_event.take() {
-            if ev.min_delta < -BOUNCE_TOLERANCE {
-                ev.t_end = self.t;
-                self.events.push(ev);
-            }
+        if let Some(ev) = self.open_event.take().and_then(|ev| ev.ended(self.t, true)) {
+            self.events.push(ev);
         }
-        for x in [&mut self.stats.delta_min, &mut self.stats.delta_max] {
-            if x.abs() <= BOUNCE_TOLERANCE {
-                *x = 0.0;
-            }
-        }
+        self.stats.round_touching_extremes();
+    }
+}
+
+impl SampleStepped for Simulation {
+    fn sample(&self) -> u64 {
+        self.sample
+    }
+    fn n_samples(&self) -> u64 {
+        self.n_samples
+    }
+    fn step_samples(&mut self, n: u64) -> Result<(), CoreError> {
+        self.step(n)
+    }
+    fn finish(&mut self) {
+        Simulation::finish(self)
     }
 }
 

@@ -30,7 +30,8 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::recorder::{Recorder, COLUMNS};
 use crate::simulation::{
-    drive_params, schedule_sample, BounceEvent, SetPoints, Stats, BOUNCE_TOLERANCE,
+    drive_params, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints, Stats,
+    BOUNCE_TOLERANCE,
 };
 
 /// RK4 is stable on the imaginary axis up to |λ|h = 2√2; keep a margin (as the lumped one).
@@ -380,21 +381,12 @@ impl DistributedSimulation {
             if self.stats.first_touch.is_none() {
                 self.stats.first_touch = Some(time);
             }
-            if let Some(mut ev) = self.open_event.take() {
-                ev.t_end = time;
-                ev.open = false;
-                if ev.min_delta < -BOUNCE_TOLERANCE {
-                    self.events.push(ev);
-                    self.event_positions.push(self.open_event_position);
-                }
+            if let Some(ev) = self.open_event.take().and_then(|ev| ev.ended(time, false)) {
+                self.events.push(ev);
+                self.event_positions.push(self.open_event_position);
             }
         } else if self.stats.first_touch.is_some() && self.open_event.is_none() {
-            self.open_event = Some(BounceEvent {
-                t_start: time,
-                t_end: f64::NAN,
-                min_delta: 0.0,
-                open: true,
-            });
+            self.open_event = Some(BounceEvent::opening(time));
         }
     }
 
@@ -639,36 +631,41 @@ impl DistributedSimulation {
     }
 
     /// Run to the end; `progress(fraction)` about 100 times, false aborts.
-    pub fn run(&mut self, mut progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
-        let chunk = (self.n_samples / 100).max(1);
-        while self.sample < self.n_samples {
-            let until = (self.sample + chunk).min(self.n_samples);
-            {
-                let _ftz = FlushToZero::enable();
-                while self.sample < until {
-                    self.step_sample()?;
-                }
-            }
-            if !progress(self.sample as f64 / self.n_samples as f64) {
-                return Err(CoreError::Config("interrupted".into()));
-            }
+    pub fn run(&mut self, progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
+        run_to_end(self, progress)
+    }
+
+    /// Step `n` controller samples with subnormals flushed to zero.
+    pub fn step(&mut self, n: u64) -> Result<(), CoreError> {
+        let _ftz = FlushToZero::enable();
+        for _ in 0..n {
+            self.step_sample()?;
         }
-        self.finish();
         Ok(())
     }
 
+    /// Close an open bounce event at the end of the run; extremes of delta within round-off
+    /// of touching read 0.
     pub fn finish(&mut self) {
-        if let Some(mut ev) = self.open_event.take() {
-            if ev.min_delta < -BOUNCE_TOLERANCE {
-                ev.t_end = self.t;
-                self.events.push(ev);
-                self.event_positions.push(self.open_event_position);
-            }
+        if let Some(ev) = self.open_event.take().and_then(|ev| ev.ended(self.t, true)) {
+            self.events.push(ev);
+            self.event_positions.push(self.open_event_position);
         }
-        for x in [&mut self.stats.delta_min, &mut self.stats.delta_max] {
-            if x.abs() <= BOUNCE_TOLERANCE {
-                *x = 0.0;
-            }
-        }
+        self.stats.round_touching_extremes();
+    }
+}
+
+impl SampleStepped for DistributedSimulation {
+    fn sample(&self) -> u64 {
+        self.sample
+    }
+    fn n_samples(&self) -> u64 {
+        self.n_samples
+    }
+    fn step_samples(&mut self, n: u64) -> Result<(), CoreError> {
+        self.step(n)
+    }
+    fn finish(&mut self) {
+        DistributedSimulation::finish(self)
     }
 }

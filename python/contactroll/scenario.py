@@ -36,6 +36,7 @@ from pydantic import (
 from .command_section import command_warnings, operation_problems
 from .distributed_section import check_distributed, section_model
 from .drive_section import drive_problems, foreign_fields
+from .json_codec import JSON_INF, from_json_safe, json_safe, json_text, plain_lists
 from .parameters import (
     EXCITATION_KINDS,
     FORCE_TARGETS,
@@ -49,8 +50,10 @@ from .parameters import (
     excitation_parameters,
     section_parameters,
 )
+from .schedule import SAMPLE_SNAP, sample_in_force, schedule_sample, set_point_at
 from .signals import SIGNALS
 from .units import UnitError, show, to_si, to_si_list
+from .winding_clock import final_radius, winding_growth, winding_time, wound_radius
 
 __all__ = [
     "ScenarioError",
@@ -70,45 +73,6 @@ __all__ = [
     "set_point_at",
     "field_of",
 ]
-
-#: Infinity in every JSON file contactroll writes (JSON has no inf): the core reads values of
-#: magnitude >= 1e300 as inf, and so does :func:`from_json_safe`.
-JSON_INF = 1e300
-
-# -- the schedule rule, shared with the core (crates/dynamics/src/simulation.rs) ------------
-
-#: An instant within this fraction of a sample of a sample instant is that instant.
-SAMPLE_SNAP = 1e-6
-
-
-def schedule_sample(time: float, start: float, sample_time: float) -> int:
-    """Sample (counted from ``start``) at which a schedule entry at ``time`` acts: the first
-    sample instant at or after it, an entry within :data:`SAMPLE_SNAP` of a sample acting at
-    that sample. Entries before ``start`` act at sample 0."""
-    return max(0, math.ceil((time - start) / sample_time - SAMPLE_SNAP))
-
-
-def sample_in_force(t: float, start: float, sample_time: float) -> float:
-    """The last sample at or before time ``t`` (within :data:`SAMPLE_SNAP`): its set points
-    are those in force at t (``inf`` for ``t = inf``)."""
-    if math.isinf(t):
-        return t
-    return math.floor((t - start) / sample_time + SAMPLE_SNAP)
-
-
-def set_point_at(core_config: dict, key: str, t: float = math.inf, default: Any = 0.0) -> Any:
-    """The value of ``drive.<key>`` (``force_set``, ``damping_constant``, ``damping_enabled``)
-    in force at time ``t`` (default: after the whole schedule): the drive's initial value,
-    then every schedule entry acting at or before the sample of t (:func:`schedule_sample`,
-    the core's rule), in time order."""
-    value = core_config["drive"].get(key, default)
-    time = core_config.get("time", {})
-    start, ts = float(time.get("start", 0.0)), float(time.get("sample_time", 125e-6))
-    k = sample_in_force(t, start, ts)
-    for entry in sorted(core_config.get("schedule", []), key=lambda e: e["time"]):
-        if schedule_sample(entry["time"], start, ts) <= k and entry.get(key) is not None:
-            value = entry[key]
-    return value
 
 
 class ScenarioError(ValueError):
@@ -959,7 +923,7 @@ class Scenario(BaseModel):
             del data["command"]
         if self.operation == OperationSection():
             del data["operation"]
-        return _lists(data)
+        return plain_lists(data)
 
     def to_core_config(self) -> dict[str, Any]:
         """The JSON tree for ``contactroll._core.Simulator``: SI floats, inf as 1e300.
@@ -990,56 +954,6 @@ class Scenario(BaseModel):
 #: line load into the total force): always empty once loaded, and left out of
 #: :meth:`Scenario.to_si_dict` and :meth:`Scenario.to_core_config`.
 PYTHON_ONLY = ("time.start_diameter", "time.duration", "drive.line_load")
-
-
-# -- the winding clock: R_W(t)² = R_core² + h·v·t/π (t = 0 at the empty core) -------------
-
-
-def winding_growth(core_config: dict[str, Any], speed: float | None = None) -> float:
-    """Growth rate of R_W² (m²/s): ``h·v/π`` (one film layer per revolution); ``speed``
-    (m/s) defaults to the scenario's."""
-    w = core_config["winding"]
-    return w["film_thickness"] * (w["speed"] if speed is None else speed) / math.pi
-
-
-def wound_radius(core_config: dict[str, Any], t):
-    """Wound-roll radius R_W (m) at winding time(s) ``t`` (s), as the core computes it:
-    ``R_W² = R_core² + h·v·t/π`` on the winding clock (not before the empty core, t ≥ 0; a
-    frozen winding at ``time.start``). A float for a float ``t``, an array for an array."""
-    import numpy as np
-
-    w = core_config["winding"]
-    clock = np.asarray(t, dtype=float)
-    if w.get("frozen", False):
-        clock = np.full(clock.shape, float(core_config["time"]["start"]))
-    r = np.sqrt(float(w["core_radius"]) ** 2 + winding_growth(core_config) * np.maximum(clock, 0.0))
-    return float(r) if r.ndim == 0 else r
-
-
-def winding_time(core_config: dict[str, Any], radius: float, speed: float | None = None) -> float:
-    """Winding time at which the wound roll has ``radius`` (m),
-    ``t = π(R² − R_core²)/(h·v)``; ``speed`` (m/s) defaults to the scenario's.
-
-    Raises
-    ------
-    ValueError
-        For a radius below the core radius, or a roll that does not grow (speed 0).
-    """
-    w = core_config["winding"]
-    v = float(w["speed"] if speed is None else speed)
-    r0 = float(w["core_radius"])
-    if radius < r0:
-        raise ValueError(f"radius: {radius:g} m is below the core radius {r0:g} m")
-    if radius > r0 and v <= 0:
-        raise ValueError("winding.speed: 0 m/s never winds the roll up to the radius")
-    return 0.0 if radius == r0 else (radius**2 - r0**2) / winding_growth(core_config, v)
-
-
-def final_radius(core_config: dict[str, Any]) -> float | None:
-    """Radius (m) of the full roll, ``winding.final_diameter / 2``, or None when not given;
-    analyses "over the winding" stop there."""
-    d = core_config["winding"].get("final_diameter")
-    return None if d is None else 0.5 * float(d)
 
 
 def _resolve_line_load(data: dict[str, Any]) -> dict[str, Any]:
@@ -1252,53 +1166,6 @@ def _inside(w: tuple[float, float], start: float, end: float, field: str) -> Non
             f"[{w[0]:g}, {w[1]:g}] s is not inside [time.start, time.end] = [{start:g}, {end:g}] s",
             field,
         )
-
-
-def _lists(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _lists(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_lists(v) for v in x]
-    return x
-
-
-def json_safe(x: Any) -> Any:
-    """A tree made safe for JSON, the one encoding of every file contactroll writes
-    (docs/scenario-format.md, "Files contactroll writes"): ±inf as ±:data:`JSON_INF` (1e300,
-    which the core reads as inf), NaN as ``null``; NumPy scalars and arrays as plain numbers
-    and lists; keys as strings."""
-    if isinstance(x, dict):
-        return {str(k): json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [json_safe(v) for v in x]
-    if hasattr(x, "tolist") and callable(x.tolist):  # NumPy arrays and scalars
-        x = x.tolist()
-        if isinstance(x, list):
-            return json_safe(x)
-    if isinstance(x, float):
-        if math.isnan(x):
-            return None
-        if math.isinf(x):
-            return JSON_INF if x > 0 else -JSON_INF
-    return x
-
-
-def json_text(x: Any) -> str:
-    """``x`` as the JSON text contactroll writes: :func:`json_safe`, indented, one newline."""
-    import json
-
-    return json.dumps(json_safe(x), indent=2, allow_nan=False) + "\n"
-
-
-def from_json_safe(x: Any) -> Any:
-    """Inverse of :func:`json_safe`: values of magnitude >= 1e300 become ±inf."""
-    if isinstance(x, dict):
-        return {k: from_json_safe(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [from_json_safe(v) for v in x]
-    if isinstance(x, float) and abs(x) >= JSON_INF:
-        return math.copysign(math.inf, x)
-    return x
 
 
 _PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")

@@ -163,6 +163,17 @@ pub enum CommandKind {
 }
 
 impl CommandKind {
+    /// The command of its scenario-file name (`"roll_change"`), by the same names as a
+    /// `[[command]]` entry: the twin's commands go through here too.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        serde_json::from_value(serde_json::Value::String(name.into())).map_err(|_| {
+            format!(
+                "command: {name:?} is not one of enable, disable, approach, retract, \
+                 roll_change, acknowledge"
+            )
+        })
+    }
+
     pub fn command(self) -> DriveCommand {
         match self {
             CommandKind::Enable => DriveCommand::Enable,
@@ -218,8 +229,10 @@ pub fn state_machine_params(c: &Config) -> StateMachineParams {
 
 #[cfg(test)]
 mod tests {
+
     use contactroll_control::{DriveCommand, DriveState, Fault};
 
+    use super::CommandKind;
     use crate::config::Config;
     use crate::simulation::tests::{column, config as simulation_config, run};
     use crate::Simulation;
@@ -473,6 +486,23 @@ mod tests {
         assert_eq!(
             sim.machine(0).reaction(),
             contactroll_control::Reaction::HoldForce
+        );
+    }
+
+    #[test]
+    fn a_command_parses_by_its_scenario_file_name_and_an_unknown_one_is_named() {
+        assert_eq!(
+            CommandKind::parse("roll_change").map(CommandKind::command),
+            Ok(DriveCommand::RollChange)
+        );
+        assert_eq!(
+            CommandKind::parse("acknowledge"),
+            Ok(CommandKind::Acknowledge)
+        );
+        let e = CommandKind::parse("Explode").unwrap_err();
+        assert!(
+            e.starts_with("command: \"Explode\" is not one of enable,"),
+            "{e}"
         );
     }
 }

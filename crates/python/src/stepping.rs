@@ -11,9 +11,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use contactroll_control::DriveCommand;
 use contactroll_dynamics::contact::nip_force;
 use contactroll_dynamics::lumped::{F1, VCW, XCW, XP, XS};
+use contactroll_dynamics::operation::CommandKind;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::simulation::BOUNCE_TOLERANCE;
 use contactroll_dynamics::{Config, Simulation};
@@ -293,20 +293,9 @@ impl Stepping {
     /// `roll_change` or `acknowledge`; a command a drive's state does not take is refused
     /// (ValueError naming the state), nothing changed.
     fn command(&self, name: &str) -> PyResult<()> {
-        let command = match name {
-            "enable" => DriveCommand::Enable,
-            "disable" => DriveCommand::Disable,
-            "approach" => DriveCommand::Approach,
-            "retract" => DriveCommand::Retract,
-            "roll_change" => DriveCommand::RollChange,
-            "acknowledge" => DriveCommand::Acknowledge,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "command: {name:?} is not one of enable, disable, approach, retract, \
-                     roll_change, acknowledge"
-                )))
-            }
-        };
+        let command = CommandKind::parse(name)
+            .map_err(PyValueError::new_err)?
+            .command();
         self.lock().sim.command(command).map_err(|r| {
             PyValueError::new_err(format!("{name}: refused in the state {:?}", r.state))
         })

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import _core
-from ..command_section import DRIVE_FAULTS, DRIVE_REACTIONS
+from ..command_section import DRIVE_FAULTS, DRIVE_REACTIONS, DRIVE_STATES
 from .users import AuditLog, User
 
 __all__ = ["Twin", "Limits", "WRITABLE", "RAMPS", "COMMANDS", "HEARTBEAT"]
@@ -53,7 +53,7 @@ COMMANDS = {
 #: The method that only confirms the set points (the watchdog's heartbeat), changing nothing.
 HEARTBEAT = "Heartbeat"
 #: ``drive_state`` code -> the State node's text (crates/control ``DriveState``).
-STATES = ("Disabled", "Standstill", "Approach", "Pressing", "Retract", "RollChange", "Fault")
+STATES = tuple(name.title().replace("_", "") for name in DRIVE_STATES)
 #: Snapshot key of each writable node (its current value).
 _SNAPSHOT_KEY = {
     "NipForce.SetValue": "force_set",

@@ -17,7 +17,7 @@ use crate::lumped::{ExcitationValues, Lumped, State, F1, VCW, VP, VS, VW, XCW, X
 use crate::simulation::{
     describe_state, Simulation, BOUNCE_TOLERANCE, DIVERGENCE_FORCE, DIVERGENCE_MOTION,
 };
-use crate::stepper::{step_located, Crossings, System};
+use crate::stepper::{step_located, substep_spans, Crossings, System};
 
 /// Relative tolerance (of one sample) within which a communication step counts as a whole
 /// number of samples: an importer summing float step sizes over hours stays far inside it.
@@ -218,13 +218,7 @@ impl PlantCosim {
             };
             let h = self.sample_time / self.substeps as f64;
             let mut u = sys.input(t_start);
-            for s in 0..self.substeps {
-                let t = t_start + s as f64 * h;
-                let t_end = if s + 1 == self.substeps {
-                    t_next
-                } else {
-                    t_start + (s + 1) as f64 * h
-                };
+            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
                 let (y, g, u1) = step_located(
                     &sys,
                     t,

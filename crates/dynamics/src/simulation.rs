@@ -18,7 +18,7 @@ use crate::lumped::{
 };
 use crate::operation::{state_machine_params, InitialState};
 use crate::recorder::{Recorder, COLUMNS};
-use crate::stepper::{step_located, Crossings, System};
+use crate::stepper::{step_located, substep_spans, Crossings, System};
 
 /// Round-off band of the penetration (m, 1 pm, far below encoder resolution and film
 /// roughness). Three states: pressing (delta > tol), touching (|delta| ≤ tol), open
@@ -582,14 +582,12 @@ impl Simulation {
             if *k > self.sample {
                 break;
             }
+            let acknowledge = e.acknowledge == Some(true);
             self.set_points.apply(e);
-            if e.acknowledge == Some(true) {
-                for d in &mut self.drives {
-                    // Accepted in every state.
-                    let _ = d.command(DriveCommand::Acknowledge);
-                }
-            }
             self.next_schedule += 1;
+            if acknowledge {
+                self.acknowledge();
+            }
         }
     }
 
@@ -737,13 +735,7 @@ impl Simulation {
         } else {
             let h = self.sample_time / self.substeps as f64;
             let mut u = u_start.unwrap_or_else(|| self.plant.input(t_start));
-            for s in 0..self.substeps {
-                let t = t_start + s as f64 * h;
-                let t_end = if s + 1 == self.substeps {
-                    t_next
-                } else {
-                    t_start + (s + 1) as f64 * h
-                };
+            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
                 let (y, g, u1) = if self.plant.drive.exact_steppable() {
                     // The linear motor on its ten states (LinearMotorPlant); the drive states
                     // stay 0.

@@ -150,6 +150,24 @@ fn locate(g_after: impl Fn(f64) -> f64, (g0, g1): (f64, f64), h: f64, level: f64
     (b, g_b)
 }
 
+/// The RK4 substeps of one controller sample, `(t, t_end)` each: `n` steps of `h` from
+/// `t_start`, the last ending on `t_next` itself (no round-off gap at the sample instant).
+pub fn substep_spans(
+    t_start: f64,
+    t_next: f64,
+    h: f64,
+    n: usize,
+) -> impl Iterator<Item = (f64, f64)> {
+    (0..n).map(move |s| {
+        let t_end = if s + 1 == n {
+            t_next
+        } else {
+            t_start + (s + 1) as f64 * h
+        };
+        (t_start + s as f64 * h, t_end)
+    })
+}
+
 /// Step from `(t, y)` to `t_end`, splitting the step where the event function passes through
 /// `crossings.level` (the sides are `> level` and `≤ level`). `g0` is the event value at `(t, y)`, `u0`
 /// the input at t. After a located crossing the rest of the step is stepped and checked

@@ -33,6 +33,7 @@ use crate::simulation::{
     drive_params, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints, Stats,
     BOUNCE_TOLERANCE,
 };
+use crate::stepper::substep_spans;
 
 /// RK4 is stable on the imaginary axis up to |λ|h = 2√2; keep a margin (as the lumped one).
 const RK4_STABILITY: f64 = 2.5;
@@ -489,13 +490,7 @@ impl DistributedSimulation {
             self.track_delta(self.delta);
         } else {
             let h = self.sample_time / self.substeps as f64;
-            for s in 0..self.substeps {
-                let t = t_start + s as f64 * h;
-                let t_end = if s + 1 == self.substeps {
-                    t_next
-                } else {
-                    t_start + (s + 1) as f64 * h
-                };
+            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
                 self.rk4(t, t_end - t);
                 let line = self.line(t_end);
                 let g = line[0];

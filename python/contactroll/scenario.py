@@ -6,7 +6,7 @@ load (:mod:`contactroll.units`); a :class:`Scenario` holds plain floats.
 
 Every problem with a scenario is a :class:`ScenarioError`, whose text is one line per problem
 naming the field, the value and what is allowed; all problems of a file are reported at once
-(up to :data:`MAX_ERRORS`), and a misspelt key names the closest valid one::
+(up to :data:`.scenario_errors.MAX_ERRORS`), and a misspelt key names the closest valid one::
 
     plant.contact_roll_mass: -5 is outside the allowed range (0, inf) kg
     plant.slider_mas: unknown key; did you mean slider_mass?
@@ -15,7 +15,6 @@ naming the field, the value and what is allowed; all problems of a file are repo
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 import re
 import tomllib
@@ -24,7 +23,6 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Field,
     PrivateAttr,
@@ -41,14 +39,22 @@ from .parameters import (
     EXCITATION_KINDS,
     FORCE_TARGETS,
     MATERIAL_NAMES,
-    REQUIRED,
     ROLL_KINDS,
     ROLL_TARGETS,
     SURFACE_ONLY_KINDS,
     Parameter,
-    display_unit,
     excitation_parameters,
     section_parameters,
+)
+from .scenario_errors import ScenarioError, Tables, scenario_error
+from .scenario_fields import (
+    FieldError,
+    FieldErrors,
+    Section,
+    check_range,
+    choice_validator,
+    field_spec,
+    preconverted_validator,
 )
 from .schedule import SAMPLE_SNAP, sample_in_force, schedule_sample, set_point_at
 from .signals import SIGNALS
@@ -75,281 +81,10 @@ __all__ = [
 ]
 
 
-class ScenarioError(ValueError):
-    """A scenario that cannot be used; ``str()`` is one line naming field, value and range.
-
-    Attributes
-    ----------
-    field : str
-        Dotted name of the offending field (``"excitation[0].amplitude"``), or the file path
-        for errors of the file as a whole.
-    reason : str
-        What is wrong and what is allowed.
-    source : str or None
-        The scenario file, when known.
-    """
-
-    def __init__(
-        self,
-        field: str,
-        reason: str,
-        source: str | None = None,
-        *,
-        more: tuple[ScenarioError, ...] = (),
-        omitted: int = 0,
-    ) -> None:
-        self.field = field
-        self.reason = reason
-        self.source = source
-        #: Every problem found in the file, this one first (one line each in ``str()``).
-        self.errors: tuple[ScenarioError, ...] = (self, *more)
-        #: Problems found but not listed (beyond :data:`MAX_ERRORS`).
-        self.omitted = omitted
-        lines = [f"{e.field}: {e.reason}" if e.field else e.reason for e in self.errors]
-        if omitted:
-            lines.append(f"... and {omitted} more")
-        super().__init__("\n".join(lines))
-
-    @classmethod
-    def of(cls, errors: list[ScenarioError]) -> ScenarioError:
-        """One error carrying several: the first names the field, ``errors`` holds all (at
-        most :data:`MAX_ERRORS`; ``str()`` has one line per error)."""
-        if not errors:
-            return cls("scenario", "is not valid")
-        if len(errors) == 1:
-            return errors[0]
-        first, shown = errors[0], errors[:MAX_ERRORS]
-        return cls(
-            first.field,
-            first.reason,
-            first.source,
-            more=tuple(shown[1:]),
-            omitted=len(errors) - len(shown),
-        )
-
-
-#: The most problems of one file listed at once.
-MAX_ERRORS = 20
-
-
-class _FieldError(ValueError):
-    """Raised inside validators; ``sub`` is appended to pydantic's location of the error."""
-
-    def __init__(self, reason: str, sub: str = "") -> None:
-        self.reason = reason
-        self.sub = sub
-        super().__init__(reason)
-
-
-class _FieldErrors(ValueError):
-    """Several :class:`_FieldError` of one validator (the checks between fields), each
-    reported on its own line."""
-
-    def __init__(self, errors: list[_FieldError]) -> None:
-        self.errors = errors
-        super().__init__("; ".join(e.reason for e in errors))
-
-
-# -- value validators built from parameter records ----------------------------------------
-
-
-def _unit_text(unit: str) -> str:
-    return "" if unit in ("", "1") else f" {display_unit(unit)}"
-
-
-def _check_range(p: Parameter, raw: Any, value: float, unit: str, sub: str = "") -> None:
-    if p.range is not None and not p.range.contains(value):
-        extra = ""
-        if isinstance(raw, str):
-            extra = f" (= {value:g}{_unit_text(unit)})"
-        raise _FieldError(
-            f"{show(raw)}{extra} is outside the allowed range {p.range}{_unit_text(unit)}", sub
-        )
-
-
-def _to_float(p: Parameter, raw: Any, unit: str, sub: str = "") -> float:
-    try:
-        value = to_si(raw, unit)
-    except UnitError as exc:
-        raise _FieldError(exc.reason + _range_hint(p, unit), sub) from None
-    _check_range(p, raw, value, unit, sub)
-    return value
-
-
-def _range_hint(p: Parameter, unit: str) -> str:
-    if p.range is None or p.range.unbounded:
-        return ""
-    return f"; allowed range {p.range}{_unit_text(unit)}"
-
-
-def _float_validator(p: Parameter, unit: str | None = None):
-    u = p.unit if unit is None else unit
-
-    def check(raw: Any) -> Any:
-        if raw is None and p.default is None:
-            return None
-        return _to_float(p, raw, u)
-
-    return check
-
-
-def _preconverted_validator(p: Parameter):
-    """For target-dependent units: the model validator has already converted the value."""
-
-    def check(raw: Any) -> Any:
-        if raw is None and p.default is None:
-            return None
-        if p.kind == "float_list":
-            if isinstance(raw, (list, tuple)) and all(
-                isinstance(v, float) and not isinstance(v, bool) for v in raw
-            ):
-                return list(raw)
-        elif isinstance(raw, float):
-            return raw
-        raise _FieldError(f"{show(raw)} {_NO_TARGET}")
-
-    return check
-
-
-def _int_validator(p: Parameter):
-    def check(raw: Any) -> Any:
-        if isinstance(raw, float) and raw.is_integer():
-            raw = int(raw)
-        if isinstance(raw, bool) or not isinstance(raw, int):
-            raise _FieldError(f"{show(raw)} is not an integer (allowed range {p.range})")
-        _check_range(p, raw, float(raw), "1")
-        return raw
-
-    return check
-
-
-def _bool_validator(p: Parameter):
-    def check(raw: Any) -> Any:
-        if raw is None and p.default is None:
-            return None
-        if not isinstance(raw, bool):
-            raise _FieldError(f"{show(raw)} is not true or false")
-        return raw
-
-    return check
-
-
-def _str_validator(p: Parameter):
-    def check(raw: Any) -> Any:
-        if not isinstance(raw, str):
-            raise _FieldError(f"{show(raw)} is not a string")
-        return raw
-
-    return check
-
-
-def _choice_validator(p: Parameter, choices: tuple[str, ...] | None = None):
-    allowed = p.choices if choices is None else choices
-
-    def check(raw: Any) -> Any:
-        if raw is None and p.default is None:
-            return None
-        if raw not in allowed:
-            raise _FieldError(f"{show(raw)} is not one of {', '.join(allowed)}")
-        return raw
-
-    return check
-
-
-def _list_validator(p: Parameter):
-    def check(raw: Any) -> Any:
-        if raw is None and p.default is None:
-            return None
-        try:
-            values = to_si_list(raw, p.unit)
-        except UnitError as exc:
-            raise _FieldError(exc.reason + _range_hint(p, p.unit), exc.field) from None
-        if not values:
-            raise _FieldError("is empty (give at least one value)")
-        for i, (r, v) in enumerate(zip(raw, values, strict=True)):
-            _check_range(p, r, v, p.unit, f"[{i}]")
-        return values
-
-    return check
-
-
-def _pair(p: Parameter, raw: Any, sub: str = "") -> tuple[float, float]:
-    if isinstance(raw, (str, bytes)) or not isinstance(raw, (list, tuple)) or len(raw) != 2:
-        raise _FieldError(f"{show(raw)} is not a pair [lo, hi] in {display_unit(p.unit)}", sub)
-    lo = _to_float(p, raw[0], p.unit, f"{sub}[0]")
-    hi = _to_float(p, raw[1], p.unit, f"{sub}[1]")
-    if not hi > lo:
-        raise _FieldError(
-            f"[{lo:g}, {hi:g}] {display_unit(p.unit)} is empty (the second value must be larger)",
-            sub,
-        )
-    return (lo, hi)
-
-
-def _window_validator(p: Parameter):
-    def check(raw: Any) -> Any:
-        if raw is None and p.default is None:
-            return None
-        return _pair(p, raw)
-
-    return check
-
-
-def _windows_validator(p: Parameter):
-    def check(raw: Any) -> Any:
-        if isinstance(raw, (str, bytes)) or not isinstance(raw, (list, tuple)):
-            raise _FieldError(f"{show(raw)} is not a list of [t0, t1] windows")
-        return [_pair(p, w, f"[{i}]") for i, w in enumerate(raw)]
-
-    return check
-
-
-_TYPES = {
-    "float": float,
-    "int": int,
-    "bool": bool,
-    "str": str,
-    "choice": str,
-    "float_list": list[float],
-    "window": tuple[float, float],
-    "windows": list[tuple[float, float]],
-    "band": tuple[float, float],
-}
-
-
-def _field(p: Parameter, *, validator=None, annotation=None, required: bool | None = None):
-    """(annotation, default) for ``create_model`` from a parameter record."""
-    if validator is None:
-        validator = {
-            "float": _float_validator,
-            "int": _int_validator,
-            "bool": _bool_validator,
-            "str": _str_validator,
-            "choice": _choice_validator,
-            "float_list": _list_validator,
-            "window": _window_validator,
-            "band": _window_validator,
-            "windows": _windows_validator,
-        }[p.kind](p)
-    ann = annotation if annotation is not None else _TYPES[p.kind]
-    if p.default is None:
-        ann = ann | None
-    is_required = (p.default is REQUIRED) if required is None else required
-    default: Any = ... if is_required else p.default
-    if isinstance(default, tuple) and p.kind == "windows":
-        default = []
-    return (
-        Annotated[ann, BeforeValidator(validator), Field(description=p.description)],
-        default,
-    )
-
-
-class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-def _section_model(section: str, base: type[BaseModel] = _Section) -> type[BaseModel]:
-    fields = {p.key: _field(p) for p in section_parameters(section)}
+def _section_model(section: str, base: type[BaseModel] = Section) -> type[BaseModel]:
+    """The pydantic model of a table from its parameter records (made here: pickle finds a
+    model by its name in the module that created it)."""
+    fields = {p.key: field_spec(p) for p in section_parameters(section)}
     return create_model(f"{section.capitalize()}Section", __base__=base, **fields)
 
 
@@ -359,7 +94,7 @@ WindingSection = _section_model("winding")
 PlantSection = _section_model("plant")
 
 
-class _DriveBase(_Section):
+class _DriveBase(Section):
     """The drive's checks between fields (:mod:`contactroll.drive_section`)."""
 
     @model_validator(mode="before")
@@ -375,21 +110,21 @@ class _DriveBase(_Section):
 
 
 def _raise_all(problems: list[tuple[str, str]]) -> None:
-    errors = [_FieldError(reason, key) for key, reason in problems]
+    errors = [FieldError(reason, key) for key, reason in problems]
     if len(errors) == 1:
         raise errors[0]
     if errors:
-        raise _FieldErrors(errors)
+        raise FieldErrors(errors)
 
 
 DriveSection = _section_model("drive", _DriveBase)
 InitialSection = _section_model("initial")
 
 
-DistributedSection = section_model(_field, _Section)
+DistributedSection = section_model(field_spec, Section)
 
 
-class _NipBase(_Section):
+class _NipBase(Section):
     @model_validator(mode="before")
     @classmethod
     def _material_in_any_case(cls, data: Any) -> Any:
@@ -404,7 +139,7 @@ class _NipBase(_Section):
     def _tables_consistent(self):
         own_law = self.stack_k1 is not None and self.stack_k2 is not None
         if self.material is None and (self.stack_k1 is None) != (self.stack_k2 is None):
-            raise _FieldError(
+            raise FieldError(
                 "give both nip.stack_k1 and nip.stack_k2 for your own film's stack test (or "
                 f"nip.material, one of {', '.join(MATERIAL_NAMES)})",
                 "stack_k2" if self.stack_k2 is None else "stack_k1",
@@ -412,14 +147,14 @@ class _NipBase(_Section):
         if self.stiffness is None or self.damping is None:
             if self.material is None and not own_law:
                 missing = "stiffness" if self.stiffness is None else "damping"
-                raise _FieldError(
+                raise FieldError(
                     "missing: give the tables nip.radius, nip.stiffness and nip.damping, or "
                     f"nip.material (one of {', '.join(MATERIAL_NAMES)}) or nip.stack_k1 and "
                     "nip.stack_k2 to derive them",
                     missing,
                 )
             if (self.stiffness is None) != (self.damping is None):
-                raise _FieldError(
+                raise FieldError(
                     "give both nip.stiffness and nip.damping, or neither with nip.material",
                     "damping" if self.damping is None else "stiffness",
                 )
@@ -427,7 +162,7 @@ class _NipBase(_Section):
         radius = self.radius or []
         for i in range(1, len(radius)):
             if not radius[i] > radius[i - 1]:
-                raise _FieldError(
+                raise FieldError(
                     f"{radius[i]:g} m after {radius[i - 1]:g} m: the radii must be strictly "
                     "increasing",
                     f"radius[{i}]",
@@ -435,7 +170,7 @@ class _NipBase(_Section):
         for key in ("stiffness", "damping"):
             n = len(getattr(self, key))
             if n != len(radius):
-                raise _FieldError(
+                raise FieldError(
                     f"{n} values, but nip.radius has {len(radius)} (tables must have equal "
                     "lengths)",
                     key,
@@ -446,12 +181,12 @@ class _NipBase(_Section):
 NipSection = _section_model("nip", _NipBase)
 
 
-class _OperationBase(_Section):
+class _OperationBase(Section):
     @model_validator(mode="after")
     def _positions_in_order(self):
         problems = operation_problems(self)
         if problems:
-            raise _FieldErrors([_FieldError(reason, key) for key, reason in problems])
+            raise FieldErrors([FieldError(reason, key) for key, reason in problems])
         return self
 
 
@@ -459,7 +194,7 @@ OperationSection = _section_model("operation", _OperationBase)
 CommandEntry = _section_model("command")
 
 
-class _ScheduleBase(_Section):
+class _ScheduleBase(Section):
     @model_validator(mode="after")
     def _changes_something(self):
         if (
@@ -468,7 +203,7 @@ class _ScheduleBase(_Section):
             and self.damping_enabled is None
             and not self.acknowledge
         ):
-            raise _FieldError(
+            raise FieldError(
                 "changes nothing (give force_set, damping_constant, damping_enabled or "
                 "acknowledge = true)"
             )
@@ -485,7 +220,7 @@ ScheduleSection = ScheduleEntry
 _TARGET_UNITS = {"N|m": ("N", "m"), "N*s|m*s": ("N*s", "m*s")}
 
 
-class _ExcitationBase(_Section):
+class _ExcitationBase(Section):
     @model_validator(mode="before")
     @classmethod
     def _convert_target_units(cls, data: Any) -> Any:
@@ -516,43 +251,43 @@ class _ExcitationBase(_Section):
                 try:
                     values = to_si_list(raw, unit)
                 except UnitError as exc:
-                    raise _FieldError(
+                    raise FieldError(
                         f"{exc.reason} for target {target}", p.key + exc.field
                     ) from None
                 for i, (r, v) in enumerate(zip(raw, values, strict=True)):
-                    _check_range(p, r, v, unit, f"{p.key}[{i}]")
+                    check_range(p, r, v, unit, f"{p.key}[{i}]")
                 data[p.key] = values
             else:
                 try:
                     value = to_si(raw, unit)
                 except UnitError as exc:
-                    raise _FieldError(f"{exc.reason} for target {target}", p.key) from None
-                _check_range(p, raw, value, unit, p.key)
+                    raise FieldError(f"{exc.reason} for target {target}", p.key) from None
+                check_range(p, raw, value, unit, p.key)
                 data[p.key] = value
         return data
 
     @model_validator(mode="after")
     def _kind_consistent(self):
         if self.kind != "impulse" and not self.stop > self.start:
-            raise _FieldError(
+            raise FieldError(
                 f"{self.stop:g} s is not after excitation start {self.start:g} s", "stop"
             )
         kind = self.kind
         if kind == "sweep" and math.isinf(self.stop):
-            raise _FieldError("inf: a sweep needs a finite stop time (s)", "stop")
+            raise FieldError("inf: a sweep needs a finite stop time (s)", "stop")
         if kind == "noise" and self.amplitude < 0:
-            raise _FieldError(
+            raise FieldError(
                 f"{self.amplitude:g} is a negative RMS value (allowed range [0, inf))",
                 "amplitude",
             )
         if kind == "multisine":
             n = len(self.frequencies)
             if len(self.amplitudes) != n:
-                raise _FieldError(
+                raise FieldError(
                     f"{len(self.amplitudes)} values, but frequencies has {n}", "amplitudes"
                 )
             if self.phases is not None and len(self.phases) != n:
-                raise _FieldError(f"{len(self.phases)} values, but frequencies has {n}", "phases")
+                raise FieldError(f"{len(self.phases)} values, but frequencies has {n}", "phases")
         return self
 
 
@@ -563,28 +298,28 @@ def _excitation_model(kind: str) -> type[BaseModel]:
             fields["kind"] = (Literal[kind], ...)
         elif p.key == "target":
             if kind in SURFACE_ONLY_KINDS:
-                fields["target"] = _field(
+                fields["target"] = field_spec(
                     p,
-                    validator=_choice_validator(p, ("surface",)),
+                    validator=choice_validator(p, ("surface",)),
                     annotation=Literal["surface"],
                     required=False,
                 )
                 fields["target"] = (fields["target"][0], "surface")
             elif kind in ROLL_KINDS:  # the roll it sits on, the wound roll by default
                 annotation = Literal[ROLL_TARGETS]  # type: ignore[valid-type]
-                validator = _choice_validator(p, ROLL_TARGETS)
+                validator = choice_validator(p, ROLL_TARGETS)
                 fields["target"] = (
-                    _field(p, validator=validator, annotation=annotation)[0],
+                    field_spec(p, validator=validator, annotation=annotation)[0],
                     "mill_roll",
                 )
             else:
-                fields["target"] = _field(p)
+                fields["target"] = field_spec(p)
         elif p.unit in _TARGET_UNITS:
-            fields[p.key] = _field(
-                p, validator=_preconverted_validator(p), required=kind in p.required_for
+            fields[p.key] = field_spec(
+                p, validator=preconverted_validator(p), required=kind in p.required_for
             )
         else:
-            fields[p.key] = _field(p, required=kind in p.required_for)
+            fields[p.key] = field_spec(p, required=kind in p.required_for)
     name = "".join(w.capitalize() for w in kind.split("_")) + "Excitation"
     return create_model(name, __base__=_ExcitationBase, **fields)
 
@@ -602,7 +337,7 @@ Excitation = Annotated[
 
 
 def _top(key: str):
-    return _field(next(p for p in section_parameters("") if p.key == key))[0]
+    return field_spec(next(p for p in section_parameters("") if p.key == key))[0]
 
 
 _Name = _top("name")
@@ -657,7 +392,7 @@ class Scenario(BaseModel):
             from .film import material_law
 
             if self.nip.material is None:
-                raise _FieldError(
+                raise FieldError(
                     "missing (required in kg/m³, range (0, 5000], unless nip.material gives it)",
                     "winding.film_density",
                 )
@@ -667,14 +402,14 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _distributed_consistent(self):
-        check_distributed(self, _FieldError, _FieldErrors)
+        check_distributed(self, FieldError, FieldErrors)
         return self
 
     @model_validator(mode="after")
     def _final_diameter_beyond_core(self):
         w = self.winding
         if w.final_diameter is not None and not w.final_diameter > 2 * w.core_radius:
-            raise _FieldError(
+            raise FieldError(
                 f"{w.final_diameter:g} m is not larger than the core diameter "
                 f"{2 * w.core_radius:g} m (2 winding.core_radius)",
                 "winding.final_diameter",
@@ -704,7 +439,7 @@ class Scenario(BaseModel):
             ]
             force = max(forces)
             if not force > 0:
-                raise _FieldError(
+                raise FieldError(
                     "no positive force set point to derive the table at: set nip.pressing_force",
                     "nip.pressing_force",
                 )
@@ -731,20 +466,20 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _cross_checks(self):
-        """The checks between fields, every problem at once (:class:`_FieldErrors`); those
+        """The checks between fields, every problem at once (:class:`FieldErrors`); those
         that need a valid span only once the span is valid."""
         t = self.time
-        problems: list[_FieldError] = []
+        problems: list[FieldError] = []
 
         def check(test) -> None:
             try:
                 test()
-            except _FieldError as e:
+            except FieldError as e:
                 problems.append(e)
 
         if t.start < 0 and not self.winding.frozen:
             problems.append(
-                _FieldError(
+                FieldError(
                     f"{t.start:g} s is before the empty core (t = 0 on the winding clock); "
                     "allowed range [0, inf) s unless winding.frozen = true",
                     "time.start",
@@ -753,11 +488,11 @@ class Scenario(BaseModel):
         span = t.end - t.start
         if not t.end > t.start:
             problems.append(
-                _FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
+                FieldError(f"{t.end:g} s is not after time.start = {t.start:g} s", "time.end")
             )
         elif span > MAX_SPAN:
             problems.append(
-                _FieldError(
+                FieldError(
                     f"{t.end:g} s is more than {MAX_SPAN:g} s after time.start = {t.start:g} s "
                     "(allowed span (0, 1e6] s)",
                     "time.end",
@@ -765,7 +500,7 @@ class Scenario(BaseModel):
             )
         elif not t.sample_time < span:
             problems.append(
-                _FieldError(
+                FieldError(
                     f"{t.sample_time:g} s is not smaller than the simulated span {span:g} s "
                     "(time.end - time.start)",
                     "time.sample_time",
@@ -782,7 +517,7 @@ class Scenario(BaseModel):
         for i, e in enumerate(self.excitation):
             if e.kind == "noise" and e.band[1] > nyquist:
                 problems.append(
-                    _FieldError(
+                    FieldError(
                         f"{e.band[1]:g} Hz is above the controller Nyquist frequency "
                         f"{nyquist:g} Hz (1 / (2 time.sample_time))",
                         f"excitation[{i}].band[1]",
@@ -796,7 +531,7 @@ class Scenario(BaseModel):
             ):
                 if value != allowed:
                     problems.append(
-                        _FieldError(
+                        FieldError(
                             f'"{value}" is not available with model = "distributed" '
                             f'(allowed: "{allowed}")',
                             field,
@@ -804,7 +539,7 @@ class Scenario(BaseModel):
                     )
             if self.command:
                 problems.append(
-                    _FieldError('not available with model = "distributed"', "command[0]")
+                    FieldError('not available with model = "distributed"', "command[0]")
                 )
         if self.drive.type != "linear_motor":
             # Position modes and scripted commands are the linear motor's state machine.
@@ -814,17 +549,17 @@ class Scenario(BaseModel):
             )
             if self.operation.initial_state != "pressing":
                 problems.append(
-                    _FieldError(
+                    FieldError(
                         f'"{self.operation.initial_state}" {why} (allowed: "pressing")',
                         "operation.initial_state",
                     )
                 )
             if self.command:
-                problems.append(_FieldError(f"{why} (no commands)", "command[0]"))
+                problems.append(FieldError(f"{why} (no commands)", "command[0]"))
         if len(problems) == 1:
             raise problems[0]
         if problems:
-            raise _FieldErrors(problems)
+            raise FieldErrors(problems)
         return self
 
     # -- construction ---------------------------------------------------------------------
@@ -850,7 +585,7 @@ class Scenario(BaseModel):
         try:
             scenario = cls.model_validate(data)
         except ValidationError as exc:
-            raise _scenario_error(exc, data, source) from None
+            raise scenario_error(exc, data, source, _TABLES) from None
         scenario._source = source
         nip, winding = data.get("nip"), data.get("winding")
         derived: list[tuple[str, str]] = []
@@ -962,7 +697,7 @@ def _resolve_line_load(data: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(drive, dict) or drive.get("line_load") is None:
         return data
     if drive.get("force_set") is not None:
-        raise _FieldError(
+        raise FieldError(
             "give drive.force_set (total, N) or drive.line_load (N/m), not both",
             "drive.line_load",
         )
@@ -997,20 +732,20 @@ def _resolve_start_diameter(data: dict[str, Any]) -> dict[str, Any]:
         return data
     if t.get("start_diameter") is None:
         if t.get("end") is not None:
-            raise _FieldError("give time.end or time.duration, not both", "time.duration")
+            raise FieldError("give time.end or time.duration, not both", "time.duration")
         start, duration = _seconds(t.get("start", 0.0)), _seconds(t["duration"])
         if start is None or duration is None:
             return data
         return dict(data, time=dict(t, end=start + duration, duration=None))
     for key in ("start", "end"):
         if t.get(key) is not None:
-            raise _FieldError(
+            raise FieldError(
                 f"give time.start_diameter and time.duration, not time.{key} (diameter first: "
                 "every time of the file counts from the start)",
                 f"time.{key}",
             )
     if t.get("duration") is None:
-        raise _FieldError("missing (required with time.start_diameter, in s)", "time.duration")
+        raise FieldError("missing (required with time.start_diameter, in s)", "time.duration")
     duration = _seconds(t["duration"])
     t0 = _time_at_start_diameter(t["start_diameter"], data.get("winding"))
     if duration is None or t0 is None:
@@ -1081,13 +816,13 @@ def _time_at_start_diameter(raw: Any, winding: Any) -> float | None:
     except (UnitError, KeyError, TypeError):
         return None
     if not (h > 0 and v > 0):
-        raise _FieldError(
+        raise FieldError(
             f"{show(raw)} cannot be placed on the winding clock: it needs winding.speed and "
             "winding.film_thickness > 0 (give time.start instead)",
             "time.start_diameter",
         )
     if d0 < 2 * r_core:
-        raise _FieldError(
+        raise FieldError(
             f"{show(raw)} is smaller than the core diameter {2 * r_core:g} m "
             "(2 winding.core_radius)",
             "time.start_diameter",
@@ -1152,7 +887,7 @@ def _check_recording_size(s: Scenario) -> None:
     size = rows * RECORDED_COLUMNS * 8
     if size > MAX_RECORDED_BYTES:
         need = math.ceil(samples * RECORDED_COLUMNS * 8 / MAX_RECORDED_BYTES)
-        raise _FieldError(
+        raise FieldError(
             f"{r.every} records {rows:.3g} rows ({size / 1e9:.3g} GB), more than the "
             f"{MAX_RECORDED_BYTES / 1e9:.3g} GB allowed: record every >= {need} samples or "
             "give record.windows",
@@ -1162,7 +897,7 @@ def _check_recording_size(s: Scenario) -> None:
 
 def _inside(w: tuple[float, float], start: float, end: float, field: str) -> None:
     if w[0] < start or w[1] > end:
-        raise _FieldError(
+        raise FieldError(
             f"[{w[0]:g}, {w[1]:g}] s is not inside [time.start, time.end] = [{start:g}, {end:g}] s",
             field,
         )
@@ -1240,57 +975,9 @@ def field_of(scenario: Scenario, dotted: str) -> tuple[Parameter, str]:
 # -- ValidationError -> one line ----------------------------------------------------------
 
 
-def _dotted(loc: tuple[Any, ...]) -> str:
-    out = ""
-    prev_index = False
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-            prev_index = True
-            continue
-        if prev_index and part in EXCITATION_KINDS:
-            prev_index = False  # the discriminator's own level in pydantic's location
-            continue
-        prev_index = False
-        out += f".{part}" if out else str(part)
-    return out
-
-
-def _join(field: str, sub: str) -> str:
-    if not sub:
-        return field
-    if sub.startswith("[") or not field:
-        return field + sub
-    return f"{field}.{sub}"
-
-
-def _lookup(data: Any, loc: tuple[Any, ...]) -> Any:
-    node = data
-    for part in loc:
-        try:
-            node = node[part]
-        except (KeyError, IndexError, TypeError):
-            continue  # the discriminator level
-    return node
-
-
-def _param_for(field: str) -> Parameter | None:
-    name = re.sub(r"\[\d+\]", "", field)
-    for p in section_parameters(name.rpartition(".")[0]):
-        if p.name == name:
-            return p
-    return None
-
-
-def _section_keys(field: str, data: Any, loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
-    """(what the table is, its valid keys) for the table holding ``field``, or None."""
-    section = re.sub(r"\[\d+\]", "", field).rpartition(".")[0]
-    if section == "excitation":
-        entry = _lookup(data, loc[:2])
-        kind = entry.get("kind") if isinstance(entry, dict) else None
-        if kind in EXCITATION_MODELS:
-            return f" for kind {kind}", list(EXCITATION_MODELS[kind].model_fields)
-    model = {
+#: Where a misspelt key's valid neighbours are looked up (:mod:`.scenario_errors`).
+_TABLES = Tables(
+    sections={
         "": Scenario,
         "time": TimeSection,
         "record": RecordSection,
@@ -1302,118 +989,9 @@ def _section_keys(field: str, data: Any, loc: tuple[Any, ...]) -> tuple[str, lis
         "schedule": ScheduleEntry,
         "operation": OperationSection,
         "command": CommandEntry,
-    }.get(section)
-    return None if model is None else ("", list(model.model_fields))
-
-
-def _allowed_keys(field: str, data: Any, loc: tuple[Any, ...]) -> str:
-    found = _section_keys(field, data, loc)
-    if found is None:
-        return "unknown key"
-    what, keys = found
-    return f"unknown key{what} (allowed: {', '.join(keys)})"
-
-
-def _misspelt(field: str, data: Any, loc: tuple[Any, ...], missing: set[str]) -> str | None:
-    """The valid key an unknown key was probably meant to be: a missing one of its table
-    first, else any key of the table not given (difflib's closest match), or None."""
-    found = _section_keys(field, data, loc)
-    if found is None:
-        return None
-    table, _, key = field.rpartition(".")
-    keys = found[1]
-    wanted = [k for k in keys if _join(table, k) in missing]
-    given = _lookup(data, loc[:-1])
-    unused = [k for k in keys if not (isinstance(given, dict) and k in given)]
-    for pool in (wanted, unused):
-        match = difflib.get_close_matches(key, pool, n=1, cutoff=0.75)
-        if match:
-            return match[0]
-    return None
-
-
-def _scenario_error(exc: ValidationError, data: Any, source: str | None) -> ScenarioError:
-    """Every problem pydantic found, one :class:`ScenarioError` each, combined (file order).
-
-    An unknown key close to a valid one is reported as a misspelling of it, and the missing
-    key it was meant to be is then not reported again."""
-    errs = exc.errors()
-    missing = {_dotted(tuple(e["loc"])) for e in errs if e["type"] == "missing"}
-    found: list[ScenarioError] = []
-    meant: set[str] = set()
-    for err in errs:
-        loc = tuple(err["loc"])
-        if err["type"] == "extra_forbidden":
-            field = _dotted(loc)
-            match = _misspelt(field, data, loc, missing)
-            if match is not None:
-                meant.add(_join(field.rpartition(".")[0], match))
-                found.append(ScenarioError(field, f"unknown key; did you mean {match}?", source))
-                continue
-        cause = err.get("ctx", {}).get("error") if err["type"] == "value_error" else None
-        if isinstance(cause, _FieldErrors):
-            field = _dotted(loc)
-            found += [ScenarioError(_join(field, e.sub), e.reason, source) for e in cause.errors]
-            continue
-        found.append(_one_error(err, data, source))
-    found = [e for e in found if not (e.field in meant and e.reason.startswith("missing"))]
-    # An amplitude cannot be checked while its target is wrong: the target's error says it.
-    entries = [e.field.partition(".")[0] for e in found if not e.reason.endswith(_NO_TARGET)]
-    found = [
-        e
-        for e in found
-        if not (e.reason.endswith(_NO_TARGET) and e.field.partition(".")[0] in entries)
-    ]
-    return ScenarioError.of(found)
-
-
-_NO_TARGET = "cannot be checked without a valid target"
-
-
-def _one_error(err: Any, data: Any, source: str | None) -> ScenarioError:
-    loc = tuple(err["loc"])
-    field = _dotted(loc)
-    kind = err["type"]
-    given = err.get("input")
-    if kind == "value_error":
-        cause = err.get("ctx", {}).get("error")
-        if isinstance(cause, _FieldError):
-            return ScenarioError(_join(field, cause.sub), cause.reason, source)
-        return ScenarioError(field or "scenario", str(cause), source)
-    if kind == "missing":
-        p = _param_for(field)
-        if p is not None:
-            unit = f" in {display_unit(p.unit)}" if p.unit not in ("", "1") else ""
-            rng = (
-                f", allowed range {p.range}"
-                if p.range is not None and not p.range.unbounded
-                else ""
-            )
-            choices = f", one of {', '.join(p.choices)}" if p.choices else ""
-            return ScenarioError(field, f"missing (required{unit}{rng}{choices})", source)
-        return ScenarioError(field, f"missing (the [{field}] table is required)", source)
-    if kind == "extra_forbidden":
-        return ScenarioError(field, _allowed_keys(field, data, loc), source)
-    if kind == "union_tag_not_found":
-        return ScenarioError(
-            _join(field, "kind"), f"missing (one of {', '.join(EXCITATION_KINDS)})", source
-        )
-    if kind == "union_tag_invalid":
-        tag = err.get("ctx", {}).get("tag")
-        return ScenarioError(
-            _join(field, "kind"),
-            f"{show(tag)} is not one of {', '.join(EXCITATION_KINDS)}",
-            source,
-        )
-    if kind in ("model_type", "model_attributes_type", "dict_type"):
-        return ScenarioError(field, f"{show(given)} is not a table", source)
-    if kind == "list_type":
-        return ScenarioError(
-            field, f"{show(given)} is not an array of tables (write [[{field}]])", source
-        )
-    if kind == "literal_error":
-        return ScenarioError(field, f"{show(given)} is not allowed ({err['msg']})", source)
-    return ScenarioError(field or "scenario", f"{show(given)}: {err['msg']}", source)
+    },
+    excitations=EXCITATION_MODELS,
+)
 
 
 def load_scenario(path: str | Path) -> Scenario:

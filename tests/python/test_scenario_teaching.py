@@ -6,7 +6,8 @@ import tomllib
 import pytest
 
 from contactroll import ScenarioError
-from contactroll.scenario import MAX_ERRORS, Scenario
+from contactroll.scenario import Scenario
+from contactroll.scenario_errors import MAX_ERRORS
 
 
 @pytest.fixture

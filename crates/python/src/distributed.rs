@@ -147,6 +147,44 @@ impl DistributedSimulator {
         matrix(py, a.n, &a.a)
     }
 
+    /// The plant linearised with the whole line closed at winding time `t`
+    /// (`Plant::linearise`): ẋ = a·x + b·[f_tending, f_drive] + e·[d, ḋ] over x = [q, q̇],
+    /// the motor forces without the current loop (N, pressing), each excitation's value d and
+    /// rate; output rows over x: `encoder` (2), `rocking`, `gap` and `line_force` per node,
+    /// `centre` (x_w, x_cw, x_s, x_p); `gap_input` (nodes × excitations) the surface
+    /// excitations' direct share of each node's penetration.
+    fn linearised_plant<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyDict>> {
+        let mut plant = self.plant.clone();
+        plant.on_sample(t, 0);
+        let lin = plant.linearise();
+        let n = lin.a.n;
+        let ne = plant.excitations.len();
+        let d = PyDict::new_bound(py);
+        d.set_item("a", matrix(py, n, &lin.a.a)?)?;
+        d.set_item("b", matrix(py, 2, &lin.b)?)?;
+        d.set_item("e", matrix(py, 2 * ne, &lin.e)?.reshape([n, 2 * ne])?)?;
+        d.set_item("encoder", matrix(py, n, &lin.encoder.concat())?)?;
+        d.set_item("rocking", PyArray1::from_slice_bound(py, &lin.rocking))?;
+        d.set_item("gap", matrix(py, n, &lin.gap)?)?;
+        d.set_item("line_force", matrix(py, n, &lin.line_force)?)?;
+        d.set_item("centre", matrix(py, n, &lin.centre.concat())?)?;
+        let nodes = plant.nodes;
+        d.set_item(
+            "gap_input",
+            matrix(py, ne.max(1), &lin.gap_input)?.reshape([nodes, ne])?,
+        )?;
+        d.set_item(
+            "node_stiffness",
+            PyArray1::from_slice_bound(py, &lin.node_stiffness),
+        )?;
+        d.set_item(
+            "node_damping",
+            PyArray1::from_slice_bound(py, &lin.node_damping),
+        )?;
+        d.set_item("y", PyArray1::from_slice_bound(py, &plant.winder.y))?;
+        Ok(d)
+    }
+
     /// Rows (nodes × r) mapping the reduced coordinates q onto the contact roll's and the
     /// mill roll's node displacements, and the node positions y (m).
     fn node_rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

@@ -16,7 +16,7 @@ const WIDTH: f64 = 8.0;
 
 /// Tubes of the test winder's masses (1200 kg contact roll, 8000 kg mill roll); `e` scales
 /// Young's modulus.
-fn rolls(e: f64, extra: &str) -> String {
+pub(super) fn rolls(e: f64, extra: &str) -> String {
     let pi = core::f64::consts::PI;
     let contact_density = 1200.0 / WIDTH / (pi * (0.15f64.powi(2) - 0.12f64.powi(2)));
     let mill_density = 8000.0 / WIDTH / (pi * (0.2f64.powi(2) - 0.17f64.powi(2)));

@@ -7,6 +7,7 @@ pub mod beam;
 pub mod closed_step;
 pub mod config;
 pub mod linalg;
+pub mod linearise;
 pub mod model;
 pub mod plant;
 pub mod reduction;

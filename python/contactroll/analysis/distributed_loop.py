@@ -31,7 +31,13 @@ from typing import Any
 import numpy as np
 
 from ..scenario import JSON_INF
-from .stability import SampledLoop, _lag_gain, controller, critical_damping_constant, spectral_radius
+from .stability import (
+    SampledLoop,
+    _lag_gain,
+    controller,
+    critical_damping_constant,
+    spectral_radius,
+)
 
 __all__ = [
     "LOOPS",

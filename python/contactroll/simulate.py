@@ -86,6 +86,17 @@ def damping_loop_summary(
         return {"error": _one_line(f"{type(exc).__name__}: {exc}")}
 
 
+def distributed_damping_loop(scenario: Scenario, t: float) -> dict[str, Any]:
+    """:func:`damping_loop_summary` of a distributed run (in-phase loop, and the rocking
+    loop's margins beside); a failure is reported, not raised."""
+    from .analysis.distributed_jobs import damping_loop_summary as of_distributed
+
+    try:
+        return of_distributed(scenario, t)
+    except Exception as exc:  # noqa: BLE001 - keep the run; say why the margins are missing
+        return {"error": _one_line(f"{type(exc).__name__}: {exc}")}
+
+
 def tuning_summary(scenario: Scenario, workers: int = 2) -> dict[str, Any]:
     """The recommended damping constant for the scenario's disturbance (gain margin ≥ 6 dB,
     phase margin ≥ 45° over the winding; :func:`contactroll.analysis.tuning.
@@ -204,8 +215,8 @@ def result_of(scenario: Scenario, sim: Any, out: dict[str, Any]) -> Result:
     nodes = out.get("nodes")
     if nodes is None:
         summary["damping_loop"] = damping_loop_summary(scenario, summary["eigen_time"], linearised)
-    else:  # the sampled-loop analysis knows the lumped plant only
-        summary["damping_loop"] = {"error": "not computed for model = distributed"}
+    else:  # the two drives' in-phase and rocking loops (analysis/distributed_jobs.py)
+        summary["damping_loop"] = distributed_damping_loop(scenario, summary["eigen_time"])
         nodes = {k: np.asarray(v) for k, v in nodes.items()}
     return Result(
         columns=columns, events=events, stats=stats, scenario=echo, summary=summary, nodes=nodes

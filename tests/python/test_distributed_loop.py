@@ -164,18 +164,21 @@ def test_the_linearised_loop_predicts_the_simulated_line_load_of_a_small_sine_wi
         }
     )
     result = simulate(scenario)
+    # The summary's damping-loop margins of a distributed run: both loops'.
+    loop = result.summary["damping_loop"]
+    assert loop["gain_margin_db"] > 40.0 and loop["rocking_gain_margin_db"] > 40.0
+    assert loop["critical_damping_constant"] > 1e6
     nodes = result.nodes
     t = np.asarray(nodes["t"])
     keep = t >= 3507.0
     cfg = scenario.to_core_config()
     h = dl.closed_loop_frf(cfg, 3500.0, [10.0], 0)
     width = np.diff(nodes["y"]).mean()
-    node_width = np.full(len(nodes["y"]), width)
-    node_width[[0, -1]] = width / 2
-    for i in (0, len(node_width) // 2, len(node_width) - 1):
+    # nodes.parquet's line load: the film spring's part k_i·δ_i over the node's width.
+    spring = np.abs(h["gap"][0]) * h["node_stiffness"] / np.where(h["edge"], width / 2, width)
+    for i in (0, len(spring) // 2, len(spring) - 1):
         simulated = _sine_amplitude(t[keep], np.asarray(nodes["line_load"])[keep, i], 10.0)
-        predicted = 100.0 * abs(h["line_force"][0, i]) / node_width[i]
-        assert simulated == pytest.approx(predicted, rel=0.02), i
+        assert simulated == pytest.approx(100.0 * spring[i], rel=0.02), i
 
 
 def test_coupled_rocking_damping_damps_the_rocking_loop_of_paper_winder_rocking_more():
@@ -196,3 +199,38 @@ def test_coupled_rocking_damping_damps_the_rocking_loop_of_paper_winder_rocking_
     assert rocking_peak(coupled) < 0.5 * rocking_peak(independent)
     for scenario in (independent, coupled):
         assert dl.drive_loops(scenario, T_ANALYSIS).spectral_radius() < 1.0
+
+
+def test_analyse_stability_of_a_distributed_scenario_gives_the_in_phase_and_rocking_limits(
+    tmp_path,
+):
+    import json
+
+    from contactroll.cli import main
+
+    out = tmp_path / "stability"
+    assert main(["analyse", "stability", "paper-winder-rocking", "--out", str(out)]) == 0
+    data = json.loads((out / "stability.json").read_text())
+    crit = data["critical_damping_constants"]
+    assert data["model"] == "distributed" and data["drives"] == "independent"
+    assert 1e6 < crit["in_phase"] < 1e7 and 1e6 < crit["rocking"] < 1e7
+    assert crit["both"] <= min(crit["in_phase"], crit["rocking"]) * (1 + 1e-6)
+    assert set(data["margins_by_loop"]) == {"in_phase", "rocking"}
+    assert (out / "stability.png").stat().st_size > 10_000
+
+
+def test_analyse_transfer_off_the_middle_matches_the_linear_in_phase_and_rocking_responses(
+    tmp_path,
+):
+    import json
+
+    from contactroll.cli import main
+
+    out = tmp_path / "transfer"
+    assert main(["analyse", "transfer", "paper-winder-rocking", "--out", str(out)]) == 0
+    data = json.loads((out / "transfer.json").read_text())
+    assert not data["bouncing_during_sweep"]
+    for name in ("f_nip", "rocking_line_load"):
+        o = data["outputs"][name]
+        assert o["coherent_fraction"] > 0.95, name
+        assert o["max_deviation_db"] < 0.5 and o["max_deviation_deg"] < 3.0, name

@@ -296,7 +296,8 @@ def closed_loop_frf(
     The sampled controllers enter as in :func:`.transfer.linear_frf`: the discrete
     controller times the zero-order hold and the current loop (aliasing neglected, valid
     well below Nyquist). Returns ``gap`` and ``line_force`` (freqs × nodes: penetration in
-    m and node force in N per unit excitation), ``encoder`` (freqs × 2), ``y`` (m).
+    m and node force k_i·δ_i + b_i·δ̇_i in N per unit excitation), ``encoder`` (freqs × 2),
+    ``y`` (m), ``node_stiffness`` (N/m), ``edge`` (the two end nodes, half an element wide).
     """
     from .transfer import controller_frf, core_config_of, damping_constant_at
 
@@ -333,7 +334,17 @@ def closed_loop_frf(
         gap[i] = g
         line_force[i] = (lin["node_stiffness"] + s * lin["node_damping"]) * g
         encoder[i] = enc @ x
-    return {"frequency": f, "gap": gap, "line_force": line_force, "encoder": encoder, "y": lin["y"]}
+    edge = np.zeros(nodes, dtype=bool)
+    edge[[0, -1]] = True
+    return {
+        "frequency": f,
+        "gap": gap,
+        "line_force": line_force,
+        "encoder": encoder,
+        "y": lin["y"],
+        "node_stiffness": lin["node_stiffness"],
+        "edge": edge,
+    }
 
 
 def static_penetration(core_config: dict, t: float) -> np.ndarray:

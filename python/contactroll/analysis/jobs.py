@@ -198,6 +198,10 @@ def transfer(
     scenario at that time is applied from the start, and the sweep replaces the scenario's
     excitations; the first sweep period is the run-in, the others are averaged.
     """
+    if scenario.model == "distributed":  # both drives' loops; in-phase and rocking outputs
+        from .distributed_jobs import transfer as distributed_transfer
+
+        return distributed_transfer(scenario, band_hz, amplitude, periods, period_s, t)
     from ..simulate import simulate
     from .plots_transfer_modal import bode_figure
     from .transfer import (
@@ -367,6 +371,10 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     included), gain and phase margins at the scenario's B_L, and the limit versus sample time,
     delay and current-loop bandwidth (paper Q&A: "can a higher gain drive the system
     unstable?")."""
+    if scenario.model == "distributed":  # two drives: in-phase and rocking loop
+        from .distributed_jobs import stability as distributed_stability
+
+        return distributed_stability(scenario, t)
     from .plots_stability import critical_damping_figure
     from .stability import (
         critical_damping_constant,

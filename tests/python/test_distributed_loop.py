@@ -234,3 +234,20 @@ def test_analyse_transfer_off_the_middle_matches_the_linear_in_phase_and_rocking
         o = data["outputs"][name]
         assert o["coherent_fraction"] > 0.95, name
         assert o["max_deviation_db"] < 0.5 and o["max_deviation_deg"] < 3.0, name
+
+
+def test_the_persistent_threshold_off_the_middle_is_the_faded_in_simulations_within_1_percent():
+    # paper-winder-rocking's 10 Hz sine at y = 2 m alone (the knock left out), B_L = 5000:
+    # the steady threshold min_i δ_i,static / |H_δi| against a faded-in time simulation of
+    # the distributed model; below the 1000 N that lift an end in the shipped run.
+    from contactroll.analysis.operating_range import _faded_case
+
+    scenario = load_scenario("paper-winder-rocking")
+    sine = scenario.to_si_dict()["excitation"][0]
+    cfg = scenario.with_changes(
+        {"excitation": [sine], "distributed.excitation_positions": [2.0]}
+    ).to_core_config()
+    check = _faded_case((cfg, 10.0, 5000.0))
+    assert check["amplitude"] <= check["steady"] * 1.01
+    assert abs(check["deviation"]) < 0.01, check
+    assert 500.0 < check["steady"] < 1000.0

@@ -47,6 +47,7 @@ __all__ = [
     "drive_loops",
     "critical_damping_constants",
     "loop_margins",
+    "binding_loop",
     "closed_loop_frf",
     "static_penetration",
     "steady_threshold",
@@ -265,6 +266,18 @@ def _tied_critical(loops: DriveLoops, low: float = 1.0, high: float = 1e10) -> f
                 return float(g0)
             return float(bracketed_root(radius, g0, g1, xtol=1e-6 * g0, rtol=1e-9))
     return math.inf
+
+
+def binding_loop(scenario: Any, t: float) -> SampledLoop:
+    """The loop whose margins bound B_L (``analyse tune``): coupled drives, the in-phase
+    loop (B_r is set apart); independent drives, where B_L damps both loops, the one that
+    turns unstable first, the other closed at the scenario's B_L (for tuning, an
+    approximation: the other loop's B_L stays there)."""
+    loops = drive_loops(scenario, t)
+    if loops.coupling == "coupled":
+        return loops.loop("in_phase")
+    pair = [loops.loop(name) for name in LOOPS]
+    return min(pair, key=critical_damping_constant)
 
 
 def loop_margins(loops: DriveLoops) -> dict:

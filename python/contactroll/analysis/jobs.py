@@ -516,8 +516,15 @@ def operating_range(
         "damping_constant": rng["damping_constant"],
         "persistent": {
             "disturbance": PERSISTENT,
-            "method": "steady penetration of the linearised sampled loop reaches the static "
-            "one: (F_press / C_CW) / |H_delta(jω)|; checked by faded-in time simulations",
+            "method": (
+                "steady penetration of the linearised sampled loop reaches the static one "
+                "at some node (distributed: min_i delta_i,static / |H_delta_i(jω)|, both "
+                "drives' loops closed)"
+                if scenario.model == "distributed"
+                else "steady penetration of the linearised sampled loop reaches the static "
+                "one: (F_press / C_CW) / |H_delta(jω)|"
+            )
+            + "; checked by faded-in time simulations",
             "max_amplitude": np.where(np.isfinite(persistent), persistent, None).tolist(),
             "faded_in_checks": checks,
         },

@@ -94,6 +94,29 @@ def _config(scenario: Scenario | Result | dict) -> dict:
 CONTACT, BOUNCING, UNSTABLE = "contact", "bouncing", "unstable"
 
 
+def _simulator(core_config: dict):
+    """The native simulator of a core config: the distributed one for ``model =
+    "distributed"``, else the lumped one."""
+    from contactroll import _core
+
+    build = (
+        _core.DistributedSimulator if core_config.get("model") == "distributed" else _core.Simulator
+    )
+    return build(json.dumps(core_config, allow_nan=False))
+
+
+def _critical(cfg: dict, t: float) -> float:
+    """Critical B_L of the sampled loop at ``t``: the lumped loop's, or the distributed
+    drives' as B_L scales them (independent: both ends together; coupled: in-phase)."""
+    from .distributed_loop import critical_damping_constants, drive_loops, is_distributed
+    from .stability import critical_damping_constant, sampled_loop
+
+    if not is_distributed(cfg):
+        return critical_damping_constant(sampled_loop(cfg, t))
+    crit = critical_damping_constants(drive_loops(cfg, t))
+    return crit.get("both", crit["in_phase"])
+
+
 def verdict(core_config: dict) -> str:
     """:data:`CONTACT`, :data:`BOUNCING` or :data:`UNSTABLE` for one time simulation.
 
@@ -105,7 +128,7 @@ def verdict(core_config: dict) -> str:
     from contactroll import _core
 
     try:
-        out = _core.Simulator(json.dumps(core_config, allow_nan=False)).run()
+        out = _simulator(core_config).run()
     except _core.NumericalError:
         return UNSTABLE
     touch = out["stats"].get("first_touch")
@@ -171,6 +194,11 @@ def nip_force_ratio(
     target : str
         ``contact_roll``, ``mill_roll``, ``slider``, ``frame`` or ``surface``.
     """
+    from .distributed_loop import is_distributed
+    from .distributed_loop import nip_force_ratio as distributed_ratio
+
+    if is_distributed(core_config):  # both drives' sampled loops, the excitation's place
+        return distributed_ratio(core_config, t, frequency, damping_constant)
     from contactroll import _core
 
     sim = _core.Simulator(json.dumps(core_config, allow_nan=False))
@@ -346,13 +374,11 @@ def fade_in_time(core_config: dict, frequency: float, periods: float = 40.0) -> 
     and at least 8 time constants 1/(ζω) of the least damped mode below 2.5× the
     excitation frequency (the free vibration a fade excites falls as the fade grows), at
     most 60 s."""
-    from contactroll import _core
-
     from ..summary import modal_summary
 
     cfg = _config(core_config)
     exc = cfg["excitation"][_sine_index(cfg, None)]
-    a = _core.Simulator(json.dumps(cfg, allow_nan=False)).linearised(float(exc["start"]), True)
+    a = _simulator(cfg).linearised(float(exc["start"]), True)
     modes = modal_summary(np.asarray(a))
     slowest = max(
         (
@@ -397,6 +423,8 @@ def steady_threshold(
         N (or m for a ``surface`` target); ``inf`` where the nip force does not respond,
         NaN where the sampled loop is unstable at this B_L (no steady state).
     """
+    from .distributed_loop import is_distributed
+    from .distributed_loop import steady_threshold as distributed_threshold
     from .stability import sampled_loop, spectral_radius
     from .transfer import damping_constant_at, linear_frf, nip_coefficients
 
@@ -408,6 +436,8 @@ def steady_threshold(
     b = damping_constant_at(cfg, math.inf)
     t = float(exc["start"]) if t is None else float(t)
     f = np.asarray(frequencies, dtype=float)
+    if is_distributed(cfg):  # the node whose penetration first reaches its static one
+        return distributed_threshold(cfg, f, _sine_index(cfg, excitation), b, t)
     if spectral_radius(sampled_loop(cfg, t), b) >= 1.0:
         return np.full(f.shape, math.nan)
     # Lift-off is delta < 0 (summary.json's bouncing): the dynamic penetration reaches the
@@ -433,15 +463,13 @@ def frequency_grid(
     the highest of these. The nip-force dips sit at the modes (ζ of a few %, so ±4 % spans the
     half-power band); frequencies closer than 1.5 % are merged.
     """
-    from contactroll import _core
-
     from ..summary import modal_summary
 
     cfg = _config(core_config)
     exc = cfg["excitation"][_sine_index(cfg, None)]
     f_exc = float(exc["frequency"])
     t = float(exc["start"]) if t is None else float(t)
-    a = _core.Simulator(json.dumps(cfg, allow_nan=False)).linearised(t, True)
+    a = _simulator(cfg).linearised(t, True)
     modes = modal_summary(np.asarray(a))["eigenfrequencies_hz"]
     relevant = [f for i, f in enumerate(modes) if f <= 2.5 * f_exc or i < 2]
     points = [f_exc] + [f * k for f in relevant for k in around]
@@ -461,12 +489,10 @@ def damping_grid(core_config: dict, damping_constant: float | None = None) -> li
     """Total B_L values (N·s/m) for the operating-range map: ½, 1, 20 and 60 times the
     scenario's B_L (5000 N·s/m if it has none), kept below half the critical B_L of the
     sampled loop at the sine's start (6 dB gain margin), which replaces those above it."""
-    from .stability import critical_damping_constant, sampled_loop
-
     cfg = _config(core_config)
     exc = cfg["excitation"][_sine_index(cfg, None)]
     b0 = float(damping_constant or _damping_constant(cfg) or 5000.0)
-    upper = 0.5 * critical_damping_constant(sampled_loop(cfg, float(exc["start"])))
+    upper = 0.5 * _critical(cfg, float(exc["start"]))
     grid = sorted({min(k * b0, upper) for k in (0.5, 1.0, 20.0, 60.0)})
     return sorted({round_down(b, 3) for b in grid})
 
@@ -627,8 +653,6 @@ def min_damping_for_contact(
         the largest that bounced (``nan`` if contact is kept without damping);
         ``kept_without_damping`` (bool); ``upper_limit`` used; ``simulations``.
     """
-    from .stability import critical_damping_constant, sampled_loop
-
     cfg = _config(scenario)
     index = _sine_index(cfg, excitation)
     exc = cfg["excitation"][index]
@@ -637,7 +661,7 @@ def min_damping_for_contact(
     if frequency is not None:
         exc["frequency"] = float(frequency)
     if high is None:
-        high = 0.5 * critical_damping_constant(sampled_loop(cfg, float(exc["start"])))
+        high = 0.5 * _critical(cfg, float(exc["start"]))
 
     runs = 0
 

@@ -75,7 +75,11 @@ def _time_at_radius(cfg: dict, radius: float) -> float:
 def _loop_at(cfg: dict, radius: float):
     from contactroll import _core
 
+    from .distributed_loop import binding_loop, is_distributed
+
     t = _time_at_radius(cfg, radius)
+    if is_distributed(cfg):  # the two drives: the loop B_L tunes that binds first
+        return t, binding_loop(cfg, t)
     a = np.asarray(_core.Simulator(json.dumps(cfg, allow_nan=False)).linearised(t, False))
     return t, sampled_loop(cfg, t, a)
 

@@ -188,17 +188,27 @@ def transfer(
     source: Source,
     out: Out = None,
     report: Report = False,
-    output: Annotated[str, typer.Option(help="x_cw, x_w, x_s, delta, f_nip, f_mot, ...")] = "x_cw",
+    output: Annotated[
+        str,
+        typer.Option(
+            help="x_cw, x_w, x_s, delta, f_nip, f_mot, ... (lumped; a distributed scenario "
+            "gives the nip force and the rocking line load)."
+        ),
+    ] = "x_cw",
     target: Annotated[
         str,
-        typer.Option(help="Where the sweep acts: contact_roll, mill_roll, slider, frame, surface."),
+        typer.Option(
+            help="Where the sweep acts: contact_roll, mill_roll, slider, frame, surface "
+            "(distributed: a force at the first excitation's position)."
+        ),
     ] = "contact_roll",
     f_start: Annotated[str, typer.Option(help="Sweep start frequency, Hz.")] = "3",
     f_stop: Annotated[str, typer.Option(help="Sweep stop frequency, Hz.")] = "45",
     time: Time = None,
     at_diameter: AtDiameter = None,
 ) -> None:
-    """H1 transfer function from a simulated sweep against the linearised model (Bode)."""
+    """H1 transfer function from a simulated sweep against the linearised model (Bode); on a
+    distributed scenario the nip force (in-phase) and the rocking line load."""
     from .analysis import jobs
     from .cli_common import quantity
 
@@ -235,7 +245,8 @@ def stability(
     time: Time = None,
     at_diameter: AtDiameter = None,
 ) -> None:
-    """Critical damping constant of the sampled loop (discrete-time eigenvalues)."""
+    """Critical damping constant of the sampled loop (discrete-time eigenvalues); on a
+    distributed scenario the two drives' in-phase and rocking loops."""
     from .analysis import jobs
 
     when = _time(time, at_diameter)

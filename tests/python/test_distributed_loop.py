@@ -251,3 +251,20 @@ def test_the_persistent_threshold_off_the_middle_is_the_faded_in_simulations_wit
     assert check["amplitude"] <= check["steady"] * 1.01
     assert abs(check["deviation"]) < 0.01, check
     assert 500.0 < check["steady"] < 1000.0
+
+
+def test_tune_bounds_independent_drives_by_the_loop_that_turns_unstable_first(paper):
+    # B_L damps both loops of independent drives: the admissible limit (gain margin ≥ 6 dB,
+    # phase margin ≥ 45°) is the tighter loop's, here the rocking loop's phase margin.
+    from contactroll.analysis.stability import phase_margin_limit
+    from contactroll.analysis.tuning import admissible_damping_limit
+    from contactroll.scenario import wound_radius
+
+    cfg = paper.to_core_config()
+    radius = wound_radius(cfg, T_ANALYSIS)
+    limit = admissible_damping_limit(paper, [radius])
+    loops = dl.drive_loops(paper, limit["rows"][0]["winding_time"])
+    rocking = loops.loop("rocking")
+    expected = min(phase_margin_limit(rocking, 45.0), 0.5 * st.critical_damping_constant(rocking))
+    assert limit["limit"] == pytest.approx(expected, rel=1e-9)
+    assert limit["limit"] < phase_margin_limit(loops.loop("in_phase"), 45.0)

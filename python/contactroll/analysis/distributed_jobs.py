@@ -186,16 +186,18 @@ def damping_loop_summary(scenario: Scenario, t: float) -> dict[str, Any]:
 
 def transfer(
     scenario: Scenario,
+    target: str = "contact_roll",
     band_hz: tuple[float, float] = (3.0, 45.0),
     amplitude: float | None = None,
     periods: int = 5,
     period_s: float = 10.0,
     t: float | None = None,
 ) -> Analysis:
-    """Frequency response of the distributed winder to a force at the place of the scenario's
-    first excitation (its target and position): the nip force (in-phase) and the rocking
-    line load (half the difference of the end nodes' line loads), the H1 estimate of a
-    simulated periodic log sweep there against :func:`.distributed_loop.closed_loop_frf`."""
+    """Frequency response of the distributed winder to a force on ``target`` (contact_roll,
+    mill_roll, slider, frame) at the position of the scenario's first excitation (default
+    the middle): the nip force (in-phase) and the rocking line load (half the difference of
+    the end nodes' line loads), the H1 estimate of a simulated periodic log sweep there
+    against :func:`.distributed_loop.closed_loop_frf`."""
     from ..simulate import simulate
     from .plots_transfer_modal import bode_figure
     from .transfer import (
@@ -208,11 +210,10 @@ def transfer(
 
     cfg = core_config_of(scenario)
     t = winding_time_arg(cfg, t)
-    exc = cfg.get("excitation") or []
-    target = exc[0]["target"] if exc else "contact_roll"
-    if target == "surface":
+    if target not in ("contact_roll", "mill_roll", "slider", "frame"):
         raise ValueError(
-            "excitation[0].target: 'surface' has no force input; a force target is needed"
+            f"--target: '{target}' is not one of contact_roll, mill_roll, slider, frame (a "
+            "force at the excitation's place on the distributed model)"
         )
     positions = cfg["distributed"].get("excitation_positions") or []
     y = float(positions[0]) if positions else 0.5 * float(cfg["winding"]["width"])

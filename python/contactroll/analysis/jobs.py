@@ -201,7 +201,12 @@ def transfer(
     if scenario.model == "distributed":  # both drives' loops; in-phase and rocking outputs
         from .distributed_jobs import transfer as distributed_transfer
 
-        return distributed_transfer(scenario, band_hz, amplitude, periods, period_s, t)
+        if output != "x_cw":
+            raise ValueError(
+                f"--output: '{output}' is the lumped model's; a distributed scenario gives the "
+                "nip force and the rocking line load"
+            )
+        return distributed_transfer(scenario, target, band_hz, amplitude, periods, period_s, t)
     from ..simulate import simulate
     from .plots_transfer_modal import bode_figure
     from .transfer import (

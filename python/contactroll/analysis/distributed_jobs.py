@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import JSON_INF, Scenario
+from ..scenario import Scenario
 from .distributed_loop import (
     LOOPS,
     closed_loop_frf,
@@ -18,7 +18,7 @@ from .distributed_loop import (
     drive_loops,
     loop_margins,
 )
-from .jobs import Analysis, winding_time_arg
+from .jobs import Analysis, drive_timing, sweep_scenario, winding_time_arg
 from .plots_transfer_modal import figure_png
 
 __all__ = ["stability", "transfer", "damping_loop_summary", "critical_damping_constant_table"]
@@ -26,42 +26,17 @@ __all__ = ["stability", "transfer", "damping_loop_summary", "critical_damping_co
 _NAMES = {"in_phase": "in-phase", "rocking": "rocking", "both": "both ends (independent)"}
 
 
-def critical_damping_constant_table(
-    core_config: dict,
-    t: float,
-    sample_times=(62.5e-6, 125e-6, 250e-6),
-    delays=(0, 1),
-    bandwidths=(500.0, 1000.0, 2000.0, float("inf")),
-) -> dict:
+def critical_damping_constant_table(core_config: dict, t: float) -> dict:
     """The in-phase loop's critical B_L versus sample time, computation delay and current
-    loop (the rocking loop closed at its B_r), as
-    :func:`.stability.critical_damping_constant_table` gives it for the lumped loop."""
-    from .stability import _drive_variant, critical_damping_constant
+    loop (the rocking loop closed at its B_r): :func:`.stability.critical_damping_constant_table`
+    with the distributed drives' loop."""
+    from .stability import critical_damping_constant
+    from .stability import critical_damping_constant_table as table
 
-    table = np.empty((len(sample_times), len(delays), len(bandwidths)))
-    rows = []
-    for i, T in enumerate(sample_times):
-        for j, d in enumerate(delays):
-            for k, bw in enumerate(bandwidths):
-                cfg = _drive_variant(core_config, T, d, bw)
-                b = critical_damping_constant(drive_loops(cfg, t).loop("in_phase"))
-                table[i, j, k] = b
-                rows.append(
-                    {
-                        "sample_time": float(T),
-                        "delay": int(d),
-                        "bandwidth": float(bw),
-                        "critical_damping_constant": float(b),
-                    }
-                )
-    return {
-        "t": float(t),
-        "sample_time": [float(x) for x in sample_times],
-        "delay": [int(x) for x in delays],
-        "bandwidth": [float(x) for x in bandwidths],
-        "critical_damping_constant": table,
-        "rows": rows,
-    }
+    def in_phase(cfg: dict) -> float:
+        return critical_damping_constant(drive_loops(cfg, t).loop("in_phase"))
+
+    return table(core_config, t, critical_of=in_phase)
 
 
 def _margin_text(m: dict) -> str:
@@ -91,13 +66,7 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     m = loop_margins(loops)
     pm45 = {name: phase_margin_limit(loops.loop(name), 45.0) for name in LOOPS}
     table = critical_damping_constant_table(cfg, t)
-    drive = cfg["drive"]
-    bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
-    own_drive = (
-        float(cfg["time"]["sample_time"]),
-        int(bool(drive.get("computation_delay", True))),
-        bandwidth if bandwidth < JSON_INF else math.inf,
-    )
+    own_drive = drive_timing(cfg)
     b, b_r = loops.damping_constant, loops.rocking_damping
     png = critical_damping_figure(
         table, marks={"scenario B_L": b} if b > 0 else None, drive=own_drive
@@ -203,7 +172,6 @@ def transfer(
     from .transfer import (
         compare_frf,
         core_config_of,
-        damping_constant_at,
         estimate_frf,
         set_point_at,
     )
@@ -222,35 +190,16 @@ def transfer(
         # A fifth of the lumped sweep's: off the middle the rocking mode (ζ of a few %)
         # amplifies it at the ends.
         amplitude = 0.02 * max(force, 1000.0)
-    sweeps = [
-        {
-            "kind": "sweep",
-            "target": target,
-            "amplitude": amplitude,
-            "f_start": band_hz[0],
-            "f_stop": band_hz[1],
-            "law": "log",
-            "start": t + i * period_s,
-            "stop": t + (i + 1) * period_s,
-        }
-        for i in range(periods)
-    ]
-    sc = scenario.with_changes(
-        {
-            "winding.frozen": True,
-            "time.start": t,
-            "time.end": t + periods * period_s,
-            "time.analysis_window": None,
-            "record.every": 1,
-            "record.windows": [],
-            "drive.force_set": force,
-            "nip.pressing_force": scenario.nip.pressing_force,
-            "drive.damping_constant": damping_constant_at(cfg, t),
-            "schedule": [],
-            "excitation": sweeps,
-            "distributed.excitation_positions": [y] * periods,
-            "distributed.excitation_widths": None,
-        }
+    sc = sweep_scenario(
+        scenario,
+        target,
+        band_hz,
+        amplitude,
+        periods,
+        period_s,
+        t,
+        1,
+        {"distributed.excitation_positions": [y] * periods, "distributed.excitation_widths": None},
     )
     result = simulate(sc)
     nodes = result.nodes

@@ -181,6 +181,56 @@ def spectrum(
 # -- transfer function ---------------------------------------------------------------------
 
 
+def sweep_scenario(
+    scenario: Scenario,
+    target: str,
+    band_hz: tuple[float, float],
+    amplitude: float,
+    periods: int,
+    period_s: float,
+    t: float,
+    every: int,
+    changes: dict | None = None,
+) -> Scenario:
+    """The scenario for a transfer-function sweep: the winding frozen at ``t``, the pressing
+    force and B_L in force there applied from the start, ``periods`` periodic log sweeps
+    of ``period_s`` over ``band_hz`` on ``target`` replacing the excitations, recorded every
+    ``every`` samples; ``changes`` added."""
+    from .transfer import core_config_of, damping_constant_at, set_point_at
+
+    cfg = core_config_of(scenario)
+    sweeps = [
+        {
+            "kind": "sweep",
+            "target": target,
+            "amplitude": amplitude,
+            "f_start": band_hz[0],
+            "f_stop": band_hz[1],
+            "law": "log",
+            "start": t + i * period_s,
+            "stop": t + (i + 1) * period_s,
+        }
+        for i in range(periods)
+    ]
+    return scenario.with_changes(
+        {
+            "winding.frozen": True,
+            "time.start": t,
+            "time.end": t + periods * period_s,
+            "time.analysis_window": None,
+            "record.every": every,
+            "record.windows": [],
+            "drive.force_set": float(set_point_at(cfg, "force_set", t)),
+            # The nip of the scenario as simulated (a material's tables stay at its force).
+            "nip.pressing_force": scenario.nip.pressing_force,
+            "drive.damping_constant": damping_constant_at(cfg, t),
+            "schedule": [],
+            "excitation": sweeps,
+            **(changes or {}),
+        }
+    )
+
+
 def transfer(
     scenario: Scenario,
     output: str = "x_cw",
@@ -212,7 +262,6 @@ def transfer(
     from .transfer import (
         compare_frf,
         core_config_of,
-        damping_constant_at,
         estimate_frf,
         linear_frf,
         set_point_at,
@@ -223,36 +272,8 @@ def transfer(
     force = float(set_point_at(cfg, "force_set", t))
     if amplitude is None:
         amplitude = 1e-4 if target == "surface" else 0.1 * max(force, 1000.0)
-    sweeps = [
-        {
-            "kind": "sweep",
-            "target": target,
-            "amplitude": amplitude,
-            "f_start": band_hz[0],
-            "f_stop": band_hz[1],
-            "law": "log",
-            "start": t + i * period_s,
-            "stop": t + (i + 1) * period_s,
-        }
-        for i in range(periods)
-    ]
     every = max(1, int(round(1.0 / (float(cfg["time"]["sample_time"]) * 20 * band_hz[1]))))
-    sc = scenario.with_changes(
-        {
-            "winding.frozen": True,
-            "time.start": t,
-            "time.end": t + periods * period_s,
-            "time.analysis_window": None,
-            "record.every": every,
-            "record.windows": [],
-            "drive.force_set": force,
-            # The nip of the scenario as simulated (a material's tables stay at its force).
-            "nip.pressing_force": scenario.nip.pressing_force,
-            "drive.damping_constant": damping_constant_at(cfg, t),
-            "schedule": [],
-            "excitation": sweeps,
-        }
-    )
+    sc = sweep_scenario(scenario, target, band_hz, amplitude, periods, period_s, t, every)
     result = simulate(sc)
     fs = 1.0 / (float(cfg["time"]["sample_time"]) * every)
     est = estimate_frf(
@@ -370,6 +391,18 @@ def modal(
 # -- gain limit of the sampled damping loop ---------------------------------------------
 
 
+def drive_timing(cfg: dict) -> tuple[float, int, float]:
+    """The drive's (sample time s, computation delay in samples, current-loop bandwidth Hz,
+    ``inf`` for an ideal one): the scenario's mark on the stability chart."""
+    drive = cfg["drive"]
+    bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
+    return (
+        float(cfg["time"]["sample_time"]),
+        int(bool(drive.get("computation_delay", True))),
+        bandwidth if bandwidth < JSON_INF else math.inf,
+    )
+
+
 def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     """Critical damping constant of the sampled loop at the scenario's sample time, delay and
     current-loop bandwidth (discrete-time closed-loop eigenvalues, the stiff slider resonance
@@ -398,13 +431,7 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
     m = margins(loop, b) if b > 0 else {}
     b_pm45 = phase_margin_limit(loop, 45.0)
     table = critical_damping_constant_table(cfg, t)
-    drive = cfg["drive"]
-    bandwidth = float(drive.get("current_loop_bandwidth", 1000.0))
-    own_drive = (
-        float(cfg["time"]["sample_time"]),
-        int(bool(drive.get("computation_delay", True))),
-        bandwidth if bandwidth < JSON_INF else math.inf,
-    )
+    own_drive = drive_timing(cfg)
     png = critical_damping_figure(
         table, marks={"scenario B_L": b} if b > 0 else None, drive=own_drive
     )

@@ -447,9 +447,11 @@ def critical_damping_constant_table(
     sample_times=(62.5e-6, 125e-6, 250e-6),
     delays=(0, 1),
     bandwidths=(500.0, 1000.0, 2000.0, float("inf")),
+    critical_of=None,
 ) -> dict:
     """Critical total damping constant versus sample time, computation delay and current-loop
-    bandwidth, from the discrete-time closed-loop eigenvalues (slider resonance included).
+    bandwidth, from the discrete-time closed-loop eigenvalues (slider resonance included);
+    ``critical_of(core_config)`` gives it per drive variant (default: the lumped loop's).
 
     Answers the paper's Q&A "can a higher gain drive the system unstable?": yes, above this
     B_L, and the limit depends "on the resolution in time inside the inverter and the
@@ -482,14 +484,19 @@ def critical_damping_constant_table(
 
     core_config = core_config_of(scenario)
     t = analysis_time(core_config) if t is None else float(t)
-    a_plant = np.asarray(_core.Simulator(json.dumps(core_config)).linearised(t, False))
+    if critical_of is None:
+        a_plant = np.asarray(_core.Simulator(json.dumps(core_config)).linearised(t, False))
+
+        def critical_of(cfg: dict) -> float:
+            return critical_damping_constant(sampled_loop(cfg, t, a_plant))
+
     table = np.empty((len(sample_times), len(delays), len(bandwidths)))
     rows = []
     for i, T in enumerate(sample_times):
         for j, d in enumerate(delays):
             for k, bw in enumerate(bandwidths):
                 cfg = _drive_variant(core_config, T, d, bw)
-                b = critical_damping_constant(sampled_loop(cfg, t, a_plant))
+                b = critical_of(cfg)
                 table[i, j, k] = b
                 rows.append(
                     {

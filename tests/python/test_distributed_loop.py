@@ -268,3 +268,17 @@ def test_tune_bounds_independent_drives_by_the_loop_that_turns_unstable_first(pa
     expected = min(phase_margin_limit(rocking, 45.0), 0.5 * st.critical_damping_constant(rocking))
     assert limit["limit"] == pytest.approx(expected, rel=1e-9)
     assert limit["limit"] < phase_margin_limit(loops.loop("in_phase"), 45.0)
+
+
+def test_an_i_part_is_refused_by_the_distributed_loops_naming_the_field(paper):
+    with pytest.raises(ValueError, match=r"drive\.integral_time: 0\.5 s.*allowed: 0"):
+        dl.drive_loops(paper.with_changes({"drive.integral_time": 0.5}), T_ANALYSIS)
+
+
+def test_a_line_open_in_the_static_equilibrium_has_no_persistent_threshold(paper):
+    # Steel tubes of the paper winder's size bend open in the middle under 3000 N.
+    from contactroll.analysis.operating_range import steady_threshold
+
+    steel = stiff(paper, 0.01)
+    with pytest.raises(ValueError, match="the line is open in the static equilibrium"):
+        steady_threshold(steel, [10.0])

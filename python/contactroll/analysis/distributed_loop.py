@@ -217,10 +217,17 @@ def drive_loops(
     if rocking_damping is None:
         rocking_damping = float(d.get("rocking_damping", 0.0)) if coupled else b
     k_r = float(d.get("rocking_stiffness", 0.0)) if coupled else 0.0
+    constants = _constants(cfg)
+    if constants["integral_time"] > 0:
+        # Each I part adds a structural eigenvalue at z = 1 (stability.spectral_radius leaves
+        # out one); with two controllers one would remain and read as unstable.
+        raise ValueError(
+            f"drive.integral_time: {constants['integral_time']!r} s, but the distributed "
+            "drives' loops are analysed without an I part only (allowed: 0)"
+        )
     lin = linearised_plant(cfg, t)
     bandwidth = float(cfg["drive"].get("current_loop_bandwidth", 1000.0))
     a, inputs = _with_current_loop(lin["a"], lin["b"], bandwidth)
-    constants = _constants(cfg)
     phi, gamma = _zoh(a, inputs, constants["sample_time"])
     n = phi.shape[0]
     encoder = np.zeros((2, n))
@@ -382,8 +389,15 @@ def steady_threshold(
     f = np.atleast_1d(np.asarray(freqs, dtype=float))
     if drive_loops(cfg, t, damping_constant).spectral_radius() >= 1.0:
         return np.full(f.shape, math.nan)
-    h = np.abs(closed_loop_frf(cfg, t, f, excitation, damping_constant)["gap"])
     static = static_penetration(cfg, t)
+    if not np.all(static > 0):
+        # The linearisation holds every node closed; an open stretch has no such threshold.
+        raise ValueError(
+            f"distributed: the line is open in the static equilibrium at t = {t:g} s "
+            f"(smallest penetration {static.min():.3g} m): no persistent threshold of the "
+            "closed line"
+        )
+    h = np.abs(closed_loop_frf(cfg, t, f, excitation, damping_constant)["gap"])
     with np.errstate(divide="ignore"):
         return np.min(static[None, :] / h, axis=1)
 

@@ -244,8 +244,10 @@ def transfer(
             linear=[(f, linear[out], "linearised model, both drives' sampled loops")],
             band=band_hz,
             title=f"f_exc at y = {y:g} m → {labels[out]}",
-            output="f_nip" if out == "f_nip" else out,
+            output=out,
         )
+        if out == "rocking_line_load":  # not a recorded column: its unit by hand
+            fig.axes[0].set_ylabel("|rocking line load / f_exc| (dB re 1 (N/m)/N)")
         figures.append(
             (f"transfer_{out}.png", f"Transfer function to the {labels[out]}", figure_png(fig))
         )

@@ -131,7 +131,7 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::super::dynamics_tests::rolls;
-    use super::super::linalg::{solve_general, Square};
+    use super::super::linalg::{generalized_eigen, solve_general, symmetric_eigen, Square};
     use super::super::plant::{dot, Plant};
     use super::super::statics::static_equilibrium;
     use super::super::tests::config;
@@ -259,6 +259,55 @@ mod tests {
                 (d - e).abs() <= 1e-6 * e.abs(),
                 "encoder {side}: {d:e} vs {e:e}"
             );
+        }
+    }
+
+    #[test]
+    fn with_very_stiff_rolls_the_undamped_eigenfrequencies_are_the_lumped_ones_within_1_percent() {
+        // Undamped modes: the lumped K·φ = ω²·M·φ (K = −M·A₂₁, the masses from the state
+        // matrix) against the reduced plant's −A₂₁ = K_r (M_r = I on a frozen winding).
+        let c = config(&rolls(1e4, ""));
+        let mut lumped_config = c.clone();
+        lumped_config.model = "lumped".into();
+        let a8 = Simulation::new(&lumped_config)
+            .unwrap()
+            .plant
+            .state_matrix(c.time.start, 0.0);
+        let m_cw = c.plant.contact_roll_mass;
+        // A[5][0] = k/M_CW, A[4][1] = k/M_W.
+        let m = [
+            m_cw * a8[5][0] / a8[4][1],
+            m_cw,
+            c.plant.slider_mass,
+            c.plant.frame_mass,
+        ];
+        let (mut k4, mut m4) = (Square::zeros(4), Square::zeros(4));
+        for i in 0..4 {
+            m4.a[i * 4 + i] = m[i];
+            for j in 0..4 {
+                k4.a[i * 4 + j] = -m[i] * a8[4 + i][j];
+            }
+        }
+        let (lumped, _) = generalized_eigen(&k4, &m4).unwrap();
+        let lin = Plant::new(&c, FORCE).unwrap().linearise();
+        let r = lin.a.n / 2;
+        let mut k = Square::zeros(r);
+        for i in 0..r {
+            for j in 0..r {
+                k.a[i * r + j] = -lin.a.at(r + i, j);
+            }
+        }
+        let (distributed, _) = symmetric_eigen(&k);
+        for w2 in lumped {
+            let nearest = distributed.iter().fold(f64::INFINITY, |m, d| {
+                if (d - w2).abs() < (m - w2).abs() {
+                    *d
+                } else {
+                    m
+                }
+            });
+            let (f, g) = (w2.sqrt(), nearest.sqrt());
+            assert!((f - g).abs() <= 0.01 * f, "ω {f} rad/s vs distributed {g}");
         }
     }
 }

@@ -195,6 +195,23 @@ class DriveLoops:
         return spectral_radius(self.loop("in_phase", d), d[0])
 
 
+def _drive_constants(
+    cfg: dict, t: float, damping_constant: float | None, rocking_damping: float | None
+) -> tuple[bool, float, float, float]:
+    """(coupled, B_L, B_r, k_r) of the two drives at ``t``: B_L default the one in force,
+    B_r default ``distributed.rocking_damping`` (coupled) or B_L (independent), k_r the
+    coupled drives' rocking stiffness (independent: 0)."""
+    from .transfer import damping_constant_at
+
+    b = damping_constant_at(cfg, t) if damping_constant is None else float(damping_constant)
+    d = cfg.get("distributed", {})
+    coupled = d.get("drives", "independent") == "coupled"
+    if rocking_damping is None:
+        rocking_damping = float(d.get("rocking_damping", 0.0)) if coupled else b
+    k_r = float(d.get("rocking_stiffness", 0.0)) if coupled else 0.0
+    return coupled, b, float(rocking_damping), k_r
+
+
 def drive_loops(
     scenario: Any,
     t: float | None = None,
@@ -205,18 +222,13 @@ def drive_loops(
     winding time ``t`` (s; default the middle of the analysis window), with B_L (default the
     one in force at ``t``) and the rocking damping (default ``distributed.rocking_damping``
     for coupled drives, B_L for independent ones)."""
-    from .transfer import analysis_time, core_config_of, damping_constant_at
+    from .transfer import analysis_time, core_config_of
 
     cfg = core_config_of(scenario)
     if not is_distributed(cfg):
         raise ValueError("model: the two drives' loops are the distributed model's")
     t = analysis_time(cfg) if t is None else float(t)
-    b = damping_constant_at(cfg, t) if damping_constant is None else float(damping_constant)
-    d = cfg.get("distributed", {})
-    coupled = d.get("drives", "independent") == "coupled"
-    if rocking_damping is None:
-        rocking_damping = float(d.get("rocking_damping", 0.0)) if coupled else b
-    k_r = float(d.get("rocking_stiffness", 0.0)) if coupled else 0.0
+    coupled, b, rocking_damping, k_r = _drive_constants(cfg, t, damping_constant, rocking_damping)
     constants = _constants(cfg)
     if constants["integral_time"] > 0:
         # Each I part adds a structural eigenvalue at z = 1 (stability.spectral_radius leaves
@@ -319,12 +331,11 @@ def closed_loop_frf(
     m and node force k_i·δ_i + b_i·δ̇_i in N per unit excitation), ``encoder`` (freqs × 2),
     ``y`` (m), ``node_stiffness`` (N/m), ``edge`` (the two end nodes, half an element wide).
     """
-    from .transfer import controller_frf, core_config_of, damping_constant_at
+    from .transfer import controller_frf, core_config_of
 
     cfg = core_config_of(scenario)
     f = np.atleast_1d(np.asarray(freqs, dtype=float))
-    b = damping_constant_at(cfg, t) if damping_constant is None else float(damping_constant)
-    loops_b = drive_loops(cfg, t, b, rocking_damping)
+    _, b, b_r, k_r = _drive_constants(cfg, t, damping_constant, rocking_damping)
     lin = linearised_plant(cfg, t)
     ne = lin["gap_input"].shape[1]
     if not 0 <= excitation < ne:
@@ -339,7 +350,7 @@ def closed_loop_frf(
     bandwidth = float(cfg["drive"].get("current_loop_bandwidth", 1000.0))
     lag = 1.0 if bandwidth >= JSON_INF else 1.0 / (1.0 + 1j * f / bandwidth)
     hold = np.exp(-0.5j * wt) * np.sinc(wt / (2 * np.pi)) * lag
-    dampings = (loops_b.damping_constant, loops_b.rocking_damping)
+    dampings = (b, b_r)
     nodes = lin["gap"].shape[0]
     gap = np.empty((f.size, nodes), complex)
     line_force = np.empty((f.size, nodes), complex)
@@ -348,7 +359,7 @@ def closed_loop_frf(
     for i, fi in enumerate(f):
         s = 2j * np.pi * fi
         k = _SPLIT @ np.diag([c_unit[i] * dampings[0], c_unit[i] * dampings[1]]) @ _MEASURE
-        k = k + hold[i] * loops_b.rocking_stiffness * np.outer(_SPLIT[:, 1], _MEASURE[1])
+        k = k + hold[i] * k_r * np.outer(_SPLIT[:, 1], _MEASURE[1])
         x = np.linalg.solve(s * eye - a - bm @ k @ enc, e_value + s * e_rate)
         g = lin["gap"] @ x + lin["gap_input"][:, excitation]
         gap[i] = g

@@ -126,15 +126,12 @@ def compile_scenario(scenario: Scenario):
     ScenarioError
         If the core rejects the config (its ``ValueError("field: reason")``).
     """
-    import json
-
+    from .native import native_simulator
     from .scenario import ScenarioError
 
-    core = _core()
-    config = json.dumps(scenario.to_core_config(), allow_nan=False)
-    build = core.DistributedSimulator if scenario.model == "distributed" else core.Simulator
+    _core()  # a clear error when the native core is not built
     try:
-        return build(config)
+        return native_simulator(scenario.to_core_config())
     except ValueError as exc:
         field, sep, reason = _one_line(str(exc)).partition(": ")
         if not sep:

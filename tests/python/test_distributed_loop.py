@@ -282,3 +282,12 @@ def test_a_line_open_in_the_static_equilibrium_has_no_persistent_threshold(paper
     steel = stiff(paper, 0.01)
     with pytest.raises(ValueError, match="the line is open in the static equilibrium"):
         steady_threshold(steel, [10.0])
+
+
+def test_with_stiff_rolls_the_vibration_reduction_is_the_lumped_one_within_1_percent(stiff_paper):
+    from contactroll.analysis.reduction import vibration_reduction
+
+    lumped = vibration_reduction(load_scenario("paper-winder"))
+    beams = vibration_reduction(stiff_paper)
+    for key in ("undamped_amplitude", "damped_amplitude", "ratio"):
+        assert beams[key] == pytest.approx(lumped[key], rel=0.01), key

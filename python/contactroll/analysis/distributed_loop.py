@@ -36,6 +36,7 @@ from .stability import (
     _lag_gain,
     controller,
     critical_damping_constant,
+    sampled_loop,
     spectral_radius,
 )
 
@@ -421,3 +422,13 @@ def nip_force_ratio(cfg: dict, t: float, frequency: float, damping_constant: flo
     j = _sine_index(cfg, None)
     h = closed_loop_frf(cfg, t, [frequency], j, damping_constant)["line_force"]
     return float(abs(h.sum()))
+
+
+def critical_damping_constant_of(core_config: dict, t: float) -> float:
+    """Critical B_L (N·s/m) of a core config's sampled loop at ``t`` (s), either model: the
+    lumped loop's, or the distributed drives' as B_L scales them (independent: both ends
+    together; coupled: in-phase)."""
+    if not is_distributed(core_config):
+        return critical_damping_constant(sampled_loop(core_config, t))
+    crit = critical_damping_constants(drive_loops(core_config, t))
+    return crit.get("both", crit["in_phase"])

@@ -40,11 +40,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..native import native_simulator
 from ..scenario import JSON_INF, Scenario, winding_time
 
 if TYPE_CHECKING:
     from ..result import Result
 from ..summary import bounce_events_after_touch
+from .distributed_loop import critical_damping_constant_of
 from .transfer import core_config_of, set_point_at
 
 __all__ = [
@@ -94,29 +96,6 @@ def _config(scenario: Scenario | Result | dict) -> dict:
 CONTACT, BOUNCING, UNSTABLE = "contact", "bouncing", "unstable"
 
 
-def _simulator(core_config: dict):
-    """The native simulator of a core config: the distributed one for ``model =
-    "distributed"``, else the lumped one."""
-    from contactroll import _core
-
-    build = (
-        _core.DistributedSimulator if core_config.get("model") == "distributed" else _core.Simulator
-    )
-    return build(json.dumps(core_config, allow_nan=False))
-
-
-def _critical(cfg: dict, t: float) -> float:
-    """Critical B_L of the sampled loop at ``t``: the lumped loop's, or the distributed
-    drives' as B_L scales them (independent: both ends together; coupled: in-phase)."""
-    from .distributed_loop import critical_damping_constants, drive_loops, is_distributed
-    from .stability import critical_damping_constant, sampled_loop
-
-    if not is_distributed(cfg):
-        return critical_damping_constant(sampled_loop(cfg, t))
-    crit = critical_damping_constants(drive_loops(cfg, t))
-    return crit.get("both", crit["in_phase"])
-
-
 def verdict(core_config: dict) -> str:
     """:data:`CONTACT`, :data:`BOUNCING` or :data:`UNSTABLE` for one time simulation.
 
@@ -128,7 +107,7 @@ def verdict(core_config: dict) -> str:
     from contactroll import _core
 
     try:
-        out = _simulator(core_config).run()
+        out = native_simulator(core_config).run()
     except _core.NumericalError:
         return UNSTABLE
     touch = out["stats"].get("first_touch")
@@ -378,7 +357,7 @@ def fade_in_time(core_config: dict, frequency: float, periods: float = 40.0) -> 
 
     cfg = _config(core_config)
     exc = cfg["excitation"][_sine_index(cfg, None)]
-    a = _simulator(cfg).linearised(float(exc["start"]), True)
+    a = native_simulator(cfg).linearised(float(exc["start"]), True)
     modes = modal_summary(np.asarray(a))
     slowest = max(
         (
@@ -469,7 +448,7 @@ def frequency_grid(
     exc = cfg["excitation"][_sine_index(cfg, None)]
     f_exc = float(exc["frequency"])
     t = float(exc["start"]) if t is None else float(t)
-    a = _simulator(cfg).linearised(t, True)
+    a = native_simulator(cfg).linearised(t, True)
     modes = modal_summary(np.asarray(a))["eigenfrequencies_hz"]
     relevant = [f for i, f in enumerate(modes) if f <= 2.5 * f_exc or i < 2]
     points = [f_exc] + [f * k for f in relevant for k in around]
@@ -492,7 +471,7 @@ def damping_grid(core_config: dict, damping_constant: float | None = None) -> li
     cfg = _config(core_config)
     exc = cfg["excitation"][_sine_index(cfg, None)]
     b0 = float(damping_constant or _damping_constant(cfg) or 5000.0)
-    upper = 0.5 * _critical(cfg, float(exc["start"]))
+    upper = 0.5 * critical_damping_constant_of(cfg, float(exc["start"]))
     grid = sorted({min(k * b0, upper) for k in (0.5, 1.0, 20.0, 60.0)})
     return sorted({round_down(b, 3) for b in grid})
 
@@ -661,7 +640,7 @@ def min_damping_for_contact(
     if frequency is not None:
         exc["frequency"] = float(frequency)
     if high is None:
-        high = 0.5 * _critical(cfg, float(exc["start"]))
+        high = 0.5 * critical_damping_constant_of(cfg, float(exc["start"]))
 
     runs = 0
 

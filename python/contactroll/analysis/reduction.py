@@ -11,7 +11,6 @@ without a single frequency it is half the peak-to-peak value there.
 from __future__ import annotations
 
 import copy
-import json
 import math
 from typing import TYPE_CHECKING
 
@@ -71,11 +70,11 @@ def _with_damping(cfg: dict, enabled: bool, damping_constant: float | None) -> d
 
 def _response(cfg: dict, signal: str, window) -> tuple[np.ndarray, np.ndarray]:
     """One time simulation recorded in ``window`` only: (t in s, ``signal`` in SI)."""
-    from contactroll import _core
+    from contactroll.native import native_simulator
 
     cfg = copy.deepcopy(cfg)
     cfg["record"] = {"every": 1, "windows": [list(window)]}
-    out = _core.Simulator(json.dumps(cfg, allow_nan=False)).run()
+    out = native_simulator(cfg).run()
     cols = out["columns"]
     if signal not in cols:
         raise ValueError(f"signal: {signal!r} is not a recorded column ({', '.join(cols)})")
@@ -180,14 +179,14 @@ def damping_for_reduction(
         reached there, ``undamped_amplitude``, ``damped_amplitude``, ``target_ratio``,
         ``upper_limit`` (N·s/m).
     """
-    from .stability import critical_damping_constant, sampled_loop
+    from .distributed_loop import critical_damping_constant_of
 
     cfg = _prepare(scenario)
     if frequency is None:
         frequency = _disturbance_frequency(cfg)
     window = _settled_window(cfg, window)
     if high is None:
-        high = 0.5 * critical_damping_constant(sampled_loop(cfg, cfg["time"]["start"]))
+        high = 0.5 * critical_damping_constant_of(cfg, cfg["time"]["start"])
     undamped = _amplitude(_with_damping(cfg, False, None), signal, frequency, window)
 
     def excess(log_b: float) -> float:

@@ -44,6 +44,11 @@ spacing = "log"
 """
 
 
+def _chunk_files(folder: Path) -> dict[str, int]:
+    """The finished chunks' files of a study folder and their modification times."""
+    return {p.name: p.stat().st_mtime_ns for p in (folder / "cases").glob("chunk-*.json")}
+
+
 def _table(folder: Path) -> pd.DataFrame:
     return pd.read_parquet(folder / "study.parquet").drop(columns=["wall_time_s"])
 
@@ -183,20 +188,19 @@ def test_resume_after_the_runner_is_killed_runs_each_case_exactly_once(tmp_path)
         "1",
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    cases = out / "cases"
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(list(cases.glob("case-*.json"))) < 4:
+    while time.monotonic() < deadline and len(_chunk_files(out)) < 4:
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    before = {p.name: p.stat().st_mtime_ns for p in cases.glob("case-*.json")}
+    before = _chunk_files(out)  # a case per chunk (--chunk 1)
     assert 4 <= len(before) < 24, len(before)
     assert not (out / "study.parquet").exists()
     summary = run_study(load_study(study), out, workers=1, progress=False)
     table = pd.read_parquet(out / "study.parquet")
     assert sorted(table["index"]) == list(range(24)) and (table["status"] == "ok").all()
     assert summary["skipped"] == len(before) and summary["run_now"] == 24 - len(before)
-    after = {p.name: p.stat().st_mtime_ns for p in cases.glob("case-*.json")}
+    after = _chunk_files(out)
     assert all(after[n] == t for n, t in before.items())  # no finished case recomputed
 
 
@@ -339,7 +343,7 @@ def test_a_local_worker_killed_mid_study_loses_cases_a_rerun_finishes(tmp_path):
     others = {p.pid for p in multiprocessing.active_children()}  # a Dask cluster's, say
     runner.start()
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(list((out / "cases").glob("case-*.json"))) < 2:
+    while time.monotonic() < deadline and len(_chunk_files(out)) < 2:
         time.sleep(0.01)
     workers = [p for p in multiprocessing.active_children() if p.pid not in others]
     assert workers
@@ -348,12 +352,9 @@ def test_a_local_worker_killed_mid_study_loses_cases_a_rerun_finishes(tmp_path):
     table = pd.read_parquet(out / "study.parquet")
     lost = set(table.loc[table["status"] == "lost", "index"])
     assert result["lost"] == len(lost) > 0 and "worker process died" in table["error"].max()
-    done = {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("case-*.json")}
+    done = _chunk_files(out)
     again = run_study(spec, out, workers=1, progress=False)
     assert again["lost"] == 0 and again["run_now"] == len(lost)
     table = pd.read_parquet(out / "study.parquet")
     assert sorted(table["index"]) == list(range(24)) and (table["status"] == "ok").all()
-    for name, t in done.items():
-        index = int(name[5:11])
-        if index not in lost:
-            assert (out / "cases" / name).stat().st_mtime_ns == t
+    assert all(_chunk_files(out)[n] == t for n, t in done.items())  # none rewritten

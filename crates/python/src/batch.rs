@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use contactroll_dynamics::recorder::COLUMNS;
-use contactroll_dynamics::{BounceEvent, CoreError, Simulation, Stats};
+use contactroll_dynamics::{BounceEvent, Config, CoreError, Simulation, Stats};
 
 use crate::{to_py_err, Simulator};
 
@@ -98,6 +98,127 @@ pub(crate) fn run_many(
         });
         match run {
             Ok((sim, wall)) => out.append(output(py, &sim, wall)?)?,
+            Err(e) => out.append(to_py_err(e).value_bound(py))?,
+        }
+    }
+    Ok(out.into_any().unbind())
+}
+
+/// numpy's pairwise sum of a contiguous float64 slice (`np.add.reduce`: blocks of 128 summed
+/// in 8 lanes, halves above), so a mean here is bit for bit `np.mean` of the same samples
+/// and a study's metric is the number `summary.json` holds.
+fn pairwise_sum(a: &[f64]) -> f64 {
+    let n = a.len();
+    if n < 8 {
+        return a.iter().fold(-0.0, |s, &x| s + x);
+    }
+    if n <= 128 {
+        let mut r = [0.0; 8];
+        r.copy_from_slice(&a[..8]);
+        let whole = n - n % 8;
+        for block in a[8..whole].chunks_exact(8) {
+            for (acc, &x) in r.iter_mut().zip(block) {
+                *acc += x;
+            }
+        }
+        let res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        return a[whole..].iter().fold(res, |s, &x| s + x);
+    }
+    let half = n / 2 - (n / 2) % 8;
+    pairwise_sum(&a[..half]) + pairwise_sum(&a[half..])
+}
+
+/// Largest deviation of `x` from its mean, max |x − mean| (summary `peak_dynamic`); NaN for
+/// no samples.
+fn dynamic_peak(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let mean = pairwise_sum(x) / x.len() as f64;
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    (hi - mean).max(mean - lo)
+}
+
+/// The index of each named recorded column (`recorder::COLUMNS`).
+fn column_indices(names: &[String]) -> PyResult<Vec<usize>> {
+    names
+        .iter()
+        .map(|name| {
+            COLUMNS.iter().position(|c| c == name).ok_or_else(|| {
+                pyo3::exceptions::PyValueError::new_err(format!(
+                    "column: '{name}' is not one of {COLUMNS:?}"
+                ))
+            })
+        })
+        .collect()
+}
+
+/// Run many lumped core configs (JSON, each checked in full by the core) with the GIL
+/// released per case, and hand back only what a study measures: per case a dict with
+/// `events`, `stats`, `peaks` (for each name in `peaks`, the largest deviation of that column
+/// from its mean over the config's analysis window, samples with t0 ≤ t ≤ t1, as
+/// `summary.json`'s `peak_dynamic`) and `columns` (only those named in `columns`); or the
+/// exception of a config the core refuses or a run that fails, as a value.
+#[pyfunction]
+pub(crate) fn run_measured(
+    py: Python<'_>,
+    configs: Vec<String>,
+    peaks: Vec<String>,
+    columns: Vec<String>,
+) -> PyResult<PyObject> {
+    let peak_at = column_indices(&peaks)?;
+    let kept_at = column_indices(&columns)?;
+    let out = PyList::empty_bound(py);
+    for json in &configs {
+        let run = py.allow_threads(|| {
+            let started = std::time::Instant::now();
+            let config = Config::from_json(json)?;
+            if config.model != "lumped" {
+                return Err(CoreError::Config(format!(
+                    "model: '{}' is not the lumped model (run_measured runs lumped cases)",
+                    config.model
+                )));
+            }
+            let mut sim = Simulation::new(&config)?;
+            sim.run(|_| true)?;
+            let wall = started.elapsed().as_secs_f64();
+            let data = &sim.recorder.data;
+            let [t0, t1] = config
+                .time
+                .analysis_window
+                .unwrap_or([config.time.start, config.time.end]);
+            let t = &data[0]; // COLUMNS[0] = "t", sorted
+            let window = t.partition_point(|&x| x < t0)..t.partition_point(|&x| x <= t1);
+            let found: Vec<f64> = peak_at
+                .iter()
+                .map(|&i| dynamic_peak(&data[i][window.clone()]))
+                .collect();
+            Ok::<_, CoreError>((sim, wall, found))
+        });
+        match run {
+            Ok((sim, wall, found)) => {
+                let case = PyDict::new_bound(py);
+                case.set_item("events", events(py, &sim.events, None)?)?;
+                case.set_item(
+                    "stats",
+                    stats(py, &sim.stats, sim.exact.exact_samples, wall)?,
+                )?;
+                let p = PyDict::new_bound(py);
+                for (name, v) in peaks.iter().zip(found) {
+                    p.set_item(name, v)?;
+                }
+                case.set_item("peaks", p)?;
+                let c = PyDict::new_bound(py);
+                for (name, &i) in columns.iter().zip(&kept_at) {
+                    c.set_item(name, PyArray1::from_slice_bound(py, &sim.recorder.data[i]))?;
+                }
+                case.set_item("columns", c)?;
+                out.append(case)?;
+            }
             Err(e) => out.append(to_py_err(e).value_bound(py))?,
         }
     }

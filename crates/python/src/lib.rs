@@ -197,6 +197,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     distributed::register(m)?;
     m.add_function(wrap_pyfunction!(expm, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_many, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::run_measured, m)?)?;
     m.add("NumericalError", m.py().get_type_bound::<NumericalError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

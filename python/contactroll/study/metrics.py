@@ -1,7 +1,9 @@
 """What a study collects per case: a metric name gives one or more table columns, each named
-with its unit. Each is the number ``summary.json`` would hold, computed from the case's core
-run alone, so a case pays only for the metrics asked for (the spectrum and the damping-loop
-margins cost several runs' worth; bouncing and amplitudes next to nothing)."""
+with its unit. Each is the number ``summary.json`` would hold, computed from what the core
+hands back for the case (``_core.run_measured``: the bounce events, the statistics and the
+peaks of the columns in the analysis window, computed in the core as numpy would), so a case
+pays only for the metrics asked for: only the spectrum decodes recorded columns (t, x_cw),
+and the damping-loop margins build the case's sampled loop (several runs' worth)."""
 
 from __future__ import annotations
 
@@ -12,19 +14,23 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["METRICS", "CaseRun", "measure", "metric_columns"]
+__all__ = ["METRICS", "CaseRun", "measure", "metric_columns", "core_request"]
 
 
 class CaseRun:
-    """One finished case: the scenario, its compiled simulator and the core's output (what
-    ``Simulator.run`` or ``_core.run_many`` gives), with the summary's numbers on demand."""
+    """One finished case: its core config and scenario in SI (``echo``, as
+    ``Scenario.to_si_dict``), the core's output (what ``_core.run_measured`` gives) and, for
+    a case built the full way, its :class:`~contactroll.scenario.Scenario` and compiled
+    simulator (the margins need them)."""
 
-    def __init__(self, scenario: Any, sim: Any, out: dict[str, Any]) -> None:
-        self.scenario, self.sim, self.out = scenario, sim, out
-
-    @cached_property
-    def echo(self) -> dict[str, Any]:
-        return self.scenario.to_si_dict()
+    def __init__(
+        self,
+        echo: dict[str, Any],
+        out: dict[str, Any],
+        scenario: Any = None,
+        sim: Any = None,
+    ) -> None:
+        self.echo, self.out, self.scenario, self.sim = echo, out, scenario, sim
 
     @cached_property
     def columns(self) -> dict[str, np.ndarray]:
@@ -32,26 +38,14 @@ class CaseRun:
 
     @cached_property
     def bounces(self) -> list[dict[str, Any]]:
-        from ..summary import bounce_event_table
+        from ..summary import bounce_events_after_touch
 
-        return bounce_event_table(
-            self.out["events"], self.out["stats"].get("first_touch"), self.echo
-        )
-
-    @cached_property
-    def window(self) -> slice:
-        from ..analysis.spectrum import window_slice
-
-        t0, t1 = self.echo["time"]["analysis_window"]
-        return window_slice(self.columns["t"], t0, t1)
+        return bounce_events_after_touch(self.out["events"], self.out["stats"].get("first_touch"))
 
     def dynamic_peak(self, name: str) -> float:
-        """Largest deviation from the mean in the analysis window (``peak_dynamic``)."""
-        x = np.asarray(self.columns[name], dtype=float)[self.window]
-        if not x.size:
-            return math.nan
-        mean = float(np.mean(x))
-        return max(float(np.max(x)) - mean, mean - float(np.min(x)))  # max |x − mean|
+        """Largest deviation from the mean in the analysis window (``peak_dynamic``), from
+        the core."""
+        return float(self.out["peaks"][name])
 
     @cached_property
     def damping_loop(self) -> dict[str, Any]:
@@ -135,6 +129,18 @@ _COLUMNS = {
     "dominant_frequencies": [f"dominant_frequency_{i}_hz" for i in (1, 2, 3)],
     "margins": ["gain_margin_db", "phase_margin_deg", "critical_damping_constant_n_s_per_m"],
 }
+
+
+#: What each metric needs from the core: peaks of columns (computed there) and columns.
+_PEAKS = {"nip_force_variation": ("f_nip",), "amplitudes": ("x_w", "x_cw")}
+_READS = {"dominant_frequencies": ("t", "x_cw")}
+
+
+def core_request(metrics: tuple[str, ...]) -> tuple[list[str], list[str]]:
+    """The peaks and the columns ``_core.run_measured`` must give for ``metrics``."""
+    peaks = [c for m in metrics for c in _PEAKS.get(m, ())]
+    reads = [c for m in metrics for c in _READS.get(m, ())]
+    return list(dict.fromkeys(peaks)), list(dict.fromkeys(reads))
 
 
 def measure(run: CaseRun, metrics: tuple[str, ...]) -> dict[str, Any]:

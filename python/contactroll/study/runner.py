@@ -1,5 +1,5 @@
 """Run a study: its cases in chunks on the pool (local processes or Dask), each finished
-case written to the study folder as it arrives, the table and ``study.json`` at the end.
+chunk written to the study folder as it arrives (one file), the table and ``study.json`` at the end.
 Rerunning the same study into the same folder runs only the cases not finished yet."""
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from typing import Any
 from .case import FAILED, run_chunk
 from .cases import study_cases
 from .metrics import metric_columns
+from .patch import plan_cases
 from .pool import LostTask, Pool
 from .progress import Progress
 from .spec import Study
@@ -34,6 +35,7 @@ def run_study(
     scheduler: str | None = None,
     chunk: int | None = None,
     progress: bool = True,
+    patch: bool = True,
 ) -> dict[str, Any]:
     """Run (or resume) ``study`` into the folder ``out``.
 
@@ -51,6 +53,10 @@ def run_study(
         Cases per task (default :func:`chunk_size`).
     progress : bool
         Show the progress line on stderr.
+    patch : bool
+        Build the cases by patching the base config where that gives exactly the compiled
+        scenario (:mod:`.patch`); ``False``: every case's scenario validated and compiled
+        (the same table, slower; for comparison).
 
     Returns
     -------
@@ -75,7 +81,9 @@ def run_study(
         bar = Progress(len(cases), already=len(finished)) if progress else None
         size = chunk or chunk_size(len(pending), pool.workers)
         chunks = [pending[k : k + size] for k in range(0, len(pending), size)]
-        tasks = [(study.scenario, c, study.metrics, study.keep == "results") for c in chunks]
+        keep = study.keep == "results"
+        plan = plan_cases(study.scenario, study.parameters if patch else (), study.metrics, keep)
+        tasks = [(study.scenario, plan, c, study.metrics, keep) for c in chunks]
         where = pool.where
         try:
             for i, rows in pool.as_completed(run_chunk, tasks):
@@ -86,8 +94,8 @@ def run_study(
                         {"index": j, "status": status, "error": error, "wall_time_s": math.nan}
                         for j, _ in chunks[i]
                     ]
+                folder.write_chunk(rows, cases)
                 for row in rows:
-                    folder.write_case(row, cases[row["index"]])
                     counts[row["status"]] += 1
                     if bar:
                         bar.case(row["status"])

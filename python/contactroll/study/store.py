@@ -1,5 +1,6 @@
 """The study folder: ``study.json`` (the study echoed in SI, versions, timing),
-``cases/case-NNNNNN.json`` (one finished case each, written atomically as it finishes),
+``cases/chunk-NNNNNN-XXXXXXXX.json`` (the rows of one finished chunk of cases, written
+atomically as it finishes; NNNNNN its first case),
 ``cases/case-NNNNNN/`` (its result folder, with ``keep = "results"``) and ``study.parquet``
 (a row per case). A rerun of the same study into the same folder skips the cases already
 there; another study is refused."""
@@ -10,6 +11,7 @@ import json
 import math
 import os
 import tempfile
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +51,9 @@ def write_atomic(path: Path, data: str | bytes, durable: bool = True) -> None:
     """``data`` (text as UTF-8) into ``path``: a complete old or new file at every instant.
 
     ``durable=False`` skips the fsync: still atomic against a killed process (the rename is),
-    but a power cut may lose the file; the case files of a study take that (a lost or
-    unreadable case file is run again), since an fsync costs a third of a 4 s case's run."""
+    but a power cut may lose the file; the chunk files of a study take that (the cases of a
+    lost or unreadable chunk file run again), since an fsync costs more than a 4 s case's
+    run."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -113,16 +116,23 @@ class StudyFolder:
 
     def finished(self) -> dict[int, dict[str, Any]]:
         """The rows of the cases already finished, by case index."""
+        return {i: r for i, r in self._rows().items() if r.get("status") in FINISHED}
+
+    def _rows(self) -> dict[int, dict[str, Any]]:
+        """Every case's row in the chunk files, by case index; a finished row wins over a
+        ``lost`` one of the same case (run again later)."""
         rows: dict[int, dict[str, Any]] = {}
         if not self.cases_dir.is_dir():
             return rows
-        for path in self.cases_dir.glob("case-*.json"):
+        for path in sorted(self.cases_dir.glob("chunk-*.json")):
             try:
-                row = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                continue  # not ours or unreadable: the case runs again
-            if row.get("status") in FINISHED:
-                rows[int(row["index"])] = row
+                chunk = json.loads(path.read_text(encoding="utf-8"))
+                for row in chunk:
+                    i = int(row["index"])
+                    if i not in rows or row.get("status") in FINISHED:
+                        rows[i] = row
+            except (OSError, ValueError, TypeError, KeyError):
+                continue  # not ours or unreadable: its cases run again
         return rows
 
     def write_study_json(self, extra: dict[str, Any]) -> None:
@@ -131,16 +141,22 @@ class StudyFolder:
         data = {"kind": KIND, "study": self.study.echo(), "versions": _versions(), **extra}
         write_atomic(self.folder / STUDY_JSON, _canonical(json.loads(_canonical(data))))
 
-    def write_case(self, row: dict[str, Any], parameters: dict[str, Any]) -> None:
-        """One finished case: its result folder first (if kept), then its row, atomically."""
+    def write_chunk(self, rows: list[dict[str, Any]], cases: list[dict[str, Any]]) -> None:
+        """The rows of one finished chunk (``cases[index]`` their parameters): each kept
+        result folder first, then all the rows in one file, atomically (a killed runner
+        leaves the whole chunk or none of it; a rerun runs the missing cases)."""
         self.cases_dir.mkdir(parents=True, exist_ok=True)
-        result = row.pop("result", None)
-        name = case_id(int(row["index"]))
-        if result is not None:
-            result.save(self.cases_dir / name)
-        data = {"index": int(row["index"]), "case": name, **parameters, **row}
-        text = json.dumps({k: _json_value(v) for k, v in data.items()}, allow_nan=False)
-        write_atomic(self.cases_dir / f"{name}.json", text, durable=False)
+        data = []
+        for row in rows:
+            result = row.pop("result", None)
+            name = case_id(int(row["index"]))
+            if result is not None:
+                result.save(self.cases_dir / name)
+            case = {"index": int(row["index"]), "case": name, **cases[int(row["index"])], **row}
+            data.append({k: _json_value(v) for k, v in case.items()})
+        first = min(int(r["index"]) for r in rows)
+        path = self.cases_dir / f"chunk-{first:06d}-{uuid.uuid4().hex[:8]}.json"
+        write_atomic(path, json.dumps(data, allow_nan=False), durable=False)
 
     def write_table(self, columns: list[str]) -> Path:
         """``study.parquet`` from the case files: a row per case (case order), parameters,
@@ -163,13 +179,10 @@ class StudyFolder:
         return self.folder / TABLE
 
     def _all_rows(self) -> list[dict[str, Any]]:
-        if not self.cases_dir.is_dir():
-            return []
-        out = []
-        for path in self.cases_dir.glob("case-*.json"):
-            row = json.loads(path.read_text(encoding="utf-8"))
-            out.append({k: (math.nan if v is None else v) for k, v in row.items()})
-        return out
+        return [
+            {k: (math.nan if v is None else v) for k, v in row.items()}
+            for row in self._rows().values()
+        ]
 
 
 def _numeric_or_as_is(col):

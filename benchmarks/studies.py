@@ -1,20 +1,24 @@
 """Benchmarks of the study runner (docs/benchmarks.md, "Studies").
 
-    python benchmarks/studies.py [--cases 1000] [--overhead-cases 200] [--repeat 3] [--out FILE]
+    python benchmarks/studies.py [--cases 1000] [--overhead-cases 1000] [--metric-cases 200]
+                                 [--repeat 3] [--out FILE]
 
 (a) cases per second for a lumped sweep of ``--cases`` cases (the paper winder's Table-1
 set-up over a 4 s window, 3500–3504 s, 8 kHz controller: sine amplitude × frequency × B_L on
 a grid; the metrics bouncing, bouncing_fraction, largest_gap, nip_force_variation,
 amplitudes) on 2 local worker processes, through ``contactroll.study.run_study`` exactly as
 ``contactroll study`` runs it; (b) the runner's per-case overhead against calling the core
-directly (the faster of ``_core.Simulator(json).run()`` in a plain loop and one
-``_core.run_many`` over the same, pre-built configs) on one process, in CPU time (robust
-against other work on the machine); (c) the scaling from 1 to 2 worker processes; (d) what
-the two costly metrics
-(dominant_frequencies: a spectrum; margins: the sampled damping loop) add per case.
+directly on the same cases with the same number of processes (the fastest of
+``_core.Simulator(json).run()`` in a loop, one ``_core.run_many`` and one
+``_core.run_measured`` asking for nothing back, over configs built beforehand; on 2
+processes ``run_measured`` on each half), in CPU time of this process and its workers
+(robust against other work on the machine), the runs taking turns; also the runner with
+every case compiled the full way (``patch=False``); (c) the scaling from 1 to 2 worker
+processes, wall and CPU time; (d) what the two costly metrics (dominant_frequencies: a
+spectrum; margins: the sampled damping loop) add per case.
 
-Timings are wall-clock on this machine, shared with other work: nothing here is a pass/fail
-test.
+Each figure is the fastest of ``--repeat`` runs. The machine is shared with other work:
+nothing here is a pass/fail test.
 """
 
 from __future__ import annotations
@@ -57,33 +61,86 @@ def study_file(folder: Path, cases: int, metrics: list[str]) -> Path:
     return path
 
 
-def timed_study(path: Path, workers: int, folder: Path, clock=time.perf_counter):
-    """(time, cases) of a fresh run of the study; ``clock`` is wall time, or this process's
-    CPU time (``time.process_time``) for one worker, which runs in this process."""
+def timed_study(
+    path: Path, workers: int, folder: Path, clock=time.perf_counter, patch: bool = True
+):
+    """(time, cases) of a fresh run of the study; ``clock`` is wall time, or CPU time
+    (:func:`cpu_with_workers`, or ``time.process_time`` for one worker, which runs in this
+    process); ``patch=False`` builds every case the full way."""
     import shutil
 
     shutil.rmtree(folder, ignore_errors=True)
     spec = load_study(path)
     started = clock()
-    summary = run_study(spec, folder, workers=workers, progress=False)
+    summary = run_study(spec, folder, workers=workers, progress=False, patch=patch)
     return clock() - started, summary["cases"]
 
 
-def direct(path: Path, clock=time.perf_counter) -> tuple[float, int]:
-    """The core alone on the same cases: configs built first, then Simulator(json).run()."""
+def cpu_with_workers() -> float:
+    """CPU time of this process and of its finished child processes (a pool's workers count
+    once the pool has shut down, as ``run_study``'s does), s."""
+    import resource
+
+    child = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + child.ru_utime + child.ru_stime
+
+
+def _measured(configs: list[str]) -> None:
+    _core.run_measured(configs, [], [])
+
+
+def direct(path: Path, clock=time.perf_counter, processes: int = 1) -> tuple[float, int]:
+    """The core alone on the same cases, configs built first: the fastest of
+    ``Simulator(json).run()`` in a loop, one ``_core.run_many`` and one
+    ``_core.run_measured`` asking for nothing back (no columns: the core's own work and the
+    least handed to Python); with ``processes`` > 1, ``run_measured`` on that many processes,
+    the cases split evenly."""
+    from concurrent.futures import ProcessPoolExecutor
+
     spec = load_study(path)
     configs = [
         json.dumps(spec.scenario.with_changes(c).to_core_config(), allow_nan=False)
         for c in study_cases(spec)
     ]
     _core.Simulator(configs[0]).run()  # warm up (first allocations)
+    if processes > 1:
+        started = clock()
+        with ProcessPoolExecutor(processes) as pool:
+            list(pool.map(_measured, [configs[k::processes] for k in range(processes)]))
+        return clock() - started, len(configs)
     started = clock()
     for c in configs:
         _core.Simulator(c).run()
     one_by_one = clock() - started
     started = clock()
     _core.run_many([_core.Simulator(c) for c in configs])
-    return min(one_by_one, clock() - started), len(configs)
+    many = clock() - started
+    started = clock()
+    _measured(configs)
+    return min(one_by_one, many, clock() - started), len(configs)
+
+
+def runner_split(path: Path, folder: Path) -> tuple[float, float, int]:
+    """(CPU of the whole in-process run, CPU inside its calls into the core, cases): what
+    the runner itself costs beside the core, from one run (robust against load, which
+    inflates both alike)."""
+    inside = 0.0
+    real = _core.run_measured
+
+    def timed(*args):
+        nonlocal inside
+        started = time.process_time()
+        try:
+            return real(*args)
+        finally:
+            inside += time.process_time() - started
+
+    _core.run_measured = timed
+    try:
+        total, n = timed_study(path, 1, folder, clock=time.process_time)
+    finally:
+        _core.run_measured = real
+    return total, inside, n
 
 
 def best(repeat: int, fun, *args, **kwargs):
@@ -91,10 +148,21 @@ def best(repeat: int, fun, *args, **kwargs):
     return min((fun(*args, **kwargs) for _ in range(repeat)), key=lambda r: r[0])
 
 
+def interleaved(rounds: int, runs: dict) -> dict[str, float]:
+    """The fastest of ``rounds`` of each run (name → function giving ``(time, cases)``), the
+    runs taking turns within a round so that each sees the machine's load alike."""
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(rounds):
+        for name, run in runs.items():
+            times[name].append(run()[0])
+    return {name: min(t) for name, t in times.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", type=int, default=1000)
-    ap.add_argument("--overhead-cases", type=int, default=200)
+    ap.add_argument("--overhead-cases", type=int, default=1000)
+    ap.add_argument("--metric-cases", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=3, help="runs per figure; the fastest counts")
     ap.add_argument("--out", type=Path, default=HERE / "studies.json")
     args = ap.parse_args()
@@ -102,6 +170,7 @@ def main() -> None:
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "date": time.strftime("%Y-%m-%d %H:%M"),
     }
+    cpu = time.process_time
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         out["load_average_before"] = os.getloadavg()
@@ -110,50 +179,89 @@ def main() -> None:
         out["sweep"] = {"cases": n, "workers": 2, "wall_s": wall2, "cases_per_s": n / wall2}
         print(f"(a) {n} cases on 2 workers: {wall2:.1f} s, {n / wall2:.1f} cases/s", flush=True)
 
-        # Per case: the slope between a study of N/2 and one of N cases (the start-up of the
-        # runner, pandas and the table cancel out), against the core's own slope.
-        cpu = time.process_time
-        half = study_file(tmp, args.overhead_cases // 2, CHEAP)
-        half = half.rename(half.with_name("half.toml"))
+        # Per case: the same cases through the runner and straight into the core, on 1 and
+        # on 2 processes, in CPU time (this process and its finished workers): other work
+        # on the machine does not inflate it as it does wall time. The runner's whole run
+        # counts (its start-up, the plan, the table), so this is an upper bound.
         small = study_file(tmp, args.overhead_cases, CHEAP)
-        core_half, m_half = best(args.repeat, direct, half, clock=cpu)
-        core_s, m = best(args.repeat, direct, small, clock=cpu)
-        run_half, _ = best(args.repeat, timed_study, half, 1, tmp / "o-half", clock=cpu)
-        runner_s, _ = best(args.repeat, timed_study, small, 1, tmp / "o-full", clock=cpu)
-        core_case = (core_s - core_half) / (m - m_half)
-        runner_case = (runner_s - run_half) / (m - m_half)
+        m = len(study_cases(load_study(small)))
+        both = cpu_with_workers
+        t = interleaved(
+            args.repeat,
+            {
+                "core_1_process": lambda: direct(small, clock=cpu),
+                "runner_1_worker": lambda: timed_study(small, 1, tmp / "o1", clock=cpu),
+                "runner_1_worker_full_path": lambda: timed_study(
+                    small, 1, tmp / "f1", clock=cpu, patch=False
+                ),
+                "core_2_processes": lambda: direct(small, clock=both, processes=2),
+                "runner_2_workers": lambda: timed_study(small, 2, tmp / "o2", clock=both),
+            },
+        )
+        ms = {k: 1e3 * v / m for k, v in t.items()}
         out["overhead"] = {
-            "cases": [m_half, m],
-            "clock": "CPU time of this process (one worker runs here)",
-            "core_direct_s": [core_half, core_s],
-            "runner_1_worker_s": [run_half, runner_s],
-            "core_per_case_ms": 1e3 * core_case,
-            "runner_per_case_ms": 1e3 * runner_case,
-            "per_case_overhead": runner_case / core_case - 1.0,
-            "runner_start_up_s": run_half - m_half * runner_case,
+            "cases": m,
+            "clock": "CPU time of this process and its (finished) worker processes",
+            "cpu_s": t,
+            "cpu_per_case_ms": ms,
+            "per_case_overhead_1_process": t["runner_1_worker"] / t["core_1_process"] - 1,
+            "per_case_overhead_full_path": t["runner_1_worker_full_path"] / t["core_1_process"] - 1,
+            "per_case_overhead_2_processes": t["runner_2_workers"] / t["core_2_processes"] - 1,
+        }
+        splits = [runner_split(small, tmp / "split") for _ in range(args.repeat)]
+        own = min((total - inside) / inside for total, inside, _ in splits)
+        out["overhead"]["runner_beside_the_core"] = {
+            "runs": [
+                {"cpu_s": total, "in_core_s": inside, "cases": n} for total, inside, n in splits
+            ],
+            "share": own,
+            "per_case_ms": min(1e3 * (total - inside) / n for total, inside, n in splits),
         }
         print(
-            f"(b) CPU per case: core directly {1e3 * core_case:.2f} ms, runner on 1 worker "
-            f"{1e3 * runner_case:.2f} ms: per-case overhead "
-            f"{100 * (runner_case / core_case - 1):.1f} % (start-up "
-            f"{run_half - m_half * runner_case:.2f} s once); {m_half} and {m} cases",
+            f"(b) CPU per case, {m} cases: 1 process: core directly "
+            f"{ms['core_1_process']:.2f} ms, runner {ms['runner_1_worker']:.2f} ms "
+            f"({100 * out['overhead']['per_case_overhead_1_process']:+.1f} %; each case "
+            f"compiled the full way {ms['runner_1_worker_full_path']:.2f} ms, "
+            f"{100 * out['overhead']['per_case_overhead_full_path']:+.1f} %); 2 processes: "
+            f"core {ms['core_2_processes']:.2f} ms, runner {ms['runner_2_workers']:.2f} ms "
+            f"({100 * out['overhead']['per_case_overhead_2_processes']:+.1f} %); the runner "
+            f"beside its calls into the core: "
+            f"{out['overhead']['runner_beside_the_core']['per_case_ms']:.2f} ms a case, "
+            f"{100 * own:.1f} % of them",
             flush=True,
         )
+        load = os.getloadavg()
         wall1, n1 = best(args.repeat, timed_study, sweep, 1, tmp / "sweep-1")
+        wall2b, _ = best(args.repeat, timed_study, sweep, 2, tmp / "sweep-2")
+        cpu1, _ = best(1, timed_study, sweep, 1, tmp / "sweep-1", clock=cpu)
+        cpu2, _ = best(1, timed_study, sweep, 2, tmp / "sweep-2", clock=cpu_with_workers)
+        wall2 = min(wall2, wall2b)
         out["scaling"] = {
             "cases": n1,
+            "load_average": load,
             "wall_1_s": wall1,
             "wall_2_s": wall2,
             "speedup": wall1 / wall2,
+            "cpu_1_worker_s": cpu1,
+            "cpu_2_workers_s": cpu2,
         }
-        print(f"(c) 1 → 2 workers: {wall1:.1f} s → {wall2:.1f} s, {wall1 / wall2:.2f}×", flush=True)
-        costly = {}
+        print(
+            f"(c) 1 → 2 workers: {wall1:.1f} s → {wall2:.1f} s, {wall1 / wall2:.2f}× "
+            f"(load {load[0]:.1f}); CPU {cpu1:.1f} s on 1, {cpu2:.1f} s on 2 workers",
+            flush=True,
+        )
+        few = study_file(tmp, args.metric_cases, CHEAP)
+        few = few.rename(few.with_name("few.toml"))
+        k = len(study_cases(load_study(few)))
+        runs = {"cheap": lambda: timed_study(few, 1, tmp / "m-cheap", clock=cpu)}
         for metric in ("dominant_frequencies", "margins"):
-            path = study_file(tmp, args.overhead_cases, CHEAP + [metric])
+            path = study_file(tmp, args.metric_cases, CHEAP + [metric])
             path = path.rename(path.with_name(f"{metric}.toml"))
-            cpu_s, _ = best(args.repeat, timed_study, path, 1, tmp / f"m-{metric}", clock=cpu)
-            costly[metric] = (cpu_s - runner_s) / m
-            print(f"(d) {metric}: +{1e3 * costly[metric]:.1f} ms CPU per case", flush=True)
+            runs[metric] = lambda p=path, mt=metric: timed_study(p, 1, tmp / f"m-{mt}", clock=cpu)
+        t = interleaved(args.repeat, runs)
+        costly = {metric: (t[metric] - t["cheap"]) / k for metric in runs if metric != "cheap"}
+        for metric, extra in costly.items():
+            print(f"(d) {metric}: +{1e3 * extra:.1f} ms CPU per case ({k} cases)", flush=True)
         out["costly_metrics_cpu_s_per_case"] = costly
         out["load_average_after"] = os.getloadavg()
     args.out.write_text(json.dumps(out, indent=2) + "\n")

@@ -8,11 +8,10 @@ set-up over a 4 s window, 3500–3504 s, 8 kHz controller: sine amplitude × fre
 a grid; the metrics bouncing, bouncing_fraction, largest_gap, nip_force_variation,
 amplitudes) on 2 local worker processes, through ``contactroll.study.run_study`` exactly as
 ``contactroll study`` runs it; (b) the runner's per-case overhead against calling the core
-directly on the same cases with the same number of processes (the fastest of
-``_core.Simulator(json).run()`` in a loop, one ``_core.run_many`` and one
-``_core.run_measured`` asking for nothing back, over configs built beforehand; on 2
-processes ``run_measured`` on each half), in CPU time of this process and its workers
-(robust against other work on the machine), the runs taking turns; also the runner with
+directly on the same cases with the same number of processes (``_core.run_measured`` asking
+for nothing back over configs built beforehand; on 2 processes on each half), in CPU time
+of this process and its workers (robust against other work on the machine), the runs
+taking turns; also the runner with
 every case compiled the full way (``patch=False``); (c) the scaling from 1 to 2 worker
 processes, wall and CPU time; (d) what the two costly metrics (dominant_frequencies: a
 spectrum; margins: the sampled damping loop) add per case.
@@ -90,11 +89,10 @@ def _measured(configs: list[str]) -> None:
 
 
 def direct(path: Path, clock=time.perf_counter, processes: int = 1) -> tuple[float, int]:
-    """The core alone on the same cases, configs built first: the fastest of
-    ``Simulator(json).run()`` in a loop, one ``_core.run_many`` and one
-    ``_core.run_measured`` asking for nothing back (no columns: the core's own work and the
-    least handed to Python); with ``processes`` > 1, ``run_measured`` on that many processes,
-    the cases split evenly."""
+    """The core alone on the same cases, configs built first: ``_core.run_measured`` asking
+    for nothing back (the core's own work and the least handed to Python: faster than
+    ``Simulator(json).run()``, which builds the plant twice and copies every column); with
+    ``processes`` > 1 on that many processes, the cases split evenly."""
     from concurrent.futures import ProcessPoolExecutor
 
     spec = load_study(path)
@@ -102,22 +100,14 @@ def direct(path: Path, clock=time.perf_counter, processes: int = 1) -> tuple[flo
         json.dumps(spec.scenario.with_changes(c).to_core_config(), allow_nan=False)
         for c in study_cases(spec)
     ]
-    _core.Simulator(configs[0]).run()  # warm up (first allocations)
+    _measured(configs[:1])  # warm up (first allocations)
+    started = clock()
     if processes > 1:
-        started = clock()
         with ProcessPoolExecutor(processes) as pool:
             list(pool.map(_measured, [configs[k::processes] for k in range(processes)]))
-        return clock() - started, len(configs)
-    started = clock()
-    for c in configs:
-        _core.Simulator(c).run()
-    one_by_one = clock() - started
-    started = clock()
-    _core.run_many([_core.Simulator(c) for c in configs])
-    many = clock() - started
-    started = clock()
-    _measured(configs)
-    return min(one_by_one, many, clock() - started), len(configs)
+    else:
+        _measured(configs)
+    return clock() - started, len(configs)
 
 
 def runner_split(path: Path, folder: Path) -> tuple[float, float, int]:

@@ -209,3 +209,26 @@ def test_the_cores_peaks_are_the_summarys_bit_for_bit(tmp_path):
         x = np.asarray(columns[name])[window]
         assert x.size > 1000
         assert measured["peaks"][name] == float(np.max(np.abs(x - np.mean(x)))), name
+
+
+def test_consecutive_cases_do_not_fault_their_recording_in_afresh():
+    """A case's recording (7 MB for 4 s) freed and faulted in again by the next case cost a
+    quarter of its CPU time; the core keeps the freed memory for the next case (a fresh
+    process: nothing else has tuned its allocator)."""
+    import subprocess
+    import sys
+
+    code = """
+import json, resource
+from contactroll import _core, load_scenario
+s = load_scenario("paper-winder")
+cfg = s.to_core_config()
+cfg["time"].update(end=3504.0, analysis_window=[3500.0, 3504.0])
+text = json.dumps(cfg)
+_core.run_measured([text], [], [])
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+_core.run_measured([text] * 8, ["f_nip"], [])
+print((resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 8)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert float(out.stdout) < 100  # a 4 s recording is ~1700 pages

@@ -157,6 +157,31 @@ fn column_indices(names: &[String]) -> PyResult<Vec<usize>> {
         .collect()
 }
 
+/// Keep freed heap memory in the process instead of handing it back to the system after
+/// every case (glibc, Linux). By default glibc trims the heap's free top as soon as it
+/// exceeds a threshold it adapts to the blocks freed; a 4 s case's recording (27 columns of
+/// 32 001 samples, 7 MB) was freed and then faulted in afresh by the next case: 1 660 page
+/// faults, a quarter of the case's CPU time (6.6 against 4.9–5.4 ms). Now up to 256 MiB of
+/// free heap stay (blocks up to 32 MiB from the heap), set once by the first study chunk.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        use std::os::raw::c_int;
+        extern "C" {
+            fn mallopt(param: c_int, value: c_int) -> c_int;
+        }
+        const M_TRIM_THRESHOLD: c_int = -1;
+        const M_MMAP_THRESHOLD: c_int = -3;
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        // SAFETY: glibc's mallopt only sets two tuning parameters of its allocator (it
+        // takes its own lock); it returns 0 for a value it refuses, which keeps the default.
+        ONCE.call_once(|| unsafe {
+            mallopt(M_TRIM_THRESHOLD, 256 << 20);
+            mallopt(M_MMAP_THRESHOLD, 32 << 20);
+        });
+    }
+}
+
 /// Run many lumped core configs (JSON, each checked in full by the core) with the GIL
 /// released per case, and hand back only what a study measures: per case a dict with
 /// `events`, `stats`, `peaks` (for each name in `peaks`, the largest deviation of that column
@@ -172,6 +197,7 @@ pub(crate) fn run_measured(
 ) -> PyResult<PyObject> {
     let peak_at = column_indices(&peaks)?;
     let kept_at = column_indices(&columns)?;
+    keep_freed_memory();
     let out = PyList::empty_bound(py);
     for json in &configs {
         let run = py.allow_threads(|| {

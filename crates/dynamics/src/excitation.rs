@@ -762,6 +762,55 @@ impl Excitation {
     }
 }
 
+/// The excitation as a sum of fixed sines, for the exact steppers that carry each sine as a
+/// harmonic oscillator (s, c) = A·(sin φ, cos φ), s' = ω·c, c' = −ω·s (`exact.rs`,
+/// `distributed/closed_step.rs`).
+impl Excitation {
+    /// Angular frequencies (rad/s) of the sines it is made of: a sine's one, a multisine's
+    /// terms; empty for the other shapes.
+    pub fn sine_frequencies(&self) -> Vec<f64> {
+        match &self.shape {
+            Shape::Sine { omega, .. } => vec![*omega],
+            Shape::Multisine { terms } => terms.iter().map(|(_, w, _)| *w).collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Whether it starts or stops in (t, t_next]: its value or rate jumps inside the sample
+    /// or at its end (where `eval` gives the value after the jump), which neither an
+    /// oscillator nor a hold over the sample follows.
+    pub fn switches_within(&self, t: f64, t_next: f64) -> bool {
+        (t < self.start && self.start <= t_next) || (t < self.stop && self.stop <= t_next)
+    }
+
+    /// Each sine's A·sin and A·cos at the sample instant `t` into `out` (one per
+    /// `sine_frequencies`) if over the whole sample [t, t_next] the excitation is exactly that
+    /// sum: acting throughout and a sine past its fade-in. The sine's phase is the one `eval`
+    /// takes there (`sine_at_sample`, re-synchronised); false otherwise, `out` unchanged.
+    pub fn sines_over_sample(&self, t: f64, t_next: f64, out: &mut [(f64, f64)]) -> bool {
+        if t < self.start || t_next > self.stop {
+            return false;
+        }
+        match &self.shape {
+            Shape::Sine { .. } => match self.sine_at_sample(t) {
+                Some(sc) => {
+                    out[0] = sc;
+                    true
+                }
+                None => false,
+            },
+            Shape::Multisine { terms } => {
+                for (o, (a, w, p)) in out.iter_mut().zip(terms) {
+                    let (s, c) = (w * (t - self.start) + p).sin_cos();
+                    *o = (a * s, a * c);
+                }
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,11 +2,22 @@
 //! contact line is closed and linear (every node pressing, its damping inside the ElastoGap
 //! clamp): then ẋ = A·x + B·u(t) with x = [q, q̇, f_tending, f_drive] and the inputs
 //! u = [c_tending, c_drive (held), excitation values, gap offset, its rate, 1, depth, depth
-//! rate], taken linear over the sample (first-order hold: exact for the held commands, the
-//! growth and the constant terms; for a 10 Hz sine the error is of order (ωT)²/12 ≈ 6e-6 of
-//! its change over a sample). Van Loan: e^{[[A, B, 0], [0, 0, I], [0, 0, 0]]·T} =
-//! [[Φ, Γ₀, Γ₁], …], x(T) = Φ·x + Γ₀·u(0) + Γ₁·(u(T) − u(0))/T. Rebuilt when the film
-//! stiffness or the mass refresh moves.
+//! rate, band values and rates].
+//!
+//! Sines are carried exactly, as the lumped exact stepper does (`crate::exact`): each sine or
+//! multisine term is a harmonic oscillator (s, c) = A·(sin φ, cos φ), s' = ω·c, c' = −ω·s,
+//! appended to the state (z = [x, s₁, c₁, …]); its value s drives the excitation's load
+//! column (or the gap offsets of the surface, with its rate ω·c), and its phase is taken at
+//! each sample instant from the excitation (`Excitation::sines_over_sample`, the phase RK4
+//! uses there). While a sine fades in, starts or stops inside a sample, and for the other
+//! shapes, the excitation's value is an input taken linear over the sample (first-order hold:
+//! exact for the held commands, the growth and the constant terms; for a 10 Hz signal an
+//! error of order (ωT)²/12 ≈ 6e-6 of its change over a sample).
+//!
+//! Van Loan: e^{[[A_z, B, 0], [0, 0, I], [0, 0, 0]]·T} = [[Φ, Γ₀, Γ₁], …],
+//! x(T) = Φ·z + Γ₀·u(0) + Γ₁·(u(T) − u(0))/T (only the rows of x are kept: the oscillators
+//! are re-read from the excitation at the next sample). Rebuilt when the film stiffness or
+//! the mass refresh moves.
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -20,12 +31,27 @@ pub const STIFFNESS_TOLERANCE: f64 = 1e-3;
 /// within this fraction of its spring force (the clamp).
 pub const MARGINS: (f64, f64) = (1e-9, 0.9);
 
+/// A sine component carried as an oscillator: ω (rad/s), the input columns its value s and
+/// its rate ω·c drive (the rate for the surface only).
+#[derive(Clone, Copy, Debug)]
+struct Oscillator {
+    omega: f64,
+    value: usize,
+    rate: Option<usize>,
+}
+
 #[derive(Clone, Debug)]
 pub struct ClosedStep {
     /// Dimension of x and of u.
     n: usize,
     m: usize,
-    phi: Square,
+    oscillators: Vec<Oscillator>,
+    /// Per excitation, its oscillators (first index, count).
+    components: Vec<(usize, usize)>,
+    /// Per excitation, whether this sample carries it by its oscillators (its inputs 0).
+    carried: Vec<bool>,
+    /// Φ: the n rows of x over z = [x, oscillators], row-major n × (n + 2·oscillators).
+    phi: Vec<f64>,
     /// Γ₀ and Γ₁/T, row-major n × m.
     gamma0: Vec<f64>,
     gamma1: Vec<f64>,
@@ -34,6 +60,8 @@ pub struct ClosedStep {
     built: bool,
     pub exact_samples: u64,
     x: Vec<f64>,
+    z: Vec<f64>,
+    sines: Vec<(f64, f64)>,
     u0: Vec<f64>,
     u1: Vec<f64>,
     scratch: Vec<f64>,
@@ -43,10 +71,32 @@ impl ClosedStep {
     pub fn new(plant: &Plant) -> Self {
         let n = plant.state_len();
         let m = Self::inputs_len(plant);
+        let ne = plant.excitations.len();
+        let (mut oscillators, mut components) = (Vec::new(), Vec::new());
+        for (j, e) in plant.excitations.iter().enumerate() {
+            // Input columns of the value (and rate) of excitation j (`system`'s order).
+            let band = plant.banded.iter().position(|(b, _)| *b == j);
+            let (value, rate) = match (&plant.excitation_columns[j], band) {
+                (Some(_), _) => (2 + j, None),
+                (None, Some(k)) => (7 + ne + 2 * k, Some(8 + ne + 2 * k)),
+                (None, None) => (2 + ne, Some(3 + ne)),
+            };
+            let omegas = e.sine_frequencies();
+            components.push((oscillators.len(), omegas.len()));
+            for omega in omegas {
+                oscillators.push(Oscillator { omega, value, rate });
+            }
+        }
+        let nz = n + 2 * oscillators.len();
         ClosedStep {
             n,
             m,
-            phi: Square::zeros(0),
+            carried: vec![false; ne],
+            sines: vec![(0.0, 0.0); oscillators.len()],
+            oscillators,
+            components,
+            z: vec![0.0; nz],
+            phi: Vec::new(),
             gamma0: Vec::new(),
             gamma1: Vec::new(),
             built_stiffness: f64::NAN,
@@ -139,31 +189,44 @@ impl ClosedStep {
     fn build(&mut self, plant: &Plant, sample_time: f64) {
         let (a, b) = Self::system(plant);
         let (n, m) = (self.n, self.m);
-        let big = n + 2 * m;
+        let nz = n + 2 * self.oscillators.len();
+        let big = nz + 2 * m;
         let mut z = Square::zeros(big);
         for i in 0..n {
             for j in 0..n {
                 z.a[i * big + j] = a.at(i, j) * sample_time;
             }
             for j in 0..m {
-                z.a[i * big + n + j] = b[i * m + j] * sample_time;
+                z.a[i * big + nz + j] = b[i * m + j] * sample_time;
+            }
+        }
+        // Each oscillator drives its input columns: the value s, the rate ω·c.
+        for (k, o) in self.oscillators.iter().enumerate() {
+            let (s, c) = (n + 2 * k, n + 2 * k + 1);
+            z.a[s * big + c] = o.omega * sample_time;
+            z.a[c * big + s] = -o.omega * sample_time;
+            for i in 0..n {
+                z.a[i * big + s] += b[i * m + o.value] * sample_time;
+                if let Some(rate) = o.rate {
+                    z.a[i * big + c] += o.omega * b[i * m + rate] * sample_time;
+                }
             }
         }
         for j in 0..m {
-            z.a[(n + j) * big + n + m + j] = sample_time;
+            z.a[(nz + j) * big + nz + m + j] = sample_time;
         }
         let e = expm(&z);
-        self.phi = Square::zeros(n);
+        self.phi = vec![0.0; n * nz];
         self.gamma0 = vec![0.0; n * m];
         self.gamma1 = vec![0.0; n * m];
         for i in 0..n {
-            for j in 0..n {
-                self.phi.a[i * n + j] = e.at(i, j);
+            for j in 0..nz {
+                self.phi[i * nz + j] = e.at(i, j);
             }
             for j in 0..m {
-                self.gamma0[i * m + j] = e.at(i, n + j);
+                self.gamma0[i * m + j] = e.at(i, nz + j);
                 // Γ₁ multiplies (u(T) − u(0))/T.
-                self.gamma1[i * m + j] = e.at(i, n + m + j) / sample_time;
+                self.gamma1[i * m + j] = e.at(i, nz + m + j) / sample_time;
             }
         }
         self.built_stiffness = plant.node_stiffness.iter().sum();
@@ -171,10 +234,19 @@ impl ClosedStep {
         self.built = true;
     }
 
-    /// The inputs u at t (commands held from the plant).
-    fn inputs(plant: &Plant, t: f64, scratch: &mut [f64], u: &mut [f64]) {
+    /// The inputs u at t (commands held from the plant); the excitations `carried` by their
+    /// oscillators give none.
+    fn inputs(plant: &Plant, t: f64, carried: &[bool], scratch: &mut [f64], u: &mut [f64]) {
         let ne = plant.excitations.len();
-        let surface = plant.excitation(t, scratch);
+        let mut surface = plant.excitation(t, scratch);
+        for (j, _) in carried.iter().enumerate().filter(|(_, c)| **c) {
+            if plant.excitation_columns[j].is_none() && !plant.banded.iter().any(|(b, _)| *b == j) {
+                surface.0 -= scratch[j];
+                surface.1 -= scratch[ne + j];
+            }
+            scratch[j] = 0.0;
+            scratch[ne + j] = 0.0;
+        }
         let o = plant.gap_offsets(t, surface);
         u[0] = plant.force_command[0];
         u[1] = plant.force_command[1];
@@ -202,7 +274,13 @@ impl ClosedStep {
         closed_at_start: bool,
         gaps: &mut [f64],
     ) -> Option<[f64; 4]> {
-        if !closed_at_start {
+        // An excitation switching on or off inside the sample: RK4 takes that sample.
+        if !closed_at_start
+            || plant
+                .excitations
+                .iter()
+                .any(|e| e.switches_within(t, t_next))
+        {
             return None;
         }
         let stiffness: f64 = plant.node_stiffness.iter().sum();
@@ -213,13 +291,31 @@ impl ClosedStep {
             self.build(plant, t_next - t);
         }
         let (n, m) = (self.n, self.m);
-        Self::inputs(plant, t, &mut self.scratch, &mut self.u0);
-        Self::inputs(plant, t_next, &mut self.scratch, &mut self.u1);
+        // The sines acting over the whole sample as oscillator states, the rest as inputs.
+        self.z[..n].copy_from_slice(y);
+        for (j, &(first, count)) in self.components.iter().enumerate() {
+            let sines = &mut self.sines[first..first + count];
+            let carried = count > 0 && plant.excitations[j].sines_over_sample(t, t_next, sines);
+            self.carried[j] = carried;
+            for (k, &(s, c)) in sines.iter().enumerate() {
+                let at = n + 2 * (first + k);
+                (self.z[at], self.z[at + 1]) = if carried { (s, c) } else { (0.0, 0.0) };
+            }
+        }
+        Self::inputs(plant, t, &self.carried, &mut self.scratch, &mut self.u0);
+        Self::inputs(
+            plant,
+            t_next,
+            &self.carried,
+            &mut self.scratch,
+            &mut self.u1,
+        );
         for (a, b) in self.u1.iter_mut().zip(&self.u0) {
             *a -= b;
         }
+        let nz = self.z.len();
         for i in 0..n {
-            self.x[i] = dot(&self.phi.a[i * n..(i + 1) * n], y)
+            self.x[i] = dot(&self.phi[i * nz..(i + 1) * nz], &self.z)
                 + dot(&self.gamma0[i * m..(i + 1) * m], &self.u0)
                 + dot(&self.gamma1[i * m..(i + 1) * m], &self.u1);
         }

@@ -226,7 +226,8 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
     c.winding.frozen = false;
     c.distributed.as_mut().unwrap().excitation_positions = vec![0.3 * WIDTH];
     let exact = run(&c);
-    assert_eq!(exact.exact.exact_samples, exact.n_samples);
+    // All but the sample in which the sine switches on (RK4 takes that one).
+    assert_eq!(exact.exact.exact_samples, exact.n_samples - 1);
     let mut rk = c.clone();
     rk.time.stepper = "rk4".into();
     rk.time.substeps = 16;
@@ -243,8 +244,9 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
             .iter()
             .zip(b)
             .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        // The exact step holds the sine linear over a sample: (ωT)²/12 ≈ 5e-6 of its change.
-        assert!(worst <= 1e-5 * span, "{name}: {worst:e} of {span:e}");
+        // The sine carried exactly (held linear over a sample it left 3e-6); 5e-9 here is the
+        // RK4 reference's, over the sine's start inside its first substep.
+        assert!(worst <= 1e-8 * span, "{name}: {worst:e} of {span:e}");
     }
 }
 
@@ -316,7 +318,8 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
     let off = banded(0.85 * WIDTH, 1.0);
     let centred = banded(WIDTH / 2.0, 1.0);
     assert!(peak(&rocking(&off, 100.02)) > 100.0 * peak(&rocking(&centred, 100.02)));
-    assert!(off.exact.exact_samples == off.n_samples);
+    // All but the sample in which the sine switches on (RK4 takes that one).
+    assert!(off.exact.exact_samples == off.n_samples - 1);
     // The exact transition's band inputs against RK4.
     let mut c = base.clone();
     let d = c.distributed.as_mut().unwrap();
@@ -335,7 +338,72 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
         .iter()
         .zip(b)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    // The hold of the surface sine over a sample, (ωT)²/8 of its amplitude, builds up near
-    // the modes (Q ≈ 20): a few 1e-5 of the swing here, 2e-4 for the whole surface.
-    assert!(worst <= 1e-4 * span, "exact vs RK4: {worst:e} of {span:e}");
+    // The sine carried exactly (held linear over a sample it left a few 1e-5 of the swing
+    // here); 9e-7 is the RK4 reference's, at 8 substeps over the jump of the surface rate at
+    // the sine's start.
+    assert!(worst <= 2e-6 * span, "exact vs RK4: {worst:e} of {span:e}");
+}
+
+/// Largest deviation of the recorded `name` of `a` from `reference`, relative to the
+/// reference's peak-to-peak.
+fn deviation(a: &DistributedSimulation, reference: &DistributedSimulation, name: &str) -> f64 {
+    let (a, b) = (
+        column(&a.recorder.data, name),
+        column(&reference.recorder.data, name),
+    );
+    let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - b.iter().cloned().fold(f64::INFINITY, f64::min);
+    let worst = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    worst / span
+}
+
+#[test]
+fn the_exact_step_carries_sines_exactly_against_a_converged_rk4_run() {
+    // The 10 Hz sine of the whole surface between the 8 and 13 Hz modes (held linear over a
+    // sample it left 2.6e-6 of the peak-to-peak here), and a force sine off the middle with a
+    // multisine of two terms on the mill roll; growing roll. Exact: 5e-11 to 1.4e-10. The
+    // sines act from before the run: a start jumps (the surface rate, the multisine's
+    // value), and RK4 converges only at first order over a jump.
+    let sine_from = |target: Target, amplitude: f64| ExcitationConfig::Sine {
+        target,
+        amplitude,
+        frequency: 10.0,
+        phase: 0.0,
+        start: 99.0,
+        stop: f64::INFINITY,
+        fade_in: 0.0,
+    };
+    let multisine = ExcitationConfig::Multisine {
+        target: Target::MillRoll,
+        frequencies: vec![7.0, 31.0],
+        amplitudes: vec![300.0, 200.0],
+        phases: vec![0.3, 1.1],
+        start: 99.0,
+        stop: f64::INFINITY,
+    };
+    let cases = [
+        vec![sine_from(Target::Surface, 2e-5)],
+        vec![sine_from(Target::ContactRoll, 500.0), multisine],
+    ];
+    for excitations in cases {
+        let mut c = config(&rolls(1.0, ""));
+        c.time.end = 100.15;
+        c.winding.frozen = false;
+        let d = c.distributed.as_mut().unwrap();
+        d.excitation_positions = vec![0.3 * WIDTH; excitations.len()];
+        c.excitation = excitations;
+        let exact = run(&c);
+        assert_eq!(exact.exact.exact_samples, exact.n_samples);
+        let mut rk = c.clone();
+        rk.time.stepper = "rk4".into();
+        rk.time.substeps = 32;
+        let reference = run(&rk);
+        for name in ["x_cw", "delta", "f_nip"] {
+            let d = deviation(&exact, &reference, name);
+            assert!(d <= 1e-9, "{name}: {d:e} of the peak-to-peak");
+        }
+    }
 }

@@ -395,10 +395,66 @@ pub fn mul(a: &Square, b: &Square) -> Square {
     c
 }
 
-/// Matrix exponential e^A of a dense matrix of any order, by scaling and squaring with a
-/// Taylor polynomial: A/2^s has ‖·‖₁ ≤ 1/2, where 18 terms leave a remainder below
-/// 0.5¹⁹/19! ≈ 2e-23 (relative). Built once per parameter refresh of the exact stepper.
+/// Diagonal D (powers of two, so exact) with D⁻¹·A·D's off-diagonal row and column norms
+/// balanced (Parlett–Reinsch, as LAPACK's gebal). The closed line's system mixes positions,
+/// velocities (K/M ~ 1e10 s⁻²) and inputs in metres against newtons: balanced, its norm falls
+/// from ~ω²T to ~ωT and scaling and squaring needs about 15 squarings fewer, each of which
+/// doubles the round-off.
+fn balance(a: &mut Square) -> Vec<f64> {
+    let n = a.n;
+    let mut d = vec![1.0; n];
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                c += a.at(j, i).abs();
+                r += a.at(i, j).abs();
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let (total, mut f) = (c + r, 1.0);
+            while c < r / 2.0 {
+                (c, r, f) = (c * 2.0, r / 2.0, f * 2.0);
+            }
+            while c >= r * 2.0 {
+                (c, r, f) = (c / 2.0, r * 2.0, f / 2.0);
+            }
+            if c + r < 0.95 * total {
+                converged = false;
+                d[i] *= f;
+                for j in 0..n {
+                    a.a[i * n + j] /= f;
+                    a.a[j * n + i] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
+}
+
+/// Matrix exponential e^A of a dense matrix of any order: balanced (e^A = D·e^{D⁻¹AD}·D⁻¹),
+/// then scaling and squaring with a Taylor polynomial: A/2^s has ‖·‖₁ ≤ 1/2, where 18 terms
+/// leave a remainder below 0.5¹⁹/19! ≈ 2e-23 (relative). Built once per parameter refresh of
+/// the exact stepper.
 pub fn expm(a: &Square) -> Square {
+    let mut b = a.clone();
+    let d = balance(&mut b);
+    let mut e = expm_unbalanced(&b);
+    let n = a.n;
+    for i in 0..n {
+        for j in 0..n {
+            e.a[i * n + j] *= d[i] / d[j];
+        }
+    }
+    e
+}
+
+fn expm_unbalanced(a: &Square) -> Square {
     let n = a.n;
     let norm = (0..n)
         .map(|j| (0..n).map(|i| a.at(i, j).abs()).sum::<f64>())

@@ -121,8 +121,30 @@ def _problems(scenario):
                 f"{getattr(p, key):g} m is outside the allowed range [0, {width:g}] m",
                 f"distributed.profile.{key}",
             )
+    yield from _rotating_problems(p, width)
     for key, what in (("excitation_widths", "widths"), ("excitation_positions", "positions")):
         yield from _per_excitation(key, what, getattr(d, key), len(scenario.excitation), width)
+
+
+def _rotating_problems(p, width: float):
+    """(reason, field) of a turning bump without its shape along the width or around the
+    roll."""
+    if not p.rotating:
+        return
+    needs = "profile.rotating needs a bump"
+    if p.bump_height == 0:
+        yield f"0 m: {needs} (a height in (-0.1, 0.1) m, not 0)", "distributed.profile.bump_height"
+    if not p.bump_width > 0:
+        yield (
+            f"{p.bump_width:g} m is outside the allowed range (0, {width:g}] m ({needs})",
+            "distributed.profile.bump_width",
+        )
+    if not p.bump_arc_length > 0:
+        yield (
+            f"{p.bump_arc_length:g} m is outside the allowed range (0, inf) m (its length "
+            "around the roll, profile.rotating)",
+            "distributed.profile.bump_arc_length",
+        )
 
 
 def _per_excitation(key: str, what: str, values, excitations: int, width: float):

@@ -1290,6 +1290,22 @@ PARAMETERS: tuple[Parameter, ...] = (
     ),
     P("distributed.profile.bump_position", "m", "float", nonneg(), 0.0, "bump centre y"),
     P("distributed.profile.bump_width", "m", "float", nonneg(), 0.0, "bump full width"),
+    P(
+        "distributed.profile.rotating",
+        "",
+        "bool",
+        None,
+        False,
+        "the bump turns with the wound roll: in the nip once per revolution",
+    ),
+    P(
+        "distributed.profile.bump_arc_length",
+        "m",
+        "float",
+        nonneg(),
+        0.0,
+        "rotating bump: its length around the circumference (raised cosine)",
+    ),
     # -- excitation -----------------------------------------------------------------------
     P(
         "excitation.kind",

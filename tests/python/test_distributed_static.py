@@ -104,6 +104,12 @@ BAD = {
         profile={"thickness_variation": [0.01] * 7}
     ),
     "distributed.excitation_widths": lambda d: d.update(excitation_widths=[1.0, 2.0]),
+    "distributed.profile.bump_arc_length": lambda d: d.update(
+        profile={"rotating": True, "bump_height": -1e-4, "bump_position": 2.0, "bump_width": 1.0}
+    ),
+    "distributed.profile.bump_width": lambda d: d.update(
+        profile={"rotating": True, "bump_height": -1e-4, "bump_arc_length": 0.05}
+    ),
 }
 
 

@@ -274,12 +274,15 @@ impl ClosedStep {
         closed_at_start: bool,
         gaps: &mut [f64],
     ) -> Option<[f64; 4]> {
-        // An excitation switching on or off inside the sample: RK4 takes that sample.
+        // An excitation switching on or off inside the sample, or the turning bump in the
+        // nip: RK4 takes that sample.
+        let bump = plant.rotating.as_ref();
         if !closed_at_start
             || plant
                 .excitations
                 .iter()
                 .any(|e| e.switches_within(t, t_next))
+            || bump.is_some_and(|b| b.in_nip(t, t_next, &plant.winding))
         {
             return None;
         }

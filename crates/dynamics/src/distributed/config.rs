@@ -97,9 +97,29 @@ pub struct ProfileConfig {
     pub bump_position: f64,
     #[serde(default)]
     pub bump_width: f64,
+    /// The bump turns with the wound roll: it is in the nip once per revolution, over
+    /// `bump_arc_length` (m) of the circumference, raised-cosine shaped as a `film_stack`
+    /// (there where the wound roll's angle on the winding clock is a multiple of 2π).
+    #[serde(default)]
+    pub rotating: bool,
+    #[serde(default)]
+    pub bump_arc_length: f64,
 }
 
 impl ProfileConfig {
+    /// The bump's height (m) at y along the width (a raised cosine over `bump_width`).
+    pub fn bump_at(&self, y: f64) -> f64 {
+        if self.bump_height == 0.0 || self.bump_width <= 0.0 {
+            return 0.0;
+        }
+        let s = (y - self.bump_position) / self.bump_width;
+        if s.abs() < 0.5 {
+            self.bump_height * 0.5 * (1.0 + (2.0 * core::f64::consts::PI * s).cos())
+        } else {
+            0.0
+        }
+    }
+
     /// Surface deviation (m) at y for a roll of width `w` wound to the depth `depth` (m).
     /// `thickness_variation` is read at the node `node`, if given.
     pub fn at(&self, y: f64, w: f64, depth: f64, node: Option<usize>) -> f64 {
@@ -111,11 +131,8 @@ impl ProfileConfig {
                 u -= self.edge_drop * (1.0 - d / self.edge_drop_length);
             }
         }
-        if self.bump_height != 0.0 && self.bump_width > 0.0 {
-            let s = (y - self.bump_position) / self.bump_width;
-            if s.abs() < 0.5 {
-                u += self.bump_height * 0.5 * (1.0 + (2.0 * core::f64::consts::PI * s).cos());
-            }
+        if !self.rotating {
+            u += self.bump_at(y);
         }
         if let Some(v) = node.and_then(|i| self.thickness_variation.get(i)) {
             u += v * depth;
@@ -320,6 +337,33 @@ impl DistributedConfig {
             "profile.bump_width",
             p.bump_width,
             &format!("[0, {width}] m"),
+        )?;
+        if p.rotating {
+            // A turning bump needs a shape: along the width and around the roll.
+            check(
+                p.bump_height != 0.0,
+                "profile.bump_height",
+                p.bump_height,
+                "(-0.1, 0) or (0, 0.1) m (profile.rotating needs a bump)",
+            )?;
+            check(
+                p.bump_width > 0.0,
+                "profile.bump_width",
+                p.bump_width,
+                &format!("(0, {width}] m (profile.rotating needs a bump)"),
+            )?;
+            check(
+                p.bump_arc_length > 0.0 && p.bump_arc_length.is_finite(),
+                "profile.bump_arc_length",
+                p.bump_arc_length,
+                "(0, inf) m (its length around the roll, profile.rotating)",
+            )?;
+        }
+        check(
+            p.bump_arc_length >= 0.0 && p.bump_arc_length.is_finite(),
+            "profile.bump_arc_length",
+            p.bump_arc_length,
+            "[0, inf) m",
         )?;
         for &v in &p.thickness_variation {
             check(

@@ -407,3 +407,52 @@ fn the_exact_step_carries_sines_exactly_against_a_converged_rk4_run() {
         }
     }
 }
+
+#[test]
+fn a_rotating_dip_lifts_the_line_once_per_revolution_at_its_place_and_a_fixed_one_does_not() {
+    // A 0.5 mm dip (deeper than the film's 0.375 mm penetration) over 1 m of the width at
+    // y = 2 m; turning, over 5 cm of the circumference.
+    let profile = |rotating: bool| {
+        format!(
+            r#", "profile": {{"rotating": {rotating}, "bump_height": -5e-4, "bump_position": 2.0,
+                "bump_width": 1.0, "bump_arc_length": 0.05}}"#
+        )
+    };
+    let setup = |rotating: bool, stepper: &str| {
+        let mut c = config(&rolls(1.0, &profile(rotating)));
+        c.time.end = 100.6;
+        c.time.stepper = stepper.into();
+        c
+    };
+    let turning = run(&setup(true, "auto"));
+    let w = &turning.plant.winding;
+    let period = 2.0 * core::f64::consts::PI * w.radius(100.0) / w.speed;
+    let spacing = WIDTH / (turning.plant.nodes - 1) as f64;
+    assert!(turning.events.len() >= 4, "{} events", turning.events.len());
+    for (k, (ev, y)) in turning
+        .events
+        .iter()
+        .zip(&turning.event_positions)
+        .enumerate()
+    {
+        assert!((y - 2.0).abs() <= spacing, "event {k} at y = {y} m");
+        if k > 0 {
+            let dt = ev.t_start - turning.events[k - 1].t_start;
+            assert!((dt - period).abs() < 1e-3 * period, "{dt} s vs {period} s");
+        }
+    }
+    // The exact step between the passages, RK4 while the dip is in the nip: the events of
+    // an RK4 run.
+    assert!(turning.exact.exact_samples > turning.n_samples * 9 / 10);
+    assert!(turning.exact.exact_samples < turning.n_samples);
+    let rk4 = run(&setup(true, "rk4"));
+    assert_eq!(rk4.events.len(), turning.events.len());
+    for (a, b) in turning.events.iter().zip(&rk4.events) {
+        assert!((a.t_start - b.t_start).abs() < 1e-5 && (a.t_end - b.t_end).abs() < 1e-5);
+    }
+    // Fixed, the dip opens the line there for good: a steady open stretch, no passages.
+    let fixed = run(&setup(false, "auto"));
+    assert!(fixed.events.is_empty());
+    let open = &fixed.open_fraction;
+    assert!(open[0] > 0.0 && open.iter().all(|f| (f - open[0]).abs() < 1e-12));
+}

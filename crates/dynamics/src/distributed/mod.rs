@@ -10,6 +10,7 @@ pub mod linalg;
 pub mod model;
 pub mod plant;
 pub mod reduction;
+pub mod rotating;
 pub mod section;
 pub mod simulation;
 pub mod statics;

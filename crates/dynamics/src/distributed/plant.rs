@@ -16,6 +16,7 @@ use super::beam::Beam;
 use super::linalg::{solve_spd, Square};
 use super::model::Winder;
 use super::reduction::{load_patterns, reduce, Reduction};
+use super::rotating::RotatingBump;
 use super::statics::static_equilibrium;
 use crate::config::{Config, Target};
 use crate::contact::nip_force;
@@ -75,6 +76,9 @@ pub struct Plant {
     /// Surface excitations on a band of the width: (excitation, weight per node); the others
     /// move the whole surface.
     pub banded: Vec<(usize, Vec<f64>)>,
+    /// The profile's bump turning with the roll (`profile.rotating`); its φ, φ' follow the
+    /// excitations in the excitation buffer.
+    pub rotating: Option<RotatingBump>,
     /// The static equilibrium (DOF displacements) the reduction was built with, under the
     /// initial force.
     pub equilibrium: Vec<f64>,
@@ -258,7 +262,9 @@ impl Plant {
             .map(|i| w.profile[i] - thickness_variation[i] * depth0)
             .collect();
         let bandwidth = c.drive.current_loop_bandwidth;
+        let rotating = RotatingBump::new(&d.profile, &w.y, c.time.sample_time, h);
         let mut plant = Plant {
+            rotating,
             encoder: [
                 red.combination(&w.encoder_weights(0)),
                 red.combination(&w.encoder_weights(1)),
@@ -338,6 +344,9 @@ impl Plant {
         for e in &mut self.excitations {
             e.on_sample(t, sample, &self.winding);
         }
+        if let Some(b) = &mut self.rotating {
+            b.on_sample(t, sample, &self.winding);
+        }
     }
 
     /// Wound depth R_W − R_core (m) and its rate at t.
@@ -346,9 +355,10 @@ impl Plant {
         (r - self.core_radius, self.radius_rate_sample)
     }
 
-    /// Length of the excitation buffer: each excitation's value, then each one's rate.
+    /// Length of the excitation buffer: each excitation's value, then each one's rate, then
+    /// the turning bump's φ and φ'.
     pub fn excitation_buffer(&self) -> usize {
-        (2 * self.excitations.len()).max(1)
+        2 * self.excitations.len() + 2
     }
 
     /// Excitation values at t into `values` (value j at j, its rate at n + j), and the
@@ -365,6 +375,12 @@ impl Plant {
                 s_rate += rate;
             }
         }
+        let (phi, phi_rate) = match &self.rotating {
+            Some(b) => b.shape(t, &self.winding),
+            None => (0.0, 0.0),
+        };
+        values[2 * n] = phi;
+        values[2 * n + 1] = phi_rate;
         (s, s_rate)
     }
 
@@ -399,6 +415,10 @@ impl Plant {
         for (j, w) in &self.banded {
             band += w[i] * values[*j];
             band_rate += w[i] * values[n + j];
+        }
+        if let Some(b) = &self.rotating {
+            band += b.height[i] * values[2 * n];
+            band_rate += b.height[i] * values[2 * n + 1];
         }
         (
             o[0] + profile + band + dot(g, q),

@@ -237,6 +237,13 @@ fn bad_distributed_input_is_one_line_naming_the_field() {
             format!(r#"{r}, "profile": {{"thickness_variation": [0.01, 0.02]}}"#),
             "distributed.profile.thickness_variation",
         ),
+        (
+            format!(
+                r#"{r}, "profile": {{"rotating": true, "bump_height": -1e-4,
+                "bump_position": 2.0, "bump_width": 1.0}}"#
+            ),
+            "distributed.profile.bump_arc_length",
+        ),
     ];
     for (rolls, field) in cases {
         let e = error(&rolls);

@@ -1163,6 +1163,15 @@ PARAMETERS: tuple[Parameter, ...] = (
         "bending modes of each roll kept up to here in the reduced model",
     ),
     P(
+        "distributed.basis_tolerance",
+        "1",
+        "float",
+        closed(0.0, 1.0),
+        0.05,
+        "reduced basis rebuilt when the wound roll's mass per length or film stiffness has "
+        "moved by this fraction since it was built (0: never)",
+    ),
+    P(
         "distributed.excitation_positions",
         "m",
         "float_list",

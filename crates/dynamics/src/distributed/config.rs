@@ -18,6 +18,12 @@ fn d_nodes() -> usize {
 fn d_cutoff() -> f64 {
     300.0
 }
+/// Relative change of the wound roll's mass per length or film stiffness past which the
+/// reduced basis is rebuilt (docs/distributed.md, "Speed").
+pub const DEFAULT_BASIS_TOLERANCE: f64 = 0.05;
+fn d_basis_tolerance() -> f64 {
+    DEFAULT_BASIS_TOLERANCE
+}
 
 /// A table that may be given as `null`: its defaults.
 fn null_is_default<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ProfileConfig, D::Error> {
@@ -171,6 +177,11 @@ pub struct DistributedConfig {
     /// Bending modes of each roll kept up to this frequency (Hz) in the reduced model.
     #[serde(default = "d_cutoff")]
     pub cutoff_frequency: f64,
+    /// The reduced basis (modes and static corrections) is rebuilt for the winder of the
+    /// sample when the wound roll's mass per length or film stiffness has moved by more than
+    /// this fraction since it was built; 0: never (the basis of `time.start`).
+    #[serde(default = "d_basis_tolerance")]
+    pub basis_tolerance: f64,
 }
 
 fn check(ok: bool, field: &str, value: f64, range: &str) -> Result<(), CoreError> {
@@ -412,6 +423,12 @@ impl DistributedConfig {
             "rocking_stiffness",
             self.rocking_stiffness,
             "[0, inf) N/m",
+        )?;
+        check(
+            (0.0..=1.0).contains(&self.basis_tolerance),
+            "basis_tolerance",
+            self.basis_tolerance,
+            "[0, 1] (0: never rebuilt)",
         )?;
         check(
             self.cutoff_frequency > 0.0 && self.cutoff_frequency <= 1e5,

@@ -456,3 +456,117 @@ fn a_rotating_dip_lifts_the_line_once_per_revolution_at_its_place_and_a_fixed_on
     let open = &fixed.open_fraction;
     assert!(open[0] > 0.0 && open.iter().all(|f| (f - open[0]).abs() < 1e-12));
 }
+
+/// The closed line's eigenfrequencies (Hz, ascending) of the reduced plant at its last
+/// refresh, and of the full FE winder of the same parameters (the winder at `t`, the film
+/// springs and the wound mass of that refresh).
+fn closed_line_frequencies(plant: &Plant, c: &Config, t: f64) -> (Vec<f64>, Vec<f64>) {
+    use super::linalg::generalized_eigen;
+    use super::model::Winder;
+    let hz = |values: Vec<f64>| -> Vec<f64> {
+        let mut f: Vec<f64> = values
+            .iter()
+            .map(|l| l.max(0.0).sqrt() / (2.0 * core::f64::consts::PI))
+            .collect();
+        f.sort_by(f64::total_cmp);
+        f
+    };
+    let r = plant.r;
+    let mut k = plant.red.k.clone();
+    for i in 0..plant.nodes {
+        let g = &plant.gap[i * r..(i + 1) * r];
+        for a in 0..r {
+            for b in 0..r {
+                k.a[a * r + b] += plant.node_stiffness[i] * g[a] * g[b];
+            }
+        }
+    }
+    let reduced = hz(generalized_eigen(&k, &plant.reduced_mass()).unwrap().0);
+    let w = Winder::new(c, t).unwrap();
+    let mut kc = w.k.clone();
+    for i in 0..w.nodes {
+        kc.add_spring(&w.gap_weights(i), plant.node_stiffness[i]);
+    }
+    // The mill roll's mass at the refresh's film mass instead of t's.
+    let mut unit = w.mill_roll.clone();
+    unit.mass_per_length.iter_mut().for_each(|m| *m = 1.0);
+    let (mut k_dummy, mut m_unit) = (Square::zeros(w.dofs), Square::zeros(w.dofs));
+    unit.assemble(w.mill_at, &mut k_dummy, &mut m_unit, 0.0);
+    let change = plant.film_mass_at - plant.winding.film_mass(t) / w.width;
+    let mut m = w.m.clone();
+    m.a.iter_mut()
+        .zip(&m_unit.a)
+        .for_each(|(m, u)| *m += change * u);
+    let full = hz(generalized_eigen(&kc, &m).unwrap().0);
+    (reduced, full)
+}
+
+#[test]
+fn over_a_winding_the_rebuilt_reduction_keeps_the_full_fe_frequencies_and_the_run_continuous() {
+    // A fast winding (1 mm film at 20 m/s) from R = 0.15 m to 0.25 m in 6.3 s: the mill
+    // roll's mass per length grows by 17 %, the film stiffness by 14 %; the closed-line mode
+    // at 265 Hz at the start, above the 260 Hz cut-off, comes down to 244 Hz.
+    let mut c = config(&rolls(
+        1.0,
+        r#", "nodes": 21, "cutoff_frequency": 260.0, "basis_tolerance": 0.1"#,
+    ));
+    c.winding.frozen = false;
+    c.winding.film_thickness = 1e-3;
+    c.winding.speed = 20.0;
+    c.nip.radius = vec![0.15, 0.5];
+    c.nip.stiffness = vec![8e6, 1.2e7];
+    c.nip.damping = vec![5e3, 6e3];
+    c.time.start = 0.0;
+    c.time.sample_time = 2e-3;
+    let end = (0.0625 - 0.0225) * core::f64::consts::PI / (1e-3 * 20.0);
+    c.time.end = (end / 2e-3).round() * 2e-3;
+    let mut sim = DistributedSimulation::new(&c).unwrap();
+    sim.run(|_| true).unwrap();
+    let d = c.distributed.as_ref().unwrap();
+    assert!(!sim.rebuilds.is_empty());
+    // The physical state carried across: what the new basis misses of it.
+    for r in &sim.rebuilds {
+        assert!(r.displacement_error < 1e-10, "{r:?}");
+        assert!(r.velocity_error < 1e-6, "{r:?}");
+    }
+    // Every closed-line mode of the full FE model up to 1/√(1 + tolerance) of the cut-off (a
+    // mode may have come below the cut-off since the last rebuild, by at most that factor
+    // for a mass change) is the reduced model's within 1e-6; the basis of the start misses
+    // the mode that came down.
+    let kept = |plant: &Plant| {
+        let (reduced, full) = closed_line_frequencies(plant, &c, c.time.end);
+        full.iter()
+            .zip(&reduced)
+            .take_while(|(f, _)| **f < d.cutoff_frequency / (1.0 + d.basis_tolerance).sqrt())
+            .map(|(f, g)| ((g - f) / f).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(kept(&sim.plant) < 1e-6, "rebuilt: {:e}", kept(&sim.plant));
+    let mut stale = Plant::new(&c, c.drive.force_set).unwrap();
+    stale.on_sample(c.time.end, sim.n_samples);
+    assert!(kept(&stale) > 1e-2, "the start's basis: {:e}", kept(&stale));
+    // Continuous across the rebuilds: the second difference of delta, the nip force and the
+    // contact roll there no larger than elsewhere in the run (after the first 0.1 s).
+    let t = column(&sim.recorder.data, "t");
+    let at_rebuild = |k: usize| {
+        sim.rebuilds
+            .iter()
+            .any(|r| (r.time - t[k]).abs() < 1e-9 || (r.time - t[k - 1]).abs() < 1e-9)
+    };
+    for name in ["delta", "f_nip", "x_cw"] {
+        let x = column(&sim.recorder.data, name);
+        let (mut there, mut elsewhere) = (0.0f64, 0.0f64);
+        for k in 100..x.len() {
+            let second = (x[k] - 2.0 * x[k - 1] + x[k - 2]).abs();
+            if at_rebuild(k) {
+                there = there.max(second);
+            } else {
+                elsewhere = elsewhere.max(second);
+            }
+        }
+        assert!(
+            there > 0.0 && there <= elsewhere,
+            "{name}: {there:e} vs {elsewhere:e}"
+        );
+    }
+}

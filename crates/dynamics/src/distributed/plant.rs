@@ -106,6 +106,8 @@ pub struct Plant {
     pub width: f64,
     pub current_loop_rate: f64,
     pub force_command: [f64; 2],
+    /// The instant (s) whose winder the reduced basis was built for.
+    pub basis_time: f64,
 }
 
 /// The contact-roll side's translation by 1 m (contact roll, shaft, sliders): the retreat
@@ -157,11 +159,24 @@ fn inverse(a: &Square) -> Square {
 impl Plant {
     /// Build at `time.start` with the static equilibrium under `force` (N) in the basis.
     pub fn new(c: &Config, force: f64) -> Result<Plant, CoreError> {
+        Plant::built_at(c, c.time.start, force, None)
+    }
+
+    /// The plant with its reduced basis built for the winder at `t` (the wound roll's mass
+    /// and film stiffness there) and the static equilibrium under `force` (N) in it; `from`:
+    /// the plant it replaces during a run (its excitations, their phases, and the sample's
+    /// parameters carried on), None at `time.start`.
+    pub fn built_at(
+        c: &Config,
+        t: f64,
+        force: f64,
+        from: Option<&Plant>,
+    ) -> Result<Plant, CoreError> {
         let t0 = c.time.start;
         let d = c.distributed.as_ref().ok_or_else(|| {
             CoreError::Config("distributed: missing (model = \"distributed\" needs it)".into())
         })?;
-        let w = Winder::new(c, t0)?;
+        let w = Winder::new(c, t)?;
         let positions: Vec<f64> = (0..c.excitation.len())
             .map(|j| {
                 d.excitation_positions
@@ -171,14 +186,17 @@ impl Plant {
             })
             .collect();
         let h = c.time.sample_time / c.time.substeps as f64;
-        let excitations: Vec<Excitation> = c
-            .excitation
-            .iter()
-            .map(|e| {
-                Excitation::new(e, c.time.sample_time, h)
-                    .with_contact_roll_radius(c.plant.contact_roll_radius)
-            })
-            .collect();
+        let excitations: Vec<Excitation> = match from {
+            Some(p) => p.excitations.clone(),
+            None => c
+                .excitation
+                .iter()
+                .map(|e| {
+                    Excitation::new(e, c.time.sample_time, h)
+                        .with_contact_roll_radius(c.plant.contact_roll_radius)
+                })
+                .collect(),
+        };
         let weights: Vec<Option<Vec<(usize, f64)>>> = excitations
             .iter()
             .zip(&positions)
@@ -247,12 +265,12 @@ impl Plant {
             out
         };
         let winding = Winding::new(&c.winding, t0);
-        let film_mass_built = winding.film_mass(t0) / w.width;
+        let film_mass_built = winding.film_mass(t) / w.width;
         let mut identity = Square::zeros(r);
         for i in 0..r {
             identity.a[i * r + i] = 1.0;
         }
-        let depth0 = winding.radius(t0) - c.winding.core_radius;
+        let depth0 = winding.radius(t) - c.winding.core_radius;
         let thickness_variation = if d.profile.thickness_variation.is_empty() {
             vec![0.0; n]
         } else {
@@ -262,7 +280,10 @@ impl Plant {
             .map(|i| w.profile[i] - thickness_variation[i] * depth0)
             .collect();
         let bandwidth = c.drive.current_loop_bandwidth;
-        let rotating = RotatingBump::new(&d.profile, &w.y, c.time.sample_time, h);
+        let rotating = match from {
+            Some(p) => p.rotating.clone(),
+            None => RotatingBump::new(&d.profile, &w.y, c.time.sample_time, h),
+        };
         let mut plant = Plant {
             rotating,
             encoder: [
@@ -306,9 +327,47 @@ impl Plant {
             r,
             red,
             winder: w,
+            basis_time: t,
         };
-        plant.on_sample(t0, 0);
+        match from {
+            // The sample's parameters as they were (the excitations already refreshed).
+            Some(p) => {
+                plant.t_sample = p.t_sample;
+                plant.radius_sample = p.radius_sample;
+                plant.radius_rate_sample = p.radius_rate_sample;
+                plant.node_stiffness.clone_from(&p.node_stiffness);
+                plant.node_damping.clone_from(&p.node_damping);
+                plant.force_command = p.force_command;
+            }
+            None => plant.on_sample(t0, 0),
+        }
         Ok(plant)
+    }
+
+    /// The largest relative change of the wound roll's parameters the reduced basis was
+    /// built for, at the last sample: its mass per length (roll and film) and its film
+    /// stiffness per width.
+    pub fn basis_drift(&self) -> f64 {
+        let w = &self.winder;
+        let built_mass = w.mill_roll_mass / w.width;
+        let mass =
+            built_mass + self.winding.film_mass(self.t_sample) / w.width - self.film_mass_built;
+        let stiffness = self.node_stiffness.iter().sum::<f64>() / w.width;
+        ((mass - built_mass) / built_mass)
+            .abs()
+            .max(((stiffness - w.line_stiffness) / w.line_stiffness).abs())
+    }
+
+    /// The reduced mass matrix M_r at the film mass of the last refresh.
+    pub fn reduced_mass(&self) -> Square {
+        let r = self.r;
+        let mut m = self.mill_unit_mass.clone();
+        m.a.iter_mut()
+            .for_each(|x| *x *= self.film_mass_at - self.film_mass_built);
+        for i in 0..r {
+            m.a[i * r + i] += 1.0;
+        }
+        m
     }
 
     pub fn state_len(&self) -> usize {
@@ -333,13 +392,7 @@ impl Plant {
         let total = self.winder.mill_roll_mass / self.width;
         if (mu - self.film_mass_at).abs() > MASS_TOLERANCE * total {
             self.film_mass_at = mu;
-            let r = self.r;
-            let mut m = self.mill_unit_mass.clone();
-            m.a.iter_mut().for_each(|x| *x *= mu - self.film_mass_built);
-            for i in 0..r {
-                m.a[i * r + i] += 1.0;
-            }
-            self.inverse_mass = inverse(&m);
+            self.inverse_mass = inverse(&self.reduced_mass());
         }
         for e in &mut self.excitations {
             e.on_sample(t, sample, &self.winding);

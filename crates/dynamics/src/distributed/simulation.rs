@@ -55,8 +55,27 @@ pub struct NodeRecord {
     pub line_load: Vec<f64>,
 }
 
+/// A rebuild of the reduced basis during the run: when, and the relative error (mass norm)
+/// of the physical displacement and velocity projected onto the new basis.
+#[derive(Clone, Copy, Debug)]
+pub struct Rebuild {
+    pub time: f64,
+    pub displacement_error: f64,
+    pub velocity_error: f64,
+}
+
 pub struct DistributedSimulation {
     pub plant: Plant,
+    /// The config the plant is rebuilt from, its `basis_tolerance`, the rebuilds so far.
+    config: Config,
+    basis_tolerance: f64,
+    pub rebuilds: Vec<Rebuild>,
+    /// The recorded displacements at the start, physical (mill roll and contact roll at the
+    /// middle, sliders, frames; each node of both rolls): the references of the recorded
+    /// displacements, whatever basis holds the state.
+    initial_centre: [f64; 4],
+    initial_contact: Vec<f64>,
+    initial_mill: Vec<f64>,
     pub coupling: Coupling,
     /// Independent: [tending, drive]; coupled: [common, differential].
     drives: Vec<DriveController>,
@@ -66,7 +85,6 @@ pub struct DistributedSimulation {
     peak_force: f64,
     pub set_points: SetPoints,
     pub state: Vec<f64>,
-    pub initial_state: Vec<f64>,
     pub t: f64,
     pub sample: u64,
     pub n_samples: u64,
@@ -240,7 +258,16 @@ impl DistributedSimulation {
         let substeps = needed_substeps(&plant, c.time.sample_time, c.time.substeps);
         let exact = ClosedStep::new(&plant);
         let ne = plant.excitation_buffer();
+        let initial_centre = core::array::from_fn(|k| dot(&plant.centre[k], &q0));
+        let rows = |m: &[f64]| -> Vec<f64> { m.chunks(r).map(|row| dot(row, &q0)).collect() };
+        let (initial_contact, initial_mill) = (rows(&plant.contact_rows), rows(&plant.mill_rows));
         let mut sim = DistributedSimulation {
+            config: c.clone(),
+            basis_tolerance: d.basis_tolerance,
+            rebuilds: Vec::new(),
+            initial_centre,
+            initial_contact,
+            initial_mill,
             coupling: d.drives,
             drives,
             last_outputs: [DriveOutputs::default(); 2],
@@ -248,7 +275,6 @@ impl DistributedSimulation {
             rocking_damping: d.rocking_damping,
             peak_force: c.drive.peak_force,
             set_points,
-            initial_state: state.clone(),
             state,
             t: t0,
             sample: 0,
@@ -447,10 +473,61 @@ impl DistributedSimulation {
         }
     }
 
+    /// Rebuild the reduced model for the winder now (modes and static corrections of the
+    /// wound roll's present mass and film stiffness, the static equilibrium under the
+    /// pressing force), carrying the physical state across: the DOF displacements u = Ψ·q and
+    /// velocities projected onto the new, M-orthonormal basis, q' = Ψ'ᵀ·M·u.
+    fn rebuild(&mut self) -> Result<(), CoreError> {
+        let old = &self.plant;
+        let r = old.r;
+        let (u, v) = (
+            old.red.expand(&self.state[..r]),
+            old.red.expand(&self.state[r..2 * r]),
+        );
+        let force = self.set_points.force_set.max(0.0);
+        let plant = Plant::built_at(&self.config, self.t, force, Some(old))?;
+        let m = &plant.winder.m;
+        let q = plant.red.coordinates(m, &u);
+        let qv = plant.red.coordinates(m, &v);
+        // Relative M-norm of what the new basis misses.
+        let missed = |x: &[f64], q: &[f64]| {
+            let e: Vec<f64> = x
+                .iter()
+                .zip(plant.red.expand(q))
+                .map(|(a, b)| a - b)
+                .collect();
+            let norm = |y: &[f64]| dot(y, &m.mul_vec(y)).max(0.0).sqrt();
+            norm(&e) / norm(x).max(f64::MIN_POSITIVE)
+        };
+        self.rebuilds.push(Rebuild {
+            time: self.t,
+            displacement_error: missed(&u, &q),
+            velocity_error: missed(&v, &qv),
+        });
+        let forces = [self.state[2 * r], self.state[2 * r + 1]];
+        let r = plant.r;
+        let n = plant.state_len();
+        self.state = [q, qv, forces.to_vec()].concat();
+        self.k = core::array::from_fn(|_| vec![0.0; n]);
+        self.tmp = vec![0.0; n];
+        self.force = vec![0.0; r];
+        self.substeps = needed_substeps(&plant, self.sample_time, self.config.time.substeps);
+        let exact_samples = self.exact.exact_samples;
+        self.exact = ClosedStep::new(&plant);
+        self.exact.exact_samples = exact_samples;
+        self.plant = plant;
+        // The line in the new basis (the exact step's condition at this sample's start).
+        self.line(self.t);
+        Ok(())
+    }
+
     /// One controller sample: schedule, controllers, record, then the plant over the sample.
     pub fn step_sample(&mut self) -> Result<(), CoreError> {
         self.apply_schedule();
         self.plant.on_sample(self.t, self.sample);
+        if self.basis_tolerance > 0.0 && self.plant.basis_drift() > self.basis_tolerance {
+            self.rebuild()?;
+        }
         let commands = self.control();
         self.plant.force_command = commands;
         let r = self.plant.r;
@@ -552,10 +629,8 @@ impl DistributedSimulation {
         let p = &self.plant;
         let r = p.r;
         let y = &self.state;
-        let y0 = &self.initial_state;
         let at = |row: &[f64], from: usize| dot(row, &y[from..from + r]);
-        let x: [f64; 4] =
-            core::array::from_fn(|k| at(&p.centre[k], 0) - dot(&p.centre[k], &y0[..r]));
+        let x: [f64; 4] = core::array::from_fn(|k| at(&p.centre[k], 0) - self.initial_centre[k]);
         let v: [f64; 4] = core::array::from_fn(|k| at(&p.centre[k], r));
         let outs = &self.last_outputs;
         let (f_d, f_set) = match self.coupling {
@@ -615,10 +690,10 @@ impl DistributedSimulation {
                 );
                 self.nodes
                     .contact_roll
-                    .push(dot(c, &y[..r]) - dot(c, &y0[..r]));
+                    .push(dot(c, &y[..r]) - self.initial_contact[i]);
                 self.nodes
                     .mill_roll
-                    .push(dot(m, &y[..r]) - dot(m, &y0[..r]));
+                    .push(dot(m, &y[..r]) - self.initial_mill[i]);
                 let (k, w) = (p.node_stiffness[i], p.winder.node_width[i]);
                 self.nodes.line_load.push(k * self.gaps[i].max(0.0) / w);
             }

@@ -234,19 +234,10 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
     let reference = run(&rk);
     assert_eq!(reference.exact.exact_samples, 0);
     for name in ["x_cw", "delta", "f_nip"] {
-        let (a, b) = (
-            column(&exact.recorder.data, name),
-            column(&reference.recorder.data, name),
-        );
-        let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - b.iter().cloned().fold(f64::INFINITY, f64::min);
-        let worst = a
-            .iter()
-            .zip(b)
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         // The sine carried exactly (held linear over a sample it left 3e-6); 5e-9 here is the
         // RK4 reference's, over the sine's start inside its first substep.
-        assert!(worst <= 1e-8 * span, "{name}: {worst:e} of {span:e}");
+        let d = deviation(&exact, &reference, name);
+        assert!(d <= 1e-8, "{name}: {d:e} of the peak-to-peak");
     }
 }
 
@@ -328,20 +319,11 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
     c.time.stepper = "rk4".into();
     c.time.substeps = 8;
     let reference = run(&c);
-    let (a, b) = (
-        column(&off.recorder.data, "delta"),
-        column(&reference.recorder.data, "delta"),
-    );
-    let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-        - b.iter().cloned().fold(f64::INFINITY, f64::min);
-    let worst = a
-        .iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     // The sine carried exactly (held linear over a sample it left a few 1e-5 of the swing
     // here); 9e-7 is the RK4 reference's, at 8 substeps over the jump of the surface rate at
     // the sine's start.
-    assert!(worst <= 2e-6 * span, "exact vs RK4: {worst:e} of {span:e}");
+    let d = deviation(&off, &reference, "delta");
+    assert!(d <= 2e-6, "exact vs RK4: {d:e} of the peak-to-peak");
 }
 
 /// Largest deviation of the recorded `name` of `a` from `reference`, relative to the

@@ -4,6 +4,7 @@ lines, the line load and the drive forces (paper Fig. 8)."""
 
 import copy
 import json
+import math
 import tomllib
 
 import pytest
@@ -165,3 +166,35 @@ def test_simulate_a_distributed_scenario_writes_the_usual_files_the_node_data_an
         assert (out / png).stat().st_size > 5_000, png
     fraction = result.columns["open_fraction"]
     assert 0.0 <= fraction.min() <= fraction.max() <= 1.0
+
+
+def test_a_rotating_bump_of_the_scenario_lifts_the_line_at_its_place_once_per_revolution():
+    """`distributed.profile.rotating` from the scenario file to the core: a 0.6 mm dip at
+    y = 3 m turning with the roll opens the line there, one revolution apart."""
+    from contactroll import _core
+
+    data = tomllib.loads(scenario_path("paper-winder-distributed").read_text(encoding="utf-8"))
+    data["time"]["end"] = data["time"]["start"] + 0.6
+    data["time"].pop("analysis_window", None)
+    data["excitation"] = []
+    for key in ("excitation_positions", "excitation_widths"):
+        data["distributed"].pop(key, None)
+    data["distributed"]["profile"] = {
+        "rotating": True,
+        "bump_height": -6e-4,
+        "bump_position": 3.0,
+        "bump_width": 1.0,
+        "bump_arc_length": 0.05,
+    }
+    s = Scenario.from_dict(data)
+    out = _core.DistributedSimulator(json.dumps(s.to_core_config(), allow_nan=False)).run()
+    events = out["events"]
+    assert len(events) == 2 and all(e["y_min"] == 3.0 for e in events)
+    w = s.winding
+    radius = (
+        w.core_radius**2 + w.film_thickness * w.speed * data["time"]["start"] / math.pi
+    ) ** 0.5
+    period = 2 * math.pi * radius / w.speed
+    # One revolution apart to 1 % (the opening's instant within the 6 ms passage depends on
+    # the rolls' motion at each passage; here 0.1 %).
+    assert abs(events[1]["t_start"] - events[0]["t_start"] - period) < 1e-2 * period

@@ -1163,6 +1163,15 @@ PARAMETERS: tuple[Parameter, ...] = (
         "bending modes of each roll kept up to here in the reduced model",
     ),
     P(
+        "distributed.basis_tolerance",
+        "1",
+        "float",
+        closed(0.0, 1.0),
+        0.05,
+        "reduced basis rebuilt when the wound roll's mass per length or film stiffness has "
+        "moved by this fraction since it was built (0: never)",
+    ),
+    P(
         "distributed.excitation_positions",
         "m",
         "float_list",
@@ -1290,6 +1299,22 @@ PARAMETERS: tuple[Parameter, ...] = (
     ),
     P("distributed.profile.bump_position", "m", "float", nonneg(), 0.0, "bump centre y"),
     P("distributed.profile.bump_width", "m", "float", nonneg(), 0.0, "bump full width"),
+    P(
+        "distributed.profile.rotating",
+        "",
+        "bool",
+        None,
+        False,
+        "the bump turns with the wound roll: in the nip once per revolution",
+    ),
+    P(
+        "distributed.profile.bump_arc_length",
+        "m",
+        "float",
+        nonneg(),
+        0.0,
+        "rotating bump: its length around the circumference (raised cosine)",
+    ),
     # -- excitation -----------------------------------------------------------------------
     P(
         "excitation.kind",

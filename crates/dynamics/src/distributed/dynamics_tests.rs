@@ -226,25 +226,18 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
     c.winding.frozen = false;
     c.distributed.as_mut().unwrap().excitation_positions = vec![0.3 * WIDTH];
     let exact = run(&c);
-    assert_eq!(exact.exact.exact_samples, exact.n_samples);
+    // All but the sample in which the sine switches on (RK4 takes that one).
+    assert_eq!(exact.exact.exact_samples, exact.n_samples - 1);
     let mut rk = c.clone();
     rk.time.stepper = "rk4".into();
     rk.time.substeps = 16;
     let reference = run(&rk);
     assert_eq!(reference.exact.exact_samples, 0);
     for name in ["x_cw", "delta", "f_nip"] {
-        let (a, b) = (
-            column(&exact.recorder.data, name),
-            column(&reference.recorder.data, name),
-        );
-        let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - b.iter().cloned().fold(f64::INFINITY, f64::min);
-        let worst = a
-            .iter()
-            .zip(b)
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        // The exact step holds the sine linear over a sample: (ωT)²/12 ≈ 5e-6 of its change.
-        assert!(worst <= 1e-5 * span, "{name}: {worst:e} of {span:e}");
+        // The sine carried exactly (held linear over a sample it left 3e-6); 5e-9 here is the
+        // RK4 reference's, over the sine's start inside its first substep.
+        let d = deviation(&exact, &reference, name);
+        assert!(d <= 1e-8, "{name}: {d:e} of the peak-to-peak");
     }
 }
 
@@ -316,7 +309,8 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
     let off = banded(0.85 * WIDTH, 1.0);
     let centred = banded(WIDTH / 2.0, 1.0);
     assert!(peak(&rocking(&off, 100.02)) > 100.0 * peak(&rocking(&centred, 100.02)));
-    assert!(off.exact.exact_samples == off.n_samples);
+    // All but the sample in which the sine switches on (RK4 takes that one).
+    assert!(off.exact.exact_samples == off.n_samples - 1);
     // The exact transition's band inputs against RK4.
     let mut c = base.clone();
     let d = c.distributed.as_mut().unwrap();
@@ -325,9 +319,19 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
     c.time.stepper = "rk4".into();
     c.time.substeps = 8;
     let reference = run(&c);
+    // The sine carried exactly (held linear over a sample it left a few 1e-5 of the swing
+    // here); 9e-7 is the RK4 reference's, at 8 substeps over the jump of the surface rate at
+    // the sine's start.
+    let d = deviation(&off, &reference, "delta");
+    assert!(d <= 2e-6, "exact vs RK4: {d:e} of the peak-to-peak");
+}
+
+/// Largest deviation of the recorded `name` of `a` from `reference`, relative to the
+/// reference's peak-to-peak.
+fn deviation(a: &DistributedSimulation, reference: &DistributedSimulation, name: &str) -> f64 {
     let (a, b) = (
-        column(&off.recorder.data, "delta"),
-        column(&reference.recorder.data, "delta"),
+        column(&a.recorder.data, name),
+        column(&reference.recorder.data, name),
     );
     let span = b.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         - b.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -335,7 +339,216 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
         .iter()
         .zip(b)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    // The hold of the surface sine over a sample, (ωT)²/8 of its amplitude, builds up near
-    // the modes (Q ≈ 20): a few 1e-5 of the swing here, 2e-4 for the whole surface.
-    assert!(worst <= 1e-4 * span, "exact vs RK4: {worst:e} of {span:e}");
+    worst / span
+}
+
+#[test]
+fn the_exact_step_carries_sines_exactly_against_a_converged_rk4_run() {
+    // The 10 Hz sine of the whole surface between the 8 and 13 Hz modes (held linear over a
+    // sample it left 2.6e-6 of the peak-to-peak here), and a force sine off the middle with a
+    // multisine of two terms on the mill roll; growing roll. Exact: 5e-11 to 1.4e-10. The
+    // sines act from before the run: a start jumps (the surface rate, the multisine's
+    // value), and RK4 converges only at first order over a jump.
+    let sine_from = |target: Target, amplitude: f64| ExcitationConfig::Sine {
+        target,
+        amplitude,
+        frequency: 10.0,
+        phase: 0.0,
+        start: 99.0,
+        stop: f64::INFINITY,
+        fade_in: 0.0,
+    };
+    let multisine = ExcitationConfig::Multisine {
+        target: Target::MillRoll,
+        frequencies: vec![7.0, 31.0],
+        amplitudes: vec![300.0, 200.0],
+        phases: vec![0.3, 1.1],
+        start: 99.0,
+        stop: f64::INFINITY,
+    };
+    let cases = [
+        vec![sine_from(Target::Surface, 2e-5)],
+        vec![sine_from(Target::ContactRoll, 500.0), multisine],
+    ];
+    for excitations in cases {
+        let mut c = config(&rolls(1.0, ""));
+        c.time.end = 100.15;
+        c.winding.frozen = false;
+        let d = c.distributed.as_mut().unwrap();
+        d.excitation_positions = vec![0.3 * WIDTH; excitations.len()];
+        c.excitation = excitations;
+        let exact = run(&c);
+        assert_eq!(exact.exact.exact_samples, exact.n_samples);
+        let mut rk = c.clone();
+        rk.time.stepper = "rk4".into();
+        rk.time.substeps = 32;
+        let reference = run(&rk);
+        for name in ["x_cw", "delta", "f_nip"] {
+            let d = deviation(&exact, &reference, name);
+            assert!(d <= 1e-9, "{name}: {d:e} of the peak-to-peak");
+        }
+    }
+}
+
+#[test]
+fn a_rotating_dip_lifts_the_line_once_per_revolution_at_its_place_and_a_fixed_one_does_not() {
+    // A 0.5 mm dip (deeper than the film's 0.375 mm penetration) over 1 m of the width at
+    // y = 2 m; turning, over 5 cm of the circumference.
+    let profile = |rotating: bool| {
+        format!(
+            r#", "profile": {{"rotating": {rotating}, "bump_height": -5e-4, "bump_position": 2.0,
+                "bump_width": 1.0, "bump_arc_length": 0.05}}"#
+        )
+    };
+    let setup = |rotating: bool, stepper: &str| {
+        let mut c = config(&rolls(1.0, &profile(rotating)));
+        c.time.end = 100.6;
+        c.time.stepper = stepper.into();
+        c
+    };
+    let turning = run(&setup(true, "auto"));
+    let w = &turning.plant.winding;
+    let period = 2.0 * core::f64::consts::PI * w.radius(100.0) / w.speed;
+    let spacing = WIDTH / (turning.plant.nodes - 1) as f64;
+    assert!(turning.events.len() >= 4, "{} events", turning.events.len());
+    for (k, (ev, y)) in turning
+        .events
+        .iter()
+        .zip(&turning.event_positions)
+        .enumerate()
+    {
+        assert!((y - 2.0).abs() <= spacing, "event {k} at y = {y} m");
+        if k > 0 {
+            let dt = ev.t_start - turning.events[k - 1].t_start;
+            assert!((dt - period).abs() < 1e-3 * period, "{dt} s vs {period} s");
+        }
+    }
+    // The exact step between the passages, RK4 while the dip is in the nip: the events of
+    // an RK4 run.
+    assert!(turning.exact.exact_samples > turning.n_samples * 9 / 10);
+    assert!(turning.exact.exact_samples < turning.n_samples);
+    let rk4 = run(&setup(true, "rk4"));
+    assert_eq!(rk4.events.len(), turning.events.len());
+    for (a, b) in turning.events.iter().zip(&rk4.events) {
+        assert!((a.t_start - b.t_start).abs() < 1e-5 && (a.t_end - b.t_end).abs() < 1e-5);
+    }
+    // Fixed, the dip opens the line there for good: a steady open stretch, no passages.
+    let fixed = run(&setup(false, "auto"));
+    assert!(fixed.events.is_empty());
+    let open = &fixed.open_fraction;
+    assert!(open[0] > 0.0 && open.iter().all(|f| (f - open[0]).abs() < 1e-12));
+}
+
+/// The closed line's eigenfrequencies (Hz, ascending) of the reduced plant at its last
+/// refresh, and of the full FE winder of the same parameters (the winder at `t`, the film
+/// springs and the wound mass of that refresh).
+fn closed_line_frequencies(plant: &Plant, c: &Config, t: f64) -> (Vec<f64>, Vec<f64>) {
+    use super::linalg::generalized_eigen;
+    use super::model::Winder;
+    let hz = |values: Vec<f64>| -> Vec<f64> {
+        let mut f: Vec<f64> = values
+            .iter()
+            .map(|l| l.max(0.0).sqrt() / (2.0 * core::f64::consts::PI))
+            .collect();
+        f.sort_by(f64::total_cmp);
+        f
+    };
+    let r = plant.r;
+    let mut k = plant.red.k.clone();
+    for i in 0..plant.nodes {
+        let g = &plant.gap[i * r..(i + 1) * r];
+        for a in 0..r {
+            for b in 0..r {
+                k.a[a * r + b] += plant.node_stiffness[i] * g[a] * g[b];
+            }
+        }
+    }
+    let reduced = hz(generalized_eigen(&k, &plant.reduced_mass()).unwrap().0);
+    let w = Winder::new(c, t).unwrap();
+    let mut kc = w.k.clone();
+    for i in 0..w.nodes {
+        kc.add_spring(&w.gap_weights(i), plant.node_stiffness[i]);
+    }
+    // The mill roll's mass at the refresh's film mass instead of t's.
+    let mut unit = w.mill_roll.clone();
+    unit.mass_per_length.iter_mut().for_each(|m| *m = 1.0);
+    let (mut k_dummy, mut m_unit) = (Square::zeros(w.dofs), Square::zeros(w.dofs));
+    unit.assemble(w.mill_at, &mut k_dummy, &mut m_unit, 0.0);
+    let change = plant.film_mass_at - plant.winding.film_mass(t) / w.width;
+    let mut m = w.m.clone();
+    m.a.iter_mut()
+        .zip(&m_unit.a)
+        .for_each(|(m, u)| *m += change * u);
+    let full = hz(generalized_eigen(&kc, &m).unwrap().0);
+    (reduced, full)
+}
+
+#[test]
+fn over_a_winding_the_rebuilt_reduction_keeps_the_full_fe_frequencies_and_the_run_continuous() {
+    // A fast winding (1 mm film at 20 m/s) from R = 0.15 m to 0.25 m in 6.3 s: the mill
+    // roll's mass per length grows by 17 %, the film stiffness by 14 %; the closed-line mode
+    // at 265 Hz at the start, above the 260 Hz cut-off, comes down to 244 Hz.
+    let mut c = config(&rolls(
+        1.0,
+        r#", "nodes": 21, "cutoff_frequency": 260.0, "basis_tolerance": 0.1"#,
+    ));
+    c.winding.frozen = false;
+    c.winding.film_thickness = 1e-3;
+    c.winding.speed = 20.0;
+    c.nip.radius = vec![0.15, 0.5];
+    c.nip.stiffness = vec![8e6, 1.2e7];
+    c.nip.damping = vec![5e3, 6e3];
+    c.time.start = 0.0;
+    c.time.sample_time = 2e-3;
+    let end = (0.0625 - 0.0225) * core::f64::consts::PI / (1e-3 * 20.0);
+    c.time.end = (end / 2e-3).round() * 2e-3;
+    let mut sim = DistributedSimulation::new(&c).unwrap();
+    sim.run(|_| true).unwrap();
+    let d = c.distributed.as_ref().unwrap();
+    assert!(!sim.rebuilds.is_empty());
+    // The physical state carried across: what the new basis misses of it.
+    for r in &sim.rebuilds {
+        assert!(r.displacement_error < 1e-10, "{r:?}");
+        assert!(r.velocity_error < 1e-6, "{r:?}");
+    }
+    // Every closed-line mode of the full FE model up to 1/√(1 + tolerance) of the cut-off (a
+    // mode may have come below the cut-off since the last rebuild, by at most that factor
+    // for a mass change) is the reduced model's within 1e-6; the basis of the start misses
+    // the mode that came down.
+    let kept = |plant: &Plant| {
+        let (reduced, full) = closed_line_frequencies(plant, &c, c.time.end);
+        full.iter()
+            .zip(&reduced)
+            .take_while(|(f, _)| **f < d.cutoff_frequency / (1.0 + d.basis_tolerance).sqrt())
+            .map(|(f, g)| ((g - f) / f).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(kept(&sim.plant) < 1e-6, "rebuilt: {:e}", kept(&sim.plant));
+    let mut stale = Plant::new(&c, c.drive.force_set).unwrap();
+    stale.on_sample(c.time.end, sim.n_samples);
+    assert!(kept(&stale) > 1e-2, "the start's basis: {:e}", kept(&stale));
+    // Continuous across the rebuilds: the second difference of delta, the nip force and the
+    // contact roll there no larger than elsewhere in the run (after the first 0.1 s).
+    let t = column(&sim.recorder.data, "t");
+    let at_rebuild = |k: usize| {
+        sim.rebuilds
+            .iter()
+            .any(|r| (r.time - t[k]).abs() < 1e-9 || (r.time - t[k - 1]).abs() < 1e-9)
+    };
+    for name in ["delta", "f_nip", "x_cw"] {
+        let x = column(&sim.recorder.data, name);
+        let (mut there, mut elsewhere) = (0.0f64, 0.0f64);
+        for k in 100..x.len() {
+            let second = (x[k] - 2.0 * x[k - 1] + x[k - 2]).abs();
+            if at_rebuild(k) {
+                there = there.max(second);
+            } else {
+                elsewhere = elsewhere.max(second);
+            }
+        }
+        assert!(
+            there > 0.0 && there <= elsewhere,
+            "{name}: {there:e} vs {elsewhere:e}"
+        );
+    }
 }

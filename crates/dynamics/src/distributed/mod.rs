@@ -11,6 +11,7 @@ pub mod linearise;
 pub mod model;
 pub mod plant;
 pub mod reduction;
+pub mod rotating;
 pub mod section;
 pub mod simulation;
 pub mod statics;

@@ -2,8 +2,8 @@
 its schema, built from the parameter table's ``distributed.*`` records, and the checks
 between its fields and the rest of the scenario (width, node count, excitations).
 
-:mod:`contactroll.scenario` builds the section with :func:`section_model` and calls
-:func:`check_distributed` once the scenario is valid otherwise.
+:mod:`contactroll.scenario` holds :data:`DistributedSection` as its ``distributed`` table and
+calls :func:`check_distributed` once the scenario is valid otherwise.
 """
 
 from typing import Any
@@ -11,38 +11,34 @@ from typing import Any
 from pydantic import Field, create_model
 
 from .parameters import section_parameters
+from .scenario_fields import FieldError, FieldErrors, Section, field_spec
 
-__all__ = ["section_model", "check_distributed"]
+__all__ = ["DistributedSection", "check_distributed"]
 
 
-def section_model(field, base):
-    """The pydantic model of ``[distributed]``.
+def _table(section: str, name: str, **extra: Any):
+    fields = {p.key: field_spec(p) for p in section_parameters(section)}
+    return create_model(name, __base__=Section, **fields, **extra)
 
-    Parameters
-    ----------
-    field : callable
-        ``scenario._field``: (annotation, default) of a parameter record.
-    base : type
-        ``scenario._Section``: frozen, no unknown keys.
-    """
 
-    def make(section: str, name: str, **extra: Any):
-        fields = {p.key: field(p) for p in section_parameters(section)}
-        return create_model(name, __base__=base, **fields, **extra)
-
-    segment = make("distributed.segment", "DistributedSegment")
-    segments = (list[segment], ...)
-    roll = make("distributed.roll", "DistributedRoll", segments=segments)
-    shaft = make("distributed.shaft", "DistributedShaft", segments=segments)
-    profile = make("distributed.profile", "DistributedProfile")
-    return make(
-        "distributed",
-        "DistributedSection",
-        contact_roll=(roll, ...),
-        mill_roll=(roll, ...),
-        shaft=(shaft | None, None),
-        profile=(profile, Field(default_factory=profile)),
-    )
+# Module attributes, so that pickle finds them (studies send scenarios to other processes).
+DistributedSegment = _table("distributed.segment", "DistributedSegment")
+DistributedRoll = _table(
+    "distributed.roll", "DistributedRoll", segments=(list[DistributedSegment], ...)
+)
+DistributedShaft = _table(
+    "distributed.shaft", "DistributedShaft", segments=(list[DistributedSegment], ...)
+)
+DistributedProfile = _table("distributed.profile", "DistributedProfile")
+#: The ``[distributed]`` table: both rolls, the optional inner shaft, the surface profile.
+DistributedSection = _table(
+    "distributed",
+    "DistributedSection",
+    contact_roll=(DistributedRoll, ...),
+    mill_roll=(DistributedRoll, ...),
+    shaft=(DistributedShaft | None, None),
+    profile=(DistributedProfile, Field(default_factory=DistributedProfile)),
+)
 
 
 def _segment_problems(name: str, segments, width: float, nodes: int):
@@ -165,11 +161,11 @@ def _per_excitation(key: str, what: str, values, excitations: int, width: float)
             )
 
 
-def check_distributed(scenario, field_error, field_errors) -> None:
-    """Raise every problem of the distributed section at once (``field_errors`` of
-    ``field_error(reason, field)``), or return."""
-    problems = [field_error(reason, at) for reason, at in _problems(scenario)]
+def check_distributed(scenario) -> None:
+    """Raise every problem of the distributed section at once (a :class:`FieldErrors` of one
+    :class:`FieldError` each), or return."""
+    problems = [FieldError(reason, at) for reason, at in _problems(scenario)]
     if len(problems) == 1:
         raise problems[0]
     if problems:
-        raise field_errors(problems)
+        raise FieldErrors(problems)

@@ -32,7 +32,7 @@ from pydantic import (
 )
 
 from .command_section import command_warnings, operation_problems
-from .distributed_section import check_distributed, section_model
+from .distributed_section import DistributedSection, check_distributed
 from .drive_section import drive_problems, foreign_fields
 from .json_codec import JSON_INF, from_json_safe, json_safe, json_text, plain_lists
 from .parameters import (
@@ -119,9 +119,6 @@ def _raise_all(problems: list[tuple[str, str]]) -> None:
 
 DriveSection = _section_model("drive", _DriveBase)
 InitialSection = _section_model("initial")
-
-
-DistributedSection = section_model(field_spec, Section)
 
 
 class _NipBase(Section):
@@ -402,7 +399,7 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _distributed_consistent(self):
-        check_distributed(self, FieldError, FieldErrors)
+        check_distributed(self)
         return self
 
     @model_validator(mode="after")

@@ -129,9 +129,9 @@ def compile_scenario(scenario: Scenario):
     from .native import native_simulator
     from .scenario import ScenarioError
 
-    _core()  # a clear error when the native core is not built
+    core = _core()  # a clear error when the native core is not built
     try:
-        return native_simulator(scenario.to_core_config())
+        return native_simulator(scenario.to_core_config(), core)
     except ValueError as exc:
         field, sep, reason = _one_line(str(exc)).partition(": ")
         if not sep:

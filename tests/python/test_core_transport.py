@@ -55,6 +55,15 @@ def test_scenario_with_excitation_and_schedule_survives_pickle(small_scenario):
     assert changed.drive.force_set == 4000.0
 
 
+def test_a_distributed_scenario_with_a_shaft_and_a_profile_survives_pickle():
+    from contactroll import load_scenario
+
+    rocking = load_scenario("paper-winder-rocking")  # a taper and an off-middle knock
+    back = pickle.loads(pickle.dumps(rocking))
+    assert back == rocking
+    assert back.to_core_config() == rocking.to_core_config()
+
+
 def test_a_run_lets_other_threads_run():
     sim = _core.Simulator(_long_run_config())
     started = time.perf_counter()

@@ -12,6 +12,7 @@ from contactroll.analysis.stability import (
     controller_transfer,
     critical_damping_constant,
     critical_damping_constant_table,
+    loop_response,
     loop_transfer,
     margins,
     phase_margin_limit,
@@ -52,6 +53,22 @@ def test_controller_state_space_matches_the_independent_transfer_function(integr
     # roots of 1 + L(z) = 0 (here: |1 + L| vanishes at an eigenvalue on the unit circle at
     # the limit, checked in test_gain_margin_is_the_factor_to_the_eigenvalue_limit).
     assert closed_loop_matrix(loop, b).shape == (loop.phi.shape[0] + 5,) * 2
+
+
+@pytest.mark.parametrize(
+    "drive",
+    [{}, {"integral_time": 0.05}, {"suppression_time_constant": 0.0}, {"computation_delay": False}],
+)
+def test_the_margins_loop_response_equals_the_loop_transfer(drive):
+    """The margins evaluate the loop through loop_response (modes once, the controller's
+    factors): the same L(z) as the state-space loop_transfer, from the grid's 0.01 Hz to
+    Nyquist."""
+    loop = sampled_loop(winder(**drive), T_OP)
+    f = np.geomspace(0.01, 0.5 / loop.sample_time, 400)
+    for b in (5000.0, 2e5):
+        np.testing.assert_allclose(
+            loop_response(loop, b)(f), loop_transfer(loop, b, f), rtol=1e-9, atol=0
+        )
 
 
 def test_plant_pulse_transfer_equals_the_resolvent(loop):

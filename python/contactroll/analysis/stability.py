@@ -36,6 +36,7 @@ __all__ = [
     "plant_transfer",
     "controller_transfer",
     "loop_transfer",
+    "loop_response",
     "margins",
     "phase_margin_limit",
     "critical_damping_constant_table",
@@ -301,6 +302,44 @@ def loop_transfer(loop: SampledLoop, damping_constant: float, freqs) -> np.ndarr
     return -plant_transfer(loop, freqs) * controller_transfer(loop, damping_constant, freqs)
 
 
+def loop_response(loop: SampledLoop, damping_constant: float):
+    """``f ↦ loop_transfer(loop, damping_constant, f)`` for many evaluations of one loop (the
+    margins' grid and their root finding, every run's summary): the plant's modes are found
+    once, and the controller is evaluated as the product of its recursion's factors
+    (:func:`controller`; the same C(z) as ``transfer.controller_polynomials``) instead of a
+    5×5 solve per frequency:
+
+        C(z) = B_L · (1 − z⁻¹)/T · a/(1 − (1−a)z⁻¹) · (1−b)(1 − z⁻¹)/(1 − (1−b)z⁻¹)
+               · (1 + (T/T_i)/(1 − z⁻¹)) · z⁻¹,
+
+    suppression, I part and delay where the drive has them; ``1 − z⁻¹ = −expm1(−jωT)`` keeps
+    its digits near z = 1. Falls back to :func:`loop_transfer` when the plant's eigenvectors
+    are ill-conditioned (as :func:`plant_transfer` does).
+    """
+    T = loop.sample_time
+    lam, vec = np.linalg.eig(loop.phi)
+    if not np.linalg.cond(vec) < 1e8:
+        return lambda freqs: loop_transfer(loop, damping_constant, freqs)
+    residues = (loop.measure @ vec) * np.linalg.solve(vec, loop.gamma)
+    a, b, ti = loop.speed_gain, loop.suppression_gain, loop.integral_time
+
+    def response(freqs) -> np.ndarray:
+        wt = 2 * np.pi * T * np.atleast_1d(np.asarray(freqs, dtype=float))
+        z_inv = np.exp(-1j * wt)
+        diff = -np.expm1(-1j * wt)  # 1 − z⁻¹
+        c = (damping_constant / T * a) * diff / (1.0 - (1.0 - a) * z_inv)
+        if b is not None:
+            c = c * ((1.0 - b) * diff / (1.0 - (1.0 - b) * z_inv))
+        if ti > 0:
+            c = c * (1.0 + (T / ti) / diff)
+        if loop.delay:
+            c = c * z_inv
+        p = (residues[None, :] / (np.conj(z_inv)[:, None] - lam[None, :])).sum(axis=1)
+        return -p * c
+
+    return response
+
+
 def _frequency_grid(loop: SampledLoop, points: int = 6000, f_min: float = 0.01) -> np.ndarray:
     nyquist = 0.5 / loop.sample_time
     return np.concatenate([np.geomspace(f_min, nyquist * (1 - 1e-9), points - 1), [nyquist]])
@@ -359,10 +398,7 @@ def margins(
     if damping_constant is None or not damping_constant > 0:
         raise ValueError(f"damping_constant: {damping_constant!r} must be > 0 N·s/m")
     f = _frequency_grid(loop, points)
-
-    def L(x):
-        return loop_transfer(loop, damping_constant, x)
-
+    L = loop_response(loop, damping_constant)
     values = L(f)
     gm, f_gm = np.inf, np.nan
     # −180° crossings: Im L changes sign where Re L < 0 (and Nyquist, where L is real).
@@ -406,21 +442,18 @@ def phase_margin_limit(
     Returns ``inf`` if the phase never comes that close to −180°.
     """
     f = _frequency_grid(loop, points)
+    unit_loop = loop_response(loop, 1.0)
 
     def distance(x):  # degrees from −180°, minus the required margin
-        return (
-            180.0
-            - np.abs(np.degrees(np.angle(loop_transfer(loop, 1.0, x))))
-            - (min_phase_margin_deg)
-        )
+        return 180.0 - np.abs(np.degrees(np.angle(unit_loop(x)))) - (min_phase_margin_deg)
 
     d = distance(f)
-    mag = np.abs(loop_transfer(loop, 1.0, f))
+    mag = np.abs(unit_loop(f))
     peak = float(np.max(mag[d < 0], initial=0.0))
     # The zone's edges (phase exactly at the margin), located by root finding.
     for i in np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]:
         fc = _refine(lambda x: float(distance(x)[0]), f[i], f[i + 1])
-        peak = max(peak, float(np.abs(loop_transfer(loop, 1.0, fc))[0]))
+        peak = max(peak, float(np.abs(unit_loop(fc))[0]))
     return 1.0 / peak if peak > 0 else float("inf")
 
 

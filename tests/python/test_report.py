@@ -142,3 +142,54 @@ def test_report_gives_the_dynamic_part_and_delta_min_of_the_window(tmp_path, bou
     page = (tmp_path / "report.html").read_text()
     assert "delta min in the analysis window" in page
     assert "peak, mean removed" in page and "RMS, mean removed" in page
+
+
+def test_the_drawer_draws_the_same_report_as_the_command_s_own_process(tmp_path, bouncing_result):
+    """`contactroll simulate` draws the figures in a forked drawer (two processes) from the
+    result files: the page and every PNG equal those drawn in process, byte for byte."""
+    from contactroll.report.drawer import Drawer
+
+    here, there = tmp_path / "here", tmp_path / "there"
+    bouncing_result.save(here, extra_writers=[write_report])
+    drawer = Drawer()
+    try:
+        bouncing_result.save(there, extra_writers=[lambda r, d: write_report(r, d, drawer)])
+    finally:
+        drawer.close()
+    names = sorted(p.name for p in here.iterdir() if p.suffix in (".png", ".html"))
+    assert "drive.png" in names and "report.html" in names
+    assert sorted(p.name for p in there.iterdir() if p.suffix in (".png", ".html")) == names
+    for name in names:
+        assert (there / name).read_bytes() == (here / name).read_bytes(), name
+
+
+def test_a_failed_drawer_leaves_the_figures_to_the_command(tmp_path, bouncing_result):
+    """A drawer that cannot draw (here: no result files where it looks) says so; the report
+    is then drawn in process, complete."""
+    from contactroll.report.drawer import Drawer, DrawerError
+
+    drawer = Drawer()
+    try:
+        with pytest.raises(DrawerError, match="not a contactroll result"):
+            drawer.draw(tmp_path)
+    finally:
+        drawer.close()
+    with pytest.raises(DrawerError, match="used or closed"):
+        drawer.draw(tmp_path)
+    write_report(bouncing_result, tmp_path, drawer)
+    assert (tmp_path / "drive.png").read_bytes().startswith(PNG_MAGIC)
+
+
+def test_an_unused_drawer_is_ended_by_close():
+    import os
+    import time
+
+    from contactroll.report.drawer import Drawer
+
+    drawer = Drawer()
+    pid = drawer._pid
+    started = time.perf_counter()
+    drawer.close()
+    assert time.perf_counter() - started < 5.0
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)  # ended and reaped: no zombie left

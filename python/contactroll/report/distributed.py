@@ -3,12 +3,14 @@ the envelope of the node displacements, and the mode shapes (in-phase and rockin
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ..result import Result
 from .figures import _png
 
-__all__ = ["distributed_figures"]
+__all__ = ["distributed_figure_specs"]
 
 
 def _window(result: Result) -> np.ndarray:
@@ -55,19 +57,22 @@ def envelope_figure(result: Result) -> bytes:
     return _png(fig)
 
 
-def distributed_figures(result: Result) -> list[tuple[str, str, bytes | None]]:
-    """(file, title, png) of the distributed figures; the mode shapes are left out (None)
-    if the modes cannot be computed from the echoed scenario."""
+def _mode_shapes_figure(result: Result) -> bytes | None:
+    """The mode shapes (in-phase and rocking) of the echoed scenario; None if the modes
+    cannot be computed from it."""
     from ..analysis.distributed_modal import _figure, distributed_modes
     from ..scenario import Scenario, ScenarioError
 
     try:
-        modes = distributed_modes(Scenario.from_dict(result.scenario))
-        shapes = _png(_figure(modes))
+        return _png(_figure(distributed_modes(Scenario.from_dict(result.scenario))))
     except (ScenarioError, ValueError, ArithmeticError):
-        shapes = None
+        return None
+
+
+def distributed_figure_specs() -> list[tuple[str, str, Callable[[Result], bytes | None]]]:
+    """(file, title, draw) of the distributed figures (:func:`..html.figure_specs`)."""
     return [
-        ("line_load.png", "Line load along the width (analysis window)", line_load_figure(result)),
-        ("node_envelope.png", "Envelope of the node displacements", envelope_figure(result)),
-        ("mode_shapes.png", "Mode shapes: in-phase and rocking", shapes),
+        ("line_load.png", "Line load along the width (analysis window)", line_load_figure),
+        ("node_envelope.png", "Envelope of the node displacements", envelope_figure),
+        ("mode_shapes.png", "Mode shapes: in-phase and rocking", _mode_shapes_figure),
     ]

@@ -7,28 +7,20 @@ import html
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..parameters import PARAMETERS, display_unit
 from ..result import Result, default_mode
 from ..signals import SIGNALS
-from .figures import (
-    displacement_figure,
-    drive_figure,
-    force_figure,
-    spectrum_figure,
-    window_figure,
-)
-from .state import state_figure
-from .winding import (
-    bouncing_band_figure,
-    spans_winding,
-    spectrogram_figure,
-    winding_envelope_figure,
-)
 
-__all__ = ["write_report", "REPORT"]
+# The figure modules (matplotlib, 0.3 s to import) load where figures are drawn: in the
+# drawer process of `contactroll simulate` (report/drawer.py), not in the command's own.
+if TYPE_CHECKING:
+    from .drawer import Drawer
+
+__all__ = ["write_report", "REPORT", "figure_specs", "draw_figures"]
 
 REPORT = "report.html"
 _UNITS = {p.name: p.unit for p in PARAMETERS}
@@ -242,6 +234,10 @@ def _atomic_write(path: Path, data: bytes) -> None:
 def figure_block(directory: Path, name: str, caption: str, png: bytes) -> str:
     """Write one figure beside the page and return its embedded ``<h2>``/``<img>`` block."""
     _atomic_write(directory / name, png)
+    return _embedded(name, caption, png)
+
+
+def _embedded(name: str, caption: str, png: bytes) -> str:
     b64 = base64.b64encode(png).decode("ascii")
     cap = html.escape(caption)
     return f'<h2>{cap}</h2><img alt="{cap}" title="{name}" src="data:image/png;base64,{b64}">'
@@ -267,7 +263,76 @@ def write_page(
     return out
 
 
-def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
+def figure_specs(result: Result) -> list[tuple[str, str, Callable[[Result], bytes | None]]]:
+    """The report's figures of a result in page order: ``(file, title, draw)``, where
+    ``draw(result)`` gives the PNG, or None where the figure does not apply."""
+    from .figures import (
+        displacement_figure,
+        drive_figure,
+        force_figure,
+        spectrum_figure,
+        window_figure,
+    )
+    from .state import state_figure
+    from .winding import (
+        bouncing_band_figure,
+        spans_winding,
+        spectrogram_figure,
+        winding_envelope_figure,
+    )
+
+    specs = [
+        ("displacements.png", "Displacements and penetration", displacement_figure),
+        ("window.png", "The analysis window", window_figure),
+        ("forces.png", "Forces", force_figure),
+        ("drive.png", "Drive signals: displacement, speed, force", drive_figure),
+        ("state.png", "Drive state machine", state_figure),
+        ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure),
+    ]
+    if spans_winding(result):  # over the diameter, the winder engineer's axis
+        specs += [
+            (
+                "winding_envelope.png",
+                "Over the winding: envelope of delta, nip force, x_cw",
+                winding_envelope_figure,
+            ),
+            (
+                "winding_bouncing.png",
+                "Over the winding: time bouncing per diameter band",
+                bouncing_band_figure,
+            ),
+            (
+                "winding_spectrogram.png",
+                "Over the winding: spectrogram of x_cw against the eigenfrequencies (Campbell)",
+                spectrogram_figure,
+            ),
+        ]
+    if result.nodes is not None:  # the distributed model: along the width
+        from .distributed import distributed_figure_specs
+
+        specs += distributed_figure_specs()
+    return specs
+
+
+def draw_figures(
+    result: Result,
+    directory: Path,
+    specs: list[tuple[str, str, Callable[[Result], bytes | None]]] | None = None,
+) -> list[tuple[str, str, bool]]:
+    """Draw the figures (default: :func:`figure_specs`) into ``directory`` as PNG files;
+    ``(file, title, drawn)`` of each, in order."""
+    out = []
+    for name, title, draw in figure_specs(result) if specs is None else specs:
+        png = draw(result)
+        if png is not None:
+            _atomic_write(Path(directory) / name, png)
+        out.append((name, title, png is not None))
+    return out
+
+
+def write_report(
+    result: Result, directory: str | os.PathLike[str], drawer: Drawer | None = None
+) -> Path:
     """Write ``report.html`` and its PNGs into a directory.
 
     Parameters
@@ -276,48 +341,32 @@ def write_report(result: Result, directory: str | os.PathLike[str]) -> Path:
         A result with its summary.
     directory : path
         Existing directory (a result directory, or the temporary one of an atomic save).
+    drawer : Drawer, optional
+        Draws the figures in processes of its own (:mod:`contactroll.report.drawer`) from
+        the result files already in ``directory``; without it, or if it fails, the figures
+        are drawn here.
 
     Returns
     -------
     Path
         The path of ``report.html``.
     """
-    d = Path(directory)
-    figures = [
-        ("displacements.png", "Displacements and penetration", displacement_figure(result)),
-        ("window.png", "The analysis window", window_figure(result)),
-        ("forces.png", "Forces", force_figure(result)),
-        ("drive.png", "Drive signals: displacement, speed, force", drive_figure(result)),
-        ("state.png", "Drive state machine", state_figure(result)),
-        ("spectrum.png", "Amplitude spectrum of x_cw (paper Fig. 6)", spectrum_figure(result)),
-    ]
-    if spans_winding(result):  # over the diameter, the winder engineer's axis
-        figures += [
-            (
-                "winding_envelope.png",
-                "Over the winding: envelope of delta, nip force, x_cw",
-                winding_envelope_figure(result),
-            ),
-            (
-                "winding_bouncing.png",
-                "Over the winding: time bouncing per diameter band",
-                bouncing_band_figure(result),
-            ),
-            (
-                "winding_spectrogram.png",
-                "Over the winding: spectrogram of x_cw against the eigenfrequencies (Campbell)",
-                spectrogram_figure(result),
-            ),
-        ]
-    if result.nodes is not None:  # the distributed model: along the width
-        from .distributed import distributed_figures
+    from .drawer import DrawerError
 
-        figures += distributed_figures(result)
+    d = Path(directory)
+    drawn = None
+    if drawer is not None:
+        try:
+            drawn = drawer.draw(d)
+        except DrawerError:
+            drawn = None  # drawn here instead: the same figures, or the error they raise
+    if drawn is None:
+        drawn = draw_figures(result, d)
     blocks = []
-    for name, title, png in figures:
-        if png is None:
+    for name, title, ok in drawn:
+        if not ok:
             if name == "spectrum.png":
                 blocks.append(f"<h2>{title}</h2><p>No spectrum: too few uniform samples.</p>")
             continue
-        blocks.append(figure_block(d, name, title, png))
+        blocks.append(_embedded(name, title, (d / name).read_bytes()))
     return write_page(d, "report", result.scenario, _summary_html(result), blocks)

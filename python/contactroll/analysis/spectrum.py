@@ -127,7 +127,9 @@ def _hann_amplitude_spectrum(
     NumPy: periodic Hann window, amplitude ``2·|X|/Σw`` (``|X|/Σw`` at DC and Nyquist)."""
     if detrend == "linear":
         k = np.arange(x.size) - 0.5 * (x.size - 1)
-        x = x - x.mean() - k * (np.dot(x, k) / max(np.dot(k, k), 1e-300))
+        # Sums, not np.dot: a BLAS dot of this length starts OpenBLAS's threads, which spin
+        # for 10-20 ms of CPU (the summary of every run takes this spectrum).
+        x = x - x.mean() - k * (np.sum(x * k) / max(np.sum(k * k), 1e-300))
     elif detrend == "constant":
         x = x - x.mean()
     w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(x.size) / x.size)

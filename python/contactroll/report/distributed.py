@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..result import Result
-from .figures import _png
+from .figures import _png, subplots
 
 __all__ = ["distributed_figure_specs"]
 
@@ -24,12 +24,10 @@ def _window(result: Result) -> np.ndarray:
 
 
 def line_load_figure(result: Result) -> bytes:
-    import matplotlib.pyplot as plt
-
     n = result.nodes
     m = _window(result)
     q = n["line_load"][m]
-    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    fig, ax = subplots(figsize=(7.5, 3.2))
     ax.fill_between(n["y"], q.min(axis=0), q.max(axis=0), alpha=0.3, label="range")
     ax.plot(n["y"], q.mean(axis=0), label="mean")
     ax.set_xlabel("y (m), tending side at 0")
@@ -41,11 +39,9 @@ def line_load_figure(result: Result) -> bytes:
 
 
 def envelope_figure(result: Result) -> bytes:
-    import matplotlib.pyplot as plt
-
     n = result.nodes
     m = _window(result)
-    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    fig, ax = subplots(figsize=(7.5, 3.4))
     for key, label in (("contact_roll", "contact roll"), ("mill_roll", "mill roll")):
         x = 1e3 * n[key][m]
         ax.fill_between(n["y"], x.min(axis=0), x.max(axis=0), alpha=0.3, label=label)

@@ -8,19 +8,22 @@ from __future__ import annotations
 
 import io
 import math
+import sys
 from collections.abc import Sequence
 
 import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+matplotlib.use("Agg")  # for pyplot where other figures use it (the report's do not)
 import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 from ..analysis.spectrum import amplitude_spectrum, window_slice  # noqa: E402
 from ..result import Result  # noqa: E402
 from .envelope import PIXELS, merge_intervals, plot_envelope  # noqa: E402
 
 __all__ = [
+    "subplots",
     "displacement_figure",
     "window_figure",
     "force_figure",
@@ -32,6 +35,14 @@ __all__ = [
 ]
 
 _BOUNCE_COLOR = "#d62728"
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], **kwargs):
+    """``pyplot.subplots`` on a Figure drawn by Agg directly: without pyplot's import (0.03 s)
+    and the figure manager it makes for every figure; the same pixels."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
 def _legend(ax, **kwargs) -> None:
@@ -86,7 +97,9 @@ def _png(fig) -> bytes:
     buf = io.BytesIO()
     # zlib level 1: a third of the encoding time of the default 6, files ~25 % larger.
     fig.savefig(buf, format="png", dpi=110, pil_kwargs={"compress_level": 1})
-    plt.close(fig)
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None:  # a figure of pyplot's (an analysis's): let it go
+        pyplot.close(fig)
     return buf.getvalue()
 
 
@@ -155,7 +168,7 @@ def displacement_figure(result: Result) -> bytes:
     events = bounce_events_of(result)
     dynamic = retreat_hides_vibration(c)
     if dynamic:
-        fig, (ax1, axd, ax2) = plt.subplots(3, 1, figsize=(10, 8.6), sharex=True)
+        fig, (ax1, axd, ax2) = subplots(3, 1, figsize=(10, 8.6), sharex=True)
         t, x = plot_envelope(c["t"], c["x_cw"] - retreat(c))
         axd.plot(t, x * 1e3, lw=0.8, color="tab:orange", label="x_cw − ΔR_W")
         _shade_bounces(axd, events, label=False)
@@ -163,7 +176,7 @@ def displacement_figure(result: Result) -> bytes:
         axd.set_title("Contact-roll vibration: the retreat of the growing roll removed", y=1.0)
         axd.grid(True, alpha=0.3)
     else:
-        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.2), sharex=True)
+        fig, (ax1, ax2) = subplots(2, 1, figsize=(10, 6.2), sharex=True)
     for name, label, color in (
         ("x_w", "x_w wound roll", "tab:blue"),
         ("x_cw", "x_cw contact roll", "tab:orange"),
@@ -213,7 +226,7 @@ def window_figure(result: Result) -> bytes | None:
         return None
     t = t_all[sl]
     events = [e for e in bounce_events_of(result) if e["t_end"] >= w[0] and e["t_start"] <= w[1]]
-    fig, ax = plt.subplots(figsize=(10, 4.2))
+    fig, ax = subplots(figsize=(10, 4.2))
     for name, label, color in (
         ("x_cw", "x_cw contact roll", "tab:orange"),
         ("x_w", "x_w wound roll", "tab:blue"),
@@ -239,7 +252,7 @@ def force_figure(result: Result) -> bytes:
     """Motor force, nip force, damping and excitation force over time, in kN (PNG)."""
     c = result.columns
     events = bounce_events_of(result)
-    fig, ax = plt.subplots(figsize=(10, 4.2))
+    fig, ax = subplots(figsize=(10, 4.2))
     for name, label, color, lw in (
         ("f_nip", "f_nip nip force", "tab:purple", 1.0),
         ("f_mot", "f_mot motor force (total)", "tab:red", 0.9),
@@ -305,7 +318,7 @@ def drive_figure(result: Result) -> bytes:
         )
         if p[0] in c
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 1.9 * len(panels) + 1.0), sharex=True)
+    fig, axes = subplots(len(panels), 1, figsize=(10, 1.9 * len(panels) + 1.0), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (name, scale, ylabel, color) in zip(axes, panels, strict=True):
         t, x = plot_envelope(c["t"], c[name])
@@ -340,7 +353,7 @@ def spectrum_figure(result: Result, fmax: float | None = None) -> bytes | None:
         fmax = 5.0 * math.ceil(max(25.0, 2.0 * max(peaks, default=0.0)) / 5.0)
     fmax = min(fmax, float(f[-1]))
     keep = f <= fmax
-    fig, ax = plt.subplots(figsize=(10, 4.2))
+    fig, ax = subplots(figsize=(10, 4.2))
     ax.plot(f[keep], a[keep] * 1e3, lw=1.0, color="tab:orange", label="x_cw amplitude")
     amps = result.summary.get("dominant_amplitudes_m", [])
     for fp, ap in zip(peaks, amps, strict=False):

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..command_section import DRIVE_FAULTS, DRIVE_STATES
 from ..result import Result
-from .figures import _legend, _png, fit_margins, plt
+from .figures import _legend, _png, fit_margins, subplots
 
 __all__ = ["state_figure"]
 
@@ -23,7 +23,7 @@ def state_figure(result: Result) -> bytes | None:
     if np.all(state == pressing) and not np.any(fault):
         return None
     t = c["t"]
-    fig, (ax, af) = plt.subplots(2, 1, figsize=(10, 5.2), sharex=True, height_ratios=(1, 1.3))
+    fig, (ax, af) = subplots(2, 1, figsize=(10, 5.2), sharex=True, height_ratios=(1, 1.3))
     ax.step(t, state, where="post", color="tab:blue", lw=1.2, label="drive_state")
     if np.any(fault):
         ax.step(

@@ -26,8 +26,8 @@ from .figures import (
     _png,
     bounce_events_of,
     fit_margins,
-    plt,
     shade_intervals,
+    subplots,
     title_above,
 )
 
@@ -119,7 +119,7 @@ def winding_envelope_figure(result: Result) -> bytes:
         )
         if n in c
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.4 * len(panels) + 1.0), sharex=True)
+    fig, axes = subplots(len(panels), 1, figsize=(10, 2.4 * len(panels) + 1.0), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (name, scale, label, color) in zip(axes, panels, strict=True):
         lo, hi = minmax_bins(signals[name], starts)
@@ -157,7 +157,7 @@ def bouncing_band_figure(result: Result) -> bytes:
         ]
     edges = np.asarray(band["diameter_edges"], dtype=float)
     frac = np.asarray(band["fraction"], dtype=float)
-    fig, ax = plt.subplots(figsize=(10, 3.4))
+    fig, ax = subplots(figsize=(10, 3.4))
     ax.bar(
         edges[:-1],
         100 * frac,
@@ -259,7 +259,7 @@ def spectrogram_figure(result: Result, signal: str = "x_cw") -> bytes | None:
     idx = np.clip(np.searchsorted(d_seg, cols), 0, len(centre) - 1)
     img = amp[idx][:, keep].T * 1e3
     positive = img[img > 0]
-    fig, ax = plt.subplots(figsize=(10, 5.0))
+    fig, ax = subplots(figsize=(10, 5.0))
     if positive.size:
         top = float(positive.max())
         norm = LogNorm(vmin=max(float(np.percentile(positive, 5)), top * 1e-4), vmax=top)

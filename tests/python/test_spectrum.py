@@ -101,3 +101,24 @@ def test_the_numpy_hann_spectrum_and_its_peaks_equal_scipy_signal():
             idx = idx[x[idx] >= 0.01 * x[idx].max()] if idx.size else idx
             want = [(float(f[i]), float(x[i])) for i in idx[np.argsort(x[idx])[::-1]][:4]]
             assert dominant_peaks(f, x, n=4, min_separation_hz=sep) == want
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 10, 32001])
+def test_median_equals_numpy_s_without_importing_numpy_ma(n):
+    """The summary's and the report's median (sample steps) is np.median's value; it does
+    not load numpy.ma (np.median's NaN check does: 10 ms of every run)."""
+    import subprocess
+    import sys
+
+    from contactroll.analysis.spectrum import median
+
+    x = np.random.default_rng(n).normal(size=n) * 1e-4
+    assert median(x) == float(np.median(x))
+    code = (
+        "import sys, numpy as np\n"
+        "from contactroll.analysis.spectrum import median, sample_rate\n"
+        "sample_rate(np.arange(1000) * 125e-6); median(np.arange(5.0))\n"
+        "print('numpy.ma' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 __all__ = [
+    "median",
     "sample_rate",
     "amplitude_spectrum",
     "welch_psd",
@@ -23,6 +24,18 @@ __all__ = [
     "window_slice",
     "aliased_excitations",
 ]
+
+
+def median(x: np.ndarray) -> float:
+    """``np.median`` of a 1-D array of finite numbers (the same value: the middle one, or the
+    mean of the two middle ones), without the NaN check that makes ``np.median`` import
+    ``numpy.ma`` (10 ms of every run's summary and report)."""
+    x = np.asarray(x, dtype=float).ravel()
+    if x.size == 0:
+        return math.nan
+    lo, hi = (x.size - 1) // 2, x.size // 2
+    part = np.partition(x, [lo, hi])
+    return float((part[lo] + part[hi]) / 2.0)
 
 
 def sample_rate(t: np.ndarray, rtol: float = 1e-3) -> float:
@@ -50,7 +63,7 @@ def sample_rate(t: np.ndarray, rtol: float = 1e-3) -> float:
     if t.size < 2:
         raise ValueError("need at least two samples for a spectrum")
     dt = np.diff(t)
-    step = float(np.median(dt))
+    step = median(dt)
     if step <= 0 or np.max(np.abs(dt - step)) > rtol * step + 1e-12:
         raise ValueError("samples are not uniformly spaced in time")
     return 1.0 / step

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.spectrum import median
+
 __all__ = ["PIXELS", "bin_starts", "minmax_bins", "plot_envelope", "merge_intervals"]
 
 #: Bins of an envelope: about the plotting width of the report's 10-inch figures at 110 dpi.
@@ -49,7 +51,7 @@ def _gap_breaks(t: np.ndarray) -> np.ndarray:
     if t.size < 3:
         return np.empty(0, dtype=np.int64)
     dt = np.diff(t)
-    return np.nonzero(dt > 1.5 * np.median(dt))[0] + 1
+    return np.nonzero(dt > 1.5 * median(dt))[0] + 1
 
 
 def plot_envelope(

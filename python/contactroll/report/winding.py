@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..analysis.spectrum import median
 from ..result import Result
 from ..summary import bounce_digest, wound_radius_at
 from .envelope import PIXELS, bin_starts, merge_intervals, minmax_bins
@@ -220,7 +221,7 @@ def amplitude_spectrogram(
 
 def _uniform_rate(t: np.ndarray) -> float | None:
     dt = np.diff(t)
-    step = float(np.median(dt)) if dt.size else 0.0
+    step = median(dt) if dt.size else 0.0
     if step <= 0 or np.max(np.abs(dt - step)) > 1e-3 * step + 1e-12:
         return None
     return 1.0 / step

@@ -145,13 +145,13 @@ def test_report_gives_the_dynamic_part_and_delta_min_of_the_window(tmp_path, bou
 
 
 def test_the_drawer_draws_the_same_report_as_the_command_s_own_process(tmp_path, bouncing_result):
-    """`contactroll simulate` draws the figures in a forked drawer (two processes) from the
-    result files: the page and every PNG equal those drawn in process, byte for byte."""
+    """`contactroll simulate` draws the figures in a forked drawer (two processes): the page
+    and every PNG equal those drawn in process, byte for byte."""
     from contactroll.report.drawer import Drawer
 
     here, there = tmp_path / "here", tmp_path / "there"
     bouncing_result.save(here, extra_writers=[write_report])
-    drawer = Drawer()
+    drawer = Drawer(bouncing_result)
     try:
         bouncing_result.save(there, extra_writers=[lambda r, d: write_report(r, d, drawer)])
     finally:
@@ -164,14 +164,14 @@ def test_the_drawer_draws_the_same_report_as_the_command_s_own_process(tmp_path,
 
 
 def test_a_failed_drawer_leaves_the_figures_to_the_command(tmp_path, bouncing_result):
-    """A drawer that cannot draw (here: no result files where it looks) says so; the report
+    """A drawer that cannot draw (here: into a folder that is not there) says so; the report
     is then drawn in process, complete."""
     from contactroll.report.drawer import Drawer, DrawerError
 
-    drawer = Drawer()
+    drawer = Drawer(bouncing_result)
     try:
-        with pytest.raises(DrawerError, match="not a contactroll result"):
-            drawer.draw(tmp_path)
+        with pytest.raises(DrawerError, match="No such file or directory"):
+            drawer.draw(tmp_path / "missing")
     finally:
         drawer.close()
     with pytest.raises(DrawerError, match="used or closed"):
@@ -180,13 +180,13 @@ def test_a_failed_drawer_leaves_the_figures_to_the_command(tmp_path, bouncing_re
     assert (tmp_path / "drive.png").read_bytes().startswith(PNG_MAGIC)
 
 
-def test_an_unused_drawer_is_ended_by_close():
+def test_an_unused_drawer_is_ended_by_close(bouncing_result):
     import os
     import time
 
     from contactroll.report.drawer import Drawer
 
-    drawer = Drawer()
+    drawer = Drawer(bouncing_result)
     pid = drawer._pid
     started = time.perf_counter()
     drawer.close()

@@ -1,15 +1,15 @@
-"""The report's figures drawn beside the run (``contactroll simulate``).
+"""The report's figures drawn beside the writing of the result files (``contactroll
+simulate``).
 
 Importing matplotlib and drawing the figures is most of what ``make run`` waits for (0.3 s and
-0.4 s against 0.05 s of simulation). :func:`start_drawer`, called before the scenario is
-loaded, forks a drawer process that imports the figure code while the command loads, runs and
-writes the result files. Handed the folder those files were written to (:meth:`Drawer.draw`),
-the drawer loads the result as ``contactroll report`` does and draws the figures in two
-processes, itself and a fork of itself (the machine's two CPUs), alternating down the list;
-each writes its PNGs into the folder. The command writes ``report.html`` when both are done, so
-the report is complete when the command returns, as before. Where ``os.fork`` is missing or
-the drawer fails, :func:`~contactroll.report.html.write_report` draws in the command's own
-process.
+0.4 s against 0.05 s of simulation). :func:`start_drawer`, called with the finished result,
+forks a drawer process that holds the result (the fork shares its memory) and imports the
+figure code while the command writes the result files. Handed the folder being written
+(:meth:`Drawer.draw`), it draws the figures in two processes, itself and a fork of itself
+(the machine's two CPUs), alternating down the list; each writes its PNGs into the folder. The
+command writes ``report.html`` when both are done, so the report is complete when the command
+returns, as before. Where ``os.fork`` is missing or the drawer fails,
+:func:`~contactroll.report.html.write_report` draws in the command's own process.
 
 The drawer and its fork are a process group of their own: Ctrl-C reaches the command only,
 which ends them (:meth:`Drawer.close`) before it removes what it had written.
@@ -21,6 +21,10 @@ import json
 import os
 import signal
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..result import Result
 
 __all__ = ["Drawer", "DrawerError", "start_drawer"]
 
@@ -29,13 +33,13 @@ class DrawerError(RuntimeError):
     """The drawer gave no figures (it failed or ended); they are then drawn in process."""
 
 
-def start_drawer() -> Drawer | None:
-    """A drawer process importing the figure code from now on; None where ``os.fork`` is
-    missing or fails."""
+def start_drawer(result: Result) -> Drawer | None:
+    """A drawer process for ``result`` (final: its summary as it will be written), importing
+    the figure code from now on; None where ``os.fork`` is missing or fails."""
     if not hasattr(os, "fork"):
         return None
     try:
-        return Drawer()
+        return Drawer(result)
     except OSError:
         return None
 
@@ -43,7 +47,7 @@ def start_drawer() -> Drawer | None:
 class Drawer:
     """A forked process that draws a result's figures on request (once)."""
 
-    def __init__(self) -> None:
+    def __init__(self, result: Result) -> None:
         request_r, request_w = os.pipe()
         reply_r, reply_w = os.pipe()
         pid = os.fork()
@@ -52,7 +56,7 @@ class Drawer:
             try:
                 os.close(request_w)
                 os.close(reply_r)
-                code = _serve(request_r, reply_w)
+                code = _serve(result, request_r, reply_w)
             finally:
                 os._exit(code)
         os.close(request_r)
@@ -66,9 +70,8 @@ class Drawer:
         self._reply: int | None = reply_r
 
     def draw(self, directory: Path) -> list[tuple[str, str, bool]]:
-        """Draw the report's figures of the result whose files are in ``directory`` into
-        that folder; ``(file, title, drawn)`` of each in page order (a figure that does not
-        apply is not drawn).
+        """Draw the report's figures of the result into ``directory``; ``(file, title,
+        drawn)`` of each in page order (a figure that does not apply is not drawn).
 
         Raises
         ------
@@ -118,14 +121,13 @@ class Drawer:
             self._pid = None
 
 
-def _serve(request_fd: int, reply_fd: int) -> int:
-    """The drawer: import the figure code, wait for a folder, draw its figures, answer."""
+def _serve(result: Result, request_fd: int, reply_fd: int) -> int:
+    """The drawer: import the figure code, wait for a folder, draw the figures, answer."""
     try:
         os.setpgid(0, 0)
     except OSError:
         pass
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the command handles Ctrl-C and ends us
-    from ..result import Result
     from . import figures, state, winding  # noqa: F401 - matplotlib and the figure code, now
     from .html import figure_specs
 
@@ -135,9 +137,7 @@ def _serve(request_fd: int, reply_fd: int) -> int:
         return 0
     try:
         directory = Path(json.loads(request)["directory"])
-        result = Result.load(directory)
-        specs = figure_specs(result)
-        answer = {"figures": _draw_in_two(result, directory, specs)}
+        answer = {"figures": _draw_in_two(result, directory, figure_specs(result))}
     except Exception as exc:  # noqa: BLE001 - the command draws in process and says why
         answer = {"error": " ".join(f"{type(exc).__name__}: {exc}".split())}
     with os.fdopen(reply_fd, "w", encoding="utf-8") as fh:

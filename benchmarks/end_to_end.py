@@ -106,11 +106,11 @@ def phases(scenario: str) -> dict[str, float]:
     try:
         result.save(work / "run")
         mark("files (parquet, summary.json)")
-        from contactroll.report import write_report
+        from contactroll.report import figures, state, winding, write_report  # noqa: F401
 
         mark("import the report (matplotlib)")
         write_report(result, work / "run")
-        mark("report (every figure)")
+        mark("report (every figure, in this process)")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return out

@@ -163,13 +163,29 @@ def simulate(
     contactroll-manifest.json); other files stay. Into another command's folder, the result
     goes to its subfolder simulate/.
     """
-    from .result import SIMULATE, ResultDirError
+    from .result import SIMULATE
+
+    sc = load_scenario_arg(scenario)
+    target = out_folder(out if out is not None else Path("runs") / sc.name, SIMULATE)
+    drawer = None
+    if report:  # imports matplotlib from here on, beside the run; draws on two CPUs
+        from .report.drawer import start_drawer
+
+        drawer = start_drawer()
+    try:
+        _simulate(sc, target, report, quiet, tune, drawer)
+    finally:
+        if drawer is not None:
+            drawer.close()
+
+
+def _simulate(sc, target: Path, report: bool, quiet: bool, tune: bool, drawer) -> None:
+    """The rest of :func:`simulate`, ``drawer`` drawing the report's figures (or None)."""
+    from .result import ResultDirError
     from .scenario import ScenarioError
     from .simulate import SimulationError
     from .simulate import simulate as run
 
-    sc = load_scenario_arg(scenario)
-    target = out_folder(out if out is not None else Path("runs") / sc.name, SIMULATE)
     progress = _Progress(f"simulating {sc.name}", enabled=not quiet)
     try:
         result = run(sc, progress=progress)
@@ -185,22 +201,16 @@ def simulate(
         from .simulate import tuning_summary
 
         result.summary["tuning"] = tuning_summary(sc)
-    writers, drawer = [], None
+    writers = []
     if report:
         from .report import write_report
-        from .report.drawer import start_drawer
 
-        # Imports matplotlib while the files are written, then draws on two CPUs.
-        drawer = start_drawer(result)
         writers.append(lambda result, d: write_report(result, d, drawer))
     note = replacing_note(target)
     try:
         result.save(target, extra_writers=writers)
     except ResultDirError as exc:
         _fail(str(exc), EXIT_FAILED)
-    finally:
-        if drawer is not None:
-            drawer.close()
     s = result.summary
     typer.echo(
         f"{sc.name}: {'BOUNCING' if s.get('bouncing') else 'no bouncing'}, "

@@ -151,7 +151,7 @@ def test_the_drawer_draws_the_same_report_as_the_command_s_own_process(tmp_path,
 
     here, there = tmp_path / "here", tmp_path / "there"
     bouncing_result.save(here, extra_writers=[write_report])
-    drawer = Drawer(bouncing_result)
+    drawer = Drawer()
     try:
         bouncing_result.save(there, extra_writers=[lambda r, d: write_report(r, d, drawer)])
     finally:
@@ -168,25 +168,25 @@ def test_a_failed_drawer_leaves_the_figures_to_the_command(tmp_path, bouncing_re
     is then drawn in process, complete."""
     from contactroll.report.drawer import Drawer, DrawerError
 
-    drawer = Drawer(bouncing_result)
+    drawer = Drawer()
     try:
         with pytest.raises(DrawerError, match="No such file or directory"):
-            drawer.draw(tmp_path / "missing")
+            drawer.draw(tmp_path / "missing", bouncing_result)
     finally:
         drawer.close()
     with pytest.raises(DrawerError, match="used or closed"):
-        drawer.draw(tmp_path)
+        drawer.draw(tmp_path, bouncing_result)
     write_report(bouncing_result, tmp_path, drawer)
     assert (tmp_path / "drive.png").read_bytes().startswith(PNG_MAGIC)
 
 
-def test_an_unused_drawer_is_ended_by_close(bouncing_result):
+def test_an_unused_drawer_is_ended_by_close():
     import os
     import time
 
     from contactroll.report.drawer import Drawer
 
-    drawer = Drawer(bouncing_result)
+    drawer = Drawer()
     pid = drawer._pid
     started = time.perf_counter()
     drawer.close()

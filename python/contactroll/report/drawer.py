@@ -1,14 +1,14 @@
-"""The report's figures drawn beside the writing of the result files (``contactroll
-simulate``).
+"""The report's figures drawn beside the run (``contactroll simulate``).
 
 Importing matplotlib and drawing the figures is most of what ``make run`` waits for (0.3 s and
-0.4 s against 0.05 s of simulation). :func:`start_drawer`, called with the finished result,
-forks a drawer process that holds the result (the fork shares its memory) and imports the
-figure code while the command writes the result files. Handed the folder being written
-(:meth:`Drawer.draw`), it draws the figures in two processes, itself and a fork of itself
-(the machine's two CPUs), alternating down the list; each writes its PNGs into the folder. The
-command writes ``report.html`` when both are done, so the report is complete when the command
-returns, as before. Where ``os.fork`` is missing or the drawer fails,
+0.4 s against 0.05 s of simulation). :func:`start_drawer`, called once the scenario is loaded,
+forks a drawer process that imports the figure code while the command runs the simulation,
+builds the summary and writes the result files. Handed the result (pickled through a pipe:
+10 MB, 30 ms for the default scenario) and the folder being written (:meth:`Drawer.draw`), it
+draws the figures in two processes, itself and a fork of itself (the machine's two CPUs),
+alternating down the list; each writes its PNGs into the folder. The command writes
+``report.html`` when both are done, so the report is complete when the command returns, as
+before. Where ``os.fork`` is missing or the drawer fails,
 :func:`~contactroll.report.html.write_report` draws in the command's own process.
 
 The drawer and its fork are a process group of their own: Ctrl-C reaches the command only,
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import signal
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -33,13 +34,15 @@ class DrawerError(RuntimeError):
     """The drawer gave no figures (it failed or ended); they are then drawn in process."""
 
 
-def start_drawer(result: Result) -> Drawer | None:
-    """A drawer process for ``result`` (final: its summary as it will be written), importing
-    the figure code from now on; None where ``os.fork`` is missing or fails."""
+def start_drawer() -> Drawer | None:
+    """A drawer process importing the figure code from now on; None where ``os.fork`` is
+    missing or fails."""
     if not hasattr(os, "fork"):
         return None
+    import numpy  # noqa: F401 - the command needs it next: imported once, shared by the fork
+
     try:
-        return Drawer(result)
+        return Drawer()
     except OSError:
         return None
 
@@ -47,7 +50,7 @@ def start_drawer(result: Result) -> Drawer | None:
 class Drawer:
     """A forked process that draws a result's figures on request (once)."""
 
-    def __init__(self, result: Result) -> None:
+    def __init__(self) -> None:
         request_r, request_w = os.pipe()
         reply_r, reply_w = os.pipe()
         pid = os.fork()
@@ -56,7 +59,7 @@ class Drawer:
             try:
                 os.close(request_w)
                 os.close(reply_r)
-                code = _serve(result, request_r, reply_w)
+                code = _serve(request_r, reply_w)
             finally:
                 os._exit(code)
         os.close(request_r)
@@ -69,8 +72,8 @@ class Drawer:
         self._request: int | None = request_w
         self._reply: int | None = reply_r
 
-    def draw(self, directory: Path) -> list[tuple[str, str, bool]]:
-        """Draw the report's figures of the result into ``directory``; ``(file, title,
+    def draw(self, directory: Path, result: Result) -> list[tuple[str, str, bool]]:
+        """Draw the report's figures of ``result`` into ``directory``; ``(file, title,
         drawn)`` of each in page order (a figure that does not apply is not drawn).
 
         Raises
@@ -81,13 +84,16 @@ class Drawer:
         if self._request is None or self._reply is None:
             raise DrawerError("the drawer was used or closed")
         try:
-            with os.fdopen(self._request, "w", encoding="utf-8") as fh:
+            with os.fdopen(self._request, "wb") as fh:
                 self._request = None
-                fh.write(json.dumps({"directory": str(directory)}))
+                pickle.dump((str(directory), result), fh, protocol=pickle.HIGHEST_PROTOCOL)
             with os.fdopen(self._reply, encoding="utf-8") as fh:
                 self._reply = None
                 reply = fh.read()
             self._wait()
+        except BrokenPipeError:  # the drawer ended before reading
+            self.close()
+            raise DrawerError("the drawer ended before it was handed the result") from None
         except BaseException:  # Ctrl-C, say: end the drawers before the folder is removed
             self.close()
             raise
@@ -121,8 +127,8 @@ class Drawer:
             self._pid = None
 
 
-def _serve(result: Result, request_fd: int, reply_fd: int) -> int:
-    """The drawer: import the figure code, wait for a folder, draw the figures, answer."""
+def _serve(request_fd: int, reply_fd: int) -> int:
+    """The drawer: import the figure code, wait for the result, draw its figures, answer."""
     try:
         os.setpgid(0, 0)
     except OSError:
@@ -131,13 +137,13 @@ def _serve(result: Result, request_fd: int, reply_fd: int) -> int:
     from . import figures, state, winding  # noqa: F401 - matplotlib and the figure code, now
     from .html import figure_specs
 
-    with os.fdopen(request_fd, encoding="utf-8") as fh:
-        request = fh.read()
-    if not request:  # the command ended without a report
-        return 0
+    with os.fdopen(request_fd, "rb") as fh:
+        try:
+            directory, result = pickle.load(fh)
+        except EOFError:  # the command ended without a report
+            return 0
     try:
-        directory = Path(json.loads(request)["directory"])
-        answer = {"figures": _draw_in_two(result, directory, figure_specs(result))}
+        answer = {"figures": _draw_in_two(result, Path(directory), figure_specs(result))}
     except Exception as exc:  # noqa: BLE001 - the command draws in process and says why
         answer = {"error": " ".join(f"{type(exc).__name__}: {exc}".split())}
     with os.fdopen(reply_fd, "w", encoding="utf-8") as fh:

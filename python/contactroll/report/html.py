@@ -342,9 +342,8 @@ def write_report(
     directory : path
         Existing directory (a result directory, or the temporary one of an atomic save).
     drawer : Drawer, optional
-        Draws the figures in processes of its own (:mod:`contactroll.report.drawer`) from
-        the result files already in ``directory``; without it, or if it fails, the figures
-        are drawn here.
+        Draws the figures in processes of its own (:mod:`contactroll.report.drawer`); without
+        it, or if it fails, the figures are drawn here.
 
     Returns
     -------
@@ -357,7 +356,7 @@ def write_report(
     drawn = None
     if drawer is not None:
         try:
-            drawn = drawer.draw(d)
+            drawn = drawer.draw(d, result)
         except DrawerError:
             drawn = None  # drawn here instead: the same figures, or the error they raise
     if drawn is None:

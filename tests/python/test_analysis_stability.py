@@ -66,8 +66,11 @@ def test_the_margins_loop_response_equals_the_loop_transfer(drive):
     loop = sampled_loop(winder(**drive), T_OP)
     f = np.geomspace(0.01, 0.5 / loop.sample_time, 400)
     for b in (5000.0, 2e5):
+        response = loop_response(loop, b)
+        np.testing.assert_allclose(response(f), loop_transfer(loop, b, f), rtol=1e-9, atol=0)
+        # One frequency at a time (the root finding) takes the scalar path: the same values.
         np.testing.assert_allclose(
-            loop_response(loop, b)(f), loop_transfer(loop, b, f), rtol=1e-9, atol=0
+            [response(x)[0] for x in f[::37]], response(f[::37]), rtol=1e-12, atol=0
         )
 
 

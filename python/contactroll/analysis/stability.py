@@ -18,6 +18,7 @@ constant. Encoder quantisation and force limits are nonlinear and left out here.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -322,8 +323,27 @@ def loop_response(loop: SampledLoop, damping_constant: float):
         return lambda freqs: loop_transfer(loop, damping_constant, freqs)
     residues = (loop.measure @ vec) * np.linalg.solve(vec, loop.gamma)
     a, b, ti = loop.speed_gain, loop.suppression_gain, loop.integral_time
+    modes = list(zip(residues.tolist(), lam.tolist(), strict=True))
+
+    def at(f: float) -> complex:
+        # One frequency in Python complex arithmetic (the root finding's ~60 calls): a tenth
+        # of the cost of the same expression on arrays of one element.
+        theta = 2 * math.pi * T * f
+        z_inv = complex(math.cos(theta), -math.sin(theta))
+        diff = complex(2 * math.sin(0.5 * theta) ** 2, math.sin(theta))  # 1 − z⁻¹, accurately
+        c = (damping_constant / T * a) * diff / (1.0 - (1.0 - a) * z_inv)
+        if b is not None:
+            c *= (1.0 - b) * diff / (1.0 - (1.0 - b) * z_inv)
+        if ti > 0:
+            c *= 1.0 + (T / ti) / diff
+        if loop.delay:
+            c *= z_inv
+        z = z_inv.conjugate()
+        return -sum(r / (z - pole) for r, pole in modes) * c
 
     def response(freqs) -> np.ndarray:
+        if np.ndim(freqs) == 0:
+            return np.array([at(float(freqs))])
         wt = 2 * np.pi * T * np.atleast_1d(np.asarray(freqs, dtype=float))
         z_inv = np.exp(-1j * wt)
         diff = -np.expm1(-1j * wt)  # 1 − z⁻¹

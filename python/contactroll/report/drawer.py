@@ -145,7 +145,7 @@ def _serve(request_fd: int, reply_fd: int) -> int:
     try:
         answer = {"figures": _draw_in_two(result, Path(directory), figure_specs(result))}
     except Exception as exc:  # noqa: BLE001 - the command draws in process and says why
-        answer = {"error": " ".join(f"{type(exc).__name__}: {exc}".split())}
+        answer = {"error": _one_line(exc)}
     with os.fdopen(reply_fd, "w", encoding="utf-8") as fh:
         fh.write(json.dumps(answer))
     return 0
@@ -165,7 +165,7 @@ def _draw_in_two(result, directory: Path, specs) -> list[tuple[str, str, bool]]:
             try:
                 answer = {"figures": draw_figures(result, directory, share)}
             except Exception as exc:  # noqa: BLE001 - reported by the drawer
-                answer = {"error": " ".join(f"{type(exc).__name__}: {exc}".split())}
+                answer = {"error": _one_line(exc)}
             with os.fdopen(write_fd, "w", encoding="utf-8") as fh:
                 fh.write(json.dumps(answer))
             code = 0
@@ -183,3 +183,7 @@ def _draw_in_two(result, directory: Path, specs) -> list[tuple[str, str, bool]]:
         raise RuntimeError(other["error"])
     by_name = {n: (n, t, ok) for n, t, ok in drawn + [tuple(x) for x in other["figures"]]}
     return [by_name[name] for name, _, _ in specs]
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())

@@ -3,12 +3,14 @@ the envelope of the node displacements, and the mode shapes (in-phase and rockin
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ..result import Result
-from .figures import _png
+from .figures import _png, subplots
 
-__all__ = ["distributed_figures"]
+__all__ = ["distributed_figure_specs"]
 
 
 def _window(result: Result) -> np.ndarray:
@@ -22,12 +24,10 @@ def _window(result: Result) -> np.ndarray:
 
 
 def line_load_figure(result: Result) -> bytes:
-    import matplotlib.pyplot as plt
-
     n = result.nodes
     m = _window(result)
     q = n["line_load"][m]
-    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    fig, ax = subplots(figsize=(7.5, 3.2))
     ax.fill_between(n["y"], q.min(axis=0), q.max(axis=0), alpha=0.3, label="range")
     ax.plot(n["y"], q.mean(axis=0), label="mean")
     ax.set_xlabel("y (m), tending side at 0")
@@ -39,11 +39,9 @@ def line_load_figure(result: Result) -> bytes:
 
 
 def envelope_figure(result: Result) -> bytes:
-    import matplotlib.pyplot as plt
-
     n = result.nodes
     m = _window(result)
-    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    fig, ax = subplots(figsize=(7.5, 3.4))
     for key, label in (("contact_roll", "contact roll"), ("mill_roll", "mill roll")):
         x = 1e3 * n[key][m]
         ax.fill_between(n["y"], x.min(axis=0), x.max(axis=0), alpha=0.3, label=label)
@@ -55,19 +53,22 @@ def envelope_figure(result: Result) -> bytes:
     return _png(fig)
 
 
-def distributed_figures(result: Result) -> list[tuple[str, str, bytes | None]]:
-    """(file, title, png) of the distributed figures; the mode shapes are left out (None)
-    if the modes cannot be computed from the echoed scenario."""
+def _mode_shapes_figure(result: Result) -> bytes | None:
+    """The mode shapes (in-phase and rocking) of the echoed scenario; None if the modes
+    cannot be computed from it."""
     from ..analysis.distributed_modal import _figure, distributed_modes
     from ..scenario import Scenario, ScenarioError
 
     try:
-        modes = distributed_modes(Scenario.from_dict(result.scenario))
-        shapes = _png(_figure(modes))
+        return _png(_figure(distributed_modes(Scenario.from_dict(result.scenario))))
     except (ScenarioError, ValueError, ArithmeticError):
-        shapes = None
+        return None
+
+
+def distributed_figure_specs() -> list[tuple[str, str, Callable[[Result], bytes | None]]]:
+    """(file, title, draw) of the distributed figures (:func:`..html.figure_specs`)."""
     return [
-        ("line_load.png", "Line load along the width (analysis window)", line_load_figure(result)),
-        ("node_envelope.png", "Envelope of the node displacements", envelope_figure(result)),
-        ("mode_shapes.png", "Mode shapes: in-phase and rocking", shapes),
+        ("line_load.png", "Line load along the width (analysis window)", line_load_figure),
+        ("node_envelope.png", "Envelope of the node displacements", envelope_figure),
+        ("mode_shapes.png", "Mode shapes: in-phase and rocking", _mode_shapes_figure),
     ]

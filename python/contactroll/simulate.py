@@ -89,7 +89,7 @@ def damping_loop_summary(
 def distributed_damping_loop(scenario: Scenario, t: float) -> dict[str, Any]:
     """:func:`damping_loop_summary` of a distributed run (in-phase loop, and the rocking
     loop's margins beside); a failure is reported, not raised."""
-    from .analysis.distributed_jobs import damping_loop_summary as of_distributed
+    from .analysis.distributed_loop import damping_loop_summary as of_distributed
 
     try:
         return of_distributed(scenario, t)

@@ -291,3 +291,19 @@ def test_with_stiff_rolls_the_vibration_reduction_is_the_lumped_one_within_1_per
     beams = vibration_reduction(stiff_paper)
     for key in ("undamped_amplitude", "damped_amplitude", "ratio"):
         assert beams[key] == pytest.approx(lumped[key], rel=0.01), key
+
+
+def test_the_margins_fast_loop_response_is_the_loop_transfer_on_both_drives_loops(paper):
+    """The summary's margins sum the plant's modes although the other loop's poles at z = 0
+    leave its eigenvectors ill-conditioned (cond ≈ 1e8): the sum stays within 1e-6."""
+    loops = dl.drive_loops(paper, T_ANALYSIS)
+    f = np.geomspace(0.01, 0.5 / loops.loop("in_phase").sample_time, 3000)
+    for name in dl.LOOPS:
+        loop = loops.loop(name)
+        fast = st.loop_response(loop, 5000.0)
+        ref = st.loop_transfer(loop, 5000.0, f)
+        assert np.max(np.abs(fast(f) - ref) / np.abs(ref)) < 1e-6, name
+        for one in (0.3, 8.4, 1234.5):
+            assert abs(fast(one)[0] - st.loop_transfer(loop, 5000.0, one)[0]) < 1e-6 * abs(
+                st.loop_transfer(loop, 5000.0, one)[0]
+            ), name

@@ -6,7 +6,6 @@ damping-loop margins of a distributed run: the two drives' in-phase and rocking 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -21,7 +20,7 @@ from .distributed_loop import (
 from .jobs import Analysis, drive_timing, sweep_scenario, winding_time_arg
 from .plots_transfer_modal import figure_png
 
-__all__ = ["stability", "transfer", "damping_loop_summary", "critical_damping_constant_table"]
+__all__ = ["stability", "transfer", "critical_damping_constant_table"]
 
 _NAMES = {"in_phase": "in-phase", "rocking": "rocking", "both": "both ends (independent)"}
 
@@ -127,30 +126,6 @@ def stability(scenario: Scenario, t: float | None = None) -> Analysis:
         summary,
         notes,
     )
-
-
-def damping_loop_summary(scenario: Scenario, t: float) -> dict[str, Any]:
-    """The summary's ``damping_loop`` of a distributed run: as the lumped one (critical
-    damping constant, gain and phase margins at the scenario's B_L: the in-phase loop's),
-    plus the rocking loop's."""
-    cfg = scenario.to_core_config()
-    loops = drive_loops(cfg, t)
-    crit = critical_damping_constants(loops)
-    m = loop_margins(loops)
-    out: dict[str, Any] = {
-        "time": t,
-        "damping_constant": loops.damping_constant,
-        "critical_damping_constant": crit["in_phase"],
-        "rocking_damping": loops.rocking_damping,
-        "critical_rocking_damping": crit["rocking"],
-    }
-    if "both" in crit:
-        out["critical_damping_constant_both_ends"] = crit["both"]
-    for name, key in (("in_phase", ""), ("rocking", "rocking_")):
-        if m[name]:
-            out[f"{key}gain_margin_db"] = m[name]["gain_margin_db"]
-            out[f"{key}phase_margin_deg"] = m[name]["phase_margin_deg"]
-    return out
 
 
 def transfer(

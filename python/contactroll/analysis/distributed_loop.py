@@ -48,6 +48,8 @@ __all__ = [
     "drive_loops",
     "critical_damping_constants",
     "loop_margins",
+    "damping_loop_summary",
+    "critical_damping_constant_of",
     "binding_loop",
     "closed_loop_frf",
     "static_penetration",
@@ -308,6 +310,30 @@ def loop_margins(loops: DriveLoops) -> dict:
     out = {}
     for name, b in zip(LOOPS, (loops.damping_constant, loops.rocking_damping), strict=True):
         out[name] = margins(loops.loop(name), b) if b > 0 else {}
+    return out
+
+
+def damping_loop_summary(scenario: Any, t: float) -> dict[str, Any]:
+    """The summary's ``damping_loop`` of a distributed run: as the lumped one (critical
+    damping constant, gain and phase margins at the scenario's B_L: the in-phase loop's),
+    plus the rocking loop's."""
+    cfg = scenario.to_core_config()
+    loops = drive_loops(cfg, t)
+    crit = critical_damping_constants(loops)
+    m = loop_margins(loops)
+    out: dict[str, Any] = {
+        "time": t,
+        "damping_constant": loops.damping_constant,
+        "critical_damping_constant": crit["in_phase"],
+        "rocking_damping": loops.rocking_damping,
+        "critical_rocking_damping": crit["rocking"],
+    }
+    if "both" in crit:
+        out["critical_damping_constant_both_ends"] = crit["both"]
+    for name, key in (("in_phase", ""), ("rocking", "rocking_")):
+        if m[name]:
+            out[f"{key}gain_margin_db"] = m[name]["gain_margin_db"]
+            out[f"{key}phase_margin_deg"] = m[name]["phase_margin_deg"]
     return out
 
 

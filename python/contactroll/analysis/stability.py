@@ -303,6 +303,11 @@ def loop_transfer(loop: SampledLoop, damping_constant: float, freqs) -> np.ndarr
     return -plant_transfer(loop, freqs) * controller_transfer(loop, damping_constant, freqs)
 
 
+#: The largest condition number of the plant's eigenvectors for which :func:`loop_response`
+#: sums the modes (relative error ≲ 1e10·ε ≈ 2e-6; the margins are read to 1e-3 dB).
+MODAL_SUM_CONDITION = 1e10
+
+
 def loop_response(loop: SampledLoop, damping_constant: float):
     """``f ↦ loop_transfer(loop, damping_constant, f)`` for many evaluations of one loop (the
     margins' grid and their root finding, every run's summary): the plant's modes are found
@@ -314,12 +319,14 @@ def loop_response(loop: SampledLoop, damping_constant: float):
                · (1 + (T/T_i)/(1 − z⁻¹)) · z⁻¹,
 
     suppression, I part and delay where the drive has them; ``1 − z⁻¹ = −expm1(−jωT)`` keeps
-    its digits near z = 1. Falls back to :func:`loop_transfer` when the plant's eigenvectors
-    are ill-conditioned (as :func:`plant_transfer` does).
+    its digits near z = 1. The modal sum's relative error is about cond(V)·ε for the plant's
+    eigenvectors V: the distributed drives' loops have cond(V) ≈ 1e8 from the held other loop's
+    structural poles at z = 0 (measured 1e-8 against :func:`loop_transfer`); beyond
+    :data:`MODAL_SUM_CONDITION` it falls back to :func:`loop_transfer`.
     """
     T = loop.sample_time
     lam, vec = np.linalg.eig(loop.phi)
-    if not np.linalg.cond(vec) < 1e8:
+    if not np.linalg.cond(vec) < MODAL_SUM_CONDITION:
         return lambda freqs: loop_transfer(loop, damping_constant, freqs)
     residues = (loop.measure @ vec) * np.linalg.solve(vec, loop.gamma)
     a, b, ti = loop.speed_gain, loop.suppression_gain, loop.integral_time

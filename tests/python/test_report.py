@@ -193,3 +193,30 @@ def test_an_unused_drawer_is_ended_by_close():
     assert time.perf_counter() - started < 5.0
     with pytest.raises(ChildProcessError):
         os.waitpid(pid, os.WNOHANG)  # ended and reaped: no zombie left
+
+
+def test_the_report_of_two_drives_gives_the_in_phase_and_the_rocking_loop(tmp_path):
+    import math
+
+    import numpy as np
+
+    from contactroll import Result
+
+    loop = {
+        "time": 3502.0,
+        "damping_constant": 5000.0,
+        "critical_damping_constant": 1.62e6,
+        "gain_margin_db": 50.2,
+        "phase_margin_deg": math.inf,
+        "rocking_damping": 50000.0,
+        "critical_rocking_damping": 1.6e6,
+        "rocking_gain_margin_db": 30.1,
+        "rocking_phase_margin_deg": 88.7,
+    }
+    t = np.linspace(3500.0, 3501.0, 50)
+    cols = {"t": t, "x_cw": 1e-5 * np.sin(20 * t), "delta": np.full(50, 1e-4)}
+    write_report(Result(cols, summary={"damping_loop": loop}, scenario={"name": "two"}), tmp_path)
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert "in-phase damping loop at t = 3502 s" in page
+    assert "rocking damping loop at t = 3502 s" in page
+    assert "B_L 5e+04 of critical 1.6e+06 N·s/m; gain margin 30.1 dB, phase margin 88.7°" in page

@@ -90,19 +90,46 @@ def _value(v: Any) -> str:
     return html.escape(str(v))
 
 
-def _loop_row(loop: dict[str, Any]) -> tuple[str, str, str]:
-    """Summary row of the sampled damping loop's stability."""
-    if "critical_damping_constant" not in loop:
-        return ("damping loop", html.escape(loop.get("error", "—")), "")
-    text = (
-        f"B_L {_num(loop.get('damping_constant'))} of critical "
-        f"{_num(loop['critical_damping_constant'])} N·s/m"
-    )
-    gm, pm = loop.get("gain_margin_db"), loop.get("phase_margin_deg")
+def _margins_text(damping: Any, critical: float, gm: Any, pm: Any) -> str:
+    text = f"B_L {_num(damping)} of critical {_num(critical)} N·s/m"
     if gm is not None:
         pm_text = "no gain crossover" if pm is None or math.isinf(pm) else f"{_num(pm, digits=3)}°"
         text += f"; gain margin {_num(gm, digits=3)} dB, phase margin {pm_text}"
-    return (f"damping loop at t = {_num(loop.get('time'), digits=8)} s", text, "")
+    return text
+
+
+def _loop_rows(loop: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """Summary rows of the sampled damping loop's stability: one, or for the distributed
+    model's two drives the in-phase loop and the rocking loop."""
+    if "critical_damping_constant" not in loop:
+        return [("damping loop", html.escape(loop.get("error", "—")), "")]
+    at = f"at t = {_num(loop.get('time'), digits=8)} s"
+    rows = [
+        (
+            f"{'in-phase ' if 'critical_rocking_damping' in loop else ''}damping loop {at}",
+            _margins_text(
+                loop.get("damping_constant"),
+                loop["critical_damping_constant"],
+                loop.get("gain_margin_db"),
+                loop.get("phase_margin_deg"),
+            ),
+            "",
+        )
+    ]
+    if "critical_rocking_damping" in loop:
+        rows.append(
+            (
+                f"rocking damping loop {at}",
+                _margins_text(
+                    loop.get("rocking_damping"),
+                    loop["critical_rocking_damping"],
+                    loop.get("rocking_gain_margin_db"),
+                    loop.get("rocking_phase_margin_deg"),
+                ),
+                "",
+            )
+        )
+    return rows
 
 
 def _tuning_rows(tuning: dict[str, Any] | None) -> list[tuple[str, str, str]]:
@@ -167,7 +194,7 @@ def _summary_html(result: Result) -> str:
             or html.escape(s.get("eigen_error", "—")),
             "Hz",
         ),
-        _loop_row(s.get("damping_loop", {})),
+        *_loop_rows(s.get("damping_loop", {})),
         *_tuning_rows(s.get("tuning")),
         *(("warning", html.escape(w), "") for w in s.get("warnings", [])),
         ("time with the force limited", _num(s.get("force_limited_time")), "s"),

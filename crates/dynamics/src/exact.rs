@@ -64,20 +64,37 @@ const Z_OSC: usize = 18;
 /// A held 1 carrying the step excitations active over the sample (constant forces, a constant
 /// surface offset).
 const Z_ONE: usize = NZ - 1;
-/// The compact state multiplied per sample: z without ρ (0 at a sample instant), padded with
-/// zeros to a multiple of four.
-const NC: usize = (NZ - 1).div_ceil(4) * 4;
-const C_NIP: usize = Z_NIP - 1;
-const C_MILL: usize = Z_MILL - 1;
-const C_OSC: usize = Z_OSC - 1;
-const C_ONE: usize = Z_ONE - 1;
 
-/// z index of compact column j.
-fn z_index(j: usize) -> usize {
-    if j < Z_RHO {
-        j
-    } else {
-        j + 1
+/// The compact state multiplied per sample: z without ρ (0 at a sample instant), reordered so
+/// that what is known at the sample instant comes first (the base: the 8 mechanical states,
+/// F, the held command, the retreat rate, the held 1, the oscillators) and the six correction
+/// inputs, which depend on δ'' and δ''' of the base, last; padded with zeros to a multiple of
+/// four.
+const B_F: usize = 8;
+const B_CMD: usize = 9;
+const B_RATE: usize = 10;
+const B_ONE: usize = 11;
+const B_OSC: usize = 12;
+/// Base columns at most (a multiple of four).
+const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
+const C_NIP: usize = NB;
+const C_MILL: usize = NB + 3;
+const N_CORRECTION: usize = 6;
+const NC: usize = (NB + N_CORRECTION).div_ceil(4) * 4;
+const _: () = assert!(NB.is_multiple_of(4));
+
+/// z index of compact column j (None: padding).
+fn z_index(j: usize) -> Option<usize> {
+    match j {
+        0..=7 => Some(j),
+        B_F => Some(Z_F),
+        B_CMD => Some(Z_CMD),
+        B_RATE => Some(Z_RATE),
+        B_ONE => Some(Z_ONE),
+        B_OSC..NB => Some(Z_OSC + j - B_OSC),
+        C_NIP..C_MILL => Some(Z_NIP + j - C_NIP),
+        _ if j < C_MILL + 3 => Some(Z_MILL + j - C_MILL),
+        _ => None,
     }
 }
 
@@ -148,15 +165,15 @@ impl Parameters {
         }
     }
 
-    /// Every parameter within `[p·(1 − tol), p/(1 − tol)]` of `reference` (all positive),
-    /// i.e. a relative change |a − b|/max(a, b) of at most `tol`: comparisons only, no
-    /// division per sample.
-    fn within(&self, range: &[(f64, f64); 3], constants: &Constants) -> bool {
-        let v = [self.mill_roll_mass, self.nip_stiffness, self.nip_damping];
+    /// The plant's M_W, C_CW and b_CW each within `[p·(1 − tol), p/(1 − tol)]` of the
+    /// reference `range` was made from (all positive), i.e. a relative change |a − b|/max(a, b)
+    /// of at most `tol`: comparisons only (`&`, no early exit), no division per sample.
+    #[inline(always)]
+    fn holds(range: &[(f64, f64); 3], plant: &Lumped) -> bool {
+        let v = [plant.m_w, plant.k_cw, plant.b_cw];
         v.iter()
             .zip(range)
-            .all(|(x, (lo, hi))| *x >= *lo && *x <= *hi)
-            && self.constants == *constants
+            .fold(true, |ok, (x, (lo, hi))| ok & (*x >= *lo) & (*x <= *hi))
     }
 
     fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
@@ -169,93 +186,122 @@ impl Parameters {
     }
 }
 
-/// Rows of the per-sample product: Φ's 8 mechanical rows, then the rows giving δ'' and δ'''
-/// at the sample instant, then padding to a multiple of four.
-const ROWS: usize = 12;
-const ROW_ACCEL: usize = 8;
-const ROW_JERK: usize = 9;
-
-/// The matrices of one parameter set, column-major over the compact z (a column is 12
-/// contiguous values: one pass over z gives the new state and δ'', δ'''), and the row
-/// bounding the series remainder.
-/// One column of the per-sample product, aligned for whole-register loads.
+/// One column of Φ's 8 mechanical rows over the compact z, aligned for whole-register loads.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
-struct Column([f64; ROWS]);
+struct Column([f64; 8]);
 
+/// One row over the base columns (δ'' or δ''' at the sample instant), aligned likewise.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Row([f64; NB]);
+
+/// The matrices of one parameter set: Φ's mechanical rows column-major over the compact z,
+/// the rows giving δ'' and δ''' from the base, and the row bounding the series remainder.
 #[derive(Clone, Debug)]
 struct Step {
     parameters: Parameters,
     /// The parameters for which these matrices are used (`PARAMETER_TOLERANCE`).
     range: [(f64, f64); 3],
     columns: [Column; NC],
+    derivatives: [Row; 2],
     tail: [f64; NC],
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
 }
 
-/// acc += Σ_j columns[j]·z[j], the even and the odd columns summed apart (two independent
-/// chains of additions), then added.
+/// Σ_j columns[j]·z[j] in four independent partial sums (column j into sum j mod 4), added
+/// as (s0 + s1) + (s2 + s3): chains a quarter as long as one running sum.
 #[inline(always)]
-fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
-    let mut odd = [0.0; ROWS];
-    let mut pairs = columns.chunks_exact(2).zip(z.chunks_exact(2));
-    for (c, v) in &mut pairs {
-        for i in 0..ROWS {
-            acc[i] += c[0].0[i] * v[0];
-            odd[i] += c[1].0[i] * v[1];
+fn state_product(columns: &[Column], z: &[f64]) -> [f64; 8] {
+    let mut s = [[0.0; 8]; 4];
+    for (j, (c, v)) in columns.iter().zip(z).enumerate() {
+        for i in 0..8 {
+            s[j % 4][i] += c.0[i] * v;
         }
     }
-    if columns.len() % 2 == 1 {
-        let (c, v) = (&columns[columns.len() - 1], z[columns.len() - 1]);
-        for i in 0..ROWS {
-            acc[i] += c.0[i] * v;
-        }
-    }
-    for i in 0..ROWS {
-        acc[i] += odd[i];
-    }
+    core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
 }
 
-/// `accumulate` in AVX registers (a column is three of them): the same multiplications and
-/// additions in the same order per element (no fused multiply-add), so the result is bit for
-/// bit the SSE2 one.
+/// `state_product` in AVX registers (a column is two of them): the same multiplications and
+/// additions in the same order per element (no fused multiply-add), so the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
+unsafe fn state_product_avx(columns: &[Column], z: &[f64]) -> [f64; 8] {
     use core::arch::x86_64::*;
-    const _: () = assert!(ROWS == 12 && core::mem::align_of::<Column>() == 32);
-    let p = acc.as_mut_ptr();
-    let mut even = [
-        _mm256_loadu_pd(p),
-        _mm256_loadu_pd(p.add(4)),
-        _mm256_loadu_pd(p.add(8)),
-    ];
-    let mut odd = [_mm256_setzero_pd(); 3];
-    // a += c·v over the column's three registers (c aligned: `Column` is 32-byte aligned).
+    const _: () = assert!(core::mem::align_of::<Column>() == 32);
+    let mut s = [[_mm256_setzero_pd(); 2]; 4];
+    // s += c·v over the column's two registers (c aligned: `Column` is 32-byte aligned).
     macro_rules! add_column {
-        ($a:expr, $column:expr, $value:expr) => {{
+        ($s:expr, $column:expr, $value:expr) => {{
             let (c, v) = ($column.0.as_ptr(), _mm256_set1_pd($value));
-            for r in 0..3 {
-                $a[r] = _mm256_add_pd($a[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
+            for r in 0..2 {
+                $s[r] = _mm256_add_pd($s[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
             }
         }};
     }
-    let pairs = columns.chunks_exact(2);
-    let last = pairs.remainder().first();
-    for (c, v) in pairs.zip(z.chunks_exact(2)) {
-        add_column!(even, c[0], v[0]);
-        add_column!(odd, c[1], v[1]);
+    let quads = columns.chunks_exact(4);
+    let rest = quads.remainder();
+    for (c, v) in quads.zip(z.chunks_exact(4)) {
+        for q in 0..4 {
+            add_column!(s[q], c[q], v[q]);
+        }
     }
-    if let Some(c) = last {
-        add_column!(even, c, z[columns.len() - 1]);
+    let done = columns.len() - rest.len();
+    for (q, c) in rest.iter().enumerate() {
+        add_column!(s[q], c, z[done + q]);
     }
-    for r in 0..3 {
-        _mm256_storeu_pd(p.add(4 * r), _mm256_add_pd(even[r], odd[r]));
+    let mut out = [0.0; 8];
+    for r in 0..2 {
+        let sum = _mm256_add_pd(
+            _mm256_add_pd(s[0][r], s[1][r]),
+            _mm256_add_pd(s[2][r], s[3][r]),
+        );
+        _mm256_storeu_pd(out.as_mut_ptr().add(4 * r), sum);
     }
+    out
 }
 
-/// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 24 dependent additions).
+/// (δ'', δ''') = rows·z over the first `4·quads` base columns: per row four lanes (column j
+/// into lane j mod 4) summed over the quads, then (l0 + l1) + (l2 + l3).
+#[inline(always)]
+fn derivative_product(rows: &[Row; 2], z: &[f64; NC], quads: usize) -> (f64, f64) {
+    let mut out = [0.0; 2];
+    for (o, row) in out.iter_mut().zip(rows) {
+        let mut lanes = [0.0; 4];
+        for q in 0..quads.min(NB / 4) {
+            for l in 0..4 {
+                lanes[l] += row.0[4 * q + l] * z[4 * q + l];
+            }
+        }
+        *o = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+    }
+    (out[0], out[1])
+}
+
+/// `derivative_product` in two AVX registers, the lanes summed by one horizontal add and one
+/// add of the halves: the same operations per lane, the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn derivative_product_avx(rows: &[Row; 2], z: &[f64; NC], quads: usize) -> (f64, f64) {
+    use core::arch::x86_64::*;
+    const _: () = assert!(core::mem::align_of::<Row>() == 32);
+    let (a, b) = (rows[0].0.as_ptr(), rows[1].0.as_ptr());
+    let (mut s0, mut s1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    for q in 0..quads.min(NB / 4) {
+        let v = _mm256_loadu_pd(z.as_ptr().add(4 * q));
+        s0 = _mm256_add_pd(s0, _mm256_mul_pd(_mm256_load_pd(a.add(4 * q)), v));
+        s1 = _mm256_add_pd(s1, _mm256_mul_pd(_mm256_load_pd(b.add(4 * q)), v));
+    }
+    // [l0 + l1 of row 0, of row 1, l2 + l3 of row 0, of row 1], then the halves added.
+    let h = _mm256_hadd_pd(s0, s1);
+    let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd(h, 1));
+    let mut out = [0.0; 2];
+    _mm_storeu_pd(out.as_mut_ptr(), sum);
+    (out[0], out[1])
+}
+
+/// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 28 dependent additions).
 #[inline(always)]
 fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
     let mut lanes = [0.0; 4];
@@ -294,7 +340,14 @@ pub struct ExactStepper {
     steps: bool,
     oscillators: Vec<Oscillator>,
     spans: Vec<Span>,
-    /// Compact columns in use: 17 + 2 per oscillator.
+    /// What `spans` make of the samples [t, t_next] with `form_from ≤ t` and
+    /// `t_next ≤ form_until` (no span starts or stops inside): exact or not, and the steps
+    /// acting (classified again only when a span boundary is passed).
+    form_from: f64,
+    form_until: f64,
+    form_exact: bool,
+    constants: Constants,
+    /// Base columns in use: 12 + 2 per oscillator.
     columns: usize,
     sample_time: f64,
     /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
@@ -428,7 +481,11 @@ impl ExactStepper {
         ExactStepper {
             enabled,
             steps,
-            columns: C_OSC + 2 * oscillators.len(),
+            form_from: f64::INFINITY,
+            form_until: f64::NEG_INFINITY,
+            form_exact: false,
+            constants: [0.0; 5],
+            columns: B_OSC + 2 * oscillators.len(),
             oscillators,
             spans,
             sample_time: c.time.sample_time,
@@ -537,21 +594,27 @@ impl ExactStepper {
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),
-            columns: [Column([0.0; ROWS]); NC],
+            columns: [Column([0.0; 8]); NC],
+            derivatives: [Row([0.0; NB]); 2],
             tail: [0.0; NC],
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
-        for j in 0..NZ - 1 {
-            for i in 0..8 {
-                step.columns[j].0[i] = phi[i][z_index(j)];
+        for j in 0..NC {
+            if let Some(zj) = z_index(j) {
+                for i in 0..8 {
+                    step.columns[j].0[i] = phi[i][zj];
+                }
             }
         }
         let delta_row = self.delta_row(&p.constants);
         let accel = row_times(&delta_row, &mul(&a, &a));
         let jerk = row_times(&accel, &a);
-        for j in 0..NZ - 1 {
-            step.columns[j].0[ROW_ACCEL] = accel[z_index(j)];
-            step.columns[j].0[ROW_JERK] = jerk[z_index(j)];
+        // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
+        for j in 0..NB {
+            if let Some(zj) = z_index(j) {
+                step.derivatives[0].0[j] = accel[zj];
+                step.derivatives[1].0[j] = jerk[zj];
+            }
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
@@ -582,47 +645,102 @@ impl ExactStepper {
             }
             w_n = w_next;
         }
-        for j in 0..NZ - 1 {
-            step.tail[j] = if converged {
-                tail[z_index(j)]
-            } else {
-                f64::INFINITY
-            };
+        for j in 0..NC {
+            if let Some(zj) = z_index(j) {
+                step.tail[j] = if converged { tail[zj] } else { f64::INFINITY };
+            }
         }
         step
+    }
+
+    /// What the spans make of the sample [t, t_next]: exact (with the steps acting summed in
+    /// `constants`) or RK4, and the span of samples over which that holds (until the next
+    /// span boundary). Matrices made for other steps are dropped.
+    #[cold]
+    #[inline(never)]
+    fn classify(&mut self, t: f64, t_next: f64) {
+        let mut constants = [0.0; 5];
+        let (mut exact, mut until) = (true, f64::INFINITY);
+        for s in &self.spans {
+            if t_next <= s.start {
+                until = until.min(s.start);
+                continue;
+            }
+            if t >= s.stop {
+                continue;
+            }
+            let active = t >= s.start && t_next <= s.stop;
+            // Active: so until it stops; starting or stopping inside: this sample only.
+            until = until.min(if active { s.stop } else { t_next });
+            match s.form {
+                Form::Sine if active => {}
+                Form::Constant(target, amplitude) if active => constants[target] += amplitude,
+                _ => exact = false,
+            }
+        }
+        self.form_from = t;
+        self.form_until = until;
+        self.form_exact = exact;
+        if self
+            .step
+            .as_ref()
+            .is_some_and(|m| m.parameters.constants != constants)
+        {
+            self.step = None;
+        }
+        self.constants = constants;
     }
 
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
     /// linear over it; returns false (state untouched) when the RK4 stepper must take it.
     #[inline(never)]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: the CPU has AVX (checked at construction).
+            return unsafe { self.step_avx(plant, t, t_next, y) };
+        }
+        self.step_with::<false>(plant, t, t_next, y)
+    }
+
+    /// `step` compiled for AVX, the products inlined into it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn step_avx(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
+        self.step_with::<true>(plant, t, t_next, y)
+    }
+
+    /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way).
+    #[inline(always)]
+    fn step_with<const AVX: bool>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+    ) -> bool {
         if !self.enabled {
             return false;
         }
-        let mut constants = [0.0; 5];
-        for s in &self.spans {
-            if t_next <= s.start || t >= s.stop {
-                continue;
-            }
-            let active = t >= s.start && t_next <= s.stop;
-            match s.form {
-                Form::Sine if active => {}
-                Form::Constant(target, amplitude) if active => constants[target] += amplitude,
-                _ => return false,
-            }
+        if !(t >= self.form_from && t_next <= self.form_until) {
+            self.classify(t, t_next);
         }
-        let now = Parameters::of_sample(plant, constants);
-        let stale = match &self.step {
-            Some(m) => !now.within(&m.range, &m.parameters.constants),
-            None => true,
+        if !self.form_exact {
+            return false;
+        }
+        let fresh = match &self.step {
+            Some(m) => Parameters::holds(&m.range, plant),
+            None => false,
         };
-        if stale {
+        if !fresh {
+            let now = Parameters::of_sample(plant, self.constants);
             self.step = Some(Box::new(self.build(plant, &now)));
             self.refreshes += 1;
         }
         let Some(m) = &self.step else {
             return false;
         };
+        let constants = &self.constants;
         let n = self.columns;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = [0.0; NC];
@@ -632,13 +750,13 @@ impl ExactStepper {
             let shift = if i == XCW || i == XS { growth } else { 0.0 };
             z[i] = y[i] - shift;
         }
-        z[Z_F] = y[F1] + y[F1 + 1];
-        z[Z_CMD] = plant.force_command[0] + plant.force_command[1];
-        z[Z_RATE] = plant.radius_rate_sample;
+        z[B_F] = y[F1] + y[F1 + 1];
+        z[B_CMD] = plant.force_command[0] + plant.force_command[1];
+        z[B_RATE] = plant.radius_rate_sample;
         let (mut surface, mut surface_rate) = (constants[4], 0.0);
         let mut mill_force = [constants[0], 0.0, 0.0];
         if self.steps {
-            z[C_ONE] = 1.0;
+            z[B_ONE] = 1.0;
         }
         for (i, o) in self.oscillators.iter().enumerate() {
             if t < o.start || t >= o.stop {
@@ -657,8 +775,8 @@ impl ExactStepper {
                     (amplitude * s, amplitude * c)
                 }
             };
-            z[C_OSC + 2 * i] = s;
-            z[C_OSC + 2 * i + 1] = c;
+            z[B_OSC + 2 * i] = s;
+            z[B_OSC + 2 * i + 1] = c;
             match o.target {
                 Target::Surface => {
                     surface += s;
@@ -673,26 +791,28 @@ impl ExactStepper {
             }
         }
         let delta = surface + z[XW] - z[XCW];
-        let rate = z[Z_RATE] + surface_rate + z[VW] - z[VCW];
-        // One pass over z without the correction inputs (still 0): the new state and δ'', δ'''.
-        let avx = self.avx;
-        let product = |acc: &mut [f64; ROWS], z: &[f64; NC], from: usize, to: usize| {
-            let (columns, values) = (&m.columns[from..to], &z[from..to]);
-            #[cfg(target_arch = "x86_64")]
-            if avx {
-                // SAFETY: the CPU has AVX (checked at construction).
-                unsafe { accumulate_avx(acc, columns, values) };
-                return;
-            }
-            accumulate(acc, columns, values);
+        let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
+        // δ'', δ''' first (a short product of two rows: the correction inputs wait on them),
+        // then the new state over the base, independent of them.
+        let quads = n.div_ceil(4);
+        #[cfg(target_arch = "x86_64")]
+        let (accel, jerk) = if AVX {
+            // SAFETY: AVX only if the CPU has it (`step`).
+            unsafe { derivative_product_avx(&m.derivatives, &z, quads) }
+        } else {
+            derivative_product(&m.derivatives, &z, quads)
         };
-        let mut acc = [0.0; ROWS];
-        product(&mut acc, &z, 0, C_NIP);
-        product(&mut acc, &z, C_OSC, n);
-        if self.steps {
-            product(&mut acc, &z, C_ONE, C_ONE + 1);
-        }
-        let (accel, jerk) = (acc[ROW_ACCEL], acc[ROW_JERK]);
+        #[cfg(not(target_arch = "x86_64"))]
+        let (accel, jerk) = derivative_product(&m.derivatives, &z, quads);
+        let product = |columns: &[Column], values: &[f64]| {
+            #[cfg(target_arch = "x86_64")]
+            if AVX {
+                // SAFETY: as above.
+                return unsafe { state_product_avx(columns, values) };
+            }
+            state_product(columns, values)
+        };
+        let base = product(&m.columns[..n], &z[..n]);
         // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
         // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
         // order of the tolerance, is left out of the δ derivatives it multiplies).
@@ -716,13 +836,14 @@ impl ExactStepper {
                 z[C_MILL + i] = inverse_mass_change * f;
             }
         }
+        let range = C_NIP..C_NIP + N_CORRECTION;
+        let correction = product(&m.columns[range.clone()], &z[range]);
         // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
         // the round-off of δ and the second-order rest of the parameter correction.
-        // Four independent sums: no chain of 25 dependent additions.
         let remainder = {
             #[cfg(target_arch = "x86_64")]
-            if avx {
-                // SAFETY: the CPU has AVX (checked at construction).
+            if AVX {
+                // SAFETY: as above.
                 unsafe { remainder_avx(&m.tail, &z) }
             } else {
                 remainder(&m.tail, &z)
@@ -732,19 +853,20 @@ impl ExactStepper {
         };
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
+        // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
+        // that NaN (a diverging state) also falls back to RK4.
+        let mut closed = true;
         for sign in [1.0, -1.0] {
             let g = k * delta - sign * b * rate;
             let g_rate = k * rate - sign * b * accel;
-            // Written so that NaN (a diverging state) also falls back to RK4.
-            let closed = g + (g_rate * h).min(0.0) > margin;
-            if !closed {
-                return false;
-            }
+            closed &= g + (g_rate * h).min(0.0) > margin;
         }
-        product(&mut acc, &z, C_NIP, C_OSC);
+        if !closed {
+            return false;
+        }
         for i in 0..8 {
             let shift = if i == XCW || i == XS { growth } else { 0.0 };
-            y[i] = acc[i] + shift;
+            y[i] = (base[i] + correction[i]) + shift;
         }
         let a = self.decay;
         for i in 0..2 {
@@ -1001,30 +1123,53 @@ mod tests {
             unit * 10f64.powi((seed % 31) as i32 - 15)
         };
         for _ in 0..200 {
-            let mut columns = [Column([0.0; ROWS]); NC];
+            let mut columns = [Column([0.0; 8]); NC];
             for c in columns.iter_mut() {
                 c.0.iter_mut().for_each(|v| *v = draw());
+            }
+            let mut rows = [Row([0.0; NB]); 2];
+            for r in rows.iter_mut() {
+                r.0.iter_mut().for_each(|v| *v = draw());
             }
             let z: [f64; NC] = core::array::from_fn(|_| draw());
             let tail: [f64; NC] = core::array::from_fn(|_| draw().abs());
             for (from, to) in [
-                (0, C_NIP),
-                (C_OSC, C_OSC),
-                (C_OSC, NC),
-                (C_NIP, C_OSC),
+                (0, NB),
+                (0, B_OSC + 2),
+                (C_NIP, C_NIP + N_CORRECTION),
                 (0, 1),
+                (3, 3),
             ] {
-                let start: [f64; ROWS] = core::array::from_fn(|_| draw());
-                let (mut plain, mut avx) = (start, start);
-                accumulate(&mut plain, &columns[from..to], &z[from..to]);
+                let plain = state_product(&columns[from..to], &z[from..to]);
                 // SAFETY: the CPU has AVX (checked above).
-                unsafe { accumulate_avx(&mut avx, &columns[from..to], &z[from..to]) };
+                let avx = unsafe { state_product_avx(&columns[from..to], &z[from..to]) };
                 assert_eq!(plain.map(f64::to_bits), avx.map(f64::to_bits));
+            }
+            for quads in 1..=NB / 4 {
+                let (a, b) = derivative_product(&rows, &z, quads);
+                // SAFETY: as above.
+                let (c, d) = unsafe { derivative_product_avx(&rows, &z, quads) };
+                assert_eq!((a.to_bits(), b.to_bits()), (c.to_bits(), d.to_bits()));
             }
             // SAFETY: as above.
             let avx = unsafe { remainder_avx(&tail, &z) };
             assert_eq!(remainder(&tail, &z).to_bits(), avx.to_bits());
         }
+    }
+
+    #[test]
+    fn the_avx_build_steps_as_the_plain_one_bit_for_bit() {
+        // The whole exact sample compiled with and without AVX: the same run, the same bits.
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut runs = Vec::new();
+        for avx in [false, has_avx()] {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.avx = avx;
+            sim.run(|_| true).unwrap();
+            assert!(sim.exact.exact_samples > 7000);
+            runs.push((sim.recorder.data.clone(), sim.state));
+        }
+        assert_eq!(runs[0], runs[1]);
     }
 
     #[test]

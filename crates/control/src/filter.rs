@@ -12,8 +12,22 @@ pub fn first_order_gain(sample_time: f64, time_constant: f64) -> f64 {
 
 /// Encoder quantisation to `resolution` (m); `resolution = 0` is ideal.
 pub fn quantise(position: f64, resolution: f64) -> f64 {
+    let inverse = if resolution > 0.0 {
+        1.0 / resolution
+    } else {
+        0.0
+    };
+    quantise_with(position, resolution, inverse)
+}
+
+/// `quantise` with the count taken as `position · inverse` (`inverse` = 1/`resolution`,
+/// stored: a multiplication instead of a division per sample). The count may differ from
+/// `position / resolution` in its last bit, which changes the rounded count only within an
+/// ulp of a half count: a reading that is a tie to 1e-16 of a count.
+#[inline]
+pub(crate) fn quantise_with(position: f64, resolution: f64, inverse: f64) -> f64 {
     if resolution > 0.0 {
-        let counts = position / resolution;
+        let counts = position * inverse;
         // Round half away from zero by truncating cast (one instruction; libm::round is a
         // software routine) while the count fits; beyond 2^52 counts doubles are integers.
         if libm::fabs(counts) < 4.5e15 {

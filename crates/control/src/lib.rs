@@ -135,6 +135,8 @@ struct Gains {
     suppression: f64,
     thermal: f64,
     inverse_sample_time: f64,
+    /// 1 / encoder_resolution (0 for an ideal encoder).
+    inverse_resolution: f64,
     /// T / T_i of the I part (0 = P only).
     integral: f64,
 }
@@ -146,6 +148,11 @@ impl Gains {
             suppression: first_order_gain(p.sample_time, p.suppression_time_constant),
             thermal: first_order_gain(p.sample_time, p.thermal_time_constant),
             inverse_sample_time: 1.0 / p.sample_time,
+            inverse_resolution: if p.encoder_resolution > 0.0 {
+                1.0 / p.encoder_resolution
+            } else {
+                0.0
+            },
             integral: if p.integral_time > 0.0 {
                 p.sample_time / p.integral_time
             } else {
@@ -190,7 +197,7 @@ impl DriveController {
         self.error = false;
         self.error_reason = ErrorReason::None;
         self.started = true;
-        let x = quantise(position, self.params.encoder_resolution);
+        let x = self.quantise(position);
         let (x, speed, force) = match (x.is_finite(), speed.is_finite(), force.is_finite()) {
             (true, true, true) => (x, speed, within(force, self.params.peak_force)),
             (false, _, _) => (self.trip(ErrorReason::NonFinitePosition), 0.0, 0.0),
@@ -212,6 +219,16 @@ impl DriveController {
 
     pub fn params(&self) -> &DriveParams {
         &self.params
+    }
+
+    /// The encoder reading quantised (`filter::quantise_with`, no division).
+    #[inline]
+    fn quantise(&self, position: f64) -> f64 {
+        filter::quantise_with(
+            position,
+            self.params.encoder_resolution,
+            self.gains.inverse_resolution,
+        )
     }
 
     /// The force command computed at the last sample (with a computation delay: the one the
@@ -265,7 +282,7 @@ impl DriveController {
             self.reset(input.position, 0.0, 0.0);
         }
         let p = self.params;
-        let x = quantise(input.position, p.encoder_resolution);
+        let x = self.quantise(input.position);
         let speed_raw = (x - self.position_prev) * self.gains.inverse_sample_time;
         let speed_act =
             self.speed_filtered + self.gains.speed_filter * (speed_raw - self.speed_filtered);

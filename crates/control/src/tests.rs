@@ -85,6 +85,32 @@ fn reset_to_retreat_speed_starts_without_damping_transient() {
 }
 
 #[test]
+fn the_controller_quantises_to_the_count_the_division_gives() {
+    // The controller multiplies by a stored 1/resolution: the same counts as
+    // round(position / resolution) away from ties (a tie within an ulp may go either way).
+    let by_division = |x: f64, r: f64| {
+        let counts = x / r;
+        (counts + if counts >= 0.0 { 0.5 } else { -0.5 }) as i64 as f64 * r
+    };
+    for r in [1e-6, 5e-7, 1e-8, 3.3e-6] {
+        let mut p = DriveParams::ideal(T);
+        p.encoder_resolution = r;
+        for k in 0..20_000 {
+            // Positions over ±0.2 m, none near a half count.
+            let x = (k as f64 * 0.618_033_988_749_895).fract() * 0.4 - 0.2;
+            let counts = x / r;
+            if (counts.abs().fract() - 0.5).abs() < 1e-6 {
+                continue;
+            }
+            let mut c = DriveController::new(p).unwrap();
+            c.reset(x, 0.0, 0.0);
+            assert_eq!(c.position_prev, by_division(x, r), "x = {x}, r = {r}");
+            assert_eq!(quantise(x, r), by_division(x, r));
+        }
+    }
+}
+
+#[test]
 fn encoder_quantisation_rounds_to_resolution() {
     assert_eq!(quantise(1.4e-6, 1e-6), 1e-6);
     assert_eq!(quantise(-1.6e-6, 1e-6), -2e-6);

@@ -61,9 +61,9 @@ const Z_RHO: usize = 11;
 const Z_NIP: usize = 12;
 const Z_MILL: usize = 15;
 const Z_OSC: usize = 18;
-/// A held 1 carrying the step excitations active over the sample (constant forces, a constant
-/// surface offset).
-const Z_ONE: usize = NZ - 1;
+/// z is 19 + 2 per oscillator entries (at most `NZ`), the last a held 1 carrying the step
+/// excitations active over the sample (constant forces, a constant surface offset).
+const Z_PLAIN: usize = 19;
 
 /// The compact state multiplied per sample: z without ρ (0 at a sample instant), reordered so
 /// that what is known at the sample instant comes first (the base: the 8 mechanical states,
@@ -83,15 +83,16 @@ const N_CORRECTION: usize = 6;
 const NC: usize = (NB + N_CORRECTION).div_ceil(4) * 4;
 const _: () = assert!(NB.is_multiple_of(4));
 
-/// z index of compact column j (None: padding).
-fn z_index(j: usize) -> Option<usize> {
+/// z index of compact column j in a z of `n` entries (its held 1 the last; None: padding).
+fn z_index(j: usize, n: usize) -> Option<usize> {
     match j {
         0..=7 => Some(j),
         B_F => Some(Z_F),
         B_CMD => Some(Z_CMD),
         B_RATE => Some(Z_RATE),
-        B_ONE => Some(Z_ONE),
-        B_OSC..NB => Some(Z_OSC + j - B_OSC),
+        B_ONE => Some(n - 1),
+        // The oscillators z holds (before its held 1).
+        B_OSC..NB => Some(Z_OSC + j - B_OSC).filter(|&k| k < n - 1),
         C_NIP..C_MILL => Some(Z_NIP + j - C_NIP),
         _ if j < C_MILL + 3 => Some(Z_MILL + j - C_MILL),
         _ => None,
@@ -373,11 +374,11 @@ fn has_avx() -> bool {
     }
 }
 
-fn row_times(r: &[f64; NZ], m: &Matrix<NZ>) -> [f64; NZ] {
-    let mut out = [0.0; NZ];
-    for k in 0..NZ {
+fn row_times<const N: usize>(r: &[f64; N], m: &Matrix<N>) -> [f64; N] {
+    let mut out = [0.0; N];
+    for k in 0..N {
         if r[k] != 0.0 {
-            for j in 0..NZ {
+            for j in 0..N {
                 out[j] += r[k] * m[k][j];
             }
         }
@@ -499,12 +500,12 @@ impl ExactStepper {
     }
 
     /// The row of δ over z, with the surface offset `constants[4]` of the steps acting.
-    fn delta_row(&self, constants: &Constants) -> [f64; NZ] {
-        let mut r = [0.0; NZ];
+    fn delta_row<const N: usize>(&self, constants: &Constants) -> [f64; N] {
+        let mut r = [0.0; N];
         r[XW] = 1.0;
         r[XCW] = -1.0;
         r[Z_RHO] = 1.0;
-        r[Z_ONE] = constants[4];
+        r[N - 1] = constants[4];
         for (i, o) in self.oscillators.iter().enumerate() {
             if o.target == Target::Surface {
                 r[Z_OSC + 2 * i] = 1.0;
@@ -514,16 +515,16 @@ impl ExactStepper {
     }
 
     /// The continuous augmented system matrix A (z' = A·z) at parameters p.
-    fn system_matrix(&self, plant: &Lumped, p: &Parameters) -> Matrix<NZ> {
-        let mut a = [[0.0; NZ]; NZ];
-        let delta = self.delta_row(&p.constants);
+    fn system_matrix<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Matrix<N> {
+        let mut a = [[0.0; N]; N];
+        let delta = self.delta_row::<N>(&p.constants);
         // δ' as a row over z.
-        let mut rate = [0.0; NZ];
+        let mut rate = [0.0; N];
         rate[VW] = 1.0;
         rate[VCW] = -1.0;
         rate[Z_RATE] = 1.0;
         // Forces on the four masses as rows over z.
-        let mut force = [[0.0; NZ]; 4];
+        let mut force = [[0.0; N]; 4];
         for (i, o) in self.oscillators.iter().enumerate() {
             let (s, c) = (Z_OSC + 2 * i, Z_OSC + 2 * i + 1);
             a[s][c] = o.omega;
@@ -537,7 +538,7 @@ impl ExactStepper {
             }
         }
         let (k, b) = (p.nip_stiffness, p.nip_damping);
-        for j in 0..NZ {
+        for j in 0..N {
             let nip = k * delta[j] + b * rate[j];
             force[0][j] -= nip;
             force[1][j] += nip;
@@ -545,7 +546,7 @@ impl ExactStepper {
         force[0][Z_NIP] -= 1.0;
         force[1][Z_NIP] += 1.0;
         for (m, f) in force.iter_mut().zip(&p.constants[..4]) {
-            m[Z_ONE] += f;
+            m[N - 1] += f;
         }
         force[0][XW] -= plant.c_w;
         force[0][VW] -= plant.b_w;
@@ -562,7 +563,7 @@ impl ExactStepper {
         let mass = [p.mill_roll_mass, plant.m_cw, plant.m_s, plant.m_p];
         for i in 0..4 {
             a[i][i + 4] = 1.0;
-            for j in 0..NZ {
+            for j in 0..N {
                 a[i + 4][j] = force[i][j] / mass[i];
             }
         }
@@ -582,8 +583,21 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
+        // z as long as the oscillators need (the matrix exponential costs N³): the unused
+        // oscillator rows and columns are zero, so a longer z gives the same bits (test).
+        match self.oscillators.len() {
+            0 => self.build_sized::<Z_PLAIN>(plant, p),
+            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p),
+            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p),
+            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p),
+            _ => self.build_sized::<NZ>(plant, p),
+        }
+    }
+
+    /// `build` with z of N entries (19 + 2 per oscillator at least).
+    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
         let t = self.sample_time;
-        let a = self.system_matrix(plant, p);
+        let a = self.system_matrix::<N>(plant, p);
         let mut at = a;
         for row in at.iter_mut() {
             for v in row.iter_mut() {
@@ -600,18 +614,18 @@ impl ExactStepper {
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NC {
-            if let Some(zj) = z_index(j) {
+            if let Some(zj) = z_index(j, N) {
                 for i in 0..8 {
                     step.columns[j].0[i] = phi[i][zj];
                 }
             }
         }
-        let delta_row = self.delta_row(&p.constants);
+        let delta_row = self.delta_row::<N>(&p.constants);
         let accel = row_times(&delta_row, &mul(&a, &a));
         let jerk = row_times(&accel, &a);
         // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
         for j in 0..NB {
-            if let Some(zj) = z_index(j) {
+            if let Some(zj) = z_index(j, N) {
                 step.derivatives[0].0[j] = accel[zj];
                 step.derivatives[1].0[j] = jerk[zj];
             }
@@ -619,7 +633,7 @@ impl ExactStepper {
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
         let (k, b) = (p.nip_stiffness, p.nip_damping);
-        let next = |w: &[f64; NZ], n: usize| {
+        let next = |w: &[f64; N], n: usize| {
             let mut out = row_times(w, &at);
             for v in out.iter_mut() {
                 *v /= n as f64;
@@ -627,12 +641,12 @@ impl ExactStepper {
             out
         };
         let mut w_n = next(&next(&delta_row, 1), 2);
-        let mut tail = [0.0; NZ];
+        let mut tail = [0.0; N];
         let mut converged = false;
         for n in 2..=SERIES_TERMS {
             let w_next = next(&w_n, n + 1);
             let mut largest_ratio: f64 = 0.0;
-            for j in 0..NZ {
+            for j in 0..N {
                 let term = k * w_n[j].abs() + b * w_next[j].abs() * (n + 1) as f64 / t;
                 tail[j] += term;
                 if term > 0.0 {
@@ -646,7 +660,7 @@ impl ExactStepper {
             w_n = w_next;
         }
         for j in 0..NC {
-            if let Some(zj) = z_index(j) {
+            if let Some(zj) = z_index(j, N) {
                 step.tail[j] = if converged { tail[zj] } else { f64::INFINITY };
             }
         }
@@ -1170,6 +1184,32 @@ mod tests {
             runs.push((sim.recorder.data.clone(), sim.state));
         }
         assert_eq!(runs[0], runs[1]);
+    }
+
+    #[test]
+    fn the_matrices_of_a_z_sized_to_the_oscillators_are_those_of_the_longest_bit_for_bit() {
+        // One sine on the contact roll, steps on the contact roll and the surface acting.
+        let c = config("auto", 4, false, 1000.0, "");
+        let sim = Simulation::new(&c).unwrap();
+        let stepper = ExactStepper::new(&c, &sim.plant);
+        assert_eq!(stepper.oscillators.len(), 1);
+        for constants in [[0.0; 5], [0.0, 500.0, 0.0, 0.0, 2e-5]] {
+            let p = Parameters::of_sample(&sim.plant, constants);
+            let short = stepper.build(&sim.plant, &p);
+            let long = stepper.build_sized::<NZ>(&sim.plant, &p);
+            let bits = |m: &Step| {
+                let mut v: Vec<u64> = m
+                    .columns
+                    .iter()
+                    .flat_map(|c| c.0)
+                    .map(f64::to_bits)
+                    .collect();
+                v.extend(m.derivatives.iter().flat_map(|r| r.0).map(f64::to_bits));
+                v.extend(m.tail.iter().map(|x| x.to_bits()));
+                v
+            };
+            assert_eq!(bits(&short), bits(&long));
+        }
     }
 
     #[test]

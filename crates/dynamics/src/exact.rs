@@ -81,7 +81,7 @@ const C_NIP: usize = NB;
 const C_MILL: usize = NB + 3;
 const N_CORRECTION: usize = 6;
 const NC: usize = (NB + N_CORRECTION).div_ceil(4) * 4;
-const _: () = assert!(NB.is_multiple_of(4));
+const _: () = assert!(NB.is_multiple_of(4) && NB == 20);
 
 /// z index of compact column j in a z of `n` entries (its held 1 the last; None: padding).
 fn z_index(j: usize, n: usize) -> Option<usize> {
@@ -724,9 +724,28 @@ impl ExactStepper {
         self.step_with::<true>(plant, t, t_next, y)
     }
 
-    /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way).
+    /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way),
+    /// specialised to the number of base columns in use (products of a fixed length, unrolled).
     #[inline(always)]
     fn step_with<const AVX: bool>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+    ) -> bool {
+        match self.columns {
+            B_OSC => self.step_sized::<AVX, B_OSC>(plant, t, t_next, y),
+            14 => self.step_sized::<AVX, 14>(plant, t, t_next, y),
+            16 => self.step_sized::<AVX, 16>(plant, t, t_next, y),
+            18 => self.step_sized::<AVX, 18>(plant, t, t_next, y),
+            _ => self.step_sized::<AVX, NB>(plant, t, t_next, y),
+        }
+    }
+
+    /// `step_with` with `COLUMNS` base columns (`self.columns`).
+    #[inline(always)]
+    fn step_sized<const AVX: bool, const COLUMNS: usize>(
         &mut self,
         plant: &Lumped,
         t: f64,
@@ -755,7 +774,7 @@ impl ExactStepper {
             return false;
         };
         let constants = &self.constants;
-        let n = self.columns;
+        let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = [0.0; NC];
         // Element by element (a block copy then a change of two elements stalls the

@@ -579,7 +579,13 @@ impl DriveStateMachine {
         // so force control starts with the value in use. A non-finite or negative target is
         // passed to the controller unchanged (it trips on it) and not ramped.
         let b = input.drive.damping_constant;
-        if self.state != DriveState::Fault && b >= 0.0 && b.is_finite() {
+        // At its target (the steady state, the same bits) the ramp leaves it there: nothing
+        // to compute.
+        if self.state != DriveState::Fault
+            && b >= 0.0
+            && b.is_finite()
+            && self.damping_ramped.to_bits() != b.to_bits()
+        {
             let s = &self.steps;
             self.damping_ramped =
                 rate_limited(self.damping_ramped, b, s.damping_rise, s.damping_fall);
@@ -606,7 +612,9 @@ impl DriveStateMachine {
         let target = input.drive;
         if self.state == DriveState::Pressing {
             let s = &self.steps;
-            if target.force_set.is_finite() {
+            if target.force_set.is_finite()
+                && self.force_set_ramped.to_bits() != target.force_set.to_bits()
+            {
                 self.force_set_ramped = rate_limited(
                     self.force_set_ramped,
                     target.force_set,

@@ -50,7 +50,7 @@ pub const MAX_OSCILLATORS: usize = 4;
 /// (in between, the first-order correction of the module doc applies).
 pub const PARAMETER_TOLERANCE: f64 = 1e-4;
 
-const NZ: usize = 19 + 2 * MAX_OSCILLATORS;
+const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
 const Z_CMD: usize = 9;
 const Z_RATE: usize = 10;
@@ -69,12 +69,12 @@ const Z_PLAIN: usize = 19;
 /// that what is known at the sample instant comes first (the base: the 8 mechanical states,
 /// F, the held command, the retreat rate, the held 1, the oscillators) and the six correction
 /// inputs, which depend on δ'' and δ''' of the base, last; padded with zeros to a multiple of
-/// four.
-const B_F: usize = 8;
-const B_CMD: usize = 9;
-const B_RATE: usize = 10;
-const B_ONE: usize = 11;
-const B_OSC: usize = 12;
+/// four. Up to the retreat rate it is z itself; ρ's place takes the held 1.
+const B_F: usize = Z_F;
+const B_CMD: usize = Z_CMD;
+const B_RATE: usize = Z_RATE;
+const B_ONE: usize = Z_RHO;
+const B_OSC: usize = B_ONE + 1;
 /// Base columns at most (a multiple of four).
 const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
 const C_NIP: usize = NB;
@@ -86,10 +86,7 @@ const _: () = assert!(NB.is_multiple_of(4) && NB == 20);
 /// z index of compact column j in a z of `n` entries (its held 1 the last; None: padding).
 fn z_index(j: usize, n: usize) -> Option<usize> {
     match j {
-        0..=7 => Some(j),
-        B_F => Some(Z_F),
-        B_CMD => Some(Z_CMD),
-        B_RATE => Some(Z_RATE),
+        0..B_ONE => Some(j),
         B_ONE => Some(n - 1),
         // The oscillators z holds (before its held 1).
         B_OSC..NB => Some(Z_OSC + j - B_OSC).filter(|&k| k < n - 1),
@@ -709,6 +706,9 @@ impl ExactStepper {
     /// linear over it; returns false (state untouched) when the RK4 stepper must take it.
     #[inline(never)]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
+        if !self.enabled {
+            return false;
+        }
         #[cfg(target_arch = "x86_64")]
         if self.avx {
             // SAFETY: the CPU has AVX (checked at construction).
@@ -752,9 +752,6 @@ impl ExactStepper {
         t_next: f64,
         y: &mut State,
     ) -> bool {
-        if !self.enabled {
-            return false;
-        }
         if !(t >= self.form_from && t_next <= self.form_until) {
             self.classify(t, t_next);
         }

@@ -715,8 +715,10 @@ impl Simulation {
 
         let t_start = self.t;
         let before = self.state;
-        // The last substep ends exactly on the next sample instant (no drift over hours).
-        let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
+        // The last substep ends exactly on the next sample instant (no drift over hours): t
+        // from the sample count (as i64: one conversion instruction, the same value below
+        // 2⁶³ samples).
+        let t_next = self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time;
         if self
             .exact
             .step(&self.plant, t_start, t_next, &mut self.state)
@@ -773,8 +775,8 @@ impl Simulation {
             self.input_at_sample = Some(u);
         }
         self.sample += 1;
-        // Recompute t from the sample count so hours of winding carry no drift.
-        self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
+        // t from the sample count (`t_next`) so hours of winding carry no drift.
+        self.t = t_next;
         // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
         // state instead of integrating to 1e300.
         // Every element compared (`&`, no early exit): one well-predicted branch.

@@ -189,20 +189,22 @@ impl Parameters {
 #[repr(C, align(32))]
 struct Column([f64; 8]);
 
-/// One row over the base columns (δ'' or δ''' at the sample instant), aligned likewise.
+/// One base column of the rows giving δ'' and δ''' at the sample instant, aligned for a
+/// whole-register load.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
-struct Row([f64; NB]);
+#[repr(C, align(16))]
+struct Pair([f64; 2]);
 
 /// The matrices of one parameter set: Φ's mechanical rows column-major over the compact z,
-/// the rows giving δ'' and δ''' from the base, and the row bounding the series remainder.
+/// the rows giving δ'' and δ''' from the base (column-major too), and the row bounding the
+/// series remainder.
 #[derive(Clone, Debug)]
 struct Step {
     parameters: Parameters,
     /// The parameters for which these matrices are used (`PARAMETER_TOLERANCE`).
     range: [(f64, f64); 3],
     columns: [Column; NC],
-    derivatives: [Row; 2],
+    derivatives: [Pair; NB],
     tail: [f64; NC],
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
@@ -260,40 +262,43 @@ unsafe fn state_product_avx(columns: &[Column], z: &[f64]) -> [f64; 8] {
     out
 }
 
-/// (δ'', δ''') = rows·z over the first `4·quads` base columns: per row four lanes (column j
-/// into lane j mod 4) summed over the quads, then (l0 + l1) + (l2 + l3).
+/// (δ'', δ''') = Σ_j pairs[j]·z[j] over the base columns, in four independent partial sums
+/// (column j into sum j mod 4) added as (s0 + s1) + (s2 + s3), like `state_product`. Each
+/// z[j] is read on its own (a wide load of values stored one by one waits for the stores).
 #[inline(always)]
-fn derivative_product(rows: &[Row; 2], z: &[f64; NC], quads: usize) -> (f64, f64) {
-    let mut out = [0.0; 2];
-    for (o, row) in out.iter_mut().zip(rows) {
-        let mut lanes = [0.0; 4];
-        for q in 0..quads.min(NB / 4) {
-            for l in 0..4 {
-                lanes[l] += row.0[4 * q + l] * z[4 * q + l];
-            }
+fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
+    let mut s = [[0.0; 2]; 4];
+    for (j, (c, v)) in pairs.iter().zip(z).enumerate() {
+        for r in 0..2 {
+            s[j % 4][r] += c.0[r] * v;
         }
-        *o = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
     }
-    (out[0], out[1])
+    let sum = |r: usize| (s[0][r] + s[1][r]) + (s[2][r] + s[3][r]);
+    (sum(0), sum(1))
 }
 
-/// `derivative_product` in two AVX registers, the lanes summed by one horizontal add and one
-/// add of the halves: the same operations per lane, the same bits.
+/// `derivative_product` in SSE2 registers of two lanes (one per row): the same operations per
+/// lane, the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn derivative_product_avx(rows: &[Row; 2], z: &[f64; NC], quads: usize) -> (f64, f64) {
+unsafe fn derivative_product_avx(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
     use core::arch::x86_64::*;
-    const _: () = assert!(core::mem::align_of::<Row>() == 32);
-    let (a, b) = (rows[0].0.as_ptr(), rows[1].0.as_ptr());
-    let (mut s0, mut s1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-    for q in 0..quads.min(NB / 4) {
-        let v = _mm256_loadu_pd(z.as_ptr().add(4 * q));
-        s0 = _mm256_add_pd(s0, _mm256_mul_pd(_mm256_load_pd(a.add(4 * q)), v));
-        s1 = _mm256_add_pd(s1, _mm256_mul_pd(_mm256_load_pd(b.add(4 * q)), v));
+    const _: () = assert!(core::mem::align_of::<Pair>() == 16);
+    let mut s = [_mm_setzero_pd(); 4];
+    let quads = pairs.chunks_exact(4);
+    let rest = quads.remainder();
+    for (c, v) in quads.zip(z.chunks_exact(4)) {
+        for q in 0..4 {
+            let p = _mm_mul_pd(_mm_load_pd(c[q].0.as_ptr()), _mm_set1_pd(v[q]));
+            s[q] = _mm_add_pd(s[q], p);
+        }
     }
-    // [l0 + l1 of row 0, of row 1, l2 + l3 of row 0, of row 1], then the halves added.
-    let h = _mm256_hadd_pd(s0, s1);
-    let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd(h, 1));
+    let done = pairs.len() - rest.len();
+    for (q, c) in rest.iter().enumerate() {
+        let p = _mm_mul_pd(_mm_load_pd(c.0.as_ptr()), _mm_set1_pd(z[done + q]));
+        s[q] = _mm_add_pd(s[q], p);
+    }
+    let sum = _mm_add_pd(_mm_add_pd(s[0], s[1]), _mm_add_pd(s[2], s[3]));
     let mut out = [0.0; 2];
     _mm_storeu_pd(out.as_mut_ptr(), sum);
     (out[0], out[1])
@@ -606,7 +611,7 @@ impl ExactStepper {
             parameters: *p,
             range: p.range(self.tolerance),
             columns: [Column([0.0; 8]); NC],
-            derivatives: [Row([0.0; NB]); 2],
+            derivatives: [Pair([0.0; 2]); NB],
             tail: [0.0; NC],
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
@@ -623,8 +628,7 @@ impl ExactStepper {
         // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
         for j in 0..NB {
             if let Some(zj) = z_index(j, N) {
-                step.derivatives[0].0[j] = accel[zj];
-                step.derivatives[1].0[j] = jerk[zj];
+                step.derivatives[j].0 = [accel[zj], jerk[zj]];
             }
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
@@ -824,16 +828,15 @@ impl ExactStepper {
         let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
         // δ'', δ''' first (a short product of two rows: the correction inputs wait on them),
         // then the new state over the base, independent of them.
-        let quads = n.div_ceil(4);
         #[cfg(target_arch = "x86_64")]
         let (accel, jerk) = if AVX {
             // SAFETY: AVX only if the CPU has it (`step`).
-            unsafe { derivative_product_avx(&m.derivatives, &z, quads) }
+            unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
         } else {
-            derivative_product(&m.derivatives, &z, quads)
+            derivative_product(&m.derivatives[..n], &z[..n])
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let (accel, jerk) = derivative_product(&m.derivatives, &z, quads);
+        let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
         let product = |columns: &[Column], values: &[f64]| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
@@ -1157,8 +1160,8 @@ mod tests {
             for c in columns.iter_mut() {
                 c.0.iter_mut().for_each(|v| *v = draw());
             }
-            let mut rows = [Row([0.0; NB]); 2];
-            for r in rows.iter_mut() {
+            let mut pairs = [Pair([0.0; 2]); NB];
+            for r in pairs.iter_mut() {
                 r.0.iter_mut().for_each(|v| *v = draw());
             }
             let z: [f64; NC] = core::array::from_fn(|_| draw());
@@ -1175,10 +1178,10 @@ mod tests {
                 let avx = unsafe { state_product_avx(&columns[from..to], &z[from..to]) };
                 assert_eq!(plain.map(f64::to_bits), avx.map(f64::to_bits));
             }
-            for quads in 1..=NB / 4 {
-                let (a, b) = derivative_product(&rows, &z, quads);
+            for n in [1, B_OSC, B_OSC + 2, NB] {
+                let (a, b) = derivative_product(&pairs[..n], &z[..n]);
                 // SAFETY: as above.
-                let (c, d) = unsafe { derivative_product_avx(&rows, &z, quads) };
+                let (c, d) = unsafe { derivative_product_avx(&pairs[..n], &z[..n]) };
                 assert_eq!((a.to_bits(), b.to_bits()), (c.to_bits(), d.to_bits()));
             }
             // SAFETY: as above.

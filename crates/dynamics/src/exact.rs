@@ -304,6 +304,57 @@ unsafe fn derivative_product_avx(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
     (out[0], out[1])
 }
 
+/// v = a (+ b) ∓ the roll growth on x_cw and x_s: `z` from the state (`ADD` false: a − shift,
+/// shift = growth on XCW and XS, else 0) and the state back from z's products (`ADD` true:
+/// (a + b) + shift). In AVX, loads and stores go by aligned pairs, the pairs the state is
+/// stored in: a wide load straddling two narrower stores waits for them to reach the cache
+/// (~15 cycles on the sample's critical chain). The same operations, the same bits.
+#[inline(always)]
+fn shifted<const AVX: bool, const ADD: bool>(
+    a: &[f64],
+    b: Option<&[f64; 8]>,
+    growth: f64,
+    v: &mut [f64],
+) {
+    const _: () = assert!(XCW == 1 && XS == 2);
+    assert!(a.len() >= 8 && v.len() >= 8);
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        use core::arch::x86_64::*;
+        // SAFETY: SSE2 loads and stores within the first 8 elements of a, b and v (checked).
+        unsafe {
+            // _mm_set_pd(high, low): the growth on element 1 of the first pair, 0 of the second.
+            let shifts = [
+                _mm_set_pd(growth, 0.0),
+                _mm_set_pd(0.0, growth),
+                _mm_setzero_pd(),
+                _mm_setzero_pd(),
+            ];
+            for (p, s) in shifts.iter().enumerate() {
+                let mut x = _mm_loadu_pd(a.as_ptr().add(2 * p));
+                if let Some(b) = b {
+                    x = _mm_add_pd(x, _mm_loadu_pd(b.as_ptr().add(2 * p)));
+                }
+                let x = if ADD {
+                    _mm_add_pd(x, *s)
+                } else {
+                    _mm_sub_pd(x, *s)
+                };
+                _mm_storeu_pd(v.as_mut_ptr().add(2 * p), x);
+            }
+        }
+        return;
+    }
+    for i in 0..8 {
+        let s = if i == XCW || i == XS { growth } else { 0.0 };
+        let x = match b {
+            Some(b) => a[i] + b[i],
+            None => a[i],
+        };
+        v[i] = if ADD { x + s } else { x - s };
+    }
+}
+
 /// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 28 dependent additions).
 #[inline(always)]
 fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
@@ -778,12 +829,7 @@ impl ExactStepper {
         let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = [0.0; NC];
-        // Element by element (a block copy then a change of two elements stalls the
-        // store-to-load forwarding).
-        for i in 0..8 {
-            let shift = if i == XCW || i == XS { growth } else { 0.0 };
-            z[i] = y[i] - shift;
-        }
+        shifted::<AVX, false>(&y[..8], None, growth, &mut z);
         z[B_F] = y[F1] + y[F1 + 1];
         z[B_CMD] = plant.force_command[0] + plant.force_command[1];
         z[B_RATE] = plant.radius_rate_sample;
@@ -897,11 +943,26 @@ impl ExactStepper {
         if !closed {
             return false;
         }
-        for i in 0..8 {
-            let shift = if i == XCW || i == XS { growth } else { 0.0 };
-            y[i] = (base[i] + correction[i]) + shift;
-        }
+        shifted::<AVX, true>(&base, Some(&correction), growth, y);
         let a = self.decay;
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            use core::arch::x86_64::*;
+            // As a pair (read as one next sample: `shifted`); the same operations per lane.
+            // SAFETY: SSE2 loads and stores of elements F1, F1 + 1 < N_STATE and of the two
+            // held commands.
+            unsafe {
+                let f = _mm_loadu_pd(y.as_ptr().add(F1));
+                let command = _mm_loadu_pd(plant.force_command.as_ptr());
+                let f = _mm_add_pd(
+                    _mm_mul_pd(_mm_set1_pd(a), f),
+                    _mm_mul_pd(_mm_set1_pd(1.0 - a), command),
+                );
+                _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
+            }
+            self.exact_samples += 1;
+            return true;
+        }
         for i in 0..2 {
             y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
         }

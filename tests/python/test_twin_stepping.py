@@ -52,7 +52,7 @@ def test_a_ticker_thread_keeps_ticking_while_another_thread_steps(config):
     thread.start()
     try:
         started = time.perf_counter()
-        sim.step(2_000_000)  # 250 s of simulated time, about a second of wall time
+        sim.step(5_000_000)  # 625 s of simulated time, about half a second of wall time
         stepped = time.perf_counter() - started
     finally:
         stop.set()

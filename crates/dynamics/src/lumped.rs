@@ -213,6 +213,36 @@ impl Lumped {
     #[inline]
     pub fn hold_command(&mut self, i: usize, command: f64) {
         self.force_command[i] = command;
+        self.follow_command(i, command);
+    }
+
+    /// `hold_command` for both drives at once, the commands stored as one pair: the exact
+    /// step reads them as one (a pair load straddling two separate stores would wait for
+    /// them to reach the cache).
+    #[inline]
+    pub fn hold_commands(&mut self, commands: [f64; 2]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use core::arch::x86_64::*;
+            // One 16-byte store (SSE2, every x86-64): the compiler splits an array copy.
+            // SAFETY: an unaligned store of the two elements of `force_command`.
+            unsafe {
+                let pair = _mm_set_pd(commands[1], commands[0]);
+                _mm_storeu_pd(self.force_command.as_mut_ptr(), pair);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.force_command = commands;
+        }
+        for (i, command) in commands.into_iter().enumerate() {
+            self.follow_command(i, command);
+        }
+    }
+
+    /// What follows drive `i`'s new command (a conventional drive's source or target).
+    #[inline]
+    fn follow_command(&mut self, i: usize, command: f64) {
         if let Some(d) = &mut self.drive.conventional {
             if let crate::drive::Actuator::Pneumatic(c) | crate::drive::Actuator::Hydraulic(c) =
                 &d.actuator

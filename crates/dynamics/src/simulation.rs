@@ -657,9 +657,15 @@ impl Simulation {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
             let out = self.drives[0].step(&machine_inputs).drive;
             let command = self.plant.drive.command(&out);
-            for i in 0..count {
-                self.plant.hold_command(i, command);
-                self.last_outputs[i] = out;
+            if count == 2 {
+                self.plant.hold_commands([command; 2]);
+            } else {
+                for i in 0..count {
+                    self.plant.hold_command(i, command);
+                }
+            }
+            for o in &mut self.last_outputs[..count] {
+                *o = out;
             }
         } else {
             for i in 0..count {

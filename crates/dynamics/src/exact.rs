@@ -50,7 +50,7 @@ pub const MAX_OSCILLATORS: usize = 4;
 /// (in between, the first-order correction of the module doc applies).
 pub const PARAMETER_TOLERANCE: f64 = 1e-4;
 
-const NZ: usize = 19 + 2 * MAX_OSCILLATORS;
+const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
 const Z_CMD: usize = 9;
 const Z_RATE: usize = 10;
@@ -61,23 +61,38 @@ const Z_RHO: usize = 11;
 const Z_NIP: usize = 12;
 const Z_MILL: usize = 15;
 const Z_OSC: usize = 18;
-/// A held 1 carrying the step excitations active over the sample (constant forces, a constant
-/// surface offset).
-const Z_ONE: usize = NZ - 1;
-/// The compact state multiplied per sample: z without ρ (0 at a sample instant), padded with
-/// zeros to a multiple of four.
-const NC: usize = (NZ - 1).div_ceil(4) * 4;
-const C_NIP: usize = Z_NIP - 1;
-const C_MILL: usize = Z_MILL - 1;
-const C_OSC: usize = Z_OSC - 1;
-const C_ONE: usize = Z_ONE - 1;
+/// z is 19 + 2 per oscillator entries (at most `NZ`), the last a held 1 carrying the step
+/// excitations active over the sample (constant forces, a constant surface offset).
+const Z_PLAIN: usize = 19;
 
-/// z index of compact column j.
-fn z_index(j: usize) -> usize {
-    if j < Z_RHO {
-        j
-    } else {
-        j + 1
+/// The compact state multiplied per sample: z without ρ (0 at a sample instant), reordered so
+/// that what is known at the sample instant comes first (the base: the 8 mechanical states,
+/// F, the held command, the retreat rate, the held 1, the oscillators) and the six correction
+/// inputs, which depend on δ'' and δ''' of the base, last; padded with zeros to a multiple of
+/// four. Up to the retreat rate it is z itself; ρ's place takes the held 1.
+const B_F: usize = Z_F;
+const B_CMD: usize = Z_CMD;
+const B_RATE: usize = Z_RATE;
+const B_ONE: usize = Z_RHO;
+const B_OSC: usize = B_ONE + 1;
+/// Base columns at most (a multiple of four).
+const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
+const C_NIP: usize = NB;
+const C_MILL: usize = NB + 3;
+const N_CORRECTION: usize = 6;
+const NC: usize = (NB + N_CORRECTION).div_ceil(4) * 4;
+const _: () = assert!(NB.is_multiple_of(4) && NB == 20);
+
+/// z index of compact column j in a z of `n` entries (its held 1 the last; None: padding).
+fn z_index(j: usize, n: usize) -> Option<usize> {
+    match j {
+        0..B_ONE => Some(j),
+        B_ONE => Some(n - 1),
+        // The oscillators z holds (before its held 1).
+        B_OSC..NB => Some(Z_OSC + j - B_OSC).filter(|&k| k < n - 1),
+        C_NIP..C_MILL => Some(Z_NIP + j - C_NIP),
+        _ if j < C_MILL + 3 => Some(Z_MILL + j - C_MILL),
+        _ => None,
     }
 }
 
@@ -148,15 +163,15 @@ impl Parameters {
         }
     }
 
-    /// Every parameter within `[p·(1 − tol), p/(1 − tol)]` of `reference` (all positive),
-    /// i.e. a relative change |a − b|/max(a, b) of at most `tol`: comparisons only, no
-    /// division per sample.
-    fn within(&self, range: &[(f64, f64); 3], constants: &Constants) -> bool {
-        let v = [self.mill_roll_mass, self.nip_stiffness, self.nip_damping];
+    /// The plant's M_W, C_CW and b_CW each within `[p·(1 − tol), p/(1 − tol)]` of the
+    /// reference `range` was made from (all positive), i.e. a relative change |a − b|/max(a, b)
+    /// of at most `tol`: comparisons only (`&`, no early exit), no division per sample.
+    #[inline(always)]
+    fn holds(range: &[(f64, f64); 3], plant: &Lumped) -> bool {
+        let v = [plant.m_w, plant.k_cw, plant.b_cw];
         v.iter()
             .zip(range)
-            .all(|(x, (lo, hi))| *x >= *lo && *x <= *hi)
-            && self.constants == *constants
+            .fold(true, |ok, (x, (lo, hi))| ok & (*x >= *lo) & (*x <= *hi))
     }
 
     fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
@@ -169,93 +184,178 @@ impl Parameters {
     }
 }
 
-/// Rows of the per-sample product: Φ's 8 mechanical rows, then the rows giving δ'' and δ'''
-/// at the sample instant, then padding to a multiple of four.
-const ROWS: usize = 12;
-const ROW_ACCEL: usize = 8;
-const ROW_JERK: usize = 9;
-
-/// The matrices of one parameter set, column-major over the compact z (a column is 12
-/// contiguous values: one pass over z gives the new state and δ'', δ'''), and the row
-/// bounding the series remainder.
-/// One column of the per-sample product, aligned for whole-register loads.
+/// One column of Φ's 8 mechanical rows over the compact z, aligned for whole-register loads.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
-struct Column([f64; ROWS]);
+struct Column([f64; 8]);
 
+/// One base column of the rows giving δ'' and δ''' at the sample instant, aligned for a
+/// whole-register load.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+struct Pair([f64; 2]);
+
+/// The matrices of one parameter set: Φ's mechanical rows column-major over the compact z,
+/// the rows giving δ'' and δ''' from the base (column-major too), and the row bounding the
+/// series remainder.
 #[derive(Clone, Debug)]
 struct Step {
     parameters: Parameters,
     /// The parameters for which these matrices are used (`PARAMETER_TOLERANCE`).
     range: [(f64, f64); 3],
     columns: [Column; NC],
+    derivatives: [Pair; NB],
     tail: [f64; NC],
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
 }
 
-/// acc += Σ_j columns[j]·z[j], the even and the odd columns summed apart (two independent
-/// chains of additions), then added.
+/// Σ_j columns[j]·z[j] in four independent partial sums (column j into sum j mod 4), added
+/// as (s0 + s1) + (s2 + s3): chains a quarter as long as one running sum.
 #[inline(always)]
-fn accumulate(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
-    let mut odd = [0.0; ROWS];
-    let mut pairs = columns.chunks_exact(2).zip(z.chunks_exact(2));
-    for (c, v) in &mut pairs {
-        for i in 0..ROWS {
-            acc[i] += c[0].0[i] * v[0];
-            odd[i] += c[1].0[i] * v[1];
+fn state_product(columns: &[Column], z: &[f64]) -> [f64; 8] {
+    let mut s = [[0.0; 8]; 4];
+    for (j, (c, v)) in columns.iter().zip(z).enumerate() {
+        for i in 0..8 {
+            s[j % 4][i] += c.0[i] * v;
         }
     }
-    if columns.len() % 2 == 1 {
-        let (c, v) = (&columns[columns.len() - 1], z[columns.len() - 1]);
-        for i in 0..ROWS {
-            acc[i] += c.0[i] * v;
-        }
-    }
-    for i in 0..ROWS {
-        acc[i] += odd[i];
-    }
+    core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
 }
 
-/// `accumulate` in AVX registers (a column is three of them): the same multiplications and
-/// additions in the same order per element (no fused multiply-add), so the result is bit for
-/// bit the SSE2 one.
+/// `state_product` in AVX registers (a column is two of them): the same multiplications and
+/// additions in the same order per element (no fused multiply-add), so the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn accumulate_avx(acc: &mut [f64; ROWS], columns: &[Column], z: &[f64]) {
+unsafe fn state_product_avx(columns: &[Column], z: &[f64]) -> [f64; 8] {
     use core::arch::x86_64::*;
-    const _: () = assert!(ROWS == 12 && core::mem::align_of::<Column>() == 32);
-    let p = acc.as_mut_ptr();
-    let mut even = [
-        _mm256_loadu_pd(p),
-        _mm256_loadu_pd(p.add(4)),
-        _mm256_loadu_pd(p.add(8)),
-    ];
-    let mut odd = [_mm256_setzero_pd(); 3];
-    // a += c·v over the column's three registers (c aligned: `Column` is 32-byte aligned).
+    const _: () = assert!(core::mem::align_of::<Column>() == 32);
+    let mut s = [[_mm256_setzero_pd(); 2]; 4];
+    // s += c·v over the column's two registers (c aligned: `Column` is 32-byte aligned).
     macro_rules! add_column {
-        ($a:expr, $column:expr, $value:expr) => {{
+        ($s:expr, $column:expr, $value:expr) => {{
             let (c, v) = ($column.0.as_ptr(), _mm256_set1_pd($value));
-            for r in 0..3 {
-                $a[r] = _mm256_add_pd($a[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
+            for r in 0..2 {
+                $s[r] = _mm256_add_pd($s[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
             }
         }};
     }
-    let pairs = columns.chunks_exact(2);
-    let last = pairs.remainder().first();
-    for (c, v) in pairs.zip(z.chunks_exact(2)) {
-        add_column!(even, c[0], v[0]);
-        add_column!(odd, c[1], v[1]);
+    let quads = columns.chunks_exact(4);
+    let rest = quads.remainder();
+    for (c, v) in quads.zip(z.chunks_exact(4)) {
+        for q in 0..4 {
+            add_column!(s[q], c[q], v[q]);
+        }
     }
-    if let Some(c) = last {
-        add_column!(even, c, z[columns.len() - 1]);
+    let done = columns.len() - rest.len();
+    for (q, c) in rest.iter().enumerate() {
+        add_column!(s[q], c, z[done + q]);
     }
-    for r in 0..3 {
-        _mm256_storeu_pd(p.add(4 * r), _mm256_add_pd(even[r], odd[r]));
+    let mut out = [0.0; 8];
+    for r in 0..2 {
+        let sum = _mm256_add_pd(
+            _mm256_add_pd(s[0][r], s[1][r]),
+            _mm256_add_pd(s[2][r], s[3][r]),
+        );
+        _mm256_storeu_pd(out.as_mut_ptr().add(4 * r), sum);
+    }
+    out
+}
+
+/// (δ'', δ''') = Σ_j pairs[j]·z[j] over the base columns, in four independent partial sums
+/// (column j into sum j mod 4) added as (s0 + s1) + (s2 + s3), like `state_product`. Each
+/// z[j] is read on its own (a wide load of values stored one by one waits for the stores).
+#[inline(always)]
+fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
+    let mut s = [[0.0; 2]; 4];
+    for (j, (c, v)) in pairs.iter().zip(z).enumerate() {
+        for r in 0..2 {
+            s[j % 4][r] += c.0[r] * v;
+        }
+    }
+    let sum = |r: usize| (s[0][r] + s[1][r]) + (s[2][r] + s[3][r]);
+    (sum(0), sum(1))
+}
+
+/// `derivative_product` in SSE2 registers of two lanes (one per row): the same operations per
+/// lane, the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn derivative_product_avx(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
+    use core::arch::x86_64::*;
+    const _: () = assert!(core::mem::align_of::<Pair>() == 16);
+    let mut s = [_mm_setzero_pd(); 4];
+    let quads = pairs.chunks_exact(4);
+    let rest = quads.remainder();
+    for (c, v) in quads.zip(z.chunks_exact(4)) {
+        for q in 0..4 {
+            let p = _mm_mul_pd(_mm_load_pd(c[q].0.as_ptr()), _mm_set1_pd(v[q]));
+            s[q] = _mm_add_pd(s[q], p);
+        }
+    }
+    let done = pairs.len() - rest.len();
+    for (q, c) in rest.iter().enumerate() {
+        let p = _mm_mul_pd(_mm_load_pd(c.0.as_ptr()), _mm_set1_pd(z[done + q]));
+        s[q] = _mm_add_pd(s[q], p);
+    }
+    let sum = _mm_add_pd(_mm_add_pd(s[0], s[1]), _mm_add_pd(s[2], s[3]));
+    let mut out = [0.0; 2];
+    _mm_storeu_pd(out.as_mut_ptr(), sum);
+    (out[0], out[1])
+}
+
+/// v = a (+ b) ∓ the roll growth on x_cw and x_s: `z` from the state (`ADD` false: a − shift,
+/// shift = growth on XCW and XS, else 0) and the state back from z's products (`ADD` true:
+/// (a + b) + shift). In AVX, loads and stores go by aligned pairs, the pairs the state is
+/// stored in: a wide load straddling two narrower stores waits for them to reach the cache
+/// (~15 cycles on the sample's critical chain). The same operations, the same bits.
+#[inline(always)]
+fn shifted<const AVX: bool, const ADD: bool>(
+    a: &[f64],
+    b: Option<&[f64; 8]>,
+    growth: f64,
+    v: &mut [f64],
+) {
+    const _: () = assert!(XCW == 1 && XS == 2);
+    assert!(a.len() >= 8 && v.len() >= 8);
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        use core::arch::x86_64::*;
+        // SAFETY: SSE2 loads and stores within the first 8 elements of a, b and v (checked).
+        unsafe {
+            // _mm_set_pd(high, low): the growth on element 1 of the first pair, 0 of the second.
+            let shifts = [
+                _mm_set_pd(growth, 0.0),
+                _mm_set_pd(0.0, growth),
+                _mm_setzero_pd(),
+                _mm_setzero_pd(),
+            ];
+            for (p, s) in shifts.iter().enumerate() {
+                let mut x = _mm_loadu_pd(a.as_ptr().add(2 * p));
+                if let Some(b) = b {
+                    x = _mm_add_pd(x, _mm_loadu_pd(b.as_ptr().add(2 * p)));
+                }
+                let x = if ADD {
+                    _mm_add_pd(x, *s)
+                } else {
+                    _mm_sub_pd(x, *s)
+                };
+                _mm_storeu_pd(v.as_mut_ptr().add(2 * p), x);
+            }
+        }
+        return;
+    }
+    for i in 0..8 {
+        let s = if i == XCW || i == XS { growth } else { 0.0 };
+        let x = match b {
+            Some(b) => a[i] + b[i],
+            None => a[i],
+        };
+        v[i] = if ADD { x + s } else { x - s };
     }
 }
 
-/// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 24 dependent additions).
+/// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 28 dependent additions).
 #[inline(always)]
 fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
     let mut lanes = [0.0; 4];
@@ -294,7 +394,14 @@ pub struct ExactStepper {
     steps: bool,
     oscillators: Vec<Oscillator>,
     spans: Vec<Span>,
-    /// Compact columns in use: 17 + 2 per oscillator.
+    /// What `spans` make of the samples [t, t_next] with `form_from ≤ t` and
+    /// `t_next ≤ form_until` (no span starts or stops inside): exact or not, and the steps
+    /// acting (classified again only when a span boundary is passed).
+    form_from: f64,
+    form_until: f64,
+    form_exact: bool,
+    constants: Constants,
+    /// Base columns in use: 12 + 2 per oscillator.
     columns: usize,
     sample_time: f64,
     /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
@@ -320,11 +427,11 @@ fn has_avx() -> bool {
     }
 }
 
-fn row_times(r: &[f64; NZ], m: &Matrix<NZ>) -> [f64; NZ] {
-    let mut out = [0.0; NZ];
-    for k in 0..NZ {
+fn row_times<const N: usize>(r: &[f64; N], m: &Matrix<N>) -> [f64; N] {
+    let mut out = [0.0; N];
+    for k in 0..N {
         if r[k] != 0.0 {
-            for j in 0..NZ {
+            for j in 0..N {
                 out[j] += r[k] * m[k][j];
             }
         }
@@ -428,7 +535,11 @@ impl ExactStepper {
         ExactStepper {
             enabled,
             steps,
-            columns: C_OSC + 2 * oscillators.len(),
+            form_from: f64::INFINITY,
+            form_until: f64::NEG_INFINITY,
+            form_exact: false,
+            constants: [0.0; 5],
+            columns: B_OSC + 2 * oscillators.len(),
             oscillators,
             spans,
             sample_time: c.time.sample_time,
@@ -442,12 +553,12 @@ impl ExactStepper {
     }
 
     /// The row of δ over z, with the surface offset `constants[4]` of the steps acting.
-    fn delta_row(&self, constants: &Constants) -> [f64; NZ] {
-        let mut r = [0.0; NZ];
+    fn delta_row<const N: usize>(&self, constants: &Constants) -> [f64; N] {
+        let mut r = [0.0; N];
         r[XW] = 1.0;
         r[XCW] = -1.0;
         r[Z_RHO] = 1.0;
-        r[Z_ONE] = constants[4];
+        r[N - 1] = constants[4];
         for (i, o) in self.oscillators.iter().enumerate() {
             if o.target == Target::Surface {
                 r[Z_OSC + 2 * i] = 1.0;
@@ -457,16 +568,16 @@ impl ExactStepper {
     }
 
     /// The continuous augmented system matrix A (z' = A·z) at parameters p.
-    fn system_matrix(&self, plant: &Lumped, p: &Parameters) -> Matrix<NZ> {
-        let mut a = [[0.0; NZ]; NZ];
-        let delta = self.delta_row(&p.constants);
+    fn system_matrix<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Matrix<N> {
+        let mut a = [[0.0; N]; N];
+        let delta = self.delta_row::<N>(&p.constants);
         // δ' as a row over z.
-        let mut rate = [0.0; NZ];
+        let mut rate = [0.0; N];
         rate[VW] = 1.0;
         rate[VCW] = -1.0;
         rate[Z_RATE] = 1.0;
         // Forces on the four masses as rows over z.
-        let mut force = [[0.0; NZ]; 4];
+        let mut force = [[0.0; N]; 4];
         for (i, o) in self.oscillators.iter().enumerate() {
             let (s, c) = (Z_OSC + 2 * i, Z_OSC + 2 * i + 1);
             a[s][c] = o.omega;
@@ -480,7 +591,7 @@ impl ExactStepper {
             }
         }
         let (k, b) = (p.nip_stiffness, p.nip_damping);
-        for j in 0..NZ {
+        for j in 0..N {
             let nip = k * delta[j] + b * rate[j];
             force[0][j] -= nip;
             force[1][j] += nip;
@@ -488,7 +599,7 @@ impl ExactStepper {
         force[0][Z_NIP] -= 1.0;
         force[1][Z_NIP] += 1.0;
         for (m, f) in force.iter_mut().zip(&p.constants[..4]) {
-            m[Z_ONE] += f;
+            m[N - 1] += f;
         }
         force[0][XW] -= plant.c_w;
         force[0][VW] -= plant.b_w;
@@ -505,7 +616,7 @@ impl ExactStepper {
         let mass = [p.mill_roll_mass, plant.m_cw, plant.m_s, plant.m_p];
         for i in 0..4 {
             a[i][i + 4] = 1.0;
-            for j in 0..NZ {
+            for j in 0..N {
                 a[i + 4][j] = force[i][j] / mass[i];
             }
         }
@@ -525,8 +636,21 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
+        // z as long as the oscillators need (the matrix exponential costs N³): the unused
+        // oscillator rows and columns are zero, so a longer z gives the same bits (test).
+        match self.oscillators.len() {
+            0 => self.build_sized::<Z_PLAIN>(plant, p),
+            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p),
+            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p),
+            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p),
+            _ => self.build_sized::<NZ>(plant, p),
+        }
+    }
+
+    /// `build` with z of N entries (19 + 2 per oscillator at least).
+    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
         let t = self.sample_time;
-        let a = self.system_matrix(plant, p);
+        let a = self.system_matrix::<N>(plant, p);
         let mut at = a;
         for row in at.iter_mut() {
             for v in row.iter_mut() {
@@ -537,26 +661,31 @@ impl ExactStepper {
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),
-            columns: [Column([0.0; ROWS]); NC],
+            columns: [Column([0.0; 8]); NC],
+            derivatives: [Pair([0.0; 2]); NB],
             tail: [0.0; NC],
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
-        for j in 0..NZ - 1 {
-            for i in 0..8 {
-                step.columns[j].0[i] = phi[i][z_index(j)];
+        for j in 0..NC {
+            if let Some(zj) = z_index(j, N) {
+                for i in 0..8 {
+                    step.columns[j].0[i] = phi[i][zj];
+                }
             }
         }
-        let delta_row = self.delta_row(&p.constants);
+        let delta_row = self.delta_row::<N>(&p.constants);
         let accel = row_times(&delta_row, &mul(&a, &a));
         let jerk = row_times(&accel, &a);
-        for j in 0..NZ - 1 {
-            step.columns[j].0[ROW_ACCEL] = accel[z_index(j)];
-            step.columns[j].0[ROW_JERK] = jerk[z_index(j)];
+        // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
+        for j in 0..NB {
+            if let Some(zj) = z_index(j, N) {
+                step.derivatives[j].0 = [accel[zj], jerk[zj]];
+            }
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
         let (k, b) = (p.nip_stiffness, p.nip_damping);
-        let next = |w: &[f64; NZ], n: usize| {
+        let next = |w: &[f64; N], n: usize| {
             let mut out = row_times(w, &at);
             for v in out.iter_mut() {
                 *v /= n as f64;
@@ -564,12 +693,12 @@ impl ExactStepper {
             out
         };
         let mut w_n = next(&next(&delta_row, 1), 2);
-        let mut tail = [0.0; NZ];
+        let mut tail = [0.0; N];
         let mut converged = false;
         for n in 2..=SERIES_TERMS {
             let w_next = next(&w_n, n + 1);
             let mut largest_ratio: f64 = 0.0;
-            for j in 0..NZ {
+            for j in 0..N {
                 let term = k * w_n[j].abs() + b * w_next[j].abs() * (n + 1) as f64 / t;
                 tail[j] += term;
                 if term > 0.0 {
@@ -582,14 +711,50 @@ impl ExactStepper {
             }
             w_n = w_next;
         }
-        for j in 0..NZ - 1 {
-            step.tail[j] = if converged {
-                tail[z_index(j)]
-            } else {
-                f64::INFINITY
-            };
+        for j in 0..NC {
+            if let Some(zj) = z_index(j, N) {
+                step.tail[j] = if converged { tail[zj] } else { f64::INFINITY };
+            }
         }
         step
+    }
+
+    /// What the spans make of the sample [t, t_next]: exact (with the steps acting summed in
+    /// `constants`) or RK4, and the span of samples over which that holds (until the next
+    /// span boundary). Matrices made for other steps are dropped.
+    #[cold]
+    #[inline(never)]
+    fn classify(&mut self, t: f64, t_next: f64) {
+        let mut constants = [0.0; 5];
+        let (mut exact, mut until) = (true, f64::INFINITY);
+        for s in &self.spans {
+            if t_next <= s.start {
+                until = until.min(s.start);
+                continue;
+            }
+            if t >= s.stop {
+                continue;
+            }
+            let active = t >= s.start && t_next <= s.stop;
+            // Active: so until it stops; starting or stopping inside: this sample only.
+            until = until.min(if active { s.stop } else { t_next });
+            match s.form {
+                Form::Sine if active => {}
+                Form::Constant(target, amplitude) if active => constants[target] += amplitude,
+                _ => exact = false,
+            }
+        }
+        self.form_from = t;
+        self.form_until = until;
+        self.form_exact = exact;
+        if self
+            .step
+            .as_ref()
+            .is_some_and(|m| m.parameters.constants != constants)
+        {
+            self.step = None;
+        }
+        self.constants = constants;
     }
 
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
@@ -599,46 +764,79 @@ impl ExactStepper {
         if !self.enabled {
             return false;
         }
-        let mut constants = [0.0; 5];
-        for s in &self.spans {
-            if t_next <= s.start || t >= s.stop {
-                continue;
-            }
-            let active = t >= s.start && t_next <= s.stop;
-            match s.form {
-                Form::Sine if active => {}
-                Form::Constant(target, amplitude) if active => constants[target] += amplitude,
-                _ => return false,
-            }
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: the CPU has AVX (checked at construction).
+            return unsafe { self.step_avx(plant, t, t_next, y) };
         }
-        let now = Parameters::of_sample(plant, constants);
-        let stale = match &self.step {
-            Some(m) => !now.within(&m.range, &m.parameters.constants),
-            None => true,
+        self.step_with::<false>(plant, t, t_next, y)
+    }
+
+    /// `step` compiled for AVX, the products inlined into it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn step_avx(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
+        self.step_with::<true>(plant, t, t_next, y)
+    }
+
+    /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way),
+    /// specialised to the number of base columns in use (products of a fixed length, unrolled).
+    #[inline(always)]
+    fn step_with<const AVX: bool>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+    ) -> bool {
+        match self.columns {
+            B_OSC => self.step_sized::<AVX, B_OSC>(plant, t, t_next, y),
+            14 => self.step_sized::<AVX, 14>(plant, t, t_next, y),
+            16 => self.step_sized::<AVX, 16>(plant, t, t_next, y),
+            18 => self.step_sized::<AVX, 18>(plant, t, t_next, y),
+            _ => self.step_sized::<AVX, NB>(plant, t, t_next, y),
+        }
+    }
+
+    /// `step_with` with `COLUMNS` base columns (`self.columns`).
+    #[inline(always)]
+    fn step_sized<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+    ) -> bool {
+        if !(t >= self.form_from && t_next <= self.form_until) {
+            self.classify(t, t_next);
+        }
+        if !self.form_exact {
+            return false;
+        }
+        let fresh = match &self.step {
+            Some(m) => Parameters::holds(&m.range, plant),
+            None => false,
         };
-        if stale {
+        if !fresh {
+            let now = Parameters::of_sample(plant, self.constants);
             self.step = Some(Box::new(self.build(plant, &now)));
             self.refreshes += 1;
         }
         let Some(m) = &self.step else {
             return false;
         };
-        let n = self.columns;
+        let constants = &self.constants;
+        let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = [0.0; NC];
-        // Element by element (a block copy then a change of two elements stalls the
-        // store-to-load forwarding).
-        for i in 0..8 {
-            let shift = if i == XCW || i == XS { growth } else { 0.0 };
-            z[i] = y[i] - shift;
-        }
-        z[Z_F] = y[F1] + y[F1 + 1];
-        z[Z_CMD] = plant.force_command[0] + plant.force_command[1];
-        z[Z_RATE] = plant.radius_rate_sample;
+        shifted::<AVX, false>(&y[..8], None, growth, &mut z);
+        z[B_F] = y[F1] + y[F1 + 1];
+        z[B_CMD] = plant.force_command[0] + plant.force_command[1];
+        z[B_RATE] = plant.radius_rate_sample;
         let (mut surface, mut surface_rate) = (constants[4], 0.0);
         let mut mill_force = [constants[0], 0.0, 0.0];
         if self.steps {
-            z[C_ONE] = 1.0;
+            z[B_ONE] = 1.0;
         }
         for (i, o) in self.oscillators.iter().enumerate() {
             if t < o.start || t >= o.stop {
@@ -657,8 +855,8 @@ impl ExactStepper {
                     (amplitude * s, amplitude * c)
                 }
             };
-            z[C_OSC + 2 * i] = s;
-            z[C_OSC + 2 * i + 1] = c;
+            z[B_OSC + 2 * i] = s;
+            z[B_OSC + 2 * i + 1] = c;
             match o.target {
                 Target::Surface => {
                     surface += s;
@@ -673,26 +871,27 @@ impl ExactStepper {
             }
         }
         let delta = surface + z[XW] - z[XCW];
-        let rate = z[Z_RATE] + surface_rate + z[VW] - z[VCW];
-        // One pass over z without the correction inputs (still 0): the new state and δ'', δ'''.
-        let avx = self.avx;
-        let product = |acc: &mut [f64; ROWS], z: &[f64; NC], from: usize, to: usize| {
-            let (columns, values) = (&m.columns[from..to], &z[from..to]);
-            #[cfg(target_arch = "x86_64")]
-            if avx {
-                // SAFETY: the CPU has AVX (checked at construction).
-                unsafe { accumulate_avx(acc, columns, values) };
-                return;
-            }
-            accumulate(acc, columns, values);
+        let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
+        // δ'', δ''' first (a short product of two rows: the correction inputs wait on them),
+        // then the new state over the base, independent of them.
+        #[cfg(target_arch = "x86_64")]
+        let (accel, jerk) = if AVX {
+            // SAFETY: AVX only if the CPU has it (`step`).
+            unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
+        } else {
+            derivative_product(&m.derivatives[..n], &z[..n])
         };
-        let mut acc = [0.0; ROWS];
-        product(&mut acc, &z, 0, C_NIP);
-        product(&mut acc, &z, C_OSC, n);
-        if self.steps {
-            product(&mut acc, &z, C_ONE, C_ONE + 1);
-        }
-        let (accel, jerk) = (acc[ROW_ACCEL], acc[ROW_JERK]);
+        #[cfg(not(target_arch = "x86_64"))]
+        let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
+        let product = |columns: &[Column], values: &[f64]| {
+            #[cfg(target_arch = "x86_64")]
+            if AVX {
+                // SAFETY: as above.
+                return unsafe { state_product_avx(columns, values) };
+            }
+            state_product(columns, values)
+        };
+        let base = product(&m.columns[..n], &z[..n]);
         // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
         // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
         // order of the tolerance, is left out of the δ derivatives it multiplies).
@@ -716,13 +915,14 @@ impl ExactStepper {
                 z[C_MILL + i] = inverse_mass_change * f;
             }
         }
+        let range = C_NIP..C_NIP + N_CORRECTION;
+        let correction = product(&m.columns[range.clone()], &z[range]);
         // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
         // the round-off of δ and the second-order rest of the parameter correction.
-        // Four independent sums: no chain of 25 dependent additions.
         let remainder = {
             #[cfg(target_arch = "x86_64")]
-            if avx {
-                // SAFETY: the CPU has AVX (checked at construction).
+            if AVX {
+                // SAFETY: as above.
                 unsafe { remainder_avx(&m.tail, &z) }
             } else {
                 remainder(&m.tail, &z)
@@ -732,21 +932,37 @@ impl ExactStepper {
         };
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
+        // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
+        // that NaN (a diverging state) also falls back to RK4.
+        let mut closed = true;
         for sign in [1.0, -1.0] {
             let g = k * delta - sign * b * rate;
             let g_rate = k * rate - sign * b * accel;
-            // Written so that NaN (a diverging state) also falls back to RK4.
-            let closed = g + (g_rate * h).min(0.0) > margin;
-            if !closed {
-                return false;
-            }
+            closed &= g + (g_rate * h).min(0.0) > margin;
         }
-        product(&mut acc, &z, C_NIP, C_OSC);
-        for i in 0..8 {
-            let shift = if i == XCW || i == XS { growth } else { 0.0 };
-            y[i] = acc[i] + shift;
+        if !closed {
+            return false;
         }
+        shifted::<AVX, true>(&base, Some(&correction), growth, y);
         let a = self.decay;
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            use core::arch::x86_64::*;
+            // As a pair (read as one next sample: `shifted`); the same operations per lane.
+            // SAFETY: SSE2 loads and stores of elements F1, F1 + 1 < N_STATE and of the two
+            // held commands.
+            unsafe {
+                let f = _mm_loadu_pd(y.as_ptr().add(F1));
+                let command = _mm_loadu_pd(plant.force_command.as_ptr());
+                let f = _mm_add_pd(
+                    _mm_mul_pd(_mm_set1_pd(a), f),
+                    _mm_mul_pd(_mm_set1_pd(1.0 - a), command),
+                );
+                _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
+            }
+            self.exact_samples += 1;
+            return true;
+        }
         for i in 0..2 {
             y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
         }
@@ -1001,29 +1217,78 @@ mod tests {
             unit * 10f64.powi((seed % 31) as i32 - 15)
         };
         for _ in 0..200 {
-            let mut columns = [Column([0.0; ROWS]); NC];
+            let mut columns = [Column([0.0; 8]); NC];
             for c in columns.iter_mut() {
                 c.0.iter_mut().for_each(|v| *v = draw());
+            }
+            let mut pairs = [Pair([0.0; 2]); NB];
+            for r in pairs.iter_mut() {
+                r.0.iter_mut().for_each(|v| *v = draw());
             }
             let z: [f64; NC] = core::array::from_fn(|_| draw());
             let tail: [f64; NC] = core::array::from_fn(|_| draw().abs());
             for (from, to) in [
-                (0, C_NIP),
-                (C_OSC, C_OSC),
-                (C_OSC, NC),
-                (C_NIP, C_OSC),
+                (0, NB),
+                (0, B_OSC + 2),
+                (C_NIP, C_NIP + N_CORRECTION),
                 (0, 1),
+                (3, 3),
             ] {
-                let start: [f64; ROWS] = core::array::from_fn(|_| draw());
-                let (mut plain, mut avx) = (start, start);
-                accumulate(&mut plain, &columns[from..to], &z[from..to]);
+                let plain = state_product(&columns[from..to], &z[from..to]);
                 // SAFETY: the CPU has AVX (checked above).
-                unsafe { accumulate_avx(&mut avx, &columns[from..to], &z[from..to]) };
+                let avx = unsafe { state_product_avx(&columns[from..to], &z[from..to]) };
                 assert_eq!(plain.map(f64::to_bits), avx.map(f64::to_bits));
+            }
+            for n in [1, B_OSC, B_OSC + 2, NB] {
+                let (a, b) = derivative_product(&pairs[..n], &z[..n]);
+                // SAFETY: as above.
+                let (c, d) = unsafe { derivative_product_avx(&pairs[..n], &z[..n]) };
+                assert_eq!((a.to_bits(), b.to_bits()), (c.to_bits(), d.to_bits()));
             }
             // SAFETY: as above.
             let avx = unsafe { remainder_avx(&tail, &z) };
             assert_eq!(remainder(&tail, &z).to_bits(), avx.to_bits());
+        }
+    }
+
+    #[test]
+    fn the_avx_build_steps_as_the_plain_one_bit_for_bit() {
+        // The whole exact sample compiled with and without AVX: the same run, the same bits.
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut runs = Vec::new();
+        for avx in [false, has_avx()] {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.avx = avx;
+            sim.run(|_| true).unwrap();
+            assert!(sim.exact.exact_samples > 7000);
+            runs.push((sim.recorder.data.clone(), sim.state));
+        }
+        assert_eq!(runs[0], runs[1]);
+    }
+
+    #[test]
+    fn the_matrices_of_a_z_sized_to_the_oscillators_are_those_of_the_longest_bit_for_bit() {
+        // One sine on the contact roll, steps on the contact roll and the surface acting.
+        let c = config("auto", 4, false, 1000.0, "");
+        let sim = Simulation::new(&c).unwrap();
+        let stepper = ExactStepper::new(&c, &sim.plant);
+        assert_eq!(stepper.oscillators.len(), 1);
+        for constants in [[0.0; 5], [0.0, 500.0, 0.0, 0.0, 2e-5]] {
+            let p = Parameters::of_sample(&sim.plant, constants);
+            let short = stepper.build(&sim.plant, &p);
+            let long = stepper.build_sized::<NZ>(&sim.plant, &p);
+            let bits = |m: &Step| {
+                let mut v: Vec<u64> = m
+                    .columns
+                    .iter()
+                    .flat_map(|c| c.0)
+                    .map(f64::to_bits)
+                    .collect();
+                v.extend(m.derivatives.iter().flat_map(|r| r.0).map(f64::to_bits));
+                v.extend(m.tail.iter().map(|x| x.to_bits()));
+                v
+            };
+            assert_eq!(bits(&short), bits(&long));
         }
     }
 

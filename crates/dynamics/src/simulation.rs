@@ -657,9 +657,15 @@ impl Simulation {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
             let out = self.drives[0].step(&machine_inputs).drive;
             let command = self.plant.drive.command(&out);
-            for i in 0..count {
-                self.plant.hold_command(i, command);
-                self.last_outputs[i] = out;
+            if count == 2 {
+                self.plant.hold_commands([command; 2]);
+            } else {
+                for i in 0..count {
+                    self.plant.hold_command(i, command);
+                }
+            }
+            for o in &mut self.last_outputs[..count] {
+                *o = out;
             }
         } else {
             for i in 0..count {
@@ -715,8 +721,10 @@ impl Simulation {
 
         let t_start = self.t;
         let before = self.state;
-        // The last substep ends exactly on the next sample instant (no drift over hours).
-        let t_next = self.plant.t0 + (self.sample + 1) as f64 * self.sample_time;
+        // The last substep ends exactly on the next sample instant (no drift over hours): t
+        // from the sample count (as i64: one conversion instruction, the same value below
+        // 2⁶³ samples).
+        let t_next = self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time;
         if self
             .exact
             .step(&self.plant, t_start, t_next, &mut self.state)
@@ -773,8 +781,8 @@ impl Simulation {
             self.input_at_sample = Some(u);
         }
         self.sample += 1;
-        // Recompute t from the sample count so hours of winding carry no drift.
-        self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
+        // t from the sample count (`t_next`) so hours of winding carry no drift.
+        self.t = t_next;
         // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
         // state instead of integrating to 1e300.
         // Every element compared (`&`, no early exit): one well-predicted branch.

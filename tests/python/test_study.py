@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from contactroll import Result
 from contactroll.cli import main
 from contactroll.study import load_study, run_study
 
@@ -155,6 +156,41 @@ def test_keep_results_writes_each_case_result_folder_and_the_metrics_are_its_sum
         assert row["gain_margin_db"] == pytest.approx(s["damping_loop"]["gain_margin_db"])
         after_touch = 3500.5 - s["first_touch"]  # small-winder ends at 3500.5 s
         assert row["bouncing_fraction"] == pytest.approx(s["bounce_time_lost"] / after_touch)
+
+
+def test_a_study_of_the_distributed_model_on_two_workers_measures_what_its_runs_summarise(
+    tmp_path,
+):
+    """The distributed scenario goes to the workers (it pickles) and its cases run in the
+    distributed simulator: each row is the summary of the same case simulated on its own,
+    the margins the in-phase loop's of the two drives."""
+    from contactroll import load_scenario, simulate
+
+    body = (
+        'keep = "results"\nmetrics = ["bouncing", "largest_gap", "nip_force_variation", '
+        '"margins"]\n[[parameter]]\nname = "drive.damping_constant"\n'
+        'values = ["2000 N*s/m", "50000 N*s/m"]\n'
+    )
+    path = tmp_path / "d.toml"
+    path.write_text('scenario = "paper-winder-rocking"\n' + body)
+    out = tmp_path / "out"
+    run_study(load_study(path), out, workers=2, progress=False)
+    table = pd.read_parquet(out / "study.parquet").sort_values("drive.damping_constant")
+    assert list(table["status"]) == ["ok", "ok"]
+    assert list(table["bouncing"]) == [True, False]  # docs/distributed.md: the knock at y = 2 m
+    base = load_scenario("paper-winder-rocking")
+    for _, row in table.iterrows():
+        alone = simulate(
+            base.with_changes({"drive.damping_constant": row["drive.damping_constant"]})
+        )
+        s = alone.summary
+        assert row["bounce_count"] == s["bounce_count"]
+        gap = s["bounce_largest_gap"]
+        assert row["largest_gap_m"] == (0.0 if gap is None else -gap["min_delta"])
+        assert row["nip_force_variation_n"] == pytest.approx(s["peak_dynamic"]["f_nip"])
+        assert row["gain_margin_db"] == pytest.approx(s["damping_loop"]["gain_margin_db"])
+        kept = Result.load(out / "cases" / row["case"])
+        assert kept.nodes is not None and kept.summary["bounce_count"] == s["bounce_count"]
 
 
 SLOW = """

@@ -5,6 +5,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use contactroll_dynamics::distributed::simulation::DistributedSimulation;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::{BounceEvent, Config, CoreError, Simulation, Stats};
 
@@ -182,10 +183,45 @@ fn keep_freed_memory() {
     }
 }
 
-/// Run many lumped core configs (JSON, each checked in full by the core) with the GIL
-/// released per case, and hand back only what a study measures: per case a dict with
-/// `events`, `stats`, `peaks` (for each name in `peaks`, the largest deviation of that column
-/// from its mean over the config's analysis window, samples with t0 ≤ t ≤ t1, as
+/// What a study reads of one finished run, of either model.
+struct MeasuredRun {
+    data: Vec<Vec<f64>>,
+    events: Vec<BounceEvent>,
+    /// Where along the width each event's deepest gap was (the distributed model).
+    positions: Option<Vec<f64>>,
+    stats: Stats,
+    exact_samples: u64,
+}
+
+/// Run one core config to its end: the lumped `Simulation`, or the distributed one for
+/// `model = "distributed"`.
+fn run_to_end(config: &Config) -> Result<MeasuredRun, CoreError> {
+    if config.model == "distributed" {
+        let mut sim = DistributedSimulation::new(config)?;
+        sim.run(|_| true)?;
+        return Ok(MeasuredRun {
+            data: std::mem::take(&mut sim.recorder.data),
+            events: std::mem::take(&mut sim.events),
+            positions: Some(std::mem::take(&mut sim.event_positions)),
+            stats: sim.stats.clone(),
+            exact_samples: sim.exact.exact_samples,
+        });
+    }
+    let mut sim = Simulation::new(config)?;
+    sim.run(|_| true)?;
+    Ok(MeasuredRun {
+        data: std::mem::take(&mut sim.recorder.data),
+        events: std::mem::take(&mut sim.events),
+        positions: None,
+        stats: sim.stats.clone(),
+        exact_samples: sim.exact.exact_samples,
+    })
+}
+
+/// Run many core configs (JSON, each checked in full by the core; lumped or distributed)
+/// with the GIL released per case, and hand back only what a study measures: per case a dict
+/// with `events`, `stats`, `peaks` (for each name in `peaks`, the largest deviation of that
+/// column from its mean over the config's analysis window, samples with t0 ≤ t ≤ t1, as
 /// `summary.json`'s `peak_dynamic`) and `columns` (only those named in `columns`); or the
 /// exception of a config the core refuses or a run that fails, as a value.
 #[pyfunction]
@@ -203,16 +239,9 @@ pub(crate) fn run_measured(
         let run = py.allow_threads(|| {
             let started = std::time::Instant::now();
             let config = Config::from_json(json)?;
-            if config.model != "lumped" {
-                return Err(CoreError::Config(format!(
-                    "model: '{}' is not the lumped model (run_measured runs lumped cases)",
-                    config.model
-                )));
-            }
-            let mut sim = Simulation::new(&config)?;
-            sim.run(|_| true)?;
+            let sim = run_to_end(&config)?;
             let wall = started.elapsed().as_secs_f64();
-            let data = &sim.recorder.data;
+            let data = &sim.data;
             let [t0, t1] = config
                 .time
                 .analysis_window
@@ -228,11 +257,9 @@ pub(crate) fn run_measured(
         match run {
             Ok((sim, wall, found)) => {
                 let case = PyDict::new_bound(py);
-                case.set_item("events", events(py, &sim.events, None)?)?;
-                case.set_item(
-                    "stats",
-                    stats(py, &sim.stats, sim.exact.exact_samples, wall)?,
-                )?;
+                let positions = sim.positions.as_deref();
+                case.set_item("events", events(py, &sim.events, positions)?)?;
+                case.set_item("stats", stats(py, &sim.stats, sim.exact_samples, wall)?)?;
                 let p = PyDict::new_bound(py);
                 for (name, v) in peaks.iter().zip(found) {
                     p.set_item(name, v)?;
@@ -240,7 +267,7 @@ pub(crate) fn run_measured(
                 case.set_item("peaks", p)?;
                 let c = PyDict::new_bound(py);
                 for (name, &i) in columns.iter().zip(&kept_at) {
-                    c.set_item(name, PyArray1::from_slice_bound(py, &sim.recorder.data[i]))?;
+                    c.set_item(name, PyArray1::from_slice_bound(py, &sim.data[i]))?;
                 }
                 case.set_item("columns", c)?;
                 out.append(case)?;

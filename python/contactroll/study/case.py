@@ -77,6 +77,10 @@ def run_chunk(
             sim = compile_scenario(scenario) if needs_sim else None
             row.update(measure(CaseRun(echo, out, scenario, sim), metrics))
             if keep_results:
+                if scenario.model == "distributed":
+                    # The result folder holds nodes.parquet and the open fraction, which
+                    # run_measured does not hand back: the case runs once more in full.
+                    out = sim.run()
                 row["result"] = result_of(scenario, sim, out)
         except Exception as exc:  # noqa: BLE001 - as above
             row.update(status=FAILED, error=_one_line(exc))

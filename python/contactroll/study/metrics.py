@@ -49,9 +49,11 @@ class CaseRun:
 
     @cached_property
     def damping_loop(self) -> dict[str, Any]:
-        from ..simulate import damping_loop_summary
+        from ..simulate import damping_loop_summary, distributed_damping_loop
 
         t0, t1 = self.echo["time"]["analysis_window"]
+        if self.scenario.model == "distributed":  # the two drives' in-phase and rocking loops
+            return distributed_damping_loop(self.scenario, 0.5 * (t0 + t1))
 
         def linearised(t: float, damping: bool) -> np.ndarray:
             return np.asarray(self.sim.linearised(t, damping))

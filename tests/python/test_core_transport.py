@@ -4,6 +4,7 @@ and many small cases go to the core in one call."""
 
 from __future__ import annotations
 
+import functools
 import json
 import pickle
 import threading
@@ -92,12 +93,20 @@ def test_run_many_gives_what_run_gives_and_keeps_going_past_a_failure():
         assert len(one["events"]) == len(single["events"])
 
 
-def test_run_many_lets_other_threads_run():
-    sims = [_core.Simulator(_long_run_config(20.0)) for _ in range(3)]
+@pytest.mark.parametrize("entry", ["run_many", "run_measured"])
+def test_the_batch_entries_let_other_threads_run(entry):
+    # Runs long enough (3 × 60 s of the winder, ~0.1 s) that a loaded machine's scheduling
+    # stalls stay well below the bound; a held GIL would stall this thread for all of it.
+    configs = [_long_run_config(60.0) for _ in range(3)]
+    if entry == "run_many":
+        sims = [_core.Simulator(c) for c in configs]
+        work = functools.partial(_core.run_many, sims)
+    else:
+        work = functools.partial(_core.run_measured, configs, ["x_cw"], [])
     started = time.perf_counter()
-    _core.run_many(sims)
+    work()
     alone = time.perf_counter() - started
-    assert _largest_stall_while(lambda: _core.run_many(sims)) < 0.3 * alone
+    assert _largest_stall_while(work) < 0.3 * alone
 
 
 @pytest.mark.parametrize("bad", [[1], ["x"]])

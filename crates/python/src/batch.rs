@@ -183,39 +183,46 @@ fn keep_freed_memory() {
     }
 }
 
-/// What a study reads of one finished run, of either model.
-struct MeasuredRun {
-    data: Vec<Vec<f64>>,
-    events: Vec<BounceEvent>,
-    /// Where along the width each event's deepest gap was (the distributed model).
-    positions: Option<Vec<f64>>,
-    stats: Stats,
-    exact_samples: u64,
+/// A finished run of either model.
+enum Finished {
+    Lumped(Box<Simulation>),
+    Distributed(Box<DistributedSimulation>),
 }
 
-/// Run one core config to its end: the lumped `Simulation`, or the distributed one for
-/// `model = "distributed"`.
-fn run_to_end(config: &Config) -> Result<MeasuredRun, CoreError> {
-    if config.model == "distributed" {
-        let mut sim = DistributedSimulation::new(config)?;
+impl Finished {
+    /// Run one core config to its end: the lumped `Simulation`, or the distributed one for
+    /// `model = "distributed"`.
+    fn run(config: &Config) -> Result<Finished, CoreError> {
+        if config.model == "distributed" {
+            let mut sim = DistributedSimulation::new(config)?;
+            sim.run(|_| true)?;
+            return Ok(Finished::Distributed(Box::new(sim)));
+        }
+        let mut sim = Simulation::new(config)?;
         sim.run(|_| true)?;
-        return Ok(MeasuredRun {
-            data: std::mem::take(&mut sim.recorder.data),
-            events: std::mem::take(&mut sim.events),
-            positions: Some(std::mem::take(&mut sim.event_positions)),
-            stats: sim.stats.clone(),
-            exact_samples: sim.exact.exact_samples,
-        });
+        Ok(Finished::Lumped(Box::new(sim)))
     }
-    let mut sim = Simulation::new(config)?;
-    sim.run(|_| true)?;
-    Ok(MeasuredRun {
-        data: std::mem::take(&mut sim.recorder.data),
-        events: std::mem::take(&mut sim.events),
-        positions: None,
-        stats: sim.stats.clone(),
-        exact_samples: sim.exact.exact_samples,
-    })
+
+    fn data(&self) -> &[Vec<f64>] {
+        match self {
+            Finished::Lumped(sim) => &sim.recorder.data,
+            Finished::Distributed(sim) => &sim.recorder.data,
+        }
+    }
+
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        match self {
+            Finished::Lumped(sim) => events(py, &sim.events, None),
+            Finished::Distributed(sim) => events(py, &sim.events, Some(&sim.event_positions)),
+        }
+    }
+
+    fn stats<'py>(&self, py: Python<'py>, wall: f64) -> PyResult<Bound<'py, PyDict>> {
+        match self {
+            Finished::Lumped(sim) => stats(py, &sim.stats, sim.exact.exact_samples, wall),
+            Finished::Distributed(sim) => stats(py, &sim.stats, sim.exact.exact_samples, wall),
+        }
+    }
 }
 
 /// Run many core configs (JSON, each checked in full by the core; lumped or distributed)
@@ -223,13 +230,17 @@ fn run_to_end(config: &Config) -> Result<MeasuredRun, CoreError> {
 /// with `events`, `stats`, `peaks` (for each name in `peaks`, the largest deviation of that
 /// column from its mean over the config's analysis window, samples with t0 ≤ t ≤ t1, as
 /// `summary.json`'s `peak_dynamic`) and `columns` (only those named in `columns`); or the
-/// exception of a config the core refuses or a run that fails, as a value.
+/// exception of a config the core refuses or a run that fails, as a value. With `nodes`, a
+/// distributed case also gives what its `DistributedSimulator.run` gives beyond the lumped
+/// output (`nodes`, the `open_fraction` column, the reduction's stats): a result folder's worth.
 #[pyfunction]
+#[pyo3(signature = (configs, peaks, columns, nodes=false))]
 pub(crate) fn run_measured(
     py: Python<'_>,
     configs: Vec<String>,
     peaks: Vec<String>,
     columns: Vec<String>,
+    nodes: bool,
 ) -> PyResult<PyObject> {
     let peak_at = column_indices(&peaks)?;
     let kept_at = column_indices(&columns)?;
@@ -239,9 +250,9 @@ pub(crate) fn run_measured(
         let run = py.allow_threads(|| {
             let started = std::time::Instant::now();
             let config = Config::from_json(json)?;
-            let sim = run_to_end(&config)?;
+            let sim = Finished::run(&config)?;
             let wall = started.elapsed().as_secs_f64();
-            let data = &sim.data;
+            let data = sim.data();
             let [t0, t1] = config
                 .time
                 .analysis_window
@@ -257,9 +268,8 @@ pub(crate) fn run_measured(
         match run {
             Ok((sim, wall, found)) => {
                 let case = PyDict::new_bound(py);
-                let positions = sim.positions.as_deref();
-                case.set_item("events", events(py, &sim.events, positions)?)?;
-                case.set_item("stats", stats(py, &sim.stats, sim.exact_samples, wall)?)?;
+                case.set_item("events", sim.events(py)?)?;
+                let stats = sim.stats(py, wall)?;
                 let p = PyDict::new_bound(py);
                 for (name, v) in peaks.iter().zip(found) {
                     p.set_item(name, v)?;
@@ -267,9 +277,13 @@ pub(crate) fn run_measured(
                 case.set_item("peaks", p)?;
                 let c = PyDict::new_bound(py);
                 for (name, &i) in columns.iter().zip(&kept_at) {
-                    c.set_item(name, PyArray1::from_slice_bound(py, &sim.data[i]))?;
+                    c.set_item(name, PyArray1::from_slice_bound(py, &sim.data()[i]))?;
+                }
+                if let (true, Finished::Distributed(d)) = (nodes, &sim) {
+                    crate::distributed::add_outputs(py, d, &case, &c, &stats)?;
                 }
                 case.set_item("columns", c)?;
+                case.set_item("stats", stats)?;
                 out.append(case)?;
             }
             Err(e) => out.append(to_py_err(e).value_bound(py))?,

@@ -71,6 +71,34 @@ fn matrix<'py>(py: Python<'py>, cols: usize, data: &[f64]) -> PyResult<Bound<'py
     data.to_pyarray_bound(py).reshape([rows, cols])
 }
 
+/// What a distributed run gives beyond the lumped run's output: the line's open fraction as a
+/// column, the node recording (`nodes`: t, y, both rolls' displacements and the line load per
+/// node) and the reduction's statistics.
+pub(crate) fn add_outputs<'py>(
+    py: Python<'py>,
+    sim: &DistributedSimulation,
+    out: &Bound<'py, PyDict>,
+    columns: &Bound<'py, PyDict>,
+    stats: &Bound<'py, PyDict>,
+) -> PyResult<()> {
+    columns.set_item(
+        "open_fraction",
+        PyArray1::from_slice_bound(py, &sim.open_fraction),
+    )?;
+    let nodes = PyDict::new_bound(py);
+    let rec = &sim.nodes;
+    nodes.set_item("t", PyArray1::from_slice_bound(py, &rec.t))?;
+    nodes.set_item("y", PyArray1::from_slice_bound(py, &sim.plant.winder.y))?;
+    let n = sim.plant.nodes;
+    nodes.set_item("contact_roll", matrix(py, n, &rec.contact_roll)?)?;
+    nodes.set_item("mill_roll", matrix(py, n, &rec.mill_roll)?)?;
+    nodes.set_item("line_load", matrix(py, n, &rec.line_load)?)?;
+    out.set_item("nodes", nodes)?;
+    stats.set_item("substeps", sim.substeps)?;
+    stats.set_item("reduced_coordinates", sim.plant.r)?;
+    Ok(())
+}
+
 #[pymethods]
 impl DistributedSimulator {
     #[new]
@@ -103,25 +131,11 @@ impl DistributedSimulator {
         let wall = started.elapsed().as_secs_f64();
         let out = PyDict::new_bound(py);
         let columns = batch::columns(py, &sim.recorder.data)?;
-        columns.set_item(
-            "open_fraction",
-            PyArray1::from_slice_bound(py, &sim.open_fraction),
-        )?;
-        out.set_item("columns", columns)?;
+        out.set_item("columns", &columns)?;
         let events = batch::events(py, &sim.events, Some(&sim.event_positions))?;
         out.set_item("events", events)?;
-        let nodes = PyDict::new_bound(py);
-        let rec = &sim.nodes;
-        nodes.set_item("t", PyArray1::from_slice_bound(py, &rec.t))?;
-        nodes.set_item("y", PyArray1::from_slice_bound(py, &sim.plant.winder.y))?;
-        let n = sim.plant.nodes;
-        nodes.set_item("contact_roll", matrix(py, n, &rec.contact_roll)?)?;
-        nodes.set_item("mill_roll", matrix(py, n, &rec.mill_roll)?)?;
-        nodes.set_item("line_load", matrix(py, n, &rec.line_load)?)?;
-        out.set_item("nodes", nodes)?;
         let stats = batch::stats(py, &sim.stats, sim.exact.exact_samples, wall)?;
-        stats.set_item("substeps", sim.substeps)?;
-        stats.set_item("reduced_coordinates", sim.plant.r)?;
+        add_outputs(py, &sim, &out, &columns, &stats)?;
         out.set_item("stats", stats)?;
         Ok(out)
     }

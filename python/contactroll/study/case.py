@@ -68,7 +68,7 @@ def run_chunk(
         except Exception as exc:  # noqa: BLE001 - an invalid case is recorded, not fatal
             row.update(status=FAILED, error=_one_line(exc))
         row["wall_time_s"] = time.perf_counter() - started
-    outs = _core.run_measured(configs, peaks, reads)
+    outs = _core.run_measured(configs, peaks, reads, nodes=keep_results)
     for (row, echo, scenario), out in zip(built, outs, strict=True):
         started = time.perf_counter()
         try:
@@ -77,10 +77,6 @@ def run_chunk(
             sim = compile_scenario(scenario) if needs_sim else None
             row.update(measure(CaseRun(echo, out, scenario, sim), metrics))
             if keep_results:
-                if scenario.model == "distributed":
-                    # The result folder holds nodes.parquet and the open fraction, which
-                    # run_measured does not hand back: the case runs once more in full.
-                    out = sim.run()
                 row["result"] = result_of(scenario, sim, out)
         except Exception as exc:  # noqa: BLE001 - as above
             row.update(status=FAILED, error=_one_line(exc))

@@ -48,7 +48,7 @@ def run_chunk(
     peaks, reads = core_request(metrics)
     if keep_results:
         reads = list(_core.Simulator.columns())
-    needs_sim = keep_results or "margins" in metrics
+    margins = "margins" in metrics
     rows: list[dict[str, Any]] = []
     built: list[tuple[dict[str, Any], dict[str, Any], Scenario | None]] = []
     configs: list[str] = []
@@ -74,6 +74,9 @@ def run_chunk(
         try:
             if isinstance(out, Exception):
                 raise run_error(out)
+            # The lumped margins linearise the compiled simulator; the distributed ones build
+            # their own linearisation from the scenario (``distributed_damping_loop``).
+            needs_sim = keep_results or (margins and scenario.model != "distributed")
             sim = compile_scenario(scenario) if needs_sim else None
             row.update(measure(CaseRun(echo, out, scenario, sim), metrics))
             if keep_results:

@@ -31,7 +31,11 @@ pub(crate) fn quantise_with(position: f64, resolution: f64, inverse: f64) -> f64
         // Round half away from zero by truncating cast (one instruction; libm::round is a
         // software routine) while the count fits; beyond 2^52 counts doubles are integers.
         if libm::fabs(counts) < 4.5e15 {
-            let rounded = (counts + if counts >= 0.0 { 0.5 } else { -0.5 }) as i64;
+            // ±0.5 with the sign of the count (−0.5 for −0: it still rounds to 0).
+            let half = 0.5f64.copysign(counts);
+            // SAFETY: |counts| < 4.5e15 (so not NaN): counts ± 0.5 is finite and its
+            // truncation fits an i64, where the conversion is the one of `as i64`.
+            let rounded: i64 = unsafe { (counts + half).to_int_unchecked() };
             rounded as f64 * resolution
         } else {
             counts * resolution

@@ -139,6 +139,14 @@ struct Gains {
     inverse_resolution: f64,
     /// T / T_i of the I part (0 = P only).
     integral: f64,
+    /// Mean-square force below which neither continuous limit (with or without the
+    /// standstill derating) applies: the smallest finite `continuous²` of the two, inf when
+    /// both are infinite (`ForceLimiter::limit` then gives the peak force at any speed).
+    unlimited_mean_square: f64,
+    /// `velocity_limit` and the peak force held to `f64::MAX`: |v| ≤ it is "finite and
+    /// within the limit" in one comparison.
+    finite_velocity_limit: f64,
+    finite_peak_force: f64,
 }
 
 impl Gains {
@@ -158,8 +166,20 @@ impl Gains {
             } else {
                 0.0
             },
+            unlimited_mean_square: ForceLimiter::unlimited_mean_square(p),
+            finite_velocity_limit: p.velocity_limit.min(f64::MAX),
+            finite_peak_force: p.peak_force.min(f64::MAX),
         }
     }
+}
+
+/// The encoder reading of one sample and the speeds from it, before the state takes them.
+#[derive(Clone, Copy)]
+struct Measured {
+    /// Quantised position (m).
+    x: f64,
+    speed_act: f64,
+    speed_continuous: f64,
 }
 
 /// `x` within ±`limit` without `f64::clamp` (which panics on a NaN bound); `limit` > 0 is
@@ -274,6 +294,105 @@ impl DriveController {
         0.0
     }
 
+    /// The quantised encoder reading, the differenced and filtered speed and the low-pass
+    /// estimate of its continuous part (the suppression, `speed_act − it` = diff_speed).
+    #[inline]
+    fn measure(&self, position: f64) -> Measured {
+        let x = self.quantise(position);
+        let speed_raw = (x - self.position_prev) * self.gains.inverse_sample_time;
+        let speed_act =
+            self.speed_filtered + self.gains.speed_filter * (speed_raw - self.speed_filtered);
+        let speed_continuous = if self.params.suppression_time_constant > 0.0 {
+            self.speed_continuous + self.gains.suppression * (speed_act - self.speed_continuous)
+        } else {
+            0.0
+        };
+        Measured {
+            x,
+            speed_act,
+            speed_continuous,
+        }
+    }
+
+    /// The conditions of `step_steady` that only `step`, `reset`, `set_params` and
+    /// `acknowledge` change: started, not in the error state (no reason latched), no I part,
+    /// and the ramped set point `force_set` (the caller's, same bits: the ramp at its target).
+    pub(crate) fn steady_ready(&self, force_set: f64) -> bool {
+        self.started
+            && !self.error
+            && self.error_reason == ErrorReason::None
+            && self.gains.integral <= 0.0
+            && force_set.to_bits() == self.force_set_ramped.to_bits()
+    }
+
+    /// `step` in the steady case, where nothing but the force/damping law acts. With
+    /// `steady_ready(input.force_set)`, a valid damping constant (≥ 0, finite), every value
+    /// finite, |speed_act| within `velocity_limit`, the thermal estimate below both
+    /// continuous limits and the demand within the peak force (so no limit acts) and
+    /// `accept` (the caller's checks on the outputs) true, the outputs and the state are
+    /// those of `step`, bit for bit: each branch `step` would take off this path is excluded
+    /// by one of the conditions (`straight_path_tests.rs` compares the two on random
+    /// sequences). Otherwise `None` and nothing has changed: call `step`. The caller checks
+    /// `steady_ready` and the damping constant (they hold from sample to sample here).
+    #[inline(always)]
+    pub(crate) fn step_steady(
+        &mut self,
+        input: &DriveInputs,
+        accept: impl FnOnce(&DriveOutputs) -> bool,
+    ) -> Option<DriveOutputs> {
+        let m = self.measure(input.position);
+        let diff_speed = m.speed_act - m.speed_continuous;
+        let proportional = input.damping_constant * diff_speed;
+        let enabled = input.damping_enabled != 0;
+        // The I part is off (gain 0); a stale integral_force still adds, as in `step`.
+        let damping_force = if enabled {
+            proportional + self.integral_force
+        } else {
+            0.0
+        };
+        let demanded = self.force_set_ramped + damping_force;
+        // |v| ≤ f64::MAX: v finite. A finite B_L·diff_speed implies a finite diff_speed, so
+        // finite x_q, speed_act and speed_continuous (a non-finite one propagates into it
+        // through the differences); a finite demand a finite set point.
+        let steady = (libm::fabs(proportional) <= f64::MAX)
+            & (libm::fabs(m.speed_act) <= self.gains.finite_velocity_limit)
+            & (self.limiter.mean_square() < self.gains.unlimited_mean_square)
+            & (libm::fabs(demanded) <= self.gains.finite_peak_force);
+        if !steady {
+            return None;
+        }
+        // Not limited: `within(demanded, limit)` is `demanded` itself, the limit the peak force.
+        let command = demanded;
+        let applied = if self.params.computation_delay != 0 {
+            self.delayed_command
+        } else {
+            command
+        };
+        let out = DriveOutputs {
+            force_command: applied,
+            speed_act: m.speed_act,
+            diff_speed,
+            damping_force,
+            force_set_ramped: self.force_set_ramped,
+            limited: 0,
+            in_force: 1,
+            error: 0,
+            error_code: ErrorReason::None as u8,
+        };
+        if !accept(&out) {
+            return None;
+        }
+        self.position_prev = m.x;
+        self.speed_filtered = m.speed_act;
+        self.speed_continuous = m.speed_continuous;
+        if !enabled {
+            self.integral_force = 0.0;
+        }
+        self.limiter.update(self.gains.thermal, command);
+        self.delayed_command = command;
+        Some(out)
+    }
+
     /// One controller sample. Every output is finite whatever the inputs: a non-finite input
     /// (or an overflow) trips the error state and never reaches the controller state.
     #[inline]
@@ -282,16 +401,11 @@ impl DriveController {
             self.reset(input.position, 0.0, 0.0);
         }
         let p = self.params;
-        let x = self.quantise(input.position);
-        let speed_raw = (x - self.position_prev) * self.gains.inverse_sample_time;
-        let speed_act =
-            self.speed_filtered + self.gains.speed_filter * (speed_raw - self.speed_filtered);
-        // Suppression of the continuous part: diff_speed = speed_act − LP(speed_act).
-        let speed_continuous = if p.suppression_time_constant > 0.0 {
-            self.speed_continuous + self.gains.suppression * (speed_act - self.speed_continuous)
-        } else {
-            0.0
-        };
+        let Measured {
+            x,
+            speed_act,
+            speed_continuous,
+        } = self.measure(input.position);
         let b = input.damping_constant;
         // One branch on the hot path; the reason is sorted out only when something is wrong.
         let inputs_ok = x.is_finite()
@@ -411,3 +525,6 @@ mod tests;
 
 #[cfg(test)]
 mod state_machine_tests;
+
+#[cfg(test)]
+mod straight_path_tests;

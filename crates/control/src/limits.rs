@@ -37,6 +37,21 @@ impl ForceLimiter {
         }
     }
 
+    /// The mean-square force below which `limit` is the peak force at any speed: the
+    /// smaller finite `continuous²` of `continuous_limit`'s two values (the same products),
+    /// inf when neither is finite.
+    pub(crate) fn unlimited_mean_square(p: &DriveParams) -> f64 {
+        let square_if_finite = |c: f64| if c.is_finite() { c * c } else { f64::INFINITY };
+        let moving = p.continuous_force;
+        let standstill = p.continuous_force * p.standstill_derating;
+        square_if_finite(moving).min(square_if_finite(standstill))
+    }
+
+    /// The mean-square force estimate (N²).
+    pub(crate) fn mean_square(&self) -> f64 {
+        self.mean_square_force
+    }
+
     /// Force magnitude allowed this sample (N): the peak force, unless the RMS force has
     /// reached the continuous limit, then the continuous limit.
     pub fn limit(&self, p: &DriveParams, speed: f64) -> f64 {

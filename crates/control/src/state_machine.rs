@@ -258,6 +258,9 @@ pub struct DriveStateMachine {
     fault: Fault,
     reaction: Reaction,
     started: bool,
+    /// The conditions of the straight path (`step_pressing_steady`) that hold from sample to
+    /// sample on it: refreshed (`refresh_pressing_ready`) by every other change of the state.
+    pressing_ready: bool,
 }
 
 impl DriveStateMachine {
@@ -265,7 +268,7 @@ impl DriveStateMachine {
     pub fn new(drive: DriveParams, params: StateMachineParams) -> Result<Self, StateMachineError> {
         let controller = DriveController::new(drive).map_err(StateMachineError::Drive)?;
         params.validate().map_err(StateMachineError::StateMachine)?;
-        Ok(DriveStateMachine {
+        let mut machine = DriveStateMachine {
             controller,
             steps: Steps::new(&params, drive.sample_time),
             params,
@@ -285,7 +288,25 @@ impl DriveStateMachine {
             fault: Fault::None,
             reaction: Reaction::None,
             started: false,
-        })
+            pressing_ready: false,
+        };
+        machine.refresh_pressing_ready();
+        Ok(machine)
+    }
+
+    /// Pressing, the fault reaction not torque off, both started, the force-at-limit count
+    /// at 0, the controller's steady case ready for the ramped force set point
+    /// (`DriveController::steady_ready`) and the ramped damping constant valid: what the
+    /// straight path needs of the state and does not change. Called at the end of every
+    /// method that changes the state otherwise.
+    fn refresh_pressing_ready(&mut self) {
+        self.pressing_ready = self.started
+            && self.state == DriveState::Pressing
+            && self.reaction != Reaction::TorqueOff
+            && self.limited_count == 0
+            && self.controller.steady_ready(self.force_set_ramped)
+            && self.damping_ramped >= 0.0
+            && self.damping_ramped.is_finite();
     }
 
     /// Start pressing in a steady state (the simulation's rolls touching from the start): the
@@ -308,6 +329,7 @@ impl DriveStateMachine {
         if self.controller.error_reason() != crate::ErrorReason::None {
             self.enter_fault(Fault::Controller);
         }
+        self.refresh_pressing_ready();
     }
 
     /// Start at standstill (enabled, holding) at `position`, the drive at rest.
@@ -317,6 +339,7 @@ impl DriveStateMachine {
         self.controller.reset(self.position_prev, 0.0, 0.0);
         self.clear_fault();
         self.enter_position_mode(DriveState::Standstill, self.position_prev, 0.0);
+        self.refresh_pressing_ready();
     }
 
     pub fn state(&self) -> DriveState {
@@ -364,6 +387,7 @@ impl DriveStateMachine {
             .map_err(StateMachineError::Drive)?;
         self.steps = Steps::new(&params, drive.sample_time);
         self.params = params;
+        self.refresh_pressing_ready();
         Ok(())
     }
 
@@ -436,6 +460,7 @@ impl DriveStateMachine {
             DriveCommand::RollChange => self.target_mode(DriveState::RollChange),
             DriveCommand::Acknowledge => self.acknowledge(),
         }
+        self.refresh_pressing_ready();
         Ok(())
     }
 
@@ -554,6 +579,66 @@ impl DriveStateMachine {
     /// One sample. Every output is finite whatever the inputs.
     #[inline]
     pub fn step(&mut self, input: &StateMachineInputs) -> StateMachineOutputs {
+        match self.step_pressing_steady(input) {
+            Some(out) => out,
+            None => self.step_general(input),
+        }
+    }
+
+    /// The winding's sample, a straight path: Pressing with nothing pending (the set-point
+    /// ramps at their targets, no encoder jump, the watchdog not due, no fault reaction), the
+    /// force controller in its steady case (`DriveController::step_steady`) and no fault
+    /// from its outputs (force at its limit too long, bouncing). Then the outputs and the
+    /// state are those of `step_general`, bit for bit: every branch it skips is one of these
+    /// conditions (`straight_path_tests.rs` compares the two on random sequences through
+    /// every state). Otherwise `None`, nothing changed.
+    #[inline(always)]
+    pub(crate) fn step_pressing_steady(
+        &mut self,
+        input: &StateMachineInputs,
+    ) -> Option<StateMachineOutputs> {
+        let target = &input.drive;
+        let x = target.position;
+        let since_alive = if input.set_point_alive != 0 {
+            0
+        } else {
+            self.since_alive.saturating_add(1)
+        };
+        // With the ramps' values equal to their targets (same bits) the controller's inputs
+        // are `target` itself (`force_control`'s substitutions change nothing).
+        let quiet = self.pressing_ready
+            & (since_alive <= self.steps.watchdog_samples)
+            & (libm::fabs(x - self.position_prev) <= self.params.encoder_jump_limit)
+            & (self.force_set_ramped.to_bits() == target.force_set.to_bits())
+            & (self.damping_ramped.to_bits() == target.damping_constant.to_bits());
+        if !quiet {
+            return None;
+        }
+        let bounce_speed = self.params.bounce_speed;
+        // Not limited (`step_steady`): the force-at-limit count stays 0, no fault.
+        let drive = self
+            .controller
+            .step_steady(target, |d| d.diff_speed <= bounce_speed)?;
+        // The controller took x: it is finite (its quantised reading is, and a non-finite
+        // reading quantises to a non-finite one).
+        self.position_prev = x;
+        self.since_alive = since_alive;
+        Some(StateMachineOutputs {
+            drive,
+            damping_constant_ramped: self.damping_ramped,
+            position_ref: x,
+            speed_ref: drive.speed_act,
+            following_error: 0.0,
+            state: DriveState::Pressing as u8,
+            fault: self.fault as u8,
+            reaction: self.reaction as u8,
+        })
+    }
+
+    /// One sample through every check of every state (`step` takes the straight path of
+    /// `step_pressing_steady` where it gives the same bits).
+    #[inline(never)]
+    pub(crate) fn step_general(&mut self, input: &StateMachineInputs) -> StateMachineOutputs {
         let x = input.drive.position;
         if !self.started {
             // The first reading: the position enabled (before any sample) is held from here.
@@ -601,6 +686,7 @@ impl DriveStateMachine {
         out.state = self.state as u8;
         out.fault = self.fault as u8;
         out.reaction = self.reaction as u8;
+        self.refresh_pressing_ready();
         out
     }
 

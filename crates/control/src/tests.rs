@@ -111,6 +111,38 @@ fn the_controller_quantises_to_the_count_the_division_gives() {
 }
 
 #[test]
+fn quantisation_rounds_half_counts_away_from_zero_and_minus_zero_to_zero() {
+    // Exact halves (resolution 0.5 m) in both signs, −0, and counts up to the 4.5e15 bound
+    // where the rounded count still goes through an i64: the saturating `as i64` of
+    // `count ± 0.5` (with +0.5 for −0) to the bit.
+    let reference = |x: f64, r: f64| {
+        let counts = x * (1.0 / r);
+        if counts.abs() < 4.5e15 {
+            (counts + if counts >= 0.0 { 0.5 } else { -0.5 }) as i64 as f64 * r
+        } else {
+            counts * r
+        }
+    };
+    assert_eq!(quantise(1.25, 0.5), 1.5);
+    assert_eq!(quantise(-1.25, 0.5), -1.5);
+    assert_eq!(quantise(-0.0, 0.5).to_bits(), 0.0f64.to_bits());
+    assert_eq!(quantise(-0.2, 0.5).to_bits(), 0.0f64.to_bits());
+    let mut x = 1e-9;
+    while x < 1e10 {
+        for v in [x, -x, x + 0.25, -x - 0.25, 4.4999e9 + x * 1e-10] {
+            for r in [0.5, 1e-6] {
+                assert_eq!(
+                    quantise(v, r).to_bits(),
+                    reference(v, r).to_bits(),
+                    "{v}, {r}"
+                );
+            }
+        }
+        x *= 1.37;
+    }
+}
+
+#[test]
 fn encoder_quantisation_rounds_to_resolution() {
     assert_eq!(quantise(1.4e-6, 1e-6), 1e-6);
     assert_eq!(quantise(-1.6e-6, 1e-6), -2e-6);

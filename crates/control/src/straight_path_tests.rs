@@ -4,25 +4,15 @@
 //! through every state and fault, must give the same outputs and the same state, bit for bit,
 //! after every call.
 extern crate std;
+use crate::tests::Rng;
 use crate::*;
 use std::format;
 use std::string::String;
 
 const T: f64 = 125e-6;
 
-/// xorshift64* (the generator of tests/c/fuzz_controller.c): seeded, so a failure reproduces.
-struct Rng(u64);
-
+/// More draws of the tests' seeded generator (`tests::Rng`).
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(2685821657736338717)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
     fn chance(&mut self, p: f64) -> bool {
         self.uniform() < p
     }

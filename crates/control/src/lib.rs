@@ -342,19 +342,22 @@ impl DriveController {
     ) -> Option<DriveOutputs> {
         let m = self.measure(input.position);
         let diff_speed = m.speed_act - m.speed_continuous;
-        let proportional = input.damping_constant * diff_speed;
         let enabled = input.damping_enabled != 0;
-        // The I part is off (gain 0); a stale integral_force still adds, as in `step`.
-        let damping_force = if enabled {
-            proportional + self.integral_force
+        // A finite diff_speed implies finite x_q, speed_act and speed_continuous (a non-finite
+        // one propagates into it through the differences). With the damping on, a finite
+        // demand implies it (B_L·diff_speed is a term of the demand), and a finite set point.
+        // |v| ≤ f64::MAX: v finite. The I part is off (gain 0); a stale integral_force still
+        // adds, as in `step`.
+        let (damping_force, diff_finite) = if enabled {
+            (
+                input.damping_constant * diff_speed + self.integral_force,
+                true,
+            )
         } else {
-            0.0
+            (0.0, libm::fabs(diff_speed) <= f64::MAX)
         };
         let demanded = self.force_set_ramped + damping_force;
-        // |v| ≤ f64::MAX: v finite. A finite B_L·diff_speed implies a finite diff_speed, so
-        // finite x_q, speed_act and speed_continuous (a non-finite one propagates into it
-        // through the differences); a finite demand a finite set point.
-        let steady = (libm::fabs(proportional) <= f64::MAX)
+        let steady = diff_finite
             & (libm::fabs(m.speed_act) <= self.gains.finite_velocity_limit)
             & (self.limiter.mean_square() < self.gains.unlimited_mean_square)
             & (libm::fabs(demanded) <= self.gains.finite_peak_force);

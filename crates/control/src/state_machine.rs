@@ -208,6 +208,8 @@ struct Steps {
     force_limit_samples: u64,
     watchdog_samples: u64,
     dwell_samples: u64,
+    /// `encoder_jump_limit` finite (an infinite one never trips: nothing to check).
+    jump_checked: bool,
 }
 
 /// Samples in `time` (s): a count exceeding it is "longer than time"; inf saturates to
@@ -227,6 +229,7 @@ impl Steps {
             force_limit_samples: samples_in(p.force_limit_time, t),
             watchdog_samples: samples_in(p.watchdog_time, t),
             dwell_samples: samples_in(p.roll_change_dwell, t),
+            jump_checked: p.encoder_jump_limit < f64::INFINITY,
         }
     }
 }
@@ -608,10 +611,13 @@ impl DriveStateMachine {
         // are `target` itself (`force_control`'s substitutions change nothing).
         let quiet = self.pressing_ready
             & (since_alive <= self.steps.watchdog_samples)
-            & (libm::fabs(x - self.position_prev) <= self.params.encoder_jump_limit)
             & (self.force_set_ramped.to_bits() == target.force_set.to_bits())
             & (self.damping_ramped.to_bits() == target.damping_constant.to_bits());
-        if !quiet {
+        // An encoder jump (a NaN reading is no jump here: the controller refuses it).
+        if !quiet
+            || (self.steps.jump_checked
+                && libm::fabs(x - self.position_prev) > self.params.encoder_jump_limit)
+        {
             return None;
         }
         let bounce_speed = self.params.bounce_speed;

@@ -255,6 +255,18 @@ fn run_sequence(seed: u64, samples: usize, cover: &mut Coverage) {
             check(k, "set_ramps", &fast, &general);
         }
         if r.chance(0.001) {
+            // A restart where the roll stands, pressing or holding.
+            if r.chance(0.5) {
+                let (v, f) = (r.around(1e-4, 10.0), force_target(&mut r));
+                fast.start_pressing(x, v, f, b);
+                general.start_pressing(x, v, f, b);
+            } else {
+                fast.start_standstill(x);
+                general.start_standstill(x);
+            }
+            check(k, "a restart", &fast, &general);
+        }
+        if r.chance(0.001) {
             let (d, p) = (drive_params(&mut r), machine_params(&mut r));
             assert_eq!(fast.set_params(d, p), general.set_params(d, p));
             check(k, "set_params", &fast, &general);

@@ -19,6 +19,9 @@
 //! toward the mill roll, −z), limited to ±peak force. `F_bias` carries the pressing force into
 //! a position mode and fades at `force_ramp_down`, and at contact the force controller starts
 //! from the position loop's force: both switches are bumpless.
+//!
+//! The winding's sample (Pressing, nothing pending, no limit acting) takes a straight path with
+//! the same bits (`step_pressing_steady`); everything else the general one (`step_general`).
 
 use crate::profile::{rate_limited, Profile, ProfileLimits};
 use crate::state_machine_params::{StateMachineParamError, StateMachineParams};

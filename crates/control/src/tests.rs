@@ -111,6 +111,38 @@ fn the_controller_quantises_to_the_count_the_division_gives() {
 }
 
 #[test]
+fn quantisation_rounds_half_counts_away_from_zero_and_minus_zero_to_zero() {
+    // Exact halves (resolution 0.5 m) in both signs, −0, and counts up to the 4.5e15 bound
+    // where the rounded count still goes through an i64: the saturating `as i64` of
+    // `count ± 0.5` (with +0.5 for −0) to the bit.
+    let reference = |x: f64, r: f64| {
+        let counts = x * (1.0 / r);
+        if counts.abs() < 4.5e15 {
+            (counts + if counts >= 0.0 { 0.5 } else { -0.5 }) as i64 as f64 * r
+        } else {
+            counts * r
+        }
+    };
+    assert_eq!(quantise(1.25, 0.5), 1.5);
+    assert_eq!(quantise(-1.25, 0.5), -1.5);
+    assert_eq!(quantise(-0.0, 0.5).to_bits(), 0.0f64.to_bits());
+    assert_eq!(quantise(-0.2, 0.5).to_bits(), 0.0f64.to_bits());
+    let mut x = 1e-9;
+    while x < 1e10 {
+        for v in [x, -x, x + 0.25, -x - 0.25, 4.4999e9 + x * 1e-10] {
+            for r in [0.5, 1e-6] {
+                assert_eq!(
+                    quantise(v, r).to_bits(),
+                    reference(v, r).to_bits(),
+                    "{v}, {r}"
+                );
+            }
+        }
+        x *= 1.37;
+    }
+}
+
+#[test]
 fn encoder_quantisation_rounds_to_resolution() {
     assert_eq!(quantise(1.4e-6, 1e-6), 1e-6);
     assert_eq!(quantise(-1.6e-6, 1e-6), -2e-6);
@@ -619,15 +651,15 @@ fn huge_finite_inputs_trip_instead_of_overflowing() {
 }
 
 /// xorshift64*: a seeded generator, so a failing case reproduces.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
-    fn next(&mut self) -> u64 {
+    pub(crate) fn next(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
         self.0.wrapping_mul(2685821657736338717)
     }
-    fn uniform(&mut self) -> f64 {
+    pub(crate) fn uniform(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
     /// Mostly plausible around `typical`, often pathological.

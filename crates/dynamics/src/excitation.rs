@@ -94,12 +94,30 @@ pub struct Excitation {
     /// RK4 stage offsets j·h/2 within a sample: stage values by rotation, one sin_cos per
     /// sample instead of two per plant step.
     sample_sin_cos: (f64, f64),
-    /// Samples since the last exact sin_cos; the rotation by ω·T is re-synchronised every
+    /// Samples since the last exact sin_cos; the rotation by ω·T is re-anchored every
     /// `RESYNC` samples, keeping round-off below 1e-13.
     since_exact: u32,
     half_step: f64,
     inverse_half_step: f64,
     stage_rotation: Vec<(f64, f64)>,
+    /// cos/sin of ω·T, the rotation from one sample to the next (the last stage rotation).
+    sample_rotation: (f64, f64),
+    /// A sine's 2π/ω − `period` (s): the period's rounding, for `reduced`.
+    period_rest: f64,
+    /// What `on_sample` has to do, decided once from the shape.
+    refresh: Refresh,
+}
+
+/// The per-sample refresh an excitation needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Refresh {
+    /// None: the value is a function of t alone (step, pulse, sweep, multisine, an
+    /// unbalance on the contact roll).
+    Nothing,
+    /// A sine: its phase at the sample instant by rotation, re-anchored (`sine_refresh`).
+    Sine,
+    /// A periodic shape's reduced time, the roll angle, the noise.
+    Other,
 }
 
 /// Seeded Gaussian noise, band-limited by 2nd-order Butterworth high- and low-pass sections at
@@ -465,8 +483,28 @@ impl Excitation {
             half_step: 0.5 * plant_step,
             inverse_half_step: 2.0 / plant_step,
             stage_rotation: Vec::new(),
+            sample_rotation: (1.0, 0.0),
+            period_rest: 0.0,
+            refresh: Refresh::Nothing,
         }
         .with_stage_rotation()
+        .with_refresh()
+    }
+
+    fn with_refresh(mut self) -> Self {
+        if let Shape::Sine { omega, .. } = self.shape {
+            // 2π = TWO_PI_HI + TWO_PI_LO; 2π − ω·period = (hi − ω·period, exact by fma) + lo.
+            const TWO_PI_LO: f64 = 2.449_293_598_294_706_4e-16;
+            let rest = (-omega).mul_add(self.period, 2.0 * PI) + TWO_PI_LO;
+            self.period_rest = rest / omega;
+        }
+        self.refresh = match self.shape {
+            Shape::Sine { .. } => Refresh::Sine,
+            Shape::Noise(_) => Refresh::Other,
+            _ if self.period.is_finite() || self.follows_wound_roll() => Refresh::Other,
+            _ => Refresh::Nothing,
+        };
+        self
     }
 
     /// The contact roll's radius R_CW (m), for an unbalance that sits on the contact roll
@@ -504,6 +542,7 @@ impl Excitation {
                     (c, s)
                 })
                 .collect();
+            self.sample_rotation = self.stage_rotation[stages];
         }
         self
     }
@@ -520,10 +559,52 @@ impl Excitation {
     }
 
     /// Called once per controller sample `sample` (counted from the simulation start) at its
-    /// instant `t`: advances the seeded noise, reduces phases.
+    /// instant `t`: advances the seeded noise, reduces phases. A shape that is a function of
+    /// t alone does nothing; a sine between two re-anchorings only rotates (inline).
+    #[inline]
     pub fn on_sample(&mut self, t: f64, sample: u64, winding: &Winding) {
-        // The next sample by count, not by comparing float times (ulp(t) exceeds any
-        // fixed fraction of a sample after hours).
+        match self.refresh {
+            Refresh::Nothing => {}
+            Refresh::Sine if sample == self.next_sample && self.since_exact < RESYNC => {
+                // The next sample by count (not by comparing float times: ulp(t) exceeds any
+                // fixed fraction of a sample after hours): advance τ by one sample (no fmod
+                // at 8 kHz) and rotate (sin, cos) by ω·T.
+                self.next_sample = sample + 1;
+                self.t_sample = t;
+                let tau = self.tau_sample + self.sample_time;
+                self.tau_sample = if tau >= self.period {
+                    tau - self.period
+                } else {
+                    tau
+                };
+                let (cos_t, sin_t) = self.sample_rotation;
+                let (s0, c0) = self.sample_sin_cos;
+                self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
+                self.since_exact += 1;
+            }
+            _ => self.refresh_other(t, sample, winding),
+        }
+    }
+
+    /// `since` (s) reduced by the period in [0, period): by the period to ~2⁻¹⁰⁶ (its rounded
+    /// value plus `period_rest`), so a sine's phase gains no ulp of 2π per period over hours
+    /// (2π/ω rounded would: ≈ 1e-10 rad in 2 h). The rest is n·period_rest, ~1e-12 s.
+    fn reduced(&self, since: f64) -> f64 {
+        let n = (since / self.period).floor();
+        let tau = (-n).mul_add(self.period, since) - n * self.period_rest;
+        if tau < 0.0 {
+            tau + self.period
+        } else if tau >= self.period {
+            tau - self.period
+        } else {
+            tau
+        }
+    }
+
+    /// `on_sample` off its fast path: the first sample, a jump, a sine's re-anchoring, the
+    /// shapes other than a sine.
+    #[inline(never)]
+    fn refresh_other(&mut self, t: f64, sample: u64, winding: &Winding) {
         let advanced = sample == self.next_sample;
         self.next_sample = sample.saturating_add(1);
         if self.follows_wound_roll() {
@@ -537,7 +618,12 @@ impl Excitation {
             }
         }
         if self.period.is_finite() {
-            if advanced {
+            // A sine past its rotations re-anchors τ as well: summing T over hours would
+            // drift its phase (by up to 57.6 M half-ulps of τ over a two-hour winding).
+            let anchor = matches!(self.shape, Shape::Sine { .. });
+            if anchor {
+                self.tau_sample = self.reduced(t - self.start);
+            } else if advanced {
                 // Advance by one sample (no fmod at 8 kHz); exact reduction is the fallback.
                 self.tau_sample += self.sample_time;
                 if self.tau_sample >= self.period {
@@ -548,18 +634,8 @@ impl Excitation {
             }
             self.t_sample = t;
             if let Shape::Sine { omega, phase, .. } = self.shape {
-                let full = self.stage_rotation.last().copied();
-                match full {
-                    Some((cos_t, sin_t)) if advanced && self.since_exact < RESYNC => {
-                        let (s0, c0) = self.sample_sin_cos;
-                        self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
-                        self.since_exact += 1;
-                    }
-                    _ => {
-                        self.sample_sin_cos = (omega * self.tau_sample + phase).sin_cos();
-                        self.since_exact = 0;
-                    }
-                }
+                self.sample_sin_cos = (omega * self.tau_sample + phase).sin_cos();
+                self.since_exact = 0;
             }
         }
     }
@@ -885,6 +961,54 @@ mod tests {
             }
         }
         assert!(worst < 1e-9, "{worst}");
+    }
+
+    #[test]
+    fn a_sine_keeps_its_phase_at_the_sample_instants_of_a_two_hour_winding() {
+        // 57.6 M samples at 8 kHz from 0 s (t = k·T as the simulation counts it): the sine at
+        // each sample instant (what the exact stepper takes) stays sin_cos of its phase ω·t
+        // there (reduced in double-double: ω·t ≈ 6e5 rad carries 1e-10 rad of round-off), up
+        // to the round-off of t itself, twice ω·ulp(7200 s)/2 ≈ 8e-11 rad at 13.7 Hz (the
+        // rotation advances by the exact ω·T from an anchor's rounded t). Summing T per sample
+        // drifted 3.5e-10 rad at 10 Hz; reducing by the rounded period 1e-10 rad.
+        let phase_of = |omega: f64, t: f64| {
+            let (hi, lo) = (2.0 * PI, 2.449_293_598_294_706_4e-16); // 2π = hi + lo
+            let p = omega * t;
+            let p_err = omega.mul_add(t, -p);
+            let n = (p / hi).round();
+            (-n).mul_add(hi, p) - n * lo + p_err
+        };
+        let ts = 125e-6;
+        for (f, phase) in [(10.0, 0.0), (13.7, 0.3)] {
+            let mut e = Excitation::new(
+                &parse(&format!(
+                    r#"{{"kind":"sine","amplitude":1.0,"frequency":{f},"phase":{phase}}}"#
+                )),
+                ts,
+                ts / 4.0,
+            );
+            let w = winding();
+            let omega = 2.0 * PI * f;
+            let (mut worst, mut worst_late) = (0.0f64, 0.0f64);
+            for k in 0..57_600_000u64 {
+                let t = k as f64 * ts;
+                e.on_sample(t, k, &w);
+                if k % 4099 == 0 || k >= 57_590_000 {
+                    let (s, c) = e.sine_at_sample(t).unwrap();
+                    let (s_x, c_x) = (phase_of(omega, t) + phase).sin_cos();
+                    let off = (s - s_x).abs().max((c - c_x).abs());
+                    worst = worst.max(off);
+                    if t > 7198.0 {
+                        worst_late = worst_late.max(off);
+                    }
+                }
+            }
+            assert!(worst < 1e-10, "{f} Hz: off by {worst}");
+            assert!(
+                worst_late < 1e-10,
+                "{f} Hz near 7200 s: off by {worst_late}"
+            );
+        }
     }
 
     #[test]

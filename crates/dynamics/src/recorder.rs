@@ -88,6 +88,23 @@ impl Recorder {
                 .any(|(a, b)| sample >= *a && sample <= *b))
     }
 
+    /// The first sample at or after `from` that is recorded (`u64::MAX`: none): every
+    /// `every`-th sample, inside a window if there are any. For a caller that steps to it
+    /// without asking per sample (`wants`' countdown is then not kept).
+    pub fn next_wanted(&self, from: u64) -> u64 {
+        let on_grid = |k: u64| k.div_ceil(self.every).saturating_mul(self.every);
+        if self.windows.is_empty() {
+            return on_grid(from);
+        }
+        self.windows
+            .iter()
+            .map(|&(a, _)| on_grid(from.max(a)))
+            .zip(&self.windows)
+            .filter_map(|(k, &(_, b))| (k <= b).then_some(k))
+            .min()
+            .unwrap_or(u64::MAX)
+    }
+
     pub fn push(&mut self, row: &[f64; COLUMNS.len()]) {
         for (col, v) in self.data.iter_mut().zip(row) {
             col.push(*v);

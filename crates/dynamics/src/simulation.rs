@@ -236,8 +236,15 @@ pub struct Simulation {
     /// and delta part of the extremes (an approach, retract or roll change opens it on
     /// purpose).
     pressing: bool,
-    /// Excitation at the end of the last sample, i.e. at the next sample instant.
+    /// Excitation at the end of the last sample, i.e. at the next sample instant (written by
+    /// RK4 and by an exact sample with a surface excitation; see `sample_of_span`).
     input_at_sample: Option<ExcitationValues>,
+    /// The last sample was stepped by RK4 (it left `input_at_sample`).
+    input_after_rk4: bool,
+    /// Samples with a drive's force limited, with a conventional drive's play open
+    /// (`Stats.force_limited_time`, `Stats.play_open_time` are these times T).
+    limited_samples: u64,
+    play_open_samples: u64,
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
     /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
     refresh_changes_input: bool,
@@ -248,6 +255,23 @@ pub struct Simulation {
     pub recorder: Recorder,
     /// The exact in-contact stepper (`time.stepper = "auto"`); RK4 takes every other sample.
     pub exact: ExactStepper,
+}
+
+/// `*to = *from` as one copy of its 48 bytes: assigned, a struct of f64 and u8 fields is
+/// copied field by field (~25 instructions per drive and sample).
+#[inline(always)]
+fn copy_outputs(from: &DriveOutputs, to: &mut DriveOutputs) {
+    // SAFETY: both are valid, aligned and distinct (a shared and a unique reference); the
+    // type is Copy, so a bytewise copy (padding included) is a valid value.
+    unsafe { core::ptr::copy_nonoverlapping(from, to, 1) }
+}
+
+/// What stays fixed over a span of samples between two scheduled events (`step_span`).
+struct Span {
+    /// The drives' inputs: the set points as they stand at the span's first sample; the
+    /// position and the watchdog's heartbeat are filled in per sample.
+    inputs: StateMachineInputs,
+    ideal_current_loop: bool,
 }
 
 /// The parameters of each drive controller (the force ramp shared among the drives).
@@ -479,6 +503,9 @@ impl Simulation {
             loaded: false,
             pressing: initial_state == InitialState::Pressing,
             input_at_sample: None,
+            input_after_rk4: false,
+            limited_samples: 0,
+            play_open_samples: 0,
             refresh_changes_input,
             surface_excited,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
@@ -618,45 +645,107 @@ impl Simulation {
         }
     }
 
+    /// Extremes by comparison (one minsd/maxsd each; a NaN delta, which the divergence check
+    /// stops at, is skipped as f64::min/max skip it).
     fn track_delta(&mut self, delta: f64) {
         if self.pressing {
-            self.stats.delta_min = self.stats.delta_min.min(delta);
-            self.stats.delta_max = self.stats.delta_max.max(delta);
+            let s = &mut self.stats;
+            s.delta_min = if delta < s.delta_min {
+                delta
+            } else {
+                s.delta_min
+            };
+            s.delta_max = if delta > s.delta_max {
+                delta
+            } else {
+                s.delta_max
+            };
         }
         if let Some(ev) = &mut self.open_event {
             ev.min_delta = ev.min_delta.min(delta);
         }
     }
 
+    /// The sample of the next schedule entry or command still to act (`u64::MAX`: none).
+    fn next_scheduled(&self) -> u64 {
+        let entry = self
+            .schedule
+            .get(self.next_schedule)
+            .map_or(u64::MAX, |e| e.0);
+        let command = self
+            .commands
+            .get(self.next_command)
+            .map_or(u64::MAX, |c| c.0);
+        entry.min(command)
+    }
+
     /// One controller sample: schedule, controllers, record, then integrate the plant over
     /// the sample with the commands held.
     pub fn step_sample(&mut self) -> Result<(), CoreError> {
+        self.step_span(self.sample + 1)
+    }
+
+    /// The samples from this one up to the next at which something is scheduled (a schedule
+    /// entry, a command, a recorded row) or `end` (excluded): the schedule, the recorder and
+    /// what stays fixed in between (`Span`) are looked at once, at the first. Whatever the
+    /// caller changes between two `step` calls (set points, commands, ramps, the state) acts
+    /// at the next sample as it would sample by sample: a span never outlives a `step`.
+    fn step_span(&mut self, end: u64) -> Result<(), CoreError> {
         self.apply_schedule();
-        self.plant.on_sample(self.t, self.sample);
-        let count = self.drives.len();
-        let x_act = self.state[XS] - self.state[XP];
+        let first = self.sample;
+        let mut record = self.recorder.next_wanted(first) == first;
+        let until = end
+            .min(self.next_scheduled())
+            .min(self.recorder.next_wanted(first + 1));
         // Each drive's share: × 1/count (1 or 0.5, a power of two: the quotient's bits, no
         // division per sample).
         let share = self.drive_share;
-        let inputs = DriveInputs {
-            position: x_act,
-            force_set: self.set_points.force_set * share,
-            damping_constant: self.set_points.damping_constant * share,
-            damping_enabled: self.set_points.damping_enabled as u8,
+        let mut span = Span {
+            inputs: StateMachineInputs {
+                drive: DriveInputs {
+                    position: 0.0,
+                    force_set: self.set_points.force_set * share,
+                    damping_constant: self.set_points.damping_constant * share,
+                    damping_enabled: self.set_points.damping_enabled as u8,
+                },
+                set_point_alive: 1,
+            },
+            ideal_current_loop: self.plant.ideal_current_loop(),
         };
+        let result = loop {
+            if let Err(e) = self.sample_of_span(&mut span, record) {
+                break Err(e);
+            }
+            record = false;
+            if self.sample >= until {
+                break Ok(());
+            }
+        };
+        // A failing sample is not counted (the state is that before it).
+        self.stats.n_samples = self.sample - result.is_err() as u64;
+        // Counted, not summed per sample: n·T, not T added n times.
+        self.stats.force_limited_time = self.limited_samples as f64 * self.sample_time;
+        self.stats.play_open_time = self.play_open_samples as f64 * self.sample_time;
+        result
+    }
+
+    /// One sample of a span: the controllers, the recorded row if `record`, the plant over
+    /// the sample.
+    #[inline(always)]
+    fn sample_of_span(&mut self, span: &mut Span, record: bool) -> Result<(), CoreError> {
+        self.plant.on_sample(self.t, self.sample);
+        let count = self.drives.len();
+        span.inputs.drive.position = self.state[XS] - self.state[XP];
         // The scenario's set points are always fresh: the watchdog guards the twin's writers.
-        let set_point_alive = match self.set_point_refresh.as_mut() {
-            None => 1,
-            Some(fresh) => std::mem::take(fresh) as u8,
-        };
-        let machine_inputs = StateMachineInputs {
-            drive: inputs,
-            set_point_alive,
-        };
-        if self.drives_identical {
+        if let Some(fresh) = self.set_point_refresh.as_mut() {
+            span.inputs.set_point_alive = std::mem::take(fresh) as u8;
+        }
+        let machine_inputs = &span.inputs;
+        let (limited, error) = if self.drives_identical {
             // Same parameters, state and inputs: the same arithmetic, the same bits.
-            let out = self.drives[0].step(&machine_inputs).drive;
-            let command = self.plant.drive.command(&out);
+            let stepped = self.drives[0].step(machine_inputs);
+            let out = &stepped.drive;
+            let command = self.plant.drive.command(out);
             if count == 2 {
                 self.plant.hold_commands([command; 2]);
             } else {
@@ -664,16 +753,26 @@ impl Simulation {
                     self.plant.hold_command(i, command);
                 }
             }
-            for o in &mut self.last_outputs[..count] {
-                *o = out;
+            if let [a, b] = &mut self.last_outputs[..] {
+                copy_outputs(out, a);
+                copy_outputs(out, b);
+            } else {
+                for o in &mut self.last_outputs {
+                    copy_outputs(out, o);
+                }
             }
+            (out.limited != 0, out.error != 0)
         } else {
+            let (mut limited, mut error) = (false, false);
             for i in 0..count {
-                let out = self.drives[i].step(&machine_inputs).drive;
+                let out = self.drives[i].step(machine_inputs).drive;
                 self.plant.hold_command(i, self.plant.drive.command(&out));
                 self.last_outputs[i] = out;
+                limited |= out.limited != 0;
+                error |= out.error != 0;
             }
-        }
+            (limited, error)
+        };
         let pressing = force_controlled(self.machine(0));
         if self.pressing && !pressing {
             // Leaving force control ends a bounce in progress: the nip opens on purpose.
@@ -686,36 +785,37 @@ impl Simulation {
             }
         }
         self.pressing = pressing;
-        if self.last_outputs[..count].iter().any(|o| o.error != 0)
-            && self.stats.drive_trip_time.is_none()
-        {
+        if error && self.stats.drive_trip_time.is_none() {
             self.stats.drive_trip_time = Some(self.t);
         }
         if !self.loaded {
-            self.check_loaded(inputs.force_set);
+            self.check_loaded(span.inputs.drive.force_set);
         }
-        if self.plant.ideal_current_loop() {
+        if span.ideal_current_loop {
             for i in 0..count {
                 self.state[F1 + i] = self.plant.force_command[i];
             }
         }
-        if self.last_outputs.iter().any(|o| o.limited != 0) {
-            self.stats.force_limited_time += self.sample_time;
-        }
-        if self.plant.play_open(&self.state) {
-            self.stats.play_open_time += self.sample_time;
-        }
+        self.limited_samples += limited as u64;
+        self.play_open_samples += self.plant.play_open(&self.state) as u64;
         // The excitation at the sample instant: the last substep of the previous sample ended
         // here (up to the round-off of t), so its input is reused, unless the refresh above
-        // changed it (a stale film-stack angle or noise slope).
-        // After an exact sample it is evaluated here, and only if a row is recorded or RK4
-        // takes this sample.
-        let mut u_start = match self.input_at_sample.take() {
-            Some(u) if !self.refresh_changes_input => Some(u),
-            _ => None,
-        };
-        if self.recorder.wants(self.sample) {
-            let u = *u_start.get_or_insert_with(|| self.plant.input(self.t));
+        // changed it (a stale film-stack angle or noise slope). An exact sample left it only
+        // with a surface excitation (`input_at_sample` is otherwise of an earlier sample); it
+        // is read in place, only if a row is recorded or RK4 takes this sample.
+        let mut reuse =
+            (self.surface_excited || self.input_after_rk4) && !self.refresh_changes_input;
+        self.input_after_rk4 = false;
+        if record {
+            let u = match self.input_at_sample {
+                Some(u) if reuse => u,
+                _ => {
+                    let u = self.plant.input(self.t);
+                    self.input_at_sample = Some(u);
+                    reuse = true;
+                    u
+                }
+            };
             self.record(&u);
         }
 
@@ -742,7 +842,10 @@ impl Simulation {
             self.track_delta(self.delta);
         } else {
             let h = self.sample_time / self.substeps as f64;
-            let mut u = u_start.unwrap_or_else(|| self.plant.input(t_start));
+            let mut u = match self.input_at_sample {
+                Some(u) if reuse => u,
+                _ => self.plant.input(t_start),
+            };
             for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
                 let (y, g, u1) = if self.plant.drive.exact_steppable() {
                     // The linear motor on its ten states (LinearMotorPlant); the drive states
@@ -779,6 +882,7 @@ impl Simulation {
                 self.track_delta(g);
             }
             self.input_at_sample = Some(u);
+            self.input_after_rk4 = true;
         }
         self.sample += 1;
         // t from the sample count (`t_next`) so hours of winding carry no drift.
@@ -798,7 +902,6 @@ impl Simulation {
                 state: describe_state(&before, &self.last_outputs),
             });
         }
-        self.stats.n_samples = self.sample;
         Ok(())
     }
 
@@ -854,8 +957,9 @@ impl Simulation {
     /// runs (`run`), the twin and an FMU. Open-ended: the span of the config is not checked.
     pub fn step(&mut self, n: u64) -> Result<(), CoreError> {
         let _ftz = FlushToZero::enable();
-        for _ in 0..n {
-            self.step_sample()?;
+        let end = self.sample.saturating_add(n);
+        while self.sample < end {
+            self.step_span(end)?;
         }
         Ok(())
     }
@@ -1168,6 +1272,135 @@ pub(crate) mod tests {
         let f_mot = column(&sim, "f_mot");
         assert!(f_mot[ack - 1].abs() < 1e-6, "no force while tripped");
         assert!(f_mot.last().unwrap().abs() > 1000.0, "pressing again");
+    }
+
+    /// What a live caller does between two `step` calls, the `i`-th time (the twin, an FMU).
+    fn change_from_outside(sim: &mut Simulation, i: usize) {
+        match i {
+            3 => sim.set_points.force_set = 3500.0,
+            5 => sim.set_ramps(8000.0, 4000.0, 1e5, 1e5).unwrap(),
+            8 => sim.set_points.damping_enabled = false,
+            // Refused or not, alike in both.
+            10 => _ = sim.command(DriveCommand::Retract),
+            12 => _ = sim.command(DriveCommand::Approach),
+            14 => sim.set_point_refresh = Some(true),
+            15 | 16 | 18 => {
+                if let Some(fresh) = sim.set_point_refresh.as_mut() {
+                    *fresh = true;
+                }
+            }
+            20 => sim.state[XCW] += 1e-4,
+            22 => sim.set_points.damping_enabled = true,
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn stepping_in_spans_equals_stepping_sample_by_sample_with_changes_in_between() {
+        // Spans run from one scheduled event to the next (schedule entries, commands,
+        // recorded rows) within a `step`; stepped one sample per call instead, with set
+        // points, ramps, commands, the watchdog's heartbeat and the state changed from
+        // outside in between, everything is the same bits: state, rows, events, stats.
+        let mut c = config(
+            &format!(
+                r#", "excitation": [{FLING},
+                        {{"kind": "sine", "target": "contact_roll", "amplitude": 4000.0,
+                          "frequency": 30.0, "start": 10.05, "stop": 10.15}}],
+                     "schedule": [{{"time": 10.1, "force_set": 4000.0}},
+                                  {{"time": 10.6, "acknowledge": true}},
+                                  {{"time": 10.61, "damping_constant": 3000.0}}],
+                     "command": [{{"time": 10.45, "command": "retract"}},
+                                 {{"time": 10.52, "command": "approach"}}],
+                     "record": {{"every": 7, "windows": [[10.0, 10.3], [10.4, 10.9]]}}"#
+            ),
+            r#", "velocity_limit": 1.0, "peak_force": 2500.0, "continuous_force": 2000.0,
+                "force_ramp": 20000.0, "current_loop_bandwidth": 1000.0"#,
+        );
+        c.operation.watchdog_time = 0.02;
+        let mut spans = Simulation::new(&c).unwrap();
+        let mut samples = Simulation::new(&c).unwrap();
+        let chunks = [1u64, 2, 37, 250, 5, 1000, 64, 333];
+        let mut i = 0;
+        while spans.sample < spans.n_samples {
+            change_from_outside(&mut spans, i);
+            change_from_outside(&mut samples, i);
+            let n = chunks[i % chunks.len()].min(spans.n_samples - spans.sample);
+            spans.step(n).unwrap();
+            for _ in 0..n {
+                samples.step(1).unwrap();
+            }
+            assert_eq!(spans.state, samples.state, "sample {}", spans.sample);
+            i += 1;
+        }
+        assert!(i > 22, "every change made");
+        spans.finish();
+        samples.finish();
+        assert_eq!(spans.recorder.data, samples.recorder.data);
+        assert_eq!(spans.events, samples.events);
+        assert_eq!(format!("{:?}", spans.stats), format!("{:?}", samples.stats));
+        assert_eq!(spans.last_outputs, samples.last_outputs);
+        assert_eq!(spans.machine(0), samples.machine(0));
+        // What the run went through: a bounce, a trip, the force limited, a refused command
+        // or none, the watchdog's fault, rows in both windows.
+        assert!(!spans.events.is_empty());
+        assert!(spans.stats.drive_trip_time.is_some());
+        assert!(spans.stats.force_limited_time > 0.0);
+        assert!(column(&spans, "t").iter().any(|&t| t > 10.4));
+    }
+
+    #[test]
+    fn the_force_limited_time_is_the_count_of_limited_samples_times_the_sample_time() {
+        let c = config(
+            &format!(r#", "excitation": [{FLING}]"#),
+            r#", "peak_force": 2500.0, "continuous_force": 2000.0"#,
+        );
+        let sim = run(&c);
+        let limited = column(&sim, "limited")
+            .iter()
+            .filter(|&&x| x != 0.0)
+            .count();
+        assert!(limited > 100, "{limited}");
+        assert_eq!(sim.stats.force_limited_time, limited as f64 * 125e-6);
+        assert_eq!(sim.stats.n_samples, sim.n_samples);
+    }
+
+    #[test]
+    fn a_diverging_run_stops_at_the_sample_it_diverged_with_the_state_before_it() {
+        // Far above the stability limit of the sampled damping loop: the state grows until
+        // an element leaves its range; the error names that sample's instant and the last
+        // finite state, stepped in spans as sample by sample.
+        let mut c = config(
+            r#", "excitation": [{"kind": "impulse", "target": "slider", "impulse": 1.0,
+                                 "start": 10.01, "duration": 1e-3}]"#,
+            r#", "peak_force": 1e9, "continuous_force": 1e9"#,
+        );
+        c.drive.damping_constant = 5e7;
+        let mut spans = Simulation::new(&c).unwrap();
+        let err = spans.step(spans.n_samples).unwrap_err();
+        let mut samples = Simulation::new(&c).unwrap();
+        let (mut before, mut t);
+        let failed = loop {
+            (before, t) = (samples.state, samples.t);
+            if let Err(e) = samples.step(1) {
+                break e;
+            }
+        };
+        let CoreError::NonFinite { time, state } = err else {
+            panic!("{err}")
+        };
+        assert_eq!(time, t);
+        assert_eq!(state, describe_state(&before, &samples.last_outputs));
+        assert_eq!(
+            format!("{failed}"),
+            format!("{}", CoreError::NonFinite { time, state })
+        );
+        assert!(time > 10.0 && time < 11.0, "{time}");
+        assert_eq!(
+            spans.stats.n_samples,
+            spans.sample - 1,
+            "the failing one not counted"
+        );
+        assert_eq!(spans.stats.n_samples, samples.stats.n_samples);
     }
 
     #[test]

@@ -183,6 +183,7 @@ impl Lumped {
 
     /// Refresh the slowly varying parameters of the winding at sample `sample` (counted from
     /// `t0`), at its instant `t`.
+    #[inline(always)]
     pub fn on_sample(&mut self, t: f64, sample: u64) {
         let r = self.winding.radius(t);
         self.t_sample = t;

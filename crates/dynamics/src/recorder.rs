@@ -119,3 +119,37 @@ impl Recorder {
         self.len() == 0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RecordConfig;
+
+    #[test]
+    fn the_next_wanted_sample_is_the_next_one_wants_records() {
+        // Every 7th sample inside two windows (given out of order, overlapping the end), and
+        // every 3rd without windows: next_wanted(k) is the first k' >= k that wants(k') takes.
+        let windowed = RecordConfig {
+            every: 7,
+            windows: vec![[0.5, 0.6], [0.1, 0.2]],
+        };
+        for c in [
+            windowed,
+            RecordConfig {
+                every: 3,
+                windows: vec![],
+            },
+        ] {
+            let n = 10_000;
+            let mut r = Recorder::new(&c, 0.0, 1e-4, n);
+            let wanted: Vec<bool> = (0..=n).map(|k| r.wants(k)).collect();
+            for k in 0..=n {
+                let next = (k..=n).find(|&j| wanted[j as usize]);
+                match next {
+                    Some(j) => assert_eq!(r.next_wanted(k), j, "from {k}"),
+                    None => assert!(r.next_wanted(k) > n, "from {k}"),
+                }
+            }
+        }
+    }
+}

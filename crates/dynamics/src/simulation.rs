@@ -266,12 +266,61 @@ fn copy_outputs(from: &DriveOutputs, to: &mut DriveOutputs) {
     unsafe { core::ptr::copy_nonoverlapping(from, to, 1) }
 }
 
+/// Per state element, the magnitude past which it counts as diverged (`DIVERGENCE_*`).
+const STATE_BOUNDS: State = {
+    let mut b = [DIVERGENCE_FORCE; N_STATE];
+    let mut i = 0;
+    while i < F1 {
+        b[i] = DIVERGENCE_MOTION;
+        i += 1;
+    }
+    b
+};
+
+/// Whether the first `N` (even) elements of `y` are within `STATE_BOUNDS` (NaN is not),
+/// the last element as well if `N` is odd. Every element compared (`&`, no early exit): a
+/// compare per pair, one well-predicted branch.
+#[inline(always)]
+fn within_bounds<const N: usize>(y: &State) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::*;
+        // SAFETY: SSE2 (every x86-64); unaligned loads of pairs i, i + 1 < N_STATE.
+        unsafe {
+            let abs = _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX));
+            let mut ok = _mm_castsi128_pd(_mm_set1_epi64x(-1));
+            let mut i = 0;
+            while i + 1 < N {
+                let v = _mm_and_pd(_mm_loadu_pd(y.as_ptr().add(i)), abs);
+                let bound = _mm_loadu_pd(STATE_BOUNDS.as_ptr().add(i));
+                ok = _mm_and_pd(ok, _mm_cmplt_pd(v, bound));
+                i += 2;
+            }
+            let mut bits = _mm_movemask_pd(ok) == 3;
+            if N % 2 == 1 {
+                bits &= y[N - 1].abs() < STATE_BOUNDS[N - 1];
+            }
+            bits
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut ok = true;
+        for i in 0..N {
+            ok &= y[i].abs() < STATE_BOUNDS[i];
+        }
+        ok
+    }
+}
+
 /// What stays fixed over a span of samples between two scheduled events (`step_span`).
 struct Span {
     /// The drives' inputs: the set points as they stand at the span's first sample; the
     /// position and the watchdog's heartbeat are filled in per sample.
     inputs: StateMachineInputs,
     ideal_current_loop: bool,
+    /// The linear motor's plant (`LinearMotorPlant`: the drive states stay 0).
+    linear_motor: bool,
 }
 
 /// The parameters of each drive controller (the force ramp shared among the drives).
@@ -711,6 +760,7 @@ impl Simulation {
                 set_point_alive: 1,
             },
             ideal_current_loop: self.plant.ideal_current_loop(),
+            linear_motor: self.plant.drive.exact_steppable(),
         };
         let result = loop {
             if let Err(e) = self.sample_of_span(&mut span, record) {
@@ -888,15 +938,14 @@ impl Simulation {
         // t from the sample count (`t_next`) so hours of winding carry no drift.
         self.t = t_next;
         // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
-        // state instead of integrating to 1e300.
-        // Every element compared (`&`, no early exit): one well-predicted branch.
-        let motion_ok = self.state[..F1]
-            .iter()
-            .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_MOTION));
-        let force_ok = self.state[F1..]
-            .iter()
-            .fold(true, |ok, v| ok & (v.abs() < DIVERGENCE_FORCE));
-        if !(motion_ok & force_ok) {
+        // state instead of integrating to 1e300. The linear motor's plant leaves the drive
+        // states alone (0): its ten states are checked.
+        let bounded = if span.linear_motor {
+            within_bounds::<N_LINEAR>(&self.state)
+        } else {
+            within_bounds::<N_STATE>(&self.state)
+        };
+        if !bounded {
             return Err(CoreError::NonFinite {
                 time: t_start,
                 state: describe_state(&before, &self.last_outputs),
@@ -1401,6 +1450,38 @@ pub(crate) mod tests {
             "the failing one not counted"
         );
         assert_eq!(spans.stats.n_samples, samples.stats.n_samples);
+    }
+
+    #[test]
+    fn the_divergence_bounds_catch_nan_inf_and_magnitudes_past_the_bounds_in_every_element() {
+        let ok = [0.0; N_STATE];
+        assert!(within_bounds::<N_STATE>(&ok) && within_bounds::<N_LINEAR>(&ok));
+        for i in 0..N_STATE {
+            let bound = if i < F1 {
+                DIVERGENCE_MOTION
+            } else {
+                DIVERGENCE_FORCE
+            };
+            for (v, inside) in [
+                (f64::NAN, false),
+                (f64::INFINITY, false),
+                (-f64::INFINITY, false),
+                (bound, false),
+                (-bound, false),
+                (0.999 * bound, true),
+                (-0.999 * bound, true),
+            ] {
+                let mut y = ok;
+                y[i] = v;
+                assert_eq!(within_bounds::<N_STATE>(&y), inside, "element {i} = {v}");
+                // The linear motor's ten states: its drive states (0 there) are not looked at.
+                assert_eq!(
+                    within_bounds::<N_LINEAR>(&y),
+                    inside || i >= N_LINEAR,
+                    "element {i} = {v}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -13,10 +13,10 @@ use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::ExactStepper;
-use crate::lumped::{ExcitationValues, Lumped, State, F1, VCW, VP, VS, VW, XCW, XP, XS, XW};
-use crate::simulation::{
-    describe_state, Simulation, BOUNCE_TOLERANCE, DIVERGENCE_FORCE, DIVERGENCE_MOTION,
+use crate::lumped::{
+    ExcitationValues, Lumped, State, F1, N_STATE, VCW, VP, VS, VW, XCW, XP, XS, XW,
 };
+use crate::simulation::{describe_state, within_bounds, Simulation, BOUNCE_TOLERANCE};
 use crate::stepper::{step_located, substep_spans, Crossings, System};
 
 /// Relative tolerance (of one sample) within which a communication step counts as a whole
@@ -234,9 +234,7 @@ impl PlantCosim {
         }
         self.sample += 1;
         self.t = self.plant.t0 + self.sample as f64 * self.sample_time;
-        let motion_ok = self.state[..F1].iter().all(|v| v.abs() < DIVERGENCE_MOTION);
-        let force_ok = self.state[F1..].iter().all(|v| v.abs() < DIVERGENCE_FORCE);
-        if !(motion_ok && force_ok) {
+        if !within_bounds::<N_STATE>(&self.state) {
             return Err(CoreError::NonFinite {
                 time: t_start,
                 state: describe_state(&before, &[]),

@@ -191,15 +191,10 @@ impl Lumped {
         self.radius_rate_sample = self.winding.radius_rate_at(r);
         self.m_w = self.mill_roll_mass0 + self.winding.film_mass(t);
         self.inverse_mass[0] = 1.0 / self.m_w;
-        let s = self.nip_segment(r);
-        if s.holds(r) {
-            // Table::eval_from's expression on its operands: the same bits.
-            let dr = r - s.x0;
-            self.k_cw = s.y0[0] + s.dy[0] * dr / s.dx;
-            self.b_cw = s.y0[1] + s.dy[1] * dr / s.dx;
+        if self.nip_segment.holds(r) {
+            self.interpolate_nip(r);
         } else {
-            self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);
-            self.b_cw = self.nip_damping.eval_from(r, &mut self.table_hint);
+            self.refresh_nip(r);
         }
         for e in &mut self.excitations {
             e.on_sample(t, sample, &self.winding);
@@ -286,25 +281,38 @@ impl Lumped {
         y
     }
 
-    /// The nip tables' segment holding radius `r` (the cached one while it does), or
-    /// `NipSegment::NONE` at or beyond the tables' ends.
-    #[inline]
-    fn nip_segment(&mut self, r: f64) -> NipSegment {
-        if !self.nip_segment.holds(r) {
-            let k = self.nip_stiffness.segment(r, &mut self.table_hint);
-            let b = self.nip_damping.segment(r, &mut self.table_hint);
-            self.nip_segment = match (k, b) {
-                (Some([x0, x1, k0, k1]), Some([_, _, b0, b1])) => NipSegment {
-                    x0,
-                    x1,
-                    dx: x1 - x0,
-                    y0: [k0, b0],
-                    dy: [k1 - k0, b1 - b0],
-                },
-                _ => NipSegment::NONE,
-            };
+    /// The nip stiffness and damping at radius `r` inside the cached segment:
+    /// Table::eval_from's expression on its operands, the same bits.
+    #[inline(always)]
+    fn interpolate_nip(&mut self, r: f64) {
+        let s = &self.nip_segment;
+        let dr = r - s.x0;
+        self.k_cw = s.y0[0] + s.dy[0] * dr / s.dx;
+        self.b_cw = s.y0[1] + s.dy[1] * dr / s.dx;
+    }
+
+    /// The radius left the cached segment: the segment holding `r` (`NipSegment::NONE` at or
+    /// beyond the tables' ends, clamped there), then the values (every few minutes).
+    #[inline(never)]
+    fn refresh_nip(&mut self, r: f64) {
+        let k = self.nip_stiffness.segment(r, &mut self.table_hint);
+        let b = self.nip_damping.segment(r, &mut self.table_hint);
+        self.nip_segment = match (k, b) {
+            (Some([x0, x1, k0, k1]), Some([_, _, b0, b1])) => NipSegment {
+                x0,
+                x1,
+                dx: x1 - x0,
+                y0: [k0, b0],
+                dy: [k1 - k0, b1 - b0],
+            },
+            _ => NipSegment::NONE,
+        };
+        if self.nip_segment.holds(r) {
+            self.interpolate_nip(r);
+        } else {
+            self.k_cw = self.nip_stiffness.eval_from(r, &mut self.table_hint);
+            self.b_cw = self.nip_damping.eval_from(r, &mut self.table_hint);
         }
-        self.nip_segment
     }
 
     pub fn ideal_current_loop(&self) -> bool {

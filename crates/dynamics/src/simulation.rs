@@ -281,7 +281,7 @@ const STATE_BOUNDS: State = {
 /// the last element as well if `N` is odd. Every element compared (`&`, no early exit): a
 /// compare per pair, one well-predicted branch.
 #[inline(always)]
-fn within_bounds<const N: usize>(y: &State) -> bool {
+pub(crate) fn within_bounds<const N: usize>(y: &State) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::*;
@@ -321,6 +321,11 @@ struct Span {
     ideal_current_loop: bool,
     /// The linear motor's plant (`LinearMotorPlant`: the drive states stay 0).
     linear_motor: bool,
+    /// `input_at_sample` holds at the sample instant after every sample (a surface
+    /// excitation the refresh leaves alone), after an RK4 sample (an excitation it leaves
+    /// alone).
+    reuse_always: bool,
+    reuse_after_rk4: bool,
 }
 
 /// The parameters of each drive controller (the force ramp shared among the drives).
@@ -761,6 +766,8 @@ impl Simulation {
             },
             ideal_current_loop: self.plant.ideal_current_loop(),
             linear_motor: self.plant.drive.exact_steppable(),
+            reuse_always: self.surface_excited && !self.refresh_changes_input,
+            reuse_after_rk4: !self.refresh_changes_input,
         };
         let result = loop {
             if let Err(e) = self.sample_of_span(&mut span, record) {
@@ -842,8 +849,12 @@ impl Simulation {
             self.check_loaded(span.inputs.drive.force_set);
         }
         if span.ideal_current_loop {
-            for i in 0..count {
-                self.state[F1 + i] = self.plant.force_command[i];
+            if count == 2 {
+                self.state[F1..F1 + 2].copy_from_slice(&self.plant.force_command);
+            } else {
+                for i in 0..count {
+                    self.state[F1 + i] = self.plant.force_command[i];
+                }
             }
         }
         self.limited_samples += limited as u64;
@@ -853,8 +864,7 @@ impl Simulation {
         // changed it (a stale film-stack angle or noise slope). An exact sample left it only
         // with a surface excitation (`input_at_sample` is otherwise of an earlier sample); it
         // is read in place, only if a row is recorded or RK4 takes this sample.
-        let mut reuse =
-            (self.surface_excited || self.input_after_rk4) && !self.refresh_changes_input;
+        let mut reuse = span.reuse_always | (span.reuse_after_rk4 & self.input_after_rk4);
         self.input_after_rk4 = false;
         if record {
             let u = match self.input_at_sample {

@@ -239,6 +239,10 @@ impl Lumped {
     /// What follows drive `i`'s new command (a conventional drive's source or target).
     #[inline]
     fn follow_command(&mut self, i: usize, command: f64) {
+        if self.drive.conventional.is_none() {
+            // The linear motor: nothing follows (one test per sample).
+            return;
+        }
         if let Some(d) = &mut self.drive.conventional {
             if let crate::drive::Actuator::Pneumatic(c) | crate::drive::Actuator::Hydraulic(c) =
                 &d.actuator

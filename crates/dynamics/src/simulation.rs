@@ -907,19 +907,19 @@ impl Simulation {
                 _ => self.plant.input(t_start),
             };
             for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
-                let (y, g, u1) = if self.plant.drive.exact_steppable() {
+                // The new state is stored at once (the crossings' bookkeeping below does not
+                // read it): no whole-state copies per substep.
+                let (g, u1) = if span.linear_motor {
                     // The linear motor on its ten states (LinearMotorPlant); the drive states
                     // stay 0.
-                    let mut y = [0.0; N_LINEAR];
-                    y.copy_from_slice(&self.state[..N_LINEAR]);
+                    let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
                     let plant = LinearMotorPlant(&self.plant);
                     let (y10, g, u1) =
-                        step_located(&plant, t, &y, self.delta, &u, t_end, &mut self.crossings);
-                    let mut y = self.state;
-                    y[..N_LINEAR].copy_from_slice(&y10);
-                    (y, g, u1)
+                        step_located(&plant, t, y, self.delta, &u, t_end, &mut self.crossings);
+                    self.state[..N_LINEAR].copy_from_slice(&y10);
+                    (g, u1)
                 } else {
-                    step_located(
+                    let (y, g, u1) = step_located(
                         &self.plant,
                         t,
                         &self.state,
@@ -927,7 +927,9 @@ impl Simulation {
                         &u,
                         t_end,
                         &mut self.crossings,
-                    )
+                    );
+                    self.state = y;
+                    (g, u1)
                 };
                 u = u1;
                 if !self.crossings.is_empty() {
@@ -937,7 +939,6 @@ impl Simulation {
                         self.on_crossing(c.time, c.rising);
                     }
                 }
-                self.state = y;
                 self.delta = g;
                 self.track_delta(g);
             }

@@ -695,7 +695,8 @@ impl Excitation {
                 // At a stage time (t = t_k + j·h/2 up to the round-off of t, ~1e-12 s at hours
                 // of winding) the rotated value is the exact one.
                 let j = (d * self.inverse_half_step + 0.5).floor();
-                let (s, c) = match self.stage_rotation.get(j as usize) {
+                // As i64 (one conversion): a negative j indexes nothing, as j >= 0 requires.
+                let (s, c) = match self.stage_rotation.get(j as i64 as usize) {
                     Some(&(cos_d, sin_d))
                         if j >= 0.0 && (d - j * self.half_step).abs() <= 1e-6 * self.half_step =>
                     {

@@ -88,6 +88,23 @@ impl Recorder {
                 .any(|(a, b)| sample >= *a && sample <= *b))
     }
 
+    /// The first sample at or after `from` that is recorded (`u64::MAX`: none): every
+    /// `every`-th sample, inside a window if there are any. For a caller that steps to it
+    /// without asking per sample (`wants`' countdown is then not kept).
+    pub fn next_wanted(&self, from: u64) -> u64 {
+        let on_grid = |k: u64| k.div_ceil(self.every).saturating_mul(self.every);
+        if self.windows.is_empty() {
+            return on_grid(from);
+        }
+        self.windows
+            .iter()
+            .map(|&(a, _)| on_grid(from.max(a)))
+            .zip(&self.windows)
+            .filter_map(|(k, &(_, b))| (k <= b).then_some(k))
+            .min()
+            .unwrap_or(u64::MAX)
+    }
+
     pub fn push(&mut self, row: &[f64; COLUMNS.len()]) {
         for (col, v) in self.data.iter_mut().zip(row) {
             col.push(*v);
@@ -100,5 +117,39 @@ impl Recorder {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RecordConfig;
+
+    #[test]
+    fn the_next_wanted_sample_is_the_next_one_wants_records() {
+        // Every 7th sample inside two windows (given out of order, overlapping the end), and
+        // every 3rd without windows: next_wanted(k) is the first k' >= k that wants(k') takes.
+        let windowed = RecordConfig {
+            every: 7,
+            windows: vec![[0.5, 0.6], [0.1, 0.2]],
+        };
+        for c in [
+            windowed,
+            RecordConfig {
+                every: 3,
+                windows: vec![],
+            },
+        ] {
+            let n = 10_000;
+            let mut r = Recorder::new(&c, 0.0, 1e-4, n);
+            let wanted: Vec<bool> = (0..=n).map(|k| r.wants(k)).collect();
+            for k in 0..=n {
+                let next = (k..=n).find(|&j| wanted[j as usize]);
+                match next {
+                    Some(j) => assert_eq!(r.next_wanted(k), j, "from {k}"),
+                    None => assert!(r.next_wanted(k) > n, "from {k}"),
+                }
+            }
+        }
     }
 }

@@ -1,5 +1,5 @@
 //! Exact stepping of the lumped plant over one controller sample while the nip is surely
-//! closed and the ElastoGap clamp inactive (issue 6 §1).
+//! closed and the ElastoGap clamp inactive, or surely open (issue 6 §1).
 //!
 //! Then the plant between two samples is linear and time-invariant once augmented with what
 //! drives it: the held (ZOH) force command, the first-order current loop, the retreat rate of
@@ -26,10 +26,22 @@
 //! sample in which an excitation that is not a sine or a step acts (or one starts or stops),
 //! go to the RK4 stepper with located events. Force ripple is nonlinear: never exact.
 //!
+//! The open nip (free flight, the roll bouncing): for δ ≤ 0 `contact::nip_force` is 0, so the
+//! plant is the same augmented system with C_CW = b_CW = 0, a second Φ that depends on M_W
+//! (and the steps acting) only. A sample starting open (δ(0) ≤ 0) is stepped with it when δ
+//! stays below the level −BOUNCE_TOLERANCE through which the RK4 stepper locates the
+//! crossings, over the whole sample: with d the row of δ,
+//! `δ(s) ≤ δ(0) + max(0, δ'(0)·T) + Σ_{n≥2} |d·Aⁿ|·|z(0)|·Tⁿ/n!` on [0, T], the last sum a
+//! row precomputed as for the closed nip. A touch-down that opens again inside the sample
+//! lifts δ above the level in between, which this upper bound cannot miss; such samples and
+//! those of a touch-down go to RK4 with located events, which keeps every bounce event and its
+//! times. The bounce's min_delta then comes from the sample instants of the flight (see
+//! `step_sized`).
+//!
 //! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
 //! exponential) when one of them has moved by more than `PARAMETER_TOLERANCE` (relative) from
-//! the values Φ was computed at. In between, the plant at this sample's parameters is
-//! `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll
+//! the values Φ was computed at (the open Φ on M_W alone). In between, the plant at this
+//! sample's parameters is `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll
 //! acceleration (F_W the net force on it). These enter as two more held inputs of the
 //! augmented system, each its value, rate and second derivative at the sample instant (a
 //! parabola over the sample), so the correction is exact for the static deflection C·δ = F
@@ -151,6 +163,9 @@ struct Parameters {
     nip_damping: f64,
     /// The steps acting (matrices are recomputed when one starts or stops).
     constants: Constants,
+    /// The nip open (free flight): C_CW = b_CW = 0 in the matrices, which then hold for any
+    /// C_CW and b_CW of the winding (only M_W refreshes them).
+    open: bool,
 }
 
 impl Parameters {
@@ -160,6 +175,17 @@ impl Parameters {
             nip_stiffness: plant.k_cw,
             nip_damping: plant.b_cw,
             constants,
+            open: false,
+        }
+    }
+
+    /// The parameters of the free flight at this sample: no nip force.
+    fn open_nip(plant: &Lumped, constants: Constants) -> Self {
+        Parameters {
+            nip_stiffness: 0.0,
+            nip_damping: 0.0,
+            open: true,
+            ..Parameters::of_sample(plant, constants)
         }
     }
 
@@ -176,6 +202,10 @@ impl Parameters {
 
     fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
         let band = |p: f64| (p * (1.0 - tolerance), p / (1.0 - tolerance));
+        let any = (f64::NEG_INFINITY, f64::INFINITY);
+        if self.open {
+            return [band(self.mill_roll_mass), any, any];
+        }
         [
             band(self.mill_roll_mass),
             band(self.nip_stiffness),
@@ -406,13 +436,17 @@ pub struct ExactStepper {
     sample_time: f64,
     /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
     decay: f64,
-    step: Option<Box<Step>>,
+    /// The matrices of the closed nip and of the open one (free flight).
+    closed: Option<Box<Step>>,
+    open: Option<Box<Step>>,
     /// The CPU has AVX (checked once).
     avx: bool,
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
-    /// Samples stepped exactly, and times Φ was computed (statistics, tests).
+    /// Samples stepped exactly (closed or open), those of them with the nip open, and times
+    /// a Φ was computed (statistics, tests).
     pub exact_samples: u64,
+    pub open_samples: u64,
     pub refreshes: u64,
 }
 
@@ -544,10 +578,12 @@ impl ExactStepper {
             spans,
             sample_time: c.time.sample_time,
             decay: (-plant.drive.motor.current_loop_rate * c.time.sample_time).exp(),
-            step: None,
+            closed: None,
+            open: None,
             avx: has_avx(),
             tolerance: PARAMETER_TOLERANCE,
             exact_samples: 0,
+            open_samples: 0,
             refreshes: 0,
         }
     }
@@ -683,8 +719,13 @@ impl ExactStepper {
             }
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
-        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
-        let (k, b) = (p.nip_stiffness, p.nip_damping);
+        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T. Open: the bound of δ itself, Σ_{n≥2} |d·Aⁿ|·Tⁿ/n!
+        // (weights 1 and 0).
+        let (k, b) = if p.open {
+            (1.0, 0.0)
+        } else {
+            (p.nip_stiffness, p.nip_damping)
+        };
         let next = |w: &[f64; N], n: usize| {
             let mut out = row_times(w, &at);
             for v in out.iter_mut() {
@@ -747,18 +788,20 @@ impl ExactStepper {
         self.form_from = t;
         self.form_until = until;
         self.form_exact = exact;
-        if self
-            .step
-            .as_ref()
-            .is_some_and(|m| m.parameters.constants != constants)
-        {
-            self.step = None;
+        for step in [&mut self.closed, &mut self.open] {
+            if step
+                .as_ref()
+                .is_some_and(|m| m.parameters.constants != constants)
+            {
+                *step = None;
+            }
         }
         self.constants = constants;
     }
 
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
-    /// linear over it; returns false (state untouched) when the RK4 stepper must take it.
+    /// linear over it, or surely open (free flight, module doc); returns false (state
+    /// untouched) when the RK4 stepper must take it.
     #[inline(never)]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         if !self.enabled {
@@ -798,6 +841,25 @@ impl ExactStepper {
         }
     }
 
+    /// Φ of the open (`open`) or closed nip at this sample's parameters, recomputed when the
+    /// plant's have left the range of the last one (rare: out of line).
+    #[cold]
+    #[inline(never)]
+    fn refresh(&mut self, plant: &Lumped, open: bool) {
+        let now = if open {
+            Parameters::open_nip(plant, self.constants)
+        } else {
+            Parameters::of_sample(plant, self.constants)
+        };
+        let step = Some(Box::new(self.build(plant, &now)));
+        *(if open {
+            &mut self.open
+        } else {
+            &mut self.closed
+        }) = step;
+        self.refreshes += 1;
+    }
+
     /// `step_with` with `COLUMNS` base columns (`self.columns`).
     #[inline(always)]
     fn step_sized<const AVX: bool, const COLUMNS: usize>(
@@ -813,18 +875,6 @@ impl ExactStepper {
         if !self.form_exact {
             return false;
         }
-        let fresh = match &self.step {
-            Some(m) => Parameters::holds(&m.range, plant),
-            None => false,
-        };
-        if !fresh {
-            let now = Parameters::of_sample(plant, self.constants);
-            self.step = Some(Box::new(self.build(plant, &now)));
-            self.refreshes += 1;
-        }
-        let Some(m) = &self.step else {
-            return false;
-        };
         let constants = &self.constants;
         let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
@@ -872,79 +922,104 @@ impl ExactStepper {
         }
         let delta = surface + z[XW] - z[XCW];
         let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
-        // δ'', δ''' first (a short product of two rows: the correction inputs wait on them),
-        // then the new state over the base, independent of them.
-        #[cfg(target_arch = "x86_64")]
-        let (accel, jerk) = if AVX {
-            // SAFETY: AVX only if the CPU has it (`step`).
-            unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
-        } else {
-            derivative_product(&m.derivatives[..n], &z[..n])
+        // The side of the nip at the sample instant picks the matrices; each bounds its own
+        // side over the whole sample below. Not pressing (δ ≤ 0, NaN too): free flight.
+        let pressing = delta > 0.0;
+        let open = !pressing;
+        let fresh = match if open { &self.open } else { &self.closed } {
+            Some(m) => Parameters::holds(&m.range, plant),
+            None => false,
         };
-        #[cfg(not(target_arch = "x86_64"))]
-        let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
+        if !fresh {
+            self.refresh(plant, open);
+        }
+        let Some(m) = (if open { &self.open } else { &self.closed }).as_deref() else {
+            return false;
+        };
         let product = |columns: &[Column], values: &[f64]| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
-                // SAFETY: as above.
+                // SAFETY: AVX only if the CPU has it (`step`).
                 return unsafe { state_product_avx(columns, values) };
             }
             state_product(columns, values)
         };
-        let base = product(&m.columns[..n], &z[..n]);
-        // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
-        // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
-        // order of the tolerance, is left out of the δ derivatives it multiplies).
-        let d = [delta, rate, accel, jerk];
-        let (k, b) = (plant.k_cw, plant.b_cw);
-        let p = &m.parameters;
-        let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
-        for i in 0..3 {
-            z[C_NIP + i] = dk * d[i] + db * d[i + 1];
-        }
-        let mu = plant.inverse_mass[0];
-        let inverse_mass_change = mu - m.inverse_mill_roll_mass;
-        if inverse_mass_change != 0.0 {
-            // F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc and its derivatives, a_w = F_W/M_W.
-            let (x, v) = (z[XW], z[VW]);
-            let f0 = -plant.c_w * x - plant.b_w * v - (k * d[0] + b * d[1]) + mill_force[0];
-            let f1 = -plant.c_w * v - plant.b_w * mu * f0 - (k * d[1] + b * d[2]) + mill_force[1];
-            let f2 =
-                -plant.c_w * mu * f0 - plant.b_w * mu * f1 - (k * d[2] + b * d[3]) + mill_force[2];
-            for (i, f) in [f0, f1, f2].into_iter().enumerate() {
-                z[C_MILL + i] = inverse_mass_change * f;
-            }
-        }
-        let range = C_NIP..C_NIP + N_CORRECTION;
-        let correction = product(&m.columns[range.clone()], &z[range]);
-        // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
-        // the round-off of δ and the second-order rest of the parameter correction.
-        let remainder = {
+        let tail_sum = |z: &[f64; NC]| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
                 // SAFETY: as above.
-                unsafe { remainder_avx(&m.tail, &z) }
-            } else {
-                remainder(&m.tail, &z)
+                return unsafe { remainder_avx(&m.tail, z) };
             }
-            #[cfg(not(target_arch = "x86_64"))]
-            remainder(&m.tail, &z)
+            remainder(&m.tail, z)
         };
-        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
-        // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
-        // that NaN (a diverging state) also falls back to RK4.
-        let mut closed = true;
-        for sign in [1.0, -1.0] {
-            let g = k * delta - sign * b * rate;
-            let g_rate = k * rate - sign * b * accel;
-            closed &= g + (g_rate * h).min(0.0) > margin;
-        }
-        if !closed {
-            return false;
-        }
+        let (base, correction) = if open {
+            // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
+            // plant linear without C_CW and b_CW; its correction is M_W's alone.
+            mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
+            let base = product(&m.columns[..n], &z[..n]);
+            let mill = C_MILL..C_MILL + 3;
+            let correction = product(&m.columns[mill.clone()], &z[mill]);
+            // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc):
+            // below the level −BOUNCE_TOLERANCE the RK4 stepper locates crossings through, with
+            // the closed bound's margin for the round-off of δ and the correction's rest, no
+            // touch-down (nor one that re-opens inside the sample) can hide in the sample.
+            // The simulation then tracks δ at the sample instants (a bounce's min_delta): the
+            // lowest δ of a flight, where δ' = 0 inside a sample, is missed by at most
+            // |δ''|·T²/8 (2 nm per m/s² at 8 kHz; RK4's substep ends by a sixteenth of that).
+            let upper = delta + (rate * h).max(0.0) + 2.0 * tail_sum(&z) + 1e-5 * delta.abs();
+            let stays_open = upper < -BOUNCE_TOLERANCE;
+            if !stays_open {
+                return false;
+            }
+            (base, correction)
+        } else {
+            // δ'', δ''' first (a short product of two rows: the correction inputs wait on
+            // them), then the new state over the base, independent of them.
+            #[cfg(target_arch = "x86_64")]
+            let (accel, jerk) = if AVX {
+                // SAFETY: as above.
+                unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
+            } else {
+                derivative_product(&m.derivatives[..n], &z[..n])
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
+            let base = product(&m.columns[..n], &z[..n]);
+            // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
+            // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of
+            // the order of the tolerance, is left out of the δ derivatives it multiplies).
+            let d = [delta, rate, accel, jerk];
+            let (k, b) = (plant.k_cw, plant.b_cw);
+            let p = &m.parameters;
+            let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+            for i in 0..3 {
+                z[C_NIP + i] = dk * d[i] + db * d[i + 1];
+            }
+            let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
+            mill_correction(plant, m, &mut z, nip, &mill_force);
+            let range = C_NIP..C_NIP + N_CORRECTION;
+            let correction = product(&m.columns[range.clone()], &z[range]);
+            // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin
+            // covers the round-off of δ and the second-order rest of the parameter correction.
+            let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
+            // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
+            // that NaN (a diverging state) also falls back to RK4.
+            let mut closed = true;
+            for sign in [1.0, -1.0] {
+                let g = k * delta - sign * b * rate;
+                let g_rate = k * rate - sign * b * accel;
+                closed &= g + (g_rate * h).min(0.0) > margin;
+            }
+            if !closed {
+                return false;
+            }
+            (base, correction)
+        };
         shifted::<AVX, true>(&base, Some(&correction), growth, y);
         let a = self.decay;
+        self.exact_samples += 1;
+        self.open_samples += open as u64;
         #[cfg(target_arch = "x86_64")]
         if AVX {
             use core::arch::x86_64::*;
@@ -960,14 +1035,36 @@ impl ExactStepper {
                 );
                 _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
             }
-            self.exact_samples += 1;
             return true;
         }
         for i in 0..2 {
             y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
         }
-        self.exact_samples += 1;
         true
+    }
+}
+
+/// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
+/// the sample instant, F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc the net force on the mill
+/// roll, `nip` the nip force's derivatives 0..2 (0 while open), a_w = F_W/M_W.
+#[inline(always)]
+fn mill_correction(
+    plant: &Lumped,
+    m: &Step,
+    z: &mut [f64; NC],
+    nip: [f64; 3],
+    mill_force: &[f64; 3],
+) {
+    let mu = plant.inverse_mass[0];
+    let inverse_mass_change = mu - m.inverse_mill_roll_mass;
+    if inverse_mass_change != 0.0 {
+        let (x, v) = (z[XW], z[VW]);
+        let f0 = -plant.c_w * x - plant.b_w * v - nip[0] + mill_force[0];
+        let f1 = -plant.c_w * v - plant.b_w * mu * f0 - nip[1] + mill_force[1];
+        let f2 = -plant.c_w * mu * f0 - plant.b_w * mu * f1 - nip[2] + mill_force[2];
+        for (i, f) in [f0, f1, f2].into_iter().enumerate() {
+            z[C_MILL + i] = inverse_mass_change * f;
+        }
     }
 }
 
@@ -1127,6 +1224,47 @@ mod tests {
                 let change = (y_fresh[i] - y0[i]).abs();
                 let err = (y_stale[i] - y_fresh[i]).abs();
                 // 1.4·ε² of the sample's change measured; uncorrected it is 3.9·ε.
+                assert!(
+                    err <= 3.0 * eps * eps * change,
+                    "ε {eps}, state {i}: {err:e} of {change:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_mill_roll_mass_change_in_free_flight_is_corrected_to_second_order() {
+        // One sample of free flight with the mill roll swinging under its 19 Hz sine: the
+        // open matrices at the old M_W plus the correction, against matrices at the new one.
+        // C_CW and b_CW do not act while open: their change leaves the matrices as they are.
+        let c = parked("auto", 4, 0.01, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..3000 {
+            sim.step_sample().unwrap();
+        }
+        let (t, t_next) = (sim.t, sim.t + 125e-6);
+        let y0 = sim.state;
+        for eps in [1e-4, 1e-3] {
+            let mut plant = sim.plant.clone();
+            let mut stale = ExactStepper::new(&c, &plant);
+            stale.tolerance = 1.0;
+            assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
+            plant.m_w *= 1.0 + eps;
+            plant.inverse_mass[0] = 1.0 / plant.m_w;
+            let (mut y_stale, mut y_fresh) = (y0, y0);
+            assert!(stale.step(&plant, t, t_next, &mut y_stale));
+            let mut y_nip = y0;
+            plant.k_cw *= 2.0;
+            plant.b_cw *= 2.0;
+            assert!(stale.step(&plant, t, t_next, &mut y_nip));
+            assert_eq!(y_nip, y_stale);
+            assert_eq!((stale.refreshes, stale.open_samples), (1, 3));
+            let mut fresh = ExactStepper::new(&c, &plant);
+            assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
+            for i in 0..8 {
+                let change = (y_fresh[i] - y0[i]).abs();
+                let err = (y_stale[i] - y_fresh[i]).abs();
+                eprintln!("ε {eps}, state {i}: {:e}", err / change);
                 assert!(
                     err <= 3.0 * eps * eps * change,
                     "ε {eps}, state {i}: {err:e} of {change:e}"
@@ -1328,6 +1466,171 @@ mod tests {
         let b = run(&config("auto", 4, false, 1000.0, ""));
         assert_eq!(a.recorder.data, b.recorder.data);
         assert_eq!(a.state, b.state);
+    }
+
+    /// The light roll early in the winding (100 s) pressing 3 kN under the 10 Hz sine of
+    /// 1000 N: the contact roll lifts off and lands again every period (as
+    /// /tmp/prof/bouncing.json), from `start` for `span` s; an ideal encoder unless `encoder`.
+    fn bouncing(stepper: &str, substeps: usize, span: f64, encoder: bool) -> Config {
+        let mut c = config(stepper, substeps, false, 1000.0, "");
+        c.time.start = 100.0;
+        c.time.end = 100.0 + span;
+        if let Some(ExcitationConfig::Sine { start, .. }) = c.excitation.first_mut() {
+            *start = 100.0;
+        }
+        if !encoder {
+            c.drive.encoder_resolution = 0.0;
+        }
+        c
+    }
+
+    /// Free flight: the drive parked `park` m off the roll (standstill, position control),
+    /// the 10 Hz sine of 1000 N on the contact roll and 2 kN at 19 Hz on the mill roll, the
+    /// roll growing; `extra` spliced into the top level.
+    fn parked(stepper: &str, substeps: usize, park: f64, extra: &str) -> Config {
+        let operation = format!(
+            r#", "operation": {{"initial_state": "standstill", "park_position": {park},
+                 "roll_change_position": {park}, "approach_position": -0.005}}{extra}"#
+        );
+        let mut c = config(stepper, substeps, false, 1000.0, &operation);
+        c.excitation.push(
+            serde_json::from_str(
+                r#"{"kind": "sine", "target": "mill_roll", "amplitude": 2000.0,
+                    "frequency": 19.0, "start": 3500.1}"#,
+            )
+            .unwrap(),
+        );
+        c
+    }
+
+    #[test]
+    fn free_flight_is_stepped_exactly_and_equals_a_converged_rk4_run() {
+        let exact = run(&parked("auto", 4, 0.01, ""));
+        let reference = run(&parked("rk4", 64, 0.01, ""));
+        // Every sample but those where a sine starts, all of them with the nip open.
+        assert!(exact.exact.exact_samples >= exact.n_samples - 2);
+        assert_eq!(exact.exact.open_samples, exact.exact.exact_samples);
+        assert!(column(&exact, "delta").iter().all(|&d| d < -1e-3));
+        for name in ["x_w", "x_cw", "delta", "x_s", "f_mot"] {
+            let d = deviation(&exact, &reference, name);
+            eprintln!("{name}: {d:e}");
+            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
+    }
+
+    #[test]
+    fn a_bouncing_roll_is_stepped_exactly_in_flight_with_the_events_of_a_converged_rk4_run() {
+        let auto = run(&bouncing("auto", 4, 1.0, false));
+        let reference = run(&bouncing("rk4", 32, 1.0, false));
+        let open = column(&reference, "delta").iter().filter(|&&d| d < 0.0);
+        eprintln!(
+            "exact {} of {}, open {}, open in the reference {}",
+            auto.exact.exact_samples,
+            auto.n_samples,
+            auto.exact.open_samples,
+            open.count()
+        );
+        assert!(
+            auto.exact.open_samples > auto.n_samples / 10,
+            "flights stepped exactly"
+        );
+        assert!(reference.events.len() >= 8, "{}", reference.events.len());
+        assert_eq!(auto.events.len(), reference.events.len());
+        for (a, r) in auto.events.iter().zip(&reference.events) {
+            eprintln!(
+                "{:e} {:e} {:e}",
+                a.t_start - r.t_start,
+                a.t_end - r.t_end,
+                a.min_delta / r.min_delta - 1.0
+            );
+            assert!((a.t_start - r.t_start).abs() < 125e-6, "{a:?} vs {r:?}");
+            assert!((a.t_end - r.t_end).abs() < 125e-6, "{a:?} vs {r:?}");
+            // δ at the sample instants of a flight (`step_sized`): measured 4e-5 shallower.
+            assert!((a.min_delta - r.min_delta).abs() < 1e-4 * r.min_delta.abs());
+        }
+        // The states no worse than today's RK4 default against the reference (measured
+        // 1.4e-7 of the peak-to-peak both, from the RK4 samples around the events): the
+        // exact flights add nothing to it.
+        let rk4 = run(&bouncing("rk4", 4, 1.0, false));
+        for name in ["x_w", "x_cw", "delta", "f_nip", "x_s", "f_mot"] {
+            let (d, d_rk4) = (
+                deviation(&auto, &reference, name),
+                deviation(&rk4, &reference, name),
+            );
+            eprintln!("{name}: {d:e}, RK4 with 4 substeps {d_rk4:e}");
+            assert!(
+                d <= 1e-6 && d <= 1.05 * d_rk4 + 1e-9,
+                "{name}: {d:e} vs {d_rk4:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_bouncing_roll_is_stepped_exactly_in_at_least_95_percent_of_the_samples() {
+        // As /tmp/prof/bouncing.json (the encoder quantising): 72 % before the open nip was
+        // stepped exactly (the flights went to RK4), 98.3 % over its 30 s.
+        let sim = run(&bouncing("auto", 4, 2.0, true));
+        assert!(sim.events.len() >= 18, "{}", sim.events.len());
+        let share = sim.exact.exact_samples as f64 / sim.n_samples as f64;
+        eprintln!("{share}");
+        assert!(share >= 0.95, "{share}");
+    }
+
+    #[test]
+    fn a_bouncing_run_is_deterministic_and_its_avx_build_steps_as_the_plain_one_bit_for_bit() {
+        let c = bouncing("auto", 4, 0.5, true);
+        let mut runs = Vec::new();
+        for avx in [false, has_avx(), has_avx()] {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.avx = avx;
+            sim.run(|_| true).unwrap();
+            assert!(sim.exact.open_samples > 500 && !sim.events.is_empty());
+            runs.push((sim.recorder.data.clone(), sim.state, sim.events.clone()));
+        }
+        assert_eq!(runs[0], runs[1]);
+        assert_eq!(runs[1], runs[2]);
+    }
+
+    #[test]
+    fn a_touch_down_that_opens_again_inside_one_sample_is_not_stepped_exactly() {
+        // Parked 0.1 mm off, a surface wave of one period per sample and 0.12 mm, falling
+        // first (phase π): at the sample instants (its zeros) the nip is open and opening
+        // (δ' < 0), yet the rolls touch three quarters into every sample. Only the remainder
+        // of the bound over the sample can tell.
+        let wave = r#"{"kind": "sine", "target": "surface", "amplitude": 1.2e-4,
+                       "frequency": 8000.0, "phase": 3.141592653589793, "start": 3500.5}"#;
+        let mut runs = Vec::new();
+        for stepper in ["auto", "rk4"] {
+            let mut c = parked(stepper, 32, 1e-4, "");
+            c.excitation = vec![serde_json::from_str(wave).unwrap()];
+            c.time.end = 3500.52;
+            runs.push(run(&c));
+        }
+        let (auto, rk4) = (&runs[0], &runs[1]);
+        let (t, delta) = (column(auto, "t"), column(auto, "delta"));
+        let during: Vec<f64> = t
+            .iter()
+            .zip(delta)
+            .filter(|(t, _)| **t > 3500.5)
+            .map(|(_, d)| *d)
+            .collect();
+        assert!(
+            !during.is_empty() && during.iter().all(|&d| d < 0.0),
+            "open at the instants"
+        );
+        let touched = rk4
+            .stats
+            .first_touch
+            .expect("yet the rolls touch within the samples");
+        assert!(touched > 3500.5);
+        // Exact in flight until the wave starts (4000 samples), RK4 from then on.
+        assert!(auto.exact.open_samples > 4000 - 10);
+        assert!(auto.exact.exact_samples <= 4000);
+        assert_eq!(auto.stats.first_touch, rk4.stats.first_touch);
+        for name in ["x_cw", "delta", "x_w"] {
+            let d = deviation(auto, rk4, name);
+            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
     }
 
     /// Not a test: `cargo test --release -p contactroll-dynamics profile_ -- --ignored` runs

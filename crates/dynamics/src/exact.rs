@@ -120,6 +120,9 @@ struct Oscillator {
     term: Option<(f64, f64)>,
     start: f64,
     stop: f64,
+    /// It acts over the samples `classify` last classified (its start and stop are span
+    /// boundaries, so this holds until the next classification).
+    acting: bool,
 }
 
 /// What the exact step can make of an excitation while it acts.
@@ -235,7 +238,7 @@ struct Step {
     range: [(f64, f64); 3],
     columns: [Column; NC],
     derivatives: [Pair; NB],
-    tail: [f64; NC],
+    tail: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
 }
@@ -385,9 +388,28 @@ fn shifted<const AVX: bool, const ADD: bool>(
     }
 }
 
+/// A row over the compact z (z itself, the remainder's row), aligned for whole-register loads
+/// (an unaligned one is split in two on this target).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Row([f64; NC]);
+
+impl core::ops::Deref for Row {
+    type Target = [f64; NC];
+    fn deref(&self) -> &[f64; NC] {
+        &self.0
+    }
+}
+
+impl core::ops::DerefMut for Row {
+    fn deref_mut(&mut self) -> &mut [f64; NC] {
+        &mut self.0
+    }
+}
+
 /// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 28 dependent additions).
 #[inline(always)]
-fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+fn remainder(tail: &Row, z: &Row) -> f64 {
     let mut lanes = [0.0; 4];
     for (tail, values) in tail.chunks_exact(4).zip(z.chunks_exact(4)) {
         for l in 0..4 {
@@ -400,16 +422,16 @@ fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
 /// `remainder` in one AVX register of four lanes: the same operations per lane, the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn remainder_avx(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+unsafe fn remainder_avx(tail: &Row, z: &Row) -> f64 {
     use core::arch::x86_64::*;
     const _: () = assert!(NC.is_multiple_of(4));
     let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
     let mut lanes = _mm256_setzero_pd();
     for k in (0..NC).step_by(4) {
-        let v = _mm256_and_pd(_mm256_loadu_pd(z.as_ptr().add(k)), magnitude);
+        let v = _mm256_and_pd(_mm256_load_pd(z.as_ptr().add(k)), magnitude);
         lanes = _mm256_add_pd(
             lanes,
-            _mm256_mul_pd(_mm256_loadu_pd(tail.as_ptr().add(k)), v),
+            _mm256_mul_pd(_mm256_load_pd(tail.as_ptr().add(k)), v),
         );
     }
     let mut l = [0.0; 4];
@@ -505,6 +527,7 @@ impl ExactStepper {
                         term: None,
                         start: *start,
                         stop: *stop,
+                        acting: false,
                     });
                     // RK4 while the amplitude fades in; exact once it is constant.
                     let faded = (*start + *fade_in).min(*stop);
@@ -529,6 +552,7 @@ impl ExactStepper {
                             term: Some((*a, phases.get(k).copied().unwrap_or(0.0))),
                             start: *start,
                             stop: *stop,
+                            acting: false,
                         });
                     }
                     spans.push(span(*start, *stop, true));
@@ -699,7 +723,7 @@ impl ExactStepper {
             range: p.range(self.tolerance),
             columns: [Column([0.0; 8]); NC],
             derivatives: [Pair([0.0; 2]); NB],
-            tail: [0.0; NC],
+            tail: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NC {
@@ -788,6 +812,9 @@ impl ExactStepper {
         self.form_from = t;
         self.form_until = until;
         self.form_exact = exact;
+        for o in &mut self.oscillators {
+            o.acting = t >= o.start && t < o.stop;
+        }
         for step in [&mut self.closed, &mut self.open] {
             if step
                 .as_ref()
@@ -878,8 +905,8 @@ impl ExactStepper {
         let constants = &self.constants;
         let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
-        let mut z = [0.0; NC];
-        shifted::<AVX, false>(&y[..8], None, growth, &mut z);
+        let mut z = Row([0.0; NC]);
+        shifted::<AVX, false>(&y[..8], None, growth, &mut z[..]);
         z[B_F] = y[F1] + y[F1 + 1];
         z[B_CMD] = plant.force_command[0] + plant.force_command[1];
         z[B_RATE] = plant.radius_rate_sample;
@@ -889,17 +916,16 @@ impl ExactStepper {
             z[B_ONE] = 1.0;
         }
         for (i, o) in self.oscillators.iter().enumerate() {
-            if t < o.start || t >= o.stop {
+            if !o.acting {
                 continue;
             }
             let (s, c) = match o.term {
-                None => {
-                    let e = &plant.excitations[o.excitation];
-                    e.sine_at_sample(t).unwrap_or_else(|| {
-                        let (v, r) = e.eval(t, &plant.winding);
-                        (v, r / o.omega)
-                    })
-                }
+                // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
+                // (a plant not refreshed at t: RK4 takes the sample).
+                None => match plant.excitations[o.excitation].sine_at_sample(t) {
+                    Some(sc) => sc,
+                    None => return false,
+                },
                 Some((amplitude, phase)) => {
                     let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
                     (amplitude * s, amplitude * c)
@@ -944,7 +970,7 @@ impl ExactStepper {
             }
             state_product(columns, values)
         };
-        let tail_sum = |z: &[f64; NC]| {
+        let tail_sum = |z: &Row| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
                 // SAFETY: as above.
@@ -953,13 +979,13 @@ impl ExactStepper {
             remainder(&m.tail, z)
         };
         let h = self.sample_time;
-        let (base, correction) = if open {
+        // The bound over the sample first, the products after it: the new state is computed
+        // only for a sample stepped exactly (the branch is predicted, so the products still
+        // overlap the bound), and its sums are not held across the test.
+        let correction = if open {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
-            let base = product(&m.columns[..n], &z[..n]);
-            let mill = C_MILL..C_MILL + 3;
-            let correction = product(&m.columns[mill.clone()], &z[mill]);
             // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc):
             // below the level −BOUNCE_TOLERANCE the RK4 stepper locates crossings through, with
             // the closed bound's margin for the round-off of δ and the correction's rest, no
@@ -972,10 +998,10 @@ impl ExactStepper {
             if !stays_open {
                 return false;
             }
-            (base, correction)
+            let mill = C_MILL..C_MILL + 3;
+            product(&m.columns[mill.clone()], &z[mill])
         } else {
-            // δ'', δ''' first (a short product of two rows: the correction inputs wait on
-            // them), then the new state over the base, independent of them.
+            // δ'', δ''' first: the correction inputs and the bound wait on them.
             #[cfg(target_arch = "x86_64")]
             let (accel, jerk) = if AVX {
                 // SAFETY: as above.
@@ -985,7 +1011,6 @@ impl ExactStepper {
             };
             #[cfg(not(target_arch = "x86_64"))]
             let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
-            let base = product(&m.columns[..n], &z[..n]);
             // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
             // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of
             // the order of the tolerance, is left out of the δ derivatives it multiplies).
@@ -998,8 +1023,6 @@ impl ExactStepper {
             }
             let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
             mill_correction(plant, m, &mut z, nip, &mill_force);
-            let range = C_NIP..C_NIP + N_CORRECTION;
-            let correction = product(&m.columns[range.clone()], &z[range]);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin
             // covers the round-off of δ and the second-order rest of the parameter correction.
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
@@ -1014,8 +1037,10 @@ impl ExactStepper {
             if !closed {
                 return false;
             }
-            (base, correction)
+            let range = C_NIP..C_NIP + N_CORRECTION;
+            product(&m.columns[range.clone()], &z[range])
         };
+        let base = product(&m.columns[..n], &z[..n]);
         shifted::<AVX, true>(&base, Some(&correction), growth, y);
         let a = self.decay;
         self.exact_samples += 1;
@@ -1207,7 +1232,9 @@ mod tests {
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
         for eps in [1e-4, 1e-3] {
+            // The plant refreshed at t, as `Simulation::step_sample` steps it.
             let mut plant = sim.plant.clone();
+            plant.on_sample(t, sim.sample);
             let mut stale = ExactStepper::new(&c, &plant);
             stale.tolerance = 1.0;
             assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
@@ -1245,7 +1272,9 @@ mod tests {
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
         for eps in [1e-4, 1e-3] {
+            // The plant refreshed at t, as `Simulation::step_sample` steps it.
             let mut plant = sim.plant.clone();
+            plant.on_sample(t, sim.sample);
             let mut stale = ExactStepper::new(&c, &plant);
             stale.tolerance = 1.0;
             assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
@@ -1340,6 +1369,25 @@ mod tests {
     }
 
     #[test]
+    fn a_sine_not_refreshed_at_the_sample_instant_is_left_to_rk4() {
+        // The oscillator starts from the phase `Lumped::on_sample` took at t: a plant last
+        // refreshed at another instant is not stepped exactly (and the state is untouched).
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..3000 {
+            sim.step_sample().unwrap();
+        }
+        let (t, t_next) = (sim.t, sim.t + 125e-6);
+        let mut stepper = ExactStepper::new(&c, &sim.plant);
+        let mut y = sim.state;
+        assert!(!stepper.step(&sim.plant, t, t_next, &mut y));
+        assert_eq!(y, sim.state);
+        let mut plant = sim.plant.clone();
+        plant.on_sample(t, sim.sample);
+        assert!(stepper.step(&plant, t, t_next, &mut y));
+    }
+
+    #[test]
     #[cfg(target_arch = "x86_64")]
     fn the_avx_products_equal_the_plain_ones_bit_for_bit() {
         if !has_avx() {
@@ -1363,8 +1411,8 @@ mod tests {
             for r in pairs.iter_mut() {
                 r.0.iter_mut().for_each(|v| *v = draw());
             }
-            let z: [f64; NC] = core::array::from_fn(|_| draw());
-            let tail: [f64; NC] = core::array::from_fn(|_| draw().abs());
+            let z = Row(core::array::from_fn(|_| draw()));
+            let tail = Row(core::array::from_fn(|_| draw().abs()));
             for (from, to) in [
                 (0, NB),
                 (0, B_OSC + 2),

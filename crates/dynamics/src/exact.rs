@@ -40,13 +40,14 @@
 //!
 //! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
 //! exponential) when one of them has moved by more than `PARAMETER_TOLERANCE` (relative) from
-//! the values Φ was computed at (the open Φ on M_W alone). In between, the plant at this
-//! sample's parameters is `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll
-//! acceleration (F_W the net force on it). These enter as two more held inputs of the
-//! augmented system, each its value, rate and second derivative at the sample instant (a
-//! parabola over the sample), so the correction is exact for the static deflection C·δ = F
-//! and leaves 1.4·ε² of a sample's change for a relative parameter change ε (unit test
-//! below; docs/benchmarks.md gives the error on the two-hour winding).
+//! the values Φ was computed at (the open Φ when M_W has moved by `OPEN_MASS_TOLERANCE`). In
+//! between, the plant at this sample's parameters is `A + ΔA`; ΔA adds the force
+//! ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll acceleration (F_W the net force
+//! on it). These enter as two more held inputs of the augmented system, each its value, rate
+//! and second derivative at the sample instant (a parabola over the sample), so the
+//! correction is exact for the static deflection C·δ = F and leaves 1.4·ε² of a sample's
+//! change for a relative parameter change ε (unit test below; docs/benchmarks.md gives the
+//! error on the two-hour winding); in free flight 7.4e-9·ε.
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -61,6 +62,11 @@ pub const MAX_OSCILLATORS: usize = 4;
 /// Relative change of M_W, C_CW or b_CW since Φ was computed that triggers its recomputation
 /// (in between, the first-order correction of the module doc applies).
 pub const PARAMETER_TOLERANCE: f64 = 1e-4;
+/// The same for the open nip's matrices, which depend on M_W alone: in free flight the mill
+/// roll moves slowly against the sample rate (ω_W·T ≈ 0.015), so the correction leaves
+/// 7.4e-9·ε of a sample's change (unit test), below the closed nip's 1.4·ε² at 1e-4 even at
+/// 1 %: a hundredth of the refreshes while the roll bounces.
+pub const OPEN_MASS_TOLERANCE: f64 = 1e-2;
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
@@ -466,10 +472,11 @@ pub struct ExactStepper {
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
     /// Samples stepped exactly (closed or open), those of them with the nip open, and times
-    /// a Φ was computed (statistics, tests).
+    /// a Φ was computed, those of them the open nip's (statistics, tests).
     pub exact_samples: u64,
     pub open_samples: u64,
     pub refreshes: u64,
+    pub open_refreshes: u64,
 }
 
 fn has_avx() -> bool {
@@ -609,6 +616,7 @@ impl ExactStepper {
             exact_samples: 0,
             open_samples: 0,
             refreshes: 0,
+            open_refreshes: 0,
         }
     }
 
@@ -720,7 +728,11 @@ impl ExactStepper {
         let phi = expm(&at);
         let mut step = Step {
             parameters: *p,
-            range: p.range(self.tolerance),
+            range: p.range(if p.open {
+                self.tolerance.max(OPEN_MASS_TOLERANCE)
+            } else {
+                self.tolerance
+            }),
             columns: [Column([0.0; 8]); NC],
             derivatives: [Pair([0.0; 2]); NB],
             tail: Row([0.0; NC]),
@@ -885,6 +897,7 @@ impl ExactStepper {
             &mut self.closed
         }) = step;
         self.refreshes += 1;
+        self.open_refreshes += open as u64;
     }
 
     /// `step_with` with `COLUMNS` base columns (`self.columns`).
@@ -1260,10 +1273,12 @@ mod tests {
     }
 
     #[test]
-    fn a_mill_roll_mass_change_in_free_flight_is_corrected_to_second_order() {
+    fn a_mill_roll_mass_change_in_free_flight_is_corrected_within_the_open_tolerance() {
         // One sample of free flight with the mill roll swinging under its 19 Hz sine: the
         // open matrices at the old M_W plus the correction, against matrices at the new one.
         // C_CW and b_CW do not act while open: their change leaves the matrices as they are.
+        // Up to `OPEN_MASS_TOLERANCE`: 7.4e-9·ε of the sample's change measured (the
+        // parabola's cubic rest; the mill roll is slow against the sample rate).
         let c = parked("auto", 4, 0.01, "");
         let mut sim = Simulation::new(&c).unwrap();
         for _ in 0..3000 {
@@ -1271,7 +1286,7 @@ mod tests {
         }
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
-        for eps in [1e-4, 1e-3] {
+        for eps in [1e-4, 1e-3, OPEN_MASS_TOLERANCE] {
             // The plant refreshed at t, as `Simulation::step_sample` steps it.
             let mut plant = sim.plant.clone();
             plant.on_sample(t, sim.sample);
@@ -1293,9 +1308,8 @@ mod tests {
             for i in 0..8 {
                 let change = (y_fresh[i] - y0[i]).abs();
                 let err = (y_stale[i] - y_fresh[i]).abs();
-                eprintln!("ε {eps}, state {i}: {:e}", err / change);
                 assert!(
-                    err <= 3.0 * eps * eps * change,
+                    err <= 2e-8 * eps * change,
                     "ε {eps}, state {i}: {err:e} of {change:e}"
                 );
             }
@@ -1622,6 +1636,16 @@ mod tests {
         let share = sim.exact.exact_samples as f64 / sim.n_samples as f64;
         eprintln!("{share}");
         assert!(share >= 0.95, "{share}");
+    }
+
+    #[test]
+    fn the_open_nip_matrices_are_refreshed_once_per_percent_of_the_mill_roll_mass() {
+        // 2 s of the light roll bouncing: M_W grows by 0.13 %, past the closed nip's
+        // tolerance a dozen times and never past the open nip's.
+        let sim = run(&bouncing("auto", 4, 2.0, true));
+        let closed = sim.exact.refreshes - sim.exact.open_refreshes;
+        assert!(closed >= 10 && sim.exact.open_samples > 3000, "{closed}");
+        assert_eq!(sim.exact.open_refreshes, 1);
     }
 
     #[test]

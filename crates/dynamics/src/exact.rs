@@ -40,14 +40,15 @@
 //!
 //! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
 //! exponential) when one of them has moved by more than `PARAMETER_TOLERANCE` (relative) from
-//! the values Φ was computed at (the open Φ when M_W has moved by `OPEN_MASS_TOLERANCE`). In
-//! between, the plant at this sample's parameters is `A + ΔA`; ΔA adds the force
-//! ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll acceleration (F_W the net force
-//! on it). These enter as two more held inputs of the augmented system, each its value, rate
-//! and second derivative at the sample instant (a parabola over the sample), so the
-//! correction is exact for the static deflection C·δ = F and leaves 1.4·ε² of a sample's
-//! change for a relative parameter change ε (unit test below; docs/benchmarks.md gives the
-//! error on the two-hour winding); in free flight 7.4e-9·ε.
+//! the values Φ was computed at (the open Φ on M_W alone). In between, the plant at this
+//! sample's parameters is `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and
+//! (Δ 1/M_W)·F_W to the mill-roll acceleration (F_W the net force on it). These enter as two
+//! more held inputs of the augmented system, each its value, rate and second derivative at
+//! the sample instant (a parabola over the sample) from the derivatives of δ at this
+//! sample's parameters (`derivatives_at_sample`), so the correction is exact for the static
+//! deflection C·δ = F and leaves 1.5e-8·ε of a sample's change for a relative parameter
+//! change ε ≤ 1 % (the parabola's cubic rest; 1.4·ε² with Φ's derivatives of δ), 7.4e-9·ε in
+//! free flight (unit tests below; docs/benchmarks.md gives the error on the two-hour winding).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -60,13 +61,9 @@ use crate::simulation::BOUNCE_TOLERANCE;
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
 pub const MAX_OSCILLATORS: usize = 4;
 /// Relative change of M_W, C_CW or b_CW since Φ was computed that triggers its recomputation
-/// (in between, the first-order correction of the module doc applies).
-pub const PARAMETER_TOLERANCE: f64 = 1e-4;
-/// The same for the open nip's matrices, which depend on M_W alone: in free flight the mill
-/// roll moves slowly against the sample rate (ω_W·T ≈ 0.015), so the correction leaves
-/// 7.4e-9·ε of a sample's change (unit test), below the closed nip's 1.4·ε² at 1e-4 even at
-/// 1 %: a hundredth of the refreshes while the roll bounces.
-pub const OPEN_MASS_TOLERANCE: f64 = 1e-2;
+/// (in between, the correction of the module doc applies: it leaves 2.3e-10 of a sample's
+/// change at 1 % closed, 7.4e-11 open; unit tests).
+pub const PARAMETER_TOLERANCE: f64 = 1e-2;
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
@@ -728,11 +725,7 @@ impl ExactStepper {
         let phi = expm(&at);
         let mut step = Step {
             parameters: *p,
-            range: p.range(if p.open {
-                self.tolerance.max(OPEN_MASS_TOLERANCE)
-            } else {
-                self.tolerance
-            }),
+            range: p.range(self.tolerance),
             columns: [Column([0.0; 8]); NC],
             derivatives: [Pair([0.0; 2]); NB],
             tail: Row([0.0; NC]),
@@ -1025,19 +1018,22 @@ impl ExactStepper {
             #[cfg(not(target_arch = "x86_64"))]
             let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
             // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
-            // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of
-            // the order of the tolerance, is left out of the δ derivatives it multiplies).
-            let d = [delta, rate, accel, jerk];
+            // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant, from the derivatives
+            // of δ at this sample's parameters: δ'' and δ''' of Φ's A plus their change to
+            // first order (below), so that the correction leaves the third order.
             let (k, b) = (plant.k_cw, plant.b_cw);
             let p = &m.parameters;
             let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+            let d = [delta, rate, accel, jerk];
+            let [accel, jerk] = derivatives_at_sample(plant, m, &z, d, &mill_force);
+            let d = [delta, rate, accel, jerk];
             for i in 0..3 {
                 z[C_NIP + i] = dk * d[i] + db * d[i + 1];
             }
             let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
             mill_correction(plant, m, &mut z, nip, &mill_force);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin
-            // covers the round-off of δ and the second-order rest of the parameter correction.
+            // covers the round-off of δ and the rest of the parameter correction.
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
             // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
             // that NaN (a diverging state) also falls back to RK4.
@@ -1080,6 +1076,41 @@ impl ExactStepper {
         }
         true
     }
+}
+
+/// δ'' and δ''' at the sample instant at this sample's parameters from `d` = (δ, δ', δ'', δ''')
+/// of Φ's A, to first order in the change ΔA since Φ. ΔA changes only the accelerations
+/// (d·ΔA = 0): Δa_W = −ΔF/M_W + Δ(1/M_W)·F_W and Δa_CW = ΔF/M_CW for the nip force change
+/// ΔF = ΔC·δ + Δb·δ', so Δδ'' = d·A·ΔA·z = Δa_W − Δa_CW and
+/// Δδ''' = d·A²·ΔA·z + d·A·ΔA·A·z = δ''_{v_W}·Δa_W + δ''_{v_CW}·Δa_CW + (the same change of
+/// the rates: ΔF' = ΔC·δ' + Δb·δ'', F_W'), δ''_{v} the coefficients of v_W and v_CW in
+/// Φ's δ'' row. Left out, the correction leaves 1.4·ε² of a sample's change instead of
+/// 1.5e-8·ε (unit test).
+#[inline(always)]
+fn derivatives_at_sample(
+    plant: &Lumped,
+    m: &Step,
+    z: &Row,
+    d: [f64; 4],
+    mill_force: &[f64; 3],
+) -> [f64; 2] {
+    let p = &m.parameters;
+    let (k, b) = (plant.k_cw, plant.b_cw);
+    let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+    let (mu_w, mu_cw) = (plant.inverse_mass[0], plant.inverse_mass[1]);
+    let mu_change = mu_w - m.inverse_mill_roll_mass;
+    // F_W and its rate (as `mill_correction`).
+    let f_w = -plant.c_w * z[XW] - plant.b_w * z[VW] - (k * d[0] + b * d[1]) + mill_force[0];
+    let f_w_rate =
+        -plant.c_w * z[VW] - plant.b_w * mu_w * f_w - (k * d[1] + b * d[2]) + mill_force[1];
+    let change = |force: f64, f_w: f64| (-mu_w * force + mu_change * f_w, mu_cw * force);
+    let (a_w, a_cw) = change(dk * d[0] + db * d[1], f_w);
+    let (rate_w, rate_cw) = change(dk * d[1] + db * d[2], f_w_rate);
+    let row = |j: usize| m.derivatives[j].0[0];
+    [
+        d[2] + (a_w - a_cw),
+        d[3] + (row(VW) * a_w + row(VCW) * a_cw + (rate_w - rate_cw)),
+    ]
 }
 
 /// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
@@ -1177,6 +1208,32 @@ mod tests {
     }
 
     #[test]
+    fn a_fast_growing_roll_is_stepped_exactly_across_several_refreshes() {
+        // Thick film early in the winding: M_W grows by 3.2 %/s (C_CW and b_CW along the
+        // tables), past `PARAMETER_TOLERANCE` every 0.3 s; the correction in between keeps
+        // the run within 1e-9 of the peak-to-peak of converged RK4 (measured 7.9e-11; with
+        // a tolerance of 1e-4, 307 refreshes instead of 4, 7.4e-13).
+        let fast = |stepper: &str, substeps: usize| {
+            let mut c = config(stepper, substeps, false, 200.0, "");
+            c.winding.film_thickness = 1e-3;
+            (c.time.start, c.time.end) = (10.0, 11.0);
+            if let Some(ExcitationConfig::Sine { start, .. }) = c.excitation.first_mut() {
+                *start = 10.2;
+            }
+            run(&c)
+        };
+        let (exact, reference) = (fast("auto", 4), fast("rk4", 64));
+        assert!(exact.exact.refreshes >= 4, "{}", exact.exact.refreshes);
+        assert!(exact.exact.exact_samples >= exact.n_samples - 2);
+        assert!(exact.events.is_empty() && reference.events.is_empty());
+        for name in ["x_cw", "delta", "f_nip", "x_s", "f_mot"] {
+            let d = deviation(&exact, &reference, name);
+            eprintln!("{name}: {d:e}");
+            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
+    }
+
+    #[test]
     fn a_step_excitation_is_stepped_exactly_as_a_held_constant() {
         // A 500 N push on the contact roll and a 20 µm surface offset switching on and off
         // while the nip stays closed: exact to 1e-12 of the RK4 limit, where RK4 with 128
@@ -1234,7 +1291,7 @@ mod tests {
     }
 
     #[test]
-    fn a_parameter_change_since_the_matrices_is_corrected_to_second_order() {
+    fn a_parameter_change_since_the_matrices_is_corrected_within_the_tolerance() {
         // One sample from a state in contact: matrices computed at the old parameters plus
         // the correction, against matrices recomputed at the new ones.
         let c = config("auto", 4, true, 1000.0, "");
@@ -1244,7 +1301,7 @@ mod tests {
         }
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
-        for eps in [1e-4, 1e-3] {
+        for eps in [1e-4, 1e-3, PARAMETER_TOLERANCE] {
             // The plant refreshed at t, as `Simulation::step_sample` steps it.
             let mut plant = sim.plant.clone();
             plant.on_sample(t, sim.sample);
@@ -1263,9 +1320,10 @@ mod tests {
             for i in 0..8 {
                 let change = (y_fresh[i] - y0[i]).abs();
                 let err = (y_stale[i] - y_fresh[i]).abs();
-                // 1.4·ε² of the sample's change measured; uncorrected it is 3.9·ε.
+                // 1.5e-8·ε of the sample's change measured (2.3e-10 at 1 %); with the second
+                // and third derivatives of δ of Φ's A 1.4·ε², uncorrected 3.9·ε.
                 assert!(
-                    err <= 3.0 * eps * eps * change,
+                    err <= 5e-8 * eps * change,
                     "ε {eps}, state {i}: {err:e} of {change:e}"
                 );
             }
@@ -1273,11 +1331,11 @@ mod tests {
     }
 
     #[test]
-    fn a_mill_roll_mass_change_in_free_flight_is_corrected_within_the_open_tolerance() {
+    fn a_mill_roll_mass_change_in_free_flight_is_corrected_within_the_tolerance() {
         // One sample of free flight with the mill roll swinging under its 19 Hz sine: the
         // open matrices at the old M_W plus the correction, against matrices at the new one.
         // C_CW and b_CW do not act while open: their change leaves the matrices as they are.
-        // Up to `OPEN_MASS_TOLERANCE`: 7.4e-9·ε of the sample's change measured (the
+        // Up to `PARAMETER_TOLERANCE`: 7.4e-9·ε of the sample's change measured (the
         // parabola's cubic rest; the mill roll is slow against the sample rate).
         let c = parked("auto", 4, 0.01, "");
         let mut sim = Simulation::new(&c).unwrap();
@@ -1286,7 +1344,7 @@ mod tests {
         }
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
-        for eps in [1e-4, 1e-3, OPEN_MASS_TOLERANCE] {
+        for eps in [1e-4, 1e-3, PARAMETER_TOLERANCE] {
             // The plant refreshed at t, as `Simulation::step_sample` steps it.
             let mut plant = sim.plant.clone();
             plant.on_sample(t, sim.sample);
@@ -1639,13 +1697,12 @@ mod tests {
     }
 
     #[test]
-    fn the_open_nip_matrices_are_refreshed_once_per_percent_of_the_mill_roll_mass() {
-        // 2 s of the light roll bouncing: M_W grows by 0.13 %, past the closed nip's
-        // tolerance a dozen times and never past the open nip's.
+    fn the_matrices_are_refreshed_once_per_percent_of_the_parameters() {
+        // 2 s of the light roll bouncing: M_W grows by 0.13 % (past a tolerance of 1e-4 a
+        // dozen times for each nip), C_CW and b_CW by less.
         let sim = run(&bouncing("auto", 4, 2.0, true));
-        let closed = sim.exact.refreshes - sim.exact.open_refreshes;
-        assert!(closed >= 10 && sim.exact.open_samples > 3000, "{closed}");
-        assert_eq!(sim.exact.open_refreshes, 1);
+        assert!(sim.exact.open_samples > 3000 && sim.events.len() >= 18);
+        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (2, 1));
     }
 
     #[test]

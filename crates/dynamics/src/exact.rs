@@ -834,7 +834,7 @@ impl ExactStepper {
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
     /// linear over it, or surely open (free flight, module doc); returns false (state
     /// untouched) when the RK4 stepper must take it.
-    #[inline(never)]
+    #[inline]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         if !self.enabled {
             return false;

@@ -1184,6 +1184,25 @@ mod tests {
         worst / (hi - lo)
     }
 
+    /// The recorded delta at the sample instants after `t0`.
+    fn delta_after(sim: &Simulation, t0: f64) -> Vec<f64> {
+        let (t, delta) = (column(sim, "t"), column(sim, "delta"));
+        t.iter()
+            .zip(delta)
+            .filter(|(t, _)| **t > t0)
+            .map(|(_, d)| *d)
+            .collect()
+    }
+
+    /// Each of the `names` columns of `sim` within 1e-9 of the peak-to-peak of `reference`.
+    fn within_1e9_of(sim: &Simulation, reference: &Simulation, names: &[&str]) {
+        for name in names {
+            let d = deviation(sim, reference, name);
+            eprintln!("{name}: {d:e}");
+            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
+    }
+
     #[test]
     fn exact_stepping_equals_a_converged_rk4_run_while_the_nip_stays_closed() {
         for frozen in [true, false] {
@@ -1226,11 +1245,11 @@ mod tests {
         assert!(exact.exact.refreshes >= 4, "{}", exact.exact.refreshes);
         assert!(exact.exact.exact_samples >= exact.n_samples - 2);
         assert!(exact.events.is_empty() && reference.events.is_empty());
-        for name in ["x_cw", "delta", "f_nip", "x_s", "f_mot"] {
-            let d = deviation(&exact, &reference, name);
-            eprintln!("{name}: {d:e}");
-            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
-        }
+        within_1e9_of(
+            &exact,
+            &reference,
+            &["x_cw", "delta", "f_nip", "x_s", "f_mot"],
+        );
     }
 
     #[test]
@@ -1290,87 +1309,88 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_parameter_change_since_the_matrices_is_corrected_within_the_tolerance() {
-        // One sample from a state in contact: matrices computed at the old parameters plus
-        // the correction, against matrices recomputed at the new ones.
-        let c = config("auto", 4, true, 1000.0, "");
-        let mut sim = Simulation::new(&c).unwrap();
+    /// One sample from the state of `c` after 3000 samples, the plant refreshed at its
+    /// instant (as `Simulation::step_sample` steps it) and then changed by `change`: with
+    /// matrices made before the change plus the correction (`stale`, never recomputed) and
+    /// with matrices made after. Returns the start state, both end states and `stale`.
+    fn stale_and_fresh(
+        c: &Config,
+        change: impl Fn(&mut Lumped),
+    ) -> (State, State, State, ExactStepper, Lumped) {
+        let mut sim = Simulation::new(c).unwrap();
         for _ in 0..3000 {
             sim.step_sample().unwrap();
         }
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
+        let mut plant = sim.plant.clone();
+        plant.on_sample(t, sim.sample);
+        let mut stale = ExactStepper::new(c, &plant);
+        stale.tolerance = 1.0;
+        assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
+        change(&mut plant);
+        let (mut y_stale, mut y_fresh) = (y0, y0);
+        assert!(stale.step(&plant, t, t_next, &mut y_stale));
+        assert_eq!(stale.refreshes, 1, "within the tolerance: no recomputation");
+        let mut fresh = ExactStepper::new(c, &plant);
+        assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
+        (y0, y_stale, y_fresh, stale, plant)
+    }
+
+    /// The largest error of the stale end state relative to the sample's change, per state
+    /// (infinite for an error in a state that does not change).
+    fn worst_relative_error(y0: &State, y_stale: &State, y_fresh: &State) -> f64 {
+        (0..8)
+            .map(|i| {
+                let (err, change) = ((y_stale[i] - y_fresh[i]).abs(), (y_fresh[i] - y0[i]).abs());
+                if err == 0.0 {
+                    0.0
+                } else {
+                    err / change
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_parameter_change_since_the_matrices_is_corrected_within_the_tolerance() {
+        // From a state in contact, M_W, C_CW and b_CW changed by ε.
+        let c = config("auto", 4, true, 1000.0, "");
         for eps in [1e-4, 1e-3, PARAMETER_TOLERANCE] {
-            // The plant refreshed at t, as `Simulation::step_sample` steps it.
-            let mut plant = sim.plant.clone();
-            plant.on_sample(t, sim.sample);
-            let mut stale = ExactStepper::new(&c, &plant);
-            stale.tolerance = 1.0;
-            assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
-            plant.m_w *= 1.0 + eps;
-            plant.inverse_mass[0] = 1.0 / plant.m_w;
-            plant.k_cw *= 1.0 - eps;
-            plant.b_cw *= 1.0 + eps;
-            let (mut y_stale, mut y_fresh) = (y0, y0);
-            assert!(stale.step(&plant, t, t_next, &mut y_stale));
-            assert_eq!(stale.refreshes, 1, "within the tolerance: no recomputation");
-            let mut fresh = ExactStepper::new(&c, &plant);
-            assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
-            for i in 0..8 {
-                let change = (y_fresh[i] - y0[i]).abs();
-                let err = (y_stale[i] - y_fresh[i]).abs();
-                // 1.5e-8·ε of the sample's change measured (2.3e-10 at 1 %); with the second
-                // and third derivatives of δ of Φ's A 1.4·ε², uncorrected 3.9·ε.
-                assert!(
-                    err <= 5e-8 * eps * change,
-                    "ε {eps}, state {i}: {err:e} of {change:e}"
-                );
-            }
+            let (y0, y_stale, y_fresh, ..) = stale_and_fresh(&c, |plant| {
+                plant.m_w *= 1.0 + eps;
+                plant.inverse_mass[0] = 1.0 / plant.m_w;
+                plant.k_cw *= 1.0 - eps;
+                plant.b_cw *= 1.0 + eps;
+            });
+            // 1.5e-8·ε of the sample's change measured (2.3e-10 at 1 %); with the second and
+            // third derivatives of δ of Φ's A 1.4·ε², uncorrected 3.9·ε.
+            let err = worst_relative_error(&y0, &y_stale, &y_fresh);
+            assert!(err <= 5e-8 * eps, "ε {eps}: {err:e} of the change");
         }
     }
 
     #[test]
     fn a_mill_roll_mass_change_in_free_flight_is_corrected_within_the_tolerance() {
-        // One sample of free flight with the mill roll swinging under its 19 Hz sine: the
-        // open matrices at the old M_W plus the correction, against matrices at the new one.
-        // C_CW and b_CW do not act while open: their change leaves the matrices as they are.
-        // Up to `PARAMETER_TOLERANCE`: 7.4e-9·ε of the sample's change measured (the
-        // parabola's cubic rest; the mill roll is slow against the sample rate).
+        // Free flight with the mill roll swinging under its 19 Hz sine, M_W changed by ε:
+        // 7.4e-9·ε of the sample's change measured (the parabola's cubic rest; the mill
+        // roll is slow against the sample rate). C_CW and b_CW do not act while open: their
+        // change leaves the open matrices and the step as they are.
         let c = parked("auto", 4, 0.01, "");
-        let mut sim = Simulation::new(&c).unwrap();
-        for _ in 0..3000 {
-            sim.step_sample().unwrap();
-        }
-        let (t, t_next) = (sim.t, sim.t + 125e-6);
-        let y0 = sim.state;
         for eps in [1e-4, 1e-3, PARAMETER_TOLERANCE] {
-            // The plant refreshed at t, as `Simulation::step_sample` steps it.
-            let mut plant = sim.plant.clone();
-            plant.on_sample(t, sim.sample);
-            let mut stale = ExactStepper::new(&c, &plant);
-            stale.tolerance = 1.0;
-            assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
-            plant.m_w *= 1.0 + eps;
-            plant.inverse_mass[0] = 1.0 / plant.m_w;
-            let (mut y_stale, mut y_fresh) = (y0, y0);
-            assert!(stale.step(&plant, t, t_next, &mut y_stale));
+            let (y0, y_stale, y_fresh, mut stale, mut plant) = stale_and_fresh(&c, |plant| {
+                plant.m_w *= 1.0 + eps;
+                plant.inverse_mass[0] = 1.0 / plant.m_w;
+            });
+            let err = worst_relative_error(&y0, &y_stale, &y_fresh);
+            assert!(err <= 2e-8 * eps, "ε {eps}: {err:e} of the change");
             let mut y_nip = y0;
             plant.k_cw *= 2.0;
             plant.b_cw *= 2.0;
+            let (t, t_next) = (plant.t_sample, plant.t_sample + 125e-6);
             assert!(stale.step(&plant, t, t_next, &mut y_nip));
             assert_eq!(y_nip, y_stale);
             assert_eq!((stale.refreshes, stale.open_samples), (1, 3));
-            let mut fresh = ExactStepper::new(&c, &plant);
-            assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
-            for i in 0..8 {
-                let change = (y_fresh[i] - y0[i]).abs();
-                let err = (y_stale[i] - y_fresh[i]).abs();
-                assert!(
-                    err <= 2e-8 * eps * change,
-                    "ε {eps}, state {i}: {err:e} of {change:e}"
-                );
-            }
         }
     }
 
@@ -1389,14 +1409,7 @@ mod tests {
             runs.push(run(&c));
         }
         let (auto, rk4) = (&runs[0], &runs[1]);
-        let delta = column(auto, "delta");
-        let t = column(auto, "t");
-        let after: Vec<f64> = t
-            .iter()
-            .zip(delta)
-            .filter(|(t, _)| **t > 3500.5)
-            .map(|(_, d)| *d)
-            .collect();
+        let after = delta_after(auto, 3500.5);
         assert!(
             after.iter().all(|&d| d > 0.0),
             "closed at every sample instant"
@@ -1631,11 +1644,11 @@ mod tests {
         assert!(exact.exact.exact_samples >= exact.n_samples - 2);
         assert_eq!(exact.exact.open_samples, exact.exact.exact_samples);
         assert!(column(&exact, "delta").iter().all(|&d| d < -1e-3));
-        for name in ["x_w", "x_cw", "delta", "x_s", "f_mot"] {
-            let d = deviation(&exact, &reference, name);
-            eprintln!("{name}: {d:e}");
-            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
-        }
+        within_1e9_of(
+            &exact,
+            &reference,
+            &["x_w", "x_cw", "delta", "x_s", "f_mot"],
+        );
     }
 
     #[test]
@@ -1736,13 +1749,7 @@ mod tests {
             runs.push(run(&c));
         }
         let (auto, rk4) = (&runs[0], &runs[1]);
-        let (t, delta) = (column(auto, "t"), column(auto, "delta"));
-        let during: Vec<f64> = t
-            .iter()
-            .zip(delta)
-            .filter(|(t, _)| **t > 3500.5)
-            .map(|(_, d)| *d)
-            .collect();
+        let during = delta_after(auto, 3500.5);
         assert!(
             !during.is_empty() && during.iter().all(|&d| d < 0.0),
             "open at the instants"

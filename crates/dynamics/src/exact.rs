@@ -1,5 +1,5 @@
 //! Exact stepping of the lumped plant over one controller sample while the nip is surely
-//! closed and the ElastoGap clamp inactive (issue 6 §1).
+//! closed and the ElastoGap clamp inactive, or surely open (issue 6 §1).
 //!
 //! Then the plant between two samples is linear and time-invariant once augmented with what
 //! drives it: the held (ZOH) force command, the first-order current loop, the retreat rate of
@@ -26,15 +26,29 @@
 //! sample in which an excitation that is not a sine or a step acts (or one starts or stops),
 //! go to the RK4 stepper with located events. Force ripple is nonlinear: never exact.
 //!
+//! The open nip (free flight, the roll bouncing): for δ ≤ 0 `contact::nip_force` is 0, so the
+//! plant is the same augmented system with C_CW = b_CW = 0, a second Φ that depends on M_W
+//! (and the steps acting) only. A sample starting open (δ(0) ≤ 0) is stepped with it when δ
+//! stays below the level −BOUNCE_TOLERANCE through which the RK4 stepper locates the
+//! crossings, over the whole sample: with d the row of δ,
+//! `δ(s) ≤ δ(0) + max(0, δ'(0)·T) + Σ_{n≥2} |d·Aⁿ|·|z(0)|·Tⁿ/n!` on [0, T], the last sum a
+//! row precomputed as for the closed nip. A touch-down that opens again inside the sample
+//! lifts δ above the level in between, which this upper bound cannot miss; such samples and
+//! those of a touch-down go to RK4 with located events, which keeps every bounce event and its
+//! times. The bounce's min_delta then comes from the sample instants of the flight (see
+//! `step_sized`).
+//!
 //! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
 //! exponential) when one of them has moved by more than `PARAMETER_TOLERANCE` (relative) from
-//! the values Φ was computed at. In between, the plant at this sample's parameters is
-//! `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and (Δ 1/M_W)·F_W to the mill-roll
-//! acceleration (F_W the net force on it). These enter as two more held inputs of the
-//! augmented system, each its value, rate and second derivative at the sample instant (a
-//! parabola over the sample), so the correction is exact for the static deflection C·δ = F
-//! and leaves 1.4·ε² of a sample's change for a relative parameter change ε (unit test
-//! below; docs/benchmarks.md gives the error on the two-hour winding).
+//! the values Φ was computed at (the open Φ on M_W alone). In between, the plant at this
+//! sample's parameters is `A + ΔA`; ΔA adds the force ΔC·δ + Δb·δ' to the nip and
+//! (Δ 1/M_W)·F_W to the mill-roll acceleration (F_W the net force on it). These enter as two
+//! more held inputs of the augmented system, each its value, rate and second derivative at
+//! the sample instant (a parabola over the sample) from the derivatives of δ at this
+//! sample's parameters (`derivatives_at_sample`), so the correction is exact for the static
+//! deflection C·δ = F and leaves 1.5e-8·ε of a sample's change for a relative parameter
+//! change ε ≤ 1 % (the parabola's cubic rest; 1.4·ε² with Φ's derivatives of δ), 7.4e-9·ε in
+//! free flight (unit tests below; docs/benchmarks.md gives the error on the two-hour winding).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -47,8 +61,9 @@ use crate::simulation::BOUNCE_TOLERANCE;
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
 pub const MAX_OSCILLATORS: usize = 4;
 /// Relative change of M_W, C_CW or b_CW since Φ was computed that triggers its recomputation
-/// (in between, the first-order correction of the module doc applies).
-pub const PARAMETER_TOLERANCE: f64 = 1e-4;
+/// (in between, the correction of the module doc applies: it leaves 2.3e-10 of a sample's
+/// change at 1 % closed, 7.4e-11 open; unit tests).
+pub const PARAMETER_TOLERANCE: f64 = 1e-2;
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
@@ -108,6 +123,9 @@ struct Oscillator {
     term: Option<(f64, f64)>,
     start: f64,
     stop: f64,
+    /// It acts over the samples `classify` last classified (its start and stop are span
+    /// boundaries, so this holds until the next classification).
+    acting: bool,
 }
 
 /// What the exact step can make of an excitation while it acts.
@@ -151,6 +169,9 @@ struct Parameters {
     nip_damping: f64,
     /// The steps acting (matrices are recomputed when one starts or stops).
     constants: Constants,
+    /// The nip open (free flight): C_CW = b_CW = 0 in the matrices, which then hold for any
+    /// C_CW and b_CW of the winding (only M_W refreshes them).
+    open: bool,
 }
 
 impl Parameters {
@@ -160,6 +181,17 @@ impl Parameters {
             nip_stiffness: plant.k_cw,
             nip_damping: plant.b_cw,
             constants,
+            open: false,
+        }
+    }
+
+    /// The parameters of the free flight at this sample: no nip force.
+    fn open_nip(plant: &Lumped, constants: Constants) -> Self {
+        Parameters {
+            nip_stiffness: 0.0,
+            nip_damping: 0.0,
+            open: true,
+            ..Parameters::of_sample(plant, constants)
         }
     }
 
@@ -176,6 +208,10 @@ impl Parameters {
 
     fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
         let band = |p: f64| (p * (1.0 - tolerance), p / (1.0 - tolerance));
+        let any = (f64::NEG_INFINITY, f64::INFINITY);
+        if self.open {
+            return [band(self.mill_roll_mass), any, any];
+        }
         [
             band(self.mill_roll_mass),
             band(self.nip_stiffness),
@@ -205,7 +241,7 @@ struct Step {
     range: [(f64, f64); 3],
     columns: [Column; NC],
     derivatives: [Pair; NB],
-    tail: [f64; NC],
+    tail: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
 }
@@ -355,9 +391,28 @@ fn shifted<const AVX: bool, const ADD: bool>(
     }
 }
 
+/// A row over the compact z (z itself, the remainder's row), aligned for whole-register loads
+/// (an unaligned one is split in two on this target).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Row([f64; NC]);
+
+impl core::ops::Deref for Row {
+    type Target = [f64; NC];
+    fn deref(&self) -> &[f64; NC] {
+        &self.0
+    }
+}
+
+impl core::ops::DerefMut for Row {
+    fn deref_mut(&mut self) -> &mut [f64; NC] {
+        &mut self.0
+    }
+}
+
 /// Σ_j tail[j]·|z[j]| in four independent sums (no chain of 28 dependent additions).
 #[inline(always)]
-fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+fn remainder(tail: &Row, z: &Row) -> f64 {
     let mut lanes = [0.0; 4];
     for (tail, values) in tail.chunks_exact(4).zip(z.chunks_exact(4)) {
         for l in 0..4 {
@@ -370,16 +425,16 @@ fn remainder(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
 /// `remainder` in one AVX register of four lanes: the same operations per lane, the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn remainder_avx(tail: &[f64; NC], z: &[f64; NC]) -> f64 {
+unsafe fn remainder_avx(tail: &Row, z: &Row) -> f64 {
     use core::arch::x86_64::*;
     const _: () = assert!(NC.is_multiple_of(4));
     let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
     let mut lanes = _mm256_setzero_pd();
     for k in (0..NC).step_by(4) {
-        let v = _mm256_and_pd(_mm256_loadu_pd(z.as_ptr().add(k)), magnitude);
+        let v = _mm256_and_pd(_mm256_load_pd(z.as_ptr().add(k)), magnitude);
         lanes = _mm256_add_pd(
             lanes,
-            _mm256_mul_pd(_mm256_loadu_pd(tail.as_ptr().add(k)), v),
+            _mm256_mul_pd(_mm256_load_pd(tail.as_ptr().add(k)), v),
         );
     }
     let mut l = [0.0; 4];
@@ -406,14 +461,19 @@ pub struct ExactStepper {
     sample_time: f64,
     /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
     decay: f64,
-    step: Option<Box<Step>>,
+    /// The matrices of the closed nip and of the open one (free flight).
+    closed: Option<Box<Step>>,
+    open: Option<Box<Step>>,
     /// The CPU has AVX (checked once).
     avx: bool,
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
-    /// Samples stepped exactly, and times Φ was computed (statistics, tests).
+    /// Samples stepped exactly (closed or open), those of them with the nip open, and times
+    /// a Φ was computed, those of them the open nip's (statistics, tests).
     pub exact_samples: u64,
+    pub open_samples: u64,
     pub refreshes: u64,
+    pub open_refreshes: u64,
 }
 
 fn has_avx() -> bool {
@@ -471,6 +531,7 @@ impl ExactStepper {
                         term: None,
                         start: *start,
                         stop: *stop,
+                        acting: false,
                     });
                     // RK4 while the amplitude fades in; exact once it is constant.
                     let faded = (*start + *fade_in).min(*stop);
@@ -495,6 +556,7 @@ impl ExactStepper {
                             term: Some((*a, phases.get(k).copied().unwrap_or(0.0))),
                             start: *start,
                             stop: *stop,
+                            acting: false,
                         });
                     }
                     spans.push(span(*start, *stop, true));
@@ -544,11 +606,14 @@ impl ExactStepper {
             spans,
             sample_time: c.time.sample_time,
             decay: (-plant.drive.motor.current_loop_rate * c.time.sample_time).exp(),
-            step: None,
+            closed: None,
+            open: None,
             avx: has_avx(),
             tolerance: PARAMETER_TOLERANCE,
             exact_samples: 0,
+            open_samples: 0,
             refreshes: 0,
+            open_refreshes: 0,
         }
     }
 
@@ -663,7 +728,7 @@ impl ExactStepper {
             range: p.range(self.tolerance),
             columns: [Column([0.0; 8]); NC],
             derivatives: [Pair([0.0; 2]); NB],
-            tail: [0.0; NC],
+            tail: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NC {
@@ -683,8 +748,13 @@ impl ExactStepper {
             }
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
-        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T.
-        let (k, b) = (p.nip_stiffness, p.nip_damping);
+        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T. Open: the bound of δ itself, Σ_{n≥2} |d·Aⁿ|·Tⁿ/n!
+        // (weights 1 and 0).
+        let (k, b) = if p.open {
+            (1.0, 0.0)
+        } else {
+            (p.nip_stiffness, p.nip_damping)
+        };
         let next = |w: &[f64; N], n: usize| {
             let mut out = row_times(w, &at);
             for v in out.iter_mut() {
@@ -747,19 +817,24 @@ impl ExactStepper {
         self.form_from = t;
         self.form_until = until;
         self.form_exact = exact;
-        if self
-            .step
-            .as_ref()
-            .is_some_and(|m| m.parameters.constants != constants)
-        {
-            self.step = None;
+        for o in &mut self.oscillators {
+            o.acting = t >= o.start && t < o.stop;
+        }
+        for step in [&mut self.closed, &mut self.open] {
+            if step
+                .as_ref()
+                .is_some_and(|m| m.parameters.constants != constants)
+            {
+                *step = None;
+            }
         }
         self.constants = constants;
     }
 
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
-    /// linear over it; returns false (state untouched) when the RK4 stepper must take it.
-    #[inline(never)]
+    /// linear over it, or surely open (free flight, module doc); returns false (state
+    /// untouched) when the RK4 stepper must take it.
+    #[inline]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         if !self.enabled {
             return false;
@@ -798,6 +873,26 @@ impl ExactStepper {
         }
     }
 
+    /// Φ of the open (`open`) or closed nip at this sample's parameters, recomputed when the
+    /// plant's have left the range of the last one (rare: out of line).
+    #[cold]
+    #[inline(never)]
+    fn refresh(&mut self, plant: &Lumped, open: bool) {
+        let now = if open {
+            Parameters::open_nip(plant, self.constants)
+        } else {
+            Parameters::of_sample(plant, self.constants)
+        };
+        let step = Some(Box::new(self.build(plant, &now)));
+        *(if open {
+            &mut self.open
+        } else {
+            &mut self.closed
+        }) = step;
+        self.refreshes += 1;
+        self.open_refreshes += open as u64;
+    }
+
     /// `step_with` with `COLUMNS` base columns (`self.columns`).
     #[inline(always)]
     fn step_sized<const AVX: bool, const COLUMNS: usize>(
@@ -813,23 +908,11 @@ impl ExactStepper {
         if !self.form_exact {
             return false;
         }
-        let fresh = match &self.step {
-            Some(m) => Parameters::holds(&m.range, plant),
-            None => false,
-        };
-        if !fresh {
-            let now = Parameters::of_sample(plant, self.constants);
-            self.step = Some(Box::new(self.build(plant, &now)));
-            self.refreshes += 1;
-        }
-        let Some(m) = &self.step else {
-            return false;
-        };
         let constants = &self.constants;
         let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
-        let mut z = [0.0; NC];
-        shifted::<AVX, false>(&y[..8], None, growth, &mut z);
+        let mut z = Row([0.0; NC]);
+        shifted::<AVX, false>(&y[..8], None, growth, &mut z[..]);
         z[B_F] = y[F1] + y[F1 + 1];
         z[B_CMD] = plant.force_command[0] + plant.force_command[1];
         z[B_RATE] = plant.radius_rate_sample;
@@ -839,17 +922,16 @@ impl ExactStepper {
             z[B_ONE] = 1.0;
         }
         for (i, o) in self.oscillators.iter().enumerate() {
-            if t < o.start || t >= o.stop {
+            if !o.acting {
                 continue;
             }
             let (s, c) = match o.term {
-                None => {
-                    let e = &plant.excitations[o.excitation];
-                    e.sine_at_sample(t).unwrap_or_else(|| {
-                        let (v, r) = e.eval(t, &plant.winding);
-                        (v, r / o.omega)
-                    })
-                }
+                // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
+                // (a plant not refreshed at t: RK4 takes the sample).
+                None => match plant.excitations[o.excitation].sine_at_sample(t) {
+                    Some(sc) => sc,
+                    None => return false,
+                },
                 Some((amplitude, phase)) => {
                     let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
                     (amplitude * s, amplitude * c)
@@ -872,79 +954,106 @@ impl ExactStepper {
         }
         let delta = surface + z[XW] - z[XCW];
         let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
-        // δ'', δ''' first (a short product of two rows: the correction inputs wait on them),
-        // then the new state over the base, independent of them.
-        #[cfg(target_arch = "x86_64")]
-        let (accel, jerk) = if AVX {
-            // SAFETY: AVX only if the CPU has it (`step`).
-            unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
-        } else {
-            derivative_product(&m.derivatives[..n], &z[..n])
+        // The side of the nip at the sample instant picks the matrices; each bounds its own
+        // side over the whole sample below. Not pressing (δ ≤ 0, NaN too): free flight.
+        let pressing = delta > 0.0;
+        let open = !pressing;
+        let fresh = match if open { &self.open } else { &self.closed } {
+            Some(m) => Parameters::holds(&m.range, plant),
+            None => false,
         };
-        #[cfg(not(target_arch = "x86_64"))]
-        let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
+        if !fresh {
+            self.refresh(plant, open);
+        }
+        let Some(m) = (if open { &self.open } else { &self.closed }).as_deref() else {
+            return false;
+        };
         let product = |columns: &[Column], values: &[f64]| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
-                // SAFETY: as above.
+                // SAFETY: AVX only if the CPU has it (`step`).
                 return unsafe { state_product_avx(columns, values) };
             }
             state_product(columns, values)
         };
-        let base = product(&m.columns[..n], &z[..n]);
-        // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
-        // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant (the change itself, of the
-        // order of the tolerance, is left out of the δ derivatives it multiplies).
-        let d = [delta, rate, accel, jerk];
-        let (k, b) = (plant.k_cw, plant.b_cw);
-        let p = &m.parameters;
-        let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
-        for i in 0..3 {
-            z[C_NIP + i] = dk * d[i] + db * d[i + 1];
-        }
-        let mu = plant.inverse_mass[0];
-        let inverse_mass_change = mu - m.inverse_mill_roll_mass;
-        if inverse_mass_change != 0.0 {
-            // F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc and its derivatives, a_w = F_W/M_W.
-            let (x, v) = (z[XW], z[VW]);
-            let f0 = -plant.c_w * x - plant.b_w * v - (k * d[0] + b * d[1]) + mill_force[0];
-            let f1 = -plant.c_w * v - plant.b_w * mu * f0 - (k * d[1] + b * d[2]) + mill_force[1];
-            let f2 =
-                -plant.c_w * mu * f0 - plant.b_w * mu * f1 - (k * d[2] + b * d[3]) + mill_force[2];
-            for (i, f) in [f0, f1, f2].into_iter().enumerate() {
-                z[C_MILL + i] = inverse_mass_change * f;
-            }
-        }
-        let range = C_NIP..C_NIP + N_CORRECTION;
-        let correction = product(&m.columns[range.clone()], &z[range]);
-        // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin covers
-        // the round-off of δ and the second-order rest of the parameter correction.
-        let remainder = {
+        let tail_sum = |z: &Row| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
                 // SAFETY: as above.
-                unsafe { remainder_avx(&m.tail, &z) }
-            } else {
-                remainder(&m.tail, &z)
+                return unsafe { remainder_avx(&m.tail, z) };
             }
-            #[cfg(not(target_arch = "x86_64"))]
-            remainder(&m.tail, &z)
+            remainder(&m.tail, z)
         };
-        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * remainder;
         let h = self.sample_time;
-        // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
-        // that NaN (a diverging state) also falls back to RK4.
-        let mut closed = true;
-        for sign in [1.0, -1.0] {
-            let g = k * delta - sign * b * rate;
-            let g_rate = k * rate - sign * b * accel;
-            closed &= g + (g_rate * h).min(0.0) > margin;
-        }
-        if !closed {
-            return false;
-        }
+        // The bound over the sample first, the products after it: the new state is computed
+        // only for a sample stepped exactly (the branch is predicted, so the products still
+        // overlap the bound), and its sums are not held across the test.
+        let correction = if open {
+            // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
+            // plant linear without C_CW and b_CW; its correction is M_W's alone.
+            mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
+            // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc):
+            // below the level −BOUNCE_TOLERANCE the RK4 stepper locates crossings through, with
+            // the closed bound's margin for the round-off of δ and the correction's rest, no
+            // touch-down (nor one that re-opens inside the sample) can hide in the sample.
+            // The simulation then tracks δ at the sample instants (a bounce's min_delta): the
+            // lowest δ of a flight, where δ' = 0 inside a sample, is missed by at most
+            // |δ''|·T²/8 (2 nm per m/s² at 8 kHz; RK4's substep ends by a sixteenth of that).
+            let upper = delta + (rate * h).max(0.0) + 2.0 * tail_sum(&z) + 1e-5 * delta.abs();
+            let stays_open = upper < -BOUNCE_TOLERANCE;
+            if !stays_open {
+                return false;
+            }
+            let mill = C_MILL..C_MILL + 3;
+            product(&m.columns[mill.clone()], &z[mill])
+        } else {
+            // δ'', δ''' first: the correction inputs and the bound wait on them.
+            #[cfg(target_arch = "x86_64")]
+            let (accel, jerk) = if AVX {
+                // SAFETY: as above.
+                unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
+            } else {
+                derivative_product(&m.derivatives[..n], &z[..n])
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
+            // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
+            // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant, from the derivatives
+            // of δ at this sample's parameters: δ'' and δ''' of Φ's A plus their change to
+            // first order (below), so that the correction leaves the third order.
+            let (k, b) = (plant.k_cw, plant.b_cw);
+            let p = &m.parameters;
+            let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+            let d = [delta, rate, accel, jerk];
+            let [accel, jerk] = derivatives_at_sample(plant, m, &z, d, &mill_force);
+            let d = [delta, rate, accel, jerk];
+            for i in 0..3 {
+                z[C_NIP + i] = dk * d[i] + db * d[i + 1];
+            }
+            let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
+            mill_correction(plant, m, &mut z, nip, &mill_force);
+            // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin
+            // covers the round-off of δ and the rest of the parameter correction.
+            let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
+            // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
+            // that NaN (a diverging state) also falls back to RK4.
+            let mut closed = true;
+            for sign in [1.0, -1.0] {
+                let g = k * delta - sign * b * rate;
+                let g_rate = k * rate - sign * b * accel;
+                closed &= g + (g_rate * h).min(0.0) > margin;
+            }
+            if !closed {
+                return false;
+            }
+            let range = C_NIP..C_NIP + N_CORRECTION;
+            product(&m.columns[range.clone()], &z[range])
+        };
+        let base = product(&m.columns[..n], &z[..n]);
         shifted::<AVX, true>(&base, Some(&correction), growth, y);
         let a = self.decay;
+        self.exact_samples += 1;
+        self.open_samples += open as u64;
         #[cfg(target_arch = "x86_64")]
         if AVX {
             use core::arch::x86_64::*;
@@ -960,14 +1069,71 @@ impl ExactStepper {
                 );
                 _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
             }
-            self.exact_samples += 1;
             return true;
         }
         for i in 0..2 {
             y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
         }
-        self.exact_samples += 1;
         true
+    }
+}
+
+/// δ'' and δ''' at the sample instant at this sample's parameters from `d` = (δ, δ', δ'', δ''')
+/// of Φ's A, to first order in the change ΔA since Φ. ΔA changes only the accelerations
+/// (d·ΔA = 0): Δa_W = −ΔF/M_W + Δ(1/M_W)·F_W and Δa_CW = ΔF/M_CW for the nip force change
+/// ΔF = ΔC·δ + Δb·δ', so Δδ'' = d·A·ΔA·z = Δa_W − Δa_CW and
+/// Δδ''' = d·A²·ΔA·z + d·A·ΔA·A·z = δ''_{v_W}·Δa_W + δ''_{v_CW}·Δa_CW + (the same change of
+/// the rates: ΔF' = ΔC·δ' + Δb·δ'', F_W'), δ''_{v} the coefficients of v_W and v_CW in
+/// Φ's δ'' row. Left out, the correction leaves 1.4·ε² of a sample's change instead of
+/// 1.5e-8·ε (unit test).
+#[inline(always)]
+fn derivatives_at_sample(
+    plant: &Lumped,
+    m: &Step,
+    z: &Row,
+    d: [f64; 4],
+    mill_force: &[f64; 3],
+) -> [f64; 2] {
+    let p = &m.parameters;
+    let (k, b) = (plant.k_cw, plant.b_cw);
+    let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+    let (mu_w, mu_cw) = (plant.inverse_mass[0], plant.inverse_mass[1]);
+    let mu_change = mu_w - m.inverse_mill_roll_mass;
+    // F_W and its rate (as `mill_correction`).
+    let f_w = -plant.c_w * z[XW] - plant.b_w * z[VW] - (k * d[0] + b * d[1]) + mill_force[0];
+    let f_w_rate =
+        -plant.c_w * z[VW] - plant.b_w * mu_w * f_w - (k * d[1] + b * d[2]) + mill_force[1];
+    let change = |force: f64, f_w: f64| (-mu_w * force + mu_change * f_w, mu_cw * force);
+    let (a_w, a_cw) = change(dk * d[0] + db * d[1], f_w);
+    let (rate_w, rate_cw) = change(dk * d[1] + db * d[2], f_w_rate);
+    let row = |j: usize| m.derivatives[j].0[0];
+    [
+        d[2] + (a_w - a_cw),
+        d[3] + (row(VW) * a_w + row(VCW) * a_cw + (rate_w - rate_cw)),
+    ]
+}
+
+/// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
+/// the sample instant, F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc the net force on the mill
+/// roll, `nip` the nip force's derivatives 0..2 (0 while open), a_w = F_W/M_W.
+#[inline(always)]
+fn mill_correction(
+    plant: &Lumped,
+    m: &Step,
+    z: &mut [f64; NC],
+    nip: [f64; 3],
+    mill_force: &[f64; 3],
+) {
+    let mu = plant.inverse_mass[0];
+    let inverse_mass_change = mu - m.inverse_mill_roll_mass;
+    if inverse_mass_change != 0.0 {
+        let (x, v) = (z[XW], z[VW]);
+        let f0 = -plant.c_w * x - plant.b_w * v - nip[0] + mill_force[0];
+        let f1 = -plant.c_w * v - plant.b_w * mu * f0 - nip[1] + mill_force[1];
+        let f2 = -plant.c_w * mu * f0 - plant.b_w * mu * f1 - nip[2] + mill_force[2];
+        for (i, f) in [f0, f1, f2].into_iter().enumerate() {
+            z[C_MILL + i] = inverse_mass_change * f;
+        }
     }
 }
 
@@ -1018,6 +1184,25 @@ mod tests {
         worst / (hi - lo)
     }
 
+    /// The recorded delta at the sample instants after `t0`.
+    fn delta_after(sim: &Simulation, t0: f64) -> Vec<f64> {
+        let (t, delta) = (column(sim, "t"), column(sim, "delta"));
+        t.iter()
+            .zip(delta)
+            .filter(|(t, _)| **t > t0)
+            .map(|(_, d)| *d)
+            .collect()
+    }
+
+    /// Each of the `names` columns of `sim` within 1e-9 of the peak-to-peak of `reference`.
+    fn within_1e9_of(sim: &Simulation, reference: &Simulation, names: &[&str]) {
+        for name in names {
+            let d = deviation(sim, reference, name);
+            eprintln!("{name}: {d:e}");
+            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
+    }
+
     #[test]
     fn exact_stepping_equals_a_converged_rk4_run_while_the_nip_stays_closed() {
         for frozen in [true, false] {
@@ -1039,6 +1224,32 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_fast_growing_roll_is_stepped_exactly_across_several_refreshes() {
+        // Thick film early in the winding: M_W grows by 3.2 %/s (C_CW and b_CW along the
+        // tables), past `PARAMETER_TOLERANCE` every 0.3 s; the correction in between keeps
+        // the run within 1e-9 of the peak-to-peak of converged RK4 (measured 7.9e-11; with
+        // a tolerance of 1e-4, 307 refreshes instead of 4, 7.4e-13).
+        let fast = |stepper: &str, substeps: usize| {
+            let mut c = config(stepper, substeps, false, 200.0, "");
+            c.winding.film_thickness = 1e-3;
+            (c.time.start, c.time.end) = (10.0, 11.0);
+            if let Some(ExcitationConfig::Sine { start, .. }) = c.excitation.first_mut() {
+                *start = 10.2;
+            }
+            run(&c)
+        };
+        let (exact, reference) = (fast("auto", 4), fast("rk4", 64));
+        assert!(exact.exact.refreshes >= 4, "{}", exact.exact.refreshes);
+        assert!(exact.exact.exact_samples >= exact.n_samples - 2);
+        assert!(exact.events.is_empty() && reference.events.is_empty());
+        within_1e9_of(
+            &exact,
+            &reference,
+            &["x_cw", "delta", "f_nip", "x_s", "f_mot"],
+        );
     }
 
     #[test]
@@ -1098,40 +1309,88 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_parameter_change_since_the_matrices_is_corrected_to_second_order() {
-        // One sample from a state in contact: matrices computed at the old parameters plus
-        // the correction, against matrices recomputed at the new ones.
-        let c = config("auto", 4, true, 1000.0, "");
-        let mut sim = Simulation::new(&c).unwrap();
+    /// One sample from the state of `c` after 3000 samples, the plant refreshed at its
+    /// instant (as `Simulation::step_sample` steps it) and then changed by `change`: with
+    /// matrices made before the change plus the correction (`stale`, never recomputed) and
+    /// with matrices made after. Returns the start state, both end states and `stale`.
+    fn stale_and_fresh(
+        c: &Config,
+        change: impl Fn(&mut Lumped),
+    ) -> (State, State, State, ExactStepper, Lumped) {
+        let mut sim = Simulation::new(c).unwrap();
         for _ in 0..3000 {
             sim.step_sample().unwrap();
         }
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let y0 = sim.state;
-        for eps in [1e-4, 1e-3] {
-            let mut plant = sim.plant.clone();
-            let mut stale = ExactStepper::new(&c, &plant);
-            stale.tolerance = 1.0;
-            assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
-            plant.m_w *= 1.0 + eps;
-            plant.inverse_mass[0] = 1.0 / plant.m_w;
-            plant.k_cw *= 1.0 - eps;
-            plant.b_cw *= 1.0 + eps;
-            let (mut y_stale, mut y_fresh) = (y0, y0);
-            assert!(stale.step(&plant, t, t_next, &mut y_stale));
-            assert_eq!(stale.refreshes, 1, "within the tolerance: no recomputation");
-            let mut fresh = ExactStepper::new(&c, &plant);
-            assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
-            for i in 0..8 {
-                let change = (y_fresh[i] - y0[i]).abs();
-                let err = (y_stale[i] - y_fresh[i]).abs();
-                // 1.4·ε² of the sample's change measured; uncorrected it is 3.9·ε.
-                assert!(
-                    err <= 3.0 * eps * eps * change,
-                    "ε {eps}, state {i}: {err:e} of {change:e}"
-                );
-            }
+        let mut plant = sim.plant.clone();
+        plant.on_sample(t, sim.sample);
+        let mut stale = ExactStepper::new(c, &plant);
+        stale.tolerance = 1.0;
+        assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
+        change(&mut plant);
+        let (mut y_stale, mut y_fresh) = (y0, y0);
+        assert!(stale.step(&plant, t, t_next, &mut y_stale));
+        assert_eq!(stale.refreshes, 1, "within the tolerance: no recomputation");
+        let mut fresh = ExactStepper::new(c, &plant);
+        assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
+        (y0, y_stale, y_fresh, stale, plant)
+    }
+
+    /// The largest error of the stale end state relative to the sample's change, per state
+    /// (infinite for an error in a state that does not change).
+    fn worst_relative_error(y0: &State, y_stale: &State, y_fresh: &State) -> f64 {
+        (0..8)
+            .map(|i| {
+                let (err, change) = ((y_stale[i] - y_fresh[i]).abs(), (y_fresh[i] - y0[i]).abs());
+                if err == 0.0 {
+                    0.0
+                } else {
+                    err / change
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_parameter_change_since_the_matrices_is_corrected_within_the_tolerance() {
+        // From a state in contact, M_W, C_CW and b_CW changed by ε.
+        let c = config("auto", 4, true, 1000.0, "");
+        for eps in [1e-4, 1e-3, PARAMETER_TOLERANCE] {
+            let (y0, y_stale, y_fresh, ..) = stale_and_fresh(&c, |plant| {
+                plant.m_w *= 1.0 + eps;
+                plant.inverse_mass[0] = 1.0 / plant.m_w;
+                plant.k_cw *= 1.0 - eps;
+                plant.b_cw *= 1.0 + eps;
+            });
+            // 1.5e-8·ε of the sample's change measured (2.3e-10 at 1 %); with the second and
+            // third derivatives of δ of Φ's A 1.4·ε², uncorrected 3.9·ε.
+            let err = worst_relative_error(&y0, &y_stale, &y_fresh);
+            assert!(err <= 5e-8 * eps, "ε {eps}: {err:e} of the change");
+        }
+    }
+
+    #[test]
+    fn a_mill_roll_mass_change_in_free_flight_is_corrected_within_the_tolerance() {
+        // Free flight with the mill roll swinging under its 19 Hz sine, M_W changed by ε:
+        // 7.4e-9·ε of the sample's change measured (the parabola's cubic rest; the mill
+        // roll is slow against the sample rate). C_CW and b_CW do not act while open: their
+        // change leaves the open matrices and the step as they are.
+        let c = parked("auto", 4, 0.01, "");
+        for eps in [1e-4, 1e-3, PARAMETER_TOLERANCE] {
+            let (y0, y_stale, y_fresh, mut stale, mut plant) = stale_and_fresh(&c, |plant| {
+                plant.m_w *= 1.0 + eps;
+                plant.inverse_mass[0] = 1.0 / plant.m_w;
+            });
+            let err = worst_relative_error(&y0, &y_stale, &y_fresh);
+            assert!(err <= 2e-8 * eps, "ε {eps}: {err:e} of the change");
+            let mut y_nip = y0;
+            plant.k_cw *= 2.0;
+            plant.b_cw *= 2.0;
+            let (t, t_next) = (plant.t_sample, plant.t_sample + 125e-6);
+            assert!(stale.step(&plant, t, t_next, &mut y_nip));
+            assert_eq!(y_nip, y_stale);
+            assert_eq!((stale.refreshes, stale.open_samples), (1, 3));
         }
     }
 
@@ -1150,14 +1409,7 @@ mod tests {
             runs.push(run(&c));
         }
         let (auto, rk4) = (&runs[0], &runs[1]);
-        let delta = column(auto, "delta");
-        let t = column(auto, "t");
-        let after: Vec<f64> = t
-            .iter()
-            .zip(delta)
-            .filter(|(t, _)| **t > 3500.5)
-            .map(|(_, d)| *d)
-            .collect();
+        let after = delta_after(auto, 3500.5);
         assert!(
             after.iter().all(|&d| d > 0.0),
             "closed at every sample instant"
@@ -1202,6 +1454,25 @@ mod tests {
     }
 
     #[test]
+    fn a_sine_not_refreshed_at_the_sample_instant_is_left_to_rk4() {
+        // The oscillator starts from the phase `Lumped::on_sample` took at t: a plant last
+        // refreshed at another instant is not stepped exactly (and the state is untouched).
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..3000 {
+            sim.step_sample().unwrap();
+        }
+        let (t, t_next) = (sim.t, sim.t + 125e-6);
+        let mut stepper = ExactStepper::new(&c, &sim.plant);
+        let mut y = sim.state;
+        assert!(!stepper.step(&sim.plant, t, t_next, &mut y));
+        assert_eq!(y, sim.state);
+        let mut plant = sim.plant.clone();
+        plant.on_sample(t, sim.sample);
+        assert!(stepper.step(&plant, t, t_next, &mut y));
+    }
+
+    #[test]
     #[cfg(target_arch = "x86_64")]
     fn the_avx_products_equal_the_plain_ones_bit_for_bit() {
         if !has_avx() {
@@ -1225,8 +1496,8 @@ mod tests {
             for r in pairs.iter_mut() {
                 r.0.iter_mut().for_each(|v| *v = draw());
             }
-            let z: [f64; NC] = core::array::from_fn(|_| draw());
-            let tail: [f64; NC] = core::array::from_fn(|_| draw().abs());
+            let z = Row(core::array::from_fn(|_| draw()));
+            let tail = Row(core::array::from_fn(|_| draw().abs()));
             for (from, to) in [
                 (0, NB),
                 (0, B_OSC + 2),
@@ -1328,6 +1599,174 @@ mod tests {
         let b = run(&config("auto", 4, false, 1000.0, ""));
         assert_eq!(a.recorder.data, b.recorder.data);
         assert_eq!(a.state, b.state);
+    }
+
+    /// The light roll early in the winding (100 s) pressing 3 kN under the 10 Hz sine of
+    /// 1000 N: the contact roll lifts off and lands again every period (as
+    /// /tmp/prof/bouncing.json), from `start` for `span` s; an ideal encoder unless `encoder`.
+    fn bouncing(stepper: &str, substeps: usize, span: f64, encoder: bool) -> Config {
+        let mut c = config(stepper, substeps, false, 1000.0, "");
+        c.time.start = 100.0;
+        c.time.end = 100.0 + span;
+        if let Some(ExcitationConfig::Sine { start, .. }) = c.excitation.first_mut() {
+            *start = 100.0;
+        }
+        if !encoder {
+            c.drive.encoder_resolution = 0.0;
+        }
+        c
+    }
+
+    /// Free flight: the drive parked `park` m off the roll (standstill, position control),
+    /// the 10 Hz sine of 1000 N on the contact roll and 2 kN at 19 Hz on the mill roll, the
+    /// roll growing; `extra` spliced into the top level.
+    fn parked(stepper: &str, substeps: usize, park: f64, extra: &str) -> Config {
+        let operation = format!(
+            r#", "operation": {{"initial_state": "standstill", "park_position": {park},
+                 "roll_change_position": {park}, "approach_position": -0.005}}{extra}"#
+        );
+        let mut c = config(stepper, substeps, false, 1000.0, &operation);
+        c.excitation.push(
+            serde_json::from_str(
+                r#"{"kind": "sine", "target": "mill_roll", "amplitude": 2000.0,
+                    "frequency": 19.0, "start": 3500.1}"#,
+            )
+            .unwrap(),
+        );
+        c
+    }
+
+    #[test]
+    fn free_flight_is_stepped_exactly_and_equals_a_converged_rk4_run() {
+        let exact = run(&parked("auto", 4, 0.01, ""));
+        let reference = run(&parked("rk4", 64, 0.01, ""));
+        // Every sample but those where a sine starts, all of them with the nip open.
+        assert!(exact.exact.exact_samples >= exact.n_samples - 2);
+        assert_eq!(exact.exact.open_samples, exact.exact.exact_samples);
+        assert!(column(&exact, "delta").iter().all(|&d| d < -1e-3));
+        within_1e9_of(
+            &exact,
+            &reference,
+            &["x_w", "x_cw", "delta", "x_s", "f_mot"],
+        );
+    }
+
+    #[test]
+    fn a_bouncing_roll_is_stepped_exactly_in_flight_with_the_events_of_a_converged_rk4_run() {
+        let auto = run(&bouncing("auto", 4, 1.0, false));
+        let reference = run(&bouncing("rk4", 32, 1.0, false));
+        let open = column(&reference, "delta").iter().filter(|&&d| d < 0.0);
+        eprintln!(
+            "exact {} of {}, open {}, open in the reference {}",
+            auto.exact.exact_samples,
+            auto.n_samples,
+            auto.exact.open_samples,
+            open.count()
+        );
+        assert!(
+            auto.exact.open_samples > auto.n_samples / 10,
+            "flights stepped exactly"
+        );
+        assert!(reference.events.len() >= 8, "{}", reference.events.len());
+        assert_eq!(auto.events.len(), reference.events.len());
+        for (a, r) in auto.events.iter().zip(&reference.events) {
+            eprintln!(
+                "{:e} {:e} {:e}",
+                a.t_start - r.t_start,
+                a.t_end - r.t_end,
+                a.min_delta / r.min_delta - 1.0
+            );
+            assert!((a.t_start - r.t_start).abs() < 125e-6, "{a:?} vs {r:?}");
+            assert!((a.t_end - r.t_end).abs() < 125e-6, "{a:?} vs {r:?}");
+            // δ at the sample instants of a flight (`step_sized`): measured 4e-5 shallower.
+            assert!((a.min_delta - r.min_delta).abs() < 1e-4 * r.min_delta.abs());
+        }
+        // The states no worse than today's RK4 default against the reference (measured
+        // 1.4e-7 of the peak-to-peak both, from the RK4 samples around the events): the
+        // exact flights add nothing to it.
+        let rk4 = run(&bouncing("rk4", 4, 1.0, false));
+        for name in ["x_w", "x_cw", "delta", "f_nip", "x_s", "f_mot"] {
+            let (d, d_rk4) = (
+                deviation(&auto, &reference, name),
+                deviation(&rk4, &reference, name),
+            );
+            eprintln!("{name}: {d:e}, RK4 with 4 substeps {d_rk4:e}");
+            assert!(
+                d <= 1e-6 && d <= 1.05 * d_rk4 + 1e-9,
+                "{name}: {d:e} vs {d_rk4:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_bouncing_roll_is_stepped_exactly_in_at_least_95_percent_of_the_samples() {
+        // As /tmp/prof/bouncing.json (the encoder quantising): 72 % before the open nip was
+        // stepped exactly (the flights went to RK4), 98.3 % over its 30 s.
+        let sim = run(&bouncing("auto", 4, 2.0, true));
+        assert!(sim.events.len() >= 18, "{}", sim.events.len());
+        let share = sim.exact.exact_samples as f64 / sim.n_samples as f64;
+        eprintln!("{share}");
+        assert!(share >= 0.95, "{share}");
+    }
+
+    #[test]
+    fn the_matrices_are_refreshed_once_per_percent_of_the_parameters() {
+        // 2 s of the light roll bouncing: M_W grows by 0.13 % (past a tolerance of 1e-4 a
+        // dozen times for each nip), C_CW and b_CW by less.
+        let sim = run(&bouncing("auto", 4, 2.0, true));
+        assert!(sim.exact.open_samples > 3000 && sim.events.len() >= 18);
+        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (2, 1));
+    }
+
+    #[test]
+    fn a_bouncing_run_is_deterministic_and_its_avx_build_steps_as_the_plain_one_bit_for_bit() {
+        let c = bouncing("auto", 4, 0.5, true);
+        let mut runs = Vec::new();
+        for avx in [false, has_avx(), has_avx()] {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.avx = avx;
+            sim.run(|_| true).unwrap();
+            assert!(sim.exact.open_samples > 500 && !sim.events.is_empty());
+            runs.push((sim.recorder.data.clone(), sim.state, sim.events.clone()));
+        }
+        assert_eq!(runs[0], runs[1]);
+        assert_eq!(runs[1], runs[2]);
+    }
+
+    #[test]
+    fn a_touch_down_that_opens_again_inside_one_sample_is_not_stepped_exactly() {
+        // Parked 0.1 mm off, a surface wave of one period per sample and 0.12 mm, falling
+        // first (phase π): at the sample instants (its zeros) the nip is open and opening
+        // (δ' < 0), yet the rolls touch three quarters into every sample. Only the remainder
+        // of the bound over the sample can tell.
+        let wave = r#"{"kind": "sine", "target": "surface", "amplitude": 1.2e-4,
+                       "frequency": 8000.0, "phase": 3.141592653589793, "start": 3500.5}"#;
+        let mut runs = Vec::new();
+        for stepper in ["auto", "rk4"] {
+            let mut c = parked(stepper, 32, 1e-4, "");
+            c.excitation = vec![serde_json::from_str(wave).unwrap()];
+            c.time.end = 3500.52;
+            runs.push(run(&c));
+        }
+        let (auto, rk4) = (&runs[0], &runs[1]);
+        let during = delta_after(auto, 3500.5);
+        assert!(
+            !during.is_empty() && during.iter().all(|&d| d < 0.0),
+            "open at the instants"
+        );
+        let touched = rk4
+            .stats
+            .first_touch
+            .expect("yet the rolls touch within the samples");
+        assert!(touched > 3500.5);
+        // Exact in flight until the wave starts (4000 samples), RK4 from then on.
+        assert!(auto.exact.open_samples > 4000 - 10);
+        assert!(auto.exact.exact_samples <= 4000);
+        assert_eq!(auto.stats.first_touch, rk4.stats.first_touch);
+        for name in ["x_cw", "delta", "x_w"] {
+            let d = deviation(auto, rk4, name);
+            assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
     }
 
     /// Not a test: `cargo test --release -p contactroll-dynamics profile_ -- --ignored` runs

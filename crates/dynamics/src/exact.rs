@@ -259,45 +259,6 @@ fn state_product(columns: &[Column], z: &[f64]) -> [f64; 8] {
     core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
 }
 
-/// `state_product` in AVX registers (a column is two of them): the same multiplications and
-/// additions in the same order per element (no fused multiply-add), so the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn state_product_avx(columns: &[Column], z: &[f64]) -> [f64; 8] {
-    use core::arch::x86_64::*;
-    const _: () = assert!(core::mem::align_of::<Column>() == 32);
-    let mut s = [[_mm256_setzero_pd(); 2]; 4];
-    // s += c·v over the column's two registers (c aligned: `Column` is 32-byte aligned).
-    macro_rules! add_column {
-        ($s:expr, $column:expr, $value:expr) => {{
-            let (c, v) = ($column.0.as_ptr(), _mm256_set1_pd($value));
-            for r in 0..2 {
-                $s[r] = _mm256_add_pd($s[r], _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v));
-            }
-        }};
-    }
-    let quads = columns.chunks_exact(4);
-    let rest = quads.remainder();
-    for (c, v) in quads.zip(z.chunks_exact(4)) {
-        for q in 0..4 {
-            add_column!(s[q], c[q], v[q]);
-        }
-    }
-    let done = columns.len() - rest.len();
-    for (q, c) in rest.iter().enumerate() {
-        add_column!(s[q], c, z[done + q]);
-    }
-    let mut out = [0.0; 8];
-    for r in 0..2 {
-        let sum = _mm256_add_pd(
-            _mm256_add_pd(s[0][r], s[1][r]),
-            _mm256_add_pd(s[2][r], s[3][r]),
-        );
-        _mm256_storeu_pd(out.as_mut_ptr().add(4 * r), sum);
-    }
-    out
-}
-
 /// (δ'', δ''') = Σ_j pairs[j]·z[j] over the base columns, in four independent partial sums
 /// (column j into sum j mod 4) added as (s0 + s1) + (s2 + s3), like `state_product`. Each
 /// z[j] is read on its own (a wide load of values stored one by one waits for the stores).
@@ -313,31 +274,70 @@ fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
     (sum(0), sum(1))
 }
 
-/// `derivative_product` in SSE2 registers of two lanes (one per row): the same operations per
-/// lane, the same bits.
+/// The product `state_product(columns, z)` and, given `pairs`, (δ'', δ''') =
+/// `derivative_product(pairs, z)` in one pass over `N` columns, a length fixed at compile time
+/// (unrolled, no index checks), each z[j] broadcast once into an AVX register whose low half
+/// serves the pair: the same operations per element in the same order, the same bits.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn derivative_product_avx(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
+#[target_feature(enable = "avx,avx2")]
+unsafe fn fused_product_avx<const N: usize>(
+    columns: &[Column; N],
+    pairs: Option<&[Pair; N]>,
+    z: &[f64; N],
+) -> ([f64; 8], (f64, f64)) {
     use core::arch::x86_64::*;
-    const _: () = assert!(core::mem::align_of::<Pair>() == 16);
-    let mut s = [_mm_setzero_pd(); 4];
-    let quads = pairs.chunks_exact(4);
-    let rest = quads.remainder();
-    for (c, v) in quads.zip(z.chunks_exact(4)) {
+    let mut s = [[_mm256_setzero_pd(); 2]; 4];
+    let mut d = [_mm_setzero_pd(); 4];
+    // Column j into sum q = j mod 4, by quads: constant indices, so the sums stay in registers.
+    let mut column = |j: usize, q: usize| {
+        let (c, v) = (columns[j].0.as_ptr(), _mm256_broadcast_sd(&z[j]));
+        for r in 0..2 {
+            let p = _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v);
+            s[q][r] = _mm256_add_pd(s[q][r], p);
+        }
+        if let Some(pairs) = pairs {
+            let p = _mm_mul_pd(_mm_load_pd(pairs[j].0.as_ptr()), _mm256_castpd256_pd128(v));
+            d[q] = _mm_add_pd(d[q], p);
+        }
+    };
+    for k in 0..N / 4 {
         for q in 0..4 {
-            let p = _mm_mul_pd(_mm_load_pd(c[q].0.as_ptr()), _mm_set1_pd(v[q]));
-            s[q] = _mm_add_pd(s[q], p);
+            column(4 * k + q, q);
         }
     }
-    let done = pairs.len() - rest.len();
-    for (q, c) in rest.iter().enumerate() {
-        let p = _mm_mul_pd(_mm_load_pd(c.0.as_ptr()), _mm_set1_pd(z[done + q]));
-        s[q] = _mm_add_pd(s[q], p);
+    for q in 0..N % 4 {
+        column(N / 4 * 4 + q, q);
     }
-    let sum = _mm_add_pd(_mm_add_pd(s[0], s[1]), _mm_add_pd(s[2], s[3]));
-    let mut out = [0.0; 2];
-    _mm_storeu_pd(out.as_mut_ptr(), sum);
-    (out[0], out[1])
+    let mut out = [0.0; 8];
+    for r in 0..2 {
+        let sum = _mm256_add_pd(
+            _mm256_add_pd(s[0][r], s[1][r]),
+            _mm256_add_pd(s[2][r], s[3][r]),
+        );
+        _mm256_storeu_pd(out.as_mut_ptr().add(4 * r), sum);
+    }
+    let mut pair = [0.0; 2];
+    if pairs.is_some() {
+        let sum = _mm_add_pd(_mm_add_pd(d[0], d[1]), _mm_add_pd(d[2], d[3]));
+        _mm_storeu_pd(pair.as_mut_ptr(), sum);
+    }
+    (out, (pair[0], pair[1]))
+}
+
+/// `fused_product_avx` or its plain twin (`state_product`, `derivative_product`).
+#[inline(always)]
+fn fused_product<const AVX: bool, const N: usize>(
+    columns: &[Column; N],
+    pairs: Option<&[Pair; N]>,
+    z: &[f64; N],
+) -> ([f64; 8], (f64, f64)) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: AVX only if the CPU has AVX and AVX2 (`ExactStepper::step`).
+        return unsafe { fused_product_avx(columns, pairs, z) };
+    }
+    let pair = pairs.map_or((0.0, 0.0), |p| derivative_product(p, z));
+    (state_product(columns, z), pair)
 }
 
 /// v = a (+ b) ∓ the roll growth on x_cw and x_s: `z` from the state (`ADD` false: a − shift,
@@ -447,6 +447,8 @@ pub struct ExactStepper {
     enabled: bool,
     /// Some excitation is a step (the held-1 column is multiplied).
     steps: bool,
+    /// Some oscillator is a multisine's term (its phase computed per sample).
+    multisine: bool,
     oscillators: Vec<Oscillator>,
     spans: Vec<Span>,
     /// What `spans` make of the samples [t, t_next] with `form_from ≤ t` and
@@ -464,7 +466,7 @@ pub struct ExactStepper {
     /// The matrices of the closed nip and of the open one (free flight).
     closed: Option<Box<Step>>,
     open: Option<Box<Step>>,
-    /// The CPU has AVX (checked once).
+    /// The CPU has AVX and AVX2 (checked once; AVX2 for the broadcast of a register).
     avx: bool,
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
@@ -479,7 +481,7 @@ pub struct ExactStepper {
 fn has_avx() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx")
+        std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("avx2")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -597,6 +599,7 @@ impl ExactStepper {
         ExactStepper {
             enabled,
             steps,
+            multisine: oscillators.iter().any(|o| o.term.is_some()),
             form_from: f64::INFINITY,
             form_until: f64::NEG_INFINITY,
             form_exact: false,
@@ -841,7 +844,7 @@ impl ExactStepper {
         }
         #[cfg(target_arch = "x86_64")]
         if self.avx {
-            // SAFETY: the CPU has AVX (checked at construction).
+            // SAFETY: the CPU has AVX and AVX2 (checked at construction).
             return unsafe { self.step_avx(plant, t, t_next, y) };
         }
         self.step_with::<false>(plant, t, t_next, y)
@@ -849,7 +852,7 @@ impl ExactStepper {
 
     /// `step` compiled for AVX, the products inlined into it.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx,avx2")]
     unsafe fn step_avx(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         self.step_with::<true>(plant, t, t_next, y)
     }
@@ -909,7 +912,6 @@ impl ExactStepper {
             return false;
         }
         let constants = &self.constants;
-        let n = COLUMNS;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = Row([0.0; NC]);
         shifted::<AVX, false>(&y[..8], None, growth, &mut z[..]);
@@ -921,7 +923,13 @@ impl ExactStepper {
         if self.steps {
             z[B_ONE] = 1.0;
         }
-        for (i, o) in self.oscillators.iter().enumerate() {
+        // As many oscillators as the base columns hold (`new`): a loop of a fixed length.
+        let oscillators = &self.oscillators[..(COLUMNS - B_OSC) / 2];
+        if self.multisine {
+            multisine_terms(oscillators, t, &mut z);
+        }
+        for i in 0..oscillators.len() {
+            let o = &oscillators[i];
             if !o.acting {
                 continue;
             }
@@ -932,10 +940,7 @@ impl ExactStepper {
                     Some(sc) => sc,
                     None => return false,
                 },
-                Some((amplitude, phase)) => {
-                    let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
-                    (amplitude * s, amplitude * c)
-                }
+                Some(_) => (z[B_OSC + 2 * i], z[B_OSC + 2 * i + 1]),
             };
             z[B_OSC + 2 * i] = s;
             z[B_OSC + 2 * i + 1] = c;
@@ -968,27 +973,20 @@ impl ExactStepper {
         let Some(m) = (if open { &self.open } else { &self.closed }).as_deref() else {
             return false;
         };
-        let product = |columns: &[Column], values: &[f64]| {
-            #[cfg(target_arch = "x86_64")]
-            if AVX {
-                // SAFETY: AVX only if the CPU has it (`step`).
-                return unsafe { state_product_avx(columns, values) };
-            }
-            state_product(columns, values)
-        };
         let tail_sum = |z: &Row| {
             #[cfg(target_arch = "x86_64")]
             if AVX {
-                // SAFETY: as above.
+                // SAFETY: AVX only if the CPU has it (`step`).
                 return unsafe { remainder_avx(&m.tail, z) };
             }
             remainder(&m.tail, z)
         };
         let h = self.sample_time;
-        // The bound over the sample first, the products after it: the new state is computed
-        // only for a sample stepped exactly (the branch is predicted, so the products still
-        // overlap the bound), and its sums are not held across the test.
-        let correction = if open {
+        // Products of lengths fixed at compile time (unrolled, no index checks).
+        let columns = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        // The bound over the sample decides; the base product is taken with δ'', δ''' before
+        // it (one pass over the base columns), the correction's columns after it.
+        let (base, correction) = if open {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
@@ -1004,19 +1002,22 @@ impl ExactStepper {
             if !stays_open {
                 return false;
             }
-            let mill = C_MILL..C_MILL + 3;
-            product(&m.columns[mill.clone()], &z[mill])
+            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let base = fused_product::<AVX, COLUMNS>(columns, None, base_z).0;
+            let mill = m.columns[C_MILL..].first_chunk::<3>().expect("3 columns");
+            let values = z[C_MILL..].first_chunk::<3>().expect("3 values");
+            (base, fused_product::<AVX, 3>(mill, None, values).0)
         } else {
             // δ'', δ''' first: the correction inputs and the bound wait on them.
-            #[cfg(target_arch = "x86_64")]
-            let (accel, jerk) = if AVX {
-                // SAFETY: as above.
-                unsafe { derivative_product_avx(&m.derivatives[..n], &z[..n]) }
-            } else {
-                derivative_product(&m.derivatives[..n], &z[..n])
-            };
-            #[cfg(not(target_arch = "x86_64"))]
-            let (accel, jerk) = derivative_product(&m.derivatives[..n], &z[..n]);
+            let pairs = m
+                .derivatives
+                .first_chunk::<COLUMNS>()
+                .expect("COLUMNS ≤ NB");
+            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let (base, (accel, jerk)) = fused_product::<AVX, COLUMNS>(columns, Some(pairs), base_z);
+            // Summed now (the compiler would sink the sums past the bound, holding the
+            // partial ones across it, spilled): a pass through memory it keeps in place.
+            let base = core::hint::black_box(base);
             // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
             // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant, from the derivatives
             // of δ at this sample's parameters: δ'' and δ''' of Φ's A plus their change to
@@ -1046,10 +1047,14 @@ impl ExactStepper {
             if !closed {
                 return false;
             }
-            let range = C_NIP..C_NIP + N_CORRECTION;
-            product(&m.columns[range.clone()], &z[range])
+            let range = m.columns[C_NIP..].first_chunk::<N_CORRECTION>();
+            let values = z[C_NIP..].first_chunk::<N_CORRECTION>();
+            let (range, values) = (range.expect("6 columns"), values.expect("6 values"));
+            (
+                base,
+                fused_product::<AVX, N_CORRECTION>(range, None, values).0,
+            )
         };
-        let base = product(&m.columns[..n], &z[..n]);
         shifted::<AVX, true>(&base, Some(&correction), growth, y);
         let a = self.decay;
         self.exact_samples += 1;
@@ -1075,6 +1080,20 @@ impl ExactStepper {
             y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
         }
         true
+    }
+}
+
+/// The acting multisine terms' A·(sin, cos) of their phases ω·(t − start) + φ at t into their
+/// oscillator lanes of z: out of line and first, so that no value of the sample is held across
+/// the calls of `sin_cos` (the plain sines' path keeps its values in registers).
+#[inline(never)]
+fn multisine_terms(oscillators: &[Oscillator], t: f64, z: &mut Row) {
+    for (i, o) in oscillators.iter().enumerate() {
+        if let (true, Some((amplitude, phase))) = (o.acting, o.term) {
+            let (s, c) = (o.omega * (t - o.start) + phase).sin_cos();
+            z[B_OSC + 2 * i] = amplitude * s;
+            z[B_OSC + 2 * i + 1] = amplitude * c;
+        }
     }
 }
 
@@ -1498,24 +1517,26 @@ mod tests {
             }
             let z = Row(core::array::from_fn(|_| draw()));
             let tail = Row(core::array::from_fn(|_| draw().abs()));
-            for (from, to) in [
-                (0, NB),
-                (0, B_OSC + 2),
-                (C_NIP, C_NIP + N_CORRECTION),
-                (0, 1),
-                (3, 3),
-            ] {
-                let plain = state_product(&columns[from..to], &z[from..to]);
-                // SAFETY: the CPU has AVX (checked above).
-                let avx = unsafe { state_product_avx(&columns[from..to], &z[from..to]) };
-                assert_eq!(plain.map(f64::to_bits), avx.map(f64::to_bits));
+            // The lengths the stepper multiplies (base columns, corrections) and a few more.
+            fn same<const N: usize>(columns: &[Column], pairs: &[Pair], z: &[f64]) {
+                let columns = columns.first_chunk::<N>().unwrap();
+                let (pairs, z) = (pairs.first_chunk::<N>(), z.first_chunk::<N>().unwrap());
+                for pairs in [None, pairs] {
+                    let plain = fused_product::<false, N>(columns, pairs, z);
+                    // SAFETY: the CPU has AVX and AVX2 (checked above).
+                    let avx = unsafe { fused_product_avx::<N>(columns, pairs, z) };
+                    let bits = |(s, (a, b)): ([f64; 8], (f64, f64))| {
+                        (s.map(f64::to_bits), a.to_bits(), b.to_bits())
+                    };
+                    assert_eq!(bits(plain), bits(avx));
+                }
             }
-            for n in [1, B_OSC, B_OSC + 2, NB] {
-                let (a, b) = derivative_product(&pairs[..n], &z[..n]);
-                // SAFETY: as above.
-                let (c, d) = unsafe { derivative_product_avx(&pairs[..n], &z[..n]) };
-                assert_eq!((a.to_bits(), b.to_bits()), (c.to_bits(), d.to_bits()));
-            }
+            same::<1>(&columns, &pairs, &z[..]);
+            same::<3>(&columns[3..], &pairs[3..], &z[3..]);
+            same::<N_CORRECTION>(&columns[C_NIP..], &[], &z[C_NIP..]);
+            same::<B_OSC>(&columns, &pairs, &z[..]);
+            same::<{ B_OSC + 2 }>(&columns, &pairs, &z[..]);
+            same::<NB>(&columns, &pairs, &z[..]);
             // SAFETY: as above.
             let avx = unsafe { remainder_avx(&tail, &z) };
             assert_eq!(remainder(&tail, &z).to_bits(), avx.to_bits());

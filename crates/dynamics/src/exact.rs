@@ -278,8 +278,10 @@ fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
 /// `derivative_product(pairs, z)` in one pass over `N` columns, a length fixed at compile time
 /// (unrolled, no index checks), each z[j] broadcast once into an AVX register whose low half
 /// serves the pair: the same operations per element in the same order, the same bits.
+/// Inlined always (a call would pass the sums through memory): the caller must run on a CPU
+/// with AVX and AVX2, and is compiled for them if it wants the intrinsics inlined too.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2")]
+#[inline(always)]
 unsafe fn fused_product_avx<const N: usize>(
     columns: &[Column; N],
     pairs: Option<&[Pair; N]>,
@@ -423,14 +425,22 @@ fn remainder(tail: &Row, z: &Row) -> f64 {
 }
 
 /// `remainder` in one AVX register of four lanes: the same operations per lane, the same bits.
+/// The quads of padding between the `COLUMNS` base columns in use and the corrections are
+/// skipped: their tail and z are 0 and each would add +0 to sums ≥ 0 (the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn remainder_avx(tail: &Row, z: &Row) -> f64 {
+#[inline]
+unsafe fn remainder_avx<const COLUMNS: usize>(tail: &Row, z: &Row) -> f64 {
     use core::arch::x86_64::*;
-    const _: () = assert!(NC.is_multiple_of(4));
+    const _: () = assert!(NC.is_multiple_of(4) && C_NIP.is_multiple_of(4));
     let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
     let mut lanes = _mm256_setzero_pd();
-    for k in (0..NC).step_by(4) {
+    let padding = COLUMNS.div_ceil(4) * 4..C_NIP;
+    for quad in 0..NC / 4 {
+        let k = 4 * quad;
+        if padding.contains(&k) {
+            continue;
+        }
         let v = _mm256_and_pd(_mm256_load_pd(z.as_ptr().add(k)), magnitude);
         lanes = _mm256_add_pd(
             lanes,
@@ -977,7 +987,7 @@ impl ExactStepper {
             #[cfg(target_arch = "x86_64")]
             if AVX {
                 // SAFETY: AVX only if the CPU has it (`step`).
-                return unsafe { remainder_avx(&m.tail, z) };
+                return unsafe { remainder_avx::<COLUMNS>(&m.tail, z) };
             }
             remainder(&m.tail, z)
         };
@@ -1538,7 +1548,7 @@ mod tests {
             same::<{ B_OSC + 2 }>(&columns, &pairs, &z[..]);
             same::<NB>(&columns, &pairs, &z[..]);
             // SAFETY: as above.
-            let avx = unsafe { remainder_avx(&tail, &z) };
+            let avx = unsafe { remainder_avx::<NB>(&tail, &z) };
             assert_eq!(remainder(&tail, &z).to_bits(), avx.to_bits());
         }
     }

@@ -253,7 +253,9 @@ fn state_product(columns: &[Column], z: &[f64]) -> [f64; 8] {
     let mut s = [[0.0; 8]; 4];
     for (j, (c, v)) in columns.iter().zip(z).enumerate() {
         for i in 0..8 {
-            s[j % 4][i] += c.0[i] * v;
+            // Each sum starts at its first product (no 0 + x to compute; −0 stays −0).
+            let p = c.0[i] * v;
+            s[j % 4][i] = if j < 4 { p } else { s[j % 4][i] + p };
         }
     }
     core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
@@ -267,7 +269,9 @@ fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
     let mut s = [[0.0; 2]; 4];
     for (j, (c, v)) in pairs.iter().zip(z).enumerate() {
         for r in 0..2 {
-            s[j % 4][r] += c.0[r] * v;
+            // As `state_product`: each sum starts at its first product.
+            let p = c.0[r] * v;
+            s[j % 4][r] = if j < 4 { p } else { s[j % 4][r] + p };
         }
     }
     let sum = |r: usize| (s[0][r] + s[1][r]) + (s[2][r] + s[3][r]);
@@ -290,25 +294,30 @@ unsafe fn fused_product_avx<const N: usize>(
     use core::arch::x86_64::*;
     let mut s = [[_mm256_setzero_pd(); 2]; 4];
     let mut d = [_mm_setzero_pd(); 4];
-    // Column j into sum q = j mod 4, by quads: constant indices, so the sums stay in registers.
-    let mut column = |j: usize, q: usize| {
-        let (c, v) = (columns[j].0.as_ptr(), _mm256_broadcast_sd(&z[j]));
-        for r in 0..2 {
-            let p = _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v);
-            s[q][r] = _mm256_add_pd(s[q][r], p);
-        }
-        if let Some(pairs) = pairs {
-            let p = _mm_mul_pd(_mm_load_pd(pairs[j].0.as_ptr()), _mm256_castpd256_pd128(v));
-            d[q] = _mm_add_pd(d[q], p);
-        }
-    };
+    // Column j into sum q = j mod 4, by quads: constant indices, so the sums stay in registers
+    // (a macro: a closure would not be compiled for AVX, its intrinsics not inlined).
+    macro_rules! column {
+        ($j:expr, $q:expr) => {{
+            let (j, q) = ($j, $q);
+            let (c, v) = (columns[j].0.as_ptr(), _mm256_broadcast_sd(&z[j]));
+            // Each sum starts at its first product (as the plain ones).
+            for r in 0..2 {
+                let p = _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v);
+                s[q][r] = if j < 4 { p } else { _mm256_add_pd(s[q][r], p) };
+            }
+            if let Some(pairs) = pairs {
+                let p = _mm_mul_pd(_mm_load_pd(pairs[j].0.as_ptr()), _mm256_castpd256_pd128(v));
+                d[q] = if j < 4 { p } else { _mm_add_pd(d[q], p) };
+            }
+        }};
+    }
     for k in 0..N / 4 {
         for q in 0..4 {
-            column(4 * k + q, q);
+            column!(4 * k + q, q);
         }
     }
     for q in 0..N % 4 {
-        column(N / 4 * 4 + q, q);
+        column!(N / 4 * 4 + q, q);
     }
     let mut out = [0.0; 8];
     for r in 0..2 {

@@ -371,21 +371,17 @@ fn shifted<const AVX: bool, const ADD: bool>(
         // SAFETY: SSE2 loads and stores within the first 8 elements of a, b and v (checked).
         unsafe {
             // _mm_set_pd(high, low): the growth on element 1 of the first pair, 0 of the second.
-            let shifts = [
-                _mm_set_pd(growth, 0.0),
-                _mm_set_pd(0.0, growth),
-                _mm_setzero_pd(),
-                _mm_setzero_pd(),
-            ];
-            for (p, s) in shifts.iter().enumerate() {
+            // The last two pairs are not shifted.
+            let shifts = [_mm_set_pd(growth, 0.0), _mm_set_pd(0.0, growth)];
+            for p in 0..4 {
                 let mut x = _mm_loadu_pd(a.as_ptr().add(2 * p));
                 if let Some(b) = b {
                     x = _mm_add_pd(x, _mm_loadu_pd(b.as_ptr().add(2 * p)));
                 }
-                let x = if ADD {
-                    _mm_add_pd(x, *s)
-                } else {
-                    _mm_sub_pd(x, *s)
+                let x = match shifts.get(p) {
+                    Some(s) if ADD => _mm_add_pd(x, *s),
+                    Some(s) => _mm_sub_pd(x, *s),
+                    None => x,
                 };
                 _mm_storeu_pd(v.as_mut_ptr().add(2 * p), x);
             }
@@ -398,7 +394,12 @@ fn shifted<const AVX: bool, const ADD: bool>(
             Some(b) => a[i] + b[i],
             None => a[i],
         };
-        v[i] = if ADD { x + s } else { x - s };
+        // As the AVX pairs: the last two (i ≥ 4) unshifted.
+        v[i] = match i {
+            4.. => x,
+            _ if ADD => x + s,
+            _ => x - s,
+        };
     }
 }
 

@@ -197,27 +197,54 @@ impl Parameters {
 
     /// The plant's M_W, C_CW and b_CW each within `[p·(1 − tol), p/(1 − tol)]` of the
     /// reference `range` was made from (all positive), i.e. a relative change |a − b|/max(a, b)
-    /// of at most `tol`: comparisons only (`&`, no early exit), no division per sample.
+    /// of at most `tol`: comparisons only (`&`, no early exit), no division per sample; in one
+    /// AVX register if `AVX` (ordered comparisons: NaN fails either way).
     #[inline(always)]
-    fn holds(range: &[(f64, f64); 3], plant: &Lumped) -> bool {
-        let v = [plant.m_w, plant.k_cw, plant.b_cw];
-        v.iter()
-            .zip(range)
-            .fold(true, |ok, (x, (lo, hi))| ok & (*x >= *lo) & (*x <= *hi))
+    fn holds<const AVX: bool>(range: &Band, plant: &Lumped) -> bool {
+        let v = [plant.m_w, plant.k_cw, plant.b_cw, 0.0];
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            use core::arch::x86_64::*;
+            // SAFETY: AVX only if the CPU has it (`ExactStepper::step`); aligned loads of
+            // `Band`'s rows.
+            unsafe {
+                let v = _mm256_loadu_pd(v.as_ptr());
+                let low = _mm256_cmp_pd::<_CMP_GE_OQ>(v, _mm256_load_pd(range.low.as_ptr()));
+                let high = _mm256_cmp_pd::<_CMP_LE_OQ>(v, _mm256_load_pd(range.high.as_ptr()));
+                return _mm256_movemask_pd(_mm256_and_pd(low, high)) == 0b1111;
+            }
+        }
+        (0..4).fold(true, |ok, i| {
+            ok & (v[i] >= range.low[i]) & (v[i] <= range.high[i])
+        })
     }
 
-    fn range(&self, tolerance: f64) -> [(f64, f64); 3] {
-        let band = |p: f64| (p * (1.0 - tolerance), p / (1.0 - tolerance));
-        let any = (f64::NEG_INFINITY, f64::INFINITY);
-        if self.open {
-            return [band(self.mill_roll_mass), any, any];
+    fn range(&self, tolerance: f64) -> Band {
+        // [p·(1 − tol), p/(1 − tol)]; the open nip's Φ holds for any C_CW and b_CW.
+        let factor = 1.0 - tolerance;
+        let p = [self.mill_roll_mass, self.nip_stiffness, self.nip_damping];
+        let any = |i: usize| i == 3 || (self.open && i > 0);
+        // (Lane 3 compares the 0 `holds` puts there.)
+        Band {
+            low: core::array::from_fn(|i| {
+                if any(i) {
+                    f64::NEG_INFINITY
+                } else {
+                    p[i] * factor
+                }
+            }),
+            high: core::array::from_fn(|i| if any(i) { f64::INFINITY } else { p[i] / factor }),
         }
-        [
-            band(self.mill_roll_mass),
-            band(self.nip_stiffness),
-            band(self.nip_damping),
-        ]
     }
+}
+
+/// The band of M_W, C_CW, b_CW (and a lane of padding) a `Step` is used in: lower and upper
+/// limits, aligned for whole-register loads.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Band {
+    low: [f64; 4],
+    high: [f64; 4],
 }
 
 /// One column of Φ's 8 mechanical rows over the compact z, aligned for whole-register loads.
@@ -238,7 +265,7 @@ struct Pair([f64; 2]);
 struct Step {
     parameters: Parameters,
     /// The parameters for which these matrices are used (`PARAMETER_TOLERANCE`).
-    range: [(f64, f64); 3],
+    range: Band,
     columns: [Column; NC],
     derivatives: [Pair; NB],
     tail: Row,
@@ -984,7 +1011,7 @@ impl ExactStepper {
         let pressing = delta > 0.0;
         let open = !pressing;
         let fresh = match if open { &self.open } else { &self.closed } {
-            Some(m) => Parameters::holds(&m.range, plant),
+            Some(m) => Parameters::holds::<AVX>(&m.range, plant),
             None => false,
         };
         if !fresh {

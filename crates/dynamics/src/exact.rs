@@ -508,8 +508,9 @@ pub struct ExactStepper {
     /// Base columns in use: 12 + 2 per oscillator.
     columns: usize,
     sample_time: f64,
-    /// e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command).
-    decay: f64,
+    /// a = e^{−ω_cl·T} of the current loop (1 when ideal: the force state is the command)
+    /// and 1 − a: F(T) = a·F(0) + (1 − a)·command.
+    decay: (f64, f64),
     /// The matrices of the closed nip and of the open one (free flight).
     closed: Option<Box<Step>>,
     open: Option<Box<Step>>,
@@ -655,7 +656,10 @@ impl ExactStepper {
             oscillators,
             spans,
             sample_time: c.time.sample_time,
-            decay: (-plant.drive.motor.current_loop_rate * c.time.sample_time).exp(),
+            decay: {
+                let a = (-plant.drive.motor.current_loop_rate * c.time.sample_time).exp();
+                (a, 1.0 - a)
+            },
             closed: None,
             open: None,
             avx: has_avx(),
@@ -1103,7 +1107,7 @@ impl ExactStepper {
             )
         };
         shifted::<AVX, true>(&base, Some(&correction), growth, y);
-        let a = self.decay;
+        let (a, rest) = self.decay;
         self.exact_samples += 1;
         self.open_samples += open as u64;
         #[cfg(target_arch = "x86_64")]
@@ -1117,14 +1121,14 @@ impl ExactStepper {
                 let command = _mm_loadu_pd(plant.force_command.as_ptr());
                 let f = _mm_add_pd(
                     _mm_mul_pd(_mm_set1_pd(a), f),
-                    _mm_mul_pd(_mm_set1_pd(1.0 - a), command),
+                    _mm_mul_pd(_mm_set1_pd(rest), command),
                 );
                 _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
             }
             return true;
         }
         for i in 0..2 {
-            y[F1 + i] = a * y[F1 + i] + (1.0 - a) * plant.force_command[i];
+            y[F1 + i] = a * y[F1 + i] + rest * plant.force_command[i];
         }
         true
     }

@@ -1274,6 +1274,25 @@ mod tests {
     }
 
     #[test]
+    fn a_multisine_is_stepped_exactly_and_its_avx_build_steps_as_the_plain_one_bit_for_bit() {
+        // Two terms on the contact roll (their phases computed per sample) besides the sine.
+        let terms = r#"{"kind": "multisine", "target": "contact_roll", "frequencies": [7.0, 23.0],
+                        "amplitudes": [300.0, 200.0], "phases": [0.3, 1.1], "start": 3500.3}"#;
+        let mut c = config("auto", 4, false, 1000.0, "");
+        c.excitation.push(serde_json::from_str(terms).unwrap());
+        let mut runs = Vec::new();
+        for avx in [false, has_avx()] {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.avx = avx;
+            sim.run(|_| true).unwrap();
+            assert_eq!(sim.exact.oscillators.len(), 3);
+            assert!(sim.exact.exact_samples >= sim.n_samples - 3);
+            runs.push((sim.recorder.data.clone(), sim.state));
+        }
+        assert_eq!(runs[0], runs[1]);
+    }
+
+    #[test]
     fn exact_stepping_equals_a_converged_rk4_run_while_the_nip_stays_closed() {
         for frozen in [true, false] {
             let exact = run(&config("auto", 4, frozen, 1000.0, ""));

@@ -1293,6 +1293,27 @@ mod tests {
     }
 
     #[test]
+    fn a_multisine_is_stepped_exactly_and_equals_a_converged_rk4_run() {
+        // Starting from zero at a sample instant (a nonzero phase would switch a force on
+        // there, which the RK4 runs resolve differently from each other: 5e-7 between 64
+        // and 256 substeps).
+        let terms = r#"{"kind": "multisine", "target": "contact_roll", "frequencies": [7.0, 23.0],
+                        "amplitudes": [300.0, 200.0], "start": 3500.3}"#;
+        let mut runs = Vec::new();
+        for (stepper, substeps) in [("auto", 4), ("rk4", 64)] {
+            let mut c = config(stepper, substeps, false, 1000.0, "");
+            c.excitation.push(serde_json::from_str(terms).unwrap());
+            runs.push(run(&c));
+        }
+        assert!(runs[0].exact.exact_samples >= runs[0].n_samples - 3);
+        within_1e9_of(
+            &runs[0],
+            &runs[1],
+            &["x_cw", "delta", "f_nip", "x_s", "f_mot"],
+        );
+    }
+
+    #[test]
     fn exact_stepping_equals_a_converged_rk4_run_while_the_nip_stays_closed() {
         for frozen in [true, false] {
             let exact = run(&config("auto", 4, frozen, 1000.0, ""));

@@ -14,9 +14,14 @@ fn main() {
     let wall = started.elapsed().as_secs_f64();
     let simulated = config.time.end - config.time.start;
     println!(
-        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}}}",
+        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}}}",
         sim.stats.n_samples,
         wall * 1e9 / sim.stats.n_samples as f64,
-        sim.recorder.len()
+        sim.recorder.len(),
+        sim.exact.exact_samples,
+        sim.exact.open_samples,
+        sim.exact.refreshes,
+        sim.exact.open_refreshes,
+        sim.events.len()
     );
 }

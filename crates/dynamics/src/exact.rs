@@ -47,7 +47,7 @@
 //! the sample instant (a parabola over the sample) from the derivatives of δ at this
 //! sample's parameters (`derivatives_at_sample`), so the correction is exact for the static
 //! deflection C·δ = F and leaves 1.5e-8·ε of a sample's change for a relative parameter
-//! change ε ≤ 1 % (the parabola's cubic rest; 1.4·ε² with Φ's derivatives of δ), 7.4e-9·ε in
+//! change ε ≤ 1 % (`PARAMETER_TOLERANCE` is 1e-3; the parabola's cubic rest; 1.4·ε² with Φ's derivatives of δ), 7.4e-9·ε in
 //! free flight (unit tests below; docs/benchmarks.md gives the error on the two-hour winding).
 
 // Index loops read as the matrix equations they implement.
@@ -61,9 +61,13 @@ use crate::simulation::BOUNCE_TOLERANCE;
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
 pub const MAX_OSCILLATORS: usize = 4;
 /// Relative change of M_W, C_CW or b_CW since Φ was computed that triggers its recomputation
-/// (in between, the correction of the module doc applies: it leaves 2.3e-10 of a sample's
-/// change at 1 % closed, 7.4e-11 open; unit tests).
-pub const PARAMETER_TOLERANCE: f64 = 1e-2;
+/// (in between, the correction of the module doc applies: it leaves about 1.5e-8·ε of a
+/// sample's change for a relative change ε; unit tests). 1e-3, not 1 %: at 1 % the state
+/// strays ~1e-10 of its range from converged RK4, enough for the 1 µm encoder to read one
+/// count differently now and then over a two-hour winding (a decaying transient of 2e-6 of
+/// δ's range at 3766 s); at 1e-3 the contact phase stays within 3e-9 (docs/benchmarks.md), for
+/// 3 372 recomputations (≈ 11 instructions per sample).
+pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
@@ -1822,12 +1826,14 @@ mod tests {
     }
 
     #[test]
-    fn the_matrices_are_refreshed_once_per_percent_of_the_parameters() {
-        // 2 s of the light roll bouncing: M_W grows by 0.13 % (past a tolerance of 1e-4 a
-        // dozen times for each nip), C_CW and b_CW by less.
+    fn the_matrices_are_refreshed_once_per_tolerance_of_the_parameters() {
+        // 2 s of the light roll bouncing: M_W grows by 0.13 %, past the tolerance of 1e-3
+        // once: the open nip (M_W only) computes its matrices at the start and once more; the
+        // closed nip (M_W, C_CW, b_CW) three times more (a dozen times each at 1e-4).
+        assert_eq!(PARAMETER_TOLERANCE, 1e-3);
         let sim = run(&bouncing("auto", 4, 2.0, true));
         assert!(sim.exact.open_samples > 3000 && sim.events.len() >= 18);
-        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (2, 1));
+        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (4, 2));
     }
 
     #[test]

@@ -1259,6 +1259,20 @@ mod tests {
     }
 
     /// The recorded delta at the sample instants after `t0`.
+    /// The config of `config_for(stepper)` with `wave` as its only excitation, run to
+    /// 3500.52 s with the automatic stepper and with RK4: `[auto, rk4]`.
+    fn with_wave_under_both_steppers(
+        wave: &str,
+        config_for: impl Fn(&str) -> Config,
+    ) -> [Simulation; 2] {
+        ["auto", "rk4"].map(|stepper| {
+            let mut c = config_for(stepper);
+            c.excitation = vec![serde_json::from_str(wave).unwrap()];
+            c.time.end = 3500.52;
+            run(&c)
+        })
+    }
+
     fn delta_after(sim: &Simulation, t0: f64) -> Vec<f64> {
         let (t, delta) = (column(sim, "t"), column(sim, "delta"));
         t.iter()
@@ -1515,14 +1529,7 @@ mod tests {
         // zeros) stays near its static value, so only a bound over the sample can tell.
         let wave = r#"{"kind": "sine", "target": "surface", "amplitude": 1.2e-3,
                        "frequency": 8000.0, "start": 3500.5}"#;
-        let mut runs = Vec::new();
-        for stepper in ["auto", "rk4"] {
-            let mut c = config(stepper, 32, true, 0.0, "");
-            c.excitation = vec![serde_json::from_str(wave).unwrap()];
-            c.time.end = 3500.52;
-            runs.push(run(&c));
-        }
-        let (auto, rk4) = (&runs[0], &runs[1]);
+        let [auto, rk4] = &with_wave_under_both_steppers(wave, |s| config(s, 32, true, 0.0, ""));
         let after = delta_after(auto, 3500.5);
         assert!(
             after.iter().all(|&d| d > 0.0),
@@ -1859,14 +1866,7 @@ mod tests {
         // of the bound over the sample can tell.
         let wave = r#"{"kind": "sine", "target": "surface", "amplitude": 1.2e-4,
                        "frequency": 8000.0, "phase": 3.141592653589793, "start": 3500.5}"#;
-        let mut runs = Vec::new();
-        for stepper in ["auto", "rk4"] {
-            let mut c = parked(stepper, 32, 1e-4, "");
-            c.excitation = vec![serde_json::from_str(wave).unwrap()];
-            c.time.end = 3500.52;
-            runs.push(run(&c));
-        }
-        let (auto, rk4) = (&runs[0], &runs[1]);
+        let [auto, rk4] = &with_wave_under_both_steppers(wave, |s| parked(s, 32, 1e-4, ""));
         let during = delta_after(auto, 3500.5);
         assert!(
             !during.is_empty() && during.iter().all(|&d| d < 0.0),

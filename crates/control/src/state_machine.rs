@@ -27,6 +27,10 @@ use crate::profile::{rate_limited, Profile, ProfileLimits};
 use crate::state_machine_params::{StateMachineParamError, StateMachineParams};
 use crate::{within, DriveController, DriveInputs, DriveOutputs, DriveParams, ParamError};
 
+// The join comparison of a split run (a child: it names every private field).
+#[path = "join.rs"]
+mod join;
+
 /// State of the drive (`StateMachineOutputs::state`, `CR_STATE_*`).
 #[repr(u8)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

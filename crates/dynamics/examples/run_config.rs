@@ -14,7 +14,7 @@ fn main() {
     let wall = started.elapsed().as_secs_f64();
     let simulated = config.time.end - config.time.start;
     println!(
-        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}}}",
+        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}, \"threads\": {}, \"joins\": {:?}, \"join_difference\": {:e}, \"joins_refused\": {}}}",
         sim.stats.n_samples,
         wall * 1e9 / sim.stats.n_samples as f64,
         sim.recorder.len(),
@@ -22,6 +22,10 @@ fn main() {
         sim.exact.open_samples,
         sim.exact.refreshes,
         sim.exact.open_refreshes,
-        sim.events.len()
+        sim.events.len(),
+        sim.split.threads,
+        sim.split.joins,
+        sim.split.join_difference,
+        sim.split.joins_refused
     );
 }

@@ -85,7 +85,14 @@ pub struct TimeConfig {
     /// is surely closed and linear, RK4 with located events otherwise) or "rk4" (always RK4).
     #[serde(default = "auto")]
     pub stepper: String,
+    /// Threads a long lumped batch run is split over in time (`crate::parallel`): 1 runs
+    /// sequentially (the default), 0 takes the available cores; at most `MAX_THREADS`.
+    #[serde(default = "one")]
+    pub threads: usize,
 }
+
+/// The most threads `time.threads` may ask for.
+pub const MAX_THREADS: usize = 64;
 
 /// The allowed values of `time.stepper`.
 pub const STEPPERS: [&str; 2] = ["auto", "rk4"];
@@ -643,6 +650,12 @@ impl Config {
             "time.substeps",
             t.substeps as f64,
             "[1, 1000]",
+        )?;
+        check(
+            t.threads <= MAX_THREADS,
+            "time.threads",
+            t.threads as f64,
+            "[0, 64] (0: the available cores, 1: sequential)",
         )?;
         check(
             self.record.every >= 1,

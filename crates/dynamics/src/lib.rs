@@ -14,6 +14,7 @@ pub mod expm;
 pub mod lumped;
 pub mod lut;
 pub mod operation;
+pub mod parallel;
 pub mod recorder;
 pub mod simulation;
 pub mod stepper;

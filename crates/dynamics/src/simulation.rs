@@ -255,6 +255,11 @@ pub struct Simulation {
     pub recorder: Recorder,
     /// The exact in-contact stepper (`time.stepper = "auto"`); RK4 takes every other sample.
     pub exact: ExactStepper,
+    /// The scenario, kept for `run` to split over threads (`time.threads` ≠ 1); None: `run`
+    /// is sequential.
+    split_config: Option<std::sync::Arc<Config>>,
+    /// How `run` split the run (`crate::parallel::Split`; one thread unless it did).
+    pub split: crate::parallel::Split,
 }
 
 /// `*to = *from` as one copy of its 48 bytes: assigned, a struct of f64 and u8 fields is
@@ -565,7 +570,99 @@ impl Simulation {
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
             recorder,
             exact,
+            split_config: (c.time.threads != 1).then(|| std::sync::Arc::new(c.clone())),
+            split: crate::parallel::Split::default(),
         })
+    }
+
+    /// The scenario's run constructed to start at sample `start` in the global frame of the
+    /// run from `time.start` (a later segment of a split run, `crate::parallel`): the same
+    /// t0, sample count and sample instants t = t0 + k·T (the same bits), positions measured
+    /// from the unloaded configuration at t0 (`crate::lumped`), the plant's winding and nip
+    /// tables at t(start), and the scenario's initial condition there: the static
+    /// equilibrium under the set points in force before `start` (`SetPoints::at` less the
+    /// entries acting at `start` itself, which act at its first sample as usual), the
+    /// contact-roll side retreating with the roll, the drives started pressing as `new` does.
+    /// Schedule entries from `start` on act as usual. The recording reference
+    /// (`equilibrium_state`, the recorded displacements) stays that of t0. Only for the
+    /// linear motor pressing from the start without scripted commands (what a split run
+    /// allows); `start = 0` is `new`.
+    pub fn starting_at(c: &Config, start: u64) -> Result<Self, CoreError> {
+        let mut sim = Simulation::new(c)?;
+        if start == 0 {
+            return Ok(sim);
+        }
+        if start >= sim.n_samples
+            || sim.plant.drive.conventional.is_some()
+            || c.operation.initial_state != InitialState::Pressing
+            || !c.command.is_empty()
+        {
+            return Err(CoreError::Config(format!(
+                "a run starting at sample {start} of {}: only the linear motor pressing from \
+                 the start without scripted commands, inside the run",
+                sim.n_samples
+            )));
+        }
+        // t as `sample_of_span` computes it (from the count, as i64: the same bits).
+        let t = sim.plant.t0 + start as i64 as f64 * sim.sample_time;
+        sim.sample = start;
+        sim.t = t;
+        sim.stats.n_samples = start;
+        sim.plant.on_sample(t, start);
+        while let Some((k, e)) = sim.schedule.get(sim.next_schedule) {
+            if *k >= start {
+                break;
+            }
+            sim.set_points.apply(e);
+            sim.next_schedule += 1;
+        }
+        let plant = &sim.plant;
+        let force = sim.set_points.force_set;
+        // The equilibrium at t: the nip tables at t (`on_sample`), the contact-roll side
+        // moved back by the roll's growth since t0 and retreating at its rate at t.
+        let growth = plant.radius_sample - plant.radius0;
+        let retreat = plant.radius_rate_sample;
+        let mut y = if c.initial.equilibrium {
+            plant.equilibrium(force)
+        } else {
+            plant.at_rest()
+        };
+        y[XCW] += growth;
+        y[XS] += growth;
+        y[crate::lumped::VCW] = retreat;
+        y[crate::lumped::VS] = retreat;
+        let x_act = y[XS] - y[XP];
+        let share = sim.drive_share;
+        for d in &mut sim.drives {
+            d.start_pressing(
+                x_act,
+                retreat,
+                force * share,
+                sim.set_points.damping_constant * share,
+            );
+        }
+        for i in 0..2 {
+            let command = if sim.plant.drive.exact_steppable() {
+                y[F1 + i]
+            } else {
+                force * share
+            };
+            sim.plant.hold_command(i, command);
+        }
+        sim.state = y;
+        let delta = sim.plant.event(t, &y, &sim.plant.input(t));
+        sim.delta = delta;
+        sim.stats.delta_min = delta;
+        sim.stats.delta_max = delta;
+        sim.stats.first_touch = (delta >= -BOUNCE_TOLERANCE).then_some(t);
+        // Capacity for the rows from `start` on (a hint: `Recorder::new`).
+        sim.recorder = Recorder::new(
+            &c.record,
+            sim.plant.t0,
+            sim.sample_time,
+            sim.n_samples - start,
+        );
+        Ok(sim)
     }
 
     /// The state machine of drive `i` as it stands after the last sample.
@@ -1032,7 +1129,18 @@ impl Simulation {
     }
 
     /// Run to the end. `progress(fraction)` is called about 100 times; returning false aborts.
+    /// With `time.threads` ≠ 1 a run not yet stepped is split over threads in time where
+    /// the config allows it (`crate::parallel`, `self.split` says how); else sequential.
     pub fn run(&mut self, progress: impl FnMut(f64) -> bool) -> Result<(), CoreError> {
+        if let Some(c) = self.split_config.take() {
+            let available = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let p = crate::parallel::threads(&c, available);
+            if p > 1 && self.sample == 0 {
+                self.split = crate::parallel::run(self, &c, p, progress)?;
+                self.finish();
+                return Ok(());
+            }
+        }
         run_to_end(self, progress)
     }
 
@@ -1043,6 +1151,132 @@ impl Simulation {
             self.events.push(ev);
         }
         self.stats.round_touching_extremes();
+    }
+}
+
+/// A run split in time (`crate::parallel`): the join of two runs of one scenario.
+impl Simulation {
+    /// Drop what was counted before this sample (rows, events, statistics, the exact
+    /// stepper's counts): a later segment of a split run at its join, from where its
+    /// results count. The first touch is kept (the earlier run's is taken).
+    pub(crate) fn restart_accounts(&mut self) {
+        for column in &mut self.recorder.data {
+            column.clear();
+        }
+        self.events.clear();
+        self.stats.delta_min = self.delta;
+        self.stats.delta_max = self.delta;
+        self.stats.drive_trip_time = None;
+        self.stats.commands_refused = 0;
+        self.limited_samples = 0;
+        self.play_open_samples = 0;
+        self.stats.force_limited_time = 0.0;
+        self.stats.play_open_time = 0.0;
+        let e = &mut self.exact;
+        (
+            e.exact_samples,
+            e.open_samples,
+            e.refreshes,
+            e.open_refreshes,
+        ) = (0, 0, 0, 0);
+    }
+
+    /// How far `other` (a later segment at its join) is from this run at the same sample:
+    /// `None` when a discrete part differs or either side is not in a state a join may
+    /// take (both pressing and loaded after the first touch, the nip closed, no bounce in
+    /// progress, every drive in Pressing without a fault, the same set points and schedule
+    /// position, no live writer), else the largest relative difference of the continuous
+    /// state: positions over the largest position (the global frame's size, where their
+    /// round-off lives), velocities over that size times the contact roll's frequency on
+    /// the nip √(C_CW/M_CW), forces over max(|f|, 1 N), the drives'
+    /// (`DriveStateMachine::join_difference`). The linear motor's ten states: its drive
+    /// states are 0.
+    pub(crate) fn join_difference(&self, other: &Simulation) -> Option<f64> {
+        let (a, b) = (self, other);
+        let bits = |x: f64, y: f64| x.to_bits() == y.to_bits();
+        let set_points_equal = bits(a.set_points.force_set, b.set_points.force_set)
+            && bits(a.set_points.damping_constant, b.set_points.damping_constant)
+            && a.set_points.damping_enabled == b.set_points.damping_enabled;
+        let joinable = |s: &Simulation| {
+            s.open_event.is_none()
+                && s.pressing
+                && s.loaded
+                && s.stats.first_touch.is_some()
+                && s.delta > BOUNCE_TOLERANCE
+                && s.set_point_refresh.is_none()
+                && s.plant.drive.conventional.is_none()
+                && (0..s.drives.len()).all(|i| {
+                    s.drive_state(i) == DriveState::Pressing && s.drive_fault(i) == Fault::None
+                })
+        };
+        if a.sample != b.sample
+            || !joinable(a)
+            || !joinable(b)
+            || !set_points_equal
+            || a.next_schedule != b.next_schedule
+            || a.next_command != b.next_command
+            || a.drives.len() != b.drives.len()
+            || a.drives_identical != b.drives_identical
+        {
+            return None;
+        }
+        let mut d = 0.0f64;
+        for i in 0..a.drives.len() {
+            d = d.max(a.machine(i).join_difference(b.machine(i))?);
+        }
+        let relative = |x: f64, y: f64, scale: f64| {
+            let r = (x - y).abs() / x.abs().max(y.abs()).max(scale);
+            if r.is_nan() {
+                f64::INFINITY
+            } else {
+                r
+            }
+        };
+        let (ya, yb) = (&a.state, &b.state);
+        // The state: the four positions, their velocities, the drives' forces (lumped.rs).
+        let size = (0..=XP)
+            .map(|i| ya[i].abs().max(yb[i].abs()))
+            .fold(1e-3, f64::max);
+        let speed = size * (a.plant.k_cw / a.plant.m_cw).sqrt();
+        for i in 0..N_LINEAR {
+            let scale = match i {
+                0..=XP => size,
+                F1.. => 1.0,
+                _ => speed,
+            };
+            d = d.max(relative(ya[i], yb[i], scale));
+        }
+        Some(d)
+    }
+
+    /// Take over `later`, a later segment of this run's scenario accepted at its join (this
+    /// sample; `restart_accounts` called there): its state and everything it did from the
+    /// join, after this run's rows, events and counts before it.
+    pub(crate) fn append(&mut self, later: Simulation) {
+        let earlier = std::mem::replace(self, later);
+        let mut data = earlier.recorder.data;
+        for (column, after) in data.iter_mut().zip(&self.recorder.data) {
+            column.extend_from_slice(after);
+        }
+        self.recorder.data = data;
+        let mut events = earlier.events;
+        events.append(&mut self.events);
+        self.events = events;
+        self.limited_samples += earlier.limited_samples;
+        self.play_open_samples += earlier.play_open_samples;
+        let (s, e) = (&mut self.stats, &earlier.stats);
+        s.delta_min = s.delta_min.min(e.delta_min);
+        s.delta_max = s.delta_max.max(e.delta_max);
+        s.first_touch = e.first_touch;
+        s.drive_trip_time = e.drive_trip_time.or(s.drive_trip_time);
+        s.commands_refused += e.commands_refused;
+        s.force_limited_time = self.limited_samples as f64 * self.sample_time;
+        s.play_open_time = self.play_open_samples as f64 * self.sample_time;
+        let (x, y) = (&mut self.exact, &earlier.exact);
+        x.exact_samples += y.exact_samples;
+        x.open_samples += y.open_samples;
+        x.refreshes += y.refreshes;
+        x.open_refreshes += y.open_refreshes;
     }
 }
 

@@ -317,3 +317,262 @@ pub fn run(
     let plan = balanced_plan(first.n_samples, w, p);
     run_planned(first, c, &plan, progress)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulation::tests::column;
+
+    /// A fast-growing winding (the radius 0.15 → 0.2 m in a minute, nip tables over it) with
+    /// a 200 N 10 Hz sine on the contact roll (unless `extra` has excitations), `end` (s) long
+    /// from 0; `extra` spliced into the top level, `drive` into the drive. The mill roll
+    /// damped well (its mode is the slowest: within 12 s the state reaches round-off).
+    fn winding(end: f64, extra: &str, drive: &str) -> Config {
+        let sine = if extra.contains("excitation") {
+            ""
+        } else {
+            r#", "excitation": [{"kind": "sine", "target": "contact_roll", "amplitude": 200.0,
+                                 "frequency": 10.0}]"#
+        };
+        let json = format!(
+            r#"{{
+            "time": {{"start": 0.0, "end": {end}, "sample_time": 125e-6, "substeps": 2}},
+            "record": {{"every": 40}},
+            "winding": {{"core_radius": 0.15, "film_thickness": 1e-4,
+                         "speed": 8.33, "width": 10.0, "film_density": 1390.0}},
+            "nip": {{"radius": [0.15, 0.3], "stiffness": [8e6, 8.5e6], "damping": [5e3, 5.4e3]}},
+            "plant": {{"mill_roll_mass": 2500.0, "contact_roll_mass": 1200.0,
+                       "slider_mass": 600.0, "frame_mass": 4000.0,
+                       "mill_roll_stiffness": 3.7e7, "mill_roll_damping": 1e5,
+                       "slider_stiffness": 5e8, "slider_damping": 4e4,
+                       "frame_stiffness": 1.4e8, "frame_damping": 3e4,
+                       "contact_roll_radius": 0.15}},
+            "drive": {{"force_set": 3000.0, "damping_constant": 5000.0,
+                       "encoder_resolution": 1e-6, "suppression_time_constant": 0.2 {drive}}}
+            {sine} {extra}
+        }}"#
+        );
+        Config::from_json(&json).unwrap()
+    }
+
+    fn sequential(c: &Config) -> Simulation {
+        let mut sim = Simulation::new(c).unwrap();
+        sim.run(|_| true).unwrap();
+        sim
+    }
+
+    /// `c` split at the joins `at` (s) with a warm-up of `w` s.
+    fn split(c: &Config, at: &[f64], w: f64) -> Simulation {
+        let per_s = 1.0 / c.time.sample_time;
+        let joins: Vec<u64> = at.iter().map(|t| (t * per_s).round() as u64).collect();
+        let plan = Plan {
+            starts: joins.iter().map(|k| k - (w * per_s) as u64).collect(),
+            joins,
+        };
+        let mut sim = Simulation::new(c).unwrap();
+        sim.split = run_planned(&mut sim, c, &plan, |_| true).unwrap();
+        sim.finish();
+        sim
+    }
+
+    /// Everything a run gives, bit for bit.
+    fn assert_same_bits(a: &Simulation, b: &Simulation) {
+        assert_eq!(a.recorder.data, b.recorder.data);
+        assert_eq!(a.events, b.events);
+        assert_eq!(format!("{:?}", a.stats), format!("{:?}", b.stats));
+        assert_eq!(a.state, b.state);
+    }
+
+    /// The split run equals the sequential one: the same rows (bit for bit before the first
+    /// join, within `tolerance` of each column's peak-to-peak after), bounce events within
+    /// one sample, the same verdict and extremes to round-off.
+    fn assert_equal_to_round_off(seq: &Simulation, split: &Simulation, tolerance: f64) {
+        let t = column(seq, "t");
+        assert_eq!(t, column(split, "t"));
+        let from = t.partition_point(|&x| x < split.split.joins[0]);
+        for (a, b) in seq.recorder.data.iter().zip(&split.recorder.data) {
+            assert_eq!(a[..from], b[..from], "before the first join");
+            let (lo, hi) = a
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                    (l.min(x), h.max(x))
+                });
+            for (x, y) in a[from..].iter().zip(&b[from..]) {
+                assert!((x - y).abs() <= tolerance * (hi - lo), "{x} {y}");
+            }
+        }
+        assert_eq!(seq.events.len(), split.events.len());
+        let sample = 125e-6;
+        for (a, b) in seq.events.iter().zip(&split.events) {
+            assert!((a.t_start - b.t_start).abs() <= sample, "{a:?} {b:?}");
+            assert!((a.t_end - b.t_end).abs() <= sample, "{a:?} {b:?}");
+        }
+        let (s, p) = (&seq.stats, &split.stats);
+        assert_eq!(s.n_samples, p.n_samples);
+        assert_eq!(s.first_touch, p.first_touch);
+        assert_eq!(s.drive_trip_time, p.drive_trip_time);
+        assert_eq!(s.force_limited_time, p.force_limited_time);
+        let range = s.delta_max - s.delta_min;
+        assert!((s.delta_min - p.delta_min).abs() <= tolerance * range);
+        assert!((s.delta_max - p.delta_max).abs() <= tolerance * range);
+        assert_eq!(seq.exact.exact_samples, split.exact.exact_samples);
+    }
+
+    #[test]
+    fn a_split_growing_winding_equals_the_sequential_run_to_round_off() {
+        let c = winding(36.0, "", "");
+        let seq = sequential(&c);
+        let split = split(&c, &[14.0, 26.0], 12.0);
+        assert_eq!(split.split.joins, vec![14.0, 26.0], "{:?}", split.split);
+        assert_eq!((split.split.threads, split.split.joins_refused), (3, 0));
+        assert!(split.split.join_difference <= JOIN_TOLERANCE);
+        assert_equal_to_round_off(&seq, &split, 1e-9);
+        let r = column(&seq, "radius");
+        assert!(r.last().unwrap() / r[0] > 1.1, "the roll grows");
+    }
+
+    /// A 6 kN sine at 10 Hz on the contact roll, on until 8 s: the roll bounces, then
+    /// presses.
+    const BOUNCING: &str = r#", "excitation": [{"kind": "sine", "target": "contact_roll",
+        "amplitude": 6000.0, "frequency": 10.0, "stop": 8.0}]"#;
+
+    #[test]
+    fn a_bouncing_then_pressing_run_split_after_the_bouncing_equals_the_sequential_run() {
+        // The segment's warm-up starts while the roll bounces (its events there dropped).
+        let c = winding(30.0, BOUNCING, "");
+        let seq = sequential(&c);
+        assert!(seq.events.len() > 5, "{}", seq.events.len());
+        assert!(seq.events.iter().all(|e| e.t_end < 9.0));
+        let split = split(&c, &[20.0], 14.0);
+        assert_eq!(split.split.joins, vec![20.0], "{:?}", split.split);
+        assert_equal_to_round_off(&seq, &split, 1e-9);
+        assert_eq!(seq.events, split.events, "all before the join: the same bits");
+    }
+
+    #[test]
+    fn joins_that_must_be_refused_are_and_leave_the_sequential_run_bit_for_bit() {
+        // A set-point change inside the warm-up.
+        let change = r#", "schedule": [{"time": 6.0, "force_set": 3500.0}]"#;
+        // A bounce in progress at the join: the 6 kN sine on all the time, the join inside
+        // one of the sequential run's bounce events.
+        let bouncing = r#", "excitation": [{"kind": "sine", "target": "contact_roll",
+            "amplitude": 6000.0, "frequency": 10.0}]"#;
+        // A trip: an 80 kN pull flings the roll past the 1 m/s velocity limit at 3 s, the
+        // drives stay in their fault.
+        let trip = r#", "excitation": [{"kind": "step", "target": "contact_roll",
+            "amplitude": 80000.0, "start": 3.0, "stop": 3.05}]"#;
+        let cases = [
+            ("set-point change", winding(16.0, change, ""), 12.0),
+            ("bounce at the join", winding(16.0, bouncing, ""), 12.0),
+            ("trip", winding(16.0, trip, r#", "velocity_limit": 1.0"#), 12.0),
+            ("warm-up too short", winding(16.0, "", ""), 1.0f64),
+        ];
+        for (name, c, w) in cases {
+            let seq = sequential(&c);
+            let at = match name {
+                "bounce at the join" => {
+                    let e = seq.events.iter().find(|e| e.t_start > 12.0).expect("bounces");
+                    // A sample instant inside the event.
+                    ((e.t_start + e.t_end) / 2.0 / 125e-6).round() * 125e-6
+                }
+                _ => 12.5,
+            };
+            if name == "trip" {
+                assert!(seq.stats.drive_trip_time.is_some_and(|t| t < 4.0));
+            }
+            let split = split(&c, &[at], w.min(at));
+            assert!(split.split.joins.is_empty(), "{name}: {:?}", split.split);
+            assert_eq!(split.split.joins_refused, 1, "{name}");
+            assert_same_bits(&seq, &split);
+        }
+    }
+
+    #[test]
+    fn two_split_runs_of_one_config_are_the_same_bits() {
+        let c = winding(20.0, "", "");
+        let (a, b) = (split(&c, &[13.0], 12.0), split(&c, &[13.0], 12.0));
+        assert_eq!(a.split.joins, vec![13.0]);
+        assert_same_bits(&a, &b);
+        assert_eq!(a.split, b.split);
+    }
+
+    #[test]
+    fn a_config_with_sequential_state_outside_the_compared_one_runs_sequentially() {
+        let noise = r#", "excitation": [{"kind": "noise", "amplitude": 100.0,
+            "band": [5.0, 50.0]}]"#;
+        let mut c = winding(20.0, noise, "");
+        assert!(sequential_reason(&c).unwrap().contains("noise"));
+        c.time.threads = 2;
+        assert_eq!(threads(&c, 2), 1);
+        let mut sim = Simulation::new(&c).unwrap();
+        sim.run(|_| true).unwrap();
+        assert_eq!(sim.split, Split::default());
+        c.time.threads = 1;
+        assert_same_bits(&sequential(&c), &sim);
+    }
+
+    #[test]
+    fn the_threads_follow_time_threads_and_a_short_run_stays_sequential() {
+        // The test winding's warm-up is the plant's 60 s (no finite continuous limit).
+        let mut c = winding(3600.0, "", "");
+        assert_eq!(warm_up(&c), PLANT_WARM_UP);
+        for (asked, available, p) in [(1, 8, 1), (2, 1, 2), (0, 2, 2), (0, 1, 1), (4, 8, 4)] {
+            c.time.threads = asked;
+            assert_eq!(threads(&c, available), p, "{asked} on {available}");
+        }
+        // 170 s: less than a warm-up after the warm-up for two segments.
+        c.time.end = 170.0;
+        c.time.threads = 2;
+        assert_eq!(threads(&c, 2), 1);
+        c.time.end = 190.0;
+        assert_eq!(threads(&c, 2), 2);
+        // The paper winder's thermal estimate (30 s, finite continuous limit) sets it.
+        c.drive.continuous_force = 6000.0;
+        c.drive.thermal_time_constant = 30.0;
+        assert_eq!(warm_up(&c), 750.0);
+    }
+
+    #[test]
+    fn a_balanced_plan_gives_every_thread_the_same_samples() {
+        let (n, w) = (57_600_000, 6_000_000);
+        for p in 2..5 {
+            let plan = balanced_plan(n, w, p);
+            let ends: Vec<u64> = plan.joins.iter().copied().chain([n]).collect();
+            let mut work = vec![ends[0]];
+            work.extend((1..p).map(|i| ends[i] - plan.starts[i - 1]));
+            let (lo, hi) = (work.iter().min().unwrap(), work.iter().max().unwrap());
+            assert!(hi - lo <= p as u64, "{p}: {work:?}");
+            assert!(plan.starts.iter().zip(&plan.joins).all(|(s, k)| k - s == w));
+        }
+    }
+
+    #[test]
+    fn time_threads_out_of_range_is_refused_naming_the_field() {
+        let mut c = winding(10.0, "", "");
+        c.time.threads = 65;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("time.threads") && e.contains("65"), "{e}");
+    }
+
+    #[test]
+    fn a_split_run_reports_progress_and_can_be_interrupted() {
+        let c = winding(20.0, "", "");
+        let plan = Plan {
+            starts: vec![1 * 8000],
+            joins: vec![13 * 8000],
+        };
+        let mut calls = Vec::new();
+        let mut sim = Simulation::new(&c).unwrap();
+        run_planned(&mut sim, &c, &plan, |f| {
+            calls.push(f);
+            true
+        })
+        .unwrap();
+        assert!(calls.len() >= 50 && calls.len() <= 110, "{}", calls.len());
+        assert!(calls.windows(2).all(|w| w[1] >= w[0]));
+        assert!(*calls.last().unwrap() >= 0.99);
+        let mut sim = Simulation::new(&c).unwrap();
+        let e = run_planned(&mut sim, &c, &plan, |f| f < 0.3).unwrap_err();
+        assert!(e.to_string().contains("interrupted"), "{e}");
+    }
+}

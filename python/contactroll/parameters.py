@@ -300,6 +300,19 @@ PARAMETERS: tuple[Parameter, ...] = (
         choices=("auto", "rk4"),
     ),
     P(
+        "time.threads",
+        "1",
+        "int",
+        closed(0, 64),
+        1,
+        "threads a long lumped run is split over in time, each later part warmed up from the"
+        " scenario's initial condition and accepted only where its state has converged onto"
+        " the earlier one's (equal to the sequential run to round-off; docs/design.md); 1"
+        " sequential, 0 the available cores; a run too short, or with state of its own outside"
+        " the compared one (noise, rectangle, triangle, multisine, conventional drives,"
+        " commands), runs sequentially",
+    ),
+    P(
         "time.analysis_window",
         "s",
         "window",

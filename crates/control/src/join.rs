@@ -10,6 +10,19 @@ use crate::profile::Profile;
 use crate::state_machine::DriveStateMachine;
 use crate::{DriveController, DriveState};
 
+/// The sizes a split run's join measures differences against (SI): of a position (the
+/// largest of the run's frame, where its round-off lives), of a speed (the encoder's speed
+/// quantum resolution/T, or for an ideal encoder the position size over T: its speed is the
+/// position differenced over a sample) and of a force (the damping constant times that
+/// speed, at least 1 N). Each continuous part counts over the larger of its own magnitude
+/// and its kind's size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JoinScales {
+    pub position: f64,
+    pub speed: f64,
+    pub force: f64,
+}
+
 /// |a − b| over the scale max(|a|, |b|, `floor`); 0 for equal bits (infinities included),
 /// inf when one is NaN.
 fn relative(a: f64, b: f64, floor: f64) -> f64 {
@@ -31,11 +44,12 @@ const _: () = assert!(core::mem::size_of::<Profile>() == 24);
 
 impl DriveController {
     /// The largest relative difference of the continuous parts of two controllers' states
-    /// (speeds over the encoder's speed quantum resolution/T, forces over 1 N, the thermal
-    /// estimate over its own size), or `None` when a discrete part differs: parameters, the
-    /// encoder reading (a count), the ramped set point (the same bits), the error state.
-    /// The thermal estimate is read only against a finite continuous limit: compared then.
-    pub fn join_difference(&self, other: &Self) -> Option<f64> {
+    /// (each over its kind's size in `scales`; the thermal estimate, a mean square force,
+    /// over the square of the force size), or `None` when a discrete part differs:
+    /// parameters, the encoder reading (a count), the ramped set point (the same bits), the
+    /// error state. The thermal estimate is read only against a finite continuous limit:
+    /// compared then.
+    pub fn join_difference(&self, other: &Self, scales: &JoinScales) -> Option<f64> {
         let DriveController {
             params,
             gains,
@@ -62,23 +76,23 @@ impl DriveController {
         if !discrete_equal {
             return None;
         }
-        let speed = if quantised {
-            params.encoder_resolution / params.sample_time
-        } else {
-            1e-3
-        };
+        let JoinScales {
+            position,
+            speed,
+            force,
+        } = *scales;
         let mut d = relative(*speed_filtered, o.speed_filtered, speed)
             .max(relative(*speed_continuous, o.speed_continuous, speed))
-            .max(relative(*integral_force, o.integral_force, 1.0))
-            .max(relative(*delayed_command, o.delayed_command, 1.0));
+            .max(relative(*integral_force, o.integral_force, force))
+            .max(relative(*delayed_command, o.delayed_command, force));
         if !quantised {
-            d = d.max(relative(*position_prev, o.position_prev, 1e-6));
+            d = d.max(relative(*position_prev, o.position_prev, position));
         }
         if gains.unlimited_mean_square.is_finite() {
             d = d.max(relative(
                 limiter.mean_square(),
                 o.limiter.mean_square(),
-                1.0,
+                force * force,
             ));
         }
         Some(d)
@@ -87,13 +101,14 @@ impl DriveController {
 
 impl DriveStateMachine {
     /// The largest relative difference of two drives' states (`DriveController::
-    /// join_difference` for the force controller; the raw position reading over 1 µm), or
+    /// join_difference` for the force controller, the raw position reading and the
+    /// position modes' parts over the sizes of `scales`), or
     /// `None` when a discrete part differs: parameters, state, fault and its reaction and
     /// origin, the counters, the ramps (the same bits). In Pressing the position modes' parts
     /// (profile, target, force bias, the position loop's held command, the frozen and dwell
     /// counts) are dormant: every way out of Pressing sets them before they are read
     /// (`enter_position_mode`, `target_mode`); in every other state they are compared.
-    pub fn join_difference(&self, other: &Self) -> Option<f64> {
+    pub fn join_difference(&self, other: &Self, scales: &JoinScales) -> Option<f64> {
         let DriveStateMachine {
             controller,
             params,
@@ -132,30 +147,42 @@ impl DriveStateMachine {
         if !discrete_equal {
             return None;
         }
-        let mut d = controller.join_difference(&o.controller)?.max(relative(
-            *position_prev,
-            o.position_prev,
-            1e-6,
-        ));
+        let JoinScales {
+            position,
+            speed,
+            force,
+        } = *scales;
+        let mut d = controller
+            .join_difference(&o.controller, scales)?
+            .max(relative(*position_prev, o.position_prev, position));
         if *state != DriveState::Pressing {
             if *frozen_count != o.frozen_count || *dwell_count != o.dwell_count {
                 return None;
             }
             let Profile {
-                position,
-                speed,
-                acceleration,
+                position: x,
+                speed: v,
+                acceleration: a,
             } = profile;
             d = d
-                .max(relative(*position, o.profile.position, 1e-6))
-                .max(relative(*speed, o.profile.speed, 1e-3))
-                .max(relative(*acceleration, o.profile.acceleration, 1e-3))
-                .max(relative(*target, o.target, 1e-6))
-                .max(relative(*force_bias, o.force_bias, 1.0))
-                .max(relative(*delayed_command, o.delayed_command, 1.0));
+                .max(relative(*x, o.profile.position, position))
+                .max(relative(*v, o.profile.speed, speed))
+                .max(relative(
+                    *a,
+                    o.profile.acceleration,
+                    speed / params_time(self),
+                ))
+                .max(relative(*target, o.target, position))
+                .max(relative(*force_bias, o.force_bias, force))
+                .max(relative(*delayed_command, o.delayed_command, force));
         }
         Some(d)
     }
+}
+
+/// The sample time of a state machine's controller (s).
+fn params_time(m: &DriveStateMachine) -> f64 {
+    m.controller.params().sample_time
 }
 
 #[cfg(test)]
@@ -174,10 +201,16 @@ mod tests {
         m
     }
 
+    const SCALES: JoinScales = JoinScales {
+        position: 0.1,
+        speed: 8e-3,
+        force: 20.0,
+    };
+
     #[test]
     fn equal_drives_are_zero_apart_and_every_field_is_compared() {
         let a = pressing();
-        assert_eq!(a.join_difference(&a), Some(0.0));
+        assert_eq!(a.join_difference(&a, &SCALES), Some(0.0));
         // Each continuous field nudged: a difference of about its size over its scale.
         let nudges: [fn(&mut DriveStateMachine); 6] = [
             |m| m.controller.speed_filtered += 8e-12,
@@ -185,12 +218,12 @@ mod tests {
             |m| m.controller.integral_force += 1e-9,
             |m| m.controller.delayed_command += 1e-9,
             |m| m.controller.limiter.update(1e-9, 0.0),
-            |m| m.position_prev += 1e-12,
+            |m| m.position_prev += 1e-11,
         ];
         for (i, nudge) in nudges.iter().enumerate() {
             let mut b = a;
             nudge(&mut b);
-            let d = a.join_difference(&b).expect("continuous");
+            let d = a.join_difference(&b, &SCALES).expect("continuous");
             assert!(d > 1e-13 && d < 1e-8, "field {i}: {d}");
         }
         // Each discrete field changed: not comparable.
@@ -211,7 +244,7 @@ mod tests {
         for (i, change) in changes.iter().enumerate() {
             let mut b = a;
             change(&mut b);
-            assert_eq!(a.join_difference(&b), None, "field {i}");
+            assert_eq!(a.join_difference(&b, &SCALES), None, "field {i}");
         }
     }
 
@@ -222,13 +255,24 @@ mod tests {
         b.profile = Profile::at(0.5);
         b.target = 0.3;
         b.frozen_count = 7;
-        assert_eq!(a.join_difference(&b), Some(0.0), "dormant in Pressing");
+        assert_eq!(
+            a.join_difference(&b, &SCALES),
+            Some(0.0),
+            "dormant in Pressing"
+        );
         let (mut a, mut b) = (a, b);
         a.state = DriveState::Standstill;
         b.state = DriveState::Standstill;
-        assert_eq!(a.join_difference(&b), None, "the frozen count differs");
+        assert_eq!(
+            a.join_difference(&b, &SCALES),
+            None,
+            "the frozen count differs"
+        );
         b.frozen_count = a.frozen_count;
-        assert!(a.join_difference(&b).unwrap() > 0.1, "profile and target");
+        assert!(
+            a.join_difference(&b, &SCALES).unwrap() > 0.1,
+            "profile and target"
+        );
     }
 
     #[test]

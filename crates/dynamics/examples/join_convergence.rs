@@ -3,8 +3,9 @@
 //! the global frame) reach the sequential run's state at the join, and do the two stay
 //! together after it? `cargo run --release --example join_convergence -- CONFIG.json JOIN_S
 //! W_S...` prints per W the largest difference of each plant state (absolute, and relative
-//! to the sequential state's size) and of the drives (`DriveStateMachine::join_difference`)
-//! at the join and at 1, 10, 100 s after it.
+//! to the sequential state's own size) and the join difference (`Simulation::
+//! join_difference`: None where a discrete part differs) at the join and at 1, 10, 100 s
+//! after it.
 use contactroll_dynamics::lumped::N_STATE;
 use contactroll_dynamics::{Config, Simulation};
 
@@ -24,13 +25,16 @@ fn report(label: &str, a: &Simulation, b: &Simulation) {
         }
         line += &format!(" {name}={d:.1e}");
     }
-    let drive = b.machine(0).join_difference(a.machine(0));
+    let join = a.join_difference(b);
+    if std::env::var("DUMP").is_ok() {
+        println!("{:?}\n{:?}", a.machine(0), b.machine(0));
+    }
     println!(
-        "{line}\n{:>12}  worst relative {:.2e} ({}), drive {:?}, states {:?}/{:?}, events seq {} seg {}",
+        "{line}\n{:>12}  worst relative to its own size {:.2e} ({}), join difference {:?}, states {:?}/{:?}, events seq {} seg {}",
         "",
         worst.0,
         worst.1,
-        drive,
+        join,
         a.drive_state(0),
         b.drive_state(0),
         a.events.len(),

@@ -446,7 +446,10 @@ mod tests {
         let split = split(&c, &[20.0], 14.0);
         assert_eq!(split.split.joins, vec![20.0], "{:?}", split.split);
         assert_equal_to_round_off(&seq, &split, 1e-9);
-        assert_eq!(seq.events, split.events, "all before the join: the same bits");
+        assert_eq!(
+            seq.events, split.events,
+            "all before the join: the same bits"
+        );
     }
 
     #[test]
@@ -464,14 +467,22 @@ mod tests {
         let cases = [
             ("set-point change", winding(16.0, change, ""), 12.0),
             ("bounce at the join", winding(16.0, bouncing, ""), 12.0),
-            ("trip", winding(16.0, trip, r#", "velocity_limit": 1.0"#), 12.0),
+            (
+                "trip",
+                winding(16.0, trip, r#", "velocity_limit": 1.0"#),
+                12.0,
+            ),
             ("warm-up too short", winding(16.0, "", ""), 1.0f64),
         ];
         for (name, c, w) in cases {
             let seq = sequential(&c);
             let at = match name {
                 "bounce at the join" => {
-                    let e = seq.events.iter().find(|e| e.t_start > 12.0).expect("bounces");
+                    let e = seq
+                        .events
+                        .iter()
+                        .find(|e| e.t_start > 12.0)
+                        .expect("bounces");
                     // A sample instant inside the event.
                     ((e.t_start + e.t_end) / 2.0 / 125e-6).round() * 125e-6
                 }
@@ -558,7 +569,7 @@ mod tests {
     fn a_split_run_reports_progress_and_can_be_interrupted() {
         let c = winding(20.0, "", "");
         let plan = Plan {
-            starts: vec![1 * 8000],
+            starts: vec![8000],
             joins: vec![13 * 8000],
         };
         let mut calls = Vec::new();

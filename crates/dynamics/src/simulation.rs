@@ -4,7 +4,8 @@
 
 use contactroll_control::{
     CommandRefused, DriveCommand, DriveController, DriveInputs, DriveOutputs, DriveParams,
-    DriveState, DriveStateMachine, Fault, Reaction, StateMachineInputs, StateMachineParamError,
+    DriveState, DriveStateMachine, Fault, JoinScales, Reaction, StateMachineInputs,
+    StateMachineParamError,
 };
 
 use crate::config::{Config, ScheduleEntry, Target};
@@ -1186,12 +1187,15 @@ impl Simulation {
     /// take (both pressing and loaded after the first touch, the nip closed, no bounce in
     /// progress, every drive in Pressing without a fault, the same set points and schedule
     /// position, no live writer), else the largest relative difference of the continuous
-    /// state: positions over the largest position (the global frame's size, where their
-    /// round-off lives), velocities over that size times the contact roll's frequency on
-    /// the nip √(C_CW/M_CW), forces over max(|f|, 1 N), the drives'
-    /// (`DriveStateMachine::join_difference`). The linear motor's ten states: its drive
-    /// states are 0.
-    pub(crate) fn join_difference(&self, other: &Simulation) -> Option<f64> {
+    /// state, each over the larger of its magnitude and the size of its kind where its
+    /// round-off lives: positions over L, the wound-roll radius or the largest position (the
+    /// penetration R_W(t) − R_W(t0) + x_w − x_cw is a difference of positions that size),
+    /// velocities over L times the contact roll's frequency on the nip √(C_CW/M_CW), the
+    /// drives' (`DriveStateMachine::join_difference`) speeds over the encoder's speed
+    /// quantum (an ideal encoder: L/T, its speed the position differenced over a sample)
+    /// and forces over the damping constant times that (at least 1 N). The linear motor's
+    /// ten states: its drive states are 0.
+    pub fn join_difference(&self, other: &Simulation) -> Option<f64> {
         let (a, b) = (self, other);
         let bits = |x: f64, y: f64| x.to_bits() == y.to_bits();
         let set_points_equal = bits(a.set_points.force_set, b.set_points.force_set)
@@ -1220,9 +1224,23 @@ impl Simulation {
         {
             return None;
         }
+        // The state: the four positions, their velocities, the drives' forces (lumped.rs).
+        let (ya, yb) = (&a.state, &b.state);
+        let size = (0..=XP)
+            .map(|i| ya[i].abs().max(yb[i].abs()))
+            .fold(a.plant.radius_sample, f64::max);
+        let drive = a.machine(0).controller().params();
+        let resolution = drive.encoder_resolution;
+        let speed = if resolution > 0.0 { resolution } else { size } / a.sample_time;
+        let damping = a.set_points.damping_in_force() * a.drive_share;
+        let scales = JoinScales {
+            position: size,
+            speed,
+            force: (damping * speed).max(1.0),
+        };
         let mut d = 0.0f64;
         for i in 0..a.drives.len() {
-            d = d.max(a.machine(i).join_difference(b.machine(i))?);
+            d = d.max(a.machine(i).join_difference(b.machine(i), &scales)?);
         }
         let relative = |x: f64, y: f64, scale: f64| {
             let r = (x - y).abs() / x.abs().max(y.abs()).max(scale);
@@ -1232,17 +1250,12 @@ impl Simulation {
                 r
             }
         };
-        let (ya, yb) = (&a.state, &b.state);
-        // The state: the four positions, their velocities, the drives' forces (lumped.rs).
-        let size = (0..=XP)
-            .map(|i| ya[i].abs().max(yb[i].abs()))
-            .fold(1e-3, f64::max);
-        let speed = size * (a.plant.k_cw / a.plant.m_cw).sqrt();
+        let plant_speed = size * (a.plant.k_cw / a.plant.m_cw).sqrt();
         for i in 0..N_LINEAR {
             let scale = match i {
                 0..=XP => size,
-                F1.. => 1.0,
-                _ => speed,
+                F1.. => scales.force,
+                _ => plant_speed,
             };
             d = d.max(relative(ya[i], yb[i], scale));
         }

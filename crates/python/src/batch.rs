@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use contactroll_dynamics::distributed::simulation::DistributedSimulation;
+use contactroll_dynamics::parallel::Split;
 use contactroll_dynamics::recorder::COLUMNS;
 use contactroll_dynamics::{BounceEvent, Config, CoreError, Simulation, Stats};
 
@@ -22,7 +23,7 @@ pub(crate) fn output<'py>(
     out.set_item("events", events(py, &sim.events, None)?)?;
     out.set_item(
         "stats",
-        stats(py, &sim.stats, sim.exact.exact_samples, wall)?,
+        stats(py, &sim.stats, sim.exact.exact_samples, &sim.split, wall)?,
     )?;
     Ok(out)
 }
@@ -58,11 +59,14 @@ pub(crate) fn events<'py>(
     Ok(list)
 }
 
-/// The core's statistics of a run (docs/results.md `stats`).
+/// The core's statistics of a run (docs/results.md `stats`), with how it was split in time
+/// (`threads`, `joins`, `join_difference`, `joins_refused`; one thread, no joins, for a
+/// sequential run).
 pub(crate) fn stats<'py>(
     py: Python<'py>,
     s: &Stats,
     exact_samples: u64,
+    split: &Split,
     wall: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let stats = PyDict::new_bound(py);
@@ -75,6 +79,10 @@ pub(crate) fn stats<'py>(
     stats.set_item("play_open_time", s.play_open_time)?;
     stats.set_item("commands_refused", s.commands_refused)?;
     stats.set_item("exact_samples", exact_samples)?;
+    stats.set_item("threads", split.threads)?;
+    stats.set_item("joins", split.joins.clone())?;
+    stats.set_item("join_difference", split.join_difference)?;
+    stats.set_item("joins_refused", split.joins_refused)?;
     stats.set_item("wall_time_s", wall)?;
     Ok(stats)
 }
@@ -219,8 +227,16 @@ impl Finished {
 
     fn stats<'py>(&self, py: Python<'py>, wall: f64) -> PyResult<Bound<'py, PyDict>> {
         match self {
-            Finished::Lumped(sim) => stats(py, &sim.stats, sim.exact.exact_samples, wall),
-            Finished::Distributed(sim) => stats(py, &sim.stats, sim.exact.exact_samples, wall),
+            Finished::Lumped(sim) => {
+                stats(py, &sim.stats, sim.exact.exact_samples, &sim.split, wall)
+            }
+            Finished::Distributed(sim) => stats(
+                py,
+                &sim.stats,
+                sim.exact.exact_samples,
+                &Split::default(),
+                wall,
+            ),
         }
     }
 }

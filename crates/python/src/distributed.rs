@@ -134,7 +134,8 @@ impl DistributedSimulator {
         out.set_item("columns", &columns)?;
         let events = batch::events(py, &sim.events, Some(&sim.event_positions))?;
         out.set_item("events", events)?;
-        let stats = batch::stats(py, &sim.stats, sim.exact.exact_samples, wall)?;
+        let split = contactroll_dynamics::parallel::Split::default();
+        let stats = batch::stats(py, &sim.stats, sim.exact.exact_samples, &split, wall)?;
         add_outputs(py, &sim, &out, &columns, &stats)?;
         out.set_item("stats", stats)?;
         Ok(out)

@@ -10,6 +10,8 @@ use crate::profile::Profile;
 use crate::state_machine::DriveStateMachine;
 use crate::{DriveController, DriveState};
 
+use relative_difference as relative;
+
 /// The sizes a split run's join measures differences against (SI): of a position (the
 /// largest of the run's frame, where its round-off lives), of a speed (the encoder's speed
 /// quantum resolution/T, or for an ideal encoder the position size over T: its speed is the
@@ -24,8 +26,8 @@ pub struct JoinScales {
 }
 
 /// |a − b| over the scale max(|a|, |b|, `floor`); 0 for equal bits (infinities included),
-/// inf when one is NaN.
-fn relative(a: f64, b: f64, floor: f64) -> f64 {
+/// inf when one is NaN. The rule of every continuous part of a join (the plant's too).
+pub fn relative_difference(a: f64, b: f64, floor: f64) -> f64 {
     if a.to_bits() == b.to_bits() {
         return 0.0;
     }

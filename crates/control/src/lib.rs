@@ -43,7 +43,7 @@ pub use filter::{first_order_gain, quantise};
 pub use limits::ForceLimiter;
 pub use params::{DriveParams, ParamError};
 pub use profile::{rate_limited, Profile, ProfileLimits};
-pub use state_machine::JoinScales;
+pub use state_machine::{relative_difference, JoinScales};
 pub use state_machine::{
     CommandRefused, DriveCommand, DriveState, DriveStateMachine, Fault, Reaction,
     StateMachineError, StateMachineInputs, StateMachineOutputs,

@@ -30,7 +30,7 @@ use crate::{within, DriveController, DriveInputs, DriveOutputs, DriveParams, Par
 // The join comparison of a split run (a child: it names every private field).
 #[path = "join.rs"]
 mod join;
-pub use join::JoinScales;
+pub use join::{relative_difference, JoinScales};
 
 /// State of the drive (`StateMachineOutputs::state`, `CR_STATE_*`).
 #[repr(u8)]

@@ -1242,14 +1242,6 @@ impl Simulation {
         for i in 0..a.drives.len() {
             d = d.max(a.machine(i).join_difference(b.machine(i), &scales)?);
         }
-        let relative = |x: f64, y: f64, scale: f64| {
-            let r = (x - y).abs() / x.abs().max(y.abs()).max(scale);
-            if r.is_nan() {
-                f64::INFINITY
-            } else {
-                r
-            }
-        };
         let plant_speed = size * (a.plant.k_cw / a.plant.m_cw).sqrt();
         for i in 0..N_LINEAR {
             let scale = match i {
@@ -1257,7 +1249,9 @@ impl Simulation {
                 F1.. => scales.force,
                 _ => plant_speed,
             };
-            d = d.max(relative(ya[i], yb[i], scale));
+            d = d.max(contactroll_control::relative_difference(
+                ya[i], yb[i], scale,
+            ));
         }
         Some(d)
     }

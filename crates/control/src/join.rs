@@ -49,8 +49,8 @@ impl DriveController {
     /// (each over its kind's size in `scales`; the thermal estimate, a mean square force,
     /// over the square of the force size), or `None` when a discrete part differs:
     /// parameters, the encoder reading (a count), the ramped set point (the same bits), the
-    /// error state. The thermal estimate is read only against a finite continuous limit:
-    /// compared then.
+    /// error state. The thermal estimate is read only against a finite continuous limit
+    /// below the peak force: compared then.
     pub fn join_difference(&self, other: &Self, scales: &JoinScales) -> Option<f64> {
         let DriveController {
             params,
@@ -90,7 +90,10 @@ impl DriveController {
         if !quantised {
             d = d.max(relative(*position_prev, o.position_prev, position));
         }
-        if gains.unlimited_mean_square.is_finite() {
+        // Read only where a continuous limit below the peak force can bind (`ForceLimiter::
+        // limit` is the peak force whatever the estimate otherwise).
+        let peak = params.peak_force;
+        if gains.unlimited_mean_square.is_finite() && peak * peak > gains.unlimited_mean_square {
             d = d.max(relative(
                 limiter.mean_square(),
                 o.limiter.mean_square(),
@@ -275,6 +278,32 @@ mod tests {
             a.join_difference(&b, &SCALES).unwrap() > 0.1,
             "profile and target"
         );
+    }
+
+    #[test]
+    fn the_thermal_estimate_counts_only_where_a_continuous_limit_below_the_peak_can_bind() {
+        let a = pressing();
+        let mut b = a;
+        b.controller.limiter.update(1e-3, 0.0);
+        assert!(
+            a.join_difference(&b, &SCALES).unwrap() > 1e-4,
+            "6 kN below an inf peak"
+        );
+        for peak in [4000.0, 6000.0] {
+            // At or below the derated continuous limit (0.7 · 6 kN = 4.2 kN, the ideal
+            // drive's derating 1): the limit is the peak force whatever the estimate.
+            let drive = DriveParams {
+                peak_force: peak,
+                ..*a.controller.params()
+            };
+            let mut m = DriveStateMachine::new(drive, StateMachineParams::defaults()).unwrap();
+            m.start_pressing(0.1234, 6.5e-5, 1500.0, 2500.0);
+            let mut n = m;
+            n.controller.limiter.update(1e-3, 0.0);
+            let d = m.join_difference(&n, &SCALES).unwrap();
+            let derated = 6000.0 * drive.standstill_derating;
+            assert_eq!(d == 0.0, peak <= derated, "peak {peak}: {d}");
+        }
     }
 
     #[test]

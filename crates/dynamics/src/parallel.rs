@@ -73,13 +73,15 @@ pub struct Plan {
 
 /// The warm-up (s) before a join for this config: the plant's, or as many time constants of
 /// the drive's slowest filter as bring it to round-off (the thermal estimate only if a
-/// continuous force limit reads it).
+/// continuous force limit below the peak force reads it).
 pub fn warm_up(c: &Config) -> f64 {
     let d = &c.drive;
     let filters = d
         .speed_filter_time_constant
         .max(d.suppression_time_constant);
-    let thermal = if d.continuous_force.is_finite() {
+    // The estimate is read only against a continuous limit below the peak force.
+    let continuous = d.continuous_force * d.standstill_derating.min(1.0);
+    let thermal = if continuous.is_finite() && d.peak_force > continuous {
         THERMAL_TIME_CONSTANTS * d.thermal_time_constant
     } else {
         0.0
@@ -541,6 +543,9 @@ mod tests {
         c.drive.continuous_force = 6000.0;
         c.drive.thermal_time_constant = 30.0;
         assert_eq!(warm_up(&c), 750.0);
+        // A peak force at or below the derated continuous limit: the estimate is not read.
+        c.drive.peak_force = 6000.0 * c.drive.standstill_derating;
+        assert_eq!(warm_up(&c), PLANT_WARM_UP);
     }
 
     #[test]

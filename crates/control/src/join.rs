@@ -50,8 +50,19 @@ impl DriveController {
     /// over the square of the force size), or `None` when a discrete part differs:
     /// parameters, the encoder reading (a count), the ramped set point (the same bits), the
     /// error state. The thermal estimate is read only against a finite continuous limit
-    /// below the peak force: compared then.
-    pub fn join_difference(&self, other: &Self, scales: &JoinScales) -> Option<f64> {
+    /// below the peak force, and there only where it can reach it: `thermal_ceiling` is the
+    /// largest estimate the later run has from the join on (N²; inf if unknown). The
+    /// estimate is a first-order lag of F² that feeds nothing but the comparison with the
+    /// continuous limit², so after the join the other run's differs from the later one's by
+    /// the join's difference decaying; while ceiling + difference stays below the smallest
+    /// continuous limit² both read "not limited" at every sample (`ForceLimiter::limit`,
+    /// the straight path's test), the same bits: it is dormant then, compared otherwise.
+    pub fn join_difference(
+        &self,
+        other: &Self,
+        scales: &JoinScales,
+        thermal_ceiling: f64,
+    ) -> Option<f64> {
         let DriveController {
             params,
             gains,
@@ -91,14 +102,13 @@ impl DriveController {
             d = d.max(relative(*position_prev, o.position_prev, position));
         }
         // Read only where a continuous limit below the peak force can bind (`ForceLimiter::
-        // limit` is the peak force whatever the estimate otherwise).
+        // limit` is the peak force whatever the estimate otherwise), and can be reached.
         let peak = params.peak_force;
-        if gains.unlimited_mean_square.is_finite() && peak * peak > gains.unlimited_mean_square {
-            d = d.max(relative(
-                limiter.mean_square(),
-                o.limiter.mean_square(),
-                force * force,
-            ));
+        let (m, o_m) = (limiter.mean_square(), o.limiter.mean_square());
+        let unlimited = gains.unlimited_mean_square;
+        let reachable = !(thermal_ceiling + libm::fabs(m - o_m) < unlimited);
+        if unlimited.is_finite() && peak * peak > unlimited && reachable {
+            d = d.max(relative(m, o_m, force * force));
         }
         Some(d)
     }
@@ -113,7 +123,13 @@ impl DriveStateMachine {
     /// (profile, target, force bias, the position loop's held command, the frozen and dwell
     /// counts) are dormant: every way out of Pressing sets them before they are read
     /// (`enter_position_mode`, `target_mode`); in every other state they are compared.
-    pub fn join_difference(&self, other: &Self, scales: &JoinScales) -> Option<f64> {
+    /// `thermal_ceiling` as for `DriveController::join_difference`.
+    pub fn join_difference(
+        &self,
+        other: &Self,
+        scales: &JoinScales,
+        thermal_ceiling: f64,
+    ) -> Option<f64> {
         let DriveStateMachine {
             controller,
             params,
@@ -158,7 +174,7 @@ impl DriveStateMachine {
             force,
         } = *scales;
         let mut d = controller
-            .join_difference(&o.controller, scales)?
+            .join_difference(&o.controller, scales, thermal_ceiling)?
             .max(relative(*position_prev, o.position_prev, position));
         if *state != DriveState::Pressing {
             if *frozen_count != o.frozen_count || *dwell_count != o.dwell_count {
@@ -206,6 +222,9 @@ mod tests {
         m
     }
 
+    /// No ceiling known for the thermal estimate after the join: compared where it can bind.
+    const UNKNOWN: f64 = f64::INFINITY;
+
     const SCALES: JoinScales = JoinScales {
         position: 0.1,
         speed: 8e-3,
@@ -215,7 +234,7 @@ mod tests {
     #[test]
     fn equal_drives_are_zero_apart_and_every_field_is_compared() {
         let a = pressing();
-        assert_eq!(a.join_difference(&a, &SCALES), Some(0.0));
+        assert_eq!(a.join_difference(&a, &SCALES, UNKNOWN), Some(0.0));
         // Each continuous field nudged: a difference of about its size over its scale.
         let nudges: [fn(&mut DriveStateMachine); 6] = [
             |m| m.controller.speed_filtered += 8e-12,
@@ -228,7 +247,7 @@ mod tests {
         for (i, nudge) in nudges.iter().enumerate() {
             let mut b = a;
             nudge(&mut b);
-            let d = a.join_difference(&b, &SCALES).expect("continuous");
+            let d = a.join_difference(&b, &SCALES, UNKNOWN).expect("continuous");
             assert!(d > 1e-13 && d < 1e-8, "field {i}: {d}");
         }
         // Each discrete field changed: not comparable.
@@ -249,7 +268,7 @@ mod tests {
         for (i, change) in changes.iter().enumerate() {
             let mut b = a;
             change(&mut b);
-            assert_eq!(a.join_difference(&b, &SCALES), None, "field {i}");
+            assert_eq!(a.join_difference(&b, &SCALES, UNKNOWN), None, "field {i}");
         }
     }
 
@@ -261,7 +280,7 @@ mod tests {
         b.target = 0.3;
         b.frozen_count = 7;
         assert_eq!(
-            a.join_difference(&b, &SCALES),
+            a.join_difference(&b, &SCALES, UNKNOWN),
             Some(0.0),
             "dormant in Pressing"
         );
@@ -269,13 +288,13 @@ mod tests {
         a.state = DriveState::Standstill;
         b.state = DriveState::Standstill;
         assert_eq!(
-            a.join_difference(&b, &SCALES),
+            a.join_difference(&b, &SCALES, UNKNOWN),
             None,
             "the frozen count differs"
         );
         b.frozen_count = a.frozen_count;
         assert!(
-            a.join_difference(&b, &SCALES).unwrap() > 0.1,
+            a.join_difference(&b, &SCALES, UNKNOWN).unwrap() > 0.1,
             "profile and target"
         );
     }
@@ -286,7 +305,7 @@ mod tests {
         let mut b = a;
         b.controller.limiter.update(1e-3, 0.0);
         assert!(
-            a.join_difference(&b, &SCALES).unwrap() > 1e-4,
+            a.join_difference(&b, &SCALES, UNKNOWN).unwrap() > 1e-4,
             "6 kN below an inf peak"
         );
         for peak in [4000.0, 6000.0] {
@@ -300,9 +319,29 @@ mod tests {
             m.start_pressing(0.1234, 6.5e-5, 1500.0, 2500.0);
             let mut n = m;
             n.controller.limiter.update(1e-3, 0.0);
-            let d = m.join_difference(&n, &SCALES).unwrap();
+            let d = m.join_difference(&n, &SCALES, UNKNOWN).unwrap();
             let derated = 6000.0 * drive.standstill_derating;
             assert_eq!(d == 0.0, peak <= derated, "peak {peak}: {d}");
+        }
+    }
+
+    #[test]
+    fn the_thermal_estimate_is_dormant_while_the_later_run_stays_below_the_limit_by_its_difference(
+    ) {
+        let a = pressing();
+        let unlimited = ForceLimiter::unlimited_mean_square(a.controller.params());
+        let mut b = a;
+        b.controller.limiter.update(1e-3, 0.0);
+        let gap = a.controller.limiter.mean_square() - b.controller.limiter.mean_square();
+        assert!(gap > 0.0 && unlimited.is_finite());
+        // The later run's estimate stays lower than the limit by more than the difference:
+        // neither run can read "limited", the estimate is not compared.
+        let low = unlimited - 2.0 * gap;
+        assert_eq!(a.join_difference(&b, &SCALES, low), Some(0.0));
+        // Within the difference of the limit (or unknown): compared, and far apart.
+        for ceiling in [unlimited - 0.5 * gap, unlimited, UNKNOWN, f64::NAN] {
+            let d = a.join_difference(&b, &SCALES, ceiling).unwrap();
+            assert!(d > 1e-4, "ceiling {ceiling}: {d}");
         }
     }
 

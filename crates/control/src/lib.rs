@@ -242,6 +242,12 @@ impl DriveController {
         &self.params
     }
 
+    /// The thermal estimate: the mean-square force compared with the continuous limit (N²).
+    #[inline(always)]
+    pub fn thermal_estimate(&self) -> f64 {
+        self.limiter.mean_square()
+    }
+
     /// The encoder reading quantised (`filter::quantise_with`, no division).
     #[inline]
     fn quantise(&self, position: f64) -> f64 {

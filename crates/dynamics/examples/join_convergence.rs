@@ -25,7 +25,7 @@ fn report(label: &str, a: &Simulation, b: &Simulation) {
         }
         line += &format!(" {name}={d:.1e}");
     }
-    let join = a.join_difference(b);
+    let join = a.join_difference(b, f64::INFINITY);
     if std::env::var("DUMP").is_ok() {
         println!("{:?}\n{:?}", a.machine(0), b.machine(0));
     }

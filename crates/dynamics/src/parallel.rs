@@ -31,10 +31,12 @@ pub const JOIN_TOLERANCE: f64 = 1e-12;
 /// 20 s (docs/benchmarks.md); three times that.
 pub const PLANT_WARM_UP: f64 = 60.0;
 /// Time constants of a drive's filter in the warm-up: e^{−28} = 7e-13 of an initial error
-/// of its own size. The thermal estimate starts at the square of the set force, within
-/// 1e-3 of its steady value (the damping force's variance): 25 of its time constants.
+/// of its own size. The thermal estimate (30 s by default) sets no warm-up: it feeds
+/// nothing but the comparison with the continuous limit, so a join leaves it out wherever
+/// the later run's estimate stays below that limit by more than the two runs' difference
+/// (`DriveController::join_difference`), and compares it (refusing the join) only where
+/// the estimate can reach the limit.
 const FILTER_TIME_CONSTANTS: f64 = 28.0;
-const THERMAL_TIME_CONSTANTS: f64 = 25.0;
 /// After its warm-up a segment runs at least one warm-up more (shorter: not worth it).
 const MIN_SEGMENT_WARM_UPS: f64 = 1.0;
 
@@ -72,23 +74,14 @@ pub struct Plan {
 }
 
 /// The warm-up (s) before a join for this config: the plant's, or as many time constants of
-/// the drive's slowest filter as bring it to round-off (the thermal estimate only if a
-/// continuous force limit below the peak force reads it).
+/// the drive's slowest filter as bring it to round-off (the thermal estimate not: see
+/// `FILTER_TIME_CONSTANTS`).
 pub fn warm_up(c: &Config) -> f64 {
     let d = &c.drive;
     let filters = d
         .speed_filter_time_constant
         .max(d.suppression_time_constant);
-    // The estimate is read only against a continuous limit below the peak force.
-    let continuous = d.continuous_force * d.standstill_derating.min(1.0);
-    let thermal = if continuous.is_finite() && d.peak_force > continuous {
-        THERMAL_TIME_CONSTANTS * d.thermal_time_constant
-    } else {
-        0.0
-    };
-    PLANT_WARM_UP
-        .max(FILTER_TIME_CONSTANTS * filters)
-        .max(thermal)
+    PLANT_WARM_UP.max(FILTER_TIME_CONSTANTS * filters)
 }
 
 /// Why this config runs sequentially whatever `time.threads` says (None: it may be split):
@@ -277,7 +270,7 @@ pub fn run_planned(
         let (join, end) = (ends[i], ends[i + 1]);
         let joined = match segment {
             Some(Ok(Some((at_join, after)))) => first
-                .join_difference(&at_join)
+                .join_difference(&at_join, after.thermal_ceiling)
                 .filter(|d| *d <= JOIN_TOLERANCE)
                 .map(|d| (d, after)),
             Some(Ok(None)) => return Err(interrupted()),
@@ -539,13 +532,14 @@ mod tests {
         assert_eq!(threads(&c, 2), 1);
         c.time.end = 190.0;
         assert_eq!(threads(&c, 2), 2);
-        // The paper winder's thermal estimate (30 s, finite continuous limit) sets it.
+        // The thermal estimate sets none (a join leaves it out while it stays below the
+        // continuous limit): the paper winder's 30 s one with a 6 kN limit.
         c.drive.continuous_force = 6000.0;
         c.drive.thermal_time_constant = 30.0;
-        assert_eq!(warm_up(&c), 750.0);
-        // A peak force at or below the derated continuous limit: the estimate is not read.
-        c.drive.peak_force = 6000.0 * c.drive.standstill_derating;
         assert_eq!(warm_up(&c), PLANT_WARM_UP);
+        // A drive filter of 5 s: 28 of its time constants.
+        c.drive.suppression_time_constant = 5.0;
+        assert_eq!(warm_up(&c), 140.0);
     }
 
     #[test]

@@ -246,6 +246,10 @@ pub struct Simulation {
     /// (`Stats.force_limited_time`, `Stats.play_open_time` are these times T).
     limited_samples: u64,
     play_open_samples: u64,
+    /// The largest thermal estimate of any drive after a sample, since the start or
+    /// `restart_accounts` (N²): a split run's join needs it to know whether the estimate
+    /// can reach the continuous limit after the join (`DriveController::join_difference`).
+    pub(crate) thermal_ceiling: f64,
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
     /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
     refresh_changes_input: bool,
@@ -566,6 +570,7 @@ impl Simulation {
             input_after_rk4: false,
             limited_samples: 0,
             play_open_samples: 0,
+            thermal_ceiling: 0.0,
             refresh_changes_input,
             surface_excited,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
@@ -928,6 +933,8 @@ impl Simulation {
             }
             (limited, error)
         };
+        // A maxsd per sample, off the sample's chains (a split run's joins read it).
+        self.thermal_ceiling = self.thermal_ceiling.max(self.thermal_estimates());
         let pressing = force_controlled(self.machine(0));
         if self.pressing && !pressing {
             // Leaving force control ends a bounce in progress: the nip opens on purpose.
@@ -1171,6 +1178,8 @@ impl Simulation {
         self.stats.commands_refused = 0;
         self.limited_samples = 0;
         self.play_open_samples = 0;
+        // The estimates the next sample reads (those of this state).
+        self.thermal_ceiling = self.thermal_estimates();
         self.stats.force_limited_time = 0.0;
         self.stats.play_open_time = 0.0;
         let e = &mut self.exact;
@@ -1180,6 +1189,17 @@ impl Simulation {
             e.refreshes,
             e.open_refreshes,
         ) = (0, 0, 0, 0);
+    }
+
+    /// The largest thermal estimate of the drives as they stand (N²; drive 0 stands for
+    /// all while they are identical).
+    #[inline(always)]
+    pub(crate) fn thermal_estimates(&self) -> f64 {
+        let n = if self.drives_identical { 1 } else { self.drives.len() };
+        self.drives[..n]
+            .iter()
+            .map(|d| d.controller().thermal_estimate())
+            .fold(0.0, f64::max)
     }
 
     /// How far `other` (a later segment at its join) is from this run at the same sample:
@@ -1194,8 +1214,9 @@ impl Simulation {
     /// drives' (`DriveStateMachine::join_difference`) speeds over the encoder's speed
     /// quantum (an ideal encoder: L/T, its speed the position differenced over a sample)
     /// and forces over the damping constant times that (at least 1 N). The linear motor's
-    /// ten states: its drive states are 0.
-    pub fn join_difference(&self, other: &Simulation) -> Option<f64> {
+    /// ten states: its drive states are 0. `thermal_ceiling`: the largest thermal estimate
+    /// `other`'s run has from the join on (its `thermal_ceiling` at its end; inf: unknown).
+    pub fn join_difference(&self, other: &Simulation, thermal_ceiling: f64) -> Option<f64> {
         let (a, b) = (self, other);
         let bits = |x: f64, y: f64| x.to_bits() == y.to_bits();
         let set_points_equal = bits(a.set_points.force_set, b.set_points.force_set)
@@ -1240,7 +1261,10 @@ impl Simulation {
         };
         let mut d = 0.0f64;
         for i in 0..a.drives.len() {
-            d = d.max(a.machine(i).join_difference(b.machine(i), &scales)?);
+            d = d.max(
+                a.machine(i)
+                    .join_difference(b.machine(i), &scales, thermal_ceiling)?,
+            );
         }
         let plant_speed = size * (a.plant.k_cw / a.plant.m_cw).sqrt();
         for i in 0..N_LINEAR {

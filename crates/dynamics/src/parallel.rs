@@ -578,7 +578,10 @@ mod tests {
             true
         })
         .unwrap();
-        assert!(calls.len() >= 50 && calls.len() <= 110, "{}", calls.len());
+        // At most about 100 calls; how many depends on how the threads' speeds compare (the
+        // later segment's fraction is polled while the first waits for it: a few in a fast
+        // release build, ~100 in a debug one).
+        assert!(calls.len() >= 2 && calls.len() <= 110, "{}", calls.len());
         assert!(calls.windows(2).all(|w| w[1] >= w[0]));
         assert!(*calls.last().unwrap() >= 0.99);
         let mut sim = Simulation::new(&c).unwrap();

@@ -598,8 +598,10 @@ impl DriveStateMachine {
     /// state are those of `step_general`, bit for bit: every branch it skips is one of these
     /// conditions (`straight_path_tests.rs` compares the two on random sequences through
     /// every state). Otherwise `None`, nothing changed.
+    /// Public for a plant's dedicated loop over such samples (`step` is this, then
+    /// `step_general` when it returns `None`).
     #[inline(always)]
-    pub(crate) fn step_pressing_steady(
+    pub fn step_pressing_steady(
         &mut self,
         input: &StateMachineInputs,
     ) -> Option<StateMachineOutputs> {

@@ -13,8 +13,28 @@ fn main() {
     sim.run(|_| true).unwrap_or_else(|e| panic!("{e}"));
     let wall = started.elapsed().as_secs_f64();
     let simulated = config.time.end - config.time.start;
+    // FNV-1a over the bits of the final state and of every recorded value: two builds that
+    // step alike print the same `bits`.
+    let mut bits = 0xcbf2_9ce4_8422_2325u64;
+    let recorded = sim.recorder.data.iter().flatten();
+    let events = sim
+        .events
+        .iter()
+        .flat_map(|e| [e.t_start, e.t_end, e.min_delta]);
+    let extremes = [sim.stats.delta_min, sim.stats.delta_max];
+    for &x in sim
+        .state
+        .iter()
+        .chain(recorded)
+        .chain(&extremes)
+        .chain(events.collect::<Vec<_>>().iter())
+    {
+        for b in x.to_bits().to_le_bytes() {
+            bits = (bits ^ b as u64).wrapping_mul(0x100_0000_01b3);
+        }
+    }
     println!(
-        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}}}",
+        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}, \"steady_samples\": {}, \"bits\": \"{bits:016x}\"}}",
         sim.stats.n_samples,
         wall * 1e9 / sim.stats.n_samples as f64,
         sim.recorder.len(),
@@ -22,6 +42,7 @@ fn main() {
         sim.exact.open_samples,
         sim.exact.refreshes,
         sim.exact.open_refreshes,
-        sim.events.len()
+        sim.events.len(),
+        sim.exact.steady_samples
     );
 }

@@ -519,9 +519,14 @@ pub struct ExactStepper {
     closed: Option<Box<Step>>,
     open: Option<Box<Step>>,
     /// The CPU has AVX and AVX2 (checked once; AVX2 for the broadcast of a register).
-    avx: bool,
+    pub(crate) avx: bool,
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
+    /// The simulation may take the samples on the drives' straight path in its dedicated loop
+    /// (`Simulation::steady_samples`; tests turn it off to compare with the general path).
+    pub(crate) steady_loop: bool,
+    /// Samples the simulation took in that loop (statistics, tests).
+    pub steady_samples: u64,
     /// Samples stepped exactly (closed or open), those of them with the nip open, and times
     /// a Φ was computed, those of them the open nip's (statistics, tests).
     pub exact_samples: u64,
@@ -668,6 +673,8 @@ impl ExactStepper {
             open: None,
             avx: has_avx(),
             tolerance: PARAMETER_TOLERANCE,
+            steady_loop: true,
+            steady_samples: 0,
             exact_samples: 0,
             open_samples: 0,
             refreshes: 0,
@@ -905,6 +912,16 @@ impl ExactStepper {
         self.step_with::<false>(plant, t, t_next, y)
     }
 
+    /// Whether the exact step is on (`time.stepper = "auto"` and a plant it can step).
+    pub(crate) fn enabled(&self) -> bool {
+        self.enabled
+    }
+
+    /// Whether `step` runs in AVX and AVX2 (the CPU has them): `step_with::<true>` may run.
+    pub(crate) fn avx(&self) -> bool {
+        self.avx
+    }
+
     /// `step` compiled for AVX, the products inlined into it.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
@@ -915,7 +932,7 @@ impl ExactStepper {
     /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way),
     /// specialised to the number of base columns in use (products of a fixed length, unrolled).
     #[inline(always)]
-    fn step_with<const AVX: bool>(
+    pub(crate) fn step_with<const AVX: bool>(
         &mut self,
         plant: &Lumped,
         t: f64,

@@ -326,6 +326,10 @@ struct Span {
     /// alone).
     reuse_always: bool,
     reuse_after_rk4: bool,
+    /// The samples on the drives' straight path may go to `steady_samples`: one drive or two
+    /// identical ones, the linear motor, the exact stepper on, no surface excitation (delta
+    /// from the state alone), no live set-point writer.
+    steady: bool,
 }
 
 /// The parameters of each drive controller (the force ramp shared among the drives).
@@ -768,8 +772,22 @@ impl Simulation {
             linear_motor: self.plant.drive.exact_steppable(),
             reuse_always: self.surface_excited && !self.refresh_changes_input,
             reuse_after_rk4: !self.refresh_changes_input,
+            steady: (self.drives.len() == 1 || (self.drives_identical && self.drives.len() == 2))
+                && self.plant.drive.exact_steppable()
+                && self.exact.enabled()
+                && self.exact.steady_loop
+                && !self.surface_excited
+                && self.set_point_refresh.is_none(),
         };
         let result = loop {
+            if self.steady_entry(&span, record) {
+                if let Err(e) = self.steady_samples(&mut span, until) {
+                    break Err(e);
+                }
+                if self.sample >= until {
+                    break Ok(());
+                }
+            }
             if let Err(e) = self.sample_of_span(&mut span, record) {
                 break Err(e);
             }
@@ -884,85 +902,217 @@ impl Simulation {
         // The last substep ends exactly on the next sample instant (no drift over hours): t
         // from the sample count (as i64: one conversion instruction, the same value below
         // 2⁶³ samples).
-        let t_next = self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time;
+        let t_next = self.next_sample_instant();
         if self
             .exact
             .step(&self.plant, t_start, t_next, &mut self.state)
         {
-            // The nip stayed closed over the whole sample: no crossing to locate. delta needs
-            // only the surface excitation; without one it is 0 and nothing is evaluated.
-            if self.surface_excited {
-                let u = self.plant.input(t_next);
-                self.delta = self.plant.event(t_next, &self.state, &u);
-                self.input_at_sample = Some(u);
-            } else {
-                let none = ExcitationValues::default();
-                self.delta = self.plant.event(t_next, &self.state, &none);
-            }
-            self.track_delta(self.delta);
+            self.after_exact_sample(t_next);
         } else {
-            let h = self.sample_time / self.substeps as f64;
-            let mut u = match self.input_at_sample {
-                Some(u) if reuse => u,
-                _ => self.plant.input(t_start),
-            };
-            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
-                // The new state is stored at once (the crossings' bookkeeping below does not
-                // read it): no whole-state copies per substep.
-                let (g, u1) = if span.linear_motor {
-                    // The linear motor on its ten states (LinearMotorPlant); the drive states
-                    // stay 0.
-                    let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
-                    let plant = LinearMotorPlant(&self.plant);
-                    let (y10, g, u1) =
-                        step_located(&plant, t, y, self.delta, &u, t_end, &mut self.crossings);
-                    self.state[..N_LINEAR].copy_from_slice(&y10);
-                    (g, u1)
-                } else {
-                    let (y, g, u1) = step_located(
-                        &self.plant,
-                        t,
-                        &self.state,
-                        self.delta,
-                        &u,
-                        t_end,
-                        &mut self.crossings,
-                    );
-                    self.state = y;
-                    (g, u1)
-                };
-                u = u1;
-                if !self.crossings.is_empty() {
-                    let crossings = self.crossings;
-                    for c in crossings.iter() {
-                        self.track_delta(-BOUNCE_TOLERANCE);
-                        self.on_crossing(c.time, c.rising);
-                    }
-                }
-                self.delta = g;
-                self.track_delta(g);
-            }
-            self.input_at_sample = Some(u);
-            self.input_after_rk4 = true;
+            self.rk4_sample(span, reuse, t_start, t_next);
         }
         self.sample += 1;
-        // t from the sample count (`t_next`) so hours of winding carry no drift.
         self.t = t_next;
-        // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
-        // state instead of integrating to 1e300. The linear motor's plant leaves the drive
-        // states alone (0): its ten states are checked.
-        let bounded = if span.linear_motor {
+        if !self.bounded(span) {
+            return Err(self.diverged(t_start, &before));
+        }
+        Ok(())
+    }
+
+    /// The span's samples while nothing but the plant and the drives' straight path happens
+    /// (`Span::steady` and `steady_entry`): each drive's Pressing sample in its steady case
+    /// (`DriveStateMachine::step_pressing_steady`), the plant refreshed and stepped; none of
+    /// `sample_of_span`'s bookkeeping that such a sample leaves as it is (the pressing, trip,
+    /// loaded, limited and play checks, the outputs' copies but the last one). Returns at
+    /// `until` or before the first sample off the straight path (nothing of it done), for
+    /// `sample_of_span` to take. The same bits as `sample_of_span` (test).
+    #[inline(always)]
+    fn steady_samples_with<const AVX: bool>(
+        &mut self,
+        span: &mut Span,
+        until: u64,
+    ) -> Result<(), CoreError> {
+        let two = self.drives.len() == 2;
+        let first = self.sample;
+        let mut last = None;
+        let result = loop {
+            span.inputs.drive.position = self.state[XS] - self.state[XP];
+            let Some(stepped) = self.drives[0].step_pressing_steady(&span.inputs) else {
+                break Ok(());
+            };
+            // The drive does not read the plant: refreshed after it, as before it.
+            self.plant.on_sample(self.t, self.sample);
+            let out = stepped.drive;
+            // The linear motor's command (`DriveModel::command`); not limited, no error, still
+            // Pressing (the straight path).
+            let command = out.force_command;
+            if two {
+                self.plant.hold_commands([command; 2]);
+            } else {
+                self.plant.hold_command(0, command);
+            }
+            last = Some(out);
+            if span.ideal_current_loop {
+                // The force state is the command (as `sample_of_span`: each drive's).
+                self.state[F1] = command;
+                if two {
+                    self.state[F1 + 1] = command;
+                }
+            }
+            let reuse = span.reuse_always | (span.reuse_after_rk4 & self.input_after_rk4);
+            self.input_after_rk4 = false;
+            let t_start = self.t;
+            let before = self.state;
+            let t_next = self.next_sample_instant();
+            if self
+                .exact
+                .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state)
+            {
+                self.after_exact_sample(t_next);
+            } else {
+                self.rk4_sample(span, reuse, t_start, t_next);
+            }
+            self.sample += 1;
+            self.t = t_next;
+            if !self.bounded(span) {
+                self.store_outputs(last);
+                break Err(self.diverged(t_start, &before));
+            }
+            if self.sample >= until {
+                break Ok(());
+            }
+        };
+        self.store_outputs(last);
+        self.exact.steady_samples += self.sample - first;
+        result
+    }
+
+    /// `steady_samples_with` compiled for AVX and AVX2 (the exact step's products inlined).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2")]
+    unsafe fn steady_samples_avx(&mut self, span: &mut Span, until: u64) -> Result<(), CoreError> {
+        self.steady_samples_with::<true>(span, until)
+    }
+
+    /// `steady_samples_with`, in AVX if the CPU has it (as the exact step).
+    #[inline(never)]
+    fn steady_samples(&mut self, span: &mut Span, until: u64) -> Result<(), CoreError> {
+        #[cfg(target_arch = "x86_64")]
+        if self.exact.avx() {
+            // SAFETY: the CPU has AVX and AVX2 (checked by the exact stepper).
+            return unsafe { self.steady_samples_avx(span, until) };
+        }
+        self.steady_samples_with::<false>(span, until)
+    }
+
+    /// Whether the next sample may go to `steady_samples`: the drives pressing and loaded
+    /// (what the straight path keeps as it is), nothing recorded.
+    #[inline(always)]
+    fn steady_entry(&self, span: &Span, record: bool) -> bool {
+        span.steady & !record & self.pressing & self.loaded
+    }
+
+    /// The drives' outputs of the last steady sample, if any, as every drive's.
+    #[inline(always)]
+    fn store_outputs(&mut self, last: Option<DriveOutputs>) {
+        if let Some(out) = last {
+            for o in &mut self.last_outputs {
+                copy_outputs(&out, o);
+            }
+        }
+    }
+
+    /// Within the divergence bounds (the linear motor's plant leaves the drive states alone,
+    /// 0: its ten states are checked).
+    #[inline(always)]
+    fn bounded(&self, span: &Span) -> bool {
+        if span.linear_motor {
             within_bounds::<N_LINEAR>(&self.state)
         } else {
             within_bounds::<N_STATE>(&self.state)
-        };
-        if !bounded {
-            return Err(CoreError::NonFinite {
-                time: t_start,
-                state: describe_state(&before, &self.last_outputs),
-            });
         }
-        Ok(())
+    }
+
+    /// NaN/inf, or a state no winder reaches (a diverging loop) in the sample from `t_start`:
+    /// the run stops with the last finite state (`before`) instead of integrating to 1e300.
+    #[cold]
+    fn diverged(&self, t_start: f64, before: &State) -> CoreError {
+        CoreError::NonFinite {
+            time: t_start,
+            state: describe_state(before, &self.last_outputs),
+        }
+    }
+
+    /// The instant of the next sample: from the sample count (as i64: one conversion
+    /// instruction, the same value below 2⁶³ samples), so hours of winding carry no drift.
+    #[inline(always)]
+    fn next_sample_instant(&self) -> f64 {
+        self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time
+    }
+
+    /// After an exact sample: the nip stayed closed (or open) over the whole sample, no
+    /// crossing to locate. delta needs only the surface excitation; without one it is 0 and
+    /// nothing is evaluated.
+    #[inline(always)]
+    fn after_exact_sample(&mut self, t_next: f64) {
+        if self.surface_excited {
+            let u = self.plant.input(t_next);
+            self.delta = self.plant.event(t_next, &self.state, &u);
+            self.input_at_sample = Some(u);
+        } else {
+            let none = ExcitationValues::default();
+            self.delta = self.plant.event(t_next, &self.state, &none);
+        }
+        self.track_delta(self.delta);
+    }
+
+    /// The plant over the sample by RK4 with located crossings (`reuse`: the excitation at
+    /// the sample instant is `input_at_sample`).
+    #[inline]
+    fn rk4_sample(&mut self, span: &Span, reuse: bool, t_start: f64, t_next: f64) {
+        let h = self.sample_time / self.substeps as f64;
+        let mut u = match self.input_at_sample {
+            Some(u) if reuse => u,
+            _ => self.plant.input(t_start),
+        };
+        for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
+            // The new state is stored at once (the crossings' bookkeeping below does not
+            // read it): no whole-state copies per substep.
+            let (g, u1) = if span.linear_motor {
+                // The linear motor on its ten states (LinearMotorPlant); the drive states
+                // stay 0.
+                let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
+                let plant = LinearMotorPlant(&self.plant);
+                let (y10, g, u1) =
+                    step_located(&plant, t, y, self.delta, &u, t_end, &mut self.crossings);
+                self.state[..N_LINEAR].copy_from_slice(&y10);
+                (g, u1)
+            } else {
+                let (y, g, u1) = step_located(
+                    &self.plant,
+                    t,
+                    &self.state,
+                    self.delta,
+                    &u,
+                    t_end,
+                    &mut self.crossings,
+                );
+                self.state = y;
+                (g, u1)
+            };
+            u = u1;
+            if !self.crossings.is_empty() {
+                let crossings = self.crossings;
+                for c in crossings.iter() {
+                    self.track_delta(-BOUNCE_TOLERANCE);
+                    self.on_crossing(c.time, c.rising);
+                }
+            }
+            self.delta = g;
+            self.track_delta(g);
+        }
+        self.input_at_sample = Some(u);
+        self.input_after_rk4 = true;
     }
 
     fn record(&mut self, e: &ExcitationValues) {
@@ -1332,6 +1482,58 @@ pub(crate) mod tests {
         let f_mot = column(&sim, "f_mot");
         assert!(f_mot[ack - 1].abs() < 1e-6, "no force while tripped");
         assert!(f_mot.last().unwrap().abs() > 1000.0, "pressing again");
+    }
+
+    #[test]
+    fn the_steady_loop_gives_the_bits_of_the_general_sample() {
+        // A growing roll pressed exactly, a sine on the contact roll, a set-point change
+        // ramped, the fling (a bounce, a velocity trip, the force limited), its
+        // acknowledgement and rows recorded in windows: the samples the dedicated loop takes
+        // (in and out of it at every one of these) equal those of the general path bit for
+        // bit, in AVX and plain.
+        let mut c = config(
+            &format!(
+                r#", "excitation": [{FLING},
+                        {{"kind": "sine", "target": "contact_roll", "amplitude": 1000.0,
+                          "frequency": 10.0, "start": 10.0}}],
+                     "schedule": [{{"time": 10.1, "force_set": 3300.0}},
+                                  {{"time": 10.6, "acknowledge": true}}],
+                     "record": {{"every": 7, "windows": [[10.0, 10.15], [10.5, 10.7]]}}"#
+            ),
+            r#", "velocity_limit": 1.0, "peak_force": 2500.0, "continuous_force": 2400.0,
+                "force_ramp": 20000.0, "current_loop_bandwidth": 1000.0, "count": 2,
+                "integral_time": 0.0"#,
+        );
+        c.winding.frozen = false;
+        c.nip.radius = vec![0.15, 0.8];
+        c.nip.stiffness = vec![8e6, 8.5e6];
+        c.nip.damping = vec![5e3, 5.4e3];
+        for avx in [false, true] {
+            let [steady, general] = [true, false].map(|on| {
+                let mut sim = Simulation::new(&c).unwrap();
+                sim.exact.steady_loop = on;
+                sim.exact.avx &= avx;
+                sim.run(|_| true).unwrap();
+                sim
+            });
+            assert!(steady.exact.steady_samples > steady.n_samples / 4);
+            assert_eq!(general.exact.steady_samples, 0);
+            assert_eq!(steady.state, general.state);
+            assert_eq!(steady.recorder.data, general.recorder.data);
+            assert_eq!(steady.events, general.events);
+            assert_eq!(
+                format!("{:?}", steady.stats),
+                format!("{:?}", general.stats)
+            );
+            assert_eq!(steady.last_outputs, general.last_outputs);
+            assert_eq!(steady.machine(0), general.machine(0));
+            assert_eq!(steady.exact.exact_samples, general.exact.exact_samples);
+            // What the run went through.
+            assert!(!steady.events.is_empty());
+            assert!(steady.stats.drive_trip_time.is_some());
+            assert!(steady.stats.force_limited_time > 0.0);
+            assert!(steady.exact.exact_samples > steady.n_samples / 2);
+        }
     }
 
     /// What a live caller does between two `step` calls, the `i`-th time (the twin, an FMU).

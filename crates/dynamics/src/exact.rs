@@ -330,7 +330,11 @@ unsafe fn fused_product_avx<const N: usize>(
     macro_rules! column {
         ($j:expr, $q:expr) => {{
             let (j, q) = ($j, $q);
-            let (c, v) = (columns[j].0.as_ptr(), _mm256_broadcast_sd(&z[j]));
+            // z[j] read on its own, volatile: merged into a wide load (and permutes) it would
+            // wait for the narrower stores z was written with (a failed store forwarding,
+            // ~15 cycles on the sample's critical chain).
+            let zj = core::ptr::read_volatile(&z[j]);
+            let (c, v) = (columns[j].0.as_ptr(), _mm256_set1_pd(zj));
             // Each sum starts at its first product (as the plain ones).
             for r in 0..2 {
                 let p = _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v);

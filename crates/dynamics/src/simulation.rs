@@ -780,15 +780,17 @@ impl Simulation {
                 && self.set_point_refresh.is_none(),
         };
         let result = loop {
+            let mut refreshed = false;
             if self.steady_entry(&span, record) {
-                if let Err(e) = self.steady_samples(&mut span, until) {
-                    break Err(e);
+                match self.steady_samples(&mut span, until) {
+                    Ok(r) => refreshed = r,
+                    Err(e) => break Err(e),
                 }
                 if self.sample >= until {
                     break Ok(());
                 }
             }
-            if let Err(e) = self.sample_of_span(&mut span, record) {
+            if let Err(e) = self.sample_of_span(&mut span, record, refreshed) {
                 break Err(e);
             }
             record = false;
@@ -807,8 +809,16 @@ impl Simulation {
     /// One sample of a span: the controllers, the recorded row if `record`, the plant over
     /// the sample.
     #[inline(always)]
-    fn sample_of_span(&mut self, span: &mut Span, record: bool) -> Result<(), CoreError> {
-        self.plant.on_sample(self.t, self.sample);
+    fn sample_of_span(
+        &mut self,
+        span: &mut Span,
+        record: bool,
+        refreshed: bool,
+    ) -> Result<(), CoreError> {
+        // (`refreshed`: `steady_samples` refreshed the plant at this sample already.)
+        if !refreshed {
+            self.plant.on_sample(self.t, self.sample);
+        }
         let count = self.drives.len();
         span.inputs.drive.position = self.state[XS] - self.state[XP];
         // The scenario's set points are always fresh: the watchdog guards the twin's writers.
@@ -924,24 +934,25 @@ impl Simulation {
     /// (`DriveStateMachine::step_pressing_steady`), the plant refreshed and stepped; none of
     /// `sample_of_span`'s bookkeeping that such a sample leaves as it is (the pressing, trip,
     /// loaded, limited and play checks, the outputs' copies but the last one). Returns at
-    /// `until` or before the first sample off the straight path (nothing of it done), for
-    /// `sample_of_span` to take. The same bits as `sample_of_span` (test).
+    /// `until` (false) or at the first sample off the straight path (true: the plant refreshed
+    /// at it, nothing else of it done), for `sample_of_span` to take. The plant is refreshed
+    /// first, as there: its long latencies (a square root, divisions) start while the drive
+    /// steps. The same bits as `sample_of_span` (test).
     #[inline(always)]
     fn steady_samples_with<const AVX: bool>(
         &mut self,
         span: &mut Span,
         until: u64,
-    ) -> Result<(), CoreError> {
+    ) -> Result<bool, CoreError> {
         let two = self.drives.len() == 2;
         let first = self.sample;
         let mut last = None;
         let result = loop {
+            self.plant.on_sample(self.t, self.sample);
             span.inputs.drive.position = self.state[XS] - self.state[XP];
             let Some(stepped) = self.drives[0].step_pressing_steady(&span.inputs) else {
-                break Ok(());
+                break Ok(true);
             };
-            // The drive does not read the plant: refreshed after it, as before it.
-            self.plant.on_sample(self.t, self.sample);
             let out = stepped.drive;
             // The linear motor's command (`DriveModel::command`); not limited, no error, still
             // Pressing (the straight path).
@@ -979,7 +990,7 @@ impl Simulation {
                 break Err(self.diverged(t_start, &before));
             }
             if self.sample >= until {
-                break Ok(());
+                break Ok(false);
             }
         };
         self.store_outputs(last);
@@ -990,13 +1001,17 @@ impl Simulation {
     /// `steady_samples_with` compiled for AVX and AVX2 (the exact step's products inlined).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
-    unsafe fn steady_samples_avx(&mut self, span: &mut Span, until: u64) -> Result<(), CoreError> {
+    unsafe fn steady_samples_avx(
+        &mut self,
+        span: &mut Span,
+        until: u64,
+    ) -> Result<bool, CoreError> {
         self.steady_samples_with::<true>(span, until)
     }
 
     /// `steady_samples_with`, in AVX if the CPU has it (as the exact step).
     #[inline(never)]
-    fn steady_samples(&mut self, span: &mut Span, until: u64) -> Result<(), CoreError> {
+    fn steady_samples(&mut self, span: &mut Span, until: u64) -> Result<bool, CoreError> {
         #[cfg(target_arch = "x86_64")]
         if self.exact.avx() {
             // SAFETY: the CPU has AVX and AVX2 (checked by the exact stepper).

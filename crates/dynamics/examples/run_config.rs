@@ -13,6 +13,18 @@ fn main() {
     sim.run(|_| true).unwrap_or_else(|e| panic!("{e}"));
     let wall = started.elapsed().as_secs_f64();
     let simulated = config.time.end - config.time.start;
+    // ROWS=path: the recorded columns, one after the other, as little-endian f64 (to compare
+    // two builds' runs value by value).
+    if let Ok(path) = std::env::var("ROWS") {
+        let bytes: Vec<u8> = sim
+            .recorder
+            .data
+            .iter()
+            .flatten()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
+        std::fs::write(path, bytes).expect("write ROWS");
+    }
     // FNV-1a over the bits of the final state and of every recorded value: two builds that
     // step alike print the same `bits`.
     let mut bits = 0xcbf2_9ce4_8422_2325u64;

@@ -278,15 +278,20 @@ struct Step {
 }
 
 /// Σ_j columns[j]·z[j] in four independent partial sums (column j into sum j mod 4), added
-/// as (s0 + s1) + (s2 + s3): chains a quarter as long as one running sum.
+/// as (s0 + s1) + (s2 + s3): chains a quarter as long as one running sum. Each product is
+/// added to its sum with one rounding (a fused multiply-add, `f64::mul_add`, as the AVX
+/// path's FMA: the same bits; one rounding fewer per term than a product and a sum).
 #[inline(always)]
 fn state_product(columns: &[Column], z: &[f64]) -> [f64; 8] {
     let mut s = [[0.0; 8]; 4];
     for (j, (c, v)) in columns.iter().zip(z).enumerate() {
         for i in 0..8 {
             // Each sum starts at its first product (no 0 + x to compute; −0 stays −0).
-            let p = c.0[i] * v;
-            s[j % 4][i] = if j < 4 { p } else { s[j % 4][i] + p };
+            s[j % 4][i] = if j < 4 {
+                c.0[i] * v
+            } else {
+                c.0[i].mul_add(*v, s[j % 4][i])
+            };
         }
     }
     core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
@@ -300,9 +305,12 @@ fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
     let mut s = [[0.0; 2]; 4];
     for (j, (c, v)) in pairs.iter().zip(z).enumerate() {
         for r in 0..2 {
-            // As `state_product`: each sum starts at its first product.
-            let p = c.0[r] * v;
-            s[j % 4][r] = if j < 4 { p } else { s[j % 4][r] + p };
+            // As `state_product`: each sum starts at its first product, fused after it.
+            s[j % 4][r] = if j < 4 {
+                c.0[r] * v
+            } else {
+                c.0[r].mul_add(*v, s[j % 4][r])
+            };
         }
     }
     let sum = |r: usize| (s[0][r] + s[1][r]) + (s[2][r] + s[3][r]);
@@ -312,9 +320,10 @@ fn derivative_product(pairs: &[Pair], z: &[f64]) -> (f64, f64) {
 /// The product `state_product(columns, z)` and, given `pairs`, (δ'', δ''') =
 /// `derivative_product(pairs, z)` in one pass over `N` columns, a length fixed at compile time
 /// (unrolled, no index checks), each z[j] broadcast once into an AVX register whose low half
-/// serves the pair: the same operations per element in the same order, the same bits.
+/// serves the pair: the same operations per element in the same order (products after the
+/// first fused into their sums, FMA), the same bits.
 /// Inlined always (a call would pass the sums through memory): the caller must run on a CPU
-/// with AVX and AVX2, and is compiled for them if it wants the intrinsics inlined too.
+/// with AVX, AVX2 and FMA, and is compiled for them if it wants the intrinsics inlined too.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn fused_product_avx<const N: usize>(
@@ -337,12 +346,20 @@ unsafe fn fused_product_avx<const N: usize>(
             let (c, v) = (columns[j].0.as_ptr(), _mm256_set1_pd(zj));
             // Each sum starts at its first product (as the plain ones).
             for r in 0..2 {
-                let p = _mm256_mul_pd(_mm256_load_pd(c.add(4 * r)), v);
-                s[q][r] = if j < 4 { p } else { _mm256_add_pd(s[q][r], p) };
+                let c = _mm256_load_pd(c.add(4 * r));
+                s[q][r] = if j < 4 {
+                    _mm256_mul_pd(c, v)
+                } else {
+                    _mm256_fmadd_pd(c, v, s[q][r])
+                };
             }
             if let Some(pairs) = pairs {
-                let p = _mm_mul_pd(_mm_load_pd(pairs[j].0.as_ptr()), _mm256_castpd256_pd128(v));
-                d[q] = if j < 4 { p } else { _mm_add_pd(d[q], p) };
+                let (c, v) = (_mm_load_pd(pairs[j].0.as_ptr()), _mm256_castpd256_pd128(v));
+                d[q] = if j < 4 {
+                    _mm_mul_pd(c, v)
+                } else {
+                    _mm_fmadd_pd(c, v, d[q])
+                };
             }
         }};
     }
@@ -379,7 +396,7 @@ fn fused_product<const AVX: bool, const N: usize>(
 ) -> ([f64; 8], (f64, f64)) {
     #[cfg(target_arch = "x86_64")]
     if AVX {
-        // SAFETY: AVX only if the CPU has AVX and AVX2 (`ExactStepper::step`).
+        // SAFETY: AVX only if the CPU has AVX, AVX2 and FMA (`ExactStepper::step`).
         return unsafe { fused_product_avx(columns, pairs, z) };
     }
     let pair = pairs.map_or((0.0, 0.0), |p| derivative_product(p, z));
@@ -522,7 +539,8 @@ pub struct ExactStepper {
     /// The matrices of the closed nip and of the open one (free flight).
     closed: Option<Box<Step>>,
     open: Option<Box<Step>>,
-    /// The CPU has AVX and AVX2 (checked once; AVX2 for the broadcast of a register).
+    /// The CPU has AVX, AVX2 and FMA (checked once; AVX2 for the broadcast of a register, FMA
+    /// for the products' fused sums).
     pub(crate) avx: bool,
     /// `PARAMETER_TOLERANCE` (tests widen it).
     tolerance: f64,
@@ -542,7 +560,9 @@ pub struct ExactStepper {
 fn has_avx() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx")
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -910,7 +930,7 @@ impl ExactStepper {
         }
         #[cfg(target_arch = "x86_64")]
         if self.avx {
-            // SAFETY: the CPU has AVX and AVX2 (checked at construction).
+            // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
             return unsafe { self.step_avx(plant, t, t_next, y) };
         }
         self.step_with::<false>(plant, t, t_next, y)
@@ -921,14 +941,14 @@ impl ExactStepper {
         self.enabled
     }
 
-    /// Whether `step` runs in AVX and AVX2 (the CPU has them): `step_with::<true>` may run.
+    /// Whether `step` runs in AVX, AVX2 and FMA (the CPU has them): `step_with::<true>` may run.
     pub(crate) fn avx(&self) -> bool {
         self.avx
     }
 
     /// `step` compiled for AVX, the products inlined into it.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2")]
+    #[target_feature(enable = "avx,avx2,fma")]
     unsafe fn step_avx(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         self.step_with::<true>(plant, t, t_next, y)
     }
@@ -1646,7 +1666,7 @@ mod tests {
                 let (pairs, z) = (pairs.first_chunk::<N>(), z.first_chunk::<N>().unwrap());
                 for pairs in [None, pairs] {
                     let plain = fused_product::<false, N>(columns, pairs, z);
-                    // SAFETY: the CPU has AVX and AVX2 (checked above).
+                    // SAFETY: the CPU has AVX, AVX2 and FMA (checked above).
                     let avx = unsafe { fused_product_avx::<N>(columns, pairs, z) };
                     let bits = |(s, (a, b)): ([f64; 8], (f64, f64))| {
                         (s.map(f64::to_bits), a.to_bits(), b.to_bits())

@@ -998,9 +998,9 @@ impl Simulation {
         result
     }
 
-    /// `steady_samples_with` compiled for AVX and AVX2 (the exact step's products inlined).
+    /// `steady_samples_with` compiled for AVX, AVX2 and FMA (the exact step's products inlined).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2")]
+    #[target_feature(enable = "avx,avx2,fma")]
     unsafe fn steady_samples_avx(
         &mut self,
         span: &mut Span,
@@ -1014,7 +1014,7 @@ impl Simulation {
     fn steady_samples(&mut self, span: &mut Span, until: u64) -> Result<bool, CoreError> {
         #[cfg(target_arch = "x86_64")]
         if self.exact.avx() {
-            // SAFETY: the CPU has AVX and AVX2 (checked by the exact stepper).
+            // SAFETY: the CPU has AVX, AVX2 and FMA (checked by the exact stepper).
             return unsafe { self.steady_samples_avx(span, until) };
         }
         self.steady_samples_with::<false>(span, until)

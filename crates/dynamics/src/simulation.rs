@@ -973,21 +973,27 @@ impl Simulation {
             let reuse = span.reuse_always | (span.reuse_after_rk4 & self.input_after_rk4);
             self.input_after_rk4 = false;
             let t_start = self.t;
-            let before = self.state;
+            // The linear motor's plant changes its ten states only (the drive states stay 0).
+            let before: [f64; N_LINEAR] = *self.state.first_chunk().expect("N_LINEAR < N_STATE");
             let t_next = self.next_sample_instant();
             if self
                 .exact
                 .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state)
             {
-                self.after_exact_sample(t_next);
+                // `after_exact_sample` without a surface excitation.
+                let none = ExcitationValues::default();
+                self.delta = self.plant.event(t_next, &self.state, &none);
+                self.track_delta(self.delta);
             } else {
                 self.rk4_sample(span, reuse, t_start, t_next);
             }
             self.sample += 1;
             self.t = t_next;
-            if !self.bounded(span) {
+            if !within_bounds::<N_LINEAR>(&self.state) {
                 self.store_outputs(last);
-                break Err(self.diverged(t_start, &before));
+                let mut state = self.state;
+                state[..N_LINEAR].copy_from_slice(&before);
+                break Err(self.diverged(t_start, &state));
             }
             if self.sample >= until {
                 break Ok(false);
@@ -1678,6 +1684,36 @@ pub(crate) mod tests {
             "the failing one not counted"
         );
         assert_eq!(spans.stats.n_samples, samples.stats.n_samples);
+    }
+
+    #[test]
+    fn a_run_diverging_in_the_steady_loop_stops_as_the_general_path_does() {
+        // As above, the drives on their straight path (no I part, two of them): the error
+        // names the same sample and last finite state with the dedicated loop as without it.
+        let mut c = config(
+            r#", "excitation": [{"kind": "impulse", "target": "slider", "impulse": 1.0,
+                                 "start": 10.01, "duration": 1e-3}],
+                 "record": {"every": 1000}"#,
+            r#", "peak_force": 1e15, "continuous_force": 1e15, "integral_time": 0.0,
+                "count": 2"#,
+        );
+        c.drive.damping_constant = 5e7;
+        // No fault from the growing motion before the state leaves its bounds.
+        c.operation.bounce_speed = f64::INFINITY;
+        c.operation.encoder_jump_limit = f64::INFINITY;
+        let [steady, general] = [true, false].map(|on| {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.steady_loop = on;
+            let err = sim.step(sim.n_samples).unwrap_err();
+            (
+                format!("{err}"),
+                sim.exact.steady_samples,
+                sim.stats.n_samples,
+            )
+        });
+        assert!(steady.1 > 0, "the steady loop ran");
+        assert_eq!((&steady.0, steady.2), (&general.0, general.2));
+        assert!(steady.0.contains("x_cw"), "{}", steady.0);
     }
 
     #[test]

@@ -1511,25 +1511,33 @@ pub(crate) mod tests {
         // ramped, the fling (a bounce, a velocity trip, the force limited), its
         // acknowledgement and rows recorded in windows: the samples the dedicated loop takes
         // (in and out of it at every one of these) equal those of the general path bit for
-        // bit, in AVX and plain.
-        let mut c = config(
-            &format!(
-                r#", "excitation": [{FLING},
+        // bit, in AVX and plain; two identical drives with a current loop, one drive with an
+        // ideal one.
+        let drives = [
+            r#", "count": 2, "peak_force": 2500.0, "continuous_force": 2400.0,
+                "current_loop_bandwidth": 1000.0"#,
+            r#", "count": 1, "peak_force": 5000.0, "continuous_force": 4800.0,
+                "current_loop_bandwidth": 1e300"#,
+        ];
+        for (drive, avx) in drives.iter().flat_map(|d| [(d, false), (d, true)]) {
+            let mut c = config(
+                &format!(
+                    r#", "excitation": [{FLING},
                         {{"kind": "sine", "target": "contact_roll", "amplitude": 1000.0,
                           "frequency": 10.0, "start": 10.0}}],
                      "schedule": [{{"time": 10.1, "force_set": 3300.0}},
                                   {{"time": 10.6, "acknowledge": true}}],
                      "record": {{"every": 7, "windows": [[10.0, 10.15], [10.5, 10.7]]}}"#
-            ),
-            r#", "velocity_limit": 1.0, "peak_force": 2500.0, "continuous_force": 2400.0,
-                "force_ramp": 20000.0, "current_loop_bandwidth": 1000.0, "count": 2,
-                "integral_time": 0.0"#,
-        );
-        c.winding.frozen = false;
-        c.nip.radius = vec![0.15, 0.8];
-        c.nip.stiffness = vec![8e6, 8.5e6];
-        c.nip.damping = vec![5e3, 5.4e3];
-        for avx in [false, true] {
+                ),
+                &format!(
+                    r#", "velocity_limit": 1.0, "force_ramp": 20000.0, "integral_time": 0.0
+                        {drive}"#
+                ),
+            );
+            c.winding.frozen = false;
+            c.nip.radius = vec![0.15, 0.8];
+            c.nip.stiffness = vec![8e6, 8.5e6];
+            c.nip.damping = vec![5e3, 5.4e3];
             let [steady, general] = [true, false].map(|on| {
                 let mut sim = Simulation::new(&c).unwrap();
                 sim.exact.steady_loop = on;

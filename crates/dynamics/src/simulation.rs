@@ -947,8 +947,11 @@ impl Simulation {
         let two = self.drives.len() == 2;
         let first = self.sample;
         let mut last = None;
+        // The sample count, its instant and whether RK4 took the last sample in registers
+        // (nothing the loop calls reads them from `self`), stored when the loop ends.
+        let (mut sample, mut t, mut after_rk4) = (self.sample, self.t, self.input_after_rk4);
         let result = loop {
-            self.plant.on_sample(self.t, self.sample);
+            self.plant.on_sample(t, sample);
             span.inputs.drive.position = self.state[XS] - self.state[XP];
             let Some(stepped) = self.drives[0].step_pressing_steady(&span.inputs) else {
                 break Ok(true);
@@ -970,12 +973,12 @@ impl Simulation {
                     self.state[F1 + 1] = command;
                 }
             }
-            let reuse = span.reuse_always | (span.reuse_after_rk4 & self.input_after_rk4);
-            self.input_after_rk4 = false;
-            let t_start = self.t;
+            let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
+            let t_start = t;
             // The linear motor's plant changes its ten states only (the drive states stay 0).
             let before: [f64; N_LINEAR] = *self.state.first_chunk().expect("N_LINEAR < N_STATE");
-            let t_next = self.next_sample_instant();
+            // As `next_sample_instant`.
+            let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
             if self
                 .exact
                 .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state)
@@ -984,21 +987,24 @@ impl Simulation {
                 let none = ExcitationValues::default();
                 self.delta = self.plant.event(t_next, &self.state, &none);
                 self.track_delta(self.delta);
+                after_rk4 = false;
             } else {
                 self.rk4_sample(span, reuse, t_start, t_next);
+                after_rk4 = true;
             }
-            self.sample += 1;
-            self.t = t_next;
+            sample += 1;
+            t = t_next;
             if !within_bounds::<N_LINEAR>(&self.state) {
                 self.store_outputs(last);
                 let mut state = self.state;
                 state[..N_LINEAR].copy_from_slice(&before);
                 break Err(self.diverged(t_start, &state));
             }
-            if self.sample >= until {
+            if sample >= until {
                 break Ok(false);
             }
         };
+        (self.sample, self.t, self.input_after_rk4) = (sample, t, after_rk4);
         self.store_outputs(last);
         self.exact.steady_samples += self.sample - first;
         result

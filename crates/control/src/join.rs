@@ -106,7 +106,9 @@ impl DriveController {
         let peak = params.peak_force;
         let (m, o_m) = (limiter.mean_square(), o.limiter.mean_square());
         let unlimited = gains.unlimited_mean_square;
-        let reachable = !(thermal_ceiling + libm::fabs(m - o_m) < unlimited);
+        // Dormant only if the room is known and ample (a NaN ceiling counts as reachable).
+        let room = thermal_ceiling + libm::fabs(m - o_m) < unlimited;
+        let reachable = !room;
         if unlimited.is_finite() && peak * peak > unlimited && reachable {
             d = d.max(relative(m, o_m, force * force));
         }
@@ -326,8 +328,8 @@ mod tests {
     }
 
     #[test]
-    fn the_thermal_estimate_is_dormant_while_the_later_run_stays_below_the_limit_by_its_difference(
-    ) {
+    fn the_thermal_estimate_is_dormant_while_the_later_run_stays_below_the_limit_by_its_difference()
+    {
         let a = pressing();
         let unlimited = ForceLimiter::unlimited_mean_square(a.controller.params());
         let mut b = a;

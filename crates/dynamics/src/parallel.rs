@@ -494,6 +494,31 @@ mod tests {
     }
 
     #[test]
+    fn a_thermal_estimate_below_its_limit_does_not_hold_a_join_back_one_that_can_reach_it_does() {
+        // The paper winder's drive: a 30 s thermal estimate against a 6 kN continuous limit
+        // (derated at standstill) below a 12 kN peak. After a 12 s warm-up the estimate is
+        // still far from the sequential run's (it started at F²), but it stays far below
+        // the limit: the join is taken, the result the sequential one to round-off.
+        let drive = r#", "continuous_force": 6000.0, "thermal_time_constant": 30.0,
+                        "peak_force": 12000.0"#;
+        let mut c = winding(26.0, "", drive);
+        let seq = sequential(&c);
+        let joined = split(&c, &[14.0], 12.0);
+        assert_eq!(joined.split.joins, vec![14.0], "{:?}", joined.split);
+        assert_equal_to_round_off(&seq, &joined, 1e-9);
+        // A continuous limit just above the largest estimate of the run (it never binds:
+        // the sequential run is the same) leaves less room than the estimates' difference:
+        // the estimate is compared, the join refused, the result the sequential run's bits.
+        let derated = c.drive.standstill_derating.min(1.0);
+        c.drive.continuous_force = (seq.thermal_ceiling * (1.0 + 1e-9)).sqrt() / derated;
+        let seq_near = sequential(&c);
+        assert_same_bits(&seq, &seq_near);
+        let refused = split(&c, &[14.0], 12.0);
+        assert_eq!(refused.split.joins_refused, 1, "{:?}", refused.split);
+        assert_same_bits(&seq_near, &refused);
+    }
+
+    #[test]
     fn two_split_runs_of_one_config_are_the_same_bits() {
         let c = winding(20.0, "", "");
         let (a, b) = (split(&c, &[13.0], 12.0), split(&c, &[13.0], 12.0));

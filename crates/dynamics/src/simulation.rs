@@ -336,6 +336,10 @@ struct Span {
     /// alone).
     reuse_always: bool,
     reuse_after_rk4: bool,
+    /// The samples on the drives' straight path may go to `steady_samples`: one drive or two
+    /// identical ones, the linear motor, the exact stepper on, no surface excitation (delta
+    /// from the state alone), no live set-point writer.
+    steady: bool,
 }
 
 /// The parameters of each drive controller (the force ramp shared among the drives).
@@ -871,9 +875,25 @@ impl Simulation {
             linear_motor: self.plant.drive.exact_steppable(),
             reuse_always: self.surface_excited && !self.refresh_changes_input,
             reuse_after_rk4: !self.refresh_changes_input,
+            steady: (self.drives.len() == 1 || (self.drives_identical && self.drives.len() == 2))
+                && self.plant.drive.exact_steppable()
+                && self.exact.enabled()
+                && self.exact.steady_loop
+                && !self.surface_excited
+                && self.set_point_refresh.is_none(),
         };
         let result = loop {
-            if let Err(e) = self.sample_of_span(&mut span, record) {
+            let mut refreshed = false;
+            if self.steady_entry(&span, record) {
+                match self.steady_samples(&mut span, until) {
+                    Ok(r) => refreshed = r,
+                    Err(e) => break Err(e),
+                }
+                if self.sample >= until {
+                    break Ok(());
+                }
+            }
+            if let Err(e) = self.sample_of_span(&mut span, record, refreshed) {
                 break Err(e);
             }
             record = false;
@@ -892,8 +912,16 @@ impl Simulation {
     /// One sample of a span: the controllers, the recorded row if `record`, the plant over
     /// the sample.
     #[inline(always)]
-    fn sample_of_span(&mut self, span: &mut Span, record: bool) -> Result<(), CoreError> {
-        self.plant.on_sample(self.t, self.sample);
+    fn sample_of_span(
+        &mut self,
+        span: &mut Span,
+        record: bool,
+        refreshed: bool,
+    ) -> Result<(), CoreError> {
+        // (`refreshed`: `steady_samples` refreshed the plant at this sample already.)
+        if !refreshed {
+            self.plant.on_sample(self.t, self.sample);
+        }
         let count = self.drives.len();
         span.inputs.drive.position = self.state[XS] - self.state[XP];
         // The scenario's set points are always fresh: the watchdog guards the twin's writers.
@@ -989,85 +1017,239 @@ impl Simulation {
         // The last substep ends exactly on the next sample instant (no drift over hours): t
         // from the sample count (as i64: one conversion instruction, the same value below
         // 2⁶³ samples).
-        let t_next = self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time;
+        let t_next = self.next_sample_instant();
         if self
             .exact
             .step(&self.plant, t_start, t_next, &mut self.state)
         {
-            // The nip stayed closed over the whole sample: no crossing to locate. delta needs
-            // only the surface excitation; without one it is 0 and nothing is evaluated.
-            if self.surface_excited {
-                let u = self.plant.input(t_next);
-                self.delta = self.plant.event(t_next, &self.state, &u);
-                self.input_at_sample = Some(u);
-            } else {
-                let none = ExcitationValues::default();
-                self.delta = self.plant.event(t_next, &self.state, &none);
-            }
-            self.track_delta(self.delta);
+            self.after_exact_sample(t_next);
         } else {
-            let h = self.sample_time / self.substeps as f64;
-            let mut u = match self.input_at_sample {
-                Some(u) if reuse => u,
-                _ => self.plant.input(t_start),
-            };
-            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
-                // The new state is stored at once (the crossings' bookkeeping below does not
-                // read it): no whole-state copies per substep.
-                let (g, u1) = if span.linear_motor {
-                    // The linear motor on its ten states (LinearMotorPlant); the drive states
-                    // stay 0.
-                    let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
-                    let plant = LinearMotorPlant(&self.plant);
-                    let (y10, g, u1) =
-                        step_located(&plant, t, y, self.delta, &u, t_end, &mut self.crossings);
-                    self.state[..N_LINEAR].copy_from_slice(&y10);
-                    (g, u1)
-                } else {
-                    let (y, g, u1) = step_located(
-                        &self.plant,
-                        t,
-                        &self.state,
-                        self.delta,
-                        &u,
-                        t_end,
-                        &mut self.crossings,
-                    );
-                    self.state = y;
-                    (g, u1)
-                };
-                u = u1;
-                if !self.crossings.is_empty() {
-                    let crossings = self.crossings;
-                    for c in crossings.iter() {
-                        self.track_delta(-BOUNCE_TOLERANCE);
-                        self.on_crossing(c.time, c.rising);
-                    }
-                }
-                self.delta = g;
-                self.track_delta(g);
-            }
-            self.input_at_sample = Some(u);
-            self.input_after_rk4 = true;
+            self.rk4_sample(span, reuse, t_start, t_next);
         }
         self.sample += 1;
-        // t from the sample count (`t_next`) so hours of winding carry no drift.
         self.t = t_next;
-        // NaN/inf, or a state no winder reaches (a diverging loop): stop with the last finite
-        // state instead of integrating to 1e300. The linear motor's plant leaves the drive
-        // states alone (0): its ten states are checked.
-        let bounded = if span.linear_motor {
+        if !self.bounded(span) {
+            return Err(self.diverged(t_start, &before));
+        }
+        Ok(())
+    }
+
+    /// The span's samples while nothing but the plant and the drives' straight path happens
+    /// (`Span::steady` and `steady_entry`): each drive's Pressing sample in its steady case
+    /// (`DriveStateMachine::step_pressing_steady`), the plant refreshed and stepped; none of
+    /// `sample_of_span`'s bookkeeping that such a sample leaves as it is (the pressing, trip,
+    /// loaded, limited and play checks, the outputs' copies but the last one). Returns at
+    /// `until` (false) or at the first sample off the straight path (true: the plant refreshed
+    /// at it, nothing else of it done), for `sample_of_span` to take. The plant is refreshed
+    /// first, as there: its long latencies (a square root, divisions) start while the drive
+    /// steps. The same bits as `sample_of_span` (test).
+    #[inline(always)]
+    fn steady_samples_with<const AVX: bool>(
+        &mut self,
+        span: &mut Span,
+        until: u64,
+    ) -> Result<bool, CoreError> {
+        let two = self.drives.len() == 2;
+        let first = self.sample;
+        let mut last = None;
+        // The sample count, its instant and whether RK4 took the last sample in registers
+        // (nothing the loop calls reads them from `self`), stored when the loop ends.
+        let (mut sample, mut t, mut after_rk4) = (self.sample, self.t, self.input_after_rk4);
+        // The drives' largest thermal estimate (`thermal_ceiling`), kept in a register too.
+        let mut thermal_ceiling = self.thermal_ceiling;
+        let result = loop {
+            self.plant.on_sample(t, sample);
+            span.inputs.drive.position = self.state[XS] - self.state[XP];
+            let Some(stepped) = self.drives[0].step_pressing_steady(&span.inputs) else {
+                break Ok(true);
+            };
+            let out = stepped.drive;
+            // Drive 0 stands for both (identical drives).
+            thermal_ceiling = thermal_ceiling.max(self.drives[0].controller().thermal_estimate());
+            // The linear motor's command (`DriveModel::command`); not limited, no error, still
+            // Pressing (the straight path).
+            let command = out.force_command;
+            if two {
+                self.plant.hold_commands([command; 2]);
+            } else {
+                self.plant.hold_command(0, command);
+            }
+            last = Some(out);
+            if span.ideal_current_loop {
+                // The force state is the command (as `sample_of_span`: each drive's).
+                self.state[F1] = command;
+                if two {
+                    self.state[F1 + 1] = command;
+                }
+            }
+            let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
+            let t_start = t;
+            // The linear motor's plant changes its ten states only (the drive states stay 0).
+            let before: [f64; N_LINEAR] = *self.state.first_chunk().expect("N_LINEAR < N_STATE");
+            // As `next_sample_instant`.
+            let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
+            if self
+                .exact
+                .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state)
+            {
+                // `after_exact_sample` without a surface excitation.
+                let none = ExcitationValues::default();
+                self.delta = self.plant.event(t_next, &self.state, &none);
+                self.track_delta(self.delta);
+                after_rk4 = false;
+            } else {
+                self.rk4_sample(span, reuse, t_start, t_next);
+                after_rk4 = true;
+            }
+            sample += 1;
+            t = t_next;
+            if !within_bounds::<N_LINEAR>(&self.state) {
+                self.store_outputs(last);
+                let mut state = self.state;
+                state[..N_LINEAR].copy_from_slice(&before);
+                break Err(self.diverged(t_start, &state));
+            }
+            if sample >= until {
+                break Ok(false);
+            }
+        };
+        (self.sample, self.t, self.input_after_rk4) = (sample, t, after_rk4);
+        self.thermal_ceiling = thermal_ceiling;
+        self.store_outputs(last);
+        self.exact.steady_samples += self.sample - first;
+        result
+    }
+
+    /// `steady_samples_with` compiled for AVX, AVX2 and FMA (the exact step's products inlined).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    unsafe fn steady_samples_avx(
+        &mut self,
+        span: &mut Span,
+        until: u64,
+    ) -> Result<bool, CoreError> {
+        self.steady_samples_with::<true>(span, until)
+    }
+
+    /// `steady_samples_with`, in AVX if the CPU has it (as the exact step).
+    #[inline(never)]
+    fn steady_samples(&mut self, span: &mut Span, until: u64) -> Result<bool, CoreError> {
+        #[cfg(target_arch = "x86_64")]
+        if self.exact.avx() {
+            // SAFETY: the CPU has AVX, AVX2 and FMA (checked by the exact stepper).
+            return unsafe { self.steady_samples_avx(span, until) };
+        }
+        self.steady_samples_with::<false>(span, until)
+    }
+
+    /// Whether the next sample may go to `steady_samples`: the drives pressing and loaded
+    /// (what the straight path keeps as it is), nothing recorded.
+    #[inline(always)]
+    fn steady_entry(&self, span: &Span, record: bool) -> bool {
+        span.steady & !record & self.pressing & self.loaded
+    }
+
+    /// The drives' outputs of the last steady sample, if any, as every drive's.
+    #[inline(always)]
+    fn store_outputs(&mut self, last: Option<DriveOutputs>) {
+        if let Some(out) = last {
+            for o in &mut self.last_outputs {
+                copy_outputs(&out, o);
+            }
+        }
+    }
+
+    /// Within the divergence bounds (the linear motor's plant leaves the drive states alone,
+    /// 0: its ten states are checked).
+    #[inline(always)]
+    fn bounded(&self, span: &Span) -> bool {
+        if span.linear_motor {
             within_bounds::<N_LINEAR>(&self.state)
         } else {
             within_bounds::<N_STATE>(&self.state)
-        };
-        if !bounded {
-            return Err(CoreError::NonFinite {
-                time: t_start,
-                state: describe_state(&before, &self.last_outputs),
-            });
         }
-        Ok(())
+    }
+
+    /// NaN/inf, or a state no winder reaches (a diverging loop) in the sample from `t_start`:
+    /// the run stops with the last finite state (`before`) instead of integrating to 1e300.
+    #[cold]
+    fn diverged(&self, t_start: f64, before: &State) -> CoreError {
+        CoreError::NonFinite {
+            time: t_start,
+            state: describe_state(before, &self.last_outputs),
+        }
+    }
+
+    /// The instant of the next sample: from the sample count (as i64: one conversion
+    /// instruction, the same value below 2⁶³ samples), so hours of winding carry no drift.
+    #[inline(always)]
+    fn next_sample_instant(&self) -> f64 {
+        self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time
+    }
+
+    /// After an exact sample: the nip stayed closed (or open) over the whole sample, no
+    /// crossing to locate. delta needs only the surface excitation; without one it is 0 and
+    /// nothing is evaluated.
+    #[inline(always)]
+    fn after_exact_sample(&mut self, t_next: f64) {
+        if self.surface_excited {
+            let u = self.plant.input(t_next);
+            self.delta = self.plant.event(t_next, &self.state, &u);
+            self.input_at_sample = Some(u);
+        } else {
+            let none = ExcitationValues::default();
+            self.delta = self.plant.event(t_next, &self.state, &none);
+        }
+        self.track_delta(self.delta);
+    }
+
+    /// The plant over the sample by RK4 with located crossings (`reuse`: the excitation at
+    /// the sample instant is `input_at_sample`).
+    #[inline]
+    fn rk4_sample(&mut self, span: &Span, reuse: bool, t_start: f64, t_next: f64) {
+        let h = self.sample_time / self.substeps as f64;
+        let mut u = match self.input_at_sample {
+            Some(u) if reuse => u,
+            _ => self.plant.input(t_start),
+        };
+        for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
+            // The new state is stored at once (the crossings' bookkeeping below does not
+            // read it): no whole-state copies per substep.
+            let (g, u1) = if span.linear_motor {
+                // The linear motor on its ten states (LinearMotorPlant); the drive states
+                // stay 0.
+                let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
+                let plant = LinearMotorPlant(&self.plant);
+                let (y10, g, u1) =
+                    step_located(&plant, t, y, self.delta, &u, t_end, &mut self.crossings);
+                self.state[..N_LINEAR].copy_from_slice(&y10);
+                (g, u1)
+            } else {
+                let (y, g, u1) = step_located(
+                    &self.plant,
+                    t,
+                    &self.state,
+                    self.delta,
+                    &u,
+                    t_end,
+                    &mut self.crossings,
+                );
+                self.state = y;
+                (g, u1)
+            };
+            u = u1;
+            if !self.crossings.is_empty() {
+                let crossings = self.crossings;
+                for c in crossings.iter() {
+                    self.track_delta(-BOUNCE_TOLERANCE);
+                    self.on_crossing(c.time, c.rising);
+                }
+            }
+            self.delta = g;
+            self.track_delta(g);
+        }
+        self.input_at_sample = Some(u);
+        self.input_after_rk4 = true;
     }
 
     fn record(&mut self, e: &ExcitationValues) {
@@ -1195,7 +1377,11 @@ impl Simulation {
     /// all while they are identical).
     #[inline(always)]
     pub(crate) fn thermal_estimates(&self) -> f64 {
-        let n = if self.drives_identical { 1 } else { self.drives.len() };
+        let n = if self.drives_identical {
+            1
+        } else {
+            self.drives.len()
+        };
         self.drives[..n]
             .iter()
             .map(|d| d.controller().thermal_estimate())
@@ -1599,6 +1785,111 @@ pub(crate) mod tests {
         assert!(f_mot.last().unwrap().abs() > 1000.0, "pressing again");
     }
 
+    #[test]
+    fn the_steady_loop_gives_the_bits_of_the_general_sample() {
+        // A growing roll pressed exactly, a sine on the contact roll, a set-point change
+        // ramped, the fling (a bounce, a velocity trip, the force limited), its
+        // acknowledgement and rows recorded in windows: the samples the dedicated loop takes
+        // (in and out of it at every one of these) equal those of the general path bit for
+        // bit, in AVX and plain; two identical drives with a current loop, one drive with an
+        // ideal one.
+        let drives = [
+            r#", "count": 2, "peak_force": 2500.0, "continuous_force": 2400.0,
+                "current_loop_bandwidth": 1000.0"#,
+            r#", "count": 1, "peak_force": 5000.0, "continuous_force": 4800.0,
+                "current_loop_bandwidth": 1e300"#,
+        ];
+        for (drive, avx) in drives.iter().flat_map(|d| [(d, false), (d, true)]) {
+            let mut c = config(
+                &format!(
+                    r#", "excitation": [{FLING},
+                        {{"kind": "sine", "target": "contact_roll", "amplitude": 1000.0,
+                          "frequency": 10.0, "start": 10.0}}],
+                     "schedule": [{{"time": 10.1, "force_set": 3300.0}},
+                                  {{"time": 10.6, "acknowledge": true}}],
+                     "record": {{"every": 7, "windows": [[10.0, 10.15], [10.5, 10.7]]}}"#
+                ),
+                &format!(
+                    r#", "velocity_limit": 1.0, "force_ramp": 20000.0, "integral_time": 0.0
+                        {drive}"#
+                ),
+            );
+            c.winding.frozen = false;
+            c.nip.radius = vec![0.15, 0.8];
+            c.nip.stiffness = vec![8e6, 8.5e6];
+            c.nip.damping = vec![5e3, 5.4e3];
+            let [steady, general] = [true, false].map(|on| {
+                let mut sim = Simulation::new(&c).unwrap();
+                sim.exact.steady_loop = on;
+                sim.exact.avx &= avx;
+                sim.run(|_| true).unwrap();
+                sim
+            });
+            assert!(steady.exact.steady_samples > steady.n_samples / 4);
+            assert_eq!(general.exact.steady_samples, 0);
+            assert_eq!(steady.state, general.state);
+            assert_eq!(steady.recorder.data, general.recorder.data);
+            assert_eq!(steady.events, general.events);
+            assert_eq!(
+                format!("{:?}", steady.stats),
+                format!("{:?}", general.stats)
+            );
+            assert_eq!(steady.last_outputs, general.last_outputs);
+            assert_eq!(steady.machine(0), general.machine(0));
+            assert_eq!(steady.exact.exact_samples, general.exact.exact_samples);
+            // The largest thermal estimate (a split run's joins read it), tracked in both,
+            // is the largest the drives had after any sample (stepped one at a time).
+            assert_eq!(
+                steady.thermal_ceiling.to_bits(),
+                general.thermal_ceiling.to_bits()
+            );
+            let mut one_by_one = Simulation::new(&c).unwrap();
+            let mut largest = 0.0f64;
+            while one_by_one.sample < one_by_one.n_samples {
+                one_by_one.step(1).unwrap();
+                largest = largest.max(one_by_one.thermal_estimates());
+            }
+            assert_eq!(largest.to_bits(), general.thermal_ceiling.to_bits());
+            // What the run went through.
+            assert!(!steady.events.is_empty());
+            assert!(steady.stats.drive_trip_time.is_some());
+            assert!(steady.stats.force_limited_time > 0.0);
+            assert!(steady.exact.exact_samples > steady.n_samples / 2);
+        }
+    }
+
+    #[test]
+    fn the_thermal_ceiling_is_the_largest_estimate_after_any_sample_in_and_out_of_the_steady_loop()
+    {
+        // Pressed with a sine from 1 s: the estimate (30 s) climbs above F² while the samples
+        // go through the steady loop; a split run's joins read the ceiling.
+        let c = config(
+            r#", "excitation": [{"kind": "sine", "target": "contact_roll", "amplitude": 2000.0,
+                                 "frequency": 10.0, "start": 1.0}],
+                "record": {"every": 80}"#,
+            r#", "continuous_force": 6000.0"#,
+        );
+        let [steady, general] = [true, false].map(|on| {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.steady_loop = on;
+            sim.run(|_| true).unwrap();
+            sim
+        });
+        assert!(steady.exact.steady_samples > steady.n_samples / 2);
+        let mut one_by_one = Simulation::new(&c).unwrap();
+        one_by_one.exact.steady_loop = false;
+        let mut largest = 0.0f64;
+        while one_by_one.sample < one_by_one.n_samples {
+            one_by_one.step(1).unwrap();
+            largest = largest.max(one_by_one.thermal_estimates());
+        }
+        let start = Simulation::new(&c).unwrap().thermal_estimates();
+        assert!(largest > start, "{largest} {start}");
+        for sim in [&steady, &general] {
+            assert_eq!(sim.thermal_ceiling.to_bits(), largest.to_bits());
+        }
+    }
+
     /// What a live caller does between two `step` calls, the `i`-th time (the twin, an FMU).
     fn change_from_outside(sim: &mut Simulation, i: usize) {
         match i {
@@ -1726,6 +2017,36 @@ pub(crate) mod tests {
             "the failing one not counted"
         );
         assert_eq!(spans.stats.n_samples, samples.stats.n_samples);
+    }
+
+    #[test]
+    fn a_run_diverging_in_the_steady_loop_stops_as_the_general_path_does() {
+        // As above, the drives on their straight path (no I part, two of them): the error
+        // names the same sample and last finite state with the dedicated loop as without it.
+        let mut c = config(
+            r#", "excitation": [{"kind": "impulse", "target": "slider", "impulse": 1.0,
+                                 "start": 10.01, "duration": 1e-3}],
+                 "record": {"every": 1000}"#,
+            r#", "peak_force": 1e15, "continuous_force": 1e15, "integral_time": 0.0,
+                "count": 2"#,
+        );
+        c.drive.damping_constant = 5e7;
+        // No fault from the growing motion before the state leaves its bounds.
+        c.operation.bounce_speed = f64::INFINITY;
+        c.operation.encoder_jump_limit = f64::INFINITY;
+        let [steady, general] = [true, false].map(|on| {
+            let mut sim = Simulation::new(&c).unwrap();
+            sim.exact.steady_loop = on;
+            let err = sim.step(sim.n_samples).unwrap_err();
+            (
+                format!("{err}"),
+                sim.exact.steady_samples,
+                sim.stats.n_samples,
+            )
+        });
+        assert!(steady.1 > 0, "the steady loop ran");
+        assert_eq!((&steady.0, steady.2), (&general.0, general.2));
+        assert!(steady.0.contains("x_cw"), "{}", steady.0);
     }
 
     #[test]

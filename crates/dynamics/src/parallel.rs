@@ -411,6 +411,7 @@ mod tests {
         assert!((s.delta_min - p.delta_min).abs() <= tolerance * range);
         assert!((s.delta_max - p.delta_max).abs() <= tolerance * range);
         assert_eq!(seq.exact.exact_samples, split.exact.exact_samples);
+        assert_eq!(seq.exact.steady_samples, split.exact.steady_samples);
     }
 
     #[test]

@@ -1370,7 +1370,8 @@ impl Simulation {
             e.open_samples,
             e.refreshes,
             e.open_refreshes,
-        ) = (0, 0, 0, 0);
+            e.steady_samples,
+        ) = (0, 0, 0, 0, 0);
     }
 
     /// The largest thermal estimate of the drives as they stand (N²; drive 0 stands for
@@ -1494,6 +1495,7 @@ impl Simulation {
         x.open_samples += y.open_samples;
         x.refreshes += y.refreshes;
         x.open_refreshes += y.open_refreshes;
+        x.steady_samples += y.steady_samples;
     }
 }
 

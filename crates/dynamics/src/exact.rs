@@ -933,7 +933,7 @@ impl ExactStepper {
             // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
             return unsafe { self.step_avx(plant, t, t_next, y) };
         }
-        self.step_with::<false>(plant, t, t_next, y)
+        self.step_with::<false>(plant, t, t_next, y, false)
     }
 
     /// Whether the exact step is on (`time.stepper = "auto"` and a plant it can step).
@@ -950,11 +950,13 @@ impl ExactStepper {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2,fma")]
     unsafe fn step_avx(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
-        self.step_with::<true>(plant, t, t_next, y)
+        self.step_with::<true>(plant, t, t_next, y, false)
     }
 
     /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way),
     /// specialised to the number of base columns in use (products of a fixed length, unrolled).
+    /// `settled`: the plant's sines are settled at t (`Lumped::sines_settled_over`) and it
+    /// was refreshed at t, so their values need no checks.
     #[inline(always)]
     pub(crate) fn step_with<const AVX: bool>(
         &mut self,
@@ -962,13 +964,14 @@ impl ExactStepper {
         t: f64,
         t_next: f64,
         y: &mut State,
+        settled: bool,
     ) -> bool {
         match self.columns {
-            B_OSC => self.step_sized::<AVX, B_OSC>(plant, t, t_next, y),
-            14 => self.step_sized::<AVX, 14>(plant, t, t_next, y),
-            16 => self.step_sized::<AVX, 16>(plant, t, t_next, y),
-            18 => self.step_sized::<AVX, 18>(plant, t, t_next, y),
-            _ => self.step_sized::<AVX, NB>(plant, t, t_next, y),
+            B_OSC => self.step_sized::<AVX, B_OSC>(plant, t, t_next, y, settled),
+            14 => self.step_sized::<AVX, 14>(plant, t, t_next, y, settled),
+            16 => self.step_sized::<AVX, 16>(plant, t, t_next, y, settled),
+            18 => self.step_sized::<AVX, 18>(plant, t, t_next, y, settled),
+            _ => self.step_sized::<AVX, NB>(plant, t, t_next, y, settled),
         }
     }
 
@@ -1000,6 +1003,7 @@ impl ExactStepper {
         t: f64,
         t_next: f64,
         y: &mut State,
+        settled: bool,
     ) -> bool {
         if !(t >= self.form_from && t_next <= self.form_until) {
             self.classify(t, t_next);
@@ -1032,6 +1036,7 @@ impl ExactStepper {
             let (s, c) = match o.term {
                 // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
                 // (a plant not refreshed at t: RK4 takes the sample).
+                None if settled => plant.excitations[o.excitation].settled_sine(),
                 None => match plant.excitations[o.excitation].sine_at_sample(t) {
                     Some(sc) => sc,
                     None => return false,

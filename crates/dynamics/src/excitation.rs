@@ -673,6 +673,36 @@ impl Excitation {
         }
     }
 
+    /// Whether `sine_at_sample(t)` is Some at every sample instant t in [from, to] the
+    /// excitation was refreshed at (`on_sample(t, ..)`): a sine acting over all of it, its
+    /// fade-in over. Each condition is monotone in t (rounded subtraction too): the ends decide.
+    pub fn sine_settled_over(&self, from: f64, to: f64) -> bool {
+        let acts = |t: f64| t >= self.start && t < self.stop;
+        match self.shape {
+            Shape::Sine { fade_in, .. } => {
+                self.period.is_finite() && acts(from) && acts(to) && from - self.start >= fade_in
+            }
+            _ => false,
+        }
+    }
+
+    /// Whether the shape is a sine (the exact step's plain oscillators).
+    pub fn is_sine(&self) -> bool {
+        matches!(self.shape, Shape::Sine { .. })
+    }
+
+    /// `sine_at_sample(t)` without its checks, where `sine_settled_over` holds for t and the
+    /// excitation was refreshed at t: A·sin and A·cos of the phase at the last sample.
+    #[inline(always)]
+    pub fn settled_sine(&self) -> (f64, f64) {
+        let amplitude = match self.shape {
+            Shape::Sine { amplitude, .. } => amplitude,
+            _ => 0.0,
+        };
+        let (s, c) = self.sample_sin_cos;
+        (amplitude * s, amplitude * c)
+    }
+
     /// Value (N or m) and its time derivative at time `t`.
     #[inline]
     pub fn eval(&self, t: f64, winding: &Winding) -> (f64, f64) {
@@ -936,6 +966,38 @@ mod tests {
         assert!((e.eval(1.025, &w).0 - 2.0).abs() < 1e-9);
         assert_eq!(e.eval(2.0, &w).0, 0.0);
         check_rate(&e, &[1.01, 1.3, 1.77]);
+    }
+
+    #[test]
+    fn a_sine_settled_over_a_span_is_its_value_at_every_sample_instant_of_it() {
+        // Acting from 1 s, faded in over 0.5 s, stopping at 2 s: settled over a span only
+        // where the fade-in is over and the sine acts at both ends; there `settled_sine` is
+        // `sine_at_sample` bit for bit at every refreshed instant.
+        let c = r#"{"kind":"sine","amplitude":2.0,"frequency":10.0,"start":1.0,"stop":2.0,"fade_in":0.5}"#;
+        let mut e = Excitation::new(&parse(c), 1e-3, 2.5e-4);
+        let w = winding();
+        assert!(!e.sine_settled_over(0.9, 1.6), "before its start");
+        assert!(!e.sine_settled_over(1.2, 1.6), "in its fade-in");
+        assert!(!e.sine_settled_over(1.6, 2.0), "at its stop");
+        assert!(e.sine_settled_over(1.5, 1.999));
+        let (mut settled, mut checked) = (0, 0);
+        for k in 0..2500u64 {
+            let t = k as f64 * 1e-3;
+            e.on_sample(t, k, &w);
+            let expected = e.sine_at_sample(t);
+            if e.sine_settled_over(t, t) {
+                settled += 1;
+                assert_eq!(Some(e.settled_sine()), expected, "t = {t}");
+            }
+            checked += expected.is_some() as u32;
+        }
+        assert_eq!(
+            settled, checked,
+            "settled exactly where sine_at_sample is Some"
+        );
+        assert!(settled >= 499, "{settled}");
+        let step = parse(r#"{"kind":"step","amplitude":1.0,"start":0.0}"#);
+        assert!(!Excitation::new(&step, 1e-3, 2.5e-4).sine_settled_over(1.0, 2.0));
     }
 
     #[test]

@@ -181,6 +181,15 @@ impl Lumped {
             .any(Excitation::refresh_changes_input)
     }
 
+    /// Whether every sine's `sine_at_sample` is Some at each sample instant in [from, to] the
+    /// plant is refreshed at (`Excitation::sine_settled_over`): the exact step may skip its
+    /// checks (`Excitation::settled_sine`).
+    pub fn sines_settled_over(&self, from: f64, to: f64) -> bool {
+        self.excitations
+            .iter()
+            .all(|e| !e.is_sine() || e.sine_settled_over(from, to))
+    }
+
     /// Refresh the slowly varying parameters of the winding at sample `sample` (counted from
     /// `t0`), at its instant `t`.
     #[inline(always)]

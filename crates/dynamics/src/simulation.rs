@@ -1057,6 +1057,11 @@ impl Simulation {
         let (mut sample, mut t, mut after_rk4) = (self.sample, self.t, self.input_after_rk4);
         // The drives' largest thermal estimate (`thermal_ceiling`), kept in a register too.
         let mut thermal_ceiling = self.thermal_ceiling;
+        // The instants the loop refreshes the plant at lie in [t, t_last] (sample until − 1 at
+        // most): the sines' checks of the exact step decided once for all of them.
+        let last_sample = until.saturating_sub(1).min(i64::MAX as u64) as i64 as f64;
+        let t_last = (self.plant.t0 + last_sample * self.sample_time).max(t);
+        let settled = self.plant.sines_settled_over(t, t_last);
         let result = loop {
             self.plant.on_sample(t, sample);
             span.inputs.drive.position = self.state[XS] - self.state[XP];
@@ -1090,7 +1095,7 @@ impl Simulation {
             let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
             if self
                 .exact
-                .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state)
+                .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state, settled)
             {
                 // `after_exact_sample` without a surface excitation.
                 let none = ExcitationValues::default();

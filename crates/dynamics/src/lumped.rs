@@ -226,6 +226,15 @@ impl Lumped {
     /// them to reach the cache).
     #[inline]
     pub fn hold_commands(&mut self, commands: [f64; 2]) {
+        self.hold_motor_commands(commands);
+        for (i, command) in commands.into_iter().enumerate() {
+            self.follow_command(i, command);
+        }
+    }
+
+    /// `hold_commands` for the linear motor (nothing follows: no test per sample).
+    #[inline(always)]
+    pub fn hold_motor_commands(&mut self, commands: [f64; 2]) {
         #[cfg(target_arch = "x86_64")]
         {
             use core::arch::x86_64::*;
@@ -239,9 +248,6 @@ impl Lumped {
         #[cfg(not(target_arch = "x86_64"))]
         {
             self.force_command = commands;
-        }
-        for (i, command) in commands.into_iter().enumerate() {
-            self.follow_command(i, command);
         }
     }
 

@@ -1072,12 +1072,12 @@ impl Simulation {
             // Drive 0 stands for both (identical drives).
             thermal_ceiling = thermal_ceiling.max(self.drives[0].controller().thermal_estimate());
             // The linear motor's command (`DriveModel::command`); not limited, no error, still
-            // Pressing (the straight path).
+            // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
             let command = out.force_command;
             if two {
-                self.plant.hold_commands([command; 2]);
+                self.plant.hold_motor_commands([command; 2]);
             } else {
-                self.plant.hold_command(0, command);
+                self.plant.force_command[0] = command;
             }
             last = Some(out);
             if span.ideal_current_loop {

@@ -96,6 +96,8 @@ const B_ONE: usize = Z_RHO;
 const B_OSC: usize = B_ONE + 1;
 /// Base columns at most (a multiple of four).
 const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
+/// The base columns of a plant with one oscillator (a sine, the paper's excitation).
+pub(crate) const ONE_OSCILLATOR: usize = B_OSC + 2;
 const C_NIP: usize = NB;
 const C_MILL: usize = NB + 3;
 const N_CORRECTION: usize = 6;
@@ -973,6 +975,26 @@ impl ExactStepper {
             18 => self.step_sized::<AVX, 18>(plant, t, t_next, y, settled),
             _ => self.step_sized::<AVX, NB>(plant, t, t_next, y, settled),
         }
+    }
+
+    /// `step_with` where the caller knows the base columns in use (`COLUMNS` = `columns()`):
+    /// no dispatch per sample.
+    #[inline(always)]
+    pub(crate) fn step_fixed<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+        settled: bool,
+    ) -> bool {
+        debug_assert_eq!(self.columns, COLUMNS);
+        self.step_sized::<AVX, COLUMNS>(plant, t, t_next, y, settled)
+    }
+
+    /// The base columns in use (`ONE_OSCILLATOR` for one sine).
+    pub(crate) fn columns(&self) -> usize {
+        self.columns
     }
 
     /// Φ of the open (`open`) or closed nip at this sample's parameters, recomputed when the

@@ -12,7 +12,7 @@ use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
-use crate::exact::ExactStepper;
+use crate::exact::{ExactStepper, ONE_OSCILLATOR};
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -1049,6 +1049,22 @@ impl Simulation {
         span: &mut Span,
         until: u64,
     ) -> Result<bool, CoreError> {
+        // One sine (the paper's plant): the exact step's columns fixed in the loop, no
+        // dispatch per sample; other plants dispatch per sample (`ExactStepper::step_with`).
+        if self.exact.columns() == ONE_OSCILLATOR {
+            self.steady_loop::<AVX, ONE_OSCILLATOR>(span, until)
+        } else {
+            self.steady_loop::<AVX, 0>(span, until)
+        }
+    }
+
+    /// `steady_samples_with`'s loop; `COLUMNS`: the exact step's base columns (0: any).
+    #[inline(always)]
+    fn steady_loop<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        span: &mut Span,
+        until: u64,
+    ) -> Result<bool, CoreError> {
         let two = self.drives.len() == 2;
         let first = self.sample;
         let mut last = None;
@@ -1093,10 +1109,15 @@ impl Simulation {
             let before: [f64; N_LINEAR] = *self.state.first_chunk().expect("N_LINEAR < N_STATE");
             // As `next_sample_instant`.
             let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
-            if self
-                .exact
-                .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state, settled)
-            {
+            let (plant, y) = (&self.plant, &mut self.state);
+            let exact = if COLUMNS == 0 {
+                self.exact
+                    .step_with::<AVX>(plant, t_start, t_next, y, settled)
+            } else {
+                self.exact
+                    .step_fixed::<AVX, COLUMNS>(plant, t_start, t_next, y, settled)
+            };
+            if exact {
                 // `after_exact_sample` without a surface excitation.
                 let none = ExcitationValues::default();
                 self.delta = self.plant.event(t_next, &self.state, &none);

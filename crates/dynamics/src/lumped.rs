@@ -205,8 +205,14 @@ impl Lumped {
         } else {
             self.refresh_nip(r);
         }
-        for e in &mut self.excitations {
-            e.on_sample(t, sample, &self.winding);
+        match self.excitations.as_mut_slice() {
+            // One excitation (the paper's sine): straight code, no loop.
+            [e] => e.on_sample(t, sample, &self.winding),
+            excitations => {
+                for e in excitations {
+                    e.on_sample(t, sample, &self.winding);
+                }
+            }
         }
         if let Some(d) = &mut self.drive.conventional {
             d.on_sample(t);

@@ -55,8 +55,8 @@
 
 use crate::config::{Config, ExcitationConfig, Target};
 use crate::expm::{expm, mul, Matrix};
-use crate::lumped::{Lumped, State, F1, VCW, VP, VS, VW, XCW, XP, XS, XW};
-use crate::simulation::BOUNCE_TOLERANCE;
+use crate::lumped::{Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
+use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
 pub const MAX_OSCILLATORS: usize = 4;
@@ -924,7 +924,8 @@ impl ExactStepper {
 
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
     /// linear over it, or surely open (free flight, module doc); returns false (state
-    /// untouched) when the RK4 stepper must take it.
+    /// untouched) when the RK4 stepper must take it, a state past the divergence bounds
+    /// (`simulation::within_bounds`) too.
     #[inline]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         if !self.enabled {
@@ -1178,16 +1179,17 @@ impl ExactStepper {
                 fused_product::<AVX, N_CORRECTION>(range, None, values).0,
             )
         };
-        shifted::<AVX, true>(&base, Some(&correction), growth, y);
+        // The next ten states, stored only within the divergence bounds (else RK4 takes the
+        // sample and reports it: a caller keeps no copy of the state before an exact step).
+        let mut next = [0.0; N_LINEAR];
+        shifted::<AVX, true>(&base, Some(&correction), growth, &mut next);
         let (a, rest) = self.decay;
-        self.exact_samples += 1;
-        self.open_samples += open as u64;
         #[cfg(target_arch = "x86_64")]
         if AVX {
             use core::arch::x86_64::*;
             // As a pair (read as one next sample: `shifted`); the same operations per lane.
-            // SAFETY: SSE2 loads and stores of elements F1, F1 + 1 < N_STATE and of the two
-            // held commands.
+            // SAFETY: SSE2 loads of elements F1, F1 + 1 < N_STATE and of the two held
+            // commands, a store of elements F1, F1 + 1 < N_LINEAR of `next`.
             unsafe {
                 let f = _mm_loadu_pd(y.as_ptr().add(F1));
                 let command = _mm_loadu_pd(plant.force_command.as_ptr());
@@ -1195,13 +1197,20 @@ impl ExactStepper {
                     _mm_mul_pd(_mm_set1_pd(a), f),
                     _mm_mul_pd(_mm_set1_pd(rest), command),
                 );
-                _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
+                _mm_storeu_pd(next.as_mut_ptr().add(F1), f);
             }
-            return true;
         }
-        for i in 0..2 {
-            y[F1 + i] = a * y[F1 + i] + rest * plant.force_command[i];
+        if !AVX || cfg!(not(target_arch = "x86_64")) {
+            for i in 0..2 {
+                next[F1 + i] = a * y[F1 + i] + rest * plant.force_command[i];
+            }
         }
+        if !within_bounds_of::<N_LINEAR>(&next) {
+            return false;
+        }
+        y[..N_LINEAR].copy_from_slice(&next);
+        self.exact_samples += 1;
+        self.open_samples += open as u64;
         true
     }
 }
@@ -1615,6 +1624,30 @@ mod tests {
         for (a, b) in auto.events.iter().zip(&rk4.events) {
             assert!((a.t_start - b.t_start).abs() < 1e-9 && (a.t_end - b.t_end).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn an_exact_step_that_would_leave_the_divergence_bounds_leaves_the_sample_to_rk4() {
+        // Pressing, the nip closed: exact. The C-frame (which the nip does not see: the
+        // motor's force is its state) displaced by 999 m, just within the bounds: its spring
+        // takes its speed past the bound within the sample while the nip stays as it was. The
+        // state is left as it was, for RK4 to take the sample (and report the divergence with
+        // the state before it).
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..4000 {
+            sim.step_sample().unwrap();
+        }
+        let (t, t_next) = (sim.t, sim.t + 125e-6);
+        let mut plant = sim.plant.clone();
+        plant.on_sample(t, sim.sample);
+        let mut y = sim.state;
+        assert!(sim.exact.step(&plant, t, t_next, &mut y), "closed: exact");
+        let mut start = sim.state;
+        start[XP] = -999.0;
+        let mut y = start;
+        assert!(!sim.exact.step(&plant, t, t_next, &mut y));
+        assert_eq!(y, start, "untouched");
     }
 
     #[test]

@@ -292,10 +292,17 @@ const STATE_BOUNDS: State = {
 /// compare per pair, one well-predicted branch.
 #[inline(always)]
 pub(crate) fn within_bounds<const N: usize>(y: &State) -> bool {
+    within_bounds_of::<N>(y.first_chunk::<N>().expect("N ≤ N_STATE"))
+}
+
+/// `within_bounds` of the first `N` state elements on their own.
+#[inline(always)]
+pub(crate) fn within_bounds_of<const N: usize>(y: &[f64; N]) -> bool {
+    const { assert!(N <= N_STATE) };
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::*;
-        // SAFETY: SSE2 (every x86-64); unaligned loads of pairs i, i + 1 < N_STATE.
+        // SAFETY: SSE2 (every x86-64); unaligned loads of pairs i, i + 1 < N ≤ N_STATE.
         unsafe {
             let abs = _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX));
             let mut ok = _mm_castsi128_pd(_mm_set1_epi64x(-1));
@@ -1105,8 +1112,6 @@ impl Simulation {
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
             let t_start = t;
-            // The linear motor's plant changes its ten states only (the drive states stay 0).
-            let before: [f64; N_LINEAR] = *self.state.first_chunk().expect("N_LINEAR < N_STATE");
             // As `next_sample_instant`.
             let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
             let (plant, y) = (&self.plant, &mut self.state);
@@ -1124,17 +1129,20 @@ impl Simulation {
                 self.track_delta(self.delta);
                 after_rk4 = false;
             } else {
+                // The exact step stores a state within the bounds only (`ExactStepper::step`):
+                // RK4's is checked, the state before it kept for the error.
+                let before = self.state;
                 self.rk4_sample(span, reuse, t_start, t_next);
                 after_rk4 = true;
+                if !within_bounds::<N_LINEAR>(&self.state) {
+                    // Taken (not counted: `step_span`), as every sample below.
+                    (sample, t) = (sample + 1, t_next);
+                    self.store_outputs(last);
+                    break Err(self.diverged(t_start, &before));
+                }
             }
             sample += 1;
             t = t_next;
-            if !within_bounds::<N_LINEAR>(&self.state) {
-                self.store_outputs(last);
-                let mut state = self.state;
-                state[..N_LINEAR].copy_from_slice(&before);
-                break Err(self.diverged(t_start, &state));
-            }
             if sample >= until {
                 break Ok(false);
             }

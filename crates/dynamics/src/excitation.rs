@@ -564,7 +564,6 @@ impl Excitation {
     #[inline]
     pub fn on_sample(&mut self, t: f64, sample: u64, winding: &Winding) {
         match self.refresh {
-            Refresh::Nothing => {}
             Refresh::Sine if sample == self.next_sample && self.since_exact < RESYNC => {
                 // The next sample by count (not by comparing float times: ulp(t) exceeds any
                 // fixed fraction of a sample after hours): advance τ by one sample (no fmod
@@ -582,6 +581,7 @@ impl Excitation {
                 self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
                 self.since_exact += 1;
             }
+            Refresh::Nothing => {}
             _ => self.refresh_other(t, sample, winding),
         }
     }

@@ -815,8 +815,15 @@ impl Simulation {
 
     /// Extremes by comparison (one minsd/maxsd each; a NaN delta, which the divergence check
     /// stops at, is skipped as f64::min/max skip it).
+    #[inline(always)]
     fn track_delta(&mut self, delta: f64) {
-        if self.pressing {
+        self.track_delta_with(self.pressing, delta);
+    }
+
+    /// `track_delta` where the caller knows `pressing` (the steady loop: it stays true).
+    #[inline(always)]
+    fn track_delta_with(&mut self, pressing: bool, delta: f64) {
+        if pressing {
             let s = &mut self.stats;
             s.delta_min = if delta < s.delta_min {
                 delta
@@ -1126,7 +1133,8 @@ impl Simulation {
                 // `after_exact_sample` without a surface excitation.
                 let none = ExcitationValues::default();
                 self.delta = self.plant.event(t_next, &self.state, &none);
-                self.track_delta(self.delta);
+                // Pressing (`steady_entry`), as it stays in the loop.
+                self.track_delta_with(true, self.delta);
                 after_rk4 = false;
             } else {
                 // The exact step stores a state within the bounds only (`ExactStepper::step`):

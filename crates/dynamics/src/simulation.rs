@@ -1095,12 +1095,13 @@ impl Simulation {
         let result = loop {
             self.plant.on_sample(t, sample);
             span.inputs.drive.position = self.state[XS] - self.state[XP];
-            let Some(stepped) = self.drives[0].step_pressing_steady(&span.inputs) else {
+            // Drive 0 stands for both (identical drives); indexed once per sample.
+            let drive = &mut self.drives[0];
+            let Some(stepped) = drive.step_pressing_steady(&span.inputs) else {
                 break Ok(true);
             };
             let out = stepped.drive;
-            // Drive 0 stands for both (identical drives).
-            thermal_ceiling = thermal_ceiling.max(self.drives[0].controller().thermal_estimate());
+            thermal_ceiling = thermal_ceiling.max(drive.controller().thermal_estimate());
             // The linear motor's command (`DriveModel::command`); not limited, no error, still
             // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
             let command = out.force_command;

@@ -1081,7 +1081,9 @@ impl Simulation {
     ) -> Result<bool, CoreError> {
         let two = self.drives.len() == 2;
         let first = self.sample;
-        let mut last = None;
+        // Whether a sample was stepped: its outputs are drive 0's (stored per sample, not held
+        // in registers across the exact step), every drive's when the loop ends.
+        let mut stepped_any = false;
         // The sample count, its instant and whether RK4 took the last sample in registers
         // (nothing the loop calls reads them from `self`), stored when the loop ends.
         let (mut sample, mut t, mut after_rk4) = (self.sample, self.t, self.input_after_rk4);
@@ -1110,7 +1112,8 @@ impl Simulation {
             } else {
                 self.plant.force_command[0] = command;
             }
-            last = Some(out);
+            copy_outputs(&out, &mut self.last_outputs[0]);
+            stepped_any = true;
             if span.ideal_current_loop {
                 // The force state is the command (as `sample_of_span`: each drive's).
                 self.state[F1] = command;
@@ -1146,7 +1149,7 @@ impl Simulation {
                 if !within_bounds::<N_LINEAR>(&self.state) {
                     // Taken (not counted: `step_span`), as every sample below.
                     (sample, t) = (sample + 1, t_next);
-                    self.store_outputs(last);
+                    self.store_outputs(stepped_any);
                     break Err(self.diverged(t_start, &before));
                 }
             }
@@ -1158,7 +1161,7 @@ impl Simulation {
         };
         (self.sample, self.t, self.input_after_rk4) = (sample, t, after_rk4);
         self.thermal_ceiling = thermal_ceiling;
-        self.store_outputs(last);
+        self.store_outputs(stepped_any);
         self.exact.steady_samples += self.sample - first;
         result
     }
@@ -1192,12 +1195,12 @@ impl Simulation {
         span.steady & !record & self.pressing & self.loaded
     }
 
-    /// The drives' outputs of the last steady sample, if any, as every drive's.
+    /// Drive 0's outputs of the last steady sample, if one was stepped, as every drive's.
     #[inline(always)]
-    fn store_outputs(&mut self, last: Option<DriveOutputs>) {
-        if let Some(out) = last {
-            for o in &mut self.last_outputs {
-                copy_outputs(&out, o);
+    fn store_outputs(&mut self, stepped: bool) {
+        if let (true, [first, rest @ ..]) = (stepped, &mut self.last_outputs[..]) {
+            for o in rest {
+                copy_outputs(first, o);
             }
         }
     }

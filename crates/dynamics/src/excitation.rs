@@ -106,6 +106,8 @@ pub struct Excitation {
     period_rest: f64,
     /// What `on_sample` has to do, decided once from the shape.
     refresh: Refresh,
+    /// A sine's amplitude (0 for other shapes), for `settled_sine` without a shape match.
+    sine_amplitude: f64,
 }
 
 /// The per-sample refresh an excitation needs.
@@ -486,13 +488,18 @@ impl Excitation {
             sample_rotation: (1.0, 0.0),
             period_rest: 0.0,
             refresh: Refresh::Nothing,
+            sine_amplitude: 0.0,
         }
         .with_stage_rotation()
         .with_refresh()
     }
 
     fn with_refresh(mut self) -> Self {
-        if let Shape::Sine { omega, .. } = self.shape {
+        if let Shape::Sine {
+            omega, amplitude, ..
+        } = self.shape
+        {
+            self.sine_amplitude = amplitude;
             // 2π = TWO_PI_HI + TWO_PI_LO; 2π − ω·period = (hi − ω·period, exact by fma) + lo.
             const TWO_PI_LO: f64 = 2.449_293_598_294_706_4e-16;
             let rest = (-omega).mul_add(self.period, 2.0 * PI) + TWO_PI_LO;
@@ -695,10 +702,7 @@ impl Excitation {
     /// excitation was refreshed at t: A·sin and A·cos of the phase at the last sample.
     #[inline(always)]
     pub fn settled_sine(&self) -> (f64, f64) {
-        let amplitude = match self.shape {
-            Shape::Sine { amplitude, .. } => amplitude,
-            _ => 0.0,
-        };
+        let amplitude = self.sine_amplitude;
         let (s, c) = self.sample_sin_cos;
         (amplitude * s, amplitude * c)
     }

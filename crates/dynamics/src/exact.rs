@@ -978,21 +978,6 @@ impl ExactStepper {
         }
     }
 
-    /// `step_with` where the caller knows the base columns in use (`COLUMNS` = `columns()`):
-    /// no dispatch per sample.
-    #[inline(always)]
-    pub(crate) fn step_fixed<const AVX: bool, const COLUMNS: usize>(
-        &mut self,
-        plant: &Lumped,
-        t: f64,
-        t_next: f64,
-        y: &mut State,
-        settled: bool,
-    ) -> bool {
-        debug_assert_eq!(self.columns, COLUMNS);
-        self.step_sized::<AVX, COLUMNS>(plant, t, t_next, y, settled)
-    }
-
     /// The base columns in use (`ONE_OSCILLATOR` for one sine).
     pub(crate) fn columns(&self) -> usize {
         self.columns
@@ -1018,9 +1003,10 @@ impl ExactStepper {
         self.open_refreshes += open as u64;
     }
 
-    /// `step_with` with `COLUMNS` base columns (`self.columns`).
+    /// `step_with` with `COLUMNS` base columns (`self.columns`; a caller that knows them
+    /// calls this directly: no dispatch per sample).
     #[inline(always)]
-    fn step_sized<const AVX: bool, const COLUMNS: usize>(
+    pub(crate) fn step_sized<const AVX: bool, const COLUMNS: usize>(
         &mut self,
         plant: &Lumped,
         t: f64,
@@ -1028,6 +1014,7 @@ impl ExactStepper {
         y: &mut State,
         settled: bool,
     ) -> bool {
+        debug_assert_eq!(self.columns, COLUMNS);
         if !(t >= self.form_from && t_next <= self.form_until) {
             self.classify(t, t_next);
         }
@@ -1633,14 +1620,8 @@ mod tests {
         // takes its speed past the bound within the sample while the nip stays as it was. The
         // state is left as it was, for RK4 to take the sample (and report the divergence with
         // the state before it).
-        let c = config("auto", 4, false, 1000.0, "");
-        let mut sim = Simulation::new(&c).unwrap();
-        for _ in 0..4000 {
-            sim.step_sample().unwrap();
-        }
+        let (_, mut sim, plant) = run_with_plant_refreshed(4000);
         let (t, t_next) = (sim.t, sim.t + 125e-6);
-        let mut plant = sim.plant.clone();
-        plant.on_sample(t, sim.sample);
         let mut y = sim.state;
         assert!(sim.exact.step(&plant, t, t_next, &mut y), "closed: exact");
         let mut start = sim.state;
@@ -1679,19 +1660,26 @@ mod tests {
     fn a_sine_not_refreshed_at_the_sample_instant_is_left_to_rk4() {
         // The oscillator starts from the phase `Lumped::on_sample` took at t: a plant last
         // refreshed at another instant is not stepped exactly (and the state is untouched).
-        let c = config("auto", 4, false, 1000.0, "");
-        let mut sim = Simulation::new(&c).unwrap();
-        for _ in 0..3000 {
-            sim.step_sample().unwrap();
-        }
+        let (c, sim, plant) = run_with_plant_refreshed(3000);
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let mut stepper = ExactStepper::new(&c, &sim.plant);
         let mut y = sim.state;
         assert!(!stepper.step(&sim.plant, t, t_next, &mut y));
         assert_eq!(y, sim.state);
-        let mut plant = sim.plant.clone();
-        plant.on_sample(t, sim.sample);
         assert!(stepper.step(&plant, t, t_next, &mut y));
+    }
+
+    /// The 10 Hz sine's run after `samples` samples, and a copy of its plant refreshed at the
+    /// next sample's instant (as the simulation refreshes it before the exact step).
+    fn run_with_plant_refreshed(samples: usize) -> (Config, Simulation, Lumped) {
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..samples {
+            sim.step_sample().unwrap();
+        }
+        let mut plant = sim.plant.clone();
+        plant.on_sample(sim.t, sim.sample);
+        (c, sim, plant)
     }
 
     #[test]

@@ -1131,7 +1131,7 @@ impl Simulation {
                     .step_with::<AVX>(plant, t_start, t_next, y, settled)
             } else {
                 self.exact
-                    .step_fixed::<AVX, COLUMNS>(plant, t_start, t_next, y, settled)
+                    .step_sized::<AVX, COLUMNS>(plant, t_start, t_next, y, settled)
             };
             if exact {
                 // `after_exact_sample` without a surface excitation.

@@ -55,8 +55,8 @@
 
 use crate::config::{Config, ExcitationConfig, Target};
 use crate::expm::{expm, mul, Matrix};
-use crate::lumped::{Lumped, State, F1, VCW, VP, VS, VW, XCW, XP, XS, XW};
-use crate::simulation::BOUNCE_TOLERANCE;
+use crate::lumped::{Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
+use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
 pub const MAX_OSCILLATORS: usize = 4;
@@ -96,6 +96,8 @@ const B_ONE: usize = Z_RHO;
 const B_OSC: usize = B_ONE + 1;
 /// Base columns at most (a multiple of four).
 const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
+/// The base columns of a plant with one oscillator (a sine, the paper's excitation).
+pub(crate) const ONE_OSCILLATOR: usize = B_OSC + 2;
 const C_NIP: usize = NB;
 const C_MILL: usize = NB + 3;
 const N_CORRECTION: usize = 6;
@@ -922,7 +924,8 @@ impl ExactStepper {
 
     /// Step the plant from sample `t` to `t_next` exactly if the nip surely stays closed and
     /// linear over it, or surely open (free flight, module doc); returns false (state
-    /// untouched) when the RK4 stepper must take it.
+    /// untouched) when the RK4 stepper must take it, a state past the divergence bounds
+    /// (`simulation::within_bounds`) too.
     #[inline]
     pub fn step(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
         if !self.enabled {
@@ -933,7 +936,7 @@ impl ExactStepper {
             // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
             return unsafe { self.step_avx(plant, t, t_next, y) };
         }
-        self.step_with::<false>(plant, t, t_next, y)
+        self.step_with::<false>(plant, t, t_next, y, false)
     }
 
     /// Whether the exact step is on (`time.stepper = "auto"` and a plant it can step).
@@ -950,11 +953,13 @@ impl ExactStepper {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2,fma")]
     unsafe fn step_avx(&mut self, plant: &Lumped, t: f64, t_next: f64, y: &mut State) -> bool {
-        self.step_with::<true>(plant, t, t_next, y)
+        self.step_with::<true>(plant, t, t_next, y, false)
     }
 
     /// The body of `step`, its products in AVX registers if `AVX` (the same bits either way),
     /// specialised to the number of base columns in use (products of a fixed length, unrolled).
+    /// `settled`: the plant's sines are settled at t (`Lumped::sines_settled_over`) and it
+    /// was refreshed at t, so their values need no checks.
     #[inline(always)]
     pub(crate) fn step_with<const AVX: bool>(
         &mut self,
@@ -962,14 +967,20 @@ impl ExactStepper {
         t: f64,
         t_next: f64,
         y: &mut State,
+        settled: bool,
     ) -> bool {
         match self.columns {
-            B_OSC => self.step_sized::<AVX, B_OSC>(plant, t, t_next, y),
-            14 => self.step_sized::<AVX, 14>(plant, t, t_next, y),
-            16 => self.step_sized::<AVX, 16>(plant, t, t_next, y),
-            18 => self.step_sized::<AVX, 18>(plant, t, t_next, y),
-            _ => self.step_sized::<AVX, NB>(plant, t, t_next, y),
+            B_OSC => self.step_sized::<AVX, B_OSC>(plant, t, t_next, y, settled),
+            14 => self.step_sized::<AVX, 14>(plant, t, t_next, y, settled),
+            16 => self.step_sized::<AVX, 16>(plant, t, t_next, y, settled),
+            18 => self.step_sized::<AVX, 18>(plant, t, t_next, y, settled),
+            _ => self.step_sized::<AVX, NB>(plant, t, t_next, y, settled),
         }
+    }
+
+    /// The base columns in use (`ONE_OSCILLATOR` for one sine).
+    pub(crate) fn columns(&self) -> usize {
+        self.columns
     }
 
     /// Φ of the open (`open`) or closed nip at this sample's parameters, recomputed when the
@@ -992,15 +1003,18 @@ impl ExactStepper {
         self.open_refreshes += open as u64;
     }
 
-    /// `step_with` with `COLUMNS` base columns (`self.columns`).
+    /// `step_with` with `COLUMNS` base columns (`self.columns`; a caller that knows them
+    /// calls this directly: no dispatch per sample).
     #[inline(always)]
-    fn step_sized<const AVX: bool, const COLUMNS: usize>(
+    pub(crate) fn step_sized<const AVX: bool, const COLUMNS: usize>(
         &mut self,
         plant: &Lumped,
         t: f64,
         t_next: f64,
         y: &mut State,
+        settled: bool,
     ) -> bool {
+        debug_assert_eq!(self.columns, COLUMNS);
         if !(t >= self.form_from && t_next <= self.form_until) {
             self.classify(t, t_next);
         }
@@ -1032,6 +1046,7 @@ impl ExactStepper {
             let (s, c) = match o.term {
                 // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
                 // (a plant not refreshed at t: RK4 takes the sample).
+                None if settled => plant.excitations[o.excitation].settled_sine(),
                 None => match plant.excitations[o.excitation].sine_at_sample(t) {
                     Some(sc) => sc,
                     None => return false,
@@ -1151,16 +1166,17 @@ impl ExactStepper {
                 fused_product::<AVX, N_CORRECTION>(range, None, values).0,
             )
         };
-        shifted::<AVX, true>(&base, Some(&correction), growth, y);
+        // The next ten states, stored only within the divergence bounds (else RK4 takes the
+        // sample and reports it: a caller keeps no copy of the state before an exact step).
+        let mut next = [0.0; N_LINEAR];
+        shifted::<AVX, true>(&base, Some(&correction), growth, &mut next);
         let (a, rest) = self.decay;
-        self.exact_samples += 1;
-        self.open_samples += open as u64;
         #[cfg(target_arch = "x86_64")]
         if AVX {
             use core::arch::x86_64::*;
             // As a pair (read as one next sample: `shifted`); the same operations per lane.
-            // SAFETY: SSE2 loads and stores of elements F1, F1 + 1 < N_STATE and of the two
-            // held commands.
+            // SAFETY: SSE2 loads of elements F1, F1 + 1 < N_STATE and of the two held
+            // commands, a store of elements F1, F1 + 1 < N_LINEAR of `next`.
             unsafe {
                 let f = _mm_loadu_pd(y.as_ptr().add(F1));
                 let command = _mm_loadu_pd(plant.force_command.as_ptr());
@@ -1168,13 +1184,20 @@ impl ExactStepper {
                     _mm_mul_pd(_mm_set1_pd(a), f),
                     _mm_mul_pd(_mm_set1_pd(rest), command),
                 );
-                _mm_storeu_pd(y.as_mut_ptr().add(F1), f);
+                _mm_storeu_pd(next.as_mut_ptr().add(F1), f);
             }
-            return true;
         }
-        for i in 0..2 {
-            y[F1 + i] = a * y[F1 + i] + rest * plant.force_command[i];
+        if !AVX || cfg!(not(target_arch = "x86_64")) {
+            for i in 0..2 {
+                next[F1 + i] = a * y[F1 + i] + rest * plant.force_command[i];
+            }
         }
+        if !within_bounds_of::<N_LINEAR>(&next) {
+            return false;
+        }
+        y[..N_LINEAR].copy_from_slice(&next);
+        self.exact_samples += 1;
+        self.open_samples += open as u64;
         true
     }
 }
@@ -1591,6 +1614,24 @@ mod tests {
     }
 
     #[test]
+    fn an_exact_step_that_would_leave_the_divergence_bounds_leaves_the_sample_to_rk4() {
+        // Pressing, the nip closed: exact. The C-frame (which the nip does not see: the
+        // motor's force is its state) displaced by 999 m, just within the bounds: its spring
+        // takes its speed past the bound within the sample while the nip stays as it was. The
+        // state is left as it was, for RK4 to take the sample (and report the divergence with
+        // the state before it).
+        let (_, mut sim, plant) = run_with_plant_refreshed(4000);
+        let (t, t_next) = (sim.t, sim.t + 125e-6);
+        let mut y = sim.state;
+        assert!(sim.exact.step(&plant, t, t_next, &mut y), "closed: exact");
+        let mut start = sim.state;
+        start[XP] = -999.0;
+        let mut y = start;
+        assert!(!sim.exact.step(&plant, t, t_next, &mut y));
+        assert_eq!(y, start, "untouched");
+    }
+
+    #[test]
     fn the_sine_taken_at_a_sample_instant_is_its_value_there() {
         // The oscillator states start from the sine's rotated phase at the sample instant:
         // A·sin is eval's value bit for bit, A·cos its rate / ω to round-off; anywhere else
@@ -1619,19 +1660,26 @@ mod tests {
     fn a_sine_not_refreshed_at_the_sample_instant_is_left_to_rk4() {
         // The oscillator starts from the phase `Lumped::on_sample` took at t: a plant last
         // refreshed at another instant is not stepped exactly (and the state is untouched).
-        let c = config("auto", 4, false, 1000.0, "");
-        let mut sim = Simulation::new(&c).unwrap();
-        for _ in 0..3000 {
-            sim.step_sample().unwrap();
-        }
+        let (c, sim, plant) = run_with_plant_refreshed(3000);
         let (t, t_next) = (sim.t, sim.t + 125e-6);
         let mut stepper = ExactStepper::new(&c, &sim.plant);
         let mut y = sim.state;
         assert!(!stepper.step(&sim.plant, t, t_next, &mut y));
         assert_eq!(y, sim.state);
-        let mut plant = sim.plant.clone();
-        plant.on_sample(t, sim.sample);
         assert!(stepper.step(&plant, t, t_next, &mut y));
+    }
+
+    /// The 10 Hz sine's run after `samples` samples, and a copy of its plant refreshed at the
+    /// next sample's instant (as the simulation refreshes it before the exact step).
+    fn run_with_plant_refreshed(samples: usize) -> (Config, Simulation, Lumped) {
+        let c = config("auto", 4, false, 1000.0, "");
+        let mut sim = Simulation::new(&c).unwrap();
+        for _ in 0..samples {
+            sim.step_sample().unwrap();
+        }
+        let mut plant = sim.plant.clone();
+        plant.on_sample(sim.t, sim.sample);
+        (c, sim, plant)
     }
 
     #[test]

@@ -181,6 +181,15 @@ impl Lumped {
             .any(Excitation::refresh_changes_input)
     }
 
+    /// Whether every sine's `sine_at_sample` is Some at each sample instant in [from, to] the
+    /// plant is refreshed at (`Excitation::sine_settled_over`): the exact step may skip its
+    /// checks (`Excitation::settled_sine`).
+    pub fn sines_settled_over(&self, from: f64, to: f64) -> bool {
+        self.excitations
+            .iter()
+            .all(|e| !e.is_sine() || e.sine_settled_over(from, to))
+    }
+
     /// Refresh the slowly varying parameters of the winding at sample `sample` (counted from
     /// `t0`), at its instant `t`.
     #[inline(always)]
@@ -196,8 +205,14 @@ impl Lumped {
         } else {
             self.refresh_nip(r);
         }
-        for e in &mut self.excitations {
-            e.on_sample(t, sample, &self.winding);
+        match self.excitations.as_mut_slice() {
+            // One excitation (the paper's sine): straight code, no loop.
+            [e] => e.on_sample(t, sample, &self.winding),
+            excitations => {
+                for e in excitations {
+                    e.on_sample(t, sample, &self.winding);
+                }
+            }
         }
         if let Some(d) = &mut self.drive.conventional {
             d.on_sample(t);
@@ -217,6 +232,15 @@ impl Lumped {
     /// them to reach the cache).
     #[inline]
     pub fn hold_commands(&mut self, commands: [f64; 2]) {
+        self.hold_motor_commands(commands);
+        for (i, command) in commands.into_iter().enumerate() {
+            self.follow_command(i, command);
+        }
+    }
+
+    /// `hold_commands` for the linear motor (nothing follows: no test per sample).
+    #[inline(always)]
+    pub fn hold_motor_commands(&mut self, commands: [f64; 2]) {
         #[cfg(target_arch = "x86_64")]
         {
             use core::arch::x86_64::*;
@@ -230,9 +254,6 @@ impl Lumped {
         #[cfg(not(target_arch = "x86_64"))]
         {
             self.force_command = commands;
-        }
-        for (i, command) in commands.into_iter().enumerate() {
-            self.follow_command(i, command);
         }
     }
 

@@ -12,7 +12,7 @@ use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
-use crate::exact::ExactStepper;
+use crate::exact::{ExactStepper, ONE_OSCILLATOR};
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -292,10 +292,17 @@ const STATE_BOUNDS: State = {
 /// compare per pair, one well-predicted branch.
 #[inline(always)]
 pub(crate) fn within_bounds<const N: usize>(y: &State) -> bool {
+    within_bounds_of::<N>(y.first_chunk::<N>().expect("N ≤ N_STATE"))
+}
+
+/// `within_bounds` of the first `N` state elements on their own.
+#[inline(always)]
+pub(crate) fn within_bounds_of<const N: usize>(y: &[f64; N]) -> bool {
+    const { assert!(N <= N_STATE) };
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::*;
-        // SAFETY: SSE2 (every x86-64); unaligned loads of pairs i, i + 1 < N_STATE.
+        // SAFETY: SSE2 (every x86-64); unaligned loads of pairs i, i + 1 < N ≤ N_STATE.
         unsafe {
             let abs = _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX));
             let mut ok = _mm_castsi128_pd(_mm_set1_epi64x(-1));
@@ -808,8 +815,15 @@ impl Simulation {
 
     /// Extremes by comparison (one minsd/maxsd each; a NaN delta, which the divergence check
     /// stops at, is skipped as f64::min/max skip it).
+    #[inline(always)]
     fn track_delta(&mut self, delta: f64) {
-        if self.pressing {
+        self.track_delta_with(self.pressing, delta);
+    }
+
+    /// `track_delta` where the caller knows `pressing` (the steady loop: it stays true).
+    #[inline(always)]
+    fn track_delta_with(&mut self, pressing: bool, delta: f64) {
+        if pressing {
             let s = &mut self.stats;
             s.delta_min = if delta < s.delta_min {
                 delta
@@ -1049,32 +1063,57 @@ impl Simulation {
         span: &mut Span,
         until: u64,
     ) -> Result<bool, CoreError> {
+        // One sine (the paper's plant): the exact step's columns fixed in the loop, no
+        // dispatch per sample; other plants dispatch per sample (`ExactStepper::step_with`).
+        if self.exact.columns() == ONE_OSCILLATOR {
+            self.steady_loop::<AVX, ONE_OSCILLATOR>(span, until)
+        } else {
+            self.steady_loop::<AVX, 0>(span, until)
+        }
+    }
+
+    /// `steady_samples_with`'s loop; `COLUMNS`: the exact step's base columns (0: any).
+    #[inline(always)]
+    fn steady_loop<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        span: &mut Span,
+        until: u64,
+    ) -> Result<bool, CoreError> {
         let two = self.drives.len() == 2;
         let first = self.sample;
-        let mut last = None;
+        // Whether a sample was stepped: its outputs are drive 0's (stored per sample, not held
+        // in registers across the exact step), every drive's when the loop ends.
+        let mut stepped_any = false;
         // The sample count, its instant and whether RK4 took the last sample in registers
         // (nothing the loop calls reads them from `self`), stored when the loop ends.
         let (mut sample, mut t, mut after_rk4) = (self.sample, self.t, self.input_after_rk4);
         // The drives' largest thermal estimate (`thermal_ceiling`), kept in a register too.
         let mut thermal_ceiling = self.thermal_ceiling;
+        // The instants the loop refreshes the plant at lie in [t, t_last] (sample until − 1 at
+        // most): the sines' checks of the exact step decided once for all of them.
+        let last_sample = until.saturating_sub(1).min(i64::MAX as u64) as i64 as f64;
+        let t_last = (self.plant.t0 + last_sample * self.sample_time).max(t);
+        let settled = self.plant.sines_settled_over(t, t_last);
         let result = loop {
             self.plant.on_sample(t, sample);
             span.inputs.drive.position = self.state[XS] - self.state[XP];
-            let Some(stepped) = self.drives[0].step_pressing_steady(&span.inputs) else {
+            // Drive 0 stands for both (identical drives); indexed once per sample.
+            let drive = &mut self.drives[0];
+            let Some(stepped) = drive.step_pressing_steady(&span.inputs) else {
                 break Ok(true);
             };
             let out = stepped.drive;
-            // Drive 0 stands for both (identical drives).
-            thermal_ceiling = thermal_ceiling.max(self.drives[0].controller().thermal_estimate());
+            thermal_ceiling = thermal_ceiling.max(drive.controller().thermal_estimate());
             // The linear motor's command (`DriveModel::command`); not limited, no error, still
-            // Pressing (the straight path).
+            // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
             let command = out.force_command;
             if two {
-                self.plant.hold_commands([command; 2]);
+                self.plant.hold_motor_commands([command; 2]);
             } else {
-                self.plant.hold_command(0, command);
+                self.plant.force_command[0] = command;
             }
-            last = Some(out);
+            copy_outputs(&out, &mut self.last_outputs[0]);
+            stepped_any = true;
             if span.ideal_current_loop {
                 // The force state is the command (as `sample_of_span`: each drive's).
                 self.state[F1] = command;
@@ -1084,38 +1123,45 @@ impl Simulation {
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
             let t_start = t;
-            // The linear motor's plant changes its ten states only (the drive states stay 0).
-            let before: [f64; N_LINEAR] = *self.state.first_chunk().expect("N_LINEAR < N_STATE");
             // As `next_sample_instant`.
             let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
-            if self
-                .exact
-                .step_with::<AVX>(&self.plant, t_start, t_next, &mut self.state)
-            {
+            let (plant, y) = (&self.plant, &mut self.state);
+            let exact = if COLUMNS == 0 {
+                self.exact
+                    .step_with::<AVX>(plant, t_start, t_next, y, settled)
+            } else {
+                self.exact
+                    .step_sized::<AVX, COLUMNS>(plant, t_start, t_next, y, settled)
+            };
+            if exact {
                 // `after_exact_sample` without a surface excitation.
                 let none = ExcitationValues::default();
                 self.delta = self.plant.event(t_next, &self.state, &none);
-                self.track_delta(self.delta);
+                // Pressing (`steady_entry`), as it stays in the loop.
+                self.track_delta_with(true, self.delta);
                 after_rk4 = false;
             } else {
+                // The exact step stores a state within the bounds only (`ExactStepper::step`):
+                // RK4's is checked, the state before it kept for the error.
+                let before = self.state;
                 self.rk4_sample(span, reuse, t_start, t_next);
                 after_rk4 = true;
+                if !within_bounds::<N_LINEAR>(&self.state) {
+                    // Taken (not counted: `step_span`), as every sample below.
+                    (sample, t) = (sample + 1, t_next);
+                    self.store_outputs(stepped_any);
+                    break Err(self.diverged(t_start, &before));
+                }
             }
             sample += 1;
             t = t_next;
-            if !within_bounds::<N_LINEAR>(&self.state) {
-                self.store_outputs(last);
-                let mut state = self.state;
-                state[..N_LINEAR].copy_from_slice(&before);
-                break Err(self.diverged(t_start, &state));
-            }
             if sample >= until {
                 break Ok(false);
             }
         };
         (self.sample, self.t, self.input_after_rk4) = (sample, t, after_rk4);
         self.thermal_ceiling = thermal_ceiling;
-        self.store_outputs(last);
+        self.store_outputs(stepped_any);
         self.exact.steady_samples += self.sample - first;
         result
     }
@@ -1149,12 +1195,12 @@ impl Simulation {
         span.steady & !record & self.pressing & self.loaded
     }
 
-    /// The drives' outputs of the last steady sample, if any, as every drive's.
+    /// Drive 0's outputs of the last steady sample, if one was stepped, as every drive's.
     #[inline(always)]
-    fn store_outputs(&mut self, last: Option<DriveOutputs>) {
-        if let Some(out) = last {
-            for o in &mut self.last_outputs {
-                copy_outputs(&out, o);
+    fn store_outputs(&mut self, stepped: bool) {
+        if let (true, [first, rest @ ..]) = (stepped, &mut self.last_outputs[..]) {
+            for o in rest {
+                copy_outputs(first, o);
             }
         }
     }

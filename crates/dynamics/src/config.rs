@@ -655,7 +655,7 @@ impl Config {
             t.threads <= MAX_THREADS,
             "time.threads",
             t.threads as f64,
-            "[0, 64] (0: the available cores, 1: sequential)",
+            &format!("[0, {MAX_THREADS}] (0: the available cores, 1: sequential)"),
         )?;
         check(
             self.record.every >= 1,

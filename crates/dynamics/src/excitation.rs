@@ -668,16 +668,7 @@ impl Excitation {
     /// other shapes.
     #[inline]
     pub fn sine_at_sample(&self, t: f64) -> Option<(f64, f64)> {
-        let at_sample = t == self.t_sample && t >= self.start && t < self.stop;
-        match self.shape {
-            Shape::Sine {
-                amplitude, fade_in, ..
-            } if at_sample && self.period.is_finite() && t - self.start >= fade_in => {
-                let (s, c) = self.sample_sin_cos;
-                Some((amplitude * s, amplitude * c))
-            }
-            _ => None,
-        }
+        (t == self.t_sample && self.sine_settled_over(t, t)).then(|| self.settled_sine())
     }
 
     /// Whether `sine_at_sample(t)` is Some at every sample instant t in [from, to] the

@@ -219,6 +219,20 @@ impl Lumped {
         }
     }
 
+    /// The commands held before the first sample of a run started in `state`: the linear
+    /// motor's force states (its current loop settled), a conventional drive's share of the
+    /// set force `force_share` (N).
+    pub fn hold_initial_commands(&mut self, state: &State, force_share: f64) {
+        for i in 0..2 {
+            let command = if self.drive.exact_steppable() {
+                state[F1 + i]
+            } else {
+                force_share
+            };
+            self.hold_command(i, command);
+        }
+    }
+
     /// Hold drive `i`'s command (N) over the sample; a spindle's extension target follows
     /// (the extension that presses with it in static equilibrium, retreating with the roll).
     #[inline]

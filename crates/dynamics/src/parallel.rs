@@ -21,7 +21,7 @@ use std::time::Duration;
 use crate::config::{Config, ExcitationConfig};
 use crate::error::CoreError;
 use crate::operation::InitialState;
-use crate::simulation::{schedule_sample, Simulation};
+use crate::simulation::Simulation;
 
 /// A continuous state at a join is accepted within this fraction of its scale (measured on
 /// the two-hour paper winding: the plant converges to 1e-14 of its scale, round-off of the
@@ -209,12 +209,9 @@ pub fn run_planned(
     let done: Vec<AtomicU64> = (0..p).map(|_| AtomicU64::new(0)).collect();
     // A segment whose warm-up holds a schedule entry (or starts at one) is refused at once:
     // the convergence was measured under steady set points.
-    let scheduled = |start: u64, join: u64| {
-        c.schedule.iter().any(|e| {
-            let k = schedule_sample(e.time, c.time.start, c.time.sample_time).max(0) as u64;
-            k >= start && k <= join
-        })
-    };
+    let scheduled: Vec<bool> = (0..p - 1)
+        .map(|i| first.schedule_acts_within(plan.starts[i], plan.joins[i]))
+        .collect();
     let slowest = |done: &[AtomicU64]| {
         done.iter()
             .zip(&work)
@@ -227,7 +224,7 @@ pub fn run_planned(
             .map(|i| {
                 let bounds = (plan.starts[i - 1], plan.joins[i - 1], ends[i]);
                 let (abort, done) = (&abort, &done[i]);
-                (!scheduled(bounds.0, bounds.1))
+                (!scheduled[i - 1])
                     .then(|| scope.spawn(move || segment(c, bounds, chunk, abort, done)))
             })
             .collect();

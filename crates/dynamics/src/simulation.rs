@@ -526,14 +526,7 @@ impl Simulation {
         let span = c.time.end - t0;
         let n_samples = (span / c.time.sample_time).round() as u64;
         let mut plant = plant;
-        for i in 0..2 {
-            let command = if plant.drive.exact_steppable() {
-                state[F1 + i]
-            } else {
-                set_points.force_set / count as f64
-            };
-            plant.hold_command(i, command);
-        }
+        plant.hold_initial_commands(&state, set_points.force_set / count as f64);
         let delta = plant.event(t0, &state, &plant.input(t0));
         let recorder = Recorder::new(&c.record, t0, c.time.sample_time, n_samples);
         let exact = ExactStepper::new(c, &plant);
@@ -658,14 +651,7 @@ impl Simulation {
                 sim.set_points.damping_constant * share,
             );
         }
-        for i in 0..2 {
-            let command = if sim.plant.drive.exact_steppable() {
-                y[F1 + i]
-            } else {
-                force * share
-            };
-            sim.plant.hold_command(i, command);
-        }
+        sim.plant.hold_initial_commands(&y, force * share);
         sim.state = y;
         let delta = sim.plant.event(t, &y, &sim.plant.input(t));
         sim.delta = delta;
@@ -839,6 +825,11 @@ impl Simulation {
         if let Some(ev) = &mut self.open_event {
             ev.min_delta = ev.min_delta.min(delta);
         }
+    }
+
+    /// Whether a schedule entry acts at a sample in [from, to] (a split run's warm-up).
+    pub(crate) fn schedule_acts_within(&self, from: u64, to: u64) -> bool {
+        self.schedule.iter().any(|(k, _)| (from..=to).contains(k))
     }
 
     /// The sample of the next schedule entry or command still to act (`u64::MAX`: none).

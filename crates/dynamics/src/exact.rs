@@ -1100,7 +1100,8 @@ impl ExactStepper {
         let (base, correction) = if open {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
-            mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
+            let forces = mill_roll_forces(plant, &z, &mill_force);
+            mill_correction(plant, m, &mut z, forces, [0.0; 3], &mill_force);
             // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc):
             // below the level −BOUNCE_TOLERANCE the RK4 stepper locates crossings through, with
             // the closed bound's margin for the round-off of δ and the correction's rest, no
@@ -1137,13 +1138,14 @@ impl ExactStepper {
             let p = &m.parameters;
             let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
             let d = [delta, rate, accel, jerk];
-            let [accel, jerk] = derivatives_at_sample(plant, m, &z, d, &mill_force);
+            let forces = mill_roll_forces(plant, &z, &mill_force);
+            let [accel, jerk] = derivatives_at_sample(plant, m, forces, d);
             let d = [delta, rate, accel, jerk];
             for i in 0..3 {
-                z[C_NIP + i] = dk * d[i] + db * d[i + 1];
+                z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
             }
-            let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
-            mill_correction(plant, m, &mut z, nip, &mill_force);
+            let nip = [0, 1, 2].map(|i| b.mul_add(d[i + 1], k * d[i]));
+            mill_correction(plant, m, &mut z, forces, nip, &mill_force);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin
             // covers the round-off of δ and the rest of the parameter correction.
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
@@ -1216,6 +1218,18 @@ fn multisine_terms(oscillators: &[Oscillator], t: f64, z: &mut Row) {
     }
 }
 
+/// The parts of F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc, the net force on the mill roll, and
+/// of its rate that do not depend on the nip: (F_exc − C_W·x_w − b_W·v_w, F_exc' − C_W·v_w),
+/// products fused into their sums (one rounding each).
+#[inline(always)]
+fn mill_roll_forces(plant: &Lumped, z: &[f64; NC], mill_force: &[f64; 3]) -> (f64, f64) {
+    let (x, v) = (z[XW], z[VW]);
+    (
+        (-plant.b_w).mul_add(v, (-plant.c_w).mul_add(x, mill_force[0])),
+        (-plant.c_w).mul_add(v, mill_force[1]),
+    )
+}
+
 /// δ'' and δ''' at the sample instant at this sample's parameters from `d` = (δ, δ', δ'', δ''')
 /// of Φ's A, to first order in the change ΔA since Φ. ΔA changes only the accelerations
 /// (d·ΔA = 0): Δa_W = −ΔF/M_W + Δ(1/M_W)·F_W and Δa_CW = ΔF/M_CW for the nip force change
@@ -1223,52 +1237,49 @@ fn multisine_terms(oscillators: &[Oscillator], t: f64, z: &mut Row) {
 /// Δδ''' = d·A²·ΔA·z + d·A·ΔA·A·z = δ''_{v_W}·Δa_W + δ''_{v_CW}·Δa_CW + (the same change of
 /// the rates: ΔF' = ΔC·δ' + Δb·δ'', F_W'), δ''_{v} the coefficients of v_W and v_CW in
 /// Φ's δ'' row. Left out, the correction leaves 1.4·ε² of a sample's change instead of
-/// 1.5e-8·ε (unit test).
+/// 1.5e-8·ε (unit test). `forces`: `mill_roll_forces`. Products fused into their sums.
 #[inline(always)]
-fn derivatives_at_sample(
-    plant: &Lumped,
-    m: &Step,
-    z: &Row,
-    d: [f64; 4],
-    mill_force: &[f64; 3],
-) -> [f64; 2] {
+fn derivatives_at_sample(plant: &Lumped, m: &Step, forces: (f64, f64), d: [f64; 4]) -> [f64; 2] {
     let p = &m.parameters;
     let (k, b) = (plant.k_cw, plant.b_cw);
     let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
     let (mu_w, mu_cw) = (plant.inverse_mass[0], plant.inverse_mass[1]);
     let mu_change = mu_w - m.inverse_mill_roll_mass;
-    // F_W and its rate (as `mill_correction`).
-    let f_w = -plant.c_w * z[XW] - plant.b_w * z[VW] - (k * d[0] + b * d[1]) + mill_force[0];
-    let f_w_rate =
-        -plant.c_w * z[VW] - plant.b_w * mu_w * f_w - (k * d[1] + b * d[2]) + mill_force[1];
-    let change = |force: f64, f_w: f64| (-mu_w * force + mu_change * f_w, mu_cw * force);
-    let (a_w, a_cw) = change(dk * d[0] + db * d[1], f_w);
-    let (rate_w, rate_cw) = change(dk * d[1] + db * d[2], f_w_rate);
+    // F_W and its rate (F_W' = F_exc' − C_W·v_w − b_W·a_w − F_nip', a_w = F_W/M_W).
+    let f_w = (-b).mul_add(d[1], (-k).mul_add(d[0], forces.0));
+    let f_w_rate = (-b).mul_add(
+        d[2],
+        (-k).mul_add(d[1], (-plant.b_w * mu_w).mul_add(f_w, forces.1)),
+    );
+    let change = |force: f64, f_w: f64| (mu_change.mul_add(f_w, -mu_w * force), mu_cw * force);
+    let (a_w, a_cw) = change(db.mul_add(d[1], dk * d[0]), f_w);
+    let (rate_w, rate_cw) = change(db.mul_add(d[2], dk * d[1]), f_w_rate);
     let row = |j: usize| m.derivatives[j].0[0];
     [
         d[2] + (a_w - a_cw),
-        d[3] + (row(VW) * a_w + row(VCW) * a_cw + (rate_w - rate_cw)),
+        d[3] + row(VCW).mul_add(a_cw, row(VW).mul_add(a_w, rate_w - rate_cw)),
     ]
 }
 
 /// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
-/// the sample instant, F_W = −C_W·x_w − b_W·v_w − F_nip + F_exc the net force on the mill
-/// roll, `nip` the nip force's derivatives 0..2 (0 while open), a_w = F_W/M_W.
+/// the sample instant, `forces` from `mill_roll_forces`, `nip` the nip force's derivatives
+/// 0..2 (0 while open), a_w = F_W/M_W. Products fused into their sums.
 #[inline(always)]
 fn mill_correction(
     plant: &Lumped,
     m: &Step,
     z: &mut [f64; NC],
+    forces: (f64, f64),
     nip: [f64; 3],
     mill_force: &[f64; 3],
 ) {
     let mu = plant.inverse_mass[0];
     let inverse_mass_change = mu - m.inverse_mill_roll_mass;
     if inverse_mass_change != 0.0 {
-        let (x, v) = (z[XW], z[VW]);
-        let f0 = -plant.c_w * x - plant.b_w * v - nip[0] + mill_force[0];
-        let f1 = -plant.c_w * v - plant.b_w * mu * f0 - nip[1] + mill_force[1];
-        let f2 = -plant.c_w * mu * f0 - plant.b_w * mu * f1 - nip[2] + mill_force[2];
+        let (c, b) = (-plant.c_w * mu, -plant.b_w * mu);
+        let f0 = forces.0 - nip[0];
+        let f1 = b.mul_add(f0, forces.1) - nip[1];
+        let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
         for (i, f) in [f0, f1, f2].into_iter().enumerate() {
             z[C_MILL + i] = inverse_mass_change * f;
         }

@@ -394,3 +394,31 @@ def test_a_local_worker_killed_mid_study_loses_cases_a_rerun_finishes(tmp_path):
     table = pd.read_parquet(out / "study.parquet")
     assert sorted(table["index"]) == list(range(24)) and (table["status"] == "ok").all()
     assert all(_chunk_files(out)[n] == t for n, t in done.items())  # none rewritten
+
+
+def test_a_study_of_split_runs_starts_no_more_threads_than_there_are_cores(tmp_path):
+    from contactroll.study.cases import case_threads
+    from contactroll.study.pool import default_workers, workers_for
+
+    # Each case split over k threads: the cores shared out among whole cases.
+    assert workers_for(1, available=8) == 8
+    assert workers_for(2, available=8) == 4
+    assert workers_for(3, available=8) == 2
+    assert workers_for(0, available=8) == 1  # 0: each case takes every core
+    assert workers_for(4, available=2) == 1
+    one = _study(
+        tmp_path,
+        '[[parameter]]\nname = "drive.damping_constant"\nvalues = ["2000 N*s/m", "5 kN*s/m"]\n',
+        name="one.toml",
+    )
+    assert case_threads(load_study(one)) == 1
+    varied = _study(
+        tmp_path, '[[parameter]]\nname = "time.threads"\nvalues = [1, 2]\n', name="varied.toml"
+    )
+    study = load_study(varied)
+    assert case_threads(study) == 2
+    summary = run_study(study, tmp_path / "out", progress=False)
+    assert summary["ok"] == 2
+    n = workers_for(2)
+    assert n == max(1, default_workers() // 2)
+    assert summary["where"] == ("this process" if n == 1 else f"{n} local processes")

@@ -11,12 +11,23 @@ import numpy as np
 
 from .spec import Study, StudyParameter
 
-__all__ = ["study_cases", "case_id"]
+__all__ = ["study_cases", "case_id", "case_threads"]
 
 
 def case_id(index: int) -> str:
     """The name of case ``index`` in the study folder (``case-000042``)."""
     return f"case-{index:06d}"
+
+
+def case_threads(study: Study) -> int:
+    """The most threads one case of the study splits its run over (``time.threads``, the
+    base scenario's or the values a parameter gives it; 0: all cores)."""
+    asked = [study.scenario.to_core_config()["time"].get("threads", 1)]
+    for p in study.parameters:
+        if p.name == "time.threads":
+            asked += list(p.values) if p.values is not None else [p.low, p.high]
+    threads = [int(t) for t in asked if t is not None]
+    return 0 if 0 in threads else max(threads)
 
 
 def _from_unit(p: StudyParameter, u: np.ndarray) -> list[float]:

@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-__all__ = ["Pool", "LostTask", "default_workers"]
+__all__ = ["Pool", "LostTask", "default_workers", "workers_for"]
 
 
 class LostTask(RuntimeError):
@@ -28,6 +28,15 @@ def default_workers() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def workers_for(threads_per_task: int, available: int | None = None) -> int:
+    """Local workers whose tasks each run ``threads_per_task`` threads (a scenario's
+    ``time.threads``; 0: all cores) within the ``available`` cores (default: all of them),
+    so that a study of split runs does not start more threads than there are cores."""
+    cores = default_workers() if available is None else max(1, available)
+    per_task = cores if threads_per_task <= 0 else threads_per_task
+    return max(1, cores // per_task)
 
 
 def _in_worker() -> bool:

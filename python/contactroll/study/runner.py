@@ -10,10 +10,10 @@ from pathlib import Path
 from typing import Any
 
 from .case import FAILED, run_chunk
-from .cases import study_cases
+from .cases import case_threads, study_cases
 from .metrics import metric_columns
 from .patch import plan_cases
-from .pool import LostTask, Pool
+from .pool import LostTask, Pool, workers_for
 from .progress import Progress
 from .spec import Study
 from .store import StudyFolder
@@ -46,7 +46,8 @@ def run_study(
     out : path
         The study folder (``study.parquet``, ``study.json``, ``cases/``).
     workers : int, optional
-        Local processes (default all cores); ignored with ``scheduler``.
+        Local processes (default: all cores, or as many as leave each case the threads its
+        ``time.threads`` splits it over); ignored with ``scheduler``.
     scheduler : str, optional
         A Dask scheduler's address: the cases run on its workers.
     chunk : int, optional
@@ -74,6 +75,8 @@ def run_study(
     cases = study_cases(study)
     finished = folder.finished()
     pending = [(i, c) for i, c in enumerate(cases) if i not in finished]
+    if workers is None and scheduler is None:
+        workers = workers_for(case_threads(study))
     counts = {"ok": 0, "failed": 0, "lost": 0}
     where = "nothing to run"
     with Pool(workers, scheduler) as pool:  # a scheduler that does not answer: nothing written

@@ -878,6 +878,42 @@ impl Excitation {
         }
     }
 
+    /// The first instant in (t, t_end] at which its value may jump: its start or stop, a
+    /// pulse's end, a rectangle's switching; None if none. t and t_end lie within the sample
+    /// it was refreshed at last (`on_sample`): a rectangle's switching instants come from τ
+    /// there, as `eval` computes them (to a few ulps of t).
+    pub fn jump_within(&self, t: f64, t_end: f64) -> Option<f64> {
+        let within = |tj: f64| t < tj && tj <= t_end;
+        let mut first = [self.start, self.stop]
+            .into_iter()
+            .filter(|&tj| within(tj))
+            .fold(f64::INFINITY, f64::min);
+        match self.shape {
+            Shape::Pulse { duration, .. } if within(self.start + duration) => {
+                first = first.min(self.start + duration);
+            }
+            Shape::Rectangle {
+                frequency, duty, ..
+            } if self.period.is_finite() && t_end > self.start && t < self.stop => {
+                // τ of t and t_end as `eval` takes it, the switching at τ = (k + duty)/f and
+                // (k + 1)/f (k whole periods).
+                let tau_at = |x: f64| self.tau_sample + (x - self.t_sample);
+                let (low, high) = (tau_at(t.max(self.start)), tau_at(t_end));
+                let k = (frequency * low).floor();
+                for cycle in [k - 1.0, k, k + 1.0] {
+                    for edge in [duty, 1.0] {
+                        let tau = (cycle + edge) / frequency;
+                        if tau > low && tau <= high {
+                            first = first.min(self.t_sample + (tau - self.tau_sample));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+        first.is_finite().then_some(first).filter(|&tj| within(tj))
+    }
+
     /// Whether it starts or stops in (t, t_next]: its value or rate jumps inside the sample
     /// or at its end (where `eval` gives the value after the jump), which neither an
     /// oscillator nor a hold over the sample follows.

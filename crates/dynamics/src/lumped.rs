@@ -320,6 +320,16 @@ impl Lumped {
         y
     }
 
+    /// The first instant in (t, t_end] at which an excitation's value may jump
+    /// (`Excitation::jump_within`): RK4 splits its step there.
+    #[inline]
+    pub fn jump_within(&self, t: f64, t_end: f64) -> Option<f64> {
+        self.excitations
+            .iter()
+            .filter_map(|e| e.jump_within(t, t_end))
+            .reduce(f64::min)
+    }
+
     /// The nip stiffness and damping at radius `r` inside the cached segment:
     /// Table::eval_from's expression on its operands, the same bits.
     #[inline(always)]

@@ -21,6 +21,13 @@ use crate::operation::{state_machine_params, InitialState};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, substep_spans, Crossings, System};
 
+/// Relative distance (of |t| + T) before and after an excitation's jump at which RK4's
+/// pieces around it end and start (`Simulation::rk4_sample`): many ulps of t, so that the
+/// values taken there are those before and after the jump whatever the round-off of its
+/// instant (~1e-11 s at 7200 s), and little enough that the piece across it, taken with the
+/// value after, leaves ~1e-15 of the jump's effect over a sample.
+const JUMP_MARGIN: f64 = 1e-14;
+
 /// Round-off band of the penetration (m, 1 pm, far below encoder resolution and film
 /// roughness). Three states: pressing (delta > tol), touching (|delta| ≤ tol), open
 /// (delta < −tol). Bouncing is open after the first touch; the stepper locates the passages
@@ -1241,7 +1248,13 @@ impl Simulation {
     }
 
     /// The plant over the sample by RK4 with located crossings (`reuse`: the excitation at
-    /// the sample instant is `input_at_sample`).
+    /// the sample instant is `input_at_sample`). A jump of an excitation's value inside a
+    /// substep (`Lumped::jump_within`: a step's or a rectangle's switching, a pulse, a sine
+    /// starting at a non-zero value) splits it there: RK4 goes up to `JUMP_MARGIN` before it
+    /// with the value before, and on from there with the value after, so that no stage
+    /// straddles the jump (integrated across, the step would be first order in it); a jump
+    /// of the surface offset that carries δ across the contact level is a crossing at the
+    /// jump.
     #[inline]
     fn rk4_sample(&mut self, span: &Span, reuse: bool, t_start: f64, t_next: f64) {
         let h = self.sample_time / self.substeps as f64;
@@ -1250,43 +1263,75 @@ impl Simulation {
             _ => self.plant.input(t_start),
         };
         for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
-            // The new state is stored at once (the crossings' bookkeeping below does not
-            // read it): no whole-state copies per substep.
-            let (g, u1) = if span.linear_motor {
-                // The linear motor on its ten states (LinearMotorPlant); the drive states
-                // stay 0.
-                let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
-                let plant = LinearMotorPlant(&self.plant);
-                let (y10, g, u1) =
-                    step_located(&plant, t, y, self.delta, &u, t_end, &mut self.crossings);
-                self.state[..N_LINEAR].copy_from_slice(&y10);
-                (g, u1)
-            } else {
-                let (y, g, u1) = step_located(
-                    &self.plant,
-                    t,
-                    &self.state,
-                    self.delta,
-                    &u,
-                    t_end,
-                    &mut self.crossings,
-                );
-                self.state = y;
-                (g, u1)
-            };
-            u = u1;
-            if !self.crossings.is_empty() {
-                let crossings = self.crossings;
-                for c in crossings.iter() {
-                    self.track_delta(-BOUNCE_TOLERANCE);
-                    self.on_crossing(c.time, c.rising);
+            // Jumps are searched in (from, t_end], the step goes on from t.
+            let (mut t, mut from) = (t, t);
+            while let Some(jump) = self.plant.jump_within(from, t_end) {
+                let margin = JUMP_MARGIN * (jump.abs() + self.sample_time);
+                let before = jump - margin;
+                if before > t {
+                    self.rk4_piece(span, t, before, &u);
+                    t = before;
                 }
+                u = self.plant.input(jump + margin);
+                let g = self.plant.event(t, &self.state, &u);
+                let level = self.crossings.level;
+                if (self.delta > level) != (g > level) {
+                    self.track_delta(-BOUNCE_TOLERANCE);
+                    self.on_crossing(jump, g > level);
+                }
+                self.delta = g;
+                self.track_delta(g);
+                from = jump;
             }
-            self.delta = g;
-            self.track_delta(g);
+            u = self.rk4_piece(span, t, t_end, &u);
         }
         self.input_at_sample = Some(u);
         self.input_after_rk4 = true;
+    }
+
+    /// One RK4 step of the plant from t to `t_end` (`u` the excitation at t) with its
+    /// crossings located and δ tracked; the excitation at `t_end`.
+    #[inline]
+    fn rk4_piece(
+        &mut self,
+        span: &Span,
+        t: f64,
+        t_end: f64,
+        u: &ExcitationValues,
+    ) -> ExcitationValues {
+        // The new state is stored at once (the crossings' bookkeeping below does not read
+        // it): no whole-state copies per substep.
+        let (g, u1) = if span.linear_motor {
+            // The linear motor on its ten states (LinearMotorPlant); the drive states stay 0.
+            let y: &[f64; N_LINEAR] = self.state[..N_LINEAR].try_into().unwrap();
+            let plant = LinearMotorPlant(&self.plant);
+            let (y10, g, u1) =
+                step_located(&plant, t, y, self.delta, u, t_end, &mut self.crossings);
+            self.state[..N_LINEAR].copy_from_slice(&y10);
+            (g, u1)
+        } else {
+            let (y, g, u1) = step_located(
+                &self.plant,
+                t,
+                &self.state,
+                self.delta,
+                u,
+                t_end,
+                &mut self.crossings,
+            );
+            self.state = y;
+            (g, u1)
+        };
+        if !self.crossings.is_empty() {
+            let crossings = self.crossings;
+            for c in crossings.iter() {
+                self.track_delta(-BOUNCE_TOLERANCE);
+                self.on_crossing(c.time, c.rising);
+            }
+        }
+        self.delta = g;
+        self.track_delta(g);
+        u1
     }
 
     fn record(&mut self, e: &ExcitationValues) {
@@ -1587,6 +1632,66 @@ pub(crate) mod tests {
     pub(crate) fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
         let i = COLUMNS.iter().position(|c| *c == name).unwrap();
         &sim.recorder.data[i]
+    }
+
+    /// An excitation whose value jumps inside a sample: a 500 N step on the contact roll
+    /// switching 60 µs into one, a 300 N rectangle at 150 Hz (duty 0.37) switching every few
+    /// samples anywhere in them, and a 20 µm surface step (δ jumps, the contact-roll side
+    /// follows it). Against a converged run (RK4, 256 substeps, split at the same jumps),
+    /// RK4 with 4 substeps leaves its own error: integrated across the jumps it was first
+    /// order in them (2.1e-5 of x_cw's range for the step, 4 substeps).
+    #[test]
+    fn an_excitation_jump_inside_a_sample_is_stepped_to_rk4_accuracy() {
+        let cases = [
+            r#"{"kind": "step", "target": "contact_roll", "amplitude": 500.0, "start": 10.20006}"#,
+            r#"{"kind": "rectangle", "target": "contact_roll", "amplitude": 300.0,
+                "frequency": 150.0, "duty": 0.37, "start": 10.10004}"#,
+            r#"{"kind": "step", "target": "surface", "amplitude": 2e-5, "start": 10.50003}"#,
+        ];
+        for excitation in cases {
+            let run_with = |substeps: usize| {
+                let mut c = config(&format!(r#", "excitation": [{excitation}]"#), "");
+                (c.time.substeps, c.time.stepper) = (substeps, "rk4".into());
+                run(&c)
+            };
+            let (sim, reference) = (run_with(4), run_with(256));
+            for name in ["x_cw", "delta"] {
+                let (a, r) = (column(&sim, name), column(&reference, name));
+                let range = r.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
+                    - r.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+                let error = a
+                    .iter()
+                    .zip(r)
+                    .fold(0.0f64, |m, (a, r)| m.max((a - r).abs()));
+                assert!(
+                    error <= 1e-8 * range,
+                    "{excitation}: {name} deviates by {:.1e} of its range",
+                    error / range
+                );
+            }
+        }
+    }
+
+    /// A surface step deeper than the penetration opens the nip at the jump itself: the
+    /// bounce starts there (not somewhere in the substep's stages across it).
+    #[test]
+    fn a_surface_jump_that_opens_the_nip_starts_the_bounce_at_the_jump() {
+        let excitation = r#", "excitation": [{"kind": "step", "target": "surface",
+            "amplitude": -2e-3, "start": 10.50003, "stop": 10.50103}]"#;
+        let mut c = config(excitation, "");
+        c.time.stepper = "rk4".into();
+        let sim = run(&c);
+        let first = sim.events.first().expect("the nip opened");
+        assert!(
+            (first.t_start - 10.50003).abs() < 1e-12,
+            "{}",
+            first.t_start
+        );
+        assert!(
+            first.t_end > 10.501 && first.t_end < 10.5012,
+            "{}",
+            first.t_end
+        );
     }
 
     #[test]

@@ -19,24 +19,34 @@
 //! Safety (when the exact step may be taken): with g± = C·δ ∓ b·δ' the nip is closed and the
 //! clamp of `contact::nip_force` inactive over the whole sample iff g+ > 0 and g− > 0 on
 //! [0, T]. Both are linear functionals of z, analytic in time:
-//! `g(s) = g(0) + g'(0)·s + Σ_{n≥2} c·Aⁿ·z(0)·sⁿ/n!`, so on [0, T]
-//! `g(s) ≥ g(0) + min(0, g'(0)·T) − Σ_{n≥2} |c·Aⁿ|·|z(0)|·Tⁿ/n!`, the last sum a row vector
-//! precomputed with the matrices. A lift-off that opens and closes within one sample makes
-//! g dip below zero in between, which this lower bound cannot miss; such samples, and every
-//! sample in which an excitation that is not a sine or a step acts (or one starts or stops),
-//! go to the RK4 stepper with located events. Force ripple is nonlinear: never exact.
+//! `g(s) = g(0) + g'(0)·s + g''(0)·s²/2 + Σ_{n≥3} c·Aⁿ·z(0)·sⁿ/n!`, the first three known at
+//! the sample instant (g'' = C·δ'' ∓ b·δ''', from the rows of δ'' and δ''' over z), so on
+//! [0, T] `g(s) ≥ min_{[0,T]} (g(0) + g'(0)·s + g''(0)·s²/2) − Σ_{n≥3} |c·Aⁿ|·|z(0)|·Tⁿ/n!`:
+//! the parabola's exact minimum (at its vertex if that lies inside the sample, else at an
+//! end) less the remainder, a row vector precomputed with the matrices (taken twice, with
+//! margins for round-off and the parameter correction's rest, argued in `step_sized`). The
+//! remainder sums its terms per component in absolute value, far above the true one where
+//! big terms of c·Aⁿ·z cancel; from n = 3 on that costs orders less than from n = 2 (the
+//! bound before: a tenth of the samples that stay clear of a crossing passed it, now nearly
+//! all; unit test). A lift-off that opens and closes within one sample makes g dip below
+//! zero in between, which this lower bound cannot miss; such samples, and every sample in
+//! which an excitation that is not a sine or a step acts (or one starts or stops), go to the
+//! RK4 stepper with located events. So do the samples in which the clamp acts (b·|δ'| ≥ C·δ:
+//! F = 0 or 2·C·δ), about four on either side of every lift-off and touch-down of the
+//! bouncing roll. Force ripple is nonlinear: never exact.
 //!
 //! The open nip (free flight, the roll bouncing): for δ ≤ 0 `contact::nip_force` is 0, so the
 //! plant is the same augmented system with C_CW = b_CW = 0, a second Φ that depends on M_W
 //! (and the steps acting) only. A sample starting open (δ(0) ≤ 0) is stepped with it when δ
 //! stays below the level −BOUNCE_TOLERANCE through which the RK4 stepper locates the
 //! crossings, over the whole sample: with d the row of δ,
-//! `δ(s) ≤ δ(0) + max(0, δ'(0)·T) + Σ_{n≥2} |d·Aⁿ|·|z(0)|·Tⁿ/n!` on [0, T], the last sum a
-//! row precomputed as for the closed nip. A touch-down that opens again inside the sample
-//! lifts δ above the level in between, which this upper bound cannot miss; such samples and
-//! those of a touch-down go to RK4 with located events, which keeps every bounce event and its
-//! times. The bounce's min_delta then comes from the sample instants of the flight (see
-//! `step_sized`).
+//! `δ(s) ≤ max_{[0,T]} (δ(0) + δ'(0)·s + δ''(0)·s²/2) + Σ_{n≥3} |d·Aⁿ|·|z(0)|·Tⁿ/n!` on
+//! [0, T] (δ'' of the open Φ plus the mill roll's Δ(1/M_W)·F_W: the plant's own), the last
+//! sum a row precomputed as for the closed nip. A touch-down that opens again inside the
+//! sample lifts δ above the level in between, which this upper bound cannot miss; such
+//! samples and those of a touch-down go to RK4 with located events, which keeps every bounce
+//! event and its times. The bounce's min_delta then comes from the sample instants of the
+//! flight (see `step_sized`).
 //!
 //! The winding: M_W, C_CW(R_W) and b_CW(R_W) change over hours. Φ is recomputed (matrix
 //! exponential) when one of them has moved by more than `PARAMETER_TOLERANCE` (relative) from
@@ -265,8 +275,8 @@ struct Column([f64; 8]);
 struct Pair([f64; 2]);
 
 /// The matrices of one parameter set: Φ's mechanical rows column-major over the compact z,
-/// the rows giving δ'' and δ''' from the base (column-major too), and the row bounding the
-/// series remainder.
+/// the rows giving δ'' and δ''' from the base (column-major too) and from the correction
+/// inputs, and the row bounding the series remainder.
 #[derive(Clone, Debug)]
 struct Step {
     parameters: Parameters,
@@ -274,6 +284,8 @@ struct Step {
     range: Band,
     columns: [Column; NC],
     derivatives: [Pair; NB],
+    /// δ'' and δ''' per correction input (their share in the bound's parabola).
+    correction_derivatives: [Pair; N_CORRECTION],
     tail: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
@@ -819,6 +831,7 @@ impl ExactStepper {
             range: p.range(self.tolerance),
             columns: [Column([0.0; 8]); NC],
             derivatives: [Pair([0.0; 2]); NB],
+            correction_derivatives: [Pair([0.0; 2]); N_CORRECTION],
             tail: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
@@ -838,9 +851,13 @@ impl ExactStepper {
                 step.derivatives[j].0 = [accel[zj], jerk[zj]];
             }
         }
-        // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
-        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T. Open: the bound of δ itself, Σ_{n≥2} |d·Aⁿ|·Tⁿ/n!
-        // (weights 1 and 0).
+        for (i, pair) in step.correction_derivatives.iter_mut().enumerate() {
+            let zj = z_index(C_NIP + i, N).expect("a correction input");
+            pair.0 = [accel[zj], jerk[zj]];
+        }
+        // The remainder after the parabola (module doc): Σ_{n≥3} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|)
+        // with w_n = d·(A·T)ⁿ/n!, so that d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T. Open: the bound of
+        // δ itself, Σ_{n≥3} |d·Aⁿ|·Tⁿ/n! (weights 1 and 0).
         let (k, b) = if p.open {
             (1.0, 0.0)
         } else {
@@ -853,10 +870,10 @@ impl ExactStepper {
             }
             out
         };
-        let mut w_n = next(&next(&delta_row, 1), 2);
+        let mut w_n = next(&next(&next(&delta_row, 1), 2), 3);
         let mut tail = [0.0; N];
         let mut converged = false;
-        for n in 2..=SERIES_TERMS {
+        for n in 3..=SERIES_TERMS {
             let w_next = next(&w_n, n + 1);
             let mut largest_ratio: f64 = 0.0;
             for j in 0..N {
@@ -1096,39 +1113,41 @@ impl ExactStepper {
         // Products of lengths fixed at compile time (unrolled, no index checks).
         let columns = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
         // The bound over the sample decides; the base product is taken with δ'', δ''' before
-        // it (one pass over the base columns), the correction's columns after it.
+        // it (one pass over the base columns), the correction's columns after it. δ'', δ'''
+        // first: the bound and the correction inputs wait on them.
+        let pairs = m
+            .derivatives
+            .first_chunk::<COLUMNS>()
+            .expect("COLUMNS ≤ NB");
+        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        let (base, (base_accel, base_jerk)) =
+            fused_product::<AVX, COLUMNS>(columns, Some(pairs), base_z);
+        // Summed now (the compiler would sink the sums past the bound, holding the partial
+        // ones across it, spilled): a pass through memory it keeps in place.
+        let base = core::hint::black_box(base);
         let (base, correction) = if open {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
-            // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc):
-            // below the level −BOUNCE_TOLERANCE the RK4 stepper locates crossings through, with
-            // the closed bound's margin for the round-off of δ and the correction's rest, no
+            let (accel, _) = model_derivatives(m, &z, (base_accel, base_jerk));
+            // δ(s) ≤ δ(0) + δ'(0)·s + δ''(0)·s²/2 + the remainder (module doc) on [0, T], δ''
+            // the model's at the instant (the open Φ's plus Δ(1/M_W)·F_W, the plant's exactly:
+            // free flight has no other parameter): below the level −BOUNCE_TOLERANCE the RK4
+            // stepper locates crossings through, with the closed bound's margin for the
+            // round-off of δ and the correction's rest (its argument with C = 1, b = 0), no
             // touch-down (nor one that re-opens inside the sample) can hide in the sample.
             // The simulation then tracks δ at the sample instants (a bounce's min_delta): the
             // lowest δ of a flight, where δ' = 0 inside a sample, is missed by at most
             // |δ''|·T²/8 (2 nm per m/s² at 8 kHz; RK4's substep ends by a sixteenth of that).
-            let upper = delta + (rate * h).max(0.0) + 2.0 * tail_sum(&z) + 1e-5 * delta.abs();
-            let stays_open = upper < -BOUNCE_TOLERANCE;
-            if !stays_open {
+            let level = -BOUNCE_TOLERANCE - 2.0 * tail_sum(&z) - 1e-5 * delta.abs();
+            // −δ stays above −level (NaN: not).
+            if !parabola_stays_above(-delta, -rate, -accel, h, -level) {
                 return false;
             }
-            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-            let base = fused_product::<AVX, COLUMNS>(columns, None, base_z).0;
             let mill = m.columns[C_MILL..].first_chunk::<3>().expect("3 columns");
             let values = z[C_MILL..].first_chunk::<3>().expect("3 values");
             (base, fused_product::<AVX, 3>(mill, None, values).0)
         } else {
-            // δ'', δ''' first: the correction inputs and the bound wait on them.
-            let pairs = m
-                .derivatives
-                .first_chunk::<COLUMNS>()
-                .expect("COLUMNS ≤ NB");
-            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-            let (base, (accel, jerk)) = fused_product::<AVX, COLUMNS>(columns, Some(pairs), base_z);
-            // Summed now (the compiler would sink the sums past the bound, holding the
-            // partial ones across it, spilled): a pass through memory it keeps in place.
-            let base = core::hint::black_box(base);
             // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
             // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant, from the derivatives
             // of δ at this sample's parameters: δ'' and δ''' of Φ's A plus their change to
@@ -1136,7 +1155,7 @@ impl ExactStepper {
             let (k, b) = (plant.k_cw, plant.b_cw);
             let p = &m.parameters;
             let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
-            let d = [delta, rate, accel, jerk];
+            let d = [delta, rate, base_accel, base_jerk];
             let [accel, jerk] = derivatives_at_sample(plant, m, &z, d, &mill_force);
             let d = [delta, rate, accel, jerk];
             for i in 0..3 {
@@ -1144,16 +1163,33 @@ impl ExactStepper {
             }
             let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
             mill_correction(plant, m, &mut z, nip, &mill_force);
-            // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc); the margin
-            // covers the round-off of δ and the rest of the parameter correction.
+            // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc): the parabola
+            // of g̃, the g± of the model stepped (Φ's A and the correction inputs), exact at
+            // the instant (`model_derivatives`), less the margin. With ε ≤ the tolerance the
+            // parameters' relative change since Φ, on [0, T]
+            //   |g − parabola| ≤ |g̃ − parabola| + |g − g̃| ≤ tail/(1 − ε) + |g − g̃|:
+            // the first as the remainder of g̃'s series, the tail row made with Φ's C, b
+            // (≥ (1 − ε)·this sample's); the second the correction's rest: the model equals
+            // the plant at the instant in δ, δ', δ'' (its inputs carry ΔC·δ + Δb·δ' and
+            // Δ(1/M_W)·F_W there), so the rest is of order s³ and ≤ 1.5e-8·ε of the sample's
+            // change of g (unit tests), ≤ 1.5e-11·(|g'|·T + |g''|·T²/2 + tail). Hence
+            //   |g − parabola| ≤ 2·tail + C·BOUNCE_TOLERANCE
+            // while (1 − 2ε)/(1 − ε)·tail + C·BOUNCE_TOLERANCE ≥ 1.5e-11·(|g'|·T + |g''|·T²/2
+            // + tail), i.e. for any nip force changing by less than C·BOUNCE_TOLERANCE/1.5e-11
+            // in a sample (5e5 N on the paper's nip, which carries 3 kN). The remainder is
+            // orders smaller than the n ≥ 2 sum the bound took before, and so is what the
+            // factor 2 leaves over it; the rest it must cover is smaller by as many orders.
+            // 1e-5·|δ|: the round-off of δ (its states measured from the roll growth).
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
             // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
             // that NaN (a diverging state) also falls back to RK4.
+            let (accel, jerk) = model_derivatives(m, &z, (base_accel, base_jerk));
             let mut closed = true;
             for sign in [1.0, -1.0] {
                 let g = k * delta - sign * b * rate;
                 let g_rate = k * rate - sign * b * accel;
-                closed &= g + (g_rate * h).min(0.0) > margin;
+                let g_accel = k * accel - sign * b * jerk;
+                closed &= parabola_stays_above(g, g_rate, g_accel, h, margin);
             }
             if !closed {
                 return false;
@@ -1200,6 +1236,27 @@ impl ExactStepper {
         self.open_samples += open as u64;
         true
     }
+}
+
+/// δ'' and δ''' at the sample instant of the model the exact step integrates (Φ's A with the
+/// correction inputs z holds): those of the base `base` plus the correction inputs' share.
+#[inline(always)]
+fn model_derivatives(m: &Step, z: &Row, base: (f64, f64)) -> (f64, f64) {
+    let inputs = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 inputs");
+    let (accel, jerk) = derivative_product(&m.correction_derivatives, inputs);
+    (base.0 + accel, base.1 + jerk)
+}
+
+/// Whether g0 + g1·s + g2·s²/2 > `level` for every s in [0, h]: at both ends and, where g
+/// falls at 0 and rises at h (g2 > 0, the vertex −g1/g2 inside), at the vertex, whose value
+/// g0 − g1²/(2·g2) exceeds the level iff 2·g2·(g0 − level) > g1² (no division). Comparisons
+/// joined by `&` (no early exit); NaN anywhere makes it false.
+#[inline(always)]
+fn parabola_stays_above(g0: f64, g1: f64, g2: f64, h: f64, level: f64) -> bool {
+    let above = g0 - level;
+    let end = above + h * (g1 + 0.5 * h * g2);
+    let vertex_inside = (g1 < 0.0) & (g1 + g2 * h > 0.0);
+    (above > 0.0) & (end > 0.0) & (!vertex_inside | (2.0 * g2 * above > g1 * g1))
 }
 
 /// The acting multisine terms' A·(sin, cos) of their phases ω·(t − start) + φ at t into their
@@ -1973,6 +2030,182 @@ mod tests {
         for name in ["x_cw", "delta", "x_w"] {
             let d = deviation(auto, rk4, name);
             assert!(d <= 1e-9, "{name} deviates by {d:e} of its range");
+        }
+    }
+
+    #[test]
+    fn the_parabola_bound_sees_a_minimum_inside_the_sample() {
+        // (1 − 2s)² on [0, 1]: 1 at both ends, 0 at s = ½.
+        let (g0, g1, g2) = (1.0, -4.0, 8.0);
+        assert!(parabola_stays_above(g0, g1, g2, 1.0, -0.01));
+        assert!(
+            !parabola_stays_above(g0, g1, g2, 1.0, 0.01),
+            "the vertex dips below"
+        );
+        // The vertex past the end (the same start, falling over [0, ¼]): the end decides.
+        assert!(parabola_stays_above(g0, g1, g2, 0.25, 0.2));
+        assert!(!parabola_stays_above(g0, g1, g2, 0.25, 0.3));
+        // Concave: the ends decide.
+        assert!(parabola_stays_above(1.0, 1.0, -8.0, 0.5, -0.01));
+        assert!(!parabola_stays_above(1.0, 1.0, -8.0, 0.75, -0.01));
+        for nan in [
+            [f64::NAN, 0.0, 0.0],
+            [1.0, f64::NAN, 0.0],
+            [1.0, 0.0, f64::NAN],
+        ] {
+            assert!(!parabola_stays_above(nan[0], nan[1], nan[2], 1.0, 0.0));
+        }
+    }
+
+    /// g+ and g− (`contact::nip_force`'s spring part ∓ its damping part) or δ at the 64
+    /// substep ends of a 64-substep RK4 run of one sample of `plant` from `y` at `t`.
+    fn rk4_over_the_sample(plant: &Lumped, t: f64, y: &State) -> Vec<[f64; 3]> {
+        let h = 125e-6 / 64.0;
+        let system = crate::lumped::LinearMotorPlant(plant);
+        let mut y: [f64; N_LINEAR] = y[..N_LINEAR].try_into().unwrap();
+        let at = |s: f64, y: &[f64; N_LINEAR]| {
+            let (d, r) = plant.penetration(s, y, &plant.excitation(s));
+            [
+                plant.k_cw * d - plant.b_cw * r,
+                plant.k_cw * d + plant.b_cw * r,
+                d,
+            ]
+        };
+        let mut out = vec![at(t, &y)];
+        for i in 0..64 {
+            y = crate::stepper::rk4(&system, t + i as f64 * h, &y, h);
+            out.push(at(t + (i + 1) as f64 * h, &y));
+        }
+        out
+    }
+
+    #[test]
+    fn a_sample_the_bound_steps_exactly_never_touches_the_other_side_in_a_converged_rk4_run() {
+        // States of the bouncing light roll (40 instants over 1 s) moved next to a crossing,
+        // M_W, C_CW and b_CW anywhere within the tolerance of the matrices' (a fixed seed):
+        // whenever the exact step takes one, a converged RK4 run over it keeps g± > 0
+        // (closed) or δ < −BOUNCE_TOLERANCE (open) at all of its 64 substep ends. Half the
+        // trials at random (δ within ±0.2 µm of 0 and δ' within ±0.3 mm/s, both scaled by
+        // 0.01 to 10, log-uniform), half placed so that g+ (closed) or δ (open) turns inside
+        // the sample (its parabola's vertex there, g+ or −δ − BOUNCE_TOLERANCE there within
+        // ± a quarter of its curvature's reach of 0): many end on the right side at both
+        // ends, yet cross in between, which only the vertex case of the bound can tell. And
+        // the bound is tight: it takes nearly all the samples RK4 keeps clear of a crossing
+        // by 1 N of g± or 10 nm of δ (the bound before the parabola: a tenth of them).
+        use crate::stepper::System;
+        use rand::{Rng, SeedableRng};
+        let c = bouncing("auto", 4, 1.0, false);
+        let mut sim = Simulation::new(&c).unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(6);
+        let h = 125e-6;
+        let mut taken = [0usize; 2];
+        let (mut clear, mut clear_taken, mut dips_inside) = ([0usize; 2], [0usize; 2], [0usize; 2]);
+        for _ in 0..40 {
+            for _ in 0..200 {
+                sim.step_sample().unwrap();
+            }
+            let mut plant = sim.plant.clone();
+            plant.on_sample(sim.t, sim.sample);
+            let t = sim.t;
+            let e = plant.excitation(t);
+            let mut stepper = ExactStepper::new(&c, &plant);
+            for trial in 0..100 {
+                let (open, placed) = (trial % 2 == 1, trial % 4 >= 2);
+                let mut p = plant.clone();
+                if trial >= 2 {
+                    // The first two make the matrices (closed, open) at `plant`'s parameters.
+                    let mut within = || 1.0 + PARAMETER_TOLERANCE * rng.gen_range(-0.99..0.99);
+                    p.m_w *= within();
+                    p.inverse_mass[0] = 1.0 / p.m_w;
+                    p.k_cw *= within();
+                    p.b_cw *= within();
+                }
+                let (k, b) = (p.k_cw, p.b_cw);
+                let mut y = sim.state;
+                // The mill roll displaced (its spring: δ'' of either sign while open).
+                y[XW] += rng.gen_range(-4e-4..4e-4);
+                // δ and δ' set by moving the contact roll and the slider together (their
+                // spring and damper as they were).
+                let set = |y: &mut State, delta: f64, rate: f64| {
+                    let (d, r) = p.penetration(t, y, &e);
+                    for (x, v) in [(XCW, VCW), (XS, VS)] {
+                        y[x] += d - delta;
+                        y[v] += r - rate;
+                    }
+                };
+                if placed {
+                    // The slider's spring stretched (δ'' to ±125 m/s²: a curvature beyond the
+                    // remainder), pushing the rolls together while closed, apart while open.
+                    y[XS] += rng.gen_range(0.0..3e-4) * if open { 1.0 } else { -1.0 };
+                    set(&mut y, 0.0, 0.0);
+                    let y10: [f64; N_LINEAR] = y[..N_LINEAR].try_into().unwrap();
+                    let a = crate::lumped::LinearMotorPlant(&p).rhs(t, &y10, &e);
+                    let accel = a[VW] - a[VCW];
+                    let (vertex, u) = (h * rng.gen_range(0.1..0.9), rng.gen_range(-1.0..1.0));
+                    if open {
+                        // δ0 + δ1·s + δ2·s²/2 peaking at the vertex (δ2 < 0 wanted).
+                        let rate = -accel * vertex;
+                        let peak = -BOUNCE_TOLERANCE + u * accel.abs() * h * h / 8.0;
+                        set(&mut y, peak + 0.5 * accel * vertex * vertex, rate);
+                    } else {
+                        // g+ = C·δ − b·δ' with g+'' ≈ C·δ'' (> 0 wanted) at its lowest there.
+                        let curvature = k * accel;
+                        let rate = accel * (b / k - vertex);
+                        let least = u * curvature.abs() * h * h / 8.0;
+                        set(
+                            &mut y,
+                            (b * rate + 0.5 * curvature * vertex * vertex + least) / k,
+                            rate,
+                        );
+                    }
+                } else {
+                    let scale = 10f64.powf(rng.gen_range(-2.0..1.0));
+                    let side = if open { -1.0 } else { 1.0 };
+                    let delta = side * scale * rng.gen_range(0.0..2e-7);
+                    set(&mut y, delta, scale * rng.gen_range(-3e-4..3e-4));
+                }
+                let refreshes = stepper.refreshes;
+                let exact = stepper.step(&p, t, t + h, &mut y.clone());
+                assert!(
+                    trial < 2 || stepper.refreshes == refreshes,
+                    "within the tolerance"
+                );
+                // The smallest g± (closed) or −δ − BOUNCE_TOLERANCE (open) over the sample,
+                // the side δ(0) is on (that which the exact step bounds).
+                let path = rk4_over_the_sample(&p, t, &y);
+                let open = path[0][2] <= 0.0;
+                let side = |g: &[f64; 3]| {
+                    if open {
+                        -g[2] - BOUNCE_TOLERANCE
+                    } else {
+                        g[0].min(g[1])
+                    }
+                };
+                let least = path.iter().map(side).fold(f64::INFINITY, f64::min);
+                let ends = side(&path[0]).min(side(&path[64]));
+                let i = open as usize;
+                if exact {
+                    taken[i] += 1;
+                    assert!(least > 0.0, "open {open}: {least:e} inside an exact sample");
+                }
+                dips_inside[i] += (ends > 0.0 && least <= 0.0) as usize;
+                if !placed && least > if open { 1e-8 } else { 1.0 } {
+                    clear[i] += 1;
+                    clear_taken[i] += exact as usize;
+                }
+            }
+        }
+        eprintln!("taken {taken:?}; clear {clear:?}, taken {clear_taken:?}; dips {dips_inside:?}");
+        // Measured: taken [160, 718]; clear [45, 462], taken [42, 408] (before the parabola
+        // [3, 22]); dips [245, 211] (all of them taken, were the vertex not checked).
+        for i in 0..2 {
+            assert!(
+                dips_inside[i] >= 100,
+                "{dips_inside:?}: the vertex case is tried"
+            );
+            assert!(clear[i] >= 30, "{clear:?}");
+            let share = clear_taken[i] as f64 / clear[i] as f64;
+            assert!(share >= 0.85, "{clear_taken:?} of {clear:?}");
         }
     }
 

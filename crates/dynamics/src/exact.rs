@@ -24,11 +24,14 @@
 //! [0, T] `g(s) ≥ min_{[0,T]} (g(0) + g'(0)·s + g''(0)·s²/2) − Σ_{n≥3} |c·Aⁿ|·|z(0)|·Tⁿ/n!`:
 //! the parabola's exact minimum (at its vertex if that lies inside the sample, else at an
 //! end) less the remainder, a row vector precomputed with the matrices (taken twice, with
-//! margins for round-off and the parameter correction's rest, argued in `step_sized`). The
+//! margins for round-off and the parameter correction's rest, argued in `stays_closed`). The
 //! remainder sums its terms per component in absolute value, far above the true one where
-//! big terms of c·Aⁿ·z cancel; from n = 3 on that costs orders less than from n = 2 (the
-//! bound before: a tenth of the samples that stay clear of a crossing passed it, now nearly
-//! all; unit test). A lift-off that opens and closes within one sample makes g dip below
+//! big terms of c·Aⁿ·z cancel; from n = 3 on that costs orders less than from n = 2 (that
+//! bound, `g(0) + min(0, g'(0)·T)` less the remainder from n = 2, passes a tenth of the
+//! samples that stay clear of a crossing, the parabola's nearly all; unit test). The coarse
+//! one is tried first (cheaper, and enough away from a crossing); a sample it fails whose
+//! parabola stays clear is taken again with the parabola's bound, out of line
+//! (`step_near_crossing`). A lift-off that opens and closes within one sample makes g dip below
 //! zero in between, which this lower bound cannot miss; such samples, and every sample in
 //! which an excitation that is not a sine or a step acts (or one starts or stops), go to the
 //! RK4 stepper with located events. So do the samples in which the clamp acts (b·|δ'| ≥ C·δ:
@@ -286,7 +289,9 @@ struct Step {
     derivatives: [Pair; NB],
     /// δ'' and δ''' per correction input (their share in the bound's parabola).
     correction_derivatives: [Pair; N_CORRECTION],
+    /// The remainder's row from n = 2 (the coarse bound) and from n = 3 (the parabola's).
     tail: Row,
+    tail_after_parabola: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
 }
@@ -833,6 +838,7 @@ impl ExactStepper {
             derivatives: [Pair([0.0; 2]); NB],
             correction_derivatives: [Pair([0.0; 2]); N_CORRECTION],
             tail: Row([0.0; NC]),
+            tail_after_parabola: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NC {
@@ -855,9 +861,9 @@ impl ExactStepper {
             let zj = z_index(C_NIP + i, N).expect("a correction input");
             pair.0 = [accel[zj], jerk[zj]];
         }
-        // The remainder after the parabola (module doc): Σ_{n≥3} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|)
-        // with w_n = d·(A·T)ⁿ/n!, so that d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T. Open: the bound of
-        // δ itself, Σ_{n≥3} |d·Aⁿ|·Tⁿ/n! (weights 1 and 0).
+        // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
+        // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T, and the same from n = 3 (the rest after the
+        // parabola). Open: the bound of δ itself, Σ |d·Aⁿ|·Tⁿ/n! (weights 1 and 0).
         let (k, b) = if p.open {
             (1.0, 0.0)
         } else {
@@ -870,15 +876,18 @@ impl ExactStepper {
             }
             out
         };
-        let mut w_n = next(&next(&next(&delta_row, 1), 2), 3);
-        let mut tail = [0.0; N];
+        let mut w_n = next(&next(&delta_row, 1), 2);
+        let (mut tail, mut after_parabola) = ([0.0; N], [0.0; N]);
         let mut converged = false;
-        for n in 3..=SERIES_TERMS {
+        for n in 2..=SERIES_TERMS {
             let w_next = next(&w_n, n + 1);
             let mut largest_ratio: f64 = 0.0;
             for j in 0..N {
                 let term = k * w_n[j].abs() + b * w_next[j].abs() * (n + 1) as f64 / t;
                 tail[j] += term;
+                if n > 2 {
+                    after_parabola[j] += term;
+                }
                 if term > 0.0 {
                     largest_ratio = largest_ratio.max(term / tail[j]);
                 }
@@ -891,7 +900,8 @@ impl ExactStepper {
         }
         for j in 0..NC {
             if let Some(zj) = z_index(j, N) {
-                step.tail[j] = if converged { tail[zj] } else { f64::INFINITY };
+                let row = |r: &[f64; N]| if converged { r[zj] } else { f64::INFINITY };
+                (step.tail[j], step.tail_after_parabola[j]) = (row(&tail), row(&after_parabola));
             }
         }
         step
@@ -1031,6 +1041,37 @@ impl ExactStepper {
         y: &mut State,
         settled: bool,
     ) -> bool {
+        self.step_bounded::<AVX, COLUMNS, false>(plant, t, t_next, y, settled)
+    }
+
+    /// A sample the coarse bound did not pass though the nip is on its side at the instant
+    /// (next to a crossing): taken again with the parabola's bound too (`FINE`), out of line
+    /// and on the plain path (the same bits as the AVX one), so that the sample's values need
+    /// not be kept across a call on the common path.
+    #[cold]
+    #[inline(never)]
+    fn step_near_crossing<const COLUMNS: usize>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+        settled: bool,
+    ) -> bool {
+        self.step_bounded::<false, COLUMNS, true>(plant, t, t_next, y, settled)
+    }
+
+    /// `step_sized`; `FINE`: where the coarse bound fails, the parabola's decides (else such
+    /// a sample goes to `step_near_crossing`).
+    #[inline(always)]
+    fn step_bounded<const AVX: bool, const COLUMNS: usize, const FINE: bool>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+        settled: bool,
+    ) -> bool {
         debug_assert_eq!(self.columns, COLUMNS);
         if !(t >= self.form_from && t_next <= self.form_until) {
             self.classify(t, t_next);
@@ -1113,41 +1154,54 @@ impl ExactStepper {
         // Products of lengths fixed at compile time (unrolled, no index checks).
         let columns = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
         // The bound over the sample decides; the base product is taken with δ'', δ''' before
-        // it (one pass over the base columns), the correction's columns after it. δ'', δ'''
-        // first: the bound and the correction inputs wait on them.
-        let pairs = m
-            .derivatives
-            .first_chunk::<COLUMNS>()
-            .expect("COLUMNS ≤ NB");
-        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let (base, (base_accel, base_jerk)) =
-            fused_product::<AVX, COLUMNS>(columns, Some(pairs), base_z);
-        // Summed now (the compiler would sink the sums past the bound, holding the partial
-        // ones across it, spilled): a pass through memory it keeps in place.
-        let base = core::hint::black_box(base);
+        // it (one pass over the base columns), the correction's columns after it. The bound
+        // in two stages: the coarse one of the first order (cheap, passed by nearly every
+        // sample away from a crossing), and if it fails the parabola's (out of line).
         let (base, correction) = if open {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             mill_correction(plant, m, &mut z, [0.0; 3], &mill_force);
-            let (accel, _) = model_derivatives(m, &z, (base_accel, base_jerk));
-            // δ(s) ≤ δ(0) + δ'(0)·s + δ''(0)·s²/2 + the remainder (module doc) on [0, T], δ''
-            // the model's at the instant (the open Φ's plus Δ(1/M_W)·F_W, the plant's exactly:
-            // free flight has no other parameter): below the level −BOUNCE_TOLERANCE the RK4
-            // stepper locates crossings through, with the closed bound's margin for the
-            // round-off of δ and the correction's rest (its argument with C = 1, b = 0), no
-            // touch-down (nor one that re-opens inside the sample) can hide in the sample.
+            // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc),
+            // or else the parabola's bound (`stays_open`): below the level −BOUNCE_TOLERANCE
+            // the RK4 stepper locates crossings through, with the closed bound's margin for the
+            // round-off of δ and the correction's rest, no touch-down (nor one that re-opens
+            // inside the sample) can hide in the sample.
             // The simulation then tracks δ at the sample instants (a bounce's min_delta): the
             // lowest δ of a flight, where δ' = 0 inside a sample, is missed by at most
             // |δ''|·T²/8 (2 nm per m/s² at 8 kHz; RK4's substep ends by a sixteenth of that).
-            let level = -BOUNCE_TOLERANCE - 2.0 * tail_sum(&z) - 1e-5 * delta.abs();
-            // −δ stays above −level (NaN: not).
-            if !parabola_stays_above(-delta, -rate, -accel, h, -level) {
-                return false;
+            let upper = delta + (rate * h).max(0.0) + 2.0 * tail_sum(&z) + 1e-5 * delta.abs();
+            let stays_open_coarsely = upper < -BOUNCE_TOLERANCE;
+            if !stays_open_coarsely {
+                if !FINE {
+                    // Worth the parabola's bound only if the parabola itself stays below the
+                    // level (a filter, not the bound: NaN fails it).
+                    let pairs = &m.derivatives[..COLUMNS];
+                    let base_derivatives = derivative_product(pairs, &z[..COLUMNS]);
+                    let (accel, _) = model_derivatives(m, &z, base_derivatives);
+                    let level = BOUNCE_TOLERANCE;
+                    return parabola_stays_above(-delta, -rate, -accel, h, level)
+                        && self.step_near_crossing::<COLUMNS>(plant, t, t_next, y, settled);
+                }
+                if !stays_open(m, &z, &m.derivatives[..COLUMNS], delta, rate, h) {
+                    return false;
+                }
             }
+            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let base = fused_product::<AVX, COLUMNS>(columns, None, base_z).0;
             let mill = m.columns[C_MILL..].first_chunk::<3>().expect("3 columns");
             let values = z[C_MILL..].first_chunk::<3>().expect("3 values");
             (base, fused_product::<AVX, 3>(mill, None, values).0)
         } else {
+            // δ'', δ''' first: the correction inputs and the bound wait on them.
+            let pairs = m
+                .derivatives
+                .first_chunk::<COLUMNS>()
+                .expect("COLUMNS ≤ NB");
+            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let (base, (accel, jerk)) = fused_product::<AVX, COLUMNS>(columns, Some(pairs), base_z);
+            // Summed now (the compiler would sink the sums past the bound, holding the
+            // partial ones across it, spilled): a pass through memory it keeps in place.
+            let base = core::hint::black_box(base);
             // The parameter change since Φ as held inputs (module doc): derivatives 0..2 of
             // ΔC·δ + Δb·δ' and of Δ(1/M_W)·F_W at the sample instant, from the derivatives
             // of δ at this sample's parameters: δ'' and δ''' of Φ's A plus their change to
@@ -1155,7 +1209,7 @@ impl ExactStepper {
             let (k, b) = (plant.k_cw, plant.b_cw);
             let p = &m.parameters;
             let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
-            let d = [delta, rate, base_accel, base_jerk];
+            let d = [delta, rate, accel, jerk];
             let [accel, jerk] = derivatives_at_sample(plant, m, &z, d, &mill_force);
             let d = [delta, rate, accel, jerk];
             for i in 0..3 {
@@ -1163,36 +1217,37 @@ impl ExactStepper {
             }
             let nip = [0, 1, 2].map(|i| k * d[i] + b * d[i + 1]);
             mill_correction(plant, m, &mut z, nip, &mill_force);
-            // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc): the parabola
-            // of g̃, the g± of the model stepped (Φ's A and the correction inputs), exact at
-            // the instant (`model_derivatives`), less the margin. With ε ≤ the tolerance the
-            // parameters' relative change since Φ, on [0, T]
-            //   |g − parabola| ≤ |g̃ − parabola| + |g − g̃| ≤ tail/(1 − ε) + |g − g̃|:
-            // the first as the remainder of g̃'s series, the tail row made with Φ's C, b
-            // (≥ (1 − ε)·this sample's); the second the correction's rest: the model equals
-            // the plant at the instant in δ, δ', δ'' (its inputs carry ΔC·δ + Δb·δ' and
-            // Δ(1/M_W)·F_W there), so the rest is of order s³ and ≤ 1.5e-8·ε of the sample's
-            // change of g (unit tests), ≤ 1.5e-11·(|g'|·T + |g''|·T²/2 + tail). Hence
-            //   |g − parabola| ≤ 2·tail + C·BOUNCE_TOLERANCE
-            // while (1 − 2ε)/(1 − ε)·tail + C·BOUNCE_TOLERANCE ≥ 1.5e-11·(|g'|·T + |g''|·T²/2
-            // + tail), i.e. for any nip force changing by less than C·BOUNCE_TOLERANCE/1.5e-11
-            // in a sample (5e5 N on the paper's nip, which carries 3 kN). The remainder is
-            // orders smaller than the n ≥ 2 sum the bound took before, and so is what the
-            // factor 2 leaves over it; the rest it must cover is smaller by as many orders.
-            // 1e-5·|δ|: the round-off of δ (its states measured from the roll growth).
+            // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
+            // first order less twice the remainder from n = 2; the margin covers the round-off
+            // of δ and the rest of the parameter correction (see `stays_closed`).
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
             // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
             // that NaN (a diverging state) also falls back to RK4.
-            let (accel, jerk) = model_derivatives(m, &z, (base_accel, base_jerk));
             let mut closed = true;
             for sign in [1.0, -1.0] {
                 let g = k * delta - sign * b * rate;
                 let g_rate = k * rate - sign * b * accel;
-                let g_accel = k * accel - sign * b * jerk;
-                closed &= parabola_stays_above(g, g_rate, g_accel, h, margin);
+                closed &= g + (g_rate * h).min(0.0) > margin;
             }
             if !closed {
-                return false;
+                if !FINE {
+                    // Worth the parabola's bound only if the parabolas of g± themselves stay
+                    // above the margin's floor (a filter, not the bound: NaN fails it).
+                    let floor = k * BOUNCE_TOLERANCE;
+                    let mut worth = true;
+                    for sign in [1.0, -1.0] {
+                        let g = k * delta - sign * b * rate;
+                        let g_rate = k * rate - sign * b * accel;
+                        let g_accel = k * accel - sign * b * jerk;
+                        worth &= parabola_stays_above(g, g_rate, g_accel, h, floor);
+                    }
+                    return worth
+                        && self.step_near_crossing::<COLUMNS>(plant, t, t_next, y, settled);
+                }
+                let pairs = &m.derivatives[..COLUMNS];
+                if !stays_closed(m, &z, pairs, [delta, rate], (k, b), h) {
+                    return false;
+                }
             }
             let range = m.columns[C_NIP..].first_chunk::<N_CORRECTION>();
             let values = z[C_NIP..].first_chunk::<N_CORRECTION>();
@@ -1240,11 +1295,64 @@ impl ExactStepper {
 
 /// δ'' and δ''' at the sample instant of the model the exact step integrates (Φ's A with the
 /// correction inputs z holds): those of the base `base` plus the correction inputs' share.
-#[inline(always)]
 fn model_derivatives(m: &Step, z: &Row, base: (f64, f64)) -> (f64, f64) {
     let inputs = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 inputs");
     let (accel, jerk) = derivative_product(&m.correction_derivatives, inputs);
     (base.0 + accel, base.1 + jerk)
+}
+
+/// The closed nip's bound from the parabola (module doc), where the coarse one failed: g± of
+/// the model stepped (Φ's A and the correction inputs in z) at its exact minimum over the
+/// sample (δ'', δ''' of the base from its columns `pairs`), less the margin. With ε ≤ the tolerance the
+/// parameters' relative change since Φ, on [0, T]
+///   |g − parabola| ≤ |g̃ − parabola| + |g − g̃| ≤ tail/(1 − ε) + |g − g̃|,
+/// g the plant's, g̃ the model's: the first as the remainder of g̃'s series from n = 3, the
+/// tail row made with Φ's C, b (≥ (1 − ε)·this sample's); the second the correction's rest:
+/// the model equals the plant at the instant in δ, δ', δ'' (its inputs carry ΔC·δ + Δb·δ'
+/// and Δ(1/M_W)·F_W there), so the rest is of order s³ and ≤ 1.5e-8·ε of the sample's change
+/// of g (unit tests), ≤ 1.5e-11·(|g'|·T + |g''|·T²/2 + tail). Hence
+///   |g − parabola| ≤ 2·tail + C·BOUNCE_TOLERANCE
+/// while (1 − 2ε)/(1 − ε)·tail + C·BOUNCE_TOLERANCE ≥ 1.5e-11·(|g'|·T + |g''|·T²/2 + tail),
+/// i.e. for a nip force changing by less than C·BOUNCE_TOLERANCE/1.5e-11 in a sample (5e5 N
+/// on the paper's nip, which carries 3 kN). The remainder is orders below the coarse bound's
+/// from n = 2, and so is what the factor 2 leaves over it; the rest it must cover is smaller
+/// by as many orders. 1e-5·|δ|: the round-off of δ (its states measured from the roll
+/// growth). The plain remainder: the same bits as the AVX one.
+#[cold]
+#[inline(never)]
+fn stays_closed(
+    m: &Step,
+    z: &Row,
+    pairs: &[Pair],
+    [delta, rate]: [f64; 2],
+    (k, b): (f64, f64),
+    h: f64,
+) -> bool {
+    let base = derivative_product(pairs, &z[..pairs.len()]);
+    let (accel, jerk) = model_derivatives(m, z, base);
+    let tail = remainder(&m.tail_after_parabola, z);
+    let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail;
+    [1.0, -1.0].iter().fold(true, |closed, sign| {
+        let g = k * delta - sign * b * rate;
+        let g_rate = k * rate - sign * b * accel;
+        let g_accel = k * accel - sign * b * jerk;
+        closed & parabola_stays_above(g, g_rate, g_accel, h, margin)
+    })
+}
+
+/// The open nip's bound from the parabola (module doc), where the coarse one failed: δ of
+/// the model stepped below −BOUNCE_TOLERANCE over the sample with the margins of
+/// `stays_closed` (its argument with C = 1, b = 0). δ'' from the base columns `pairs` plus the
+/// mill roll's Δ(1/M_W)·F_W (`mill_correction` in z): the plant's own (free flight has no
+/// other parameter).
+#[cold]
+#[inline(never)]
+fn stays_open(m: &Step, z: &Row, pairs: &[Pair], delta: f64, rate: f64, h: f64) -> bool {
+    let (accel, _) = model_derivatives(m, z, derivative_product(pairs, &z[..pairs.len()]));
+    let tail = remainder(&m.tail_after_parabola, z);
+    let level = -BOUNCE_TOLERANCE - 2.0 * tail - 1e-5 * delta.abs();
+    // −δ stays above −level (NaN: not).
+    parabola_stays_above(-delta, -rate, -accel, h, -level)
 }
 
 /// Whether g0 + g1·s + g2·s²/2 > `level` for every s in [0, h]: at both ends and, where g

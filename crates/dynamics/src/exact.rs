@@ -31,7 +31,7 @@
 //! samples that stay clear of a crossing, the parabola's nearly all; unit test). The coarse
 //! one is tried first (cheaper, and enough away from a crossing); a sample it fails whose
 //! parabola stays clear is taken again with the parabola's bound, out of line
-//! (`step_near_crossing`). A lift-off that opens and closes within one sample makes g dip below
+//! (`step_again`). A lift-off that opens and closes within one sample makes g dip below
 //! zero in between, which this lower bound cannot miss; such samples, and every sample in
 //! which an excitation that is not a sine or a step acts (or one starts or stops), go to the
 //! RK4 stepper with located events. So do the samples in which the clamp acts (b·|δ'| ≥ C·δ:
@@ -292,6 +292,8 @@ struct Step {
     /// The remainder's row from n = 2 (the coarse bound) and from n = 3 (the parabola's).
     tail: Row,
     tail_after_parabola: Row,
+    /// δ' alone from n = 3 (the open matrices': the released nip's g−).
+    rate_after_parabola: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
 }
@@ -839,6 +841,7 @@ impl ExactStepper {
             correction_derivatives: [Pair([0.0; 2]); N_CORRECTION],
             tail: Row([0.0; NC]),
             tail_after_parabola: Row([0.0; NC]),
+            rate_after_parabola: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
         };
         for j in 0..NC {
@@ -878,15 +881,24 @@ impl ExactStepper {
         };
         let mut w_n = next(&next(&delta_row, 1), 2);
         let (mut tail, mut after_parabola) = ([0.0; N], [0.0; N]);
+        // And δ' alone from n = 3, Σ_{n≥3} |d·Aⁿ⁺¹|·Tⁿ/n! (the released nip's g−, with the
+        // open matrices).
+        let mut rate_after_parabola = [0.0; N];
         let mut converged = false;
         for n in 2..=SERIES_TERMS {
             let w_next = next(&w_n, n + 1);
             let mut largest_ratio: f64 = 0.0;
             for j in 0..N {
-                let term = k * w_n[j].abs() + b * w_next[j].abs() * (n + 1) as f64 / t;
+                let rate_term = w_next[j].abs() * (n + 1) as f64 / t;
+                let term = k * w_n[j].abs() + b * rate_term;
                 tail[j] += term;
                 if n > 2 {
                     after_parabola[j] += term;
+                    rate_after_parabola[j] += rate_term;
+                    if rate_term > 0.0 {
+                        let ratio = rate_term / rate_after_parabola[j];
+                        largest_ratio = largest_ratio.max(ratio);
+                    }
                 }
                 if term > 0.0 {
                     largest_ratio = largest_ratio.max(term / tail[j]);
@@ -902,6 +914,7 @@ impl ExactStepper {
             if let Some(zj) = z_index(j, N) {
                 let row = |r: &[f64; N]| if converged { r[zj] } else { f64::INFINITY };
                 (step.tail[j], step.tail_after_parabola[j]) = (row(&tail), row(&after_parabola));
+                step.rate_after_parabola[j] = row(&rate_after_parabola);
             }
         }
         step
@@ -1041,16 +1054,18 @@ impl ExactStepper {
         y: &mut State,
         settled: bool,
     ) -> bool {
-        self.step_bounded::<AVX, COLUMNS, false>(plant, t, t_next, y, settled)
+        self.step_bounded::<AVX, COLUMNS, HOT>(plant, t, t_next, y, settled)
     }
 
     /// A sample the coarse bound did not pass though the nip is on its side at the instant
-    /// (next to a crossing): taken again with the parabola's bound too (`FINE`), out of line
-    /// and on the plain path (the same bits as the AVX one), so that the sample's values need
-    /// not be kept across a call on the common path.
+    /// (next to a crossing, `NEAR_CROSSING`: taken again with the parabola's bound), or
+    /// pressing with the clamp of the nip law acting (`RELEASED`: g− = C·δ + b·δ' < 0, the nip
+    /// force 0, the rolls parting; stepped with the open matrices if g− stays negative and δ
+    /// positive over the sample, `stays_released`): out of line, so that the sample's values
+    /// need not be kept across a call on the common path; in AVX if `AVX` (the same bits).
     #[cold]
     #[inline(never)]
-    fn step_near_crossing<const COLUMNS: usize>(
+    fn step_again<const AVX: bool, const COLUMNS: usize, const MODE: u8>(
         &mut self,
         plant: &Lumped,
         t: f64,
@@ -1058,13 +1073,32 @@ impl ExactStepper {
         y: &mut State,
         settled: bool,
     ) -> bool {
-        self.step_bounded::<false, COLUMNS, true>(plant, t, t_next, y, settled)
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: AVX only if the CPU has AVX, AVX2 and FMA (`step`).
+            return unsafe { self.step_again_avx::<COLUMNS, MODE>(plant, t, t_next, y, settled) };
+        }
+        self.step_bounded::<false, COLUMNS, MODE>(plant, t, t_next, y, settled)
     }
 
-    /// `step_sized`; `FINE`: where the coarse bound fails, the parabola's decides (else such
-    /// a sample goes to `step_near_crossing`).
+    /// `step_again` compiled for AVX, AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    unsafe fn step_again_avx<const COLUMNS: usize, const MODE: u8>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+        settled: bool,
+    ) -> bool {
+        self.step_bounded::<true, COLUMNS, MODE>(plant, t, t_next, y, settled)
+    }
+
+    /// `step_sized` in `MODE` (`HOT`: the coarse bound, samples it fails near a crossing or
+    /// with the nip released handed to `step_again`).
     #[inline(always)]
-    fn step_bounded<const AVX: bool, const COLUMNS: usize, const FINE: bool>(
+    fn step_bounded<const AVX: bool, const COLUMNS: usize, const MODE: u8>(
         &mut self,
         plant: &Lumped,
         t: f64,
@@ -1131,7 +1165,8 @@ impl ExactStepper {
         // The side of the nip at the sample instant picks the matrices; each bounds its own
         // side over the whole sample below. Not pressing (δ ≤ 0, NaN too): free flight.
         let pressing = delta > 0.0;
-        let open = !pressing;
+        // Released: pressing, yet no nip force (the clamp), free flight as while open.
+        let open = !pressing || MODE == RELEASED;
         let fresh = match if open { &self.open } else { &self.closed } {
             Some(m) => Parameters::holds::<AVX>(&m.range, plant),
             None => false,
@@ -1171,8 +1206,14 @@ impl ExactStepper {
             // |δ''|·T²/8 (2 nm per m/s² at 8 kHz; RK4's substep ends by a sixteenth of that).
             let upper = delta + (rate * h).max(0.0) + 2.0 * tail_sum(&z) + 1e-5 * delta.abs();
             let stays_open_coarsely = upper < -BOUNCE_TOLERANCE;
-            if !stays_open_coarsely {
-                if !FINE {
+            if MODE == RELEASED {
+                let (k, b) = (plant.k_cw, plant.b_cw);
+                let pairs = &m.derivatives[..COLUMNS];
+                if !stays_released(m, &z, pairs, [delta, rate], (k, b), h) {
+                    return false;
+                }
+            } else if !stays_open_coarsely {
+                if MODE == HOT {
                     // Worth the parabola's bound only if the parabola itself stays below the
                     // level (a filter, not the bound: NaN fails it).
                     let pairs = &m.derivatives[..COLUMNS];
@@ -1180,7 +1221,9 @@ impl ExactStepper {
                     let (accel, _) = model_derivatives(m, &z, base_derivatives);
                     let level = BOUNCE_TOLERANCE;
                     return parabola_stays_above(-delta, -rate, -accel, h, level)
-                        && self.step_near_crossing::<COLUMNS>(plant, t, t_next, y, settled);
+                        && self.step_again::<AVX, COLUMNS, NEAR_CROSSING>(
+                            plant, t, t_next, y, settled,
+                        );
                 }
                 if !stays_open(m, &z, &m.derivatives[..COLUMNS], delta, rate, h) {
                     return false;
@@ -1230,7 +1273,7 @@ impl ExactStepper {
                 closed &= g + (g_rate * h).min(0.0) > margin;
             }
             if !closed {
-                if !FINE {
+                if MODE == HOT {
                     // Worth the parabola's bound only if the parabolas of g± themselves stay
                     // above the margin's floor (a filter, not the bound: NaN fails it).
                     let floor = k * BOUNCE_TOLERANCE;
@@ -1241,8 +1284,15 @@ impl ExactStepper {
                         let g_accel = k * accel - sign * b * jerk;
                         worth &= parabola_stays_above(g, g_rate, g_accel, h, floor);
                     }
-                    return worth
-                        && self.step_near_crossing::<COLUMNS>(plant, t, t_next, y, settled);
+                    if worth {
+                        return self.step_again::<AVX, COLUMNS, NEAR_CROSSING>(
+                            plant, t, t_next, y, settled,
+                        );
+                    }
+                    // Released at the instant (g− < 0, NaN: not): maybe over the sample.
+                    let released = k * delta + b * rate < -floor;
+                    return released
+                        && self.step_again::<AVX, COLUMNS, RELEASED>(plant, t, t_next, y, settled);
                 }
                 let pairs = &m.derivatives[..COLUMNS];
                 if !stays_closed(m, &z, pairs, [delta, rate], (k, b), h) {
@@ -1293,6 +1343,46 @@ impl ExactStepper {
     }
 }
 
+/// `ExactStepper::step_bounded`'s modes: the common path, a sample near a crossing, one with
+/// the nip released.
+const HOT: u8 = 0;
+const NEAR_CROSSING: u8 = 1;
+const RELEASED: u8 = 2;
+
+/// The released nip's bound (pressing, the clamp acting: `contact::nip_force` is 0 while
+/// g− = C·δ + b·δ' ≤ 0): with the open matrices (free flight, the model stepped), g− stays
+/// below −margin and δ above BOUNCE_TOLERANCE + margin over the sample (so that no crossing
+/// the RK4 stepper would locate is stepped over: the bounce events are as they were), each
+/// by its parabola at the instant (δ'', δ''' of the open base `pairs` and of the mill roll's
+/// correction: the plant's own in free flight to the order of `stays_closed`'s argument) and
+/// its remainder from n = 3 (g−'s: C·that of δ + b·that of δ'), the margins of `stays_closed`.
+#[inline(always)]
+fn stays_released(
+    m: &Step,
+    z: &Row,
+    pairs: &[Pair],
+    [delta, rate]: [f64; 2],
+    (k, b): (f64, f64),
+    h: f64,
+) -> bool {
+    let base = derivative_product(pairs, &z[..pairs.len()]);
+    let (accel, jerk) = model_derivatives(m, z, base);
+    let (tail_delta, tail_rate) = (
+        remainder(&m.tail_after_parabola, z),
+        remainder(&m.rate_after_parabola, z),
+    );
+    let round_off = 1e-5 * delta.abs();
+    let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * (k * tail_delta + b * tail_rate);
+    let g = [
+        k * delta + b * rate,
+        k * rate + b * accel,
+        k * accel + b * jerk,
+    ];
+    let level = BOUNCE_TOLERANCE + round_off + 2.0 * tail_delta;
+    parabola_stays_above(-g[0], -g[1], -g[2], h, margin)
+        & parabola_stays_above(delta, rate, accel, h, level)
+}
+
 /// δ'' and δ''' at the sample instant of the model the exact step integrates (Φ's A with the
 /// correction inputs z holds): those of the base `base` plus the correction inputs' share.
 fn model_derivatives(m: &Step, z: &Row, base: (f64, f64)) -> (f64, f64) {
@@ -1318,8 +1408,7 @@ fn model_derivatives(m: &Step, z: &Row, base: (f64, f64)) -> (f64, f64) {
 /// from n = 2, and so is what the factor 2 leaves over it; the rest it must cover is smaller
 /// by as many orders. 1e-5·|δ|: the round-off of δ (its states measured from the roll
 /// growth). The plain remainder: the same bits as the AVX one.
-#[cold]
-#[inline(never)]
+#[inline(always)]
 fn stays_closed(
     m: &Step,
     z: &Row,
@@ -1345,8 +1434,7 @@ fn stays_closed(
 /// `stays_closed` (its argument with C = 1, b = 0). δ'' from the base columns `pairs` plus the
 /// mill roll's Δ(1/M_W)·F_W (`mill_correction` in z): the plant's own (free flight has no
 /// other parameter).
-#[cold]
-#[inline(never)]
+#[inline(always)]
 fn stays_open(m: &Step, z: &Row, pairs: &[Pair], delta: f64, rate: f64, h: f64) -> bool {
     let (accel, _) = model_derivatives(m, z, derivative_product(pairs, &z[..pairs.len()]));
     let tail = remainder(&m.tail_after_parabola, z);
@@ -2189,10 +2277,11 @@ mod tests {
 
     #[test]
     fn a_sample_the_bound_steps_exactly_never_touches_the_other_side_in_a_converged_rk4_run() {
-        // States of the bouncing light roll (40 instants over 1 s) moved next to a crossing,
+        // States of the bouncing light roll (80 instants over 1 s) moved next to a crossing,
         // M_W, C_CW and b_CW anywhere within the tolerance of the matrices' (a fixed seed):
         // whenever the exact step takes one, a converged RK4 run over it keeps g± > 0
-        // (closed) or δ < −BOUNCE_TOLERANCE (open) at all of its 64 substep ends. Half the
+        // (closed), δ < −BOUNCE_TOLERANCE (open) or, pressing with the clamp acting
+        // (released), g− < 0 and δ > BOUNCE_TOLERANCE at all of its 64 substep ends. Half the
         // trials at random (δ within ±0.2 µm of 0 and δ' within ±0.3 mm/s, both scaled by
         // 0.01 to 10, log-uniform), half placed so that g+ (closed) or δ (open) turns inside
         // the sample (its parabola's vertex there, g+ or −δ − BOUNCE_TOLERANCE there within
@@ -2206,10 +2295,10 @@ mod tests {
         let mut sim = Simulation::new(&c).unwrap();
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(6);
         let h = 125e-6;
-        let mut taken = [0usize; 2];
-        let (mut clear, mut clear_taken, mut dips_inside) = ([0usize; 2], [0usize; 2], [0usize; 2]);
-        for _ in 0..40 {
-            for _ in 0..200 {
+        let mut taken = [0usize; 3];
+        let (mut clear, mut clear_taken, mut dips_inside) = ([0usize; 3], [0usize; 3], [0usize; 3]);
+        for _ in 0..80 {
+            for _ in 0..100 {
                 sim.step_sample().unwrap();
             }
             let mut plant = sim.plant.clone();
@@ -2278,34 +2367,43 @@ mod tests {
                     trial < 2 || stepper.refreshes == refreshes,
                     "within the tolerance"
                 );
-                // The smallest g± (closed) or −δ − BOUNCE_TOLERANCE (open) over the sample,
-                // the side δ(0) is on (that which the exact step bounds).
+                // The smallest g± (closed), −δ − BOUNCE_TOLERANCE (open) or of −g− and
+                // C·(δ − BOUNCE_TOLERANCE) (released: pressing with no nip force) over the sample,
+                // on the side the sample starts on (that which the exact step bounds).
                 let path = rk4_over_the_sample(&p, t, &y);
                 let open = path[0][2] <= 0.0;
+                let released = !open && path[0][1] < 0.0;
                 let side = |g: &[f64; 3]| {
                     if open {
                         -g[2] - BOUNCE_TOLERANCE
+                    } else if released {
+                        (-g[1]).min(p.k_cw * (g[2] - BOUNCE_TOLERANCE))
                     } else {
                         g[0].min(g[1])
                     }
                 };
                 let least = path.iter().map(side).fold(f64::INFINITY, f64::min);
                 let ends = side(&path[0]).min(side(&path[64]));
-                let i = open as usize;
+                let i = if released { 2 } else { open as usize };
                 if exact {
                     taken[i] += 1;
-                    assert!(least > 0.0, "open {open}: {least:e} inside an exact sample");
+                    assert!(least > 0.0, "side {i}: {least:e} inside an exact sample");
                 }
                 dips_inside[i] += (ends > 0.0 && least <= 0.0) as usize;
-                if !placed && least > if open { 1e-8 } else { 1.0 } {
+                if !placed && least > [1.0, 1e-8, 1.0][i] {
                     clear[i] += 1;
                     clear_taken[i] += exact as usize;
                 }
             }
         }
         eprintln!("taken {taken:?}; clear {clear:?}, taken {clear_taken:?}; dips {dips_inside:?}");
-        // Measured: taken [160, 718]; clear [45, 462], taken [42, 408] (before the parabola
-        // [3, 22]); dips [245, 211] (all of them taken, were the vertex not checked).
+        // Released (pressing, the clamp acting): stepped exactly as free flight where it
+        // stays so.
+        assert!(taken[2] >= 20 && clear[2] >= 20, "{taken:?} {clear:?}");
+        assert!(clear_taken[2] as f64 >= 0.85 * clear[2] as f64);
+        // Measured (closed, open, released): taken [357, 1446, 33]; clear [115, 900, 21],
+        // taken [108, 799, 20] (main's bound: [4, 47, 0]); dips [468, 390, 0] (taken, were
+        // the vertex not checked).
         for i in 0..2 {
             assert!(
                 dips_inside[i] >= 100,

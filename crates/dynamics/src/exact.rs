@@ -34,9 +34,15 @@
 //! (`step_again`). A lift-off that opens and closes within one sample makes g dip below
 //! zero in between, which this lower bound cannot miss; such samples, and every sample in
 //! which an excitation that is not a sine or a step acts (or one starts or stops), go to the
-//! RK4 stepper with located events. So do the samples in which the clamp acts (b·|δ'| ≥ C·δ:
-//! F = 0 or 2·C·δ), about four on either side of every lift-off and touch-down of the
-//! bouncing roll. Force ripple is nonlinear: never exact.
+//! RK4 stepper with located events. Force ripple is nonlinear: never exact.
+//!
+//! The released nip: pressing (δ > 0) with the clamp acting and the rolls parting
+//! (g− = C·δ + b·δ' ≤ 0) the nip force is 0, free flight as while open. Such a sample (about
+//! four before every lift-off of the bouncing roll) is stepped with the open matrices when
+//! the parabolas prove g− < 0 and δ > BOUNCE_TOLERANCE over the whole sample
+//! (`stays_released`: no crossing is stepped over). The other clamp (b·δ' ≥ C·δ after a
+//! touch-down: the nip force 2·C·δ, about four samples) and the samples holding a crossing go
+//! to RK4.
 //!
 //! The open nip (free flight, the roll bouncing): for δ ≤ 0 `contact::nip_force` is 0, so the
 //! plant is the same augmented system with C_CW = b_CW = 0, a second Φ that depends on M_W

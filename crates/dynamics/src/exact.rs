@@ -24,7 +24,7 @@
 //! [0, T] `g(s) ≥ min_{[0,T]} (g(0) + g'(0)·s + g''(0)·s²/2) − Σ_{n≥3} |c·Aⁿ|·|z(0)|·Tⁿ/n!`:
 //! the parabola's exact minimum (at its vertex if that lies inside the sample, else at an
 //! end) less the remainder, a row vector precomputed with the matrices (taken twice, with
-//! margins for round-off and the parameter correction's rest, argued in `stays_closed`). The
+//! margins for round-off and the parameter correction's rest, argued in `stays_pressing`). The
 //! remainder sums its terms per component in absolute value, far above the true one where
 //! big terms of c·Aⁿ·z cancel; from n = 3 on that costs orders less than from n = 2 (that
 //! bound, `g(0) + min(0, g'(0)·T)` less the remainder from n = 2, passes a tenth of the
@@ -40,7 +40,7 @@
 //! (g− = C·δ + b·δ' ≤ 0) the nip force is 0, free flight as while open. Such a sample (about
 //! four before every lift-off of the bouncing roll) is stepped with the open matrices when
 //! the parabolas prove g− < 0 and δ > BOUNCE_TOLERANCE over the whole sample
-//! (`stays_released`: no crossing is stepped over). The other clamp (b·δ' ≥ C·δ after a
+//! (`stays_pressing`: no crossing is stepped over). The other clamp (b·δ' ≥ C·δ after a
 //! touch-down: the nip force 2·C·δ, about four samples) and the samples holding a crossing go
 //! to RK4.
 //!
@@ -1067,7 +1067,7 @@ impl ExactStepper {
     /// (next to a crossing, `NEAR_CROSSING`: taken again with the parabola's bound), or
     /// pressing with the clamp of the nip law acting (`RELEASED`: g− = C·δ + b·δ' < 0, the nip
     /// force 0, the rolls parting; stepped with the open matrices if g− stays negative and δ
-    /// positive over the sample, `stays_released`): out of line, so that the sample's values
+    /// positive over the sample, `stays_pressing`): out of line, so that the sample's values
     /// need not be kept across a call on the common path; in AVX if `AVX` (the same bits).
     #[cold]
     #[inline(never)]
@@ -1215,7 +1215,7 @@ impl ExactStepper {
             if MODE == RELEASED {
                 let (k, b) = (plant.k_cw, plant.b_cw);
                 let pairs = &m.derivatives[..COLUMNS];
-                if !stays_released(m, &z, pairs, [delta, rate], (k, b), h) {
+                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, true) {
                     return false;
                 }
             } else if !stays_open_coarsely {
@@ -1223,8 +1223,7 @@ impl ExactStepper {
                     // Worth the parabola's bound only if the parabola itself stays below the
                     // level (a filter, not the bound: NaN fails it).
                     let pairs = &m.derivatives[..COLUMNS];
-                    let base_derivatives = derivative_product(pairs, &z[..COLUMNS]);
-                    let (accel, _) = model_derivatives(m, &z, base_derivatives);
+                    let (accel, _) = model_derivatives(m, &z, pairs);
                     let level = BOUNCE_TOLERANCE;
                     return parabola_stays_above(-delta, -rate, -accel, h, level)
                         && self.step_again::<AVX, COLUMNS, NEAR_CROSSING>(
@@ -1268,7 +1267,7 @@ impl ExactStepper {
             mill_correction(plant, m, &mut z, nip, &mill_force);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
-            // of δ and the rest of the parameter correction (see `stays_closed`).
+            // of δ and the rest of the parameter correction (see `stays_pressing`).
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
             // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
             // that NaN (a diverging state) also falls back to RK4.
@@ -1301,7 +1300,7 @@ impl ExactStepper {
                         && self.step_again::<AVX, COLUMNS, RELEASED>(plant, t, t_next, y, settled);
                 }
                 let pairs = &m.derivatives[..COLUMNS];
-                if !stays_closed(m, &z, pairs, [delta, rate], (k, b), h) {
+                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, false) {
                     return false;
                 }
             }
@@ -1355,52 +1354,20 @@ const HOT: u8 = 0;
 const NEAR_CROSSING: u8 = 1;
 const RELEASED: u8 = 2;
 
-/// The released nip's bound (pressing, the clamp acting: `contact::nip_force` is 0 while
-/// g− = C·δ + b·δ' ≤ 0): with the open matrices (free flight, the model stepped), g− stays
-/// below −margin and δ above BOUNCE_TOLERANCE + margin over the sample (so that no crossing
-/// the RK4 stepper would locate is stepped over: the bounce events are as they were), each
-/// by its parabola at the instant (δ'', δ''' of the open base `pairs` and of the mill roll's
-/// correction: the plant's own in free flight to the order of `stays_closed`'s argument) and
-/// its remainder from n = 3 (g−'s: C·that of δ + b·that of δ'), the margins of `stays_closed`.
-#[inline(always)]
-fn stays_released(
-    m: &Step,
-    z: &Row,
-    pairs: &[Pair],
-    [delta, rate]: [f64; 2],
-    (k, b): (f64, f64),
-    h: f64,
-) -> bool {
-    let base = derivative_product(pairs, &z[..pairs.len()]);
-    let (accel, jerk) = model_derivatives(m, z, base);
-    let (tail_delta, tail_rate) = (
-        remainder(&m.tail_after_parabola, z),
-        remainder(&m.rate_after_parabola, z),
-    );
-    let round_off = 1e-5 * delta.abs();
-    let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * (k * tail_delta + b * tail_rate);
-    let g = [
-        k * delta + b * rate,
-        k * rate + b * accel,
-        k * accel + b * jerk,
-    ];
-    let level = BOUNCE_TOLERANCE + round_off + 2.0 * tail_delta;
-    parabola_stays_above(-g[0], -g[1], -g[2], h, margin)
-        & parabola_stays_above(delta, rate, accel, h, level)
-}
-
 /// δ'' and δ''' at the sample instant of the model the exact step integrates (Φ's A with the
-/// correction inputs z holds): those of the base `base` plus the correction inputs' share.
-fn model_derivatives(m: &Step, z: &Row, base: (f64, f64)) -> (f64, f64) {
+/// correction inputs z holds): those of the base (its columns `pairs`) plus the correction
+/// inputs' share.
+fn model_derivatives(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
+    let base = derivative_product(pairs, &z[..pairs.len()]);
     let inputs = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 inputs");
     let (accel, jerk) = derivative_product(&m.correction_derivatives, inputs);
     (base.0 + accel, base.1 + jerk)
 }
 
-/// The closed nip's bound from the parabola (module doc), where the coarse one failed: g± of
-/// the model stepped (Φ's A and the correction inputs in z) at its exact minimum over the
-/// sample (δ'', δ''' of the base from its columns `pairs`), less the margin. With ε ≤ the tolerance the
-/// parameters' relative change since Φ, on [0, T]
+/// The bound from the parabola (module doc) of a sample pressing at the instant, where the
+/// coarse one failed. Closed (`released` false, Φ the closed one): g± of the model stepped
+/// (Φ's A and the correction inputs in z) at its exact minimum over the sample less the
+/// margin. With ε ≤ the tolerance the parameters' relative change since Φ, on [0, T]
 ///   |g − parabola| ≤ |g̃ − parabola| + |g − g̃| ≤ tail/(1 − ε) + |g − g̃|,
 /// g the plant's, g̃ the model's: the first as the remainder of g̃'s series from n = 3, the
 /// tail row made with Φ's C, b (≥ (1 − ε)·this sample's); the second the correction's rest:
@@ -1414,19 +1381,39 @@ fn model_derivatives(m: &Step, z: &Row, base: (f64, f64)) -> (f64, f64) {
 /// from n = 2, and so is what the factor 2 leaves over it; the rest it must cover is smaller
 /// by as many orders. 1e-5·|δ|: the round-off of δ (its states measured from the roll
 /// growth). The plain remainder: the same bits as the AVX one.
+///
+/// Released (`released`, Φ the open one; the clamp acting: `contact::nip_force` is 0 while
+/// g− = C·δ + b·δ' ≤ 0): with the open matrices (free flight, the model stepped, the plant's
+/// own to the order above), g− stays below −margin and δ above BOUNCE_TOLERANCE + margin over
+/// the sample (so that no crossing the RK4 stepper would locate is stepped over: the bounce
+/// events are as they were), each by its parabola at the instant and its remainder from
+/// n = 3 (g−'s: C·that of δ + b·that of δ', the open matrices' rows), the margins as closed.
 #[inline(always)]
-fn stays_closed(
+fn stays_pressing(
     m: &Step,
     z: &Row,
     pairs: &[Pair],
     [delta, rate]: [f64; 2],
     (k, b): (f64, f64),
     h: f64,
+    released: bool,
 ) -> bool {
-    let base = derivative_product(pairs, &z[..pairs.len()]);
-    let (accel, jerk) = model_derivatives(m, z, base);
+    let (accel, jerk) = model_derivatives(m, z, pairs);
     let tail = remainder(&m.tail_after_parabola, z);
-    let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail;
+    let round_off = 1e-5 * delta.abs();
+    if released {
+        let rate_tail = remainder(&m.rate_after_parabola, z);
+        let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * (k * tail + b * rate_tail);
+        let g = [
+            k * delta + b * rate,
+            k * rate + b * accel,
+            k * accel + b * jerk,
+        ];
+        let level = BOUNCE_TOLERANCE + round_off + 2.0 * tail;
+        return parabola_stays_above(-g[0], -g[1], -g[2], h, margin)
+            & parabola_stays_above(delta, rate, accel, h, level);
+    }
+    let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * tail;
     [1.0, -1.0].iter().fold(true, |closed, sign| {
         let g = k * delta - sign * b * rate;
         let g_rate = k * rate - sign * b * accel;
@@ -1437,12 +1424,12 @@ fn stays_closed(
 
 /// The open nip's bound from the parabola (module doc), where the coarse one failed: δ of
 /// the model stepped below −BOUNCE_TOLERANCE over the sample with the margins of
-/// `stays_closed` (its argument with C = 1, b = 0). δ'' from the base columns `pairs` plus the
+/// `stays_pressing` (its argument with C = 1, b = 0). δ'' from the base columns `pairs` plus the
 /// mill roll's Δ(1/M_W)·F_W (`mill_correction` in z): the plant's own (free flight has no
 /// other parameter).
 #[inline(always)]
 fn stays_open(m: &Step, z: &Row, pairs: &[Pair], delta: f64, rate: f64, h: f64) -> bool {
-    let (accel, _) = model_derivatives(m, z, derivative_product(pairs, &z[..pairs.len()]));
+    let (accel, _) = model_derivatives(m, z, pairs);
     let tail = remainder(&m.tail_after_parabola, z);
     let level = -BOUNCE_TOLERANCE - 2.0 * tail - 1e-5 * delta.abs();
     // −δ stays above −level (NaN: not).

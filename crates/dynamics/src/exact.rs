@@ -1273,10 +1273,10 @@ impl ExactStepper {
             let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail_sum(&z);
             // Both signs compared (`&`, no early exit): one well-predicted branch. Written so
             // that NaN (a diverging state) also falls back to RK4.
+            let d = [delta, rate, accel, jerk];
             let mut closed = true;
             for sign in [1.0, -1.0] {
-                let g = k * delta - sign * b * rate;
-                let g_rate = k * rate - sign * b * accel;
+                let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
                 closed &= g + (g_rate * h).min(0.0) > margin;
             }
             if !closed {
@@ -1286,9 +1286,7 @@ impl ExactStepper {
                     let floor = k * BOUNCE_TOLERANCE;
                     let mut worth = true;
                     for sign in [1.0, -1.0] {
-                        let g = k * delta - sign * b * rate;
-                        let g_rate = k * rate - sign * b * accel;
-                        let g_accel = k * accel - sign * b * jerk;
+                        let [g, g_rate, g_accel] = nip_gap_terms((k, b), sign, d);
                         worth &= parabola_stays_above(g, g_rate, g_accel, h, floor);
                     }
                     if worth {
@@ -1403,25 +1401,28 @@ fn stays_pressing(
     let (accel, jerk) = model_derivatives(m, z, pairs);
     let tail = remainder(&m.tail_after_parabola, z);
     let round_off = 1e-5 * delta.abs();
+    let d = [delta, rate, accel, jerk];
     if released {
         let rate_tail = remainder(&m.rate_after_parabola, z);
         let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * (k * tail + b * rate_tail);
-        let g = [
-            k * delta + b * rate,
-            k * rate + b * accel,
-            k * accel + b * jerk,
-        ];
+        // g− = C·δ + b·δ'.
+        let g = nip_gap_terms((k, b), -1.0, d);
         let level = BOUNCE_TOLERANCE + round_off + 2.0 * tail;
         return parabola_stays_above(-g[0], -g[1], -g[2], h, margin)
             & parabola_stays_above(delta, rate, accel, h, level);
     }
     let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * tail;
-    [1.0, -1.0].iter().fold(true, |closed, sign| {
-        let g = k * delta - sign * b * rate;
-        let g_rate = k * rate - sign * b * accel;
-        let g_accel = k * accel - sign * b * jerk;
+    [1.0, -1.0].iter().fold(true, |closed, &sign| {
+        let [g, g_rate, g_accel] = nip_gap_terms((k, b), sign, d);
         closed & parabola_stays_above(g, g_rate, g_accel, h, margin)
     })
+}
+
+/// g± = C·δ ∓ b·δ' (`sign` ±1) and its first two derivatives at the sample instant from
+/// `d` = (δ, δ', δ'', δ'''): the Taylor terms every bound of the pressing nip takes.
+#[inline(always)]
+fn nip_gap_terms((k, b): (f64, f64), sign: f64, d: [f64; 4]) -> [f64; 3] {
+    core::array::from_fn(|i| k * d[i] - sign * b * d[i + 1])
 }
 
 /// The open nip's bound from the parabola (module doc), where the coarse one failed: δ of

@@ -22,7 +22,7 @@ def case_id(index: int) -> str:
 def case_threads(study: Study) -> int:
     """The most threads one case of the study splits its run over (``time.threads``, the
     base scenario's or the values a parameter gives it; 0: all cores)."""
-    asked = [study.scenario.to_core_config()["time"].get("threads", 1)]
+    asked = [study.scenario.time.threads]
     for p in study.parameters:
         if p.name == "time.threads":
             asked += list(p.values) if p.values is not None else [p.low, p.high]

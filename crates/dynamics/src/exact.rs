@@ -73,7 +73,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::config::{Config, ExcitationConfig, Target};
-use crate::expm::{expm, mul, Matrix};
+use crate::expm::{exp_rows, expm, nonzeros, row_times_sparse, Balanced, Matrix};
 use crate::lumped::{Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
 use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
@@ -597,18 +597,6 @@ fn has_avx() -> bool {
     }
 }
 
-fn row_times<const N: usize>(r: &[f64; N], m: &Matrix<N>) -> [f64; N] {
-    let mut out = [0.0; N];
-    for k in 0..N {
-        if r[k] != 0.0 {
-            for j in 0..N {
-                out[j] += r[k] * m[k][j];
-            }
-        }
-    }
-    out
-}
-
 impl ExactStepper {
     pub fn new(c: &Config, plant: &Lumped) -> Self {
         let mut oscillators = Vec::new();
@@ -832,13 +820,17 @@ impl ExactStepper {
     fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
         let t = self.sample_time;
         let a = self.system_matrix::<N>(plant, p);
-        let mut at = a;
-        for row in at.iter_mut() {
-            for v in row.iter_mut() {
-                *v *= t;
-            }
-        }
-        let phi = expm(&at);
+        // A and A·T over their nonzero entries (A is mostly zero: the held inputs).
+        let a_entries = nonzeros(&a);
+        let at_entries: Vec<_> = a_entries.iter().map(|&(i, j, v)| (i, j, v * t)).collect();
+        // Φ's 8 mechanical rows only (the inputs' rows are never used): the Taylor series of
+        // A·T over its entries, or Padé on the whole matrix if A·T's balanced norm is too
+        // large for the series (`expm::exp_rows`).
+        let balanced = Balanced::<N>::of(&at_entries);
+        let phi: [[f64; N]; 8] = exp_rows(&at_entries, &balanced).unwrap_or_else(|| {
+            let full = expm(&a.map(|row| row.map(|v| v * t)));
+            core::array::from_fn(|i| full[i])
+        });
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),
@@ -858,8 +850,8 @@ impl ExactStepper {
             }
         }
         let delta_row = self.delta_row::<N>(&p.constants);
-        let accel = row_times(&delta_row, &mul(&a, &a));
-        let jerk = row_times(&accel, &a);
+        let accel = row_times_sparse(&row_times_sparse(&delta_row, &a_entries), &a_entries);
+        let jerk = row_times_sparse(&accel, &a_entries);
         // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
         for j in 0..NB {
             if let Some(zj) = z_index(j, N) {
@@ -879,7 +871,7 @@ impl ExactStepper {
             (p.nip_stiffness, p.nip_damping)
         };
         let next = |w: &[f64; N], n: usize| {
-            let mut out = row_times(w, &at);
+            let mut out = row_times_sparse(w, &at_entries);
             for v in out.iter_mut() {
                 *v /= n as f64;
             }
@@ -2030,6 +2022,87 @@ mod tests {
                 v
             };
             assert_eq!(bits(&short), bits(&long));
+        }
+    }
+
+    /// Φ's mechanical rows and the rows of δ'' and δ''' as computed before the sparse series:
+    /// Padé on the whole augmented matrix, δ·(A·A) with a dense product.
+    fn full_size_rows<const N: usize>(
+        stepper: &ExactStepper,
+        plant: &Lumped,
+        p: &Parameters,
+    ) -> (Matrix<N>, [f64; N], [f64; N]) {
+        let a = stepper.system_matrix::<N>(plant, p);
+        let at = a.map(|row| row.map(|v| v * stepper.sample_time));
+        let dense = |r: &[f64; N], m: &Matrix<N>| -> [f64; N] {
+            core::array::from_fn(|j| (0..N).map(|k| r[k] * m[k][j]).sum())
+        };
+        let accel = dense(
+            &stepper.delta_row::<N>(&p.constants),
+            &crate::expm::mul(&a, &a),
+        );
+        let jerk = dense(&accel, &a);
+        (expm(&at), accel, jerk)
+    }
+
+    #[test]
+    fn the_transition_rows_equal_the_full_size_exponential_to_round_off() {
+        // The paper plant from the empty core to the full roll, closed and open, with and
+        // without steps acting: each entry of Φ's 8 rows within 1e-14 of the Padé [7/7]
+        // exponential of the whole 21-state augmented matrix (relative, or of its row's
+        // scale in the balanced units where the entry is far smaller: a position's column
+        // in a speed's row is 1e4 smaller than the speed's own), δ'' and δ''' likewise.
+        for start in [10.0, 1800.0, 3500.0, 7100.0] {
+            let mut c = config("auto", 4, false, 1000.0, "");
+            (c.time.start, c.time.end) = (start, start + 1.0);
+            if let Some(ExcitationConfig::Sine { start: s, .. }) = c.excitation.first_mut() {
+                *s = start;
+            }
+            let sim = Simulation::new(&c).unwrap();
+            let stepper = ExactStepper::new(&c, &sim.plant);
+            for constants in [[0.0; 5], [300.0, 500.0, -200.0, 100.0, 2e-5]] {
+                for p in [
+                    Parameters::of_sample(&sim.plant, constants),
+                    Parameters::open_nip(&sim.plant, constants),
+                ] {
+                    const N: usize = Z_PLAIN + 2;
+                    let step = stepper.build_sized::<N>(&sim.plant, &p);
+                    let (phi, accel, jerk) = full_size_rows::<N>(&stepper, &sim.plant, &p);
+                    let at = stepper
+                        .system_matrix::<N>(&sim.plant, &p)
+                        .map(|row| row.map(|v| v * stepper.sample_time));
+                    let balanced = Balanced::<N>::of(&nonzeros(&at));
+                    let d = balanced.d;
+                    let mut worst: f64 = 0.0;
+                    for j in 0..NC {
+                        let Some(zj) = z_index(j, N) else { continue };
+                        for i in 0..8 {
+                            let row_scale = (0..N)
+                                .map(|k| phi[i][k].abs() * d[k] / d[i])
+                                .fold(0.0, f64::max);
+                            let scale = phi[i][zj].abs().max(row_scale * d[i] / d[zj]);
+                            let err = (step.columns[j].0[i] - phi[i][zj]).abs() / scale;
+                            worst = worst.max(err);
+                        }
+                    }
+                    for (k, row) in [accel, jerk].iter().enumerate() {
+                        let row_scale = (0..N).map(|j| row[j].abs() * d[j]).fold(0.0, f64::max);
+                        for j in 0..NB {
+                            let Some(zj) = z_index(j, N) else { continue };
+                            let scale = row[zj].abs().max(row_scale / d[zj]);
+                            if scale > 0.0 {
+                                let err = (step.derivatives[j].0[k] - row[zj]).abs() / scale;
+                                worst = worst.max(err);
+                            }
+                        }
+                    }
+                    eprintln!(
+                        "t {start} open {} steps {}: norm {} worst {worst:e}",
+                        p.open, constants[0], balanced.norm
+                    );
+                    assert!(worst <= 1e-14, "t {start} open {}: {worst:e}", p.open);
+                }
+            }
         }
     }
 

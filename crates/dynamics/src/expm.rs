@@ -201,6 +201,170 @@ fn pade13<const N: usize>(b: &mut Matrix<N>, norm: f64) -> (Matrix<N>, Matrix<N>
     (u, v, squarings)
 }
 
+/// The nonzero entries of a matrix row by row, as (row, column, value): the augmented plant
+/// is mostly zero (about 45 of its 441 entries with one oscillator).
+pub type Entries = Vec<(usize, usize, f64)>;
+
+pub fn nonzeros<const N: usize>(a: &Matrix<N>) -> Entries {
+    let mut entries = Vec::with_capacity(4 * N);
+    for (i, row) in a.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            if v != 0.0 {
+                entries.push((i, j, v));
+            }
+        }
+    }
+    entries
+}
+
+/// r·M over M's nonzero entries (`nonzeros`): O(entries), each sum taken over the rows in
+/// order, as the dense product takes it (the zero terms it adds change no sum).
+pub fn row_times_sparse<const N: usize>(r: &[f64; N], m: &[(usize, usize, f64)]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for &(k, j, v) in m {
+        out[j] += r[k] * v;
+    }
+    out
+}
+
+/// The balancing of a sparse matrix A (`nonzeros`): the powers of two `d` with which
+/// B = D⁻¹·A·D has rows and columns of like size (the same `d` as `balance` of the dense
+/// matrix: the same sweeps, each sum over the nonzero entries in the same order), and
+/// ρ = ‖B‖_∞ (of |B|, the largest row sum).
+pub struct Balanced<const N: usize> {
+    pub d: [f64; N],
+    pub norm: f64,
+}
+
+impl<const N: usize> Balanced<N> {
+    pub fn of(entries: &[(usize, usize, f64)]) -> Self {
+        // |B|'s off-diagonal entries by row (as listed) and by column.
+        let mut magnitude: Vec<f64> = entries.iter().map(|e| e.2.abs()).collect();
+        let mut by_column: Vec<usize> = (0..entries.len()).collect();
+        by_column.sort_by_key(|&p| (entries[p].1, entries[p].0));
+        // Each row's and each column's run of positions: [start, end).
+        let runs = |list: &[usize], key: &dyn Fn(usize) -> usize| -> [(usize, usize); N] {
+            let mut p = 0;
+            core::array::from_fn(|i| {
+                let start = p;
+                while p < list.len() && key(list[p]) == i {
+                    p += 1;
+                }
+                (start, p)
+            })
+        };
+        let by_row: Vec<usize> = (0..entries.len()).collect();
+        let rows = runs(&by_row, &|p| entries[p].0);
+        let columns = runs(&by_column, &|p| entries[p].1);
+        let mut d = [1.0; N];
+        for _ in 0..100 {
+            let mut converged = true;
+            for i in 0..N {
+                let off = |p: &&usize| entries[**p].0 != entries[**p].1;
+                let column = &by_column[columns[i].0..columns[i].1];
+                let row = &by_row[rows[i].0..rows[i].1];
+                let c: f64 = column.iter().filter(off).map(|&p| magnitude[p]).sum();
+                let r: f64 = row.iter().filter(off).map(|&p| magnitude[p]).sum();
+                if c == 0.0 || r == 0.0 {
+                    continue;
+                }
+                let s = c + r;
+                let (mut f, mut c2) = (1.0, c);
+                while c2 < r / 2.0 {
+                    f *= 2.0;
+                    c2 *= 4.0;
+                }
+                while c2 >= r * 2.0 {
+                    f /= 2.0;
+                    c2 /= 4.0;
+                }
+                if (c2 + r) / f < 0.95 * s {
+                    converged = false;
+                    d[i] *= f;
+                    for &p in row {
+                        magnitude[p] /= f;
+                    }
+                    for &p in column {
+                        magnitude[p] *= f;
+                    }
+                }
+            }
+            if converged {
+                break;
+            }
+        }
+        let mut row_sums = [0.0; N];
+        for (p, e) in entries.iter().enumerate() {
+            row_sums[e.0] += magnitude[p];
+        }
+        Balanced {
+            d,
+            norm: row_sums.iter().fold(0.0, |m: f64, &x| m.max(x)),
+        }
+    }
+}
+
+/// The first R rows of e^A by its Taylor series over A's nonzero `entries`, rows times A
+/// (O(R·entries) per term: none of the N − R other rows, no dense product), or None if
+/// ρ = ‖D⁻¹·A·D‖_∞ of A's balancing exceeds `THETA_TAYLOR` (then `expm`). The series of A
+/// is that of the balanced B scaled by powers of two (the same bits), so B's bounds hold:
+/// the terms kept are the least K with ρ^{K+1}/(K+1)!/(1 − ρ/(K+2)) ≤ 2⁻⁵³·e^{−ρ}; each
+/// row's rest Σ_{k>K} e_iᵀ·B^k/k! has a 1-norm of at most Σ_{k>K} ρ^k/k! ≤ that left side,
+/// and the row of e^B at least e^{−ρ} (1 = ‖e_iᵀ·e^B·e^{−B}‖₁ ≤ ‖e_iᵀ·e^B‖₁·e^ρ): the
+/// truncation below the round-off of each row in the balanced units. The sum's round-off is
+/// that of its terms' magnitudes, Σ ρ^k/k! = e^ρ ≤ e² times the row's at ρ ≤ 1 (Padé's
+/// backward error is the same u).
+pub fn exp_rows<const N: usize, const R: usize>(
+    entries: &[(usize, usize, f64)],
+    balanced: &Balanced<N>,
+) -> Option<[[f64; N]; R]> {
+    let rho = balanced.norm;
+    // (A NaN norm fails too.)
+    if rho.is_nan() || rho > THETA_TAYLOR {
+        return None;
+    }
+    let bound = f64::EPSILON / 2.0 * (-rho).exp();
+    let mut terms = 1;
+    // ρ^{K+1}/(K+1)! for K = terms.
+    let mut next_term = rho * rho / 2.0;
+    while next_term / (1.0 - rho / (terms + 2) as f64) > bound {
+        terms += 1;
+        next_term *= rho / (terms + 1) as f64;
+    }
+    // Column-major (each column the R rows): the product's inner loop over the rows.
+    let mut term = [[0.0; R]; N];
+    for i in 0..R {
+        term[i][i] = 1.0;
+    }
+    let mut sum = term;
+    let mut next = [[0.0; R]; N];
+    for n in 1..=terms {
+        let inverse = 1.0 / n as f64;
+        for column in next.iter_mut() {
+            *column = [0.0; R];
+        }
+        for &(k, j, v) in entries {
+            let w = v * inverse;
+            for i in 0..R {
+                next[j][i] += term[k][i] * w;
+            }
+        }
+        for j in 0..N {
+            for i in 0..R {
+                sum[j][i] += next[j][i];
+            }
+        }
+        core::mem::swap(&mut term, &mut next);
+    }
+    Some(core::array::from_fn(|i| {
+        core::array::from_fn(|j| sum[j][i])
+    }))
+}
+
+/// ‖B‖_∞ up to which `Balanced::exp_rows` sums the Taylor series (17 terms at 0.8, the plant
+/// over one sample at 8 kHz; 21 at 1).
+const THETA_TAYLOR: f64 = 1.0;
+
 /// e^A.
 pub fn expm<const N: usize>(a: &Matrix<N>) -> Matrix<N> {
     let mut b = *a;
@@ -322,6 +486,59 @@ mod tests {
                 1e-12,
             );
         }
+    }
+
+    #[test]
+    fn the_sparse_balancing_is_that_of_the_dense_matrix() {
+        // A badly scaled plant-like matrix (spring rows 1e8 against position rows 1) with
+        // zero rows and columns: the same powers of two as `balance`.
+        let mut a = [[0.0; 6]; 6];
+        a[0][3] = 1.0;
+        a[1][4] = 1.0;
+        a[3][0] = -3e8;
+        a[3][1] = 2e8;
+        a[3][3] = -40.0;
+        a[4][0] = 1e6;
+        a[4][1] = -5e7;
+        a[4][5] = 7e-3;
+        a[2][2] = -6e3;
+        let mut dense = a;
+        let d = balance(&mut dense);
+        let sparse = Balanced::<6>::of(&nonzeros(&a));
+        assert_eq!(sparse.d, d);
+        let norm = dense
+            .iter()
+            .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        assert_eq!(sparse.norm, norm);
+        assert!(d.iter().any(|&x| x != 1.0));
+    }
+
+    #[test]
+    fn the_rows_of_the_taylor_series_are_those_of_the_exponential() {
+        // The rotation and the damped oscillator within ρ ≤ 1, a larger norm refused.
+        for theta in [1e-3, 0.5, 0.99] {
+            let a = [[0.0, theta], [-theta, 0.0]];
+            let e = nonzeros(&a);
+            let rows: [[f64; 2]; 1] = exp_rows(&e, &Balanced::of(&e)).unwrap();
+            let (s, c) = f64::sin_cos(theta);
+            close::<2>(&[rows[0], [0.0, 0.0]], &[[c, s], [0.0, 0.0]], 1e-15);
+        }
+        let a = [
+            [0.0, 1.25e-4, 0.0],
+            [-1e6 * 1.25e-4, -90.0 * 1.25e-4, 0.3],
+            [0.0, 0.0, -0.7],
+        ];
+        let e = nonzeros(&a);
+        let rows: [[f64; 3]; 2] = exp_rows(&e, &Balanced::of(&e)).unwrap();
+        let full = expm(&a);
+        close::<3>(
+            &[rows[0], rows[1], [0.0; 3]],
+            &[full[0], full[1], [0.0; 3]],
+            1e-15,
+        );
+        let e = nonzeros(&[[0.0, 2.0], [-2.0, 0.0]]);
+        assert!(exp_rows::<2, 1>(&e, &Balanced::of(&e)).is_none());
     }
 
     #[test]

@@ -827,7 +827,7 @@ impl ExactStepper {
         // A·T over its entries, or Padé on the whole matrix if A·T's balanced norm is too
         // large for the series (`expm::exp_rows`).
         let balanced = Balanced::<N>::of(&at_entries);
-        let phi: [[f64; N]; 8] = exp_rows(&at_entries, &balanced).unwrap_or_else(|| {
+        let phi: [[f64; N]; 8] = exp_rows(&balanced).unwrap_or_else(|| {
             let full = expm(&a.map(|row| row.map(|v| v * t)));
             core::array::from_fn(|i| full[i])
         });
@@ -877,6 +877,34 @@ impl ExactStepper {
             }
             out
         };
+        // The rest after the last term kept, bounded in A·T's balanced units (D, ρ = ‖B‖_∞ of
+        // `balanced`): with w̃ = w·D, ‖w̃_{i+1}‖₁ ≤ ‖w̃_i‖₁·ρ/(i+1), and an entry of
+        // w̃_{i+1} at most ‖w̃_i‖₁·max_k |B_kj|/(i+1) over the rows k the series reaches
+        // from δ (`reached`: the others' entries of w are 0), so for m ≥ 1
+        // |w_{n+1+m}[j]| ≤ W·g_j·ρ^{m−1}·(n+1)!/(n+1+m)!, W = ‖w̃_{n+1}‖₁,
+        // g_j = max_{k reached} |(A·T)_kj|/d_k. Summed: the C-part's rest
+        // C·|w_{n+1}[j]| + C·W·g_j/(n+2)/(1 − q) and the rate's rest W·g_j/T/(1 − q),
+        // q = ρ/(n+2) (Σ_{m≥1} ρ^{m−1}(n+1)!/(n+m)! ≤ 1/(1 − q)). The series stops once each
+        // rest is below 2⁻⁵³ of its sum (a proved bound, added: the rows stay upper bounds).
+        let (rho, d) = (balanced.norm, &balanced.d);
+        let mut reached = [false; N];
+        loop {
+            let mut grew = false;
+            for &(k, j, _) in &at_entries {
+                if (reached[k] || delta_row[k] != 0.0) && !reached[j] {
+                    (reached[j], grew) = (true, true);
+                }
+            }
+            if !grew {
+                break;
+            }
+        }
+        let mut g = [0.0f64; N];
+        for &(k, j, v) in &at_entries {
+            if reached[k] {
+                g[j] = g[j].max(v.abs() / d[k]);
+            }
+        }
         let mut w_n = next(&next(&delta_row, 1), 2);
         let (mut tail, mut after_parabola) = ([0.0; N], [0.0; N]);
         // And δ' alone from n = 3, Σ_{n≥3} |d·Aⁿ⁺¹|·Tⁿ/n! (the released nip's g−, with the
@@ -885,28 +913,44 @@ impl ExactStepper {
         let mut converged = false;
         for n in 2..=SERIES_TERMS {
             let w_next = next(&w_n, n + 1);
-            let mut largest_ratio: f64 = 0.0;
+            let rate_weight = (n + 1) as f64 / t;
             for j in 0..N {
-                let rate_term = w_next[j].abs() * (n + 1) as f64 / t;
+                let rate_term = w_next[j].abs() * rate_weight;
                 let term = k * w_n[j].abs() + b * rate_term;
                 tail[j] += term;
                 if n > 2 {
                     after_parabola[j] += term;
                     rate_after_parabola[j] += rate_term;
-                    if rate_term > 0.0 {
-                        let ratio = rate_term / rate_after_parabola[j];
-                        largest_ratio = largest_ratio.max(ratio);
-                    }
-                }
-                if term > 0.0 {
-                    largest_ratio = largest_ratio.max(term / tail[j]);
                 }
             }
-            if n > 4 && largest_ratio < 1e-17 {
+            w_n = w_next;
+            if n < 4 {
+                continue;
+            }
+            let big_w: f64 = (0..N).map(|j| w_n[j].abs() * d[j]).sum();
+            let q = rho / (n + 2) as f64;
+            if q >= 1.0 {
+                continue;
+            }
+            let (to_rest, to_rate_rest) = (
+                big_w * (k / (n + 2) as f64 + b / t) / (1.0 - q),
+                big_w / t / (1.0 - q),
+            );
+            let rest = |j: usize| (k * w_n[j].abs() + to_rest * g[j], to_rate_rest * g[j]);
+            let small = |rest: f64, sum: f64| sum == 0.0 || rest <= f64::EPSILON / 2.0 * sum;
+            if (0..N).all(|j| {
+                let (r, r_rate) = rest(j);
+                small(r, after_parabola[j]) && small(r_rate, rate_after_parabola[j])
+            }) {
+                for j in 0..N {
+                    let (r, r_rate) = rest(j);
+                    tail[j] += r;
+                    after_parabola[j] += r;
+                    rate_after_parabola[j] += r_rate;
+                }
                 converged = true;
                 break;
             }
-            w_n = w_next;
         }
         for j in 0..NC {
             if let Some(zj) = z_index(j, N) {

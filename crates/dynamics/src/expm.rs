@@ -234,6 +234,10 @@ pub fn row_times_sparse<const N: usize>(r: &[f64; N], m: &[(usize, usize, f64)])
 pub struct Balanced<const N: usize> {
     pub d: [f64; N],
     pub norm: f64,
+    /// A's entries column by column, (row, value), each column's run [start, end) in `runs`
+    /// (the products of `exp_rows` one column at a time).
+    by_column: Vec<(usize, f64)>,
+    runs: [(usize, usize); N],
 }
 
 impl<const N: usize> Balanced<N> {
@@ -300,11 +304,16 @@ impl<const N: usize> Balanced<N> {
         Balanced {
             d,
             norm: row_sums.iter().fold(0.0, |m: f64, &x| m.max(x)),
+            by_column: by_column
+                .iter()
+                .map(|&p| (entries[p].0, entries[p].2))
+                .collect(),
+            runs: columns,
         }
     }
 }
 
-/// The first R rows of e^A by its Taylor series over A's nonzero `entries`, rows times A
+/// The first R rows of e^A by its Taylor series over the nonzero entries `balanced` holds, rows times A
 /// (O(R·entries) per term: none of the N − R other rows, no dense product), or None if
 /// ρ = ‖D⁻¹·A·D‖_∞ of A's balancing exceeds `THETA_TAYLOR` (then `expm`). The series of A
 /// is that of the balanced B scaled by powers of two (the same bits), so B's bounds hold:
@@ -314,54 +323,52 @@ impl<const N: usize> Balanced<N> {
 /// truncation below the round-off of each row in the balanced units. The sum's round-off is
 /// that of its terms' magnitudes, Σ ρ^k/k! = e^ρ ≤ e² times the row's at ρ ≤ 1 (Padé's
 /// backward error is the same u).
-pub fn exp_rows<const N: usize, const R: usize>(
-    entries: &[(usize, usize, f64)],
-    balanced: &Balanced<N>,
-) -> Option<[[f64; N]; R]> {
+pub fn exp_rows<const N: usize, const R: usize>(balanced: &Balanced<N>) -> Option<[[f64; N]; R]> {
     let rho = balanced.norm;
     // (A NaN norm fails too.)
     if rho.is_nan() || rho > THETA_TAYLOR {
         return None;
     }
     let bound = f64::EPSILON / 2.0 * (-rho).exp();
-    let mut terms = 1;
-    // ρ^{K+1}/(K+1)! for K = terms.
+    let mut terms_kept = 1;
+    // ρ^{K+1}/(K+1)! for K = terms_kept.
     let mut next_term = rho * rho / 2.0;
-    while next_term / (1.0 - rho / (terms + 2) as f64) > bound {
-        terms += 1;
-        next_term *= rho / (terms + 1) as f64;
+    while next_term / (1.0 - rho / (terms_kept + 2) as f64) > bound {
+        terms_kept += 1;
+        next_term *= rho / (terms_kept + 1) as f64;
     }
-    // Column-major (each column the R rows): the product's inner loop over the rows.
-    let mut term = [[0.0; R]; N];
+    // Column-major (each column the R rows): the product's inner loop over the rows. Each
+    // column of the next term is its column's entries times the term (the sums in the order
+    // of the rows, as a dense product's), then added to the sum.
+    let mut terms = [[[0.0; R]; N]; 2];
     for i in 0..R {
-        term[i][i] = 1.0;
+        terms[0][i][i] = 1.0;
     }
-    let mut sum = term;
-    let mut next = [[0.0; R]; N];
-    for n in 1..=terms {
+    let mut sum = terms[0];
+    for n in 1..=terms_kept {
         let inverse = 1.0 / n as f64;
-        for column in next.iter_mut() {
-            *column = [0.0; R];
-        }
-        for &(k, j, v) in entries {
-            let w = v * inverse;
-            for i in 0..R {
-                next[j][i] += term[k][i] * w;
-            }
-        }
+        let [even, odd] = &mut terms;
+        let (term, next) = if n % 2 == 1 { (even, odd) } else { (odd, even) };
         for j in 0..N {
+            let mut column = [0.0; R];
+            for &(k, v) in &balanced.by_column[balanced.runs[j].0..balanced.runs[j].1] {
+                let w = v * inverse;
+                for i in 0..R {
+                    column[i] += term[k][i] * w;
+                }
+            }
+            next[j] = column;
             for i in 0..R {
-                sum[j][i] += next[j][i];
+                sum[j][i] += column[i];
             }
         }
-        core::mem::swap(&mut term, &mut next);
     }
     Some(core::array::from_fn(|i| {
         core::array::from_fn(|j| sum[j][i])
     }))
 }
 
-/// ‖B‖_∞ up to which `Balanced::exp_rows` sums the Taylor series (17 terms at 0.8, the plant
+/// ‖B‖_∞ up to which `exp_rows` sums the Taylor series (17 terms at 0.8, the plant
 /// over one sample at 8 kHz; 21 at 1).
 const THETA_TAYLOR: f64 = 1.0;
 
@@ -520,7 +527,7 @@ mod tests {
         for theta in [1e-3, 0.5, 0.99] {
             let a = [[0.0, theta], [-theta, 0.0]];
             let e = nonzeros(&a);
-            let rows: [[f64; 2]; 1] = exp_rows(&e, &Balanced::of(&e)).unwrap();
+            let rows: [[f64; 2]; 1] = exp_rows(&Balanced::of(&e)).unwrap();
             let (s, c) = f64::sin_cos(theta);
             close::<2>(&[rows[0], [0.0, 0.0]], &[[c, s], [0.0, 0.0]], 1e-15);
         }
@@ -530,7 +537,7 @@ mod tests {
             [0.0, 0.0, -0.7],
         ];
         let e = nonzeros(&a);
-        let rows: [[f64; 3]; 2] = exp_rows(&e, &Balanced::of(&e)).unwrap();
+        let rows: [[f64; 3]; 2] = exp_rows(&Balanced::of(&e)).unwrap();
         let full = expm(&a);
         close::<3>(
             &[rows[0], rows[1], [0.0; 3]],
@@ -538,7 +545,7 @@ mod tests {
             1e-15,
         );
         let e = nonzeros(&[[0.0, 2.0], [-2.0, 0.0]]);
-        assert!(exp_rows::<2, 1>(&e, &Balanced::of(&e)).is_none());
+        assert!(exp_rows::<2, 1>(&Balanced::of(&e)).is_none());
     }
 
     #[test]

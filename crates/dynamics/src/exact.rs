@@ -2151,6 +2151,117 @@ mod tests {
     }
 
     #[test]
+    fn the_remainder_rows_bound_the_rest_of_the_series_on_random_states() {
+        // The paper plant at three diameters, closed and open: for random augmented states
+        // (each entry of its state's size in the balanced units, random signs, ρ(0) = 0)
+        // and states aligned with the signs of the first term left out, the rest of the
+        // bounded quantity's series after its first two (three) terms, summed to n = 60 with
+        // its signs at s = T/4 … T, is at most the remainder row times |z|.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut draw = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        const N: usize = Z_PLAIN + 2;
+        for start in [10.0, 3500.0, 7100.0] {
+            let mut c = config("auto", 4, false, 1000.0, "");
+            (c.time.start, c.time.end) = (start, start + 1.0);
+            let sim = Simulation::new(&c).unwrap();
+            let stepper = ExactStepper::new(&c, &sim.plant);
+            let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
+            for p in [
+                Parameters::of_sample(&sim.plant, constants),
+                Parameters::open_nip(&sim.plant, constants),
+            ] {
+                let step = stepper.build_sized::<N>(&sim.plant, &p);
+                let a = stepper.system_matrix::<N>(&sim.plant, &p);
+                let t = stepper.sample_time;
+                let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;
+                let delta = stepper.delta_row::<N>(&p.constants);
+                let rate = row_times_sparse(&delta, &nonzeros(&a));
+                let (k, b) = (p.nip_stiffness, p.nip_damping);
+                // The bounded rows: g = C·δ ± b·δ' closed, δ open, and δ' (rate row).
+                let mut bounded: Vec<([f64; N], &Row, &Row)> = vec![(
+                    core::array::from_fn(|j| rate[j]),
+                    &step.rate_after_parabola,
+                    &step.rate_after_parabola,
+                )];
+                for sign in [1.0, -1.0] {
+                    let g = if p.open {
+                        delta
+                    } else {
+                        core::array::from_fn(|j| k * delta[j] + sign * b * rate[j])
+                    };
+                    bounded.push((g, &step.tail, &step.tail_after_parabola));
+                }
+                for (g, coarse, after) in bounded {
+                    // u_n = g·(A·s)ⁿ/n! as rows; the rest at s from n = first.
+                    let rest = |z: &[f64; N], s: f64, first: usize| {
+                        let mut u = g;
+                        let mut sum = 0.0;
+                        for n in 1..=60 {
+                            u = core::array::from_fn(|j| {
+                                (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * s / n as f64
+                            });
+                            if n >= first {
+                                sum += (0..N).map(|j| u[j] * z[j]).sum::<f64>();
+                            }
+                        }
+                        sum
+                    };
+                    let mut states: Vec<[f64; N]> = (0..20)
+                        .map(|_| core::array::from_fn(|j| draw() / d[j]))
+                        .collect();
+                    // Aligned with the signs of the first term left out (n = 2 and n = 3).
+                    for first in [2, 3] {
+                        let mut u = g;
+                        for n in 1..=first {
+                            u = core::array::from_fn(|j| {
+                                (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * t / n as f64
+                            });
+                        }
+                        states.push(core::array::from_fn(|j| u[j].signum() / d[j]));
+                    }
+                    let mut tightest: f64 = 0.0;
+                    for mut z in states {
+                        z[Z_RHO] = 0.0;
+                        let compact = Row(core::array::from_fn(|j| {
+                            z_index(j, N).map_or(0.0, |zj| z[zj])
+                        }));
+                        let (bound_2, bound_3) =
+                            (remainder(coarse, &compact), remainder(after, &compact));
+                        for s in [0.25, 0.5, 0.75, 1.0].map(|f| f * t) {
+                            let (r2, r3) = (rest(&z, s, 2).abs(), rest(&z, s, 3).abs());
+                            let rate_row = std::ptr::eq(coarse, &step.rate_after_parabola);
+                            if !rate_row {
+                                assert!(
+                                    r2 <= bound_2,
+                                    "t {start} open {}: {r2:e} > {bound_2:e}",
+                                    p.open
+                                );
+                            }
+                            tightest = tightest.max(r3 / bound_3);
+                            assert!(
+                                r3 <= bound_3,
+                                "t {start} open {}: {r3:e} > {bound_3:e}",
+                                p.open
+                            );
+                        }
+                    }
+                    // The aligned states come near the bound (its rest is no loose guess).
+                    eprintln!(
+                        "t {start} open {}: rest up to {tightest} of the bound",
+                        p.open
+                    );
+                    assert!(tightest > 0.5, "{tightest}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn rk4_is_forced_by_the_config_and_by_force_ripple() {
         let rk4 = run(&config("rk4", 4, true, 1000.0, ""));
         assert_eq!(rk4.exact.exact_samples, 0);

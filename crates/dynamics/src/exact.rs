@@ -871,9 +871,9 @@ impl ExactStepper {
             (p.nip_stiffness, p.nip_damping)
         };
         let next = |w: &[f64; N], n: usize| {
-            let mut out = row_times_sparse(w, &at_entries);
+            let (mut out, inverse) = (row_times_sparse(w, &at_entries), 1.0 / n as f64);
             for v in out.iter_mut() {
-                *v /= n as f64;
+                *v *= inverse;
             }
             out
         };
@@ -2645,6 +2645,31 @@ mod tests {
             assert!(clear[i] >= 30, "{clear:?}");
             let share = clear_taken[i] as f64 / clear[i] as f64;
             assert!(share >= 0.85, "{clear_taken:?} of {clear:?}");
+        }
+    }
+
+    /// Not a test: `cargo test --release -p contactroll-dynamics time_the_matrix_refresh --
+    /// --ignored --nocapture` prints the time of one `build` (closed and open nip, the paper
+    /// plant at half diameter; best of 200 rounds of 100).
+    #[test]
+    #[ignore]
+    fn time_the_matrix_refresh() {
+        let c = config("auto", 4, false, 1000.0, "");
+        let sim = Simulation::new(&c).unwrap();
+        let stepper = ExactStepper::new(&c, &sim.plant);
+        for p in [
+            Parameters::of_sample(&sim.plant, [0.0; 5]),
+            Parameters::open_nip(&sim.plant, [0.0; 5]),
+        ] {
+            let mut best = f64::INFINITY;
+            for _ in 0..200 {
+                let started = std::time::Instant::now();
+                for _ in 0..100 {
+                    std::hint::black_box(stepper.build(&sim.plant, std::hint::black_box(&p)));
+                }
+                best = best.min(started.elapsed().as_secs_f64() / 100.0);
+            }
+            eprintln!("open {}: {:.2} µs per refresh", p.open, best * 1e6);
         }
     }
 

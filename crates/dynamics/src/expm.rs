@@ -203,7 +203,8 @@ fn pade13<const N: usize>(b: &mut Matrix<N>, norm: f64) -> (Matrix<N>, Matrix<N>
 
 /// The nonzero entries of a matrix row by row, as (row, column, value): the augmented plant
 /// is mostly zero (about 45 of its 441 entries with one oscillator).
-pub type Entries = Vec<(usize, usize, f64)>;
+pub type Entry = (usize, usize, f64);
+pub type Entries = Vec<Entry>;
 
 pub fn nonzeros<const N: usize>(a: &Matrix<N>) -> Entries {
     let mut entries = Vec::with_capacity(4 * N);
@@ -219,7 +220,7 @@ pub fn nonzeros<const N: usize>(a: &Matrix<N>) -> Entries {
 
 /// r·M over M's nonzero entries (`nonzeros`): O(entries), each sum taken over the rows in
 /// order, as the dense product takes it (the zero terms it adds change no sum).
-pub fn row_times_sparse<const N: usize>(r: &[f64; N], m: &[(usize, usize, f64)]) -> [f64; N] {
+pub fn row_times_sparse<const N: usize>(r: &[f64; N], m: &[Entry]) -> [f64; N] {
     let mut out = [0.0; N];
     for &(k, j, v) in m {
         out[j] += r[k] * v;
@@ -241,34 +242,44 @@ pub struct Balanced<const N: usize> {
 }
 
 impl<const N: usize> Balanced<N> {
-    pub fn of(entries: &[(usize, usize, f64)]) -> Self {
-        // |B|'s off-diagonal entries by row (as listed) and by column.
+    pub fn of(entries: &[Entry]) -> Self {
         let mut magnitude: Vec<f64> = entries.iter().map(|e| e.2.abs()).collect();
-        let mut by_column: Vec<usize> = (0..entries.len()).collect();
-        by_column.sort_by_key(|&p| (entries[p].1, entries[p].0));
-        // Each row's and each column's run of positions: [start, end).
-        let runs = |list: &[usize], key: &dyn Fn(usize) -> usize| -> [(usize, usize); N] {
-            let mut p = 0;
-            core::array::from_fn(|i| {
-                let start = p;
-                while p < list.len() && key(list[p]) == i {
-                    p += 1;
+        // The positions of A's entries column by column (a counting sort: each column's in
+        // the order of the rows), the run of column j [start, end); the same of the
+        // off-diagonal ones by row and by column (the diagonal is left as it is by the
+        // balancing and out of its sums).
+        let runs = |key: &dyn Fn(&Entry) -> Option<usize>| {
+            let mut count = [0; N];
+            for e in entries {
+                if let Some(k) = key(e) {
+                    count[k] += 1;
                 }
-                (start, p)
-            })
+            }
+            let mut start = 0;
+            let runs: [(usize, usize); N] = core::array::from_fn(|k| {
+                start += count[k];
+                (start - count[k], start)
+            });
+            let (mut list, mut fill) = (vec![0; start], runs.map(|r| r.0));
+            for (p, e) in entries.iter().enumerate() {
+                if let Some(k) = key(e) {
+                    list[fill[k]] = p;
+                    fill[k] += 1;
+                }
+            }
+            (list, runs)
         };
-        let by_row: Vec<usize> = (0..entries.len()).collect();
-        let rows = runs(&by_row, &|p| entries[p].0);
-        let columns = runs(&by_column, &|p| entries[p].1);
+        let (by_column, columns) = runs(&|e| Some(e.1));
+        let (row_off, rows) = runs(&|e| (e.0 != e.1).then_some(e.0));
+        let (column_off, off_columns) = runs(&|e| (e.0 != e.1).then_some(e.1));
         let mut d = [1.0; N];
         for _ in 0..100 {
             let mut converged = true;
             for i in 0..N {
-                let off = |p: &&usize| entries[**p].0 != entries[**p].1;
-                let column = &by_column[columns[i].0..columns[i].1];
-                let row = &by_row[rows[i].0..rows[i].1];
-                let c: f64 = column.iter().filter(off).map(|&p| magnitude[p]).sum();
-                let r: f64 = row.iter().filter(off).map(|&p| magnitude[p]).sum();
+                let column = &column_off[off_columns[i].0..off_columns[i].1];
+                let row = &row_off[rows[i].0..rows[i].1];
+                let c: f64 = column.iter().map(|&p| magnitude[p]).sum();
+                let r: f64 = row.iter().map(|&p| magnitude[p]).sum();
                 if c == 0.0 || r == 0.0 {
                     continue;
                 }

@@ -6,7 +6,9 @@
 //! the growing roll (R_W advances linearly within a sample, see `Lumped::penetration`) and a
 //! harmonic oscillator per sine component of the excitation. For that augmented state z,
 //! `z(T) = Φ·z(0)` with `Φ = e^{A·T}` (`crate::expm`; the held inputs as constant states are
-//! Van Loan's block form), so one sample costs one small dense mat-vec.
+//! Van Loan's block form), so one sample costs one small dense mat-vec. Only Φ's 8 mechanical
+//! rows are used and A is mostly zero: they are the Taylor series of those rows over A·T's
+//! nonzero entries (`expm::exp_rows`, a proved truncation), not an exponential of the whole.
 //!
 //! Augmented state z: the 8 mechanical states with x_cw, x_s measured from the roll growth at
 //! the sample instant G = R_W(t_k) − R_W(t0) (the contact-roll side follows the roll by tens
@@ -85,7 +87,7 @@ pub const MAX_OSCILLATORS: usize = 4;
 /// strays ~1e-10 of its range from converged RK4, enough for the 1 µm encoder to read one
 /// count differently now and then over a two-hour winding (a decaying transient of 2e-6 of
 /// δ's range at 3766 s); at 1e-3 the contact phase stays within 3e-9 (docs/benchmarks.md), for
-/// 3 372 recomputations (≈ 11 instructions per sample).
+/// 3 372 recomputations (≈ 5 instructions per sample).
 pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
@@ -805,8 +807,8 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
-        // z as long as the oscillators need (the matrix exponential costs N³): the unused
-        // oscillator rows and columns are zero, so a longer z gives the same bits (test).
+        // z as long as the oscillators need: the unused oscillator rows and columns are zero,
+        // so a longer z gives the same bits (test).
         match self.oscillators.len() {
             0 => self.build_sized::<Z_PLAIN>(plant, p),
             1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p),

@@ -3,7 +3,9 @@
 //! for the matrix exponential revisited", Alg. 2.3, θ₁₃ = 5.37). Fixed-size arrays, no
 //! allocation. Used to build the exact transition matrix of the in-contact plant over one
 //! controller sample (`crate::exact`); a held input u is handled by Van Loan's block trick,
-//! e^{[[A, B], [0, 0]]·T} = [[Φ, Γ], [0, I]] with Φ = e^{AT}, Γ = ∫₀ᵀ e^{As} ds·B.
+//! e^{[[A, B], [0, 0]]·T} = [[Φ, Γ], [0, I]] with Φ = e^{AT}, Γ = ∫₀ᵀ e^{As} ds·B. The plant
+//! needs only a few rows of such a mostly zero matrix: `exp_rows` sums those rows' Taylor
+//! series over its nonzero entries (for balanced norms up to 1, `expm` above).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -324,9 +326,9 @@ impl<const N: usize> Balanced<N> {
     }
 }
 
-/// The first R rows of e^A by its Taylor series over the nonzero entries `balanced` holds, rows times A
-/// (O(R·entries) per term: none of the N − R other rows, no dense product), or None if
-/// ρ = ‖D⁻¹·A·D‖_∞ of A's balancing exceeds `THETA_TAYLOR` (then `expm`). The series of A
+/// The first R rows of e^A by its Taylor series over the nonzero entries `balanced` holds,
+/// rows times A (O(R·entries) per term: none of the N − R other rows, no dense product), or
+/// None if ρ = ‖D⁻¹·A·D‖_∞ of A's balancing exceeds `THETA_TAYLOR` (then `expm`). The series of A
 /// is that of the balanced B scaled by powers of two (the same bits), so B's bounds hold:
 /// the terms kept are the least K with ρ^{K+1}/(K+1)!/(1 − ρ/(K+2)) ≤ 2⁻⁵³·e^{−ρ}; each
 /// row's rest Σ_{k>K} e_iᵀ·B^k/k! has a 1-norm of at most Σ_{k>K} ρ^k/k! ≤ that left side,

@@ -135,6 +135,26 @@ fn solve<const N: usize>(mut a: Matrix<N>, mut b: Matrix<N>) -> Matrix<N> {
     b
 }
 
+/// The power of two f by which a state's column (off-diagonal sum c) is scaled up and its row
+/// (sum r) down in one balancing sweep, if that shrinks c + r by 5 % (Parlett & Reinsch);
+/// None for an empty row or column or too small a gain.
+fn balancing_factor(c: f64, r: f64) -> Option<f64> {
+    if c == 0.0 || r == 0.0 {
+        return None;
+    }
+    let s = c + r;
+    let (mut f, mut c2) = (1.0, c);
+    while c2 < r / 2.0 {
+        f *= 2.0;
+        c2 *= 4.0;
+    }
+    while c2 >= r * 2.0 {
+        f /= 2.0;
+        c2 /= 4.0;
+    }
+    ((c2 + r) / f < 0.95 * s).then_some(f)
+}
+
 /// Diagonal similarity D⁻¹·A·D with D a power of two per state (exact in floating point;
 /// Parlett & Reinsch): positions, speeds and forces of a plant differ by many decades, which
 /// would otherwise inflate ‖A‖ and the number of squarings.
@@ -145,20 +165,7 @@ fn balance<const N: usize>(a: &mut Matrix<N>) -> [f64; N] {
         for i in 0..N {
             let c: f64 = (0..N).filter(|&j| j != i).map(|j| a[j][i].abs()).sum();
             let r: f64 = (0..N).filter(|&j| j != i).map(|j| a[i][j].abs()).sum();
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let s = c + r;
-            let (mut f, mut c2) = (1.0, c);
-            while c2 < r / 2.0 {
-                f *= 2.0;
-                c2 *= 4.0;
-            }
-            while c2 >= r * 2.0 {
-                f /= 2.0;
-                c2 /= 4.0;
-            }
-            if (c2 + r) / f < 0.95 * s {
+            if let Some(f) = balancing_factor(c, r) {
                 converged = false;
                 d[i] *= f;
                 for j in 0..N {
@@ -282,20 +289,7 @@ impl<const N: usize> Balanced<N> {
                 let row = &row_off[rows[i].0..rows[i].1];
                 let c: f64 = column.iter().map(|&p| magnitude[p]).sum();
                 let r: f64 = row.iter().map(|&p| magnitude[p]).sum();
-                if c == 0.0 || r == 0.0 {
-                    continue;
-                }
-                let s = c + r;
-                let (mut f, mut c2) = (1.0, c);
-                while c2 < r / 2.0 {
-                    f *= 2.0;
-                    c2 *= 4.0;
-                }
-                while c2 >= r * 2.0 {
-                    f /= 2.0;
-                    c2 /= 4.0;
-                }
-                if (c2 + r) / f < 0.95 * s {
+                if let Some(f) = balancing_factor(c, r) {
                     converged = false;
                     d[i] *= f;
                     for &p in row {

@@ -2098,9 +2098,17 @@ mod tests {
         // exponential of the whole 21-state augmented matrix (relative, or of its row's
         // scale in the balanced units where the entry is far smaller: a position's column
         // in a speed's row is 1e4 smaller than the speed's own), δ'' and δ''' likewise.
-        for start in [10.0, 1800.0, 3500.0, 7100.0] {
+        // At 4 kHz (ρ = 1.57, the current loop over 250 µs) Φ is Padé's on the whole matrix.
+        for (start, sample_time) in [
+            (10.0, 125e-6),
+            (1800.0, 125e-6),
+            (3500.0, 125e-6),
+            (7100.0, 125e-6),
+            (3500.0, 250e-6),
+        ] {
             let mut c = config("auto", 4, false, 1000.0, "");
             (c.time.start, c.time.end) = (start, start + 1.0);
+            c.time.sample_time = sample_time;
             if let Some(ExcitationConfig::Sine { start: s, .. }) = c.excitation.first_mut() {
                 *s = start;
             }
@@ -2154,8 +2162,9 @@ mod tests {
 
     #[test]
     fn the_remainder_rows_bound_the_rest_of_the_series_on_random_states() {
-        // The paper plant at three diameters, closed and open: for random augmented states
-        // (each entry of its state's size in the balanced units, random signs, ρ(0) = 0)
+        // The paper plant at three diameters (and at 4 kHz), closed and open: for random
+        // augmented states (each entry of its state's size in the balanced units, random
+        // signs, ρ(0) = 0)
         // and states aligned with the signs of the first term left out, the rest of the
         // bounded quantity's series after its first two (three) terms, summed to n = 60 with
         // its signs at s = T/4 … T, is at most the remainder row times |z|.
@@ -2167,9 +2176,15 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         const N: usize = Z_PLAIN + 2;
-        for start in [10.0, 3500.0, 7100.0] {
+        for (start, sample_time) in [
+            (10.0, 125e-6),
+            (3500.0, 125e-6),
+            (7100.0, 125e-6),
+            (3500.0, 250e-6),
+        ] {
             let mut c = config("auto", 4, false, 1000.0, "");
             (c.time.start, c.time.end) = (start, start + 1.0);
+            c.time.sample_time = sample_time;
             let sim = Simulation::new(&c).unwrap();
             let stepper = ExactStepper::new(&c, &sim.plant);
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];

@@ -197,6 +197,10 @@ struct Parameters {
     /// The nip open (free flight): C_CW = b_CW = 0 in the matrices, which then hold for any
     /// C_CW and b_CW of the winding (only M_W refreshes them).
     open: bool,
+    /// The nip clamped after a touch-down (b·δ' ≥ C·δ: `contact::nip_force` is 2·C·δ): the
+    /// matrices' stiffness is 2·C_CW, their damping 0, so they hold for any b_CW (M_W and
+    /// C_CW refresh them).
+    clamped: bool,
 }
 
 impl Parameters {
@@ -207,6 +211,7 @@ impl Parameters {
             nip_damping: plant.b_cw,
             constants,
             open: false,
+            clamped: false,
         }
     }
 
@@ -216,6 +221,16 @@ impl Parameters {
             nip_stiffness: 0.0,
             nip_damping: 0.0,
             open: true,
+            ..Parameters::of_sample(plant, constants)
+        }
+    }
+
+    /// The parameters of the clamped nip at this sample: stiffness 2·C_CW, no damping.
+    fn clamped_nip(plant: &Lumped, constants: Constants) -> Self {
+        Parameters {
+            nip_stiffness: 2.0 * plant.k_cw,
+            nip_damping: 0.0,
+            clamped: true,
             ..Parameters::of_sample(plant, constants)
         }
     }
@@ -245,10 +260,16 @@ impl Parameters {
     }
 
     fn range(&self, tolerance: f64) -> Band {
-        // [p·(1 − tol), p/(1 − tol)]; the open nip's Φ holds for any C_CW and b_CW.
+        // [p·(1 − tol), p/(1 − tol)]; the open nip's Φ holds for any C_CW and b_CW, the
+        // clamped nip's for any b_CW (its C_CW half its stiffness: exact in binary).
         let factor = 1.0 - tolerance;
-        let p = [self.mill_roll_mass, self.nip_stiffness, self.nip_damping];
-        let any = |i: usize| i == 3 || (self.open && i > 0);
+        let stiffness = if self.clamped {
+            0.5 * self.nip_stiffness
+        } else {
+            self.nip_stiffness
+        };
+        let p = [self.mill_roll_mass, stiffness, self.nip_damping];
+        let any = |i: usize| i == 3 || (self.open && i > 0) || (self.clamped && i == 2);
         // (Lane 3 compares the 0 `holds` puts there.)
         Band {
             low: core::array::from_fn(|i| {
@@ -566,6 +587,8 @@ pub struct ExactStepper {
     /// The matrices of the closed nip and of the open one (free flight).
     closed: Option<Box<Step>>,
     open: Option<Box<Step>>,
+    /// And of the nip clamped after a touch-down (stiffness 2·C_CW, no damping).
+    clamped: Option<Box<Step>>,
     /// The CPU has AVX, AVX2 and FMA (checked once; AVX2 for the broadcast of a register, FMA
     /// for the products' fused sums).
     pub(crate) avx: bool,
@@ -581,6 +604,9 @@ pub struct ExactStepper {
     pub exact_samples: u64,
     pub open_samples: u64,
     pub refreshes: u64,
+    /// Samples stepped exactly with the clamped nip's matrices (of `exact_samples`; this
+    /// stepper's own, not summed over a split run: statistics, tests).
+    pub clamped_samples: u64,
     pub open_refreshes: u64,
 }
 
@@ -722,6 +748,7 @@ impl ExactStepper {
             },
             closed: None,
             open: None,
+            clamped: None,
             avx: has_avx(),
             tolerance: PARAMETER_TOLERANCE,
             steady_loop: true,
@@ -730,6 +757,7 @@ impl ExactStepper {
             open_samples: 0,
             refreshes: 0,
             open_refreshes: 0,
+            clamped_samples: 0,
         }
     }
 
@@ -873,7 +901,8 @@ impl ExactStepper {
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T, and the same from n = 3 (the rest after the
         // parabola). Open: the bound of δ itself, Σ |d·Aⁿ|·Tⁿ/n! (weights 1 and 0).
-        let (k, b) = if p.open {
+        // Clamped: as open, δ's rows (its g+ bound as the released nip's g−, `stays_pressing`).
+        let (k, b) = if p.open || p.clamped {
             (1.0, 0.0)
         } else {
             (p.nip_stiffness, p.nip_damping)
@@ -957,7 +986,7 @@ impl ExactStepper {
         for o in &mut self.oscillators {
             o.acting = t >= o.start && t < o.stop;
         }
-        for step in [&mut self.closed, &mut self.open] {
+        for step in [&mut self.closed, &mut self.open, &mut self.clamped] {
             if step
                 .as_ref()
                 .is_some_and(|m| m.parameters.constants != constants)
@@ -1047,6 +1076,15 @@ impl ExactStepper {
         }) = step;
         self.refreshes += 1;
         self.open_refreshes += open as u64;
+    }
+
+    /// Φ of the clamped nip at this sample's parameters (as `refresh`).
+    #[cold]
+    #[inline(never)]
+    fn refresh_clamped(&mut self, plant: &Lumped) {
+        let now = Parameters::clamped_nip(plant, self.constants);
+        self.clamped = Some(Box::new(self.build(plant, &now)));
+        self.refreshes += 1;
     }
 
     /// `step_with` with `COLUMNS` base columns (`self.columns`; a caller that knows them
@@ -1173,14 +1211,20 @@ impl ExactStepper {
         let pressing = delta > 0.0;
         // Released: pressing, yet no nip force (the clamp), free flight as while open.
         let open = !pressing || MODE == RELEASED;
-        let fresh = match if open { &self.open } else { &self.closed } {
+        // Clamped: pressing with the nip force 2·C·δ (b·δ' ≥ C·δ, after a touch-down).
+        let clamped = pressing && MODE == CLAMPED;
+        let fresh = match self.matrices(open, clamped) {
             Some(m) => Parameters::holds::<AVX>(&m.range, plant),
             None => false,
         };
         if !fresh {
-            self.refresh(plant, open);
+            if clamped {
+                self.refresh_clamped(plant);
+            } else {
+                self.refresh(plant, open);
+            }
         }
-        let Some(m) = (if open { &self.open } else { &self.closed }).as_deref() else {
+        let Some(m) = self.matrices(open, clamped).as_deref() else {
             return false;
         };
         let tail_sum = |z: &Row| {
@@ -1216,7 +1260,7 @@ impl ExactStepper {
             if MODE == RELEASED {
                 let (k, b) = (plant.k_cw, plant.b_cw);
                 let pairs = &m.derivatives[..COLUMNS];
-                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, true) {
+                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, Some(-1.0)) {
                     return false;
                 }
             } else if !stays_open_coarsely {
@@ -1256,16 +1300,18 @@ impl ExactStepper {
             // of δ at this sample's parameters: δ'' and δ''' of Φ's A plus their change to
             // first order (below), so that the correction leaves the third order.
             let (k, b) = (plant.k_cw, plant.b_cw);
+            // The nip law the matrices step: C·δ + b·δ' closed, 2·C·δ clamped.
+            let (k_law, b_law) = if clamped { (2.0 * k, 0.0) } else { (k, b) };
             let p = &m.parameters;
-            let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
+            let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
             let d = [delta, rate, accel, jerk];
             let forces = mill_roll_forces(plant, &z, &mill_force);
-            let [accel, jerk] = derivatives_at_sample(plant, m, forces, d);
+            let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), forces, d);
             let d = [delta, rate, accel, jerk];
             for i in 0..3 {
                 z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
             }
-            let nip = [0, 1, 2].map(|i| b.mul_add(d[i + 1], k * d[i]));
+            let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
             mill_correction(plant, m, &mut z, forces, nip, &mill_force);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
@@ -1279,7 +1325,8 @@ impl ExactStepper {
                 let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
                 closed &= g + (g_rate * h).min(0.0) > margin;
             }
-            if !closed {
+            // Clamped: g+ < 0 at the instant, never closed; its own bound below.
+            if !closed || clamped {
                 if MODE == HOT {
                     // Worth the parabola's bound only if the parabolas of g± themselves stay
                     // above the margin's floor (a filter, not the bound: NaN fails it).
@@ -1294,13 +1341,19 @@ impl ExactStepper {
                             plant, t, t_next, y, settled,
                         );
                     }
-                    // Released at the instant (g− < 0, NaN: not): maybe over the sample.
-                    let released = k * delta + b * rate < -floor;
-                    return released
-                        && self.step_again::<AVX, COLUMNS, RELEASED>(plant, t, t_next, y, settled);
+                    // Released at the instant (g− < 0, NaN: not): maybe over the sample; or
+                    // clamped (g+ < 0, just after a touch-down): maybe over the sample.
+                    if k * delta + b * rate < -floor {
+                        return self
+                            .step_again::<AVX, COLUMNS, RELEASED>(plant, t, t_next, y, settled);
+                    }
+                    let clamped = k * delta - b * rate < -floor;
+                    return clamped
+                        && self.step_again::<AVX, COLUMNS, CLAMPED>(plant, t, t_next, y, settled);
                 }
                 let pairs = &m.derivatives[..COLUMNS];
-                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, false) {
+                let clamp = if clamped { Some(1.0) } else { None };
+                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, clamp) {
                     return false;
                 }
             }
@@ -1344,15 +1397,29 @@ impl ExactStepper {
         y[..N_LINEAR].copy_from_slice(&next);
         self.exact_samples += 1;
         self.open_samples += open as u64;
+        self.clamped_samples += clamped as u64;
         true
+    }
+
+    /// The matrices of the open, the clamped or the closed nip.
+    #[inline(always)]
+    fn matrices(&self, open: bool, clamped: bool) -> &Option<Box<Step>> {
+        if open {
+            &self.open
+        } else if clamped {
+            &self.clamped
+        } else {
+            &self.closed
+        }
     }
 }
 
 /// `ExactStepper::step_bounded`'s modes: the common path, a sample near a crossing, one with
-/// the nip released.
+/// the nip released, one with the nip clamped after a touch-down.
 const HOT: u8 = 0;
 const NEAR_CROSSING: u8 = 1;
 const RELEASED: u8 = 2;
+const CLAMPED: u8 = 3;
 
 /// δ'' and δ''' at the sample instant of the model the exact step integrates (Φ's A with the
 /// correction inputs z holds): those of the base (its columns `pairs`) plus the correction
@@ -1382,12 +1449,19 @@ fn model_derivatives(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
 /// by as many orders. 1e-5·|δ|: the round-off of δ (its states measured from the roll
 /// growth). The plain remainder: the same bits as the AVX one.
 ///
-/// Released (`released`, Φ the open one; the clamp acting: `contact::nip_force` is 0 while
-/// g− = C·δ + b·δ' ≤ 0): with the open matrices (free flight, the model stepped, the plant's
-/// own to the order above), g− stays below −margin and δ above BOUNCE_TOLERANCE + margin over
-/// the sample (so that no crossing the RK4 stepper would locate is stepped over: the bounce
-/// events are as they were), each by its parabola at the instant and its remainder from
-/// n = 3 (g−'s: C·that of δ + b·that of δ', the open matrices' rows), the margins as closed.
+/// Released (`clamp` Some(−1), Φ the open one; the clamp acting: `contact::nip_force` is 0
+/// while g− = C·δ + b·δ' ≤ 0): with the open matrices (free flight, the model stepped, the
+/// plant's own to the order above), g− stays below −margin and δ above BOUNCE_TOLERANCE +
+/// margin over the sample (so that no crossing the RK4 stepper would locate is stepped over:
+/// the bounce events are as they were), each by its parabola at the instant and its remainder
+/// from n = 3 (g−'s: C·that of δ + b·that of δ', the open matrices' rows), the margins as
+/// closed.
+///
+/// Clamped (`clamp` Some(+1), Φ the clamped one: stiffness 2·C, no damping; the clamp acting
+/// the other way: `contact::nip_force` is 2·C·δ while g+ = C·δ − b·δ' ≤ 0, just after a
+/// touch-down): the same with g+ for g−, the clamped matrices' rows of δ and δ' from n = 3
+/// (made with 2·C_Φ, the correction carrying 2·ΔC·δ and Δ(1/M_W)·F_W: the argument above with
+/// (k, b) = (2·C, 0)), so that neither the clamp's end nor a lift-off hides in the sample.
 #[inline(always)]
 fn stays_pressing(
     m: &Step,
@@ -1396,17 +1470,17 @@ fn stays_pressing(
     [delta, rate]: [f64; 2],
     (k, b): (f64, f64),
     h: f64,
-    released: bool,
+    clamp: Option<f64>,
 ) -> bool {
     let (accel, jerk) = model_derivatives(m, z, pairs);
     let tail = remainder(&m.tail_after_parabola, z);
     let round_off = 1e-5 * delta.abs();
     let d = [delta, rate, accel, jerk];
-    if released {
+    if let Some(sign) = clamp {
         let rate_tail = remainder(&m.rate_after_parabola, z);
         let margin = k * (BOUNCE_TOLERANCE + round_off) + 2.0 * (k * tail + b * rate_tail);
-        // g− = C·δ + b·δ'.
-        let g = nip_gap_terms((k, b), -1.0, d);
+        // g− = C·δ + b·δ' (released) or g+ = C·δ − b·δ' (clamped).
+        let g = nip_gap_terms((k, b), sign, d);
         let level = BOUNCE_TOLERANCE + round_off + 2.0 * tail;
         return parabola_stays_above(-g[0], -g[1], -g[2], h, margin)
             & parabola_stays_above(delta, rate, accel, h, level);
@@ -1484,11 +1558,18 @@ fn mill_roll_forces(plant: &Lumped, z: &[f64; NC], mill_force: &[f64; 3]) -> (f6
 /// Δδ''' = d·A²·ΔA·z + d·A·ΔA·A·z = δ''_{v_W}·Δa_W + δ''_{v_CW}·Δa_CW + (the same change of
 /// the rates: ΔF' = ΔC·δ' + Δb·δ'', F_W'), δ''_{v} the coefficients of v_W and v_CW in
 /// Φ's δ'' row. Left out, the correction leaves 1.4·ε² of a sample's change instead of
-/// 1.5e-8·ε (unit test). `forces`: `mill_roll_forces`. Products fused into their sums.
+/// 1.5e-8·ε (unit test). `(k, b)`: the nip law at this sample, (C_CW, b_CW) or clamped
+/// (2·C_CW, 0), as Φ's at its parameters. `forces`: `mill_roll_forces`. Products fused into
+/// their sums.
 #[inline(always)]
-fn derivatives_at_sample(plant: &Lumped, m: &Step, forces: (f64, f64), d: [f64; 4]) -> [f64; 2] {
+fn derivatives_at_sample(
+    plant: &Lumped,
+    m: &Step,
+    (k, b): (f64, f64),
+    forces: (f64, f64),
+    d: [f64; 4],
+) -> [f64; 2] {
     let p = &m.parameters;
-    let (k, b) = (plant.k_cw, plant.b_cw);
     let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
     let (mu_w, mu_cw) = (plant.inverse_mass[0], plant.inverse_mass[1]);
     let mu_change = mu_w - m.inverse_mill_roll_mass;
@@ -2137,6 +2218,12 @@ mod tests {
             auto.exact.open_samples > auto.n_samples / 10,
             "flights stepped exactly"
         );
+        // And the clamps after the touch-downs (about four samples each).
+        let clamped = auto.exact.clamped_samples as usize;
+        assert!(
+            clamped >= 3 * auto.events.len(),
+            "{clamped} clamped samples"
+        );
         assert!(reference.events.len() >= 8, "{}", reference.events.len());
         assert_eq!(auto.events.len(), reference.events.len());
         for (a, r) in auto.events.iter().zip(&reference.events) {
@@ -2182,12 +2269,14 @@ mod tests {
     #[test]
     fn the_matrices_are_refreshed_once_per_tolerance_of_the_parameters() {
         // 2 s of the light roll bouncing: M_W grows by 0.13 %, past the tolerance of 1e-3
-        // once: the open nip (M_W only) computes its matrices at the start and once more; the
-        // closed nip (M_W, C_CW, b_CW) three times more (a dozen times each at 1e-4).
+        // once: the open nip (M_W only) computes its matrices at the start and once more, and
+        // so do the closed nip (M_W, C_CW, b_CW) and the clamped one (M_W, C_CW) (a dozen
+        // times each at 1e-4).
         assert_eq!(PARAMETER_TOLERANCE, 1e-3);
         let sim = run(&bouncing("auto", 4, 2.0, true));
         assert!(sim.exact.open_samples > 3000 && sim.events.len() >= 18);
-        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (4, 2));
+        assert!(sim.exact.clamped_samples > 3 * sim.events.len() as u64);
+        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (6, 2));
     }
 
     #[test]
@@ -2199,6 +2288,7 @@ mod tests {
             sim.exact.avx = avx;
             sim.run(|_| true).unwrap();
             assert!(sim.exact.open_samples > 500 && !sim.events.is_empty());
+            assert!(sim.exact.clamped_samples >= 3 * sim.events.len() as u64);
             runs.push((sim.recorder.data.clone(), sim.state, sim.events.clone()));
         }
         assert_eq!(runs[0], runs[1]);
@@ -2258,6 +2348,58 @@ mod tests {
         }
     }
 
+    /// The stepper of `c` with the matrices of the closed, the open and the clamped nip made
+    /// at `plant`'s parameters (for the sample from t) before any sample asks for them.
+    fn with_matrices_made(c: &Config, plant: &Lumped, t: f64) -> ExactStepper {
+        let mut stepper = ExactStepper::new(c, plant);
+        stepper.classify(t, t + c.time.sample_time);
+        stepper.refresh(plant, false);
+        stepper.refresh(plant, true);
+        stepper.refresh_clamped(plant);
+        stepper
+    }
+
+    /// `y` with δ and δ' at t set to `delta`, `rate` by moving the contact roll and the slider
+    /// together (their spring and damper as they were).
+    fn set_penetration(
+        p: &Lumped,
+        t: f64,
+        e: &crate::lumped::ExcitationValues,
+        y: &mut State,
+        delta: f64,
+        rate: f64,
+    ) {
+        let (d, r) = p.penetration(t, y, e);
+        for (x, v) in [(XCW, VCW), (XS, VS)] {
+            y[x] += d - delta;
+            y[v] += r - rate;
+        }
+    }
+
+    /// The side of the nip law at `g` (a point of `rk4_over_the_sample`): 0 closed (g± > 0),
+    /// 1 open (δ ≤ 0), 2 released (g− < 0), 3 clamped (g+ < 0).
+    fn nip_side(g: &[f64; 3]) -> usize {
+        match g {
+            _ if g[2] <= 0.0 => 1,
+            _ if g[1] < 0.0 => 2,
+            _ if g[0] < 0.0 => 3,
+            _ => 0,
+        }
+    }
+
+    /// How far `g` lies inside side `i` (`nip_side`) of the exact step's bound: g± (closed),
+    /// −δ − BOUNCE_TOLERANCE (open), the least of −g− (released) or −g+ (clamped) and
+    /// C·(δ − BOUNCE_TOLERANCE).
+    fn side_margin(p: &Lumped, i: usize, g: &[f64; 3]) -> f64 {
+        let pressing = p.k_cw * (g[2] - BOUNCE_TOLERANCE);
+        match i {
+            0 => g[0].min(g[1]),
+            1 => -g[2] - BOUNCE_TOLERANCE,
+            2 => (-g[1]).min(pressing),
+            _ => (-g[0]).min(pressing),
+        }
+    }
+
     /// g+ and g− (`contact::nip_force`'s spring part ∓ its damping part) or δ at the 64
     /// substep ends of a 64-substep RK4 run of one sample of `plant` from `y` at `t`.
     fn rk4_over_the_sample(plant: &Lumped, t: f64, y: &State) -> Vec<[f64; 3]> {
@@ -2286,7 +2428,8 @@ mod tests {
         // M_W, C_CW and b_CW anywhere within the tolerance of the matrices' (a fixed seed):
         // whenever the exact step takes one, a converged RK4 run over it keeps g± > 0
         // (closed), δ < −BOUNCE_TOLERANCE (open) or, pressing with the clamp acting
-        // (released), g− < 0 and δ > BOUNCE_TOLERANCE at all of its 64 substep ends. Half the
+        // (released), g− < 0 and δ > BOUNCE_TOLERANCE (clamped: g+ < 0, the same; a test of
+        // its own below) at all of its 64 substep ends. Half the
         // trials at random (δ within ±0.2 µm of 0 and δ' within ±0.3 mm/s, both scaled by
         // 0.01 to 10, log-uniform), half placed so that g+ (closed) or δ (open) turns inside
         // the sample (its parabola's vertex there, g+ or −δ − BOUNCE_TOLERANCE there within
@@ -2300,8 +2443,8 @@ mod tests {
         let mut sim = Simulation::new(&c).unwrap();
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(6);
         let h = 125e-6;
-        let mut taken = [0usize; 3];
-        let (mut clear, mut clear_taken, mut dips_inside) = ([0usize; 3], [0usize; 3], [0usize; 3]);
+        let mut taken = [0usize; 4];
+        let (mut clear, mut clear_taken, mut dips_inside) = ([0usize; 4], [0usize; 4], [0usize; 4]);
         for _ in 0..80 {
             for _ in 0..100 {
                 sim.step_sample().unwrap();
@@ -2310,12 +2453,12 @@ mod tests {
             plant.on_sample(sim.t, sim.sample);
             let t = sim.t;
             let e = plant.excitation(t);
-            let mut stepper = ExactStepper::new(&c, &plant);
+            let mut stepper = with_matrices_made(&c, &plant, t);
             for trial in 0..100 {
                 let (open, placed) = (trial % 2 == 1, trial % 4 >= 2);
                 let mut p = plant.clone();
                 if trial >= 2 {
-                    // The first two make the matrices (closed, open) at `plant`'s parameters.
+                    // The first two at `plant`'s parameters (the matrices').
                     let mut within = || 1.0 + PARAMETER_TOLERANCE * rng.gen_range(-0.99..0.99);
                     p.m_w *= within();
                     p.inverse_mass[0] = 1.0 / p.m_w;
@@ -2326,14 +2469,8 @@ mod tests {
                 let mut y = sim.state;
                 // The mill roll displaced (its spring: δ'' of either sign while open).
                 y[XW] += rng.gen_range(-4e-4..4e-4);
-                // δ and δ' set by moving the contact roll and the slider together (their
-                // spring and damper as they were).
                 let set = |y: &mut State, delta: f64, rate: f64| {
-                    let (d, r) = p.penetration(t, y, &e);
-                    for (x, v) in [(XCW, VCW), (XS, VS)] {
-                        y[x] += d - delta;
-                        y[v] += r - rate;
-                    }
+                    set_penetration(&p, t, &e, y, delta, rate);
                 };
                 if placed {
                     // The slider's spring stretched (δ'' to ±125 m/s²: a curvature beyond the
@@ -2373,29 +2510,22 @@ mod tests {
                     "within the tolerance"
                 );
                 // The smallest g± (closed), −δ − BOUNCE_TOLERANCE (open) or of −g− and
-                // C·(δ − BOUNCE_TOLERANCE) (released: pressing with no nip force) over the sample,
-                // on the side the sample starts on (that which the exact step bounds).
+                // C·(δ − BOUNCE_TOLERANCE) (released: pressing with no nip force; clamped: −g+
+                // for −g−) over the sample, on the side the sample starts on (that which the
+                // exact step bounds).
                 let path = rk4_over_the_sample(&p, t, &y);
-                let open = path[0][2] <= 0.0;
-                let released = !open && path[0][1] < 0.0;
-                let side = |g: &[f64; 3]| {
-                    if open {
-                        -g[2] - BOUNCE_TOLERANCE
-                    } else if released {
-                        (-g[1]).min(p.k_cw * (g[2] - BOUNCE_TOLERANCE))
-                    } else {
-                        g[0].min(g[1])
-                    }
-                };
-                let least = path.iter().map(side).fold(f64::INFINITY, f64::min);
-                let ends = side(&path[0]).min(side(&path[64]));
-                let i = if released { 2 } else { open as usize };
+                let i = nip_side(&path[0]);
+                let least = path
+                    .iter()
+                    .map(|g| side_margin(&p, i, g))
+                    .fold(f64::INFINITY, f64::min);
+                let ends = side_margin(&p, i, &path[0]).min(side_margin(&p, i, &path[64]));
                 if exact {
                     taken[i] += 1;
                     assert!(least > 0.0, "side {i}: {least:e} inside an exact sample");
                 }
                 dips_inside[i] += (ends > 0.0 && least <= 0.0) as usize;
-                if !placed && least > [1.0, 1e-8, 1.0][i] {
+                if !placed && least > [1.0, 1e-8, 1.0, 1.0][i] {
                     clear[i] += 1;
                     clear_taken[i] += exact as usize;
                 }
@@ -2418,6 +2548,129 @@ mod tests {
             let share = clear_taken[i] as f64 / clear[i] as f64;
             assert!(share >= 0.85, "{clear_taken:?} of {clear:?}");
         }
+    }
+
+    #[test]
+    fn a_clamped_sample_stepped_exactly_equals_a_converged_rk4_run() {
+        // The light roll bouncing (1 s, ten touch-downs): every sample the exact step takes with
+        // the clamped nip's matrices (just after a touch-down, the nip force 2·C·δ; the
+        // parameters moving within the tolerance of the matrices': the correction acting),
+        // taken again from the same state by RK4 with 256 substeps: each mechanical state
+        // within 1e-9 of its peak-to-peak over the run.
+        let c = bouncing("auto", 4, 1.0, false);
+        let mut sim = Simulation::new(&c).unwrap();
+        let h = c.time.sample_time / 256.0;
+        let (mut low, mut high, mut worst) = ([f64::MAX; 8], [f64::MIN; 8], [0.0f64; 8]);
+        let mut clamped = 0;
+        for _ in 0..8000 {
+            let (y0, t0, before) = (sim.state, sim.t, sim.exact.clamped_samples);
+            sim.step_sample().unwrap();
+            for i in 0..8 {
+                (low[i], high[i]) = (low[i].min(sim.state[i]), high[i].max(sim.state[i]));
+            }
+            if sim.exact.clamped_samples == before {
+                continue;
+            }
+            clamped += 1;
+            // The plant of that sample (refreshed at t0, the commands held).
+            let system = crate::lumped::LinearMotorPlant(&sim.plant);
+            let mut y: [f64; N_LINEAR] = y0[..N_LINEAR].try_into().unwrap();
+            for k in 0..256 {
+                y = crate::stepper::rk4(&system, t0 + k as f64 * h, &y, h);
+            }
+            for i in 0..8 {
+                worst[i] = worst[i].max((y[i] - sim.state[i]).abs());
+            }
+        }
+        let relative: Vec<f64> = (0..8).map(|i| worst[i] / (high[i] - low[i])).collect();
+        eprintln!(
+            "{clamped} clamped samples, {} events: {relative:?}",
+            sim.events.len()
+        );
+        assert!(sim.events.len() >= 8 && clamped >= 3 * sim.events.len() / 2);
+        for (i, r) in relative.iter().enumerate() {
+            assert!(*r <= 1e-9, "state {i}: {r:e} of its peak-to-peak");
+        }
+    }
+
+    #[test]
+    fn a_sample_the_clamped_bound_steps_exactly_stays_clamped_and_pressing_in_a_converged_rk4_run()
+    {
+        // States of the bouncing light roll (80 instants over 1 s) moved into the clamp of a
+        // touch-down (b·δ' > C·δ: the nip force 2·C·δ), M_W, C_CW and b_CW anywhere within the
+        // tolerance of the matrices' (a fixed seed): whenever the exact step takes one (with
+        // the clamped matrices), a converged RK4 run over it keeps g+ = C·δ − b·δ' < 0 (the
+        // clamp acting) and δ > BOUNCE_TOLERANCE (no lift-off) at all of its 64 substep ends.
+        // Half the trials next to the clamp's end (δ from 10 nm to 5 µm, g+ = −r·C·δ with r
+        // from 1e-3 to 3, log-uniform: the clamp ends from a hundredth of a sample to a few
+        // samples on), half with the slider's spring pulling the rolls apart at up to 12.5 m/s²
+        // (δ from 1 nm to 1 µm: the clamp ends within far less than a sample where δ is small,
+        // next to a lift-off; δ itself cannot reach 0 while the clamp acts, δ' > C·δ/b > 0
+        // there, which the bound checks all the same): many cross inside the sample (measured
+        // 28 % and 67 %). And the bound is tight: it takes nearly all those RK4 keeps clear by
+        // 1 N (measured 92 %).
+        use rand::{Rng, SeedableRng};
+        let c = bouncing("auto", 4, 1.0, false);
+        let mut sim = Simulation::new(&c).unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+        let h = 125e-6;
+        let (mut taken, mut crossing, mut clear, mut clear_taken) = (0, [0; 2], 0, 0);
+        for _ in 0..80 {
+            for _ in 0..100 {
+                sim.step_sample().unwrap();
+            }
+            let mut plant = sim.plant.clone();
+            plant.on_sample(sim.t, sim.sample);
+            let t = sim.t;
+            let e = plant.excitation(t);
+            let mut stepper = with_matrices_made(&c, &plant, t);
+            for trial in 0..100 {
+                let lift = trial % 2 == 1;
+                let mut p = plant.clone();
+                let mut within = || 1.0 + PARAMETER_TOLERANCE * rng.gen_range(-0.99..0.99);
+                p.m_w *= within();
+                p.inverse_mass[0] = 1.0 / p.m_w;
+                p.k_cw *= within();
+                p.b_cw *= within();
+                let mut y = sim.state;
+                y[XW] += rng.gen_range(-4e-4..4e-4);
+                let delta = if lift {
+                    y[XS] += rng.gen_range(0.0..3e-5);
+                    10f64.powf(rng.gen_range(-9.0..-6.0))
+                } else {
+                    10f64.powf(rng.gen_range(-8.0..-5.3))
+                };
+                let r = 10f64.powf(rng.gen_range(-3.0..0.5));
+                let rate = p.k_cw * delta * (1.0 + r) / p.b_cw;
+                set_penetration(&p, t, &e, &mut y, delta, rate);
+                let path = rk4_over_the_sample(&p, t, &y);
+                assert_eq!(nip_side(&path[0]), 3, "clamped at the instant");
+                let least = path
+                    .iter()
+                    .map(|g| side_margin(&p, 3, g))
+                    .fold(f64::INFINITY, f64::min);
+                let (refreshes, before) = (stepper.refreshes, stepper.clamped_samples);
+                let exact = stepper.step(&p, t, t + h, &mut y.clone());
+                assert_eq!(stepper.refreshes, refreshes, "within the tolerance");
+                if exact {
+                    assert_eq!(stepper.clamped_samples, before + 1, "the clamped matrices");
+                    taken += 1;
+                    assert!(least > 0.0, "{least:e} inside an exact sample");
+                }
+                crossing[lift as usize] += (least <= 0.0) as usize;
+                if least > 1.0 {
+                    clear += 1;
+                    clear_taken += exact as usize;
+                }
+            }
+        }
+        eprintln!("taken {taken}; crossing {crossing:?}; clear {clear}, taken {clear_taken}");
+        assert!(crossing[0] >= 500 && crossing[1] >= 500, "{crossing:?}");
+        assert!(clear >= 500, "{clear}");
+        assert!(
+            clear_taken as f64 >= 0.85 * clear as f64,
+            "{clear_taken} of {clear}"
+        );
     }
 
     /// Not a test: `cargo test --release -p contactroll-dynamics profile_ -- --ignored` runs

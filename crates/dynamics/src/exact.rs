@@ -88,6 +88,13 @@ pub const MAX_OSCILLATORS: usize = 4;
 /// 3 372 recomputations (≈ 11 instructions per sample).
 pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 
+/// `PARAMETER_TOLERANCE` of the clamped nip's matrices: 1e-2. They step about four samples
+/// after each touch-down, between RK4 samples (the crossings) that leave ~1e-7 of the range
+/// from converged RK4, so the correction's 1.5e-8·ε of a sample's change (unit test at this
+/// ε) adds nothing that shows; at 1e-3 they would be recomputed as often as the open ones
+/// (19 times in 30 s of bouncing, each as dear as 40 RK4 samples: what they save).
+pub const CLAMPED_TOLERANCE: f64 = 1e-2;
+
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
 const Z_CMD: usize = 9;
@@ -1083,7 +1090,9 @@ impl ExactStepper {
     #[inline(never)]
     fn refresh_clamped(&mut self, plant: &Lumped) {
         let now = Parameters::clamped_nip(plant, self.constants);
-        self.clamped = Some(Box::new(self.build(plant, &now)));
+        let mut step = self.build(plant, &now);
+        step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
+        self.clamped = Some(Box::new(step));
         self.refreshes += 1;
     }
 
@@ -1461,7 +1470,12 @@ fn model_derivatives(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
 /// the other way: `contact::nip_force` is 2·C·δ while g+ = C·δ − b·δ' ≤ 0, just after a
 /// touch-down): the same with g+ for g−, the clamped matrices' rows of δ and δ' from n = 3
 /// (made with 2·C_Φ, the correction carrying 2·ΔC·δ and Δ(1/M_W)·F_W: the argument above with
-/// (k, b) = (2·C, 0)), so that neither the clamp's end nor a lift-off hides in the sample.
+/// (k, b) = (2·C, 0)), so that neither the clamp's end nor a lift-off hides in the sample
+/// (δ cannot reach 0 while the clamp acts, δ' > C·δ/b > 0 there; bounded all the same). Its
+/// matrices' tolerance is `CLAMPED_TOLERANCE` (1e-2): the correction's rest ≤ 2.3e-8·ε of the
+/// sample's change of g+ (unit test), ≤ 2.3e-10 of it, so the margins hold for a nip force
+/// changing by less than C·BOUNCE_TOLERANCE/2.3e-10 in a sample (3.6e4 N on the paper's nip;
+/// after the bouncing roll's touch-downs it changes by about 15 N per sample).
 #[inline(always)]
 fn stays_pressing(
     m: &Step,
@@ -1852,17 +1866,30 @@ mod tests {
         for _ in 0..3000 {
             sim.step_sample().unwrap();
         }
-        let (t, t_next) = (sim.t, sim.t + 125e-6);
-        let y0 = sim.state;
         let mut plant = sim.plant.clone();
-        plant.on_sample(t, sim.sample);
+        plant.on_sample(sim.t, sim.sample);
+        stale_and_fresh_from(c, sim.state, plant, change)
+    }
+
+    /// `stale_and_fresh` from state `y0` and `plant` (refreshed at the sample's instant).
+    fn stale_and_fresh_from(
+        c: &Config,
+        y0: State,
+        mut plant: Lumped,
+        change: impl Fn(&mut Lumped),
+    ) -> (State, State, State, ExactStepper, Lumped) {
+        let (t, t_next) = (plant.t_sample, plant.t_sample + c.time.sample_time);
         let mut stale = ExactStepper::new(c, &plant);
         stale.tolerance = 1.0;
         assert!(stale.step(&plant, t, t_next, &mut y0.clone()));
         change(&mut plant);
         let (mut y_stale, mut y_fresh) = (y0, y0);
+        let refreshes = stale.refreshes;
         assert!(stale.step(&plant, t, t_next, &mut y_stale));
-        assert_eq!(stale.refreshes, 1, "within the tolerance: no recomputation");
+        assert_eq!(
+            stale.refreshes, refreshes,
+            "within the tolerance: no recomputation"
+        );
         let mut fresh = ExactStepper::new(c, &plant);
         assert!(fresh.step(&plant, t, t_next, &mut y_fresh));
         (y0, y_stale, y_fresh, stale, plant)
@@ -1898,6 +1925,43 @@ mod tests {
             // third derivatives of δ of Φ's A 1.4·ε², uncorrected 3.9·ε.
             let err = worst_relative_error(&y0, &y_stale, &y_fresh);
             assert!(err <= 5e-8 * eps, "ε {eps}: {err:e} of the change");
+        }
+    }
+
+    #[test]
+    fn a_parameter_change_since_the_clamped_matrices_is_corrected_within_their_tolerance() {
+        // The first sample the clamped nip's matrices step in a bouncing run (just after a
+        // touch-down), M_W, C_CW and b_CW changed by ε up to `CLAMPED_TOLERANCE`: the
+        // correction with (k, b) = (2·C, 0) leaves as little of g+ = C·δ − b·δ' (what the
+        // bound takes) as the closed nip's of g± (measured 2.3e-8·ε of the sample's change;
+        // 2.5e-7·ε of δ''s change, δ's 8e-10·ε, against RK4 with 256 substeps 1e-12 of the
+        // peak-to-peak at ε = 1e-2: `a_clamped_sample_stepped_exactly_equals...`).
+        let c = bouncing("auto", 4, 1.0, false);
+        let mut sim = Simulation::new(&c).unwrap();
+        let (y0, plant) = loop {
+            let y0 = sim.state;
+            sim.step_sample().unwrap();
+            if sim.exact.clamped_samples > 0 {
+                break (y0, sim.plant.clone());
+            }
+        };
+        for eps in [1e-4, 1e-3, CLAMPED_TOLERANCE] {
+            let (y0, y_stale, y_fresh, stale, p) =
+                stale_and_fresh_from(&c, y0, plant.clone(), |p| {
+                    p.m_w *= 1.0 + eps;
+                    p.inverse_mass[0] = 1.0 / p.m_w;
+                    p.k_cw *= 1.0 - eps;
+                    p.b_cw *= 1.0 + eps;
+                });
+            assert_eq!(
+                stale.clamped_samples, 2,
+                "clamped before and after the change"
+            );
+            // g+ of the states' part of δ and δ' (the rest is the same in all three).
+            let g = |y: &State| p.k_cw * (y[XW] - y[XCW]) - p.b_cw * (y[VW] - y[VCW]);
+            let err = (g(&y_stale) - g(&y_fresh)).abs() / (g(&y_fresh) - g(&y0)).abs();
+            eprintln!("ε {eps}: {err:e} of g+'s change");
+            assert!(err <= 5e-8 * eps, "ε {eps}: {err:e} of g+'s change");
         }
     }
 
@@ -2270,13 +2334,13 @@ mod tests {
     fn the_matrices_are_refreshed_once_per_tolerance_of_the_parameters() {
         // 2 s of the light roll bouncing: M_W grows by 0.13 %, past the tolerance of 1e-3
         // once: the open nip (M_W only) computes its matrices at the start and once more, and
-        // so do the closed nip (M_W, C_CW, b_CW) and the clamped one (M_W, C_CW) (a dozen
-        // times each at 1e-4).
+        // so does the closed nip (M_W, C_CW, b_CW) (a dozen times each at 1e-4); the clamped
+        // one (M_W, C_CW within `CLAMPED_TOLERANCE`) once.
         assert_eq!(PARAMETER_TOLERANCE, 1e-3);
         let sim = run(&bouncing("auto", 4, 2.0, true));
         assert!(sim.exact.open_samples > 3000 && sim.events.len() >= 18);
         assert!(sim.exact.clamped_samples > 3 * sim.events.len() as u64);
-        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (6, 2));
+        assert_eq!((sim.exact.refreshes, sim.exact.open_refreshes), (5, 2));
     }
 
     #[test]
@@ -2615,7 +2679,7 @@ mod tests {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
         let h = 125e-6;
         let (mut taken, mut crossing, mut clear, mut clear_taken) = (0, [0; 2], 0, 0);
-        for _ in 0..80 {
+        for instant in 0..80 {
             for _ in 0..100 {
                 sim.step_sample().unwrap();
             }
@@ -2624,6 +2688,14 @@ mod tests {
             let t = sim.t;
             let e = plant.excitation(t);
             let mut stepper = with_matrices_made(&c, &plant, t);
+            // The clamped matrices 0.8 % off in M_W and C_CW (alternately up and down): the
+            // trials' parameters 0.7 % to 0.9 % from theirs, within `CLAMPED_TOLERANCE`.
+            let mut away = plant.clone();
+            let offset = if instant % 2 == 0 { 1.008 } else { 1.0 / 1.008 };
+            away.m_w *= offset;
+            away.inverse_mass[0] = 1.0 / away.m_w;
+            away.k_cw *= offset;
+            stepper.refresh_clamped(&away);
             for trial in 0..100 {
                 let lift = trial % 2 == 1;
                 let mut p = plant.clone();

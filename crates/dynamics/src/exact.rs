@@ -41,8 +41,12 @@
 //! four before every lift-off of the bouncing roll) is stepped with the open matrices when
 //! the parabolas prove g− < 0 and δ > BOUNCE_TOLERANCE over the whole sample
 //! (`stays_pressing`: no crossing is stepped over). The other clamp (b·δ' ≥ C·δ after a
-//! touch-down: the nip force 2·C·δ, about four samples) and the samples holding a crossing go
-//! to RK4.
+//! touch-down: the nip force 2·C·δ, about four samples) is linear too: the augmented system
+//! with stiffness 2·C_CW and no damping, a third Φ (on M_W and C_CW, within
+//! `CLAMPED_TOLERANCE`, the correction with (k, b) = (2·C, 0)); a sample pressing with
+//! g+ = C·δ − b·δ' < 0 at the instant is stepped with it when the parabolas prove g+ < 0 and
+//! δ > BOUNCE_TOLERANCE over the whole sample (`stays_pressing` with g+ for g−). The samples
+//! holding a crossing or a change of the clamp go to RK4.
 //!
 //! The open nip (free flight, the roll bouncing): for δ ≤ 0 `contact::nip_force` is 0, so the
 //! plant is the same augmented system with C_CW = b_CW = 0, a second Φ that depends on M_W
@@ -606,7 +610,7 @@ pub struct ExactStepper {
     pub(crate) steady_loop: bool,
     /// Samples the simulation took in that loop (statistics, tests).
     pub steady_samples: u64,
-    /// Samples stepped exactly (closed or open), those of them with the nip open, and times
+    /// Samples stepped exactly (closed, open or clamped), those of them with the nip open, and times
     /// a Φ was computed, those of them the open nip's (statistics, tests).
     pub exact_samples: u64,
     pub open_samples: u64,
@@ -1114,7 +1118,9 @@ impl ExactStepper {
     /// (next to a crossing, `NEAR_CROSSING`: taken again with the parabola's bound), or
     /// pressing with the clamp of the nip law acting (`RELEASED`: g− = C·δ + b·δ' < 0, the nip
     /// force 0, the rolls parting; stepped with the open matrices if g− stays negative and δ
-    /// positive over the sample, `stays_pressing`): out of line, so that the sample's values
+    /// positive over the sample, `stays_pressing`; `CLAMPED`: g+ = C·δ − b·δ' < 0 after a
+    /// touch-down, the nip force 2·C·δ; stepped with the clamped matrices if g+ stays negative
+    /// and δ positive): out of line, so that the sample's values
     /// need not be kept across a call on the common path; in AVX if `AVX` (the same bits).
     #[cold]
     #[inline(never)]

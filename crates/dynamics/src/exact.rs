@@ -2429,6 +2429,23 @@ mod tests {
         stepper
     }
 
+    /// `sim` (of config `c`) 100 samples on: its plant refreshed at the next sample's instant
+    /// t, the excitation there and a stepper with the matrices made at the plant's parameters
+    /// (`with_matrices_made`).
+    fn hundred_samples_on(
+        sim: &mut Simulation,
+        c: &Config,
+    ) -> (Lumped, f64, crate::lumped::ExcitationValues, ExactStepper) {
+        for _ in 0..100 {
+            sim.step_sample().unwrap();
+        }
+        let mut plant = sim.plant.clone();
+        plant.on_sample(sim.t, sim.sample);
+        let (t, e) = (sim.t, plant.excitation(sim.t));
+        let stepper = with_matrices_made(c, &plant, t);
+        (plant, t, e, stepper)
+    }
+
     /// `y` with δ and δ' at t set to `delta`, `rate` by moving the contact roll and the slider
     /// together (their spring and damper as they were).
     fn set_penetration(
@@ -2516,14 +2533,7 @@ mod tests {
         let mut taken = [0usize; 4];
         let (mut clear, mut clear_taken, mut dips_inside) = ([0usize; 4], [0usize; 4], [0usize; 4]);
         for _ in 0..80 {
-            for _ in 0..100 {
-                sim.step_sample().unwrap();
-            }
-            let mut plant = sim.plant.clone();
-            plant.on_sample(sim.t, sim.sample);
-            let t = sim.t;
-            let e = plant.excitation(t);
-            let mut stepper = with_matrices_made(&c, &plant, t);
+            let (plant, t, e, mut stepper) = hundred_samples_on(&mut sim, &c);
             for trial in 0..100 {
                 let (open, placed) = (trial % 2 == 1, trial % 4 >= 2);
                 let mut p = plant.clone();
@@ -2686,14 +2696,7 @@ mod tests {
         let h = 125e-6;
         let (mut taken, mut crossing, mut clear, mut clear_taken) = (0, [0; 2], 0, 0);
         for instant in 0..80 {
-            for _ in 0..100 {
-                sim.step_sample().unwrap();
-            }
-            let mut plant = sim.plant.clone();
-            plant.on_sample(sim.t, sim.sample);
-            let t = sim.t;
-            let e = plant.excitation(t);
-            let mut stepper = with_matrices_made(&c, &plant, t);
+            let (plant, t, e, mut stepper) = hundred_samples_on(&mut sim, &c);
             // The clamped matrices 0.8 % off in M_W and C_CW (alternately up and down): the
             // trials' parameters 0.7 % to 0.9 % from theirs, within `CLAMPED_TOLERANCE`.
             let mut away = plant.clone();

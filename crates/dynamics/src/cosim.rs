@@ -119,6 +119,18 @@ impl System<{ crate::lumped::N_STATE }> for Pushed<'_> {
     fn event(&self, t: f64, y: &State, u: &ExcitationValues) -> f64 {
         self.plant.event(t, y, u)
     }
+
+    fn event_rate(&self, t: f64, y: &State, u: &ExcitationValues) -> f64 {
+        self.plant.event_rate(t, y, u)
+    }
+
+    fn event_change(
+        &self,
+        from: (f64, &State, &ExcitationValues),
+        to: (f64, &State, &State, &ExcitationValues),
+    ) -> f64 {
+        self.plant.event_change(from, to)
+    }
 }
 
 /// The lumped plant alone, stepped sample by sample with the drives' force command and an

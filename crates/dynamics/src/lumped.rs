@@ -397,6 +397,20 @@ impl Lumped {
         (delta, rate)
     }
 
+    /// The change of the penetration over a step of `theta` (s) with state increment `dy`
+    /// and the excitation `e0` before and `e` after it: `penetration`'s terms' changes, the
+    /// radius's linear advance exactly rate·θ (no round-off of t + θ or of the positions).
+    #[inline]
+    pub fn penetration_change(
+        &self,
+        e0: &ExcitationValues,
+        theta: f64,
+        dy: &[f64],
+        e: &ExcitationValues,
+    ) -> f64 {
+        self.radius_rate_sample * theta + (e.surface - e0.surface) + dy[XW] - dy[XCW]
+    }
+
     /// Total actuator force (N) of the drives toward the mill roll: the linear motors' force
     /// (ripple included), a cylinder's piston force or a spindle's thread force.
     #[inline]
@@ -549,6 +563,20 @@ impl System<N_STATE> for Lumped {
         self.penetration(t, y, e).0
     }
 
+    #[inline]
+    fn event_rate(&self, t: f64, y: &State, e: &ExcitationValues) -> f64 {
+        self.penetration(t, y, e).1
+    }
+
+    #[inline]
+    fn event_change(
+        &self,
+        from: (f64, &State, &ExcitationValues),
+        to: (f64, &State, &State, &ExcitationValues),
+    ) -> f64 {
+        self.penetration_change(from.2, to.0, to.1, to.3)
+    }
+
     /// A conventional drive's play closing or opening splits the RK4 step there.
     #[inline]
     fn switch(&self, _t: f64, y: &State, _e: &ExcitationValues) -> f64 {
@@ -662,6 +690,20 @@ impl System<N_LINEAR> for LinearMotorPlant<'_> {
     #[inline]
     fn event(&self, t: f64, y: &[f64; N_LINEAR], e: &ExcitationValues) -> f64 {
         self.0.penetration(t, y, e).0
+    }
+
+    #[inline]
+    fn event_rate(&self, t: f64, y: &[f64; N_LINEAR], e: &ExcitationValues) -> f64 {
+        self.0.penetration(t, y, e).1
+    }
+
+    #[inline]
+    fn event_change(
+        &self,
+        from: (f64, &[f64; N_LINEAR], &ExcitationValues),
+        to: (f64, &[f64; N_LINEAR], &[f64; N_LINEAR], &ExcitationValues),
+    ) -> f64 {
+        self.0.penetration_change(from.2, to.0, to.1, to.3)
     }
 }
 

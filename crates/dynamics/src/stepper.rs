@@ -2,9 +2,10 @@
 //!
 //! The nip force is continuous at touch-down (ElastoGap law) but its derivative jumps, which
 //! would cost RK4 its order in every step that contains a lift-off or a touch-down. Such a step
-//! is split at the zero of the event function `delta` (found by the Illinois variant of regula
-//! falsi on the RK4 map itself), so each part integrates a smooth right-hand side and the event
-//! time is known to round-off, not to the step.
+//! is split at the zero of the event function `delta` after an RK4 step of θ (from the root of
+//! its cubic Hermite interpolant over the step, Newton's steps on the RK4 map itself, the root
+//! kept bracketed), so each part integrates a smooth right-hand side and the event time is
+//! known to round-off, not to the step.
 
 /// A system `y' = f(t, y, u(t))` whose explicit time dependence `u(t)` (excitations) is
 /// evaluated once per distinct stage time: RK4 needs it at t, t+h/2 and t+h only.
@@ -14,6 +15,26 @@ pub trait System<const N: usize> {
     fn rhs(&self, t: f64, y: &[f64; N], u: &Self::Input) -> [f64; N];
     /// Event function whose sign changes are located (here: the penetration delta).
     fn event(&self, t: f64, y: &[f64; N], u: &Self::Input) -> f64;
+    /// The event function's time derivative along the solution (∂g/∂t + ∇g·f), for the
+    /// location's first estimate and Newton steps. Default: unknown (NaN), located by regula
+    /// falsi alone.
+    #[inline]
+    fn event_rate(&self, _t: f64, _y: &[f64; N], _u: &Self::Input) -> f64 {
+        f64::NAN
+    }
+    /// The event's change over a step of θ from (t, y, u(t)) to (y_θ = y + dy, u(t + θ)),
+    /// from the step's increment `dy` and θ themselves: an event that cancels large terms
+    /// (δ = x_w − x_cw + growth, each ~1e-2 m) carries their round-off at y_θ (~1e-18 m, a
+    /// staircase in θ that no root finder locates to 1e-13·h), its change only the
+    /// increment's. Default: the difference of the values.
+    #[inline]
+    fn event_change(
+        &self,
+        (t, y, u0): (f64, &[f64; N], &Self::Input),
+        (theta, _dy, y_theta, u): (f64, &[f64; N], &[f64; N], &Self::Input),
+    ) -> f64 {
+        self.event(t + theta, y_theta, u) - self.event(t, y, u0)
+    }
     /// A switch of the right-hand side inside the system (a play closing or opening): a step
     /// in which it changes sign is split there too, not reported. Default: none (> 0).
     #[inline]
@@ -41,25 +62,53 @@ pub fn rk4_with<const N: usize, S: System<N>>(
     u: [&S::Input; 3],
 ) -> [f64; N] {
     let k1 = sys.rhs(t, y, u[0]);
-    let k2 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k1), u[1]);
-    let k3 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k2), u[1]);
-    let k4 = sys.rhs(t + h, &axpy(y, h, &k3), u[2]);
+    rk4_from(sys, t, y, &k1, h, [u[1], u[2]])
+}
+
+/// `rk4_with` given its first stage `k1` = f(t, y, u(t)) (the same for every step from
+/// (t, y): the location's trial steps share it) and the inputs at t+h/2 and t+h.
+#[inline]
+fn rk4_from<const N: usize, S: System<N>>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+    u: [&S::Input; 2],
+) -> [f64; N] {
+    let dy = rk4_increment(sys, t, y, k1, h, u);
     let mut out = *y;
-    let h6 = h / 6.0;
     for i in 0..N {
-        out[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        out[i] += dy[i];
     }
     out
+}
+
+/// The increment h/6·(k1 + 2·k2 + 2·k3 + k4) of `rk4_from`'s step.
+#[inline]
+fn rk4_increment<const N: usize, S: System<N>>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+    u: [&S::Input; 2],
+) -> [f64; N] {
+    let k2 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, k1), u[0]);
+    let k3 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k2), u[0]);
+    let k4 = sys.rhs(t + h, &axpy(y, h, &k3), u[1]);
+    let h6 = h / 6.0;
+    let mut dy = [0.0; N];
+    for i in 0..N {
+        dy[i] = h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+    dy
 }
 
 /// One classical RK4 step of size `h` from `(t, y)`.
 pub fn rk4<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], h: f64) -> [f64; N] {
     let u = [sys.input(t), sys.input(t + 0.5 * h), sys.input(t + h)];
     rk4_with(sys, t, y, h, [&u[0], &u[1], &u[2]])
-}
-
-fn event_after<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], theta: f64) -> f64 {
-    sys.event(t + theta, &rk4(sys, t, y, theta), &sys.input(t + theta))
 }
 
 fn switch_after<const N: usize, S: System<N>>(sys: &S, t: f64, y: &[f64; N], theta: f64) -> f64 {
@@ -113,28 +162,59 @@ impl Crossings {
     }
 }
 
-/// Illinois regula falsi on θ ↦ g_after(θ) − level, θ ∈ (0, h) (g_after: the event function
-/// after an RK4 step of θ), from `g0` at 0 and `g1` at h on opposite sides of `level`.
-/// Returns the first θ found on the far side and the function's value there.
-fn locate(g_after: impl Fn(f64) -> f64, (g0, g1): (f64, f64), h: f64, level: f64) -> (f64, f64) {
+/// One trial step of the location: the function's value after it, its rate (NaN: unknown),
+/// and what the caller keeps of the trial taken last on the far side.
+struct Trial<P> {
+    value: f64,
+    rate: f64,
+    kept: P,
+}
+
+/// The zero of θ ↦ value(θ) − level in (0, h) (value: after an RK4 step of θ), from `g0` at
+/// 0 and `g1` at h on opposite sides of `level`: the root stays bracketed, and the first θ
+/// found on the far side once the bracket is 1e-13·h wide is returned, with its value and
+/// kept trial (None: the far end h itself).
+///
+/// With rates, Newton's steps from `guess` (each aimed a quarter of the tolerance past its
+/// estimate, so that a converged estimate lands across the root and closes the bracket);
+/// where they stop halving (the event's round-off band, where value(θ) is a staircase of
+/// ulps) bisection. Without rates the Illinois variant of regula falsi.
+fn locate<P>(
+    trial: impl Fn(f64) -> Trial<P>,
+    (g0, g1): (f64, f64),
+    h: f64,
+    level: f64,
+    guess: f64,
+) -> (f64, f64, Option<P>) {
+    let tol = 1e-13 * h.max(1e-300);
     let (mut a, mut ga, mut b, mut gb) = (0.0, g0 - level, h, g1 - level);
-    let mut g_b = g1;
+    let (mut g_b, mut kept) = (g1, None);
     let mut side = 0i8;
+    // reach: NaN while Newton's steps halve; then how far the next probe goes across.
+    let (mut next, mut last_step, mut reach) = (guess, f64::INFINITY, f64::NAN);
     for _ in 0..60 {
-        let mut theta = (a * gb - b * ga) / (gb - ga);
+        let mut theta = next;
         if !(theta > a && theta < b) {
-            theta = 0.5 * (a + b);
+            theta = if reach >= 0.0 {
+                0.5 * (a + b)
+            } else {
+                (a * gb - b * ga) / (gb - ga)
+            };
+            if !(theta > a && theta < b) {
+                theta = 0.5 * (a + b);
+            }
         }
-        let g_theta = g_after(theta);
-        let g = g_theta - level;
+        let found = trial(theta);
+        let g = found.value - level;
         if (g > 0.0) == (gb > 0.0) {
             b = theta;
             gb = g;
-            g_b = g_theta;
+            g_b = found.value;
             if side == -1 {
                 ga *= 0.5;
             }
             side = -1;
+            kept = Some(found.kept);
         } else {
             a = theta;
             ga = g;
@@ -143,11 +223,65 @@ fn locate(g_after: impl Fn(f64) -> f64, (g0, g1): (f64, f64), h: f64, level: f64
             }
             side = 1;
         }
-        if (b - a) <= 1e-13 * h.max(1e-300) || g == 0.0 {
+        if (b - a) <= tol || g == 0.0 {
             break;
         }
+        let step = -g / found.rate;
+        next = f64::NAN;
+        if reach.is_nan() && step.is_finite() {
+            if step.abs() < 0.5 * last_step {
+                next = theta + step + (0.25 * tol).copysign(step);
+                last_step = step.abs();
+            } else {
+                reach = 2.0 * step.abs() + tol;
+            }
+        }
+        if reach >= 0.0 {
+            // Stalled in the round-off band: probe across it from θ (4× further each time it
+            // stays on θ's side), then bisect the bracket.
+            let other = if theta == a { b } else { a };
+            if (other - theta).abs() > 2.0 * reach {
+                next = theta + reach.copysign(other - theta);
+                reach *= 4.0;
+            }
+        }
     }
-    (b, g_b)
+    (b, g_b, kept)
+}
+
+/// The first estimate of a crossing in (0, h): the root of the cubic Hermite interpolant of
+/// the event through `f0`, `d0` (value less the level, rate) at 0 and `f1`, `d1` at h, `f0`
+/// and `f1` on opposite sides of 0 (Newton on the cubic, bisection-guarded); NaN without
+/// rates. Its error is the interpolation's, O(h⁴) in the event's fourth derivative.
+fn hermite_root(f0: f64, d0: f64, f1: f64, d1: f64, h: f64) -> f64 {
+    if !(d0.is_finite() && d1.is_finite()) {
+        return f64::NAN;
+    }
+    // p(s) = f0·(2s³ − 3s² + 1) + m0·(s³ − 2s² + s) + f1·(3s² − 2s³) + m1·(s³ − s²), s = θ/h.
+    let (m0, m1) = (h * d0, h * d1);
+    let (c2, c3) = (3.0 * (f1 - f0) - 2.0 * m0 - m1, 2.0 * (f0 - f1) + m0 + m1);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let mut s = f0 / (f0 - f1);
+    for _ in 0..12 {
+        let p = ((c3 * s + c2) * s + m0) * s + f0;
+        let dp = (3.0 * c3 * s + 2.0 * c2) * s + m0;
+        if (p > 0.0) == (f0 > 0.0) {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        let newton = s - p / dp;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - s).abs() <= 1e-12 {
+            return next * h;
+        }
+        s = next;
+    }
+    s * h
 }
 
 /// The RK4 substeps of one controller sample, `(t, t_end)` each: `n` steps of `h` from
@@ -201,7 +335,7 @@ pub fn step_located<const N: usize, S: System<N>>(
         let (y, g) = split_at_switches(sys, (t, *y, s0), (t_end, s1, &u1), crossings);
         return (y, g, u1);
     }
-    let (y, g) = split_at_crossings(sys, (t, *y, g0), (t_end, g1, &u1), crossings);
+    let (y, g) = split_at_crossings(sys, (t, *y, g0, *u0), (t_end, y1, g1, &u1), crossings);
     (y, g, u1)
 }
 
@@ -218,7 +352,12 @@ fn split_at_switches<const N: usize, S: System<N>>(
 ) -> ([f64; N], f64) {
     for _ in 0..MAX_CROSSINGS {
         let h = t_end - t;
-        let (theta, s_theta) = locate(|th| switch_after(sys, t, &y, th), (s0, s1), h, 0.0);
+        let switch = |th| Trial {
+            value: switch_after(sys, t, &y, th),
+            rate: f64::NAN,
+            kept: (),
+        };
+        let (theta, s_theta, _) = locate(switch, (s0, s1), h, 0.0, f64::NAN);
         y = rk4(sys, t, &y, theta);
         t += theta;
         let u = sys.input(t);
@@ -232,7 +371,7 @@ fn split_at_switches<const N: usize, S: System<N>>(
         let g1 = sys.event(t_end, &y1, u1);
         let level = crossings.level;
         if (g > level) != (g1 > level) {
-            return split_at_crossings(sys, (t, y, g), (t_end, g1, u1), crossings);
+            return split_at_crossings(sys, (t, y, g, u), (t_end, y1, g1, u1), crossings);
         }
         s0 = s_theta;
         s1 = sys.switch(t_end, &y1, u1);
@@ -248,32 +387,57 @@ fn split_at_switches<const N: usize, S: System<N>>(
 }
 
 /// The rest of `step_located` once the whole step has changed sides: locate, step to the
-/// crossing, and step the rest from there, checking it again.
+/// crossing, and step the rest from there, checking it again. `u0` is the input at t, `y1`
+/// the state after the whole step. The trial steps share their first stage and the inputs
+/// at their ends; the state after the crossing is the one of the trial that located it.
 #[cold]
 fn split_at_crossings<const N: usize, S: System<N>>(
     sys: &S,
-    (mut t, mut y, mut g0): (f64, [f64; N], f64),
-    (t_end, mut g1, u1): (f64, f64, &S::Input),
+    (mut t, mut y, mut g0, mut u0): (f64, [f64; N], f64, S::Input),
+    (t_end, mut y1, mut g1, u1): (f64, [f64; N], f64, &S::Input),
     crossings: &mut Crossings,
 ) -> ([f64; N], f64) {
     let level = crossings.level;
+    let mut d0 = sys.event_rate(t, &y, &u0);
     loop {
         let h = t_end - t;
-        let (theta, g_theta) = locate(|th| event_after(sys, t, &y, th), (g0, g1), h, level);
+        let d1 = sys.event_rate(t_end, &y1, u1);
+        let guess = hermite_root(g0 - level, d0, g1 - level, d1, h);
+        let k1 = sys.rhs(t, &y, &u0);
+        // The event after a trial step: g0 and its change over it (free of y's round-off).
+        let trial = |theta: f64| {
+            let (t_theta, u_half) = (t + theta, sys.input(t + 0.5 * theta));
+            let u = sys.input(t_theta);
+            let dy = rk4_increment(sys, t, &y, &k1, theta, [&u_half, &u]);
+            let mut y_theta = y;
+            for i in 0..N {
+                y_theta[i] += dy[i];
+            }
+            let change = sys.event_change((t, &y, &u0), (theta, &dy, &y_theta, &u));
+            let rate = sys.event_rate(t_theta, &y_theta, &u);
+            Trial {
+                value: g0 + change,
+                rate,
+                kept: (y_theta, u, rate),
+            }
+        };
+        let (theta, g_theta, kept) = locate(trial, (g0, g1), h, level, guess);
         crossings.push(Crossing {
             time: t + theta,
             rising: g1 > level,
         });
+        // None: the far side only at h, the whole step.
+        let Some((y_theta, u_theta, d_theta)) = kept else {
+            return (y1, g1);
+        };
         if h - theta <= 1e-15 * h {
-            return (rk4(sys, t, &y, theta), g1);
+            return (y_theta, g1);
         }
         // The rest of the step, from the far side of the crossing.
-        y = rk4(sys, t, &y, theta);
-        t += theta;
-        g0 = g_theta;
+        (t, y, g0, u0, d0) = (t + theta, y_theta, g_theta, u_theta, d_theta);
         let rest = t_end - t;
-        let u = [sys.input(t), sys.input(t + 0.5 * rest)];
-        let y1 = rk4_with(sys, t, &y, rest, [&u[0], &u[1], u1]);
+        let u_half = sys.input(t + 0.5 * rest);
+        y1 = rk4_with(sys, t, &y, rest, [&u0, &u_half, u1]);
         g1 = sys.event(t_end, &y1, u1);
         if (g0 > level) == (g1 > level) || crossings.len() == MAX_CROSSINGS {
             return (y1, g1);
@@ -434,5 +598,105 @@ mod tests {
         );
         let exact = -0.99 + 0.5 * FLOOR_PUSH * 0.99 * 0.99;
         assert!(g > 0.0 && (y[0] - exact).abs() < 0.01, "{y:?}");
+    }
+
+    /// A mass at `offset` + x moving at constant acceleration (x'' = DROP_PULL, which RK4
+    /// steps exactly); event y[0] − offset: the position relative to a level as far from 0 as
+    /// the contact roll's (~1e-2 m, whose ulp 1.7e-18 m rounds every value at y). With
+    /// `increments` the event's change over a step comes from the increment (as the plant's
+    /// penetration does); the rhs evaluations are counted.
+    struct Drop {
+        offset: f64,
+        increments: bool,
+        rhs_calls: core::cell::Cell<usize>,
+    }
+    const DROP_PULL: f64 = -0.2;
+    impl Drop {
+        fn new(increments: bool) -> Self {
+            Drop {
+                offset: 0.0131,
+                increments,
+                rhs_calls: core::cell::Cell::new(0),
+            }
+        }
+        /// From 1 nm above the level at −64 µm/s (the rate of a slow lift-off): one step of
+        /// the winder's substep, the crossing near its middle. The located crossing, the exact
+        /// one (the root of g0 + v0·t + A·t²/2 from the stored g0) and h.
+        fn located(&self) -> (Crossing, f64, f64) {
+            let h = 3.125e-5;
+            let y = [self.offset + 1e-9, -6.4e-5];
+            let g0 = self.event(0.0, &y, &());
+            let mut crossings = Crossings::through(0.0);
+            step_located(self, 0.0, &y, g0, &(), h, &mut crossings);
+            assert_eq!(crossings.len(), 1);
+            let (v0, a) = (y[1], DROP_PULL);
+            let exact = (-v0 - (v0 * v0 - 2.0 * a * g0).sqrt()) / a;
+            let crossing = crossings.iter().next().unwrap();
+            (crossing, exact, h)
+        }
+    }
+    impl System<2> for Drop {
+        type Input = ();
+        fn input(&self, _t: f64) {}
+        fn rhs(&self, _t: f64, y: &[f64; 2], _u: &()) -> [f64; 2] {
+            self.rhs_calls.set(self.rhs_calls.get() + 1);
+            [y[1], DROP_PULL]
+        }
+        fn event(&self, _t: f64, y: &[f64; 2], _u: &()) -> f64 {
+            y[0] - self.offset
+        }
+        fn event_rate(&self, _t: f64, y: &[f64; 2], _u: &()) -> f64 {
+            y[1]
+        }
+        fn event_change(
+            &self,
+            from: (f64, &[f64; 2], &()),
+            to: (f64, &[f64; 2], &[f64; 2], &()),
+        ) -> f64 {
+            if self.increments {
+                to.1[0]
+            } else {
+                self.event(from.0 + to.0, to.2, &()) - self.event(from.0, from.1, &())
+            }
+        }
+    }
+
+    #[test]
+    fn a_crossing_is_located_to_a_tenth_of_a_picosecond_of_the_step_beside_large_positions() {
+        // The values at y are a staircase of 1.7e-18 m, 2.7e-14 s at this rate: located on
+        // them, the crossing lands anywhere in that band (regula falsi on them: 3.5e-15 s off); on the
+        // increments, to the tolerance 1e-13·h = 3.1e-18 s.
+        let (crossing, exact, h) = Drop::new(true).located();
+        assert!(!crossing.rising);
+        assert!(
+            (crossing.time - exact).abs() <= 1e-13 * h,
+            "{} vs {exact}: {:e}",
+            crossing.time,
+            crossing.time - exact
+        );
+    }
+
+    #[test]
+    fn a_crossing_in_the_round_off_band_of_the_event_is_still_bracketed_to_that_band() {
+        // Without the change from the increments: Newton stalls on the staircase, the probe
+        // across it and bisection still end on a sign change of the values, inside the band
+        // (2.7e-14 s; measured 6.4e-16 s off).
+        let (crossing, exact, _) = Drop::new(false).located();
+        assert!(
+            (crossing.time - exact).abs() < 3e-14,
+            "{:e}",
+            crossing.time - exact
+        );
+    }
+
+    #[test]
+    fn a_smooth_crossing_is_located_in_at_most_four_trial_steps() {
+        // The step (4 rhs), the shared first stage (1), 3 per trial step, the rest (4):
+        // measured 3 trials (18). Regula falsi on whole RK4 steps took 32 here (4 per trial,
+        // and the step to the crossing again).
+        let drop = Drop::new(true);
+        drop.located();
+        let calls = drop.rhs_calls.get();
+        assert!(calls <= 4 + 1 + 3 * 4 + 4, "{calls} rhs evaluations");
     }
 }

@@ -496,10 +496,16 @@ impl Excitation {
 
     fn with_refresh(mut self) -> Self {
         if let Shape::Sine {
-            omega, amplitude, ..
+            omega,
+            amplitude,
+            phase,
+            ..
         } = self.shape
         {
             self.sine_amplitude = amplitude;
+            // The phase at `t_sample` = start (τ = 0) before the first refresh: the stage
+            // and off-stage values rotate it.
+            self.sample_sin_cos = phase.sin_cos();
             // 2π = TWO_PI_HI + TWO_PI_LO; 2π − ω·period = (hi − ω·period, exact by fma) + lo.
             const TWO_PI_LO: f64 = 2.449_293_598_294_706_4e-16;
             let rest = (-omega).mul_add(self.period, 2.0 * PI) + TWO_PI_LO;
@@ -728,7 +734,7 @@ impl Excitation {
                         let (s0, c0) = self.sample_sin_cos;
                         (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
                     }
-                    _ => (omega * tau + phase).sin_cos(),
+                    _ => self.sine_off_stage(omega * d, omega * tau + phase),
                 };
                 let since = t - self.start;
                 if since < *fade_in {
@@ -741,6 +747,28 @@ impl Excitation {
                 (amplitude * s, amplitude * omega * c)
             }
             _ => self.eval_other(tau, t, winding),
+        }
+    }
+
+    /// A sine's sin and cos of its phase `phase` at an instant `x`/ω after the last sample
+    /// off the RK4 stages (a crossing's trial steps): the sample's rotated by x, its sin and
+    /// cos by their Taylor series for |x| ≤ 0.1 (the first terms left out below 3e-19), else
+    /// from the phase itself.
+    #[inline]
+    fn sine_off_stage(&self, x: f64, phase: f64) -> (f64, f64) {
+        if x.abs() <= 0.1 {
+            let x2 = x * x;
+            let sin_x = x + x
+                * x2
+                * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0))));
+            let cos_x = 1.0
+                + x2 * (-0.5
+                    + x2 * (1.0 / 24.0
+                        + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
+            let (s0, c0) = self.sample_sin_cos;
+            (s0 * cos_x + c0 * sin_x, c0 * cos_x - s0 * sin_x)
+        } else {
+            phase.sin_cos()
         }
     }
 
@@ -982,6 +1010,51 @@ mod tests {
             let num = (e.eval(t + h, &w).0 - e.eval(t - h, &w).0) / (2.0 * h);
             let scale = rate.abs().max(num.abs()).max(1e-6);
             assert!((rate - num).abs() / scale < 1e-4, "t={t}: {rate} vs {num}");
+        }
+    }
+
+    #[test]
+    fn a_sine_before_its_first_refresh_has_its_phase() {
+        // At its start (a stage instant) and just after it (off the stages), unrefreshed.
+        let e = Excitation::new(
+            &parse(r#"{"kind":"sine","amplitude":2.0,"frequency":10.0,"phase":1.0,"start":1.0}"#),
+            1e-4,
+            2.5e-5,
+        );
+        let w = winding();
+        for d in [0.0, 3.7e-6, 2e-3] {
+            let (value, rate) = e.eval(1.0 + d, &w);
+            let (s, c) = (20.0 * PI * d + 1.0).sin_cos();
+            assert!(
+                (value - 2.0 * s).abs() < 1e-12,
+                "{d}: {value} vs {}",
+                2.0 * s
+            );
+            assert!((rate - 40.0 * PI * c).abs() < 1e-9, "{d}: {rate}");
+        }
+    }
+
+    #[test]
+    fn a_sine_off_the_stages_is_its_value_within_round_off() {
+        // The rotation of the sample's phase by ω·d (a crossing's trial instants) against
+        // sin_cos of the phase, over a sample an hour into the run.
+        let mut e = Excitation::new(
+            &parse(r#"{"kind":"sine","amplitude":1.0,"frequency":150.0,"phase":0.3}"#),
+            1.25e-4,
+            3.125e-5,
+        );
+        let w = winding();
+        let (t0, k) = (3600.0, 28_800_000u64);
+        e.on_sample(t0, k, &w);
+        let omega = 300.0 * PI;
+        for i in 1..50 {
+            let t = t0 + 1.25e-4 * i as f64 / 49.3;
+            let (value, rate) = e.eval(t, &w);
+            // The phase as the excitation reduces it (τ at the sample plus the time since).
+            let tau = e.tau_sample + (t - e.t_sample);
+            let (s, c) = (omega * tau + 0.3).sin_cos();
+            assert!((value - s).abs() < 1e-13, "{t}: {value} vs {s}");
+            assert!((rate - omega * c).abs() < 1e-10, "{t}: {rate}");
         }
     }
 

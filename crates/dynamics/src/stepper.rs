@@ -52,6 +52,16 @@ fn axpy<const N: usize>(y: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
     out
 }
 
+/// y + dy.
+#[inline]
+fn plus<const N: usize>(y: &[f64; N], dy: &[f64; N]) -> [f64; N] {
+    let mut out = *y;
+    for i in 0..N {
+        out[i] += dy[i];
+    }
+    out
+}
+
 /// One classical RK4 step of size `h` from `(t, y)` with the inputs at t, t+h/2, t+h.
 #[inline]
 pub fn rk4_with<const N: usize, S: System<N>>(
@@ -62,29 +72,12 @@ pub fn rk4_with<const N: usize, S: System<N>>(
     u: [&S::Input; 3],
 ) -> [f64; N] {
     let k1 = sys.rhs(t, y, u[0]);
-    rk4_from(sys, t, y, &k1, h, [u[1], u[2]])
+    plus(y, &rk4_increment(sys, t, y, &k1, h, [u[1], u[2]]))
 }
 
-/// `rk4_with` given its first stage `k1` = f(t, y, u(t)) (the same for every step from
-/// (t, y): the location's trial steps share it) and the inputs at t+h/2 and t+h.
-#[inline]
-fn rk4_from<const N: usize, S: System<N>>(
-    sys: &S,
-    t: f64,
-    y: &[f64; N],
-    k1: &[f64; N],
-    h: f64,
-    u: [&S::Input; 2],
-) -> [f64; N] {
-    let dy = rk4_increment(sys, t, y, k1, h, u);
-    let mut out = *y;
-    for i in 0..N {
-        out[i] += dy[i];
-    }
-    out
-}
-
-/// The increment h/6·(k1 + 2·k2 + 2·k3 + k4) of `rk4_from`'s step.
+/// The increment h/6·(k1 + 2·k2 + 2·k3 + k4) of an RK4 step given its first stage `k1` =
+/// f(t, y, u(t)) (the same for every step from (t, y): the location's trial steps share it)
+/// and the inputs at t+h/2 and t+h.
 #[inline]
 fn rk4_increment<const N: usize, S: System<N>>(
     sys: &S,
@@ -409,10 +402,7 @@ fn split_at_crossings<const N: usize, S: System<N>>(
             let (t_theta, u_half) = (t + theta, sys.input(t + 0.5 * theta));
             let u = sys.input(t_theta);
             let dy = rk4_increment(sys, t, &y, &k1, theta, [&u_half, &u]);
-            let mut y_theta = y;
-            for i in 0..N {
-                y_theta[i] += dy[i];
-            }
+            let y_theta = plus(&y, &dy);
             let change = sys.event_change((t, &y, &u0), (theta, &dy, &y_theta, &u));
             let rate = sys.event_rate(t_theta, &y_theta, &u);
             Trial {

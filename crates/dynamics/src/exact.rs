@@ -1313,7 +1313,7 @@ impl ExactStepper {
             if MODE == RELEASED {
                 let (k, b) = (plant.k_cw, plant.b_cw);
                 let pairs = &m.derivatives[..COLUMNS];
-                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, Some(-1.0)) {
+                if !stays_pressing::<AVX>(m, &z, pairs, [delta, rate], (k, b), h, Some(-1.0)) {
                     return false;
                 }
             } else if !stays_open_coarsely {
@@ -1321,14 +1321,14 @@ impl ExactStepper {
                     // Worth the parabola's bound only if the parabola itself stays below the
                     // level (a filter, not the bound: NaN fails it).
                     let pairs = &m.derivatives[..COLUMNS];
-                    let (accel, _) = model_derivatives(m, &z, pairs);
+                    let (accel, _) = model_derivatives::<AVX>(m, &z, pairs);
                     let level = BOUNCE_TOLERANCE;
                     return parabola_stays_above(-delta, -rate, -accel, h, level)
                         && self.step_again::<AVX, COLUMNS, NEAR_CROSSING>(
                             plant, t, t_next, y, settled,
                         );
                 }
-                if !stays_open(m, &z, &m.derivatives[..COLUMNS], delta, rate, h) {
+                if !stays_open::<AVX>(m, &z, &m.derivatives[..COLUMNS], delta, rate, h) {
                     return false;
                 }
             }
@@ -1406,7 +1406,7 @@ impl ExactStepper {
                 }
                 let pairs = &m.derivatives[..COLUMNS];
                 let clamp = if clamped { Some(1.0) } else { None };
-                if !stays_pressing(m, &z, pairs, [delta, rate], (k, b), h, clamp) {
+                if !stays_pressing::<AVX>(m, &z, pairs, [delta, rate], (k, b), h, clamp) {
                     return false;
                 }
             }
@@ -1476,8 +1476,29 @@ const CLAMPED: u8 = 3;
 
 /// δ'' and δ''' at the sample instant of the model the exact step integrates (Φ's A with the
 /// correction inputs z holds): those of the base (its columns `pairs`) plus the correction
-/// inputs' share.
-fn model_derivatives(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
+/// inputs' share. Out of line; with `AVX` compiled for FMA (`model_derivatives_fma`).
+#[inline(always)]
+fn model_derivatives<const AVX: bool>(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: AVX only if the CPU has AVX, AVX2 and FMA (`ExactStepper::step`).
+        return unsafe { model_derivatives_fma(m, z, pairs) };
+    }
+    model_derivatives_plain(m, z, pairs)
+}
+
+/// `model_derivatives_plain` compiled for FMA: each fused product one instruction. Outside
+/// FMA code `f64::mul_add` is a library call (~630 instructions per call of this function
+/// before); the same bits (both round once).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma")]
+#[inline(never)]
+unsafe fn model_derivatives_fma(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
+    model_derivatives_plain(m, z, pairs)
+}
+
+#[inline(always)]
+fn model_derivatives_plain(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
     let base = derivative_product(pairs, &z[..pairs.len()]);
     let inputs = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 inputs");
     let (accel, jerk) = derivative_product(&m.correction_derivatives, inputs);
@@ -1521,7 +1542,7 @@ fn model_derivatives(m: &Step, z: &Row, pairs: &[Pair]) -> (f64, f64) {
 /// changing by less than C·BOUNCE_TOLERANCE/2.3e-10 in a sample (3.6e4 N on the paper's nip;
 /// after the bouncing roll's touch-downs it changes by about 15 N per sample).
 #[inline(always)]
-fn stays_pressing(
+fn stays_pressing<const AVX: bool>(
     m: &Step,
     z: &Row,
     pairs: &[Pair],
@@ -1530,7 +1551,7 @@ fn stays_pressing(
     h: f64,
     clamp: Option<f64>,
 ) -> bool {
-    let (accel, jerk) = model_derivatives(m, z, pairs);
+    let (accel, jerk) = model_derivatives::<AVX>(m, z, pairs);
     let tail = remainder(&m.tail_after_parabola, z);
     let round_off = 1e-5 * delta.abs();
     let d = [delta, rate, accel, jerk];
@@ -1563,8 +1584,15 @@ fn nip_gap_terms((k, b): (f64, f64), sign: f64, d: [f64; 4]) -> [f64; 3] {
 /// mill roll's Δ(1/M_W)·F_W (`mill_correction` in z): the plant's own (free flight has no
 /// other parameter).
 #[inline(always)]
-fn stays_open(m: &Step, z: &Row, pairs: &[Pair], delta: f64, rate: f64, h: f64) -> bool {
-    let (accel, _) = model_derivatives(m, z, pairs);
+fn stays_open<const AVX: bool>(
+    m: &Step,
+    z: &Row,
+    pairs: &[Pair],
+    delta: f64,
+    rate: f64,
+    h: f64,
+) -> bool {
+    let (accel, _) = model_derivatives::<AVX>(m, z, pairs);
     let tail = remainder(&m.tail_after_parabola, z);
     let level = -BOUNCE_TOLERANCE - 2.0 * tail - 1e-5 * delta.abs();
     // −δ stays above −level (NaN: not).

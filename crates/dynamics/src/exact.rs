@@ -1709,6 +1709,18 @@ mod tests {
 
     /// The paper winder at half diameter pressing 3 kN, a 10 Hz sine of `amplitude` on the
     /// contact roll; `extra` is spliced into the top level of the JSON.
+    /// The paper plant (`config`, auto) over 1 s from `start` at `sample_time`, its sine
+    /// starting there (so that it acts).
+    fn paper_plant_at(start: f64, sample_time: f64) -> Config {
+        let mut c = config("auto", 4, false, 1000.0, "");
+        (c.time.start, c.time.end) = (start, start + 1.0);
+        c.time.sample_time = sample_time;
+        if let Some(ExcitationConfig::Sine { start: s, .. }) = c.excitation.first_mut() {
+            *s = start;
+        }
+        c
+    }
+
     fn config(stepper: &str, substeps: usize, frozen: bool, amplitude: f64, extra: &str) -> Config {
         let json = format!(
             r#"{{
@@ -2285,12 +2297,7 @@ mod tests {
             (7100.0, 125e-6),
             (3500.0, 250e-6),
         ] {
-            let mut c = config("auto", 4, false, 1000.0, "");
-            (c.time.start, c.time.end) = (start, start + 1.0);
-            c.time.sample_time = sample_time;
-            if let Some(ExcitationConfig::Sine { start: s, .. }) = c.excitation.first_mut() {
-                *s = start;
-            }
+            let c = paper_plant_at(start, sample_time);
             let sim = Simulation::new(&c).unwrap();
             let stepper = ExactStepper::new(&c, &sim.plant);
             for constants in [[0.0; 5], [300.0, 500.0, -200.0, 100.0, 2e-5]] {
@@ -2361,9 +2368,7 @@ mod tests {
             (7100.0, 125e-6),
             (3500.0, 250e-6),
         ] {
-            let mut c = config("auto", 4, false, 1000.0, "");
-            (c.time.start, c.time.end) = (start, start + 1.0);
-            c.time.sample_time = sample_time;
+            let c = paper_plant_at(start, sample_time);
             let sim = Simulation::new(&c).unwrap();
             let stepper = ExactStepper::new(&c, &sim.plant);
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];

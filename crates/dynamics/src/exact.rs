@@ -96,7 +96,7 @@ pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 
 /// `PARAMETER_TOLERANCE` of the clamped nip's matrices: 1e-2. They step about four samples
 /// after each touch-down, between RK4 samples (the crossings) that leave ~1e-7 of the range
-/// from converged RK4, so the correction's 1.5e-8·ε of a sample's change (unit test at this
+/// from converged RK4, so the correction's 2.3e-8·ε of a sample's change (unit test at this
 /// ε) adds nothing that shows; at 1e-3 they would be recomputed as often as the open ones
 /// (19 times in 30 s of bouncing, each as dear as 40 RK4 samples: what they save).
 pub const CLAMPED_TOLERANCE: f64 = 1e-2;

@@ -617,8 +617,8 @@ pub struct ExactStepper {
     pub exact_samples: u64,
     pub open_samples: u64,
     pub refreshes: u64,
-    /// Samples stepped exactly with the clamped nip's matrices (of `exact_samples`; this
-    /// stepper's own, not summed over a split run: statistics, tests).
+    /// Samples stepped exactly with the clamped nip's matrices (of `exact_samples`;
+    /// statistics, tests).
     pub clamped_samples: u64,
     pub open_refreshes: u64,
 }

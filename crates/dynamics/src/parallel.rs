@@ -409,6 +409,7 @@ mod tests {
         assert!((s.delta_max - p.delta_max).abs() <= tolerance * range);
         assert_eq!(seq.exact.exact_samples, split.exact.exact_samples);
         assert_eq!(seq.exact.steady_samples, split.exact.steady_samples);
+        assert_eq!(seq.exact.clamped_samples, split.exact.clamped_samples);
     }
 
     #[test]

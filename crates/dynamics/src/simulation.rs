@@ -1453,7 +1453,8 @@ impl Simulation {
             e.refreshes,
             e.open_refreshes,
             e.steady_samples,
-        ) = (0, 0, 0, 0, 0);
+            e.clamped_samples,
+        ) = (0, 0, 0, 0, 0, 0);
     }
 
     /// The largest thermal estimate of the drives as they stand (N²; drive 0 stands for
@@ -1578,6 +1579,7 @@ impl Simulation {
         x.refreshes += y.refreshes;
         x.open_refreshes += y.open_refreshes;
         x.steady_samples += y.steady_samples;
+        x.clamped_samples += y.clamped_samples;
     }
 }
 

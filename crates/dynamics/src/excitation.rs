@@ -562,11 +562,13 @@ impl Excitation {
 
     /// Whether `on_sample` can change what the plant takes at the sample instant itself: the
     /// roll angle re-synchronised (film stack, runout), the noise's interpolation slope (a
-    /// rate, used only for the surface). An input evaluated at that instant before the
-    /// refresh is then stale.
+    /// rate, used only for the surface), a rectangle's phase advanced (at an edge that falls
+    /// on the sample instant the phase before and after the refresh round to either side of
+    /// it). An input evaluated at that instant before the refresh is then stale.
     pub fn refresh_changes_input(&self) -> bool {
         match self.shape {
             Shape::Noise(_) => self.target == Target::Surface,
+            Shape::Rectangle { .. } => true,
             _ => self.follows_wound_roll(),
         }
     }
@@ -926,13 +928,19 @@ impl Excitation {
                 // τ of t and t_end as `eval` takes it, the switching at τ = (k + duty)/f and
                 // (k + 1)/f (k whole periods).
                 let tau_at = |x: f64| self.tau_sample + (x - self.t_sample);
-                let (low, high) = (tau_at(t.max(self.start)), tau_at(t_end));
+                let from = t.max(self.start);
+                let (low, high) = (tau_at(from), tau_at(t_end));
                 let k = (frequency * low).floor();
                 for cycle in [k - 1.0, k, k + 1.0] {
                     for edge in [duty, 1.0] {
                         let tau = (cycle + edge) / frequency;
                         if tau > low && tau <= high {
-                            first = first.min(self.t_sample + (tau - self.tau_sample));
+                            // An edge past `from` by less than its ulp (an edge on a sample
+                            // instant: τ(from) rounds below it) lands on `from` in time: it
+                            // is at the next double, so the value after it is taken from
+                            // `from` on (as `eval` gives it past the edge).
+                            let at = self.t_sample + (tau - self.tau_sample);
+                            first = first.min(at.max(from.next_up()));
                         }
                     }
                 }

@@ -1674,6 +1674,41 @@ pub(crate) mod tests {
         }
     }
 
+    /// A rectangle whose start and edges fall on sample instants (500 Hz, 1 kHz and 2 kHz at
+    /// 8 kHz): RK4 with 4 substeps within 1e-8 of x_cw's range of a 128-substep run. Before,
+    /// 3e-2: the input at the sample instant was reused from the sample before, whose phase
+    /// put the edge on the other side (fails without `refresh_changes_input` for rectangles),
+    /// and an edge that the phase put an ulp past the instant rounded onto it in time and was
+    /// not split (fails without the edge at the next double: the start at 10.3 s).
+    #[test]
+    fn a_rectangle_whose_edges_fall_on_sample_instants_is_stepped_to_rk4_accuracy() {
+        for (frequency, start) in [(500.0, 10.1), (1000.0, 10.3), (2000.0, 10.3)] {
+            let excitation = format!(
+                r#", "excitation": [{{"kind": "rectangle", "target": "contact_roll",
+                "amplitude": 300.0, "frequency": {frequency}, "duty": 0.5, "start": {start}}}]"#
+            );
+            let run_with = |substeps: usize| {
+                let mut c = config(&excitation, "");
+                c.time.end = 10.5;
+                (c.time.substeps, c.time.stepper) = (substeps, "rk4".into());
+                run(&c)
+            };
+            let (sim, reference) = (run_with(4), run_with(128));
+            let (a, r) = (column(&sim, "x_cw"), column(&reference, "x_cw"));
+            let range = r.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
+                - r.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+            let error = a
+                .iter()
+                .zip(r)
+                .fold(0.0f64, |m, (a, r)| m.max((a - r).abs()));
+            assert!(
+                error <= 1e-8 * range,
+                "{frequency} Hz from {start} s: x_cw deviates by {:.1e} of its range",
+                error / range
+            );
+        }
+    }
+
     /// A surface step deeper than the penetration opens the nip at the jump itself: the
     /// bounce starts there (not somewhere in the substep's stages across it).
     #[test]

@@ -1631,6 +1631,16 @@ pub(crate) mod tests {
         sim
     }
 
+    /// max |a − r| over the peak-to-peak of the reference `r`.
+    fn deviation_of_range(a: &[f64], r: &[f64]) -> f64 {
+        let range = r.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
+            - r.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+        a.iter()
+            .zip(r)
+            .fold(0.0f64, |m, (a, r)| m.max((a - r).abs()))
+            / range
+    }
+
     pub(crate) fn column<'a>(sim: &'a Simulation, name: &str) -> &'a [f64] {
         let i = COLUMNS.iter().position(|c| *c == name).unwrap();
         &sim.recorder.data[i]
@@ -1658,17 +1668,10 @@ pub(crate) mod tests {
             };
             let (sim, reference) = (run_with(4), run_with(256));
             for name in ["x_cw", "delta"] {
-                let (a, r) = (column(&sim, name), column(&reference, name));
-                let range = r.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
-                    - r.iter().fold(f64::INFINITY, |m, v| m.min(*v));
-                let error = a
-                    .iter()
-                    .zip(r)
-                    .fold(0.0f64, |m, (a, r)| m.max((a - r).abs()));
+                let error = deviation_of_range(column(&sim, name), column(&reference, name));
                 assert!(
-                    error <= 1e-8 * range,
-                    "{excitation}: {name} deviates by {:.1e} of its range",
-                    error / range
+                    error <= 1e-8,
+                    "{excitation}: {name} deviates by {error:.1e} of its range"
                 );
             }
         }
@@ -1694,17 +1697,10 @@ pub(crate) mod tests {
                 run(&c)
             };
             let (sim, reference) = (run_with(4), run_with(128));
-            let (a, r) = (column(&sim, "x_cw"), column(&reference, "x_cw"));
-            let range = r.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
-                - r.iter().fold(f64::INFINITY, |m, v| m.min(*v));
-            let error = a
-                .iter()
-                .zip(r)
-                .fold(0.0f64, |m, (a, r)| m.max((a - r).abs()));
+            let error = deviation_of_range(column(&sim, "x_cw"), column(&reference, "x_cw"));
             assert!(
-                error <= 1e-8 * range,
-                "{frequency} Hz from {start} s: x_cw deviates by {:.1e} of its range",
-                error / range
+                error <= 1e-8,
+                "{frequency} Hz from {start} s: x_cw deviates by {error:.1e} of its range"
             );
         }
     }

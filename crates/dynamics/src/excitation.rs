@@ -733,8 +733,7 @@ impl Excitation {
                     Some(&(cos_d, sin_d))
                         if j >= 0.0 && (d - j * self.half_step).abs() <= 1e-6 * self.half_step =>
                     {
-                        let (s0, c0) = self.sample_sin_cos;
-                        (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
+                        self.rotated_sample(cos_d, sin_d)
                     }
                     _ => self.sine_off_stage(omega * d, omega * tau + phase),
                 };
@@ -767,11 +766,17 @@ impl Excitation {
                 + x2 * (-0.5
                     + x2 * (1.0 / 24.0
                         + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
-            let (s0, c0) = self.sample_sin_cos;
-            (s0 * cos_x + c0 * sin_x, c0 * cos_x - s0 * sin_x)
+            self.rotated_sample(cos_x, sin_x)
         } else {
             phase.sin_cos()
         }
+    }
+
+    /// The sample's (sin, cos) rotated by an angle whose cos and sin are given.
+    #[inline(always)]
+    fn rotated_sample(&self, cos: f64, sin: f64) -> (f64, f64) {
+        let (s0, c0) = self.sample_sin_cos;
+        (s0 * cos + c0 * sin, c0 * cos - s0 * sin)
     }
 
     /// The shapes other than the sine, out of line so the hot sine path stays small

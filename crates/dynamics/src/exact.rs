@@ -1704,7 +1704,7 @@ fn mill_correction(
 mod tests {
     use super::*;
     use crate::config::Config;
-    use crate::simulation::tests::{column, run};
+    use crate::simulation::tests::{column, deviation_of_range, run};
     use crate::simulation::Simulation;
 
     /// The paper winder at half diameter pressing 3 kN, a 10 Hz sine of `amplitude` on the
@@ -1748,15 +1748,7 @@ mod tests {
 
     /// Largest deviation of `name` relative to the peak-to-peak of the reference.
     fn deviation(sim: &Simulation, reference: &Simulation, name: &str) -> f64 {
-        let (a, r) = (column(sim, name), column(reference, name));
-        let (lo, hi) = r
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
-        let worst = a
-            .iter()
-            .zip(r)
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        worst / (hi - lo)
+        deviation_of_range(column(sim, name), column(reference, name))
     }
 
     /// The recorded delta at the sample instants after `t0`.

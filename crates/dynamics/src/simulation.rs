@@ -1632,7 +1632,7 @@ pub(crate) mod tests {
     }
 
     /// max |a − r| over the peak-to-peak of the reference `r`.
-    fn deviation_of_range(a: &[f64], r: &[f64]) -> f64 {
+    pub(crate) fn deviation_of_range(a: &[f64], r: &[f64]) -> f64 {
         let range = r.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
             - r.iter().fold(f64::INFINITY, |m, v| m.min(*v));
         a.iter()

@@ -1107,35 +1107,26 @@ impl ExactStepper {
         self.columns
     }
 
-    /// Φ of the open (`open`) or closed nip at this sample's parameters, recomputed when the
-    /// plant's have left the range of the last one (rare: out of line).
+    /// Φ of the open (`open`), the clamped (`clamped`) or the closed nip at this sample's
+    /// parameters, recomputed when the plant's have left the range of the last one (rare: out
+    /// of line). The clamped nip's range is `CLAMPED_TOLERANCE` wide.
     #[cold]
     #[inline(never)]
-    fn refresh(&mut self, plant: &Lumped, open: bool) {
+    fn refresh(&mut self, plant: &Lumped, open: bool, clamped: bool) {
         let now = if open {
             Parameters::open_nip(plant, self.constants)
+        } else if clamped {
+            Parameters::clamped_nip(plant, self.constants)
         } else {
             Parameters::of_sample(plant, self.constants)
         };
-        let step = Some(Box::new(self.build(plant, &now)));
-        *(if open {
-            &mut self.open
-        } else {
-            &mut self.closed
-        }) = step;
+        let mut step = self.build(plant, &now);
+        if clamped {
+            step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
+        }
+        *self.matrices_mut(open, clamped) = Some(Box::new(step));
         self.refreshes += 1;
         self.open_refreshes += open as u64;
-    }
-
-    /// Φ of the clamped nip at this sample's parameters (as `refresh`).
-    #[cold]
-    #[inline(never)]
-    fn refresh_clamped(&mut self, plant: &Lumped) {
-        let now = Parameters::clamped_nip(plant, self.constants);
-        let mut step = self.build(plant, &now);
-        step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
-        self.clamped = Some(Box::new(step));
-        self.refreshes += 1;
     }
 
     /// `step_with` with `COLUMNS` base columns (`self.columns`; a caller that knows them
@@ -1271,11 +1262,7 @@ impl ExactStepper {
             None => false,
         };
         if !fresh {
-            if clamped {
-                self.refresh_clamped(plant);
-            } else {
-                self.refresh(plant, open);
-            }
+            self.refresh(plant, open, clamped);
         }
         let Some(m) = self.matrices(open, clamped).as_deref() else {
             return false;
@@ -1463,6 +1450,17 @@ impl ExactStepper {
             &self.clamped
         } else {
             &self.closed
+        }
+    }
+
+    /// `matrices`, to replace them.
+    fn matrices_mut(&mut self, open: bool, clamped: bool) -> &mut Option<Box<Step>> {
+        if open {
+            &mut self.open
+        } else if clamped {
+            &mut self.clamped
+        } else {
+            &mut self.closed
         }
     }
 }
@@ -2693,9 +2691,9 @@ mod tests {
     fn with_matrices_made(c: &Config, plant: &Lumped, t: f64) -> ExactStepper {
         let mut stepper = ExactStepper::new(c, plant);
         stepper.classify(t, t + c.time.sample_time);
-        stepper.refresh(plant, false);
-        stepper.refresh(plant, true);
-        stepper.refresh_clamped(plant);
+        stepper.refresh(plant, false, false);
+        stepper.refresh(plant, true, false);
+        stepper.refresh(plant, false, true);
         stepper
     }
 
@@ -2999,7 +2997,7 @@ mod tests {
             away.m_w *= offset;
             away.inverse_mass[0] = 1.0 / away.m_w;
             away.k_cw *= offset;
-            stepper.refresh_clamped(&away);
+            stepper.refresh(&away, false, true);
             for trial in 0..100 {
                 let lift = trial % 2 == 1;
                 let mut p = plant.clone();

@@ -2387,15 +2387,19 @@ mod tests {
                     };
                     bounded.push((g, &step.tail, &step.tail_after_parabola));
                 }
+                // u_n = u_{n−1}·A·s/n: the series' terms g·(A·s)ⁿ/n! as rows.
+                let next_term = |u: [f64; N], s: f64, n: usize| -> [f64; N] {
+                    core::array::from_fn(|j| {
+                        (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * s / n as f64
+                    })
+                };
                 for (g, coarse, after) in bounded {
-                    // u_n = g·(A·s)ⁿ/n! as rows; the rest at s from n = first.
+                    // The rest at s from n = first.
                     let rest = |z: &[f64; N], s: f64, first: usize| {
                         let mut u = g;
                         let mut sum = 0.0;
                         for n in 1..=60 {
-                            u = core::array::from_fn(|j| {
-                                (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * s / n as f64
-                            });
+                            u = next_term(u, s, n);
                             if n >= first {
                                 sum += (0..N).map(|j| u[j] * z[j]).sum::<f64>();
                             }
@@ -2409,9 +2413,7 @@ mod tests {
                     for first in [2, 3] {
                         let mut u = g;
                         for n in 1..=first {
-                            u = core::array::from_fn(|j| {
-                                (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * t / n as f64
-                            });
+                            u = next_term(u, t, n);
                         }
                         states.push(core::array::from_fn(|j| u[j].signum() / d[j]));
                     }

@@ -1707,6 +1707,23 @@ mod tests {
 
     /// The paper winder at half diameter pressing 3 kN, a 10 Hz sine of `amplitude` on the
     /// contact roll; `extra` is spliced into the top level of the JSON.
+    /// The paper plant at `start` and `sample_time` (`paper_plant_at`), its exact stepper and
+    /// the parameters of its closed and its open nip there with the held `constants`.
+    fn paper_nips_at(
+        start: f64,
+        sample_time: f64,
+        constants: Constants,
+    ) -> (Simulation, ExactStepper, [Parameters; 2]) {
+        let c = paper_plant_at(start, sample_time);
+        let sim = Simulation::new(&c).unwrap();
+        let stepper = ExactStepper::new(&c, &sim.plant);
+        let nips = [
+            Parameters::of_sample(&sim.plant, constants),
+            Parameters::open_nip(&sim.plant, constants),
+        ];
+        (sim, stepper, nips)
+    }
+
     /// The paper plant (`config`, auto) over 1 s from `start` at `sample_time`, its sine
     /// starting there (so that it acts).
     fn paper_plant_at(start: f64, sample_time: f64) -> Config {
@@ -2287,14 +2304,9 @@ mod tests {
             (7100.0, 125e-6),
             (3500.0, 250e-6),
         ] {
-            let c = paper_plant_at(start, sample_time);
-            let sim = Simulation::new(&c).unwrap();
-            let stepper = ExactStepper::new(&c, &sim.plant);
             for constants in [[0.0; 5], [300.0, 500.0, -200.0, 100.0, 2e-5]] {
-                for p in [
-                    Parameters::of_sample(&sim.plant, constants),
-                    Parameters::open_nip(&sim.plant, constants),
-                ] {
+                let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
+                for p in nips {
                     const N: usize = Z_PLAIN + 2;
                     let step = stepper.build_sized::<N>(&sim.plant, &p);
                     let (phi, accel, jerk) = full_size_rows::<N>(&stepper, &sim.plant, &p);
@@ -2358,14 +2370,9 @@ mod tests {
             (7100.0, 125e-6),
             (3500.0, 250e-6),
         ] {
-            let c = paper_plant_at(start, sample_time);
-            let sim = Simulation::new(&c).unwrap();
-            let stepper = ExactStepper::new(&c, &sim.plant);
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
-            for p in [
-                Parameters::of_sample(&sim.plant, constants),
-                Parameters::open_nip(&sim.plant, constants),
-            ] {
+            let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
+            for p in nips {
                 let step = stepper.build_sized::<N>(&sim.plant, &p);
                 let a = stepper.system_matrix::<N>(&sim.plant, &p);
                 let t = stepper.sample_time;

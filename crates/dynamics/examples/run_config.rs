@@ -46,7 +46,7 @@ fn main() {
         }
     }
     println!(
-        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}, \"steady_samples\": {}, \"clamped_samples\": {}, \"bits\": \"{bits:016x}\", \"threads\": {}, \"joins\": {:?}, \"join_difference\": {:e}, \"joins_refused\": {}}}",
+        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}, \"steady_samples\": {}, \"clamped_samples\": {}, \"pair_samples\": {}, \"bits\": \"{bits:016x}\", \"threads\": {}, \"joins\": {:?}, \"join_difference\": {:e}, \"joins_refused\": {}}}",
         sim.stats.n_samples,
         wall * 1e9 / sim.stats.n_samples as f64,
         sim.recorder.len(),
@@ -57,6 +57,7 @@ fn main() {
         sim.events.len(),
         sim.exact.steady_samples,
         sim.exact.clamped_samples,
+        sim.exact.pair_samples,
         sim.split.threads,
         sim.split.joins,
         sim.split.join_difference,

@@ -79,8 +79,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::config::{Config, ExcitationConfig, Target};
+
 use crate::expm::{exp_rows, expm, nonzeros, row_times_sparse, Balanced, Matrix};
-use crate::lumped::{Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
+use crate::lumped::{ExcitationValues, Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
 use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
@@ -464,6 +465,46 @@ fn fused_product<const AVX: bool, const N: usize>(
     (state_product(columns, z), pair)
 }
 
+/// Rows 0..4 (x_w, x_cw, x_s, x_p) of `state_product(columns, z)`: the same operations per
+/// element in the same order as `fused_product`'s, the same bits (a pair's middle,
+/// `ExactStepper::step_pair`).
+#[inline(always)]
+fn position_rows<const AVX: bool, const N: usize>(columns: &[Column; N], z: &[f64; N]) -> [f64; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        use core::arch::x86_64::*;
+        // SAFETY: AVX only if the CPU has AVX, AVX2 and FMA (`ExactStepper::step`); aligned
+        // loads of a column's first four rows.
+        unsafe {
+            let mut s = [_mm256_setzero_pd(); 4];
+            for j in 0..N {
+                let zj = core::ptr::read_volatile(&z[j]);
+                let (c, v) = (_mm256_load_pd(columns[j].0.as_ptr()), _mm256_set1_pd(zj));
+                s[j % 4] = if j < 4 {
+                    _mm256_mul_pd(c, v)
+                } else {
+                    _mm256_fmadd_pd(c, v, s[j % 4])
+                };
+            }
+            let sum = _mm256_add_pd(_mm256_add_pd(s[0], s[1]), _mm256_add_pd(s[2], s[3]));
+            let mut out = [0.0; 4];
+            _mm256_storeu_pd(out.as_mut_ptr(), sum);
+            return out;
+        }
+    }
+    let mut s = [[0.0; 4]; 4];
+    for (j, (c, v)) in columns.iter().zip(z).enumerate() {
+        for i in 0..4 {
+            s[j % 4][i] = if j < 4 {
+                c.0[i] * v
+            } else {
+                c.0[i].mul_add(*v, s[j % 4][i])
+            };
+        }
+    }
+    core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
+}
+
 /// v = a (+ b) ∓ the roll growth on x_cw and x_s: `z` from the state (`ADD` false: a − shift,
 /// shift = growth on XCW and XS, else 0) and the state back from z's products (`ADD` true:
 /// (a + b) + shift). In AVX, loads and stores go by aligned pairs, the pairs the state is
@@ -521,6 +562,15 @@ fn shifted<const AVX: bool, const ADD: bool>(
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 struct Row([f64; NC]);
+
+/// What `ExactStepper::at_sample` makes of the state at a sample instant.
+struct AtSample {
+    z: Row,
+    growth: f64,
+    delta: f64,
+    rate: f64,
+    mill_force: [f64; 3],
+}
 
 impl core::ops::Deref for Row {
     type Target = [f64; NC];
@@ -621,6 +671,33 @@ pub struct ExactStepper {
     /// statistics, tests).
     pub clamped_samples: u64,
     pub open_refreshes: u64,
+    /// The steady loop may step the closed nip two samples at once (`step_pair`; tests turn
+    /// it off to compare with single samples).
+    pub(crate) pairs: bool,
+    /// The closed nip's matrices over two samples (made with `closed` while `pairs`).
+    closed_pair: Option<Box<Step>>,
+    /// The pair in progress (`step_pair` to `commit_pair` or `single_of_pair`): its z, the
+    /// roll growth z is shifted by and the mechanical states at its end with the first
+    /// sample's command held over both.
+    pair: Pending,
+    /// Pairs taken (each two of `exact_samples`; statistics, tests).
+    pub pair_samples: u64,
+}
+
+/// `ExactStepper::pair`.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    z: Row,
+    growth: f64,
+    end: [f64; 8],
+}
+
+/// The middle of a pair (`ExactStepper::step_pair`): the drive's position reading
+/// x_s − x_p (m) and δ (m) at that sample instant, the same bits as a single step's.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PairMiddle {
+    pub position: f64,
+    pub delta: f64,
 }
 
 fn has_avx() -> bool {
@@ -759,6 +836,14 @@ impl ExactStepper {
             refreshes: 0,
             open_refreshes: 0,
             clamped_samples: 0,
+            pairs: true,
+            closed_pair: None,
+            pair: Pending {
+                z: Row([0.0; NC]),
+                growth: 0.0,
+                end: [0.0; 8],
+            },
+            pair_samples: 0,
         }
     }
 
@@ -846,20 +931,27 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
+        self.build_over(plant, p, self.sample_time)
+    }
+
+    /// `build` for a step of `span` seconds (a sample, or two for `step_pair`).
+    #[cold]
+    #[inline(never)]
+    fn build_over(&self, plant: &Lumped, p: &Parameters, span: f64) -> Step {
         // z as long as the oscillators need: the unused oscillator rows and columns are zero,
         // so a longer z gives the same bits (test).
         match self.oscillators.len() {
-            0 => self.build_sized::<Z_PLAIN>(plant, p),
-            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p),
-            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p),
-            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p),
-            _ => self.build_sized::<NZ>(plant, p),
+            0 => self.build_sized::<Z_PLAIN>(plant, p, span),
+            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p, span),
+            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p, span),
+            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p, span),
+            _ => self.build_sized::<NZ>(plant, p, span),
         }
     }
 
     /// `build` with z of N entries (19 + 2 per oscillator at least).
-    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
-        let t = self.sample_time;
+    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters, span: f64) -> Step {
+        let t = span;
         let a = self.system_matrix::<N>(plant, p);
         // A and A·T over their nonzero entries (A is mostly zero: the held inputs).
         let a_entries = nonzeros(&a);
@@ -1035,7 +1127,12 @@ impl ExactStepper {
         for o in &mut self.oscillators {
             o.acting = t >= o.start && t < o.stop;
         }
-        for step in [&mut self.closed, &mut self.open, &mut self.clamped] {
+        for step in [
+            &mut self.closed,
+            &mut self.open,
+            &mut self.clamped,
+            &mut self.closed_pair,
+        ] {
             if step
                 .as_ref()
                 .is_some_and(|m| m.parameters.constants != constants)
@@ -1124,6 +1221,10 @@ impl ExactStepper {
         if clamped {
             step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
         }
+        if !open && !clamped && self.pairs {
+            let pair = self.build_over(plant, &now, 2.0 * self.sample_time);
+            self.closed_pair = Some(Box::new(pair));
+        }
         *self.matrices_mut(open, clamped) = Some(Box::new(step));
         self.refreshes += 1;
         self.open_refreshes += open as u64;
@@ -1183,24 +1284,17 @@ impl ExactStepper {
         self.step_bounded::<true, COLUMNS, MODE>(plant, t, t_next, y, settled)
     }
 
-    /// `step_sized` in `MODE` (`HOT`: the coarse bound, samples it fails near a crossing or
-    /// with the nip released handed to `step_again`).
+    /// z at sample instant t from the state `y` (the base columns; the corrections 0), the
+    /// roll growth G it is shifted by, δ and δ' there and the mill roll's excitation force
+    /// with its first two derivatives; None if a sine is not refreshed at t (RK4 takes it).
     #[inline(always)]
-    fn step_bounded<const AVX: bool, const COLUMNS: usize, const MODE: u8>(
-        &mut self,
+    fn at_sample<const AVX: bool, const COLUMNS: usize>(
+        &self,
         plant: &Lumped,
         t: f64,
-        t_next: f64,
-        y: &mut State,
+        y: &State,
         settled: bool,
-    ) -> bool {
-        debug_assert_eq!(self.columns, COLUMNS);
-        if !(t >= self.form_from && t_next <= self.form_until) {
-            self.classify(t, t_next);
-        }
-        if !self.form_exact {
-            return false;
-        }
+    ) -> Option<AtSample> {
         let constants = &self.constants;
         let growth = plant.radius_sample - plant.radius0;
         let mut z = Row([0.0; NC]);
@@ -1229,7 +1323,7 @@ impl ExactStepper {
                 None if settled => plant.excitations[o.excitation].settled_sine(),
                 None => match plant.excitations[o.excitation].sine_at_sample(t) {
                     Some(sc) => sc,
-                    None => return false,
+                    None => return None,
                 },
                 Some(_) => (z[B_OSC + 2 * i], z[B_OSC + 2 * i + 1]),
             };
@@ -1250,6 +1344,43 @@ impl ExactStepper {
         }
         let delta = surface + z[XW] - z[XCW];
         let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
+        Some(AtSample {
+            z,
+            growth,
+            delta,
+            rate,
+            mill_force,
+        })
+    }
+
+    /// `step_sized` in `MODE` (`HOT`: the coarse bound, samples it fails near a crossing or
+    /// with the nip released handed to `step_again`).
+    #[inline(always)]
+    fn step_bounded<const AVX: bool, const COLUMNS: usize, const MODE: u8>(
+        &mut self,
+        plant: &Lumped,
+        t: f64,
+        t_next: f64,
+        y: &mut State,
+        settled: bool,
+    ) -> bool {
+        debug_assert_eq!(self.columns, COLUMNS);
+        if !(t >= self.form_from && t_next <= self.form_until) {
+            self.classify(t, t_next);
+        }
+        if !self.form_exact {
+            return false;
+        }
+        let Some(AtSample {
+            mut z,
+            growth,
+            delta,
+            rate,
+            mill_force,
+        }) = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)
+        else {
+            return false;
+        };
         // The side of the nip at the sample instant picks the matrices; each bounds its own
         // side over the whole sample below. Not pressing (δ ≤ 0, NaN too): free flight.
         let pressing = delta > 0.0;
@@ -1341,18 +1472,9 @@ impl ExactStepper {
             // first order (below), so that the correction leaves the third order.
             let (k, b) = (plant.k_cw, plant.b_cw);
             // The nip law the matrices step: C·δ + b·δ' closed, 2·C·δ clamped.
-            let (k_law, b_law) = if clamped { (2.0 * k, 0.0) } else { (k, b) };
-            let p = &m.parameters;
-            let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
+            let law = if clamped { (2.0 * k, 0.0) } else { (k, b) };
             let d = [delta, rate, accel, jerk];
-            let forces = mill_roll_forces(plant, &z, &mill_force);
-            let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), forces, d);
-            let d = [delta, rate, accel, jerk];
-            for i in 0..3 {
-                z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
-            }
-            let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
-            mill_correction(plant, m, &mut z, forces, nip, &mill_force);
+            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, d);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
             // of δ and the rest of the parameter correction (see `stays_pressing`).
@@ -1438,6 +1560,218 @@ impl ExactStepper {
         self.exact_samples += 1;
         self.open_samples += open as u64;
         self.clamped_samples += clamped as u64;
+        true
+    }
+
+    /// Two samples at once, [t, t_middle] and [t_middle, t_end], while the nip surely stays
+    /// closed over both (the steady loop, `Simulation::steady_loop`; issue 6): one product
+    /// with the closed nip's Φ over two samples (`closed_pair`) from z at t, the first
+    /// sample's command held over both, and the positions at the middle from the one-sample
+    /// Φ's rows, the same bits as a single step's (the drive reads them). The second
+    /// sample's command, known once the drive has read the middle, enters by superposition
+    /// (`commit_pair`): the augmented system is linear and time-invariant over the pair, so
+    /// the change of the command sum adds the one-sample Φ's command column times it.
+    ///
+    /// The bound is the single step's coarse one over 2T with the pair's remainder row, its
+    /// margin widened by the command change's share: g and g' do not depend on the command
+    /// directly, so |g(s)| of a unit command held from the zero state is at most the
+    /// one-sample remainder row's command entry for s ≤ T, times `command_change`, the
+    /// largest change of the command sum the caller allows (`commit_pair` checks it). The
+    /// parameter correction is the single step's, its parabola over the pair.
+    /// None (nothing stepped; the classification and the matrices may have been refreshed):
+    /// a single step takes the first sample.
+    #[inline(always)]
+    pub(crate) fn step_pair<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        plant: &Lumped,
+        [t, t_middle, t_end]: [f64; 3],
+        y: &State,
+        settled: bool,
+        command_change: f64,
+    ) -> Option<PairMiddle> {
+        debug_assert_eq!(self.columns, COLUMNS);
+        // A span boundary inside the pair: single steps classify it.
+        if !(t >= self.form_from && t_end <= self.form_until && self.form_exact) {
+            return None;
+        }
+        let AtSample {
+            mut z,
+            growth,
+            delta,
+            rate,
+            mill_force,
+        } = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)?;
+        // Pressing at the instant (NaN: not).
+        if !(delta > 0.0) {
+            return None;
+        }
+        let fresh = match &self.closed {
+            Some(m) => Parameters::holds::<AVX>(&m.range, plant),
+            None => false,
+        };
+        if !fresh {
+            self.refresh(plant, false, false);
+        }
+        let (Some(m), Some(pair)) = (self.closed.as_deref(), self.closed_pair.as_deref()) else {
+            return None;
+        };
+        let derivatives = m.derivatives.first_chunk::<COLUMNS>();
+        let columns = pair.columns.first_chunk::<COLUMNS>();
+        let (derivatives, columns) = (derivatives.expect("COLUMNS ≤ NB"), columns.expect("COLUMNS ≤ NB"));
+        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        let (base, (accel, jerk)) = fused_product::<AVX, COLUMNS>(columns, Some(derivatives), base_z);
+        // As `step_bounded`: summed now, not held across the bound.
+        let base = core::hint::black_box(base);
+        let (k, b) = (plant.k_cw, plant.b_cw);
+        let d = [delta, rate, accel, jerk];
+        let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, (k, b), d);
+        let tail = {
+            #[cfg(target_arch = "x86_64")]
+            if AVX {
+                // SAFETY: AVX only if the CPU has it (`step`).
+                unsafe { remainder_avx::<COLUMNS>(&pair.tail, &z) }
+            } else {
+                remainder(&pair.tail, &z)
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            remainder(&pair.tail, &z)
+        };
+        let command_share = m.tail[B_CMD] * command_change;
+        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * (tail + command_share);
+        let (d, h) = ([delta, rate, accel, jerk], 2.0 * self.sample_time);
+        let mut closed = true;
+        for sign in [1.0, -1.0] {
+            let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
+            closed &= g + (g_rate * h).min(0.0) > margin;
+        }
+        if !closed {
+            return None;
+        }
+        let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
+        fn correction_columns(m: &Step) -> &[Column; N_CORRECTION] {
+            m.columns[C_NIP..].first_chunk().expect("6 columns")
+        }
+        let correction =
+            fused_product::<AVX, N_CORRECTION>(correction_columns(pair), None, values).0;
+        let mut end = [0.0; 8];
+        shifted::<AVX, true>(&base, Some(&correction), growth, &mut end);
+        // The middle's x_w, x_cw, x_s, x_p as a single step's rows (`position_rows`).
+        let one = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        let mut rows = [0.0; 8];
+        rows[..4].copy_from_slice(&position_rows::<AVX, COLUMNS>(one, base_z));
+        let mut rows_correction = [0.0; 8];
+        rows_correction[..4]
+            .copy_from_slice(&position_rows::<AVX, N_CORRECTION>(correction_columns(m), values));
+        let mut middle = [0.0; 8];
+        shifted::<AVX, true>(&rows, Some(&rows_correction), growth, &mut middle);
+        let none = ExcitationValues::default();
+        let delta_middle = plant.penetration(t_middle, &middle, &none).0;
+        self.pair = Pending { z, growth, end };
+        Some(PairMiddle {
+            position: middle[XS] - middle[XP],
+            delta: delta_middle,
+        })
+    }
+
+    /// The end of the pair `step_pair` made into y, with the second sample's commands
+    /// `commands` (the first's `before`): its mechanical states plus the one-sample Φ's
+    /// command column times the change of the command sum, the current loop's force states
+    /// sample by sample (as single steps). False (y untouched) if that change exceeds
+    /// `command_change` (the bound's) or the end leaves the divergence bounds: then
+    /// `single_of_pair` takes the first sample alone.
+    #[inline(always)]
+    pub(crate) fn commit_pair(
+        &mut self,
+        y: &mut State,
+        before: [f64; 2],
+        commands: [f64; 2],
+        command_change: f64,
+    ) -> bool {
+        let Some(m) = self.closed.as_deref() else {
+            return false;
+        };
+        let change = (commands[0] + commands[1]) - (before[0] + before[1]);
+        if !(change.abs() <= command_change) {
+            return false;
+        }
+        let column = &m.columns[B_CMD].0;
+        let mut next = [0.0; N_LINEAR];
+        for i in 0..8 {
+            next[i] = column[i].mul_add(change, self.pair.end[i]);
+        }
+        let (a, rest) = self.decay;
+        for i in 0..2 {
+            let middle = a * y[F1 + i] + rest * before[i];
+            next[F1 + i] = a * middle + rest * commands[i];
+        }
+        if !within_bounds_of::<N_LINEAR>(&next) {
+            return false;
+        }
+        y[..N_LINEAR].copy_from_slice(&next);
+        self.exact_samples += 2;
+        self.pair_samples += 1;
+        true
+    }
+
+    /// The first sample of the pair `step_pair` made, alone, into y with its command
+    /// `before`: the same bits as `step_sized` stepping it (the same z, matrices and
+    /// operations), for the sample after it to be taken on its own. False (y untouched): the
+    /// state left the divergence bounds.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn single_of_pair<const COLUMNS: usize>(
+        &mut self,
+        y: &mut State,
+        before: [f64; 2],
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
+            return unsafe { self.single_of_pair_avx::<COLUMNS>(y, before) };
+        }
+        self.single_of_pair_with::<false, COLUMNS>(y, before)
+    }
+
+    /// `single_of_pair` compiled for AVX, AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    unsafe fn single_of_pair_avx<const COLUMNS: usize>(
+        &mut self,
+        y: &mut State,
+        before: [f64; 2],
+    ) -> bool {
+        self.single_of_pair_with::<true, COLUMNS>(y, before)
+    }
+
+    #[inline(always)]
+    fn single_of_pair_with<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        y: &mut State,
+        before: [f64; 2],
+    ) -> bool {
+        let Some(m) = self.closed.as_deref() else {
+            return false;
+        };
+        let Pending { z, growth, .. } = self.pair;
+        let columns = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        let base = fused_product::<AVX, COLUMNS>(columns, None, base_z).0;
+        let range = m.columns[C_NIP..].first_chunk::<N_CORRECTION>();
+        let values = z[C_NIP..].first_chunk::<N_CORRECTION>();
+        let (range, values) = (range.expect("6 columns"), values.expect("6 values"));
+        let correction = fused_product::<AVX, N_CORRECTION>(range, None, values).0;
+        let mut next = [0.0; N_LINEAR];
+        shifted::<AVX, true>(&base, Some(&correction), growth, &mut next);
+        let (a, rest) = self.decay;
+        for i in 0..2 {
+            next[F1 + i] = a * y[F1 + i] + rest * before[i];
+        }
+        if !within_bounds_of::<N_LINEAR>(&next) {
+            return false;
+        }
+        y[..N_LINEAR].copy_from_slice(&next);
+        self.exact_samples += 1;
         true
     }
 
@@ -1671,6 +2005,33 @@ fn derivatives_at_sample(
         d[2] + (a_w - a_cw),
         d[3] + row(VCW).mul_add(a_cw, row(VW).mul_add(a_w, rate_w - rate_cw)),
     ]
+}
+
+/// The held inputs correcting the closed (or clamped) nip's parameters since Φ (module doc)
+/// into z: the nip force's change ΔC·δ + Δb·δ' and M_W's, each with its first two
+/// derivatives, from `d` = (δ, δ', δ'', δ''') of Φ's A at the sample instant; `law` the nip
+/// law at this sample ((C_CW, b_CW), or (2·C_CW, 0) clamped). Returns δ'' and δ''' at this
+/// sample's parameters (`derivatives_at_sample`).
+#[inline(always)]
+fn nip_correction(
+    plant: &Lumped,
+    m: &Step,
+    z: &mut Row,
+    mill_force: &[f64; 3],
+    (k_law, b_law): (f64, f64),
+    d: [f64; 4],
+) -> [f64; 2] {
+    let p = &m.parameters;
+    let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
+    let forces = mill_roll_forces(plant, z, mill_force);
+    let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), forces, d);
+    let d = [d[0], d[1], accel, jerk];
+    for i in 0..3 {
+        z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
+    }
+    let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
+    mill_correction(plant, m, z, forces, nip, mill_force);
+    [accel, jerk]
 }
 
 /// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
@@ -2253,7 +2614,7 @@ mod tests {
         for constants in [[0.0; 5], [0.0, 500.0, 0.0, 0.0, 2e-5]] {
             let p = Parameters::of_sample(&sim.plant, constants);
             let short = stepper.build(&sim.plant, &p);
-            let long = stepper.build_sized::<NZ>(&sim.plant, &p);
+            let long = stepper.build_sized::<NZ>(&sim.plant, &p, stepper.sample_time);
             let bits = |m: &Step| {
                 let mut v: Vec<u64> = m
                     .columns
@@ -2308,7 +2669,7 @@ mod tests {
                 let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
                 for p in nips {
                     const N: usize = Z_PLAIN + 2;
-                    let step = stepper.build_sized::<N>(&sim.plant, &p);
+                    let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time);
                     let (phi, accel, jerk) = full_size_rows::<N>(&stepper, &sim.plant, &p);
                     let at = stepper
                         .system_matrix::<N>(&sim.plant, &p)
@@ -2373,7 +2734,7 @@ mod tests {
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
             let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
             for p in nips {
-                let step = stepper.build_sized::<N>(&sim.plant, &p);
+                let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time);
                 let a = stepper.system_matrix::<N>(&sim.plant, &p);
                 let t = stepper.sample_time;
                 let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;

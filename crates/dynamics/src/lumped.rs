@@ -194,6 +194,15 @@ impl Lumped {
     /// `t0`), at its instant `t`.
     #[inline(always)]
     pub fn on_sample(&mut self, t: f64, sample: u64) {
+        self.refresh_winding(t);
+        self.refresh_excitations(t, sample);
+    }
+
+    /// `on_sample`'s winding parameters (radius, its rate, M_W, the nip's C_CW and b_CW) at
+    /// instant t: functions of t alone, so a sample may skip them (the middle of a pair,
+    /// `ExactStepper::step_pair`, steps with the first sample's).
+    #[inline(always)]
+    pub fn refresh_winding(&mut self, t: f64) {
         let r = self.winding.radius(t);
         self.t_sample = t;
         self.radius_sample = r;
@@ -205,6 +214,12 @@ impl Lumped {
         } else {
             self.refresh_nip(r);
         }
+    }
+
+    /// `on_sample`'s excitations at sample `sample` (instant t) and a conventional drive's
+    /// sample: every sample, in turn (a sine's phase advances by one sample's rotation).
+    #[inline(always)]
+    pub fn refresh_excitations(&mut self, t: f64, sample: u64) {
         match self.excitations.as_mut_slice() {
             // One excitation (the paper's sine): straight code, no loop.
             [e] => e.on_sample(t, sample, &self.winding),

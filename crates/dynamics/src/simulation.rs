@@ -1092,31 +1092,74 @@ impl Simulation {
         let last_sample = until.saturating_sub(1).min(i64::MAX as u64) as i64 as f64;
         let t_last = (self.plant.t0 + last_sample * self.sample_time).max(t);
         let settled = self.plant.sines_settled_over(t, t_last);
+        // Pairs of samples (`ExactStepper::step_pair`): the closed nip stepped two samples at
+        // once, the drives read at the middle. On the straight path each drive's command is
+        // within its peak force, so their sum changes by at most 2·n·F_peak from the first
+        // sample to the second (the bound's share; `commit_pair` checks it).
+        let pairs = COLUMNS != 0 && self.exact.pairs && !span.ideal_current_loop;
+        let drives = self.drives.len() as f64;
+        let command_change = 2.0 * drives * self.drives[0].controller().params().peak_force;
         let result = loop {
             self.plant.on_sample(t, sample);
-            span.inputs.drive.position = self.state[XS] - self.state[XP];
-            // Drive 0 stands for both (identical drives); indexed once per sample.
-            let drive = &mut self.drives[0];
-            let Some(stepped) = drive.step_pressing_steady(&span.inputs) else {
+            let position = self.state[XS] - self.state[XP];
+            let Some(command) = self.steady_drive(span, position, two, &mut thermal_ceiling) else {
                 break Ok(true);
             };
-            let out = stepped.drive;
-            thermal_ceiling = thermal_ceiling.max(drive.controller().thermal_estimate());
-            // The linear motor's command (`DriveModel::command`); not limited, no error, still
-            // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
-            let command = out.force_command;
-            if two {
-                self.plant.hold_motor_commands([command; 2]);
-            } else {
-                self.plant.force_command[0] = command;
-            }
-            copy_outputs(&out, &mut self.last_outputs[0]);
             stepped_any = true;
             if span.ideal_current_loop {
                 // The force state is the command (as `sample_of_span`: each drive's).
                 self.state[F1] = command;
                 if two {
                     self.state[F1 + 1] = command;
+                }
+            }
+            if pairs && sample + 1 < until {
+                // As `next_sample_instant`.
+                let instant = |n: u64| self.plant.t0 + n as i64 as f64 * self.sample_time;
+                let instants = [t, instant(sample + 1), instant(sample + 2)];
+                let (plant, y) = (&self.plant, &self.state);
+                let pair = self
+                    .exact
+                    .step_pair::<AVX, COLUMNS>(plant, instants, y, settled, command_change);
+                if let Some(middle) = pair {
+                    // The middle sample: δ and the drives' step there, as a single step's.
+                    let before = self.plant.force_command;
+                    self.delta = middle.delta;
+                    self.track_delta_with(true, middle.delta);
+                    (sample, t, after_rk4) = (sample + 1, instants[1], false);
+                    // The pair steps with the first sample's winding parameters: only the
+                    // excitations advance here (the winding's follow below if a single step
+                    // takes the middle).
+                    self.plant.refresh_excitations(t, sample);
+                    let position = middle.position;
+                    let stepped = self.steady_drive(span, position, two, &mut thermal_ceiling);
+                    let commands = self.plant.force_command;
+                    if stepped.is_some()
+                        && self
+                            .exact
+                            .commit_pair(&mut self.state, before, commands, command_change)
+                    {
+                        let none = ExcitationValues::default();
+                        self.delta = self.plant.event(instants[2], &self.state, &none);
+                        self.track_delta_with(true, self.delta);
+                        (sample, t) = (sample + 1, instants[2]);
+                        if sample >= until {
+                            break Ok(false);
+                        }
+                        continue;
+                    }
+                    // The first sample alone; the middle off the straight path goes to
+                    // `sample_of_span` (the plant refreshed at it), else it is taken below
+                    // with its command held.
+                    if !self.exact.single_of_pair::<COLUMNS>(&mut self.state, before) {
+                        self.store_outputs(stepped_any);
+                        let before = self.state;
+                        break Err(self.diverged(instants[0], &before));
+                    }
+                    self.plant.refresh_winding(t);
+                    if stepped.is_none() {
+                        break Ok(true);
+                    }
                 }
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
@@ -1162,6 +1205,35 @@ impl Simulation {
         self.store_outputs(stepped_any);
         self.exact.steady_samples += self.sample - first;
         result
+    }
+
+    /// The drives' sample in `steady_loop` at the reading `position` (m): drive 0's straight
+    /// path (`DriveStateMachine::step_pressing_steady`; it stands for both, identical), its
+    /// command held for the linear motors and its outputs stored; None off the straight path
+    /// (nothing changed).
+    #[inline(always)]
+    fn steady_drive(
+        &mut self,
+        span: &mut Span,
+        position: f64,
+        two: bool,
+        thermal_ceiling: &mut f64,
+    ) -> Option<f64> {
+        span.inputs.drive.position = position;
+        // Drive 0 stands for both (identical drives); indexed once per sample.
+        let drive = &mut self.drives[0];
+        let out = drive.step_pressing_steady(&span.inputs)?.drive;
+        *thermal_ceiling = thermal_ceiling.max(drive.controller().thermal_estimate());
+        // The linear motor's command (`DriveModel::command`); not limited, no error, still
+        // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
+        let command = out.force_command;
+        if two {
+            self.plant.hold_motor_commands([command; 2]);
+        } else {
+            self.plant.force_command[0] = command;
+        }
+        copy_outputs(&out, &mut self.last_outputs[0]);
+        Some(command)
     }
 
     /// `steady_samples_with` compiled for AVX, AVX2 and FMA (the exact step's products inlined).
@@ -1454,7 +1526,8 @@ impl Simulation {
             e.open_refreshes,
             e.steady_samples,
             e.clamped_samples,
-        ) = (0, 0, 0, 0, 0, 0);
+            e.pair_samples,
+        ) = (0, 0, 0, 0, 0, 0, 0);
     }
 
     /// The largest thermal estimate of the drives as they stand (N²; drive 0 stands for
@@ -1580,6 +1653,7 @@ impl Simulation {
         x.open_refreshes += y.open_refreshes;
         x.steady_samples += y.steady_samples;
         x.clamped_samples += y.clamped_samples;
+        x.pair_samples += y.pair_samples;
     }
 }
 

@@ -9,6 +9,10 @@ fn main() {
     let json = std::fs::read_to_string(&path).expect("read config");
     let config = Config::from_json(&json).unwrap_or_else(|e| panic!("{e}"));
     let mut sim = Simulation::new(&config).unwrap_or_else(|e| panic!("{e}"));
+    // SINGLE=1: every sample stepped on its own (no blocks of samples), to compare.
+    if std::env::var_os("SINGLE").is_some() {
+        sim.exact.blocks = false;
+    }
     let started = std::time::Instant::now();
     sim.run(|_| true).unwrap_or_else(|e| panic!("{e}"));
     let wall = started.elapsed().as_secs_f64();
@@ -46,7 +50,7 @@ fn main() {
         }
     }
     println!(
-        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}, \"steady_samples\": {}, \"clamped_samples\": {}, \"pair_samples\": {}, \"bits\": \"{bits:016x}\", \"threads\": {}, \"joins\": {:?}, \"join_difference\": {:e}, \"joins_refused\": {}}}",
+        "{{\"wall_s\": {wall}, \"simulated_s\": {simulated}, \"samples\": {}, \"ns_per_sample\": {}, \"recorded\": {}, \"exact_samples\": {}, \"open_samples\": {}, \"refreshes\": {}, \"open_refreshes\": {}, \"events\": {}, \"steady_samples\": {}, \"clamped_samples\": {}, \"block_samples\": {}, \"bits\": \"{bits:016x}\", \"threads\": {}, \"joins\": {:?}, \"join_difference\": {:e}, \"joins_refused\": {}}}",
         sim.stats.n_samples,
         wall * 1e9 / sim.stats.n_samples as f64,
         sim.recorder.len(),
@@ -57,7 +61,7 @@ fn main() {
         sim.events.len(),
         sim.exact.steady_samples,
         sim.exact.clamped_samples,
-        sim.exact.pair_samples,
+        sim.exact.block_samples,
         sim.split.threads,
         sim.split.joins,
         sim.split.join_difference,

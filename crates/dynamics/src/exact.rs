@@ -80,7 +80,7 @@
 
 use crate::config::{Config, ExcitationConfig, Target};
 
-use crate::expm::{exp_rows, expm, nonzeros, row_times_sparse, Balanced, Matrix};
+use crate::expm::{exp_rows_within, expm, nonzeros, row_times_sparse, Balanced, Matrix};
 use crate::lumped::{ExcitationValues, Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
 use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
@@ -101,6 +101,10 @@ pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 /// ε) adds nothing that shows; at 1e-3 they would be recomputed as often as the open ones
 /// (19 times in 30 s of bouncing, each as dear as 40 RK4 samples: what they save).
 pub const CLAMPED_TOLERANCE: f64 = 1e-2;
+
+/// Samples the steady loop steps at once while the nip surely stays closed
+/// (`ExactStepper::step_block`).
+pub(crate) const BLOCK: usize = 4;
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
@@ -465,6 +469,12 @@ fn fused_product<const AVX: bool, const N: usize>(
     (state_product(columns, z), pair)
 }
 
+/// The correction inputs' columns of a step's Φ.
+#[inline(always)]
+fn correction_columns(m: &Step) -> &[Column; N_CORRECTION] {
+    m.columns[C_NIP..].first_chunk().expect("6 columns")
+}
+
 /// Rows 0..4 (x_w, x_cw, x_s, x_p) of `state_product(columns, z)`: the same operations per
 /// element in the same order as `fused_product`'s, the same bits (a pair's middle,
 /// `ExactStepper::step_pair`).
@@ -671,33 +681,44 @@ pub struct ExactStepper {
     /// statistics, tests).
     pub clamped_samples: u64,
     pub open_refreshes: u64,
-    /// The steady loop may step the closed nip two samples at once (`step_pair`; tests turn
-    /// it off to compare with single samples).
-    pub(crate) pairs: bool,
-    /// The closed nip's matrices over two samples (made with `closed` while `pairs`).
-    closed_pair: Option<Box<Step>>,
-    /// The pair in progress (`step_pair` to `commit_pair` or `single_of_pair`): its z, the
-    /// roll growth z is shifted by and the mechanical states at its end with the first
-    /// sample's command held over both.
-    pair: Pending,
-    /// Pairs taken (each two of `exact_samples`; statistics, tests).
-    pub pair_samples: u64,
+    /// The steady loop may step the closed nip `BLOCK` samples at once (`step_block`; tests
+    /// turn it off to compare with single samples).
+    pub blocks: bool,
+    /// The closed nip's matrices over 2, 3, … `BLOCK` samples (made with `closed` while
+    /// `blocks`).
+    closed_spans: Option<Box<[Step; BLOCK - 1]>>,
+    /// The block in progress (`step_block` to `commit_block` or `block_state`).
+    block: Pending,
+    /// Blocks taken (each `BLOCK` of `exact_samples`; statistics, tests).
+    pub block_samples: u64,
 }
 
-/// `ExactStepper::pair`.
+/// `ExactStepper::block`: its z, the roll growth z is shifted by, the mechanical states at
+/// its end with the first sample's command held throughout, and x_w, x_cw, x_s, x_p at the
+/// samples inside it (the same held command).
 #[derive(Clone, Copy, Debug)]
 struct Pending {
     z: Row,
     growth: f64,
     end: [f64; 8],
+    inside: [[f64; 4]; BLOCK - 1],
 }
 
-/// The middle of a pair (`ExactStepper::step_pair`): the drive's position reading
-/// x_s − x_p (m) and δ (m) at that sample instant, the same bits as a single step's.
+/// What a sample inside a block reads (`ExactStepper::block_sample`): the drive's position
+/// reading x_s − x_p (m) and δ (m) at its instant.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct PairMiddle {
+pub(crate) struct BlockSample {
     pub position: f64,
     pub delta: f64,
+}
+
+/// The nip's parameters a block is corrected to (`ExactStepper::step_block`): C_CW (N/m),
+/// b_CW (N·s/m) and 1/M_W (1/kg), the mean of the block's samples' (`Lumped::block_parameters`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BlockParameters {
+    pub nip_stiffness: f64,
+    pub nip_damping: f64,
+    pub inverse_mill_roll_mass: f64,
 }
 
 fn has_avx() -> bool {
@@ -836,14 +857,15 @@ impl ExactStepper {
             refreshes: 0,
             open_refreshes: 0,
             clamped_samples: 0,
-            pairs: true,
-            closed_pair: None,
-            pair: Pending {
+            blocks: true,
+            closed_spans: None,
+            block: Pending {
                 z: Row([0.0; NC]),
                 growth: 0.0,
                 end: [0.0; 8],
+                inside: [[0.0; 4]; BLOCK - 1],
             },
-            pair_samples: 0,
+            block_samples: 0,
         }
     }
 
@@ -931,26 +953,33 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
-        self.build_over(plant, p, self.sample_time)
+        self.build_over(plant, p, self.sample_time, true)
     }
 
-    /// `build` for a step of `span` seconds (a sample, or two for `step_pair`).
+    /// `build` for a step of `span` seconds (a sample, or several for `step_block`); without
+    /// `tails` the bound rows are infinite (Φ's rows only: the samples inside a block).
     #[cold]
     #[inline(never)]
-    fn build_over(&self, plant: &Lumped, p: &Parameters, span: f64) -> Step {
+    fn build_over(&self, plant: &Lumped, p: &Parameters, span: f64, tails: bool) -> Step {
         // z as long as the oscillators need: the unused oscillator rows and columns are zero,
         // so a longer z gives the same bits (test).
         match self.oscillators.len() {
-            0 => self.build_sized::<Z_PLAIN>(plant, p, span),
-            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p, span),
-            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p, span),
-            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p, span),
-            _ => self.build_sized::<NZ>(plant, p, span),
+            0 => self.build_sized::<Z_PLAIN>(plant, p, span, tails),
+            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p, span, tails),
+            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p, span, tails),
+            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p, span, tails),
+            _ => self.build_sized::<NZ>(plant, p, span, tails),
         }
     }
 
     /// `build` with z of N entries (19 + 2 per oscillator at least).
-    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters, span: f64) -> Step {
+    fn build_sized<const N: usize>(
+        &self,
+        plant: &Lumped,
+        p: &Parameters,
+        span: f64,
+        tails: bool,
+    ) -> Step {
         let t = span;
         let a = self.system_matrix::<N>(plant, p);
         // A and A·T over their nonzero entries (A is mostly zero: the held inputs).
@@ -960,7 +989,9 @@ impl ExactStepper {
         // A·T over its entries, or Padé on the whole matrix if A·T's balanced norm is too
         // large for the series (`expm::exp_rows`).
         let balanced = Balanced::<N>::of(&at_entries);
-        let phi: [[f64; N]; 8] = exp_rows(&balanced).unwrap_or_else(|| {
+        // Over a block of samples the series goes further before Padé (`exp_rows_within`).
+        let theta = if span > self.sample_time { 4.5 } else { 1.0 };
+        let phi: [[f64; N]; 8] = exp_rows_within(&balanced, theta).unwrap_or_else(|| {
             let full = expm(&a.map(|row| row.map(|v| v * t)));
             core::array::from_fn(|i| full[i])
         });
@@ -994,6 +1025,12 @@ impl ExactStepper {
         for (i, pair) in step.correction_derivatives.iter_mut().enumerate() {
             let zj = z_index(C_NIP + i, N).expect("a correction input");
             pair.0 = [accel[zj], jerk[zj]];
+        }
+        if !tails {
+            for row in [&mut step.tail, &mut step.tail_after_parabola, &mut step.rate_after_parabola] {
+                row.0 = [f64::INFINITY; NC];
+            }
+            return step;
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T, and the same from n = 3 (the rest after the
@@ -1127,12 +1164,14 @@ impl ExactStepper {
         for o in &mut self.oscillators {
             o.acting = t >= o.start && t < o.stop;
         }
-        for step in [
-            &mut self.closed,
-            &mut self.open,
-            &mut self.clamped,
-            &mut self.closed_pair,
-        ] {
+        if self
+            .closed_spans
+            .as_ref()
+            .is_some_and(|m| m[0].parameters.constants != constants)
+        {
+            self.closed_spans = None;
+        }
+        for step in [&mut self.closed, &mut self.open, &mut self.clamped] {
             if step
                 .as_ref()
                 .is_some_and(|m| m.parameters.constants != constants)
@@ -1221,9 +1260,13 @@ impl ExactStepper {
         if clamped {
             step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
         }
-        if !open && !clamped && self.pairs {
-            let pair = self.build_over(plant, &now, 2.0 * self.sample_time);
-            self.closed_pair = Some(Box::new(pair));
+        if !open && !clamped && self.blocks {
+            // Φ over 2, 3, … samples; the bound rows only over the whole block.
+            let span = |n: usize| (n + 2) as f64 * self.sample_time;
+            let spans = core::array::from_fn(|n| {
+                self.build_over(plant, &now, span(n), n + 2 == BLOCK)
+            });
+            self.closed_spans = Some(Box::new(spans));
         }
         *self.matrices_mut(open, clamped) = Some(Box::new(step));
         self.refreshes += 1;
@@ -1417,7 +1460,8 @@ impl ExactStepper {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             let forces = mill_roll_forces(plant, &z, &mill_force);
-            mill_correction(plant, m, &mut z, forces, [0.0; 3], &mill_force);
+            let mu_w = plant.inverse_mass[0];
+            mill_correction(plant, m, &mut z, forces, [0.0; 3], mu_w, &mill_force);
             // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc),
             // or else the parabola's bound (`stays_open`): below the level −BOUNCE_TOLERANCE
             // the RK4 stepper locates crossings through, with the closed bound's margin for the
@@ -1474,7 +1518,8 @@ impl ExactStepper {
             // The nip law the matrices step: C·δ + b·δ' closed, 2·C·δ clamped.
             let law = if clamped { (2.0 * k, 0.0) } else { (k, b) };
             let d = [delta, rate, accel, jerk];
-            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, d);
+            let mu_w = plant.inverse_mass[0];
+            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, mu_w, d);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
             // of δ and the rest of the parameter correction (see `stays_pressing`).
@@ -1563,47 +1608,63 @@ impl ExactStepper {
         true
     }
 
-    /// Two samples at once, [t, t_middle] and [t_middle, t_end], while the nip surely stays
-    /// closed over both (the steady loop, `Simulation::steady_loop`; issue 6): one product
-    /// with the closed nip's Φ over two samples (`closed_pair`) from z at t, the first
-    /// sample's command held over both, and the positions at the middle from the one-sample
-    /// Φ's rows, the same bits as a single step's (the drive reads them). The second
-    /// sample's command, known once the drive has read the middle, enters by superposition
-    /// (`commit_pair`): the augmented system is linear and time-invariant over the pair, so
-    /// the change of the command sum adds the one-sample Φ's command column times it.
-    ///
-    /// The bound is the single step's coarse one over 2T with the pair's remainder row, its
-    /// margin widened by the command change's share: g and g' do not depend on the command
-    /// directly, so |g(s)| of a unit command held from the zero state is at most the
-    /// one-sample remainder row's command entry for s ≤ T, times `command_change`, the
-    /// largest change of the command sum the caller allows (`commit_pair` checks it). The
-    /// parameter correction is the single step's, its parabola over the pair.
-    /// None (nothing stepped; the classification and the matrices may have been refreshed):
-    /// a single step takes the first sample.
+    /// Φ of the closed nip over `n` samples (1 ≤ n ≤ `BLOCK`) while `blocks`.
     #[inline(always)]
-    pub(crate) fn step_pair<const AVX: bool, const COLUMNS: usize>(
+    fn closed_over(&self, n: usize) -> Option<&Step> {
+        match n {
+            1 => self.closed.as_deref(),
+            _ => self.closed_spans.as_deref().map(|s| &s[n - 2]),
+        }
+    }
+
+    /// `BLOCK` samples at once from t = `instants[0]` while the nip surely stays closed over
+    /// all of them (the steady loop, `Simulation::steady_loop`; issue 6): one product with
+    /// the closed nip's Φ over the block from z at t, the first sample's command held
+    /// throughout, and x_w, x_cw, x_s, x_p at the samples inside from Φ over 1, 2, …
+    /// samples (the first inside the same bits as a single step's). The commands of the
+    /// samples inside, known once the drive has read each (`block_sample`), enter by
+    /// superposition: the augmented system is linear and time-invariant over the block, so
+    /// a change Δ_j of the command sum at sample j adds Φ over the samples after it times
+    /// the command's unit column (`commit_block`).
+    ///
+    /// The bound is the single step's coarse one over the block with its remainder row, the
+    /// margin widened by the command changes' share: g and g' do not depend on the command
+    /// directly, so |g(s)| of a unit command held from the zero state is at most the
+    /// remainder row's command entry over s, and Σ_j of those times `command_change`, the
+    /// largest change of the command sum the caller allows (it checks each). The parameter
+    /// correction is the single step's, its parabola over the block, at `parameters` (the
+    /// mean of the samples' own: a single step holds each sample's).
+    /// False (nothing stepped; the classification and the matrices may have been refreshed):
+    /// single steps take the samples.
+    #[inline(always)]
+    pub(crate) fn step_block<const AVX: bool, const COLUMNS: usize>(
         &mut self,
         plant: &Lumped,
-        [t, t_middle, t_end]: [f64; 3],
+        instants: &[f64; BLOCK + 1],
         y: &State,
         settled: bool,
         command_change: f64,
-    ) -> Option<PairMiddle> {
+        parameters: &BlockParameters,
+    ) -> bool {
         debug_assert_eq!(self.columns, COLUMNS);
-        // A span boundary inside the pair: single steps classify it.
+        let (t, t_end) = (instants[0], instants[BLOCK]);
+        // A span boundary inside the block: single steps classify it.
         if !(t >= self.form_from && t_end <= self.form_until && self.form_exact) {
-            return None;
+            return false;
         }
-        let AtSample {
+        let Some(AtSample {
             mut z,
             growth,
             delta,
             rate,
             mill_force,
-        } = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)?;
+        }) = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)
+        else {
+            return false;
+        };
         // Pressing at the instant (NaN: not).
         if !(delta > 0.0) {
-            return None;
+            return false;
         }
         let fresh = match &self.closed {
             Some(m) => Parameters::holds::<AVX>(&m.range, plant),
@@ -1612,166 +1673,190 @@ impl ExactStepper {
         if !fresh {
             self.refresh(plant, false, false);
         }
-        let (Some(m), Some(pair)) = (self.closed.as_deref(), self.closed_pair.as_deref()) else {
-            return None;
+        let (Some(m), Some(whole)) = (self.closed.as_deref(), self.closed_over(BLOCK)) else {
+            return false;
         };
         let derivatives = m.derivatives.first_chunk::<COLUMNS>();
-        let columns = pair.columns.first_chunk::<COLUMNS>();
+        let columns = whole.columns.first_chunk::<COLUMNS>();
         let (derivatives, columns) = (derivatives.expect("COLUMNS ≤ NB"), columns.expect("COLUMNS ≤ NB"));
         let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
         let (base, (accel, jerk)) = fused_product::<AVX, COLUMNS>(columns, Some(derivatives), base_z);
         // As `step_bounded`: summed now, not held across the bound.
         let base = core::hint::black_box(base);
-        let (k, b) = (plant.k_cw, plant.b_cw);
+        let (k, b) = (parameters.nip_stiffness, parameters.nip_damping);
         let d = [delta, rate, accel, jerk];
-        let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, (k, b), d);
+        let mu_w = parameters.inverse_mill_roll_mass;
+        let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, (k, b), mu_w, d);
         let tail = {
             #[cfg(target_arch = "x86_64")]
             if AVX {
                 // SAFETY: AVX only if the CPU has it (`step`).
-                unsafe { remainder_avx::<COLUMNS>(&pair.tail, &z) }
+                unsafe { remainder_avx::<COLUMNS>(&whole.tail, &z) }
             } else {
-                remainder(&pair.tail, &z)
+                remainder(&whole.tail, &z)
             }
             #[cfg(not(target_arch = "x86_64"))]
-            remainder(&pair.tail, &z)
+            remainder(&whole.tail, &z)
         };
-        let command_share = m.tail[B_CMD] * command_change;
+        // Σ_{n<BLOCK} of the remainder row's command entry over n samples, each at most the
+        // entry over the whole block (its terms grow with the span).
+        let command_share = (BLOCK - 1) as f64 * whole.tail[B_CMD] * command_change;
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * (tail + command_share);
-        let (d, h) = ([delta, rate, accel, jerk], 2.0 * self.sample_time);
+        let (d, h) = ([delta, rate, accel, jerk], t_end - t);
         let mut closed = true;
         for sign in [1.0, -1.0] {
             let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
             closed &= g + (g_rate * h).min(0.0) > margin;
         }
         if !closed {
-            return None;
+            return false;
         }
         let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
-        fn correction_columns(m: &Step) -> &[Column; N_CORRECTION] {
-            m.columns[C_NIP..].first_chunk().expect("6 columns")
-        }
         let correction =
-            fused_product::<AVX, N_CORRECTION>(correction_columns(pair), None, values).0;
+            fused_product::<AVX, N_CORRECTION>(correction_columns(whole), None, values).0;
         let mut end = [0.0; 8];
         shifted::<AVX, true>(&base, Some(&correction), growth, &mut end);
-        // The middle's x_w, x_cw, x_s, x_p as a single step's rows (`position_rows`).
-        let one = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        // The samples inside: x_w, x_cw, x_s, x_p as a single step's rows (`position_rows`).
         let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let mut rows = [0.0; 8];
-        rows[..4].copy_from_slice(&position_rows::<AVX, COLUMNS>(one, base_z));
-        let mut rows_correction = [0.0; 8];
-        rows_correction[..4]
-            .copy_from_slice(&position_rows::<AVX, N_CORRECTION>(correction_columns(m), values));
-        let mut middle = [0.0; 8];
-        shifted::<AVX, true>(&rows, Some(&rows_correction), growth, &mut middle);
-        let none = ExcitationValues::default();
-        let delta_middle = plant.penetration(t_middle, &middle, &none).0;
-        self.pair = Pending { z, growth, end };
-        Some(PairMiddle {
-            position: middle[XS] - middle[XP],
-            delta: delta_middle,
-        })
-    }
-
-    /// The end of the pair `step_pair` made into y, with the second sample's commands
-    /// `commands` (the first's `before`): its mechanical states plus the one-sample Φ's
-    /// command column times the change of the command sum, the current loop's force states
-    /// sample by sample (as single steps). False (y untouched) if that change exceeds
-    /// `command_change` (the bound's) or the end leaves the divergence bounds: then
-    /// `single_of_pair` takes the first sample alone.
-    #[inline(always)]
-    pub(crate) fn commit_pair(
-        &mut self,
-        y: &mut State,
-        before: [f64; 2],
-        commands: [f64; 2],
-        command_change: f64,
-    ) -> bool {
-        let Some(m) = self.closed.as_deref() else {
-            return false;
+        let mut inside = [[0.0; 4]; BLOCK - 1];
+        for (j, x) in inside.iter_mut().enumerate() {
+            let Some(step) = self.closed_over(j + 1) else {
+                return false;
+            };
+            let one = step.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let mut rows = [0.0; 8];
+            rows[..4].copy_from_slice(&position_rows::<AVX, COLUMNS>(one, base_z));
+            let mut rows_correction = [0.0; 8];
+            let correction = position_rows::<AVX, N_CORRECTION>(correction_columns(step), values);
+            rows_correction[..4].copy_from_slice(&correction);
+            let mut positions = [0.0; 8];
+            shifted::<AVX, true>(&rows, Some(&rows_correction), growth, &mut positions);
+            x.copy_from_slice(&positions[..4]);
+        }
+        self.block = Pending {
+            z,
+            growth,
+            end,
+            inside,
         };
-        let change = (commands[0] + commands[1]) - (before[0] + before[1]);
-        if !(change.abs() <= command_change) {
-            return false;
-        }
-        let column = &m.columns[B_CMD].0;
-        let mut next = [0.0; N_LINEAR];
-        for i in 0..8 {
-            next[i] = column[i].mul_add(change, self.pair.end[i]);
-        }
-        let (a, rest) = self.decay;
-        for i in 0..2 {
-            let middle = a * y[F1 + i] + rest * before[i];
-            next[F1 + i] = a * middle + rest * commands[i];
-        }
-        if !within_bounds_of::<N_LINEAR>(&next) {
-            return false;
-        }
-        y[..N_LINEAR].copy_from_slice(&next);
-        self.exact_samples += 2;
-        self.pair_samples += 1;
         true
     }
 
-    /// The first sample of the pair `step_pair` made, alone, into y with its command
-    /// `before`: the same bits as `step_sized` stepping it (the same z, matrices and
-    /// operations), for the sample after it to be taken on its own. False (y untouched): the
-    /// state left the divergence bounds.
-    #[cold]
-    #[inline(never)]
-    pub(crate) fn single_of_pair<const COLUMNS: usize>(
-        &mut self,
-        y: &mut State,
-        before: [f64; 2],
-    ) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx {
-            // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
-            return unsafe { self.single_of_pair_avx::<COLUMNS>(y, before) };
-        }
-        self.single_of_pair_with::<false, COLUMNS>(y, before)
-    }
-
-    /// `single_of_pair` compiled for AVX, AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,fma")]
-    unsafe fn single_of_pair_avx<const COLUMNS: usize>(
-        &mut self,
-        y: &mut State,
-        before: [f64; 2],
-    ) -> bool {
-        self.single_of_pair_with::<true, COLUMNS>(y, before)
-    }
-
+    /// Sample j (1 ≤ j < `BLOCK`) inside the block `step_block` made, at its instant t: the
+    /// positions with the first sample's command held plus the command changes `changes[i]`
+    /// of the samples 1 ≤ i < j before it (Φ over j − i samples times the command's unit
+    /// column). The plant is refreshed at the block's first sample (δ's growth from there).
     #[inline(always)]
-    fn single_of_pair_with<const AVX: bool, const COLUMNS: usize>(
+    pub(crate) fn block_sample(
+        &self,
+        plant: &Lumped,
+        j: usize,
+        t: f64,
+        changes: &[f64; BLOCK],
+    ) -> BlockSample {
+        let mut x = [0.0; 8];
+        x[..4].copy_from_slice(&self.block.inside[j - 1]);
+        for i in 1..j {
+            if let Some(step) = self.closed_over(j - i) {
+                let column = &step.columns[B_CMD].0;
+                for r in 0..4 {
+                    x[r] = column[r].mul_add(changes[i], x[r]);
+                }
+            }
+        }
+        let none = ExcitationValues::default();
+        BlockSample {
+            position: x[XS] - x[XP],
+            delta: plant.penetration(t, &x, &none).0,
+        }
+    }
+
+    /// The state at sample n (1 ≤ n ≤ `BLOCK`) of the block `step_block` made into y: Φ over
+    /// n samples from its z (the end's product made already for n = `BLOCK`) plus the
+    /// command changes `changes[i]` of the samples i < n (Φ over n − i samples times the
+    /// command's unit column), the current loop's force states sample by sample with the
+    /// drives' commands `commands[i]` (as single steps). False (y untouched): the state
+    /// would leave the divergence bounds. Counts the samples stepped.
+    #[inline(always)]
+    pub(crate) fn commit_block(
         &mut self,
+        n: usize,
         y: &mut State,
-        before: [f64; 2],
+        commands: &[[f64; 2]; BLOCK],
+        changes: &[f64; BLOCK],
     ) -> bool {
-        let Some(m) = self.closed.as_deref() else {
-            return false;
-        };
-        let Pending { z, growth, .. } = self.pair;
-        let columns = m.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let base = fused_product::<AVX, COLUMNS>(columns, None, base_z).0;
-        let range = m.columns[C_NIP..].first_chunk::<N_CORRECTION>();
-        let values = z[C_NIP..].first_chunk::<N_CORRECTION>();
-        let (range, values) = (range.expect("6 columns"), values.expect("6 values"));
-        let correction = fused_product::<AVX, N_CORRECTION>(range, None, values).0;
         let mut next = [0.0; N_LINEAR];
-        shifted::<AVX, true>(&base, Some(&correction), growth, &mut next);
+        if n == BLOCK {
+            next[..8].copy_from_slice(&self.block.end);
+        } else if !self.block_state_at(n, &mut next) {
+            return false;
+        }
+        for i in 1..n {
+            let Some(step) = self.closed_over(n - i) else {
+                return false;
+            };
+            let column = &step.columns[B_CMD].0;
+            for r in 0..8 {
+                next[r] = column[r].mul_add(changes[i], next[r]);
+            }
+        }
         let (a, rest) = self.decay;
-        for i in 0..2 {
-            next[F1 + i] = a * y[F1 + i] + rest * before[i];
+        for f in 0..2 {
+            let mut force = y[F1 + f];
+            for command in &commands[..n] {
+                force = a * force + rest * command[f];
+            }
+            next[F1 + f] = force;
         }
         if !within_bounds_of::<N_LINEAR>(&next) {
             return false;
         }
         y[..N_LINEAR].copy_from_slice(&next);
-        self.exact_samples += 1;
+        self.exact_samples += n as u64;
+        self.block_samples += (n == BLOCK) as u64;
+        true
+    }
+
+    /// The mechanical states at sample n < `BLOCK` of the block with its first command held
+    /// (rare: a block left early), out of line; for n = 1 the bits of a single step of it.
+    #[cold]
+    #[inline(never)]
+    fn block_state_at(&self, n: usize, next: &mut [f64; N_LINEAR]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
+            return unsafe { self.block_state_at_avx(n, next) };
+        }
+        self.block_state_at_with::<false>(n, next)
+    }
+
+    /// `block_state_at` compiled for AVX, AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    unsafe fn block_state_at_avx(&self, n: usize, next: &mut [f64; N_LINEAR]) -> bool {
+        self.block_state_at_with::<true>(n, next)
+    }
+
+    #[inline(always)]
+    fn block_state_at_with<const AVX: bool>(&self, n: usize, next: &mut [f64; N_LINEAR]) -> bool {
+        let Some(m) = self.closed_over(n) else {
+            return false;
+        };
+        let Pending { z, growth, .. } = &self.block;
+        // The base columns in use (the rest are 0 in z: they add nothing).
+        let columns = m.columns.first_chunk::<NB>().expect("NB ≤ NC");
+        let base_z = z.first_chunk::<NB>().expect("NB ≤ NC");
+        let base = match self.columns {
+            ONE_OSCILLATOR => {
+                let columns = columns.first_chunk::<ONE_OSCILLATOR>().expect("≤ NB");
+                let base_z = base_z.first_chunk::<ONE_OSCILLATOR>().expect("≤ NB");
+                fused_product::<AVX, ONE_OSCILLATOR>(columns, None, base_z).0
+            }
+            _ => fused_product::<AVX, NB>(columns, None, base_z).0,
+        };
+        let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
+        let correction = fused_product::<AVX, N_CORRECTION>(correction_columns(m), None, values).0;
+        shifted::<AVX, true>(&base, Some(&correction), *growth, &mut next[..]);
         true
     }
 
@@ -1984,12 +2069,13 @@ fn derivatives_at_sample(
     plant: &Lumped,
     m: &Step,
     (k, b): (f64, f64),
+    mu_w: f64,
     forces: (f64, f64),
     d: [f64; 4],
 ) -> [f64; 2] {
     let p = &m.parameters;
     let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
-    let (mu_w, mu_cw) = (plant.inverse_mass[0], plant.inverse_mass[1]);
+    let mu_cw = plant.inverse_mass[1];
     let mu_change = mu_w - m.inverse_mill_roll_mass;
     // F_W and its rate (F_W' = F_exc' − C_W·v_w − b_W·a_w − F_nip', a_w = F_W/M_W).
     let f_w = (-b).mul_add(d[1], (-k).mul_add(d[0], forces.0));
@@ -2019,18 +2105,19 @@ fn nip_correction(
     z: &mut Row,
     mill_force: &[f64; 3],
     (k_law, b_law): (f64, f64),
+    mu_w: f64,
     d: [f64; 4],
 ) -> [f64; 2] {
     let p = &m.parameters;
     let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
     let forces = mill_roll_forces(plant, z, mill_force);
-    let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), forces, d);
+    let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), mu_w, forces, d);
     let d = [d[0], d[1], accel, jerk];
     for i in 0..3 {
         z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
     }
     let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
-    mill_correction(plant, m, z, forces, nip, mill_force);
+    mill_correction(plant, m, z, forces, nip, mu_w, mill_force);
     [accel, jerk]
 }
 
@@ -2044,9 +2131,9 @@ fn mill_correction(
     z: &mut [f64; NC],
     forces: (f64, f64),
     nip: [f64; 3],
+    mu: f64,
     mill_force: &[f64; 3],
 ) {
-    let mu = plant.inverse_mass[0];
     let inverse_mass_change = mu - m.inverse_mill_roll_mass;
     if inverse_mass_change != 0.0 {
         let (c, b) = (-plant.c_w * mu, -plant.b_w * mu);
@@ -2614,7 +2701,7 @@ mod tests {
         for constants in [[0.0; 5], [0.0, 500.0, 0.0, 0.0, 2e-5]] {
             let p = Parameters::of_sample(&sim.plant, constants);
             let short = stepper.build(&sim.plant, &p);
-            let long = stepper.build_sized::<NZ>(&sim.plant, &p, stepper.sample_time);
+            let long = stepper.build_sized::<NZ>(&sim.plant, &p, stepper.sample_time, true);
             let bits = |m: &Step| {
                 let mut v: Vec<u64> = m
                     .columns
@@ -2669,7 +2756,7 @@ mod tests {
                 let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
                 for p in nips {
                     const N: usize = Z_PLAIN + 2;
-                    let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time);
+                    let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time, true);
                     let (phi, accel, jerk) = full_size_rows::<N>(&stepper, &sim.plant, &p);
                     let at = stepper
                         .system_matrix::<N>(&sim.plant, &p)
@@ -2734,7 +2821,7 @@ mod tests {
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
             let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
             for p in nips {
-                let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time);
+                let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time, true);
                 let a = stepper.system_matrix::<N>(&sim.plant, &p);
                 let t = stepper.sample_time;
                 let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;

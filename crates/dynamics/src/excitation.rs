@@ -10,6 +10,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 
 use crate::config::{ExcitationConfig, SweepLaw, Target};
+use crate::exact::BLOCK;
 use crate::winding::Winding;
 
 /// Samples between exact evaluations of a sine's phase (rotation in between).
@@ -102,6 +103,9 @@ pub struct Excitation {
     stage_rotation: Vec<(f64, f64)>,
     /// cos/sin of ω·T, the rotation from one sample to the next (the last stage rotation).
     sample_rotation: (f64, f64),
+    /// cos/sin of ω·`BLOCK`·T, from a block of samples' first to the next block's
+    /// (`on_block_end`).
+    block_rotation: (f64, f64),
     /// A sine's 2π/ω − `period` (s): the period's rounding, for `reduced`.
     period_rest: f64,
     /// What `on_sample` has to do, decided once from the shape.
@@ -486,6 +490,7 @@ impl Excitation {
             inverse_half_step: 2.0 / plant_step,
             stage_rotation: Vec::new(),
             sample_rotation: (1.0, 0.0),
+            block_rotation: (1.0, 0.0),
             period_rest: 0.0,
             refresh: Refresh::Nothing,
             sine_amplitude: 0.0,
@@ -556,6 +561,8 @@ impl Excitation {
                 })
                 .collect();
             self.sample_rotation = self.stage_rotation[stages];
+            let (s, c) = (omega * (BLOCK as f64 * self.sample_time)).sin_cos();
+            self.block_rotation = (c, s);
         }
         self
     }
@@ -595,6 +602,39 @@ impl Excitation {
                 let (s0, c0) = self.sample_sin_cos;
                 self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
                 self.since_exact += 1;
+            }
+            Refresh::Nothing => {}
+            _ => self.refresh_other(t, sample, winding),
+        }
+    }
+
+    /// `on_sample` at `sample`, the last of a block's (`exact::BLOCK`) samples after the one
+    /// refreshed last: the samples inside were not refreshed (the exact step carries the
+    /// sine over them). A sine rotates by ω·`BLOCK`·T at once (its τ by `BLOCK`·T) where the
+    /// block is shorter than its period and no re-anchoring falls inside; else as
+    /// `on_sample` off its fast path (τ and the phase from t).
+    #[inline(always)]
+    pub fn on_block_end(&mut self, t: f64, sample: u64, winding: &Winding) {
+        let block = BLOCK as u64;
+        let span = BLOCK as f64 * self.sample_time;
+        match self.refresh {
+            Refresh::Sine
+                if sample == self.next_sample + (block - 1)
+                    && self.since_exact + (BLOCK as u32) <= RESYNC
+                    && span < self.period =>
+            {
+                self.next_sample = sample + 1;
+                self.t_sample = t;
+                let tau = self.tau_sample + span;
+                self.tau_sample = if tau >= self.period {
+                    tau - self.period
+                } else {
+                    tau
+                };
+                let (cos_t, sin_t) = self.block_rotation;
+                let (s0, c0) = self.sample_sin_cos;
+                self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
+                self.since_exact += BLOCK as u32;
             }
             Refresh::Nothing => {}
             _ => self.refresh_other(t, sample, winding),

@@ -331,16 +331,30 @@ impl<const N: usize> Balanced<N> {
 /// that of its terms' magnitudes, Σ ρ^k/k! = e^ρ ≤ e² times the row's at ρ ≤ 1 (Padé's
 /// backward error is the same u).
 pub fn exp_rows<const N: usize, const R: usize>(balanced: &Balanced<N>) -> Option<[[f64; N]; R]> {
+    exp_rows_within(balanced, THETA_TAYLOR)
+}
+
+/// `exp_rows` up to ρ = `theta` (e.g. over a block of samples, ρ ≈ 3.2 for four at 8 kHz):
+/// the same truncation below the round-off, more terms, and the sum's round-off up to e^θ
+/// times the row's (≈ 25 ulp at 3.2: a parameter error of 5e-15, far below the correction's).
+pub fn exp_rows_within<const N: usize, const R: usize>(
+    balanced: &Balanced<N>,
+    theta: f64,
+) -> Option<[[f64; N]; R]> {
     let rho = balanced.norm;
     // (A NaN norm fails too.)
-    if rho.is_nan() || rho > THETA_TAYLOR {
+    if rho.is_nan() || rho > theta {
         return None;
     }
     let bound = f64::EPSILON / 2.0 * (-rho).exp();
     let mut terms_kept = 1;
     // ρ^{K+1}/(K+1)! for K = terms_kept.
     let mut next_term = rho * rho / 2.0;
-    while next_term / (1.0 - rho / (terms_kept + 2) as f64) > bound {
+    // (The rest's geometric bound needs ρ < K + 2: more terms until it holds.)
+    while {
+        let q = rho / (terms_kept + 2) as f64;
+        q >= 1.0 || next_term / (1.0 - q) > bound
+    } {
         terms_kept += 1;
         next_term *= rho / (terms_kept + 1) as f64;
     }

@@ -216,6 +216,22 @@ impl Lumped {
         }
     }
 
+    /// `on_sample` at the sample after a block of samples (`exact::BLOCK`) whose samples
+    /// inside were not refreshed: the winding from t, the excitations as
+    /// `Excitation::on_block_end` (a linear motor: no conventional drive to refresh).
+    #[inline(always)]
+    pub fn on_block_end(&mut self, t: f64, sample: u64) {
+        self.refresh_winding(t);
+        match self.excitations.as_mut_slice() {
+            [e] => e.on_block_end(t, sample, &self.winding),
+            excitations => {
+                for e in excitations {
+                    e.on_block_end(t, sample, &self.winding);
+                }
+            }
+        }
+    }
+
     /// `on_sample`'s excitations at sample `sample` (instant t) and a conventional drive's
     /// sample: every sample, in turn (a sine's phase advances by one sample's rotation).
     #[inline(always)]
@@ -349,10 +365,29 @@ impl Lumped {
     /// Table::eval_from's expression on its operands, the same bits.
     #[inline(always)]
     fn interpolate_nip(&mut self, r: f64) {
+        (self.k_cw, self.b_cw) = self.nip_in_segment(r);
+    }
+
+    /// C_CW and b_CW at radius `r` by the cached segment's line (`interpolate_nip`).
+    #[inline(always)]
+    fn nip_in_segment(&self, r: f64) -> (f64, f64) {
         let s = &self.nip_segment;
         let dr = r - s.x0;
-        self.k_cw = s.y0[0] + s.dy[0] * dr / s.dx;
-        self.b_cw = s.y0[1] + s.dy[1] * dr / s.dx;
+        (s.y0[0] + s.dy[0] * dr / s.dx, s.y0[1] + s.dy[1] * dr / s.dx)
+    }
+
+    /// C_CW (N/m), b_CW (N·s/m) and 1/M_W (1/kg) at instant t as `refresh_winding` sets
+    /// them, the plant left as it is: the nip's cached table segment, or the last refresh's
+    /// values where t's radius lies outside it (a block of samples at a segment's end).
+    #[inline(always)]
+    pub fn nip_parameters_at(&self, t: f64) -> [f64; 3] {
+        let r = self.winding.radius(t);
+        let (k, b) = if self.nip_segment.holds(r) {
+            self.nip_in_segment(r)
+        } else {
+            (self.k_cw, self.b_cw)
+        };
+        [k, b, 1.0 / (self.mill_roll_mass0 + self.winding.film_mass(t))]
     }
 
     /// The radius left the cached segment: the segment holding `r` (`NipSegment::NONE` at or

@@ -12,7 +12,7 @@ use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
-use crate::exact::{ExactStepper, ONE_OSCILLATOR};
+use crate::exact::{BlockParameters, BLOCK, ExactStepper, ONE_OSCILLATOR};
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -1092,15 +1092,20 @@ impl Simulation {
         let last_sample = until.saturating_sub(1).min(i64::MAX as u64) as i64 as f64;
         let t_last = (self.plant.t0 + last_sample * self.sample_time).max(t);
         let settled = self.plant.sines_settled_over(t, t_last);
-        // Pairs of samples (`ExactStepper::step_pair`): the closed nip stepped two samples at
-        // once, the drives read at the middle. On the straight path each drive's command is
-        // within its peak force, so their sum changes by at most 2·n·F_peak from the first
-        // sample to the second (the bound's share; `commit_pair` checks it).
-        let pairs = COLUMNS != 0 && self.exact.pairs && !span.ideal_current_loop;
+        // Blocks of samples (`ExactStepper::step_block`): the closed nip stepped `BLOCK`
+        // samples at once, the drives read inside. On the straight path each drive's command
+        // is within its peak force, so their sum changes by at most 2·n·F_peak from the
+        // block's first sample to another (the bound's share, checked at each).
+        let blocks = COLUMNS != 0 && self.exact.blocks && !span.ideal_current_loop;
         let drives = self.drives.len() as f64;
         let command_change = 2.0 * drives * self.drives[0].controller().params().peak_force;
+        // The plant refreshed at `sample` already (at a block's end).
+        let mut refreshed = false;
         let result = loop {
-            self.plant.on_sample(t, sample);
+            if !refreshed {
+                self.plant.on_sample(t, sample);
+            }
+            refreshed = false;
             let position = self.state[XS] - self.state[XP];
             let Some(command) = self.steady_drive(span, position, two, &mut thermal_ceiling) else {
                 break Ok(true);
@@ -1113,52 +1118,88 @@ impl Simulation {
                     self.state[F1 + 1] = command;
                 }
             }
-            if pairs && sample + 1 < until {
+            if blocks && sample + BLOCK as u64 <= until {
                 // As `next_sample_instant`.
                 let instant = |n: u64| self.plant.t0 + n as i64 as f64 * self.sample_time;
-                let instants = [t, instant(sample + 1), instant(sample + 2)];
+                let instants: [f64; BLOCK + 1] =
+                    core::array::from_fn(|j| instant(sample + j as u64));
+                // The nip's parameters of the block: the mean of its samples' (they change
+                // linearly over it), at the middle of their instants.
+                let middle = 0.5 * (instants[0] + instants[BLOCK - 1]);
+                let [k, b, mu] = self.plant.nip_parameters_at(middle);
+                let parameters = BlockParameters {
+                    nip_stiffness: k,
+                    nip_damping: b,
+                    inverse_mill_roll_mass: mu,
+                };
                 let (plant, y) = (&self.plant, &self.state);
-                let pair = self
-                    .exact
-                    .step_pair::<AVX, COLUMNS>(plant, instants, y, settled, command_change);
-                if let Some(middle) = pair {
-                    // The middle sample: δ and the drives' step there, as a single step's.
-                    let before = self.plant.force_command;
-                    self.delta = middle.delta;
-                    self.track_delta_with(true, middle.delta);
-                    (sample, t, after_rk4) = (sample + 1, instants[1], false);
-                    // The pair steps with the first sample's winding parameters: only the
-                    // excitations advance here (the winding's follow below if a single step
-                    // takes the middle).
-                    self.plant.refresh_excitations(t, sample);
-                    let position = middle.position;
-                    let stepped = self.steady_drive(span, position, two, &mut thermal_ceiling);
-                    let commands = self.plant.force_command;
-                    if stepped.is_some()
-                        && self
-                            .exact
-                            .commit_pair(&mut self.state, before, commands, command_change)
-                    {
-                        let none = ExcitationValues::default();
-                        self.delta = self.plant.event(instants[2], &self.state, &none);
-                        self.track_delta_with(true, self.delta);
-                        (sample, t) = (sample + 1, instants[2]);
-                        if sample >= until {
-                            break Ok(false);
+                if self.exact.step_block::<AVX, COLUMNS>(
+                    plant,
+                    &instants,
+                    y,
+                    settled,
+                    command_change,
+                    &parameters,
+                ) {
+                    // The drives' commands and their sum's changes from the first sample's.
+                    let mut commands = [self.plant.force_command; BLOCK];
+                    let mut changes = [0.0; BLOCK];
+                    let first_sum = commands[0][0] + commands[0][1];
+                    // Sample n of the block is where it ends (BLOCK: all of it) and what
+                    // follows: the loop goes on (None), leaves (Some(true): a drive off its
+                    // straight path, the plant refreshed there) or takes sample n alone
+                    // (Some(false): its command out of the bound's, its command held).
+                    let (mut n, mut leave) = (BLOCK, None);
+                    for j in 1..BLOCK {
+                        let inside = self.exact.block_sample(&self.plant, j, instants[j], &changes);
+                        self.delta = inside.delta;
+                        self.track_delta_with(true, inside.delta);
+                        let position = inside.position;
+                        let Some(_) = self.steady_drive(span, position, two, &mut thermal_ceiling)
+                        else {
+                            (n, leave) = (j, Some(true));
+                            break;
+                        };
+                        commands[j] = self.plant.force_command;
+                        changes[j] = (commands[j][0] + commands[j][1]) - first_sum;
+                        if !(changes[j].abs() <= command_change) {
+                            (n, leave) = (j, Some(false));
+                            break;
                         }
-                        continue;
                     }
-                    // The first sample alone; the middle off the straight path goes to
-                    // `sample_of_span` (the plant refreshed at it), else it is taken below
-                    // with its command held.
-                    if !self.exact.single_of_pair::<COLUMNS>(&mut self.state, before) {
+                    after_rk4 = false;
+                    let committed = self.exact.commit_block(n, &mut self.state, &commands, &changes);
+                    if !committed && n == BLOCK {
+                        // The end out of the divergence bounds: sample BLOCK − 1 alone below.
+                        (n, leave) = (BLOCK - 1, Some(false));
+                    }
+                    if !committed && !self.exact.commit_block(n, &mut self.state, &commands, &changes) {
                         self.store_outputs(stepped_any);
                         let before = self.state;
                         break Err(self.diverged(instants[0], &before));
                     }
-                    self.plant.refresh_winding(t);
-                    if stepped.is_none() {
-                        break Ok(true);
+                    (sample, t) = (sample + n as u64, instants[n]);
+                    match leave {
+                        None => {
+                            let none = ExcitationValues::default();
+                            self.delta = self.plant.event(t, &self.state, &none);
+                            self.track_delta_with(true, self.delta);
+                            if sample >= until {
+                                break Ok(false);
+                            }
+                            // The next sample's refresh, the samples inside skipped.
+                            self.plant.on_block_end(t, sample);
+                            refreshed = true;
+                            continue;
+                        }
+                        Some(off_path) => {
+                            // Single steps from here: the plant refreshed at this sample
+                            // (the excitations from t: those inside were skipped).
+                            self.plant.on_sample(t, sample);
+                            if off_path {
+                                break Ok(true);
+                            }
+                        }
                     }
                 }
             }
@@ -1526,7 +1567,7 @@ impl Simulation {
             e.open_refreshes,
             e.steady_samples,
             e.clamped_samples,
-            e.pair_samples,
+            e.block_samples,
         ) = (0, 0, 0, 0, 0, 0, 0);
     }
 
@@ -1653,7 +1694,7 @@ impl Simulation {
         x.open_refreshes += y.open_refreshes;
         x.steady_samples += y.steady_samples;
         x.clamped_samples += y.clamped_samples;
-        x.pair_samples += y.pair_samples;
+        x.block_samples += y.block_samples;
     }
 }
 

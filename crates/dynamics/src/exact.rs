@@ -1624,8 +1624,8 @@ impl ExactStepper {
     /// samples (the first inside the same bits as a single step's). The commands of the
     /// samples inside, known once the drive has read each (`block_sample`), enter by
     /// superposition: the augmented system is linear and time-invariant over the block, so
-    /// a change Δ_j of the command sum at sample j adds Φ over the samples after it times
-    /// the command's unit column (`commit_block`).
+    /// the step Δ_j of the command sum at sample j (from sample j − 1's) adds Φ over the
+    /// samples after it times the command's unit column (`commit_block`).
     ///
     /// The bound is the single step's coarse one over the block with its remainder row, the
     /// margin widened by the command changes' share: g and g' do not depend on the command

@@ -1141,10 +1141,11 @@ impl Simulation {
                     command_change,
                     &parameters,
                 ) {
-                    // The drives' commands and their sum's changes from the first sample's.
+                    // The drives' commands and their sum's change at each sample (from the
+                    // sample's before: the steps the superposition adds).
                     let mut commands = [self.plant.force_command; BLOCK];
                     let mut changes = [0.0; BLOCK];
-                    let first_sum = commands[0][0] + commands[0][1];
+                    let mut sum_before = commands[0][0] + commands[0][1];
                     // Sample n of the block is where it ends (BLOCK: all of it) and what
                     // follows: the loop goes on (None), leaves (Some(true): a drive off its
                     // straight path, the plant refreshed there) or takes sample n alone
@@ -1161,7 +1162,8 @@ impl Simulation {
                             break;
                         };
                         commands[j] = self.plant.force_command;
-                        changes[j] = (commands[j][0] + commands[j][1]) - first_sum;
+                        let sum = commands[j][0] + commands[j][1];
+                        (changes[j], sum_before) = (sum - sum_before, sum);
                         if !(changes[j].abs() <= command_change) {
                             (n, leave) = (j, Some(false));
                             break;

@@ -115,11 +115,11 @@ const Z_RHO: usize = 11;
 /// sample): the change of the nip force (N) and of the mill-roll acceleration (m/s²) the
 /// parameter change since Φ causes.
 const Z_NIP: usize = 12;
-const Z_MILL: usize = 15;
-const Z_OSC: usize = 18;
+const Z_MILL: usize = 16;
+const Z_OSC: usize = 20;
 /// z is 19 + 2 per oscillator entries (at most `NZ`), the last a held 1 carrying the step
 /// excitations active over the sample (constant forces, a constant surface offset).
-const Z_PLAIN: usize = 19;
+const Z_PLAIN: usize = 21;
 
 /// The compact state multiplied per sample: z without ρ (0 at a sample instant), reordered so
 /// that what is known at the sample instant comes first (the base: the 8 mechanical states,
@@ -136,8 +136,8 @@ const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
 /// The base columns of a plant with one oscillator (a sine, the paper's excitation).
 pub(crate) const ONE_OSCILLATOR: usize = B_OSC + 2;
 const C_NIP: usize = NB;
-const C_MILL: usize = NB + 3;
-const N_CORRECTION: usize = 6;
+const C_MILL: usize = NB + 4;
+const N_CORRECTION: usize = 8;
 const NC: usize = (NB + N_CORRECTION).div_ceil(4) * 4;
 const _: () = assert!(NB.is_multiple_of(4) && NB == 20);
 
@@ -149,7 +149,7 @@ fn z_index(j: usize, n: usize) -> Option<usize> {
         // The oscillators z holds (before its held 1).
         B_OSC..NB => Some(Z_OSC + j - B_OSC).filter(|&k| k < n - 1),
         C_NIP..C_MILL => Some(Z_NIP + j - C_NIP),
-        _ if j < C_MILL + 3 => Some(Z_MILL + j - C_MILL),
+        _ if j < C_MILL + 4 => Some(Z_MILL + j - C_MILL),
         _ => None,
     }
 }
@@ -341,6 +341,8 @@ struct Step {
     rate_after_parabola: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
+    /// δ'''' over the base columns (the cubic correction of a block, `step_block`).
+    snap: Row,
 }
 
 /// Σ_j columns[j]·z[j] in four independent partial sums (column j into sum j mod 4), added
@@ -579,7 +581,7 @@ struct AtSample {
     growth: f64,
     delta: f64,
     rate: f64,
-    mill_force: [f64; 3],
+    mill_force: [f64; 4],
 }
 
 impl core::ops::Deref for Row {
@@ -945,6 +947,7 @@ impl ExactStepper {
         for chain in [Z_NIP, Z_MILL] {
             a[chain][chain + 1] = 1.0;
             a[chain + 1][chain + 2] = 1.0;
+            a[chain + 2][chain + 3] = 1.0;
         }
         a
     }
@@ -1005,6 +1008,7 @@ impl ExactStepper {
             tail_after_parabola: Row([0.0; NC]),
             rate_after_parabola: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
+            snap: Row([0.0; NC]),
         };
         for j in 0..NC {
             if let Some(zj) = z_index(j, N) {
@@ -1016,10 +1020,12 @@ impl ExactStepper {
         let delta_row = self.delta_row::<N>(&p.constants);
         let accel = row_times_sparse(&row_times_sparse(&delta_row, &a_entries), &a_entries);
         let jerk = row_times_sparse(&accel, &a_entries);
+        let snap = row_times_sparse(&jerk, &a_entries);
         // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
         for j in 0..NB {
             if let Some(zj) = z_index(j, N) {
                 step.derivatives[j].0 = [accel[zj], jerk[zj]];
+                step.snap[j] = snap[zj];
             }
         }
         for (i, pair) in step.correction_derivatives.iter_mut().enumerate() {
@@ -1346,7 +1352,7 @@ impl ExactStepper {
         z[B_CMD] = plant.force_command[0] + plant.force_command[1];
         z[B_RATE] = plant.radius_rate_sample;
         let (mut surface, mut surface_rate) = (constants[4], 0.0);
-        let mut mill_force = [constants[0], 0.0, 0.0];
+        let mut mill_force = [constants[0], 0.0, 0.0, 0.0];
         if self.steps {
             z[B_ONE] = 1.0;
         }
@@ -1381,6 +1387,7 @@ impl ExactStepper {
                     mill_force[0] += s;
                     mill_force[1] += o.omega * c;
                     mill_force[2] -= o.omega * o.omega * s;
+                    mill_force[3] -= o.omega * o.omega * o.omega * c;
                 }
                 _ => {}
             }
@@ -1461,7 +1468,7 @@ impl ExactStepper {
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             let forces = mill_roll_forces(plant, &z, &mill_force);
             let mu_w = plant.inverse_mass[0];
-            mill_correction(plant, m, &mut z, forces, [0.0; 3], mu_w, &mill_force);
+            mill_correction(plant, m, &mut z, forces, [0.0; 4], mu_w, &mill_force, false);
             // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc),
             // or else the parabola's bound (`stays_open`): below the level −BOUNCE_TOLERANCE
             // the RK4 stepper locates crossings through, with the closed bound's margin for the
@@ -1519,7 +1526,7 @@ impl ExactStepper {
             let law = if clamped { (2.0 * k, 0.0) } else { (k, b) };
             let d = [delta, rate, accel, jerk];
             let mu_w = plant.inverse_mass[0];
-            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, mu_w, d);
+            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, mu_w, d, None);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
             // of δ and the rest of the parameter correction (see `stays_pressing`).
@@ -1686,7 +1693,10 @@ impl ExactStepper {
         let (k, b) = (parameters.nip_stiffness, parameters.nip_damping);
         let d = [delta, rate, accel, jerk];
         let mu_w = parameters.inverse_mill_roll_mass;
-        let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, (k, b), mu_w, d);
+        // δ'''' over the base (the correction inputs 0 here): the correction's cubic terms, so
+        // that its rest over the block is of the fourth order.
+        let snap = (0..COLUMNS).fold(0.0, |s, j| m.snap[j].mul_add(z[j], s));
+        let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, (k, b), mu_w, d, Some(snap));
         let tail = {
             #[cfg(target_arch = "x86_64")]
             if AVX {
@@ -2046,7 +2056,7 @@ fn multisine_terms(oscillators: &[Oscillator], t: f64, z: &mut Row) {
 /// of its rate that do not depend on the nip: (F_exc − C_W·x_w − b_W·v_w, F_exc' − C_W·v_w),
 /// products fused into their sums (one rounding each).
 #[inline(always)]
-fn mill_roll_forces(plant: &Lumped, z: &[f64; NC], mill_force: &[f64; 3]) -> (f64, f64) {
+fn mill_roll_forces(plant: &Lumped, z: &[f64; NC], mill_force: &[f64; 4]) -> (f64, f64) {
     let (x, v) = (z[XW], z[VW]);
     (
         (-plant.b_w).mul_add(v, (-plant.c_w).mul_add(x, mill_force[0])),
@@ -2103,21 +2113,28 @@ fn nip_correction(
     plant: &Lumped,
     m: &Step,
     z: &mut Row,
-    mill_force: &[f64; 3],
+    mill_force: &[f64; 4],
     (k_law, b_law): (f64, f64),
     mu_w: f64,
     d: [f64; 4],
+    snap: Option<f64>,
 ) -> [f64; 2] {
     let p = &m.parameters;
     let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
     let forces = mill_roll_forces(plant, z, mill_force);
     let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), mu_w, forces, d);
-    let d = [d[0], d[1], accel, jerk];
+    // δ'''' of Φ's A (its change is second order in the correction): the cubic terms.
+    let d = [d[0], d[1], accel, jerk, snap.unwrap_or(0.0)];
     for i in 0..3 {
         z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
     }
-    let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
-    mill_correction(plant, m, z, forces, nip, mu_w, mill_force);
+    let mut nip = [0, 1, 2, 3].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
+    if snap.is_some() {
+        z[C_NIP + 3] = db.mul_add(d[4], dk * d[3]);
+    } else {
+        nip[3] = 0.0;
+    }
+    mill_correction(plant, m, z, forces, nip, mu_w, mill_force, snap.is_some());
     [accel, jerk]
 }
 
@@ -2130,9 +2147,10 @@ fn mill_correction(
     m: &Step,
     z: &mut [f64; NC],
     forces: (f64, f64),
-    nip: [f64; 3],
+    nip: [f64; 4],
     mu: f64,
-    mill_force: &[f64; 3],
+    mill_force: &[f64; 4],
+    cubic: bool,
 ) {
     let inverse_mass_change = mu - m.inverse_mill_roll_mass;
     if inverse_mass_change != 0.0 {
@@ -2142,6 +2160,10 @@ fn mill_correction(
         let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
         for (i, f) in [f0, f1, f2].into_iter().enumerate() {
             z[C_MILL + i] = inverse_mass_change * f;
+        }
+        if cubic {
+            let f3 = b.mul_add(f2, c.mul_add(f1, mill_force[3])) - nip[3];
+            z[C_MILL + 3] = inverse_mass_change * f3;
         }
     }
 }

@@ -1696,7 +1696,17 @@ impl ExactStepper {
         // δ'''' over the base (the correction inputs 0 here): the correction's cubic terms, so
         // that its rest over the block is of the fourth order.
         let snap = (0..COLUMNS).fold(0.0, |s, j| m.snap[j].mul_add(z[j], s));
-        let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, (k, b), mu_w, d, Some(snap));
+        // The samples' parameters step from the first's (the plant's now) to the last's; the
+        // correction takes the line through their middles: at 0 the first's less half a
+        // step, its rate a step per sample.
+        let first = [plant.k_cw, plant.b_cw, plant.inverse_mass[0]];
+        let mean = [k, b, mu_w];
+        let half_steps = (BLOCK - 1) as f64;
+        let step: [f64; 3] = core::array::from_fn(|i| (mean[i] - first[i]) * 2.0 / half_steps);
+        let at_start: [f64; 3] = core::array::from_fn(|i| first[i] - 0.5 * step[i]);
+        let rates: [f64; 3] = core::array::from_fn(|i| step[i] / self.sample_time);
+        let [accel, jerk] =
+            block_correction(plant, m, &mut z, &mill_force, at_start, rates, d, snap);
         let tail = {
             #[cfg(target_arch = "x86_64")]
             if AVX {
@@ -2135,6 +2145,58 @@ fn nip_correction(
         nip[3] = 0.0;
     }
     mill_correction(plant, m, z, forces, nip, mu_w, mill_force, snap.is_some());
+    [accel, jerk]
+}
+
+/// `nip_correction` over a block of samples (`ExactStepper::step_block`): the parameters a
+/// line in time, `at_start` (C_CW, b_CW, 1/M_W) at the block's start and `rate` per second
+/// (the samples' steps), and the cubic terms (δ'''' = `snap`): the inputs' derivatives 0..3
+/// of ΔC(s)·δ(s) + Δb(s)·δ'(s) and of Δ(1/M_W)(s)·F_W(s).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block_correction(
+    plant: &Lumped,
+    m: &Step,
+    z: &mut Row,
+    mill_force: &[f64; 4],
+    [k0, b0, mu0]: [f64; 3],
+    [k_rate, b_rate, mu_rate]: [f64; 3],
+    d: [f64; 4],
+    snap: f64,
+) -> [f64; 2] {
+    let p = &m.parameters;
+    let (dk, db) = (k0 - p.nip_stiffness, b0 - p.nip_damping);
+    let forces = mill_roll_forces(plant, z, mill_force);
+    let [accel, jerk] = derivatives_at_sample(plant, m, (k0, b0), mu0, forces, d);
+    let d = [d[0], d[1], accel, jerk, snap];
+    // (k(s)·δ + b(s)·δ')⁽ⁿ⁾ at 0 with k(s) = k + k'·s: k·δ⁽ⁿ⁾ + n·k'·δ⁽ⁿ⁻¹⁾ + b·δ⁽ⁿ⁺¹⁾ + n·b'·δ⁽ⁿ⁾.
+    let law = |k: f64, b: f64, n: usize| {
+        let mut v = k * d[n] + b * d[n + 1];
+        if n > 0 {
+            v += n as f64 * (k_rate * d[n - 1] + b_rate * d[n]);
+        }
+        v
+    };
+    for n in 0..4 {
+        z[C_NIP + n] = law(dk, db, n);
+    }
+    let nip = [0, 1, 2, 3].map(|n| law(k0, b0, n));
+    let change = mu0 - m.inverse_mill_roll_mass;
+    if change != 0.0 || mu_rate != 0.0 {
+        let (c, b) = (-plant.c_w * mu0, -plant.b_w * mu0);
+        let f0 = forces.0 - nip[0];
+        let f1 = b.mul_add(f0, forces.1) - nip[1];
+        let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
+        let f3 = b.mul_add(f2, c.mul_add(f1, mill_force[3])) - nip[3];
+        let f = [f0, f1, f2, f3];
+        for n in 0..4 {
+            let mut v = change * f[n];
+            if n > 0 {
+                v += n as f64 * mu_rate * f[n - 1];
+            }
+            z[C_MILL + n] = v;
+        }
+    }
     [accel, jerk]
 }
 

@@ -1695,7 +1695,14 @@ impl ExactStepper {
         let mu_w = parameters.inverse_mill_roll_mass;
         // δ'''' over the base (the correction inputs 0 here): the correction's cubic terms, so
         // that its rest over the block is of the fourth order.
-        let snap = (0..COLUMNS).fold(0.0, |s, j| m.snap[j].mul_add(z[j], s));
+        let snap = {
+            // Four partial sums (no chain of COLUMNS dependent products).
+            let mut part = [0.0; 4];
+            for j in 0..COLUMNS {
+                part[j % 4] = m.snap[j].mul_add(z[j], part[j % 4]);
+            }
+            (part[0] + part[1]) + (part[2] + part[3])
+        };
         // The samples' parameters step from the first's (the plant's now) to the last's; the
         // correction takes the line through their middles: at 0 the first's less half a
         // step, its rate a step per sample.

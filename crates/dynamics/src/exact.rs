@@ -80,8 +80,12 @@
 
 use crate::config::{Config, ExcitationConfig, Target};
 
-use crate::expm::{exp_rows_within, expm, nonzeros, row_times_sparse, Balanced, Matrix};
-use crate::lumped::{ExcitationValues, Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
+use crate::expm::{
+    exp_rows_spans, exp_rows_within, expm, nonzeros, row_times_sparse, Balanced, Matrix,
+};
+use crate::lumped::{
+    ExcitationValues, Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW,
+};
 use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
@@ -983,6 +987,50 @@ impl ExactStepper {
         span: f64,
         tails: bool,
     ) -> Step {
+        self.build_sized_from::<N>(plant, p, span, tails, None)
+    }
+
+    /// Φ over 2, 3, … `BLOCK` samples (`step_block`) from one Taylor series of A·T
+    /// (`expm::exp_rows_spans`), the bound rows over the whole block only.
+    fn build_spans(&self, plant: &Lumped, p: &Parameters) -> [Step; BLOCK - 1] {
+        match self.oscillators.len() {
+            0 => self.build_spans_sized::<Z_PLAIN>(plant, p),
+            1 => self.build_spans_sized::<{ Z_PLAIN + 2 }>(plant, p),
+            2 => self.build_spans_sized::<{ Z_PLAIN + 4 }>(plant, p),
+            3 => self.build_spans_sized::<{ Z_PLAIN + 6 }>(plant, p),
+            _ => self.build_spans_sized::<NZ>(plant, p),
+        }
+    }
+
+    fn build_spans_sized<const N: usize>(
+        &self,
+        plant: &Lumped,
+        p: &Parameters,
+    ) -> [Step; BLOCK - 1] {
+        let t = self.sample_time;
+        let a = self.system_matrix::<N>(plant, p);
+        let at_entries: Vec<_> = nonzeros(&a)
+            .iter()
+            .map(|&(i, j, v)| (i, j, v * t))
+            .collect();
+        let balanced = Balanced::<N>::of(&at_entries);
+        let spans: [f64; BLOCK - 1] = core::array::from_fn(|n| (n + 2) as f64);
+        let phis = exp_rows_spans::<N, 8, { BLOCK - 1 }>(&balanced, &spans, 4.5);
+        core::array::from_fn(|n| {
+            let phi = phis.as_ref().map(|phis| phis[n]);
+            self.build_sized_from::<N>(plant, p, spans[n] * t, n + 2 == BLOCK, phi)
+        })
+    }
+
+    /// `build_sized` with Φ's 8 rows given (`build_spans`) or computed here (None).
+    fn build_sized_from<const N: usize>(
+        &self,
+        plant: &Lumped,
+        p: &Parameters,
+        span: f64,
+        tails: bool,
+        rows: Option<[[f64; N]; 8]>,
+    ) -> Step {
         let t = span;
         let a = self.system_matrix::<N>(plant, p);
         // A and A·T over their nonzero entries (A is mostly zero: the held inputs).
@@ -994,10 +1042,12 @@ impl ExactStepper {
         let balanced = Balanced::<N>::of(&at_entries);
         // Over a block of samples the series goes further before Padé (`exp_rows_within`).
         let theta = if span > self.sample_time { 4.5 } else { 1.0 };
-        let phi: [[f64; N]; 8] = exp_rows_within(&balanced, theta).unwrap_or_else(|| {
-            let full = expm(&a.map(|row| row.map(|v| v * t)));
-            core::array::from_fn(|i| full[i])
-        });
+        let phi: [[f64; N]; 8] = rows
+            .or_else(|| exp_rows_within(&balanced, theta))
+            .unwrap_or_else(|| {
+                let full = expm(&a.map(|row| row.map(|v| v * t)));
+                core::array::from_fn(|i| full[i])
+            });
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),
@@ -1033,7 +1083,11 @@ impl ExactStepper {
             pair.0 = [accel[zj], jerk[zj]];
         }
         if !tails {
-            for row in [&mut step.tail, &mut step.tail_after_parabola, &mut step.rate_after_parabola] {
+            for row in [
+                &mut step.tail,
+                &mut step.tail_after_parabola,
+                &mut step.rate_after_parabola,
+            ] {
                 row.0 = [f64::INFINITY; NC];
             }
             return step;
@@ -1268,10 +1322,7 @@ impl ExactStepper {
         }
         if !open && !clamped && self.blocks {
             // Φ over 2, 3, … samples; the bound rows only over the whole block.
-            let span = |n: usize| (n + 2) as f64 * self.sample_time;
-            let spans = core::array::from_fn(|n| {
-                self.build_over(plant, &now, span(n), n + 2 == BLOCK)
-            });
+            let spans = self.build_spans(plant, &now);
             self.closed_spans = Some(Box::new(spans));
         }
         *self.matrices_mut(open, clamped) = Some(Box::new(step));
@@ -1685,9 +1736,13 @@ impl ExactStepper {
         };
         let derivatives = m.derivatives.first_chunk::<COLUMNS>();
         let columns = whole.columns.first_chunk::<COLUMNS>();
-        let (derivatives, columns) = (derivatives.expect("COLUMNS ≤ NB"), columns.expect("COLUMNS ≤ NB"));
+        let (derivatives, columns) = (
+            derivatives.expect("COLUMNS ≤ NB"),
+            columns.expect("COLUMNS ≤ NB"),
+        );
         let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let (base, (accel, jerk)) = fused_product::<AVX, COLUMNS>(columns, Some(derivatives), base_z);
+        let (base, (accel, jerk)) =
+            fused_product::<AVX, COLUMNS>(columns, Some(derivatives), base_z);
         // As `step_bounded`: summed now, not held across the bound.
         let base = core::hint::black_box(base);
         let (k, b) = (parameters.nip_stiffness, parameters.nip_damping);

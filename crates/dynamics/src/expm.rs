@@ -389,6 +389,64 @@ pub fn exp_rows_within<const N: usize, const R: usize>(
     }))
 }
 
+/// The first R rows of e^{s·A} for each of the `spans` s (s ≥ 1, e.g. 2, 3, 4 samples of a
+/// block) from one Taylor series of A: Σ_n s^n·(rows of Aⁿ/n!), the terms kept for the largest
+/// ρ·s as `exp_rows_within` keeps them (so each span's truncation is below its round-off).
+/// None if ρ·s exceeds `theta` for the largest.
+pub fn exp_rows_spans<const N: usize, const R: usize, const S: usize>(
+    balanced: &Balanced<N>,
+    spans: &[f64; S],
+    theta: f64,
+) -> Option<[[[f64; N]; R]; S]> {
+    let largest = spans.iter().fold(1.0f64, |m, &s| m.max(s));
+    let rho = balanced.norm * largest;
+    if rho.is_nan() || rho > theta {
+        return None;
+    }
+    let bound = f64::EPSILON / 2.0 * (-rho).exp();
+    let mut terms_kept = 1;
+    let mut next_term = rho * rho / 2.0;
+    while {
+        let q = rho / (terms_kept + 2) as f64;
+        q >= 1.0 || next_term / (1.0 - q) > bound
+    } {
+        terms_kept += 1;
+        next_term *= rho / (terms_kept + 1) as f64;
+    }
+    let mut terms = [[[0.0; R]; N]; 2];
+    for i in 0..R {
+        terms[0][i][i] = 1.0;
+    }
+    let mut sums = [terms[0]; S];
+    let mut powers = *spans;
+    for n in 1..=terms_kept {
+        let inverse = 1.0 / n as f64;
+        let [even, odd] = &mut terms;
+        let (term, next) = if n % 2 == 1 { (even, odd) } else { (odd, even) };
+        for j in 0..N {
+            let mut column = [0.0; R];
+            for &(k, v) in &balanced.by_column[balanced.runs[j].0..balanced.runs[j].1] {
+                let w = v * inverse;
+                for i in 0..R {
+                    column[i] += term[k][i] * w;
+                }
+            }
+            next[j] = column;
+            for (sum, power) in sums.iter_mut().zip(&powers) {
+                for i in 0..R {
+                    sum[j][i] += power * column[i];
+                }
+            }
+        }
+        for (power, s) in powers.iter_mut().zip(spans) {
+            *power *= s;
+        }
+    }
+    Some(core::array::from_fn(|s| {
+        core::array::from_fn(|i| core::array::from_fn(|j| sums[s][j][i]))
+    }))
+}
+
 /// ‖B‖_∞ up to which `exp_rows` sums the Taylor series (17 terms at 0.8, the plant
 /// over one sample at 8 kHz; 21 at 1).
 const THETA_TAYLOR: f64 = 1.0;

@@ -387,7 +387,11 @@ impl Lumped {
         } else {
             (self.k_cw, self.b_cw)
         };
-        [k, b, 1.0 / (self.mill_roll_mass0 + self.winding.film_mass(t))]
+        [
+            k,
+            b,
+            1.0 / (self.mill_roll_mass0 + self.winding.film_mass(t)),
+        ]
     }
 
     /// The radius left the cached segment: the segment holding `r` (`NipSegment::NONE` at or

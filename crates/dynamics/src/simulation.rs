@@ -12,7 +12,7 @@ use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
-use crate::exact::{BlockParameters, BLOCK, ExactStepper, ONE_OSCILLATOR};
+use crate::exact::{BlockParameters, ExactStepper, BLOCK, ONE_OSCILLATOR};
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -1152,7 +1152,9 @@ impl Simulation {
                     // (Some(false): its command out of the bound's, its command held).
                     let (mut n, mut leave) = (BLOCK, None);
                     for j in 1..BLOCK {
-                        let inside = self.exact.block_sample(&self.plant, j, instants[j], &changes);
+                        let inside = self
+                            .exact
+                            .block_sample(&self.plant, j, instants[j], &changes);
                         self.delta = inside.delta;
                         self.track_delta_with(true, inside.delta);
                         let position = inside.position;
@@ -1170,12 +1172,18 @@ impl Simulation {
                         }
                     }
                     after_rk4 = false;
-                    let committed = self.exact.commit_block(n, &mut self.state, &commands, &changes);
+                    let committed =
+                        self.exact
+                            .commit_block(n, &mut self.state, &commands, &changes);
                     if !committed && n == BLOCK {
                         // The end out of the divergence bounds: sample BLOCK − 1 alone below.
                         (n, leave) = (BLOCK - 1, Some(false));
                     }
-                    if !committed && !self.exact.commit_block(n, &mut self.state, &commands, &changes) {
+                    if !committed
+                        && !self
+                            .exact
+                            .commit_block(n, &mut self.state, &commands, &changes)
+                    {
                         self.store_outputs(stepped_any);
                         let before = self.state;
                         break Err(self.diverged(instants[0], &before));

@@ -1741,10 +1741,10 @@ impl ExactStepper {
             columns.expect("COLUMNS ≤ NB"),
         );
         let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let (base, (accel, jerk)) =
-            fused_product::<AVX, COLUMNS>(columns, Some(derivatives), base_z);
-        // As `step_bounded`: summed now, not held across the bound.
-        let base = core::hint::black_box(base);
+        // δ'', δ''' only: the product for the block's end waits for `commit_block`, after the
+        // drives inside (it runs beside them).
+        let _ = columns;
+        let (accel, jerk) = derivative_product(derivatives, base_z);
         let (k, b) = (parameters.nip_stiffness, parameters.nip_damping);
         let d = [delta, rate, accel, jerk];
         let mu_w = parameters.inverse_mill_roll_mass;
@@ -1794,27 +1794,9 @@ impl ExactStepper {
             return false;
         }
         let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
-        let correction =
-            fused_product::<AVX, N_CORRECTION>(correction_columns(whole), None, values).0;
-        let mut end = [0.0; 8];
-        shifted::<AVX, true>(&base, Some(&correction), growth, &mut end);
-        // The samples inside: x_w, x_cw, x_s, x_p as a single step's rows (`position_rows`).
-        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        let mut inside = [[0.0; 4]; BLOCK - 1];
-        for (j, x) in inside.iter_mut().enumerate() {
-            let Some(step) = self.closed_over(j + 1) else {
-                return false;
-            };
-            let one = step.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-            let mut rows = [0.0; 8];
-            rows[..4].copy_from_slice(&position_rows::<AVX, COLUMNS>(one, base_z));
-            let mut rows_correction = [0.0; 8];
-            let correction = position_rows::<AVX, N_CORRECTION>(correction_columns(step), values);
-            rows_correction[..4].copy_from_slice(&correction);
-            let mut positions = [0.0; 8];
-            shifted::<AVX, true>(&rows, Some(&rows_correction), growth, &mut positions);
-            x.copy_from_slice(&positions[..4]);
-        }
+        let end = [0.0; 8];
+        let inside = [[0.0; 4]; BLOCK - 1];
+        let _ = values;
         self.block = Pending {
             z,
             growth,
@@ -1829,15 +1811,31 @@ impl ExactStepper {
     /// of the samples 1 ≤ i < j before it (Φ over j − i samples times the command's unit
     /// column). The plant is refreshed at the block's first sample (δ's growth from there).
     #[inline(always)]
-    pub(crate) fn block_sample(
+    pub(crate) fn block_sample<const AVX: bool, const COLUMNS: usize>(
         &self,
         plant: &Lumped,
         j: usize,
         t: f64,
         changes: &[f64; BLOCK],
     ) -> BlockSample {
+        // x_w, x_cw, x_s, x_p as a single step's rows (`position_rows`), computed here, next
+        // to the drive before (it runs beside them).
         let mut x = [0.0; 8];
-        x[..4].copy_from_slice(&self.block.inside[j - 1]);
+        {
+            let Pending { z, growth, .. } = &self.block;
+            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
+            let step = self.closed_over(j).expect("made with the block");
+            let one = step.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let mut rows = [0.0; 8];
+            rows[..4].copy_from_slice(&position_rows::<AVX, COLUMNS>(one, base_z));
+            let mut rows_correction = [0.0; 8];
+            let correction = position_rows::<AVX, N_CORRECTION>(correction_columns(step), values);
+            rows_correction[..4].copy_from_slice(&correction);
+            let mut positions = [0.0; 8];
+            shifted::<AVX, true>(&rows, Some(&rows_correction), *growth, &mut positions);
+            x[..4].copy_from_slice(&positions[..4]);
+        }
         for i in 1..j {
             if let Some(step) = self.closed_over(j - i) {
                 let column = &step.columns[B_CMD].0;
@@ -1860,7 +1858,7 @@ impl ExactStepper {
     /// drives' commands `commands[i]` (as single steps). False (y untouched): the state
     /// would leave the divergence bounds. Counts the samples stepped.
     #[inline(always)]
-    pub(crate) fn commit_block(
+    pub(crate) fn commit_block<const AVX: bool>(
         &mut self,
         n: usize,
         y: &mut State,
@@ -1869,7 +1867,9 @@ impl ExactStepper {
     ) -> bool {
         let mut next = [0.0; N_LINEAR];
         if n == BLOCK {
-            next[..8].copy_from_slice(&self.block.end);
+            if !self.block_state_at_with::<AVX>(BLOCK, &mut next) {
+                return false;
+            }
         } else if !self.block_state_at(n, &mut next) {
             return false;
         }

@@ -13,6 +13,9 @@ use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::{BlockParameters, ExactStepper, BLOCK, ONE_OSCILLATOR};
+
+/// Samples of single steps after a block that could not be taken (`steady_loop`).
+const BLOCK_BACKOFF: u64 = 8;
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -1101,6 +1104,8 @@ impl Simulation {
         let command_change = 2.0 * drives * self.drives[0].controller().params().peak_force;
         // The plant refreshed at `sample` already (at a block's end).
         let mut refreshed = false;
+        // The first sample a block is tried at again after one failed.
+        let mut blocks_from = 0;
         let result = loop {
             if !refreshed {
                 self.plant.on_sample(t, sample);
@@ -1118,7 +1123,7 @@ impl Simulation {
                     self.state[F1 + 1] = command;
                 }
             }
-            if blocks && sample + BLOCK as u64 <= until {
+            if blocks && sample >= blocks_from && sample + BLOCK as u64 <= until {
                 // As `next_sample_instant`.
                 let instant = |n: u64| self.plant.t0 + n as i64 as f64 * self.sample_time;
                 let instants: [f64; BLOCK + 1] =
@@ -1154,7 +1159,7 @@ impl Simulation {
                     for j in 1..BLOCK {
                         let inside = self
                             .exact
-                            .block_sample(&self.plant, j, instants[j], &changes);
+                            .block_sample::<AVX, COLUMNS>(&self.plant, j, instants[j], &changes);
                         self.delta = inside.delta;
                         self.track_delta_with(true, inside.delta);
                         let position = inside.position;
@@ -1174,7 +1179,7 @@ impl Simulation {
                     after_rk4 = false;
                     let committed =
                         self.exact
-                            .commit_block(n, &mut self.state, &commands, &changes);
+                            .commit_block::<AVX>(n, &mut self.state, &commands, &changes);
                     if !committed && n == BLOCK {
                         // The end out of the divergence bounds: sample BLOCK − 1 alone below.
                         (n, leave) = (BLOCK - 1, Some(false));
@@ -1182,7 +1187,7 @@ impl Simulation {
                     if !committed
                         && !self
                             .exact
-                            .commit_block(n, &mut self.state, &commands, &changes)
+                            .commit_block::<AVX>(n, &mut self.state, &commands, &changes)
                     {
                         self.store_outputs(stepped_any);
                         let before = self.state;
@@ -1211,6 +1216,10 @@ impl Simulation {
                             }
                         }
                     }
+                } else {
+                    // Near a crossing the bound over a block fails sample after sample: single
+                    // steps for a while (a failed block costs its products).
+                    blocks_from = sample + BLOCK_BACKOFF;
                 }
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);

@@ -26,7 +26,7 @@ use crate::stepper::{step_located, substep_spans, Crossings, System};
 /// values taken there are those before and after the jump whatever the round-off of its
 /// instant (~1e-11 s at 7200 s), and little enough that the piece across it, taken with the
 /// value after, leaves ~1e-15 of the jump's effect over a sample.
-const JUMP_MARGIN: f64 = 1e-14;
+pub(crate) const JUMP_MARGIN: f64 = 1e-14;
 
 /// Round-off band of the penetration (m, 1 pm, far below encoder resolution and film
 /// roughness). Three states: pressing (delta > tol), touching (|delta| ≤ tol), open

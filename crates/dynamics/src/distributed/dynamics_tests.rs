@@ -552,3 +552,77 @@ fn over_a_winding_the_rebuilt_reduction_keeps_the_full_fe_frequencies_and_the_ru
         );
     }
 }
+
+/// The test winder on 11 nodes with `excitation` (JSON) from 100 s to 100.06 s, RK4 at
+/// `substeps`.
+fn jumping(excitation: &str, substeps: usize) -> DistributedSimulation {
+    let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
+    c.excitation = vec![serde_json::from_str(excitation).unwrap()];
+    c.time.end = 100.06;
+    (c.time.substeps, c.time.stepper) = (substeps, "rk4".into());
+    run(&c)
+}
+
+/// A 500 N step on the contact roll switching 60 µs into a sample (in its second substep),
+/// a 300 N rectangle at 150 Hz (duty 0.37) switching anywhere in substeps, and a 20 µm
+/// surface step (every node's gap jumps). RK4 at 4 substeps against 64 (converged: 1e-10 of
+/// x_cw's range from 256; both split at the same jumps), deviations of x_cw, delta, f_nip
+/// over the reference's range. Integrated across the jumps they were first order in them:
+/// (2.0e-4, 2.2e-4, 1.9e-4), (2.2e-3, 2.2e-3, 2.3e-3), (2.0e-4, 1.9e-4, 1.7e-4). Split, what
+/// is left is RK4's own error at 4 substeps of this stiff plant (its top modes near the
+/// stability limit): (2.8e-6, 4.1e-6, 2.0e-5), (2.8e-5, 3.3e-5, 1.3e-4), (8.9e-7, 1.1e-6,
+/// 2.6e-5); the step on a sample instant leaves 2.75e-6 of x_cw too. The nip force carries
+/// the top modes most: its limit is 5 times the others'.
+#[test]
+fn an_excitation_jump_inside_a_substep_is_stepped_to_rk4_accuracy() {
+    let cases = [
+        (
+            r#"{"kind": "step", "target": "contact_roll", "amplitude": 500.0,
+                "start": 100.02006}"#,
+            1e-5,
+        ),
+        (
+            r#"{"kind": "rectangle", "target": "contact_roll", "amplitude": 300.0,
+                "frequency": 150.0, "duty": 0.37, "start": 100.01004}"#,
+            1e-4,
+        ),
+        (
+            r#"{"kind": "step", "target": "surface", "amplitude": 2e-5, "start": 100.03003}"#,
+            1e-5,
+        ),
+    ];
+    for (excitation, limit) in cases {
+        let (sim, reference) = (jumping(excitation, 4), jumping(excitation, 64));
+        assert_eq!(sim.substeps, 4);
+        for (name, limit) in [("x_cw", limit), ("delta", limit), ("f_nip", 5.0 * limit)] {
+            let error = deviation(&sim, &reference, name);
+            assert!(
+                error <= limit,
+                "{excitation}: {name} deviates by {error:.1e} of its range"
+            );
+        }
+    }
+}
+
+/// A surface step deeper than the penetration (2 mm against 0.375 mm) for 1 ms opens the
+/// whole line at the jump and closes it at the jump back: the bounce starts and ends there
+/// (not where a line between the ends of the substep across each jump crosses the contact
+/// level: up to a substep, 31 µs, off), and its deepest gap has a place on the line.
+#[test]
+fn a_surface_jump_that_opens_the_line_starts_and_ends_the_bounce_at_the_jumps() {
+    let sim = jumping(
+        r#"{"kind": "step", "target": "surface", "amplitude": -2e-3, "start": 100.03003,
+            "stop": 100.03103}"#,
+        4,
+    );
+    assert_eq!(sim.events.len(), 1, "{:?}", sim.events);
+    let event = sim.events[0];
+    assert!(
+        (event.t_start - 100.03003).abs() < 1e-12,
+        "{}",
+        event.t_start
+    );
+    assert!((event.t_end - 100.03103).abs() < 1e-12, "{}", event.t_end);
+    assert!(event.min_delta < -1e-3, "{}", event.min_delta);
+    assert!(sim.event_positions[0].is_finite());
+}

@@ -523,6 +523,16 @@ impl Plant {
         }
     }
 
+    /// The first instant in (t, t_end] at which an excitation's value may jump
+    /// (`Excitation::jump_within`, as `Lumped::jump_within`): RK4 splits its substep there.
+    /// The turning bump's shape is smooth (a film stack from −∞ to ∞): it never jumps.
+    pub fn jump_within(&self, t: f64, t_end: f64) -> Option<f64> {
+        self.excitations
+            .iter()
+            .filter_map(|e| e.jump_within(t, t_end))
+            .reduce(f64::min)
+    }
+
     /// Gaps at every node into `out` (m); returns (smallest, sum of node forces N, open
     /// width m, position y of the smallest m) and whether every node presses with its damping inside the ElastoGap clamp,
     /// with the margins of the exact stepper (`closed`: gap above it, damping force below

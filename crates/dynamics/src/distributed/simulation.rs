@@ -31,7 +31,7 @@ use crate::error::CoreError;
 use crate::recorder::{Recorder, COLUMNS};
 use crate::simulation::{
     drive_params, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints, Stats,
-    BOUNCE_TOLERANCE,
+    BOUNCE_TOLERANCE, JUMP_MARGIN,
 };
 use crate::stepper::substep_spans;
 
@@ -439,11 +439,14 @@ impl DistributedSimulation {
         }
     }
 
-    fn rk4(&mut self, t: f64, h: f64) {
+    /// One RK4 step of the plant from t over h, its first stage evaluated at `t_first`: t,
+    /// or just past a jump that t lies just before (`JUMP_MARGIN`), so that every stage sees
+    /// the value after it.
+    fn rk4(&mut self, t: f64, h: f64, t_first: f64) {
         let n = self.state.len();
         let [k1, k2, k3, k4] = &mut self.k;
         let p = &self.plant;
-        p.rhs(t, &self.state, k1, &mut self.scratch, &mut self.force);
+        p.rhs(t_first, &self.state, k1, &mut self.scratch, &mut self.force);
         for i in 0..n {
             self.tmp[i] = self.state[i] + 0.5 * h * k1[i];
         }
@@ -470,6 +473,64 @@ impl DistributedSimulation {
         p.rhs(t + h, &self.tmp, k4, &mut self.scratch, &mut self.force);
         for i in 0..n {
             self.state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+
+    /// The plant over the sample by RK4 substeps. A jump of an excitation's value inside a
+    /// substep (`Plant::jump_within`: a step's start or stop, a pulse's end, a rectangle's
+    /// switching, a sine starting at a non-zero value) splits it there, as the lumped
+    /// `Simulation::rk4_sample` does: RK4 goes up to `JUMP_MARGIN` before the jump with the
+    /// value before, and on from there with its first stage evaluated `JUMP_MARGIN` past the
+    /// jump, so that no stage straddles it (integrated across, a substep is first order in
+    /// the jump) and the pieces cover the substep exactly. The line is taken at each piece's
+    /// end and just past each jump: a jump of the surface that carries the smallest gap
+    /// across the contact level is a crossing at the jump.
+    fn rk4_sample(&mut self, t_start: f64, t_next: f64) {
+        let h = self.sample_time / self.substeps as f64;
+        for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
+            // Jumps are searched in (from, t_end], the step goes on from t (its first stage
+            // at t_first).
+            let (mut t, mut from, mut t_first) = (t, t, t);
+            while let Some(jump) = self.plant.jump_within(from, t_end) {
+                let margin = JUMP_MARGIN * (jump.abs() + self.sample_time);
+                let before = jump - margin;
+                if before > t {
+                    self.rk4(t, before - t, t_first);
+                    let line = self.line(before);
+                    self.piece_end(t, before, line);
+                    t = before;
+                }
+                t_first = jump + margin;
+                let line = self.line(t_first);
+                self.piece_end(jump, jump, line);
+                from = jump;
+            }
+            self.rk4(t, t_end - t, t_first);
+            let line = self.line(t_end);
+            self.piece_end(t, t_end, line);
+        }
+    }
+
+    /// The line at the end `t_end` of a piece of RK4 from t (t = t_end: just past a jump
+    /// there): a crossing of the smallest gap through −BOUNCE_TOLERANCE since the last one
+    /// located linearly in between, the smallest gap tracked.
+    fn piece_end(&mut self, t: f64, t_end: f64, line: [f64; 4]) {
+        let g = line[0];
+        if self.open_event.is_some_and(|ev| g < ev.min_delta) {
+            self.open_event_position = line[3];
+        }
+        let level = -BOUNCE_TOLERANCE;
+        let (a, b) = (self.delta - level, g - level);
+        if (a >= 0.0) != (b >= 0.0) {
+            // Linear between the piece's ends: where the smallest gap crosses.
+            let time = t + (t_end - t) * (a / (a - b)).clamp(0.0, 1.0);
+            self.track_delta(level);
+            self.on_crossing(time, b >= 0.0);
+        }
+        self.delta = g;
+        self.track_delta(g);
+        if self.stats.first_touch.is_none() && g > BOUNCE_TOLERANCE {
+            self.stats.first_touch = Some(t_end);
         }
     }
 
@@ -566,28 +627,7 @@ impl DistributedSimulation {
             self.line_now = Some(line);
             self.track_delta(self.delta);
         } else {
-            let h = self.sample_time / self.substeps as f64;
-            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
-                self.rk4(t, t_end - t);
-                let line = self.line(t_end);
-                let g = line[0];
-                if self.open_event.is_some_and(|ev| g < ev.min_delta) {
-                    self.open_event_position = line[3];
-                }
-                let level = -BOUNCE_TOLERANCE;
-                let (a, b) = (self.delta - level, g - level);
-                if (a >= 0.0) != (b >= 0.0) {
-                    // Linear between the substep ends: where the smallest gap crosses.
-                    let time = t + (t_end - t) * (a / (a - b)).clamp(0.0, 1.0);
-                    self.track_delta(level);
-                    self.on_crossing(time, b >= 0.0);
-                }
-                self.delta = g;
-                self.track_delta(g);
-                if self.stats.first_touch.is_none() && g > BOUNCE_TOLERANCE {
-                    self.stats.first_touch = Some(t_end);
-                }
-            }
+            self.rk4_sample(t_start, t_next);
             self.line_now = None;
         }
         self.sample += 1;

@@ -9,10 +9,11 @@
 //! appended to the state (z = [x, s₁, c₁, …]); its value s drives the excitation's load
 //! column (or the gap offsets of the surface, with its rate ω·c), and its phase is taken at
 //! each sample instant from the excitation (`Excitation::sines_over_sample`, the phase RK4
-//! uses there). While a sine fades in, starts or stops inside a sample, and for the other
-//! shapes, the excitation's value is an input taken linear over the sample (first-order hold:
-//! exact for the held commands, the growth and the constant terms; for a 10 Hz signal an
-//! error of order (ωT)²/12 ≈ 6e-6 of its change over a sample).
+//! uses there). While a sine fades in, and for the other shapes, the excitation's value is an
+//! input taken linear over the sample (first-order hold: exact for the held commands, the
+//! growth and the constant terms; for a 10 Hz signal an error of order (ωT)²/12 ≈ 6e-6 of
+//! its change over a sample). A sample in which a value jumps (`Plant::jump_within`: a start
+//! or stop, a pulse's end, a rectangle's switching) goes to RK4, which splits at the jump.
 //!
 //! Van Loan: e^{[[A_z, B, 0], [0, 0, I], [0, 0, 0]]·T} = [[Φ, Γ₀, Γ₁], …],
 //! x(T) = Φ·z + Γ₀·u(0) + Γ₁·(u(T) − u(0))/T (only the rows of x are kept: the oscillators
@@ -274,14 +275,12 @@ impl ClosedStep {
         closed_at_start: bool,
         gaps: &mut [f64],
     ) -> Option<[f64; 4]> {
-        // An excitation switching on or off inside the sample, or the turning bump in the
-        // nip: RK4 takes that sample.
+        // An excitation's value jumping inside the sample or at its end (a start or stop, a
+        // pulse's end, a rectangle's switching: held linear over the sample, a jump would be
+        // smeared over it), or the turning bump in the nip: RK4 takes that sample.
         let bump = plant.rotating.as_ref();
         if !closed_at_start
-            || plant
-                .excitations
-                .iter()
-                .any(|e| e.switches_within(t, t_next))
+            || plant.jump_within(t, t_next).is_some()
             || bump.is_some_and(|b| b.in_nip(t, t_next, &plant.winding))
         {
             return None;

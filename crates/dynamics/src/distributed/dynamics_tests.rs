@@ -626,3 +626,28 @@ fn a_surface_jump_that_opens_the_line_starts_and_ends_the_bounce_at_the_jumps() 
     assert!(event.min_delta < -1e-3, "{}", event.min_delta);
     assert!(sim.event_positions[0].is_finite());
 }
+
+/// The exact step holds an excitation linear over a sample: a rectangle switching inside
+/// one (300 N at 150 Hz, duty 0.37, the line closed throughout) was smeared over it, 3.4e-2
+/// of x_cw's range off a converged RK4 run (64 substeps, split at the switchings). RK4 takes
+/// the samples with a switching, the exact step the others (the rectangle's value constant
+/// over them): 1.5e-6, 1.9e-6, 9.8e-6 of x_cw's, delta's and f_nip's range.
+#[test]
+fn the_exact_step_leaves_a_sample_with_a_rectangle_switching_to_rk4() {
+    let excitation = r#"{"kind": "rectangle", "target": "contact_roll", "amplitude": 300.0,
+        "frequency": 150.0, "duty": 0.37, "start": 100.01004}"#;
+    let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
+    c.excitation = vec![serde_json::from_str(excitation).unwrap()];
+    c.time.end = 100.06;
+    let auto = run(&c);
+    // 15 switchings from the start to the end, a sample each: the exact step takes the rest.
+    assert!(auto.exact.exact_samples >= auto.n_samples - 16);
+    let reference = jumping(excitation, 64);
+    for (name, limit) in [("x_cw", 1e-5), ("delta", 1e-5), ("f_nip", 5e-5)] {
+        let error = deviation(&auto, &reference, name);
+        assert!(
+            error <= limit,
+            "{name} deviates by {error:.1e} of its range"
+        );
+    }
+}

@@ -14,7 +14,8 @@
 //!
 //! Per sample: the exact transition while the whole line is surely closed
 //! (`closed_step`; with `time.stepper = "auto"`), else RK4 substeps with the crossings of the smallest gap through
-//! −BOUNCE_TOLERANCE located between the substep ends (linear interpolation).
+//! −BOUNCE_TOLERANCE located between the substep ends (linear interpolation); a substep in
+//! which an excitation's value jumps is split there (`rk4_sample`).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]

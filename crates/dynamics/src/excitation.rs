@@ -955,13 +955,6 @@ impl Excitation {
         first.is_finite().then_some(first).filter(|&tj| within(tj))
     }
 
-    /// Whether it starts or stops in (t, t_next]: its value or rate jumps inside the sample
-    /// or at its end (where `eval` gives the value after the jump), which neither an
-    /// oscillator nor a hold over the sample follows.
-    pub fn switches_within(&self, t: f64, t_next: f64) -> bool {
-        (t < self.start && self.start <= t_next) || (t < self.stop && self.stop <= t_next)
-    }
-
     /// Each sine's A·sin and A·cos at the sample instant `t` into `out` (one per
     /// `sine_frequencies`) if over the whole sample [t, t_next] the excitation is exactly that
     /// sum: acting throughout and a sine past its fade-in. The sine's phase is the one `eval`

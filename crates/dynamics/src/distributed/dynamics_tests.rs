@@ -627,6 +627,41 @@ fn a_surface_jump_that_opens_the_line_starts_and_ends_the_bounce_at_the_jumps() 
     assert!(sim.event_positions[0].is_finite());
 }
 
+/// Bounces opened by 2 mm dips of the surface shorter than a substep report where along the
+/// width the line opened: within the width for a dip over all of it, under the band for a
+/// dip on a 1 m band at the drive side (the bounce's own position, not the last one's).
+#[test]
+fn a_bounce_from_a_surface_dip_has_the_position_where_the_line_opened() {
+    let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
+    let dip = |start: f64| {
+        serde_json::from_str(&format!(
+            r#"{{"kind": "step", "target": "surface", "amplitude": -2e-3, "start": {start},
+                "stop": {}}}"#,
+            start + 20e-6
+        ))
+        .unwrap()
+    };
+    c.excitation = vec![dip(100.02003), dip(100.04003)];
+    let d = c.distributed.as_mut().unwrap();
+    // The first dip over the whole width, the second on a 1 m band at the drive side.
+    d.excitation_positions = vec![WIDTH / 2.0, 0.85 * WIDTH];
+    d.excitation_widths = vec![0.0, 1.0];
+    c.time.end = 100.06;
+    (c.time.substeps, c.time.stepper) = (4, "rk4".into());
+    let sim = run(&c);
+    assert_eq!(sim.events.len(), 2, "{:?}", sim.events);
+    for (event, position) in sim.events.iter().zip(&sim.event_positions) {
+        assert!(event.min_delta < -5e-4, "{event:?}");
+        assert!(
+            (0.0..=WIDTH).contains(position),
+            "{event:?} at {position} m"
+        );
+    }
+    // The band's dip opens the line under the band, not where the first one did.
+    let second = sim.event_positions[1];
+    assert!((second - 0.85 * WIDTH).abs() <= 0.5, "{second} m");
+}
+
 /// The exact step holds an excitation linear over a sample: a rectangle switching inside
 /// one (300 N at 150 Hz, duty 0.37, the line closed throughout) was smeared over it, 3.4e-2
 /// of x_cw's range off a converged RK4 run (64 substeps, split at the switchings). RK4 takes

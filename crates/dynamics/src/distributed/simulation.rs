@@ -415,6 +415,8 @@ impl DistributedSimulation {
             }
         } else if self.stats.first_touch.is_some() && self.open_event.is_none() {
             self.open_event = Some(BounceEvent::opening(time));
+            // Not the last bounce's: `piece_end` sets it from the deepest gap on.
+            self.open_event_position = f64::NAN;
         }
     }
 
@@ -517,9 +519,6 @@ impl DistributedSimulation {
     /// located linearly in between, the smallest gap tracked.
     fn piece_end(&mut self, t: f64, t_end: f64, line: [f64; 4]) {
         let g = line[0];
-        if self.open_event.is_some_and(|ev| g < ev.min_delta) {
-            self.open_event_position = line[3];
-        }
         let level = -BOUNCE_TOLERANCE;
         let (a, b) = (self.delta - level, g - level);
         if (a >= 0.0) != (b >= 0.0) {
@@ -527,6 +526,11 @@ impl DistributedSimulation {
             let time = t + (t_end - t) * (a / (a - b)).clamp(0.0, 1.0);
             self.track_delta(level);
             self.on_crossing(time, b >= 0.0);
+        }
+        // The open bounce's deepest gap so far and where it is (the piece it opened in
+        // too: a bounce deepest there has that position).
+        if self.open_event.is_some_and(|ev| g < ev.min_delta) {
+            self.open_event_position = line[3];
         }
         self.delta = g;
         self.track_delta(g);
@@ -778,5 +782,43 @@ impl SampleStepped for DistributedSimulation {
     }
     fn finish(&mut self) {
         DistributedSimulation::finish(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::distributed::dynamics_tests::rolls;
+    use crate::distributed::tests::config;
+
+    /// A bounce's position is where along the width its gap was deepest, also when that is at
+    /// the end of the piece of RK4 it opened in (the line then read only deeper gaps after
+    /// the opening: none, NaN, or the last bounce's position). The line's ends as
+    /// `piece_end` reads them: (smallest gap m, …, its position m).
+    #[test]
+    fn a_bounce_deepest_where_it_opens_has_the_position_of_that_gap() {
+        let c = config(&rolls(1.0, r#", "nodes": 11"#));
+        let mut sim = DistributedSimulation::new(&c).unwrap();
+        // Touching; a bounce deepest after it opened (at 3 m); one deepest where it opened
+        // (at 7 m); one deepest where it opened (at 1 m) after a bounce elsewhere.
+        let pieces = [
+            (1e-4, 5.0),
+            (-1e-3, 2.0),
+            (-2e-3, 3.0),
+            (1e-4, 5.0),
+            (-2e-3, 7.0),
+            (-1e-3, 8.0),
+            (1e-4, 5.0),
+            (-3e-3, 1.0),
+            (1e-4, 5.0),
+        ];
+        for (i, (gap, position)) in pieces.into_iter().enumerate() {
+            let t = 100.0 + i as f64 * 1e-5;
+            sim.piece_end(t, t + 1e-5, [gap, 0.0, 0.0, position]);
+        }
+        assert_eq!(sim.events.len(), 3, "{:?}", sim.events);
+        assert_eq!(sim.event_positions, vec![3.0, 7.0, 1.0]);
+        let depths: Vec<f64> = sim.events.iter().map(|e| e.min_delta).collect();
+        assert_eq!(depths, vec![-2e-3, -2e-3, -3e-3]);
     }
 }

@@ -234,8 +234,8 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
     let reference = run(&rk);
     assert_eq!(reference.exact.exact_samples, 0);
     for name in ["x_cw", "delta", "f_nip"] {
-        // The sine carried exactly (held linear over a sample it left 3e-6); 5e-9 here is the
-        // RK4 reference's, over the sine's start inside its first substep.
+        // The sine carried exactly (held linear over a sample it left 3e-6); the 4.0e-9 to
+        // 4.9e-9 here are mostly the 16-substep reference's own (1.2e-9 to 1.4e-9 against 64).
         let d = deviation(&exact, &reference, name);
         assert!(d <= 1e-8, "{name}: {d:e} of the peak-to-peak");
     }
@@ -320,8 +320,7 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
     c.time.substeps = 8;
     let reference = run(&c);
     // The sine carried exactly (held linear over a sample it left a few 1e-5 of the swing
-    // here); 9e-7 is the RK4 reference's, at 8 substeps over the jump of the surface rate at
-    // the sine's start.
+    // here); 8.4e-7 is the RK4 reference's, at 8 substeps (the sine's start split).
     let d = deviation(&off, &reference, "delta");
     assert!(d <= 2e-6, "exact vs RK4: {d:e} of the peak-to-peak");
 }

@@ -983,6 +983,16 @@ impl Excitation {
     }
 }
 
+/// The first instant in (t, t_end] at which one of `excitations` may jump
+/// (`Excitation::jump_within`): a plant's RK4 splits its step there (the lumped and the
+/// distributed model's).
+pub fn first_jump_within(excitations: &[Excitation], t: f64, t_end: f64) -> Option<f64> {
+    excitations
+        .iter()
+        .filter_map(|e| e.jump_within(t, t_end))
+        .reduce(f64::min)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

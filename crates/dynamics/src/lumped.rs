@@ -324,10 +324,7 @@ impl Lumped {
     /// (`Excitation::jump_within`): RK4 splits its step there.
     #[inline]
     pub fn jump_within(&self, t: f64, t_end: f64) -> Option<f64> {
-        self.excitations
-            .iter()
-            .filter_map(|e| e.jump_within(t, t_end))
-            .reduce(f64::min)
+        crate::excitation::first_jump_within(&self.excitations, t, t_end)
     }
 
     /// The nip stiffness and damping at radius `r` inside the cached segment:

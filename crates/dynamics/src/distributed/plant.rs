@@ -527,10 +527,7 @@ impl Plant {
     /// (`Excitation::jump_within`, as `Lumped::jump_within`): RK4 splits its substep there.
     /// The turning bump's shape is smooth (a film stack from −∞ to ∞): it never jumps.
     pub fn jump_within(&self, t: f64, t_end: f64) -> Option<f64> {
-        self.excitations
-            .iter()
-            .filter_map(|e| e.jump_within(t, t_end))
-            .reduce(f64::min)
+        crate::excitation::first_jump_within(&self.excitations, t, t_end)
     }
 
     /// Gaps at every node into `out` (m); returns (smallest, sum of node forces N, open

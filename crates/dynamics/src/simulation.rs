@@ -26,7 +26,13 @@ use crate::stepper::{step_located, substep_spans, Crossings, System};
 /// values taken there are those before and after the jump whatever the round-off of its
 /// instant (~1e-11 s at 7200 s), and little enough that the piece across it, taken with the
 /// value after, leaves ~1e-15 of the jump's effect over a sample.
-pub(crate) const JUMP_MARGIN: f64 = 1e-14;
+const JUMP_MARGIN: f64 = 1e-14;
+
+/// The distance (s) before and after a jump at `jump` (s) at which RK4's pieces around it end
+/// and start, for a sample time `sample_time` (s): `JUMP_MARGIN` of |jump| + T.
+pub(crate) fn jump_margin(jump: f64, sample_time: f64) -> f64 {
+    JUMP_MARGIN * (jump.abs() + sample_time)
+}
 
 /// Round-off band of the penetration (m, 1 pm, far below encoder resolution and film
 /// roughness). Three states: pressing (delta > tol), touching (|delta| ≤ tol), open
@@ -1266,7 +1272,7 @@ impl Simulation {
             // Jumps are searched in (from, t_end], the step goes on from t.
             let (mut t, mut from) = (t, t);
             while let Some(jump) = self.plant.jump_within(from, t_end) {
-                let margin = JUMP_MARGIN * (jump.abs() + self.sample_time);
+                let margin = jump_margin(jump, self.sample_time);
                 let before = jump - margin;
                 if before > t {
                     self.rk4_piece(span, t, before, &u);

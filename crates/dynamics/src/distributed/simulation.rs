@@ -31,8 +31,8 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::recorder::{Recorder, COLUMNS};
 use crate::simulation::{
-    drive_params, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints, Stats,
-    BOUNCE_TOLERANCE, JUMP_MARGIN,
+    drive_params, jump_margin, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints,
+    Stats, BOUNCE_TOLERANCE,
 };
 use crate::stepper::substep_spans;
 
@@ -443,7 +443,7 @@ impl DistributedSimulation {
     }
 
     /// One RK4 step of the plant from t over h, its first stage evaluated at `t_first`: t,
-    /// or just past a jump that t lies just before (`JUMP_MARGIN`), so that every stage sees
+    /// or just past a jump that t lies just before (`simulation::jump_margin`), so that every stage sees
     /// the value after it.
     fn rk4(&mut self, t: f64, h: f64, t_first: f64) {
         let n = self.state.len();
@@ -482,8 +482,8 @@ impl DistributedSimulation {
     /// The plant over the sample by RK4 substeps. A jump of an excitation's value inside a
     /// substep (`Plant::jump_within`: a step's start or stop, a pulse's end, a rectangle's
     /// switching, a sine starting at a non-zero value) splits it there, as the lumped
-    /// `Simulation::rk4_sample` does: RK4 goes up to `JUMP_MARGIN` before the jump with the
-    /// value before, and on from there with its first stage evaluated `JUMP_MARGIN` past the
+    /// `Simulation::rk4_sample` does: RK4 goes up to `jump_margin` before the jump with the
+    /// value before, and on from there with its first stage evaluated `jump_margin` past the
     /// jump, so that no stage straddles it (integrated across, a substep is first order in
     /// the jump) and the pieces cover the substep exactly. The line is taken at each piece's
     /// end and just past each jump: a jump of the surface that carries the smallest gap
@@ -495,7 +495,7 @@ impl DistributedSimulation {
             // at t_first).
             let (mut t, mut from, mut t_first) = (t, t, t);
             while let Some(jump) = self.plant.jump_within(from, t_end) {
-                let margin = JUMP_MARGIN * (jump.abs() + self.sample_time);
+                let margin = jump_margin(jump, self.sample_time);
                 let before = jump - margin;
                 if before > t {
                     self.rk4(t, before - t, t_first);

@@ -552,12 +552,20 @@ fn over_a_winding_the_rebuilt_reduction_keeps_the_full_fe_frequencies_and_the_ru
     }
 }
 
-/// The test winder on 11 nodes with `excitation` (JSON) from 100 s to 100.06 s, RK4 at
-/// `substeps`.
-fn jumping(excitation: &str, substeps: usize) -> DistributedSimulation {
+/// The test winder on 11 nodes with `excitations` (JSON each) from 100 s to 100.06 s.
+fn jumping_config(excitations: &[&str]) -> Config {
     let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
-    c.excitation = vec![serde_json::from_str(excitation).unwrap()];
+    c.excitation = excitations
+        .iter()
+        .map(|e| serde_json::from_str(e).unwrap())
+        .collect();
     c.time.end = 100.06;
+    c
+}
+
+/// `jumping_config` with one `excitation`, run by RK4 at `substeps`.
+fn jumping(excitation: &str, substeps: usize) -> DistributedSimulation {
+    let mut c = jumping_config(&[excitation]);
     (c.time.substeps, c.time.stepper) = (substeps, "rk4".into());
     run(&c)
 }
@@ -631,21 +639,18 @@ fn a_surface_jump_that_opens_the_line_starts_and_ends_the_bounce_at_the_jumps() 
 /// dip on a 1 m band at the drive side (the bounce's own position, not the last one's).
 #[test]
 fn a_bounce_from_a_surface_dip_has_the_position_where_the_line_opened() {
-    let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
     let dip = |start: f64| {
-        serde_json::from_str(&format!(
+        format!(
             r#"{{"kind": "step", "target": "surface", "amplitude": -2e-3, "start": {start},
                 "stop": {}}}"#,
             start + 20e-6
-        ))
-        .unwrap()
+        )
     };
-    c.excitation = vec![dip(100.02003), dip(100.04003)];
+    let mut c = jumping_config(&[&dip(100.02003), &dip(100.04003)]);
     let d = c.distributed.as_mut().unwrap();
     // The first dip over the whole width, the second on a 1 m band at the drive side.
     d.excitation_positions = vec![WIDTH / 2.0, 0.85 * WIDTH];
     d.excitation_widths = vec![0.0, 1.0];
-    c.time.end = 100.06;
     (c.time.substeps, c.time.stepper) = (4, "rk4".into());
     let sim = run(&c);
     assert_eq!(sim.events.len(), 2, "{:?}", sim.events);
@@ -670,10 +675,7 @@ fn a_bounce_from_a_surface_dip_has_the_position_where_the_line_opened() {
 fn the_exact_step_leaves_a_sample_with_a_rectangle_switching_to_rk4() {
     let excitation = r#"{"kind": "rectangle", "target": "contact_roll", "amplitude": 300.0,
         "frequency": 150.0, "duty": 0.37, "start": 100.01004}"#;
-    let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
-    c.excitation = vec![serde_json::from_str(excitation).unwrap()];
-    c.time.end = 100.06;
-    let auto = run(&c);
+    let auto = run(&jumping_config(&[excitation]));
     // 15 switchings from the start to the end, a sample each: the exact step takes the rest.
     assert!(auto.exact.exact_samples >= auto.n_samples - 16);
     let reference = jumping(excitation, 64);

@@ -1,5 +1,5 @@
-"""The two-hour winding's error against a converged reference (RK4, by default 16 substeps per sample):
-the automatic stepper on one thread and split over two (`time.threads`), and RK4 with four
+"""The two-hour winding's error against a converged reference (RK4, 16 substeps by default).
+The automatic stepper on one thread and split over two (`time.threads`), and RK4 with four
 substeps, each over the whole run and over its bouncing and contact phases (docs/benchmarks.md).
 
     .venv/bin/python benchmarks/winding_accuracy.py          # about 2 minutes

@@ -995,13 +995,6 @@ impl Excitation {
         first.is_finite().then_some(first).filter(|&tj| within(tj))
     }
 
-    /// Whether it starts or stops in (t, t_next]: its value or rate jumps inside the sample
-    /// or at its end (where `eval` gives the value after the jump), which neither an
-    /// oscillator nor a hold over the sample follows.
-    pub fn switches_within(&self, t: f64, t_next: f64) -> bool {
-        (t < self.start && self.start <= t_next) || (t < self.stop && self.stop <= t_next)
-    }
-
     /// Each sine's A·sin and A·cos at the sample instant `t` into `out` (one per
     /// `sine_frequencies`) if over the whole sample [t, t_next] the excitation is exactly that
     /// sum: acting throughout and a sine past its fade-in. The sine's phase is the one `eval`
@@ -1028,6 +1021,16 @@ impl Excitation {
             _ => false,
         }
     }
+}
+
+/// The first instant in (t, t_end] at which one of `excitations` may jump
+/// (`Excitation::jump_within`): a plant's RK4 splits its step there (the lumped and the
+/// distributed model's).
+pub fn first_jump_within(excitations: &[Excitation], t: f64, t_end: f64) -> Option<f64> {
+    excitations
+        .iter()
+        .filter_map(|e| e.jump_within(t, t_end))
+        .reduce(f64::min)
 }
 
 #[cfg(test)]

@@ -234,8 +234,8 @@ fn exact_stepping_equals_a_converged_rk4_run_while_the_line_stays_closed() {
     let reference = run(&rk);
     assert_eq!(reference.exact.exact_samples, 0);
     for name in ["x_cw", "delta", "f_nip"] {
-        // The sine carried exactly (held linear over a sample it left 3e-6); 5e-9 here is the
-        // RK4 reference's, over the sine's start inside its first substep.
+        // The sine carried exactly (held linear over a sample it left 3e-6); the 4.0e-9 to
+        // 4.9e-9 here are mostly the 16-substep reference's own (1.2e-9 to 1.4e-9 against 64).
         let d = deviation(&exact, &reference, name);
         assert!(d <= 1e-8, "{name}: {d:e} of the peak-to-peak");
     }
@@ -320,8 +320,7 @@ fn a_surface_excitation_on_a_band_of_the_whole_width_is_the_uniform_one_and_off_
     c.time.substeps = 8;
     let reference = run(&c);
     // The sine carried exactly (held linear over a sample it left a few 1e-5 of the swing
-    // here); 9e-7 is the RK4 reference's, at 8 substeps over the jump of the surface rate at
-    // the sine's start.
+    // here); 8.4e-7 is the RK4 reference's, at 8 substeps (the sine's start split).
     let d = deviation(&off, &reference, "delta");
     assert!(d <= 2e-6, "exact vs RK4: {d:e} of the peak-to-peak");
 }
@@ -549,6 +548,142 @@ fn over_a_winding_the_rebuilt_reduction_keeps_the_full_fe_frequencies_and_the_ru
         assert!(
             there > 0.0 && there <= elsewhere,
             "{name}: {there:e} vs {elsewhere:e}"
+        );
+    }
+}
+
+/// The test winder on 11 nodes with `excitations` (JSON each) from 100 s to 100.06 s.
+fn jumping_config(excitations: &[&str]) -> Config {
+    let mut c = config(&rolls(1.0, r#", "nodes": 11"#));
+    c.excitation = excitations
+        .iter()
+        .map(|e| serde_json::from_str(e).unwrap())
+        .collect();
+    c.time.end = 100.06;
+    c
+}
+
+/// `jumping_config` with one `excitation`, run by RK4 at `substeps`.
+fn jumping(excitation: &str, substeps: usize) -> DistributedSimulation {
+    let mut c = jumping_config(&[excitation]);
+    (c.time.substeps, c.time.stepper) = (substeps, "rk4".into());
+    run(&c)
+}
+
+/// A 500 N step on the contact roll switching 60 µs into a sample (in its second substep),
+/// a 300 N rectangle at 150 Hz (duty 0.37) switching anywhere in substeps, and a 20 µm
+/// surface step (every node's gap jumps). RK4 at 4 substeps against 64 (converged: 1e-10 of
+/// x_cw's range from 256; both split at the same jumps), deviations of x_cw, delta, f_nip
+/// over the reference's range. Integrated across the jumps they were first order in them:
+/// (2.0e-4, 2.2e-4, 1.9e-4), (2.2e-3, 2.2e-3, 2.3e-3), (2.0e-4, 1.9e-4, 1.7e-4). Split, what
+/// is left is RK4's own error at 4 substeps of this stiff plant (its top modes near the
+/// stability limit): (2.8e-6, 4.1e-6, 2.0e-5), (2.8e-5, 3.3e-5, 1.3e-4), (8.9e-7, 1.1e-6,
+/// 2.6e-5); the step on a sample instant leaves 2.75e-6 of x_cw too. The nip force carries
+/// the top modes most: its limit is 5 times the others'.
+#[test]
+fn an_excitation_jump_inside_a_substep_is_stepped_to_rk4_accuracy() {
+    let cases = [
+        (
+            r#"{"kind": "step", "target": "contact_roll", "amplitude": 500.0,
+                "start": 100.02006}"#,
+            1e-5,
+        ),
+        (
+            r#"{"kind": "rectangle", "target": "contact_roll", "amplitude": 300.0,
+                "frequency": 150.0, "duty": 0.37, "start": 100.01004}"#,
+            1e-4,
+        ),
+        (
+            r#"{"kind": "step", "target": "surface", "amplitude": 2e-5, "start": 100.03003}"#,
+            1e-5,
+        ),
+    ];
+    for (excitation, limit) in cases {
+        let (sim, reference) = (jumping(excitation, 4), jumping(excitation, 64));
+        assert_eq!(sim.substeps, 4);
+        for (name, limit) in [("x_cw", limit), ("delta", limit), ("f_nip", 5.0 * limit)] {
+            let error = deviation(&sim, &reference, name);
+            assert!(
+                error <= limit,
+                "{excitation}: {name} deviates by {error:.1e} of its range"
+            );
+        }
+    }
+}
+
+/// A surface step deeper than the penetration (2 mm against 0.375 mm) for 1 ms opens the
+/// whole line at the jump and closes it at the jump back: the bounce starts and ends there
+/// (not where a line between the ends of the substep across each jump crosses the contact
+/// level: up to a substep, 31 µs, off), and its deepest gap has a place on the line.
+#[test]
+fn a_surface_jump_that_opens_the_line_starts_and_ends_the_bounce_at_the_jumps() {
+    let sim = jumping(
+        r#"{"kind": "step", "target": "surface", "amplitude": -2e-3, "start": 100.03003,
+            "stop": 100.03103}"#,
+        4,
+    );
+    assert_eq!(sim.events.len(), 1, "{:?}", sim.events);
+    let event = sim.events[0];
+    assert!(
+        (event.t_start - 100.03003).abs() < 1e-12,
+        "{}",
+        event.t_start
+    );
+    assert!((event.t_end - 100.03103).abs() < 1e-12, "{}", event.t_end);
+    assert!(event.min_delta < -1e-3, "{}", event.min_delta);
+    assert!(sim.event_positions[0].is_finite());
+}
+
+/// Bounces opened by 2 mm dips of the surface shorter than a substep report where along the
+/// width the line opened: within the width for a dip over all of it, under the band for a
+/// dip on a 1 m band at the drive side (the bounce's own position, not the last one's).
+#[test]
+fn a_bounce_from_a_surface_dip_has_the_position_where_the_line_opened() {
+    let dip = |start: f64| {
+        format!(
+            r#"{{"kind": "step", "target": "surface", "amplitude": -2e-3, "start": {start},
+                "stop": {}}}"#,
+            start + 20e-6
+        )
+    };
+    let mut c = jumping_config(&[&dip(100.02003), &dip(100.04003)]);
+    let d = c.distributed.as_mut().unwrap();
+    // The first dip over the whole width, the second on a 1 m band at the drive side.
+    d.excitation_positions = vec![WIDTH / 2.0, 0.85 * WIDTH];
+    d.excitation_widths = vec![0.0, 1.0];
+    (c.time.substeps, c.time.stepper) = (4, "rk4".into());
+    let sim = run(&c);
+    assert_eq!(sim.events.len(), 2, "{:?}", sim.events);
+    for (event, position) in sim.events.iter().zip(&sim.event_positions) {
+        assert!(event.min_delta < -5e-4, "{event:?}");
+        assert!(
+            (0.0..=WIDTH).contains(position),
+            "{event:?} at {position} m"
+        );
+    }
+    // The band's dip opens the line under the band, not where the first one did.
+    let second = sim.event_positions[1];
+    assert!((second - 0.85 * WIDTH).abs() <= 0.5, "{second} m");
+}
+
+/// The exact step holds an excitation linear over a sample: a rectangle switching inside
+/// one (300 N at 150 Hz, duty 0.37, the line closed throughout) was smeared over it, 3.4e-2
+/// of x_cw's range off a converged RK4 run (64 substeps, split at the switchings). RK4 takes
+/// the samples with a switching, the exact step the others (the rectangle's value constant
+/// over them): 1.5e-6, 1.9e-6, 9.8e-6 of x_cw's, delta's and f_nip's range.
+#[test]
+fn the_exact_step_leaves_a_sample_with_a_rectangle_switching_to_rk4() {
+    let excitation = r#"{"kind": "rectangle", "target": "contact_roll", "amplitude": 300.0,
+        "frequency": 150.0, "duty": 0.37, "start": 100.01004}"#;
+    let auto = run(&jumping_config(&[excitation]));
+    // 15 switchings from the start to the end, a sample each: the exact step takes the rest.
+    assert!(auto.exact.exact_samples >= auto.n_samples - 16);
+    let reference = jumping(excitation, 64);
+    for (name, limit) in [("x_cw", 1e-5), ("delta", 1e-5), ("f_nip", 5e-5)] {
+        let error = deviation(&auto, &reference, name);
+        assert!(
+            error <= limit,
+            "{name} deviates by {error:.1e} of its range"
         );
     }
 }

@@ -14,7 +14,8 @@
 //!
 //! Per sample: the exact transition while the whole line is surely closed
 //! (`closed_step`; with `time.stepper = "auto"`), else RK4 substeps with the crossings of the smallest gap through
-//! −BOUNCE_TOLERANCE located between the substep ends (linear interpolation).
+//! −BOUNCE_TOLERANCE located between the substep ends (linear interpolation); a substep in
+//! which an excitation's value jumps is split there (`rk4_sample`).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -30,8 +31,8 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::recorder::{Recorder, COLUMNS};
 use crate::simulation::{
-    drive_params, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints, Stats,
-    BOUNCE_TOLERANCE,
+    drive_params, jump_margin, run_to_end, schedule_sample, BounceEvent, SampleStepped, SetPoints,
+    Stats, BOUNCE_TOLERANCE,
 };
 use crate::stepper::substep_spans;
 
@@ -414,6 +415,8 @@ impl DistributedSimulation {
             }
         } else if self.stats.first_touch.is_some() && self.open_event.is_none() {
             self.open_event = Some(BounceEvent::opening(time));
+            // Not the last bounce's: `piece_end` sets it from the deepest gap on.
+            self.open_event_position = f64::NAN;
         }
     }
 
@@ -439,11 +442,14 @@ impl DistributedSimulation {
         }
     }
 
-    fn rk4(&mut self, t: f64, h: f64) {
+    /// One RK4 step of the plant from t over h, its first stage evaluated at `t_first`: t,
+    /// or just past a jump that t lies just before (`simulation::jump_margin`), so that every stage sees
+    /// the value after it.
+    fn rk4(&mut self, t: f64, h: f64, t_first: f64) {
         let n = self.state.len();
         let [k1, k2, k3, k4] = &mut self.k;
         let p = &self.plant;
-        p.rhs(t, &self.state, k1, &mut self.scratch, &mut self.force);
+        p.rhs(t_first, &self.state, k1, &mut self.scratch, &mut self.force);
         for i in 0..n {
             self.tmp[i] = self.state[i] + 0.5 * h * k1[i];
         }
@@ -470,6 +476,66 @@ impl DistributedSimulation {
         p.rhs(t + h, &self.tmp, k4, &mut self.scratch, &mut self.force);
         for i in 0..n {
             self.state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+
+    /// The plant over the sample by RK4 substeps. A jump of an excitation's value inside a
+    /// substep (`Plant::jump_within`: a step's start or stop, a pulse's end, a rectangle's
+    /// switching, a sine starting at a non-zero value) splits it there, as the lumped
+    /// `Simulation::rk4_sample` does: RK4 goes up to `jump_margin` before the jump with the
+    /// value before, and on from there with its first stage evaluated `jump_margin` past the
+    /// jump, so that no stage straddles it (integrated across, a substep is first order in
+    /// the jump) and the pieces cover the substep exactly. The line is taken at each piece's
+    /// end and just past each jump: a jump of the surface that carries the smallest gap
+    /// across the contact level is a crossing at the jump.
+    fn rk4_sample(&mut self, t_start: f64, t_next: f64) {
+        let h = self.sample_time / self.substeps as f64;
+        for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
+            // Jumps are searched in (from, t_end], the step goes on from t (its first stage
+            // at t_first).
+            let (mut t, mut from, mut t_first) = (t, t, t);
+            while let Some(jump) = self.plant.jump_within(from, t_end) {
+                let margin = jump_margin(jump, self.sample_time);
+                let before = jump - margin;
+                if before > t {
+                    self.rk4(t, before - t, t_first);
+                    let line = self.line(before);
+                    self.piece_end(t, before, line);
+                    t = before;
+                }
+                t_first = jump + margin;
+                let line = self.line(t_first);
+                self.piece_end(jump, jump, line);
+                from = jump;
+            }
+            self.rk4(t, t_end - t, t_first);
+            let line = self.line(t_end);
+            self.piece_end(t, t_end, line);
+        }
+    }
+
+    /// The line at the end `t_end` of a piece of RK4 from t (t = t_end: just past a jump
+    /// there): a crossing of the smallest gap through −BOUNCE_TOLERANCE since the last one
+    /// located linearly in between, the smallest gap tracked.
+    fn piece_end(&mut self, t: f64, t_end: f64, line: [f64; 4]) {
+        let g = line[0];
+        let level = -BOUNCE_TOLERANCE;
+        let (a, b) = (self.delta - level, g - level);
+        if (a >= 0.0) != (b >= 0.0) {
+            // Linear between the piece's ends: where the smallest gap crosses.
+            let time = t + (t_end - t) * (a / (a - b)).clamp(0.0, 1.0);
+            self.track_delta(level);
+            self.on_crossing(time, b >= 0.0);
+        }
+        // The open bounce's deepest gap so far and where it is (the piece it opened in
+        // too: a bounce deepest there has that position).
+        if self.open_event.is_some_and(|ev| g < ev.min_delta) {
+            self.open_event_position = line[3];
+        }
+        self.delta = g;
+        self.track_delta(g);
+        if self.stats.first_touch.is_none() && g > BOUNCE_TOLERANCE {
+            self.stats.first_touch = Some(t_end);
         }
     }
 
@@ -566,28 +632,7 @@ impl DistributedSimulation {
             self.line_now = Some(line);
             self.track_delta(self.delta);
         } else {
-            let h = self.sample_time / self.substeps as f64;
-            for (t, t_end) in substep_spans(t_start, t_next, h, self.substeps) {
-                self.rk4(t, t_end - t);
-                let line = self.line(t_end);
-                let g = line[0];
-                if self.open_event.is_some_and(|ev| g < ev.min_delta) {
-                    self.open_event_position = line[3];
-                }
-                let level = -BOUNCE_TOLERANCE;
-                let (a, b) = (self.delta - level, g - level);
-                if (a >= 0.0) != (b >= 0.0) {
-                    // Linear between the substep ends: where the smallest gap crosses.
-                    let time = t + (t_end - t) * (a / (a - b)).clamp(0.0, 1.0);
-                    self.track_delta(level);
-                    self.on_crossing(time, b >= 0.0);
-                }
-                self.delta = g;
-                self.track_delta(g);
-                if self.stats.first_touch.is_none() && g > BOUNCE_TOLERANCE {
-                    self.stats.first_touch = Some(t_end);
-                }
-            }
+            self.rk4_sample(t_start, t_next);
             self.line_now = None;
         }
         self.sample += 1;
@@ -737,5 +782,43 @@ impl SampleStepped for DistributedSimulation {
     }
     fn finish(&mut self) {
         DistributedSimulation::finish(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::distributed::dynamics_tests::rolls;
+    use crate::distributed::tests::config;
+
+    /// A bounce's position is where along the width its gap was deepest, also when that is at
+    /// the end of the piece of RK4 it opened in (the line then read only deeper gaps after
+    /// the opening: none, NaN, or the last bounce's position). The line's ends as
+    /// `piece_end` reads them: (smallest gap m, …, its position m).
+    #[test]
+    fn a_bounce_deepest_where_it_opens_has_the_position_of_that_gap() {
+        let c = config(&rolls(1.0, r#", "nodes": 11"#));
+        let mut sim = DistributedSimulation::new(&c).unwrap();
+        // Touching; a bounce deepest after it opened (at 3 m); one deepest where it opened
+        // (at 7 m); one deepest where it opened (at 1 m) after a bounce elsewhere.
+        let pieces = [
+            (1e-4, 5.0),
+            (-1e-3, 2.0),
+            (-2e-3, 3.0),
+            (1e-4, 5.0),
+            (-2e-3, 7.0),
+            (-1e-3, 8.0),
+            (1e-4, 5.0),
+            (-3e-3, 1.0),
+            (1e-4, 5.0),
+        ];
+        for (i, (gap, position)) in pieces.into_iter().enumerate() {
+            let t = 100.0 + i as f64 * 1e-5;
+            sim.piece_end(t, t + 1e-5, [gap, 0.0, 0.0, position]);
+        }
+        assert_eq!(sim.events.len(), 3, "{:?}", sim.events);
+        assert_eq!(sim.event_positions, vec![3.0, 7.0, 1.0]);
+        let depths: Vec<f64> = sim.events.iter().map(|e| e.min_delta).collect();
+        assert_eq!(depths, vec![-2e-3, -2e-3, -3e-3]);
     }
 }

@@ -107,8 +107,14 @@ pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 pub const CLAMPED_TOLERANCE: f64 = 1e-2;
 
 /// Samples the steady loop steps at once while the nip surely stays closed
-/// (`ExactStepper::step_block`).
+/// (`ExactStepper::step_block`). Blocks start at multiples of it (of the run's sample count),
+/// so a run stepped in chunks of whole blocks gives the bits of one stepped at once.
 pub(crate) const BLOCK: usize = 4;
+
+/// `samples` rounded up to whole blocks (a chunk a run is stepped in: `BLOCK`).
+pub(crate) fn whole_blocks(samples: u64) -> u64 {
+    samples.div_ceil(BLOCK as u64) * BLOCK as u64
+}
 
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
@@ -478,7 +484,9 @@ fn fused_product<const AVX: bool, const N: usize>(
 /// The correction inputs' columns of a step's Φ.
 #[inline(always)]
 fn correction_columns(m: &Step) -> &[Column; N_CORRECTION] {
-    m.columns[C_NIP..].first_chunk().expect("6 columns")
+    m.columns[C_NIP..]
+        .first_chunk()
+        .expect("the correction columns")
 }
 
 /// Rows 0..4 (x_w, x_cw, x_s, x_p) of `state_product(columns, z)`: the same operations per
@@ -699,15 +707,12 @@ pub struct ExactStepper {
     pub block_samples: u64,
 }
 
-/// `ExactStepper::block`: its z, the roll growth z is shifted by, the mechanical states at
-/// its end with the first sample's command held throughout, and x_w, x_cw, x_s, x_p at the
-/// samples inside it (the same held command).
+/// `ExactStepper::block`: its z at the block's first sample (the corrections made) and the
+/// roll growth z is shifted by.
 #[derive(Clone, Copy, Debug)]
 struct Pending {
     z: Row,
     growth: f64,
-    end: [f64; 8],
-    inside: [[f64; 4]; BLOCK - 1],
 }
 
 /// What a sample inside a block reads (`ExactStepper::block_sample`): the drive's position
@@ -868,8 +873,6 @@ impl ExactStepper {
             block: Pending {
                 z: Row([0.0; NC]),
                 growth: 0.0,
-                end: [0.0; 8],
-                inside: [[0.0; 4]; BLOCK - 1],
             },
             block_samples: 0,
         }
@@ -1685,14 +1688,16 @@ impl ExactStepper {
     /// the step Δ_j of the command sum at sample j (from sample j − 1's) adds Φ over the
     /// samples after it times the command's unit column (`commit_block`).
     ///
-    /// The bound is the single step's coarse one over the block with its remainder row, the
-    /// margin widened by the command changes' share: g and g' do not depend on the command
+    /// The bound is the single step's coarse one over the block with its remainder row, its
+    /// slack left for the command steps inside: g and g' do not depend on the command
     /// directly, so |g(s)| of a unit command held from the zero state is at most the
-    /// remainder row's command entry over s, and Σ_j of those times `command_change`, the
-    /// largest change of the command sum the caller allows (it checks each). The parameter
-    /// correction is the single step's, its parabola over the block, at `parameters` (the
-    /// mean of the samples' own: a single step holds each sample's).
-    /// False (nothing stepped; the classification and the matrices may have been refreshed):
+    /// remainder row's command entry over s, and the BLOCK − 1 steps Δ_j together at most
+    /// (BLOCK − 1) times that entry over the block times the largest |Δ_j|. Returns that
+    /// largest step the slack allows (N; the caller checks each step against it and ends the
+    /// block before one beyond it). The parameter correction is cubic over the block, its
+    /// parameters a line in time (`block_correction`, at `parameters`: the mean of the
+    /// samples' own; a single step holds each sample's).
+    /// None (nothing stepped; the classification and the matrices may have been refreshed):
     /// single steps take the samples.
     #[inline(always)]
     pub(crate) fn step_block<const AVX: bool, const COLUMNS: usize>(
@@ -1701,14 +1706,13 @@ impl ExactStepper {
         instants: &[f64; BLOCK + 1],
         y: &State,
         settled: bool,
-        command_change: f64,
         parameters: &BlockParameters,
-    ) -> bool {
+    ) -> Option<f64> {
         debug_assert_eq!(self.columns, COLUMNS);
         let (t, t_end) = (instants[0], instants[BLOCK]);
         // A span boundary inside the block: single steps classify it.
         if !(t >= self.form_from && t_end <= self.form_until && self.form_exact) {
-            return false;
+            return None;
         }
         let Some(AtSample {
             mut z,
@@ -1718,11 +1722,11 @@ impl ExactStepper {
             mill_force,
         }) = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)
         else {
-            return false;
+            return None;
         };
         // Pressing at the instant (NaN: not).
         if !(delta > 0.0) {
-            return false;
+            return None;
         }
         let fresh = match &self.closed {
             Some(m) => Parameters::holds::<AVX>(&m.range, plant),
@@ -1732,18 +1736,13 @@ impl ExactStepper {
             self.refresh(plant, false, false);
         }
         let (Some(m), Some(whole)) = (self.closed.as_deref(), self.closed_over(BLOCK)) else {
-            return false;
+            return None;
         };
         let derivatives = m.derivatives.first_chunk::<COLUMNS>();
-        let columns = whole.columns.first_chunk::<COLUMNS>();
-        let (derivatives, columns) = (
-            derivatives.expect("COLUMNS ≤ NB"),
-            columns.expect("COLUMNS ≤ NB"),
-        );
+        let derivatives = derivatives.expect("COLUMNS ≤ NB");
         let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-        // δ'', δ''' only: the product for the block's end waits for `commit_block`, after the
-        // drives inside (it runs beside them).
-        let _ = columns;
+        // δ'', δ''' only (the same bits as `fused_product`'s): the products of the samples
+        // inside and of the end follow the drives (below).
         let (accel, jerk) = derivative_product(derivatives, base_z);
         let (k, b) = (parameters.nip_stiffness, parameters.nip_damping);
         let d = [delta, rate, accel, jerk];
@@ -1780,30 +1779,28 @@ impl ExactStepper {
             #[cfg(not(target_arch = "x86_64"))]
             remainder(&whole.tail, &z)
         };
-        // Σ_{n<BLOCK} of the remainder row's command entry over n samples, each at most the
-        // entry over the whole block (its terms grow with the span).
-        let command_share = (BLOCK - 1) as f64 * whole.tail[B_CMD] * command_change;
-        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * (tail + command_share);
+        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail;
         let (d, h) = ([delta, rate, accel, jerk], t_end - t);
-        let mut closed = true;
+        // Both signs compared (NaN fails: not above 0).
+        let (mut closed, mut slack) = (true, f64::INFINITY);
         for sign in [1.0, -1.0] {
             let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
-            closed &= g + (g_rate * h).min(0.0) > margin;
+            let above = g + (g_rate * h).min(0.0) - margin;
+            closed &= above > 0.0;
+            slack = slack.min(above);
         }
         if !closed {
-            return false;
+            return None;
         }
-        let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
-        let end = [0.0; 8];
-        let inside = [[0.0; 4]; BLOCK - 1];
-        let _ = values;
-        self.block = Pending {
-            z,
-            growth,
-            end,
-            inside,
-        };
-        true
+        // Twice the steps' share, as the remainder's: Σ_{n<BLOCK} of the remainder row's command
+        // entry over n samples, each at most the entry over the whole block (its terms grow
+        // with the span). No entry (the command cannot move g within a block): any step.
+        let largest_step = slack / (2.0 * (BLOCK - 1) as f64 * whole.tail[B_CMD]);
+        // The products for the samples inside and the end wait for `block_sample` and
+        // `commit_block`: next to the drives, which do not depend on them (their commands act
+        // a sample later), they run beside them.
+        self.block = Pending { z, growth };
+        Some(largest_step)
     }
 
     /// Sample j (1 ≤ j < `BLOCK`) inside the block `step_block` made, at its instant t: the
@@ -1824,7 +1821,9 @@ impl ExactStepper {
         {
             let Pending { z, growth, .. } = &self.block;
             let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-            let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
+            let values = z[C_NIP..]
+                .first_chunk::<N_CORRECTION>()
+                .expect("the correction inputs");
             let step = self.closed_over(j).expect("made with the block");
             let one = step.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
             let mut rows = [0.0; 8];
@@ -1936,7 +1935,9 @@ impl ExactStepper {
             }
             _ => fused_product::<AVX, NB>(columns, None, base_z).0,
         };
-        let values = z[C_NIP..].first_chunk::<N_CORRECTION>().expect("6 values");
+        let values = z[C_NIP..]
+            .first_chunk::<N_CORRECTION>()
+            .expect("the correction inputs");
         let correction = fused_product::<AVX, N_CORRECTION>(correction_columns(m), None, values).0;
         shifted::<AVX, true>(&base, Some(&correction), *growth, &mut next[..]);
         true
@@ -3093,9 +3094,104 @@ mod tests {
         assert_eq!(a.state, b.state);
     }
 
+    /// `c` run with the steady loop's blocks of samples (`step_block`) and with every sample
+    /// stepped on its own, in AVX or plain: `[blocks, single]`.
+    fn with_and_without_blocks(c: &Config, avx: bool) -> [Simulation; 2] {
+        [true, false].map(|blocks| {
+            let mut sim = Simulation::new(c).unwrap();
+            sim.exact.blocks = blocks;
+            sim.exact.avx &= avx;
+            sim.run(|_| true).unwrap();
+            sim
+        })
+    }
+
+    #[test]
+    fn blocks_of_samples_step_as_single_samples_within_round_off() {
+        // The growing roll pressed under the 10 Hz sine, every 40th sample recorded, an ideal
+        // encoder (with a real one a state differing at round-off can read one count
+        // differently: a transient, not the step's error). Most samples go in blocks; the
+        // recorded states stay within 1e-10 of their ranges of the single steps', in AVX and
+        // plain (the cubic correction over the block, module doc of `step_block`).
+        let mut c = config("auto", 4, false, 1000.0, r#", "record": {"every": 40}"#);
+        c.drive.encoder_resolution = 0.0;
+        for avx in [true, false] {
+            let [blocks, single] = with_and_without_blocks(&c, avx);
+            assert!(
+                blocks.exact.block_samples * BLOCK as u64 > blocks.n_samples / 2,
+                "{} blocks in {} samples",
+                blocks.exact.block_samples,
+                blocks.n_samples
+            );
+            assert_eq!(single.exact.block_samples, 0);
+            assert_eq!(blocks.exact.exact_samples, single.exact.exact_samples);
+            for name in [
+                "x_w", "x_cw", "x_s", "x_p", "v_cw", "delta", "f_nip", "f_mot",
+            ] {
+                let d = deviation(&blocks, &single, name);
+                assert!(d < 1e-10, "{name}: {d:e} of its range (AVX {avx})");
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_step_in_avx_as_in_plain_bit_for_bit() {
+        let c = config("auto", 4, false, 1000.0, r#", "record": {"every": 40}"#);
+        let [avx, _] = with_and_without_blocks(&c, true);
+        let [plain, _] = with_and_without_blocks(&c, false);
+        assert!(avx.exact.block_samples > 0);
+        assert_eq!(avx.exact.block_samples, plain.exact.block_samples);
+        assert_eq!(avx.state, plain.state);
+        assert_eq!(avx.recorder.data, plain.recorder.data);
+    }
+
+    #[test]
+    fn a_block_left_early_by_the_drive_steps_on_as_single_samples() {
+        // Set-point changes in the middle of the run: the drives leave their straight path
+        // (the ramp) inside blocks, which end there (the state at that sample), and single
+        // steps take the ramp; the run stays within 1e-10 of the single steps' throughout,
+        // with the same bounces (none) and the force set reached.
+        let mut c = config(
+            "auto",
+            4,
+            false,
+            1000.0,
+            r#", "record": {"every": 40},
+                 "schedule": [{"time": 3500.3001, "force_set": 3400.0},
+                              {"time": 3500.6137, "force_set": 2800.0}]"#,
+        );
+        c.drive.encoder_resolution = 0.0;
+        let [blocks, single] = with_and_without_blocks(&c, true);
+        assert!(blocks.exact.block_samples > 0);
+        for name in ["x_cw", "delta", "f_nip", "f_mot"] {
+            let d = deviation(&blocks, &single, name);
+            assert!(d < 1e-10, "{name}: {d:e} of its range");
+        }
+        assert_eq!(blocks.events, single.events);
+        let f_mot = column(&blocks, "f_mot");
+        assert!((f_mot.last().unwrap() - 2800.0).abs() < 100.0);
+    }
+
+    #[test]
+    fn a_bouncing_roll_stepped_in_blocks_keeps_the_bounces_of_single_samples() {
+        // The light roll bouncing ten times a second with the 1 µm encoder: blocks between
+        // the landings and the lift-offs (near a crossing the bound over a block fails and
+        // single steps take over), the same bounce events with times within one sample.
+        let mut c = bouncing("auto", 4, 2.0, true);
+        c.record.every = 40;
+        let [blocks, single] = with_and_without_blocks(&c, true);
+        assert!(blocks.exact.block_samples > 0);
+        assert!(single.events.len() >= 15, "{} bounces", single.events.len());
+        assert_eq!(blocks.events.len(), single.events.len());
+        let t = c.time.sample_time;
+        for (a, b) in blocks.events.iter().zip(&single.events) {
+            assert!((a.t_start - b.t_start).abs() < t && (a.t_end - b.t_end).abs() < t);
+        }
+    }
+
     /// The light roll early in the winding (100 s) pressing 3 kN under the 10 Hz sine of
-    /// 1000 N: the contact roll lifts off and lands again every period (as
-    /// /tmp/prof/bouncing.json), from `start` for `span` s; an ideal encoder unless `encoder`.
+    /// 1000 N: the contact roll lifts off and lands again every period (the bouncing phase of
+    /// the two-hour winding), for `span` s; an ideal encoder unless `encoder`.
     fn bouncing(stepper: &str, substeps: usize, span: f64, encoder: bool) -> Config {
         let mut c = config(stepper, substeps, false, 1000.0, "");
         c.time.start = 100.0;
@@ -3198,7 +3294,7 @@ mod tests {
 
     #[test]
     fn a_bouncing_roll_is_stepped_exactly_in_at_least_95_percent_of_the_samples() {
-        // As /tmp/prof/bouncing.json (the encoder quantising): 72 % before the open nip was
+        // As the winding's bouncing phase (the encoder quantising): 72 % before the open nip was
         // stepped exactly (the flights went to RK4), 98.3 % over its 30 s.
         let sim = run(&bouncing("auto", 4, 2.0, true));
         assert!(sim.events.len() >= 18, "{}", sim.events.len());

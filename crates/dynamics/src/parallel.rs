@@ -131,11 +131,16 @@ pub fn threads(c: &Config, available: usize) -> usize {
 
 /// The plan for `p` segments of a run of `n` samples with a warm-up of `w` samples,
 /// balanced so that every thread does the same number of samples, its warm-up included:
-/// L = (N + (P − 1)·W)/P, k_i = i·L − (i − 1)·W.
+/// L = (N + (P − 1)·W)/P, k_i = i·L − (i − 1)·W, each join down to a multiple of
+/// `exact::BLOCK` (the steady loop's blocks start there: a join refused leaves the
+/// sequential run's bits).
 pub fn balanced_plan(n: u64, w: u64, p: usize) -> Plan {
     let p = p as u64;
     let length = (n + (p - 1) * w) / p;
-    let joins: Vec<u64> = (1..p).map(|i| i * length - (i - 1) * w).collect();
+    let block = crate::exact::BLOCK as u64;
+    let joins: Vec<u64> = (1..p)
+        .map(|i| (i * length - (i - 1) * w) / block * block)
+        .collect();
     Plan {
         starts: joins.iter().map(|k| k - w).collect(),
         joins,
@@ -204,7 +209,8 @@ pub fn run_planned(
     let work: Vec<u64> = (0..p)
         .map(|i| ends[i] - if i == 0 { 0 } else { plan.starts[i - 1] })
         .collect();
-    let chunk = (work.iter().max().unwrap_or(&n) / 100).max(1);
+    // Whole blocks of samples, as `run_to_end`'s.
+    let chunk = crate::exact::whole_blocks((work.iter().max().unwrap_or(&n) / 100).max(1));
     let abort = AtomicBool::new(false);
     let done: Vec<AtomicU64> = (0..p).map(|_| AtomicU64::new(0)).collect();
     // A segment whose warm-up holds a schedule entry (or starts at one) is refused at once:
@@ -477,8 +483,10 @@ mod tests {
                         .iter()
                         .find(|e| e.t_start > 12.0)
                         .expect("bounces");
-                    // A sample instant inside the event.
-                    ((e.t_start + e.t_end) / 2.0 / 125e-6).round() * 125e-6
+                    // A sample instant inside the event, at a block's start (as the plan's
+                    // joins: `balanced_plan`).
+                    let block = (crate::exact::BLOCK as f64) * 125e-6;
+                    ((e.t_start + e.t_end) / 2.0 / block).round() * block
                 }
                 _ => 12.5,
             };

@@ -113,7 +113,8 @@ pub(crate) fn run_to_end(
     mut progress: impl FnMut(f64) -> bool,
 ) -> Result<(), CoreError> {
     let n_samples = sim.n_samples();
-    let chunk = (n_samples / 100).max(1);
+    // Whole blocks of samples: the same bits as one step to the end (`exact::BLOCK`).
+    let chunk = crate::exact::whole_blocks((n_samples / 100).max(1));
     while sim.sample() < n_samples {
         let until = (sim.sample() + chunk).min(n_samples);
         sim.step_samples(until - sim.sample())?;
@@ -266,6 +267,13 @@ pub struct Simulation {
     /// `restart_accounts` (N²): a split run's join needs it to know whether the estimate
     /// can reach the continuous limit after the join (`DriveController::join_difference`).
     pub(crate) thermal_ceiling: f64,
+    /// The first sample the steady loop tries a block of samples at again after one that
+    /// could not be taken (`BLOCK_BACKOFF`); part of the state, so that a run continued from
+    /// any sample steps as the whole one.
+    blocks_from: u64,
+    /// The sample whose refresh of the plant a block of samples ending there made already
+    /// (`Lumped::on_block_end`; u64::MAX: none).
+    refreshed_at: u64,
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
     /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
     refresh_changes_input: bool,
@@ -591,6 +599,8 @@ impl Simulation {
             limited_samples: 0,
             play_open_samples: 0,
             thermal_ceiling: 0.0,
+            blocks_from: 0,
+            refreshed_at: u64::MAX,
             refresh_changes_input,
             surface_excited,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
@@ -939,8 +949,9 @@ impl Simulation {
         record: bool,
         refreshed: bool,
     ) -> Result<(), CoreError> {
-        // (`refreshed`: `steady_samples` refreshed the plant at this sample already.)
-        if !refreshed {
+        // (`refreshed`: `steady_samples` refreshed the plant at this sample already, or a
+        // block of samples ended here: `refreshed_at`.)
+        if !refreshed && self.refreshed_at != self.sample {
             self.plant.on_sample(self.t, self.sample);
         }
         let count = self.drives.len();
@@ -1102,21 +1113,13 @@ impl Simulation {
         let t_last = (self.plant.t0 + last_sample * self.sample_time).max(t);
         let settled = self.plant.sines_settled_over(t, t_last);
         // Blocks of samples (`ExactStepper::step_block`): the closed nip stepped `BLOCK`
-        // samples at once, the drives read inside. On the straight path each drive's command
-        // is within its peak force, so their sum changes by at most 2·n·F_peak from the
-        // block's first sample to another (the bound's share, checked at each).
+        // samples at once, the drives read inside; a block ends before a command step larger
+        // than its bound's slack allows.
         let blocks = COLUMNS != 0 && self.exact.blocks && !span.ideal_current_loop;
-        let drives = self.drives.len() as f64;
-        let command_change = 2.0 * drives * self.drives[0].controller().params().peak_force;
-        // The plant refreshed at `sample` already (at a block's end).
-        let mut refreshed = false;
-        // The first sample a block is tried at again after one failed.
-        let mut blocks_from = 0;
         let result = loop {
-            if !refreshed {
+            if self.refreshed_at != sample {
                 self.plant.on_sample(t, sample);
             }
-            refreshed = false;
             let position = self.state[XS] - self.state[XP];
             let Some(command) = self.steady_drive(span, position, two, &mut thermal_ceiling) else {
                 break Ok(true);
@@ -1129,7 +1132,10 @@ impl Simulation {
                     self.state[F1 + 1] = command;
                 }
             }
-            if blocks && sample >= blocks_from && sample + BLOCK as u64 <= until {
+            // Blocks start at multiples of `BLOCK` samples (so that a run split at such joins
+            // steps as the whole one: `parallel::balanced_plan`).
+            let aligned = sample % BLOCK as u64 == 0;
+            if blocks && aligned && sample >= self.blocks_from && sample + BLOCK as u64 <= until {
                 // As `next_sample_instant`.
                 let instant = |n: u64| self.plant.t0 + n as i64 as f64 * self.sample_time;
                 let instants: [f64; BLOCK + 1] =
@@ -1144,14 +1150,10 @@ impl Simulation {
                     inverse_mill_roll_mass: mu,
                 };
                 let (plant, y) = (&self.plant, &self.state);
-                if self.exact.step_block::<AVX, COLUMNS>(
-                    plant,
-                    &instants,
-                    y,
-                    settled,
-                    command_change,
-                    &parameters,
-                ) {
+                if let Some(largest_step) =
+                    self.exact
+                        .step_block::<AVX, COLUMNS>(plant, &instants, y, settled, &parameters)
+                {
                     // The drives' commands and their sum's change at each sample (from the
                     // sample's before: the steps the superposition adds).
                     let mut commands = [self.plant.force_command; BLOCK];
@@ -1163,9 +1165,12 @@ impl Simulation {
                     // (Some(false): its command out of the bound's, its command held).
                     let (mut n, mut leave) = (BLOCK, None);
                     for j in 1..BLOCK {
-                        let inside = self
-                            .exact
-                            .block_sample::<AVX, COLUMNS>(&self.plant, j, instants[j], &changes);
+                        let inside = self.exact.block_sample::<AVX, COLUMNS>(
+                            &self.plant,
+                            j,
+                            instants[j],
+                            &changes,
+                        );
                         self.delta = inside.delta;
                         self.track_delta_with(true, inside.delta);
                         let position = inside.position;
@@ -1177,7 +1182,7 @@ impl Simulation {
                         commands[j] = self.plant.force_command;
                         let sum = commands[j][0] + commands[j][1];
                         (changes[j], sum_before) = (sum - sum_before, sum);
-                        if !(changes[j].abs() <= command_change) {
+                        if !(changes[j].abs() <= largest_step) {
                             (n, leave) = (j, Some(false));
                             break;
                         }
@@ -1205,12 +1210,14 @@ impl Simulation {
                             let none = ExcitationValues::default();
                             self.delta = self.plant.event(t, &self.state, &none);
                             self.track_delta_with(true, self.delta);
+                            // The next sample's refresh, the samples inside skipped; also
+                            // where the loop ends here (`refreshed_at`: the same bits
+                            // whether a loop ends at this sample or goes on).
+                            self.plant.on_block_end(t, sample);
+                            self.refreshed_at = sample;
                             if sample >= until {
                                 break Ok(false);
                             }
-                            // The next sample's refresh, the samples inside skipped.
-                            self.plant.on_block_end(t, sample);
-                            refreshed = true;
                             continue;
                         }
                         Some(off_path) => {
@@ -1225,7 +1232,7 @@ impl Simulation {
                 } else {
                     // Near a crossing the bound over a block fails sample after sample: single
                     // steps for a while (a failed block costs its products).
-                    blocks_from = sample + BLOCK_BACKOFF;
+                    self.blocks_from = sample + BLOCK_BACKOFF;
                 }
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
@@ -2138,6 +2145,8 @@ pub(crate) mod tests {
             let [steady, general] = [true, false].map(|on| {
                 let mut sim = Simulation::new(&c).unwrap();
                 sim.exact.steady_loop = on;
+                // Sample by sample (blocks of samples are another exact step: their own tests).
+                sim.exact.blocks = false;
                 sim.exact.avx &= avx;
                 sim.run(|_| true).unwrap();
                 sim

@@ -1424,10 +1424,7 @@ impl ExactStepper {
                 // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
                 // (a plant not refreshed at t: RK4 takes the sample).
                 None if settled => plant.excitations[o.excitation].settled_sine(),
-                None => match plant.excitations[o.excitation].sine_at_sample(t) {
-                    Some(sc) => sc,
-                    None => return None,
-                },
+                None => plant.excitations[o.excitation].sine_at_sample(t)?,
                 Some(_) => (z[B_OSC + 2 * i], z[B_OSC + 2 * i + 1]),
             };
             z[B_OSC + 2 * i] = s;
@@ -1714,18 +1711,15 @@ impl ExactStepper {
         if !(t >= self.form_from && t_end <= self.form_until && self.form_exact) {
             return None;
         }
-        let Some(AtSample {
+        let AtSample {
             mut z,
             growth,
             delta,
             rate,
             mill_force,
-        }) = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)
-        else {
-            return None;
-        };
+        } = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)?;
         // Pressing at the instant (NaN: not).
-        if !(delta > 0.0) {
+        if delta.is_nan() || delta <= 0.0 {
             return None;
         }
         let fresh = match &self.closed {
@@ -2181,6 +2175,7 @@ fn derivatives_at_sample(
 /// derivatives, from `d` = (δ, δ', δ'', δ''') of Φ's A at the sample instant; `law` the nip
 /// law at this sample ((C_CW, b_CW), or (2·C_CW, 0) clamped). Returns δ'' and δ''' at this
 /// sample's parameters (`derivatives_at_sample`).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn nip_correction(
     plant: &Lumped,
@@ -2266,6 +2261,7 @@ fn block_correction(
 /// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
 /// the sample instant, `forces` from `mill_roll_forces`, `nip` the nip force's derivatives
 /// 0..2 (0 while open), a_w = F_W/M_W. Products fused into their sums.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn mill_correction(
     plant: &Lumped,

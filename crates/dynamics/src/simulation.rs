@@ -1182,7 +1182,8 @@ impl Simulation {
                         commands[j] = self.plant.force_command;
                         let sum = commands[j][0] + commands[j][1];
                         (changes[j], sum_before) = (sum - sum_before, sum);
-                        if !(changes[j].abs() <= largest_step) {
+                        // (NaN: beyond.)
+                        if changes[j].is_nan() || changes[j].abs() > largest_step {
                             (n, leave) = (j, Some(false));
                             break;
                         }

@@ -74,12 +74,17 @@
 //! deflection C·δ = F and leaves 1.5e-8·ε of a sample's change for a relative parameter
 //! change ε ≤ 1 % (`PARAMETER_TOLERANCE` is 1e-3; the parabola's cubic rest; 1.4·ε² with Φ's derivatives of δ), 7.4e-9·ε in
 //! free flight (unit tests below; docs/benchmarks.md gives the error on the two-hour winding).
+//!
+//! Blocks of samples (`ExactStepper::step_block`, docs/design.md "Blocks of samples"): while
+//! the nip surely stays closed the steady loop steps `BLOCK` samples at once, the drive
+//! reading the positions inside from Φ over 1, 2, … samples, its commands added by
+//! superposition, the bound over the whole block with its slack left for the command steps,
+//! the parameter correction cubic over the block (its parameters a line in time).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
 
 use crate::config::{Config, ExcitationConfig, Target};
-
 use crate::expm::{
     exp_rows_spans, exp_rows_within, expm, nonzeros, row_times_sparse, Balanced, Matrix,
 };
@@ -701,8 +706,10 @@ pub struct ExactStepper {
     /// The closed nip's matrices over 2, 3, … `BLOCK` samples (made with `closed` while
     /// `blocks`).
     closed_spans: Option<Box<[Step; BLOCK - 1]>>,
-    /// The block in progress (`step_block` to `commit_block` or `block_state`).
-    block: Pending,
+    /// The block in progress (`step_block` to `commit_block` or `block_state`). Boxed: its
+    /// z is a 32-byte aligned `Row`, which a stepper held where the allocator aligns less (a
+    /// Python object: 16 bytes) must not hold inline.
+    block: Box<Pending>,
     /// Blocks taken (each `BLOCK` of `exact_samples`; statistics, tests).
     pub block_samples: u64,
 }
@@ -870,10 +877,10 @@ impl ExactStepper {
             clamped_samples: 0,
             blocks: true,
             closed_spans: None,
-            block: Pending {
+            block: Box::new(Pending {
                 z: Row([0.0; NC]),
                 growth: 0.0,
-            },
+            }),
             block_samples: 0,
         }
     }
@@ -1793,7 +1800,7 @@ impl ExactStepper {
         // The products for the samples inside and the end wait for `block_sample` and
         // `commit_block`: next to the drives, which do not depend on them (their commands act
         // a sample later), they run beside them.
-        self.block = Pending { z, growth };
+        *self.block = Pending { z, growth };
         Some(largest_step)
     }
 
@@ -1813,7 +1820,7 @@ impl ExactStepper {
         // to the drive before (it runs beside them).
         let mut x = [0.0; 8];
         {
-            let Pending { z, growth, .. } = &self.block;
+            let Pending { z, growth } = &*self.block;
             let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
             let values = z[C_NIP..]
                 .first_chunk::<N_CORRECTION>()
@@ -1917,7 +1924,7 @@ impl ExactStepper {
         let Some(m) = self.closed_over(n) else {
             return false;
         };
-        let Pending { z, growth, .. } = &self.block;
+        let Pending { z, growth } = &*self.block;
         // The base columns in use (the rest are 0 in z: they add nothing).
         let columns = m.columns.first_chunk::<NB>().expect("NB ≤ NC");
         let base_z = z.first_chunk::<NB>().expect("NB ≤ NC");
@@ -2878,6 +2885,42 @@ mod tests {
         );
         let jerk = dense(&accel, &a);
         (expm(&at), accel, jerk)
+    }
+
+    #[test]
+    fn the_block_transition_rows_equal_the_full_size_exponential_over_their_spans() {
+        // Φ over 2, 3 and 4 samples of the closed nip (`build_spans`, one Taylor series up to
+        // ρ ≈ 3.2 with the truncation guard for ρ ≥ K + 2) against the Padé exponential of
+        // the whole augmented matrix over n·T: each entry within 1e-13 of it (relative, or of
+        // its row's scale in the balanced units, as the single sample's test; the longer sum
+        // rounds e^ρ times more).
+        for start in [10.0, 1800.0, 3500.0, 7100.0] {
+            let (sim, stepper, nips) =
+                paper_nips_at(start, 125e-6, [300.0, 500.0, -200.0, 100.0, 2e-5]);
+            for p in nips.into_iter().filter(|p| !p.open) {
+                const N: usize = Z_PLAIN + 2;
+                let spans = stepper.build_spans_sized::<N>(&sim.plant, &p);
+                let a = stepper.system_matrix::<N>(&sim.plant, &p);
+                for (n, step) in spans.iter().enumerate() {
+                    let samples = (n + 2) as f64;
+                    let at = a.map(|row| row.map(|v| v * stepper.sample_time * samples));
+                    let phi = expm(&at);
+                    let d = Balanced::<N>::of(&nonzeros(&at)).d;
+                    let mut worst: f64 = 0.0;
+                    for j in 0..NC {
+                        let Some(zj) = z_index(j, N) else { continue };
+                        for i in 0..8 {
+                            let row_scale = (0..N)
+                                .map(|k| phi[i][k].abs() * d[k] / d[i])
+                                .fold(0.0, f64::max);
+                            let scale = phi[i][zj].abs().max(row_scale * d[i] / d[zj]);
+                            worst = worst.max((step.columns[j].0[i] - phi[i][zj]).abs() / scale);
+                        }
+                    }
+                    assert!(worst <= 1e-13, "t {start}, {samples} samples: {worst:e}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -74,13 +74,23 @@
 //! deflection C·δ = F and leaves 1.5e-8·ε of a sample's change for a relative parameter
 //! change ε ≤ 1 % (`PARAMETER_TOLERANCE` is 1e-3; the parabola's cubic rest; 1.4·ε² with Φ's derivatives of δ), 7.4e-9·ε in
 //! free flight (unit tests below; docs/benchmarks.md gives the error on the two-hour winding).
+//!
+//! Blocks of samples (`ExactStepper::step_block`, docs/design.md "Blocks of samples"): while
+//! the nip surely stays closed the steady loop steps `BLOCK` samples at once, the drive
+//! reading the positions inside from Φ over 1, 2, … samples, its commands added by
+//! superposition, the bound over the whole block with its slack left for the command steps,
+//! the parameter correction cubic over the block (its parameters a line in time).
 
 // Index loops read as the matrix equations they implement.
 #![allow(clippy::needless_range_loop)]
 
 use crate::config::{Config, ExcitationConfig, Target};
-use crate::expm::{exp_rows, expm, nonzeros, row_times_sparse, Balanced, Matrix};
-use crate::lumped::{Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW};
+use crate::expm::{
+    exp_rows_spans, exp_rows_within, expm, nonzeros, row_times_sparse, Balanced, Matrix,
+};
+use crate::lumped::{
+    ExcitationValues, Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW,
+};
 use crate::simulation::{within_bounds_of, BOUNCE_TOLERANCE};
 
 /// Sine components (a sine or one term of a multisine) the exact stepper carries.
@@ -101,6 +111,16 @@ pub const PARAMETER_TOLERANCE: f64 = 1e-3;
 /// (19 times in 30 s of bouncing, each as dear as 40 RK4 samples: what they save).
 pub const CLAMPED_TOLERANCE: f64 = 1e-2;
 
+/// Samples the steady loop steps at once while the nip surely stays closed
+/// (`ExactStepper::step_block`). Blocks start at multiples of it (of the run's sample count),
+/// so a run stepped in chunks of whole blocks gives the bits of one stepped at once.
+pub(crate) const BLOCK: usize = 4;
+
+/// `samples` rounded up to whole blocks (a chunk a run is stepped in: `BLOCK`).
+pub(crate) fn whole_blocks(samples: u64) -> u64 {
+    samples.div_ceil(BLOCK as u64) * BLOCK as u64
+}
+
 const NZ: usize = Z_PLAIN + 2 * MAX_OSCILLATORS;
 const Z_F: usize = 8;
 const Z_CMD: usize = 9;
@@ -110,11 +130,11 @@ const Z_RHO: usize = 11;
 /// sample): the change of the nip force (N) and of the mill-roll acceleration (m/s²) the
 /// parameter change since Φ causes.
 const Z_NIP: usize = 12;
-const Z_MILL: usize = 15;
-const Z_OSC: usize = 18;
+const Z_MILL: usize = 16;
+const Z_OSC: usize = 20;
 /// z is 19 + 2 per oscillator entries (at most `NZ`), the last a held 1 carrying the step
 /// excitations active over the sample (constant forces, a constant surface offset).
-const Z_PLAIN: usize = 19;
+const Z_PLAIN: usize = 21;
 
 /// The compact state multiplied per sample: z without ρ (0 at a sample instant), reordered so
 /// that what is known at the sample instant comes first (the base: the 8 mechanical states,
@@ -131,8 +151,8 @@ const NB: usize = B_OSC + 2 * MAX_OSCILLATORS;
 /// The base columns of a plant with one oscillator (a sine, the paper's excitation).
 pub(crate) const ONE_OSCILLATOR: usize = B_OSC + 2;
 const C_NIP: usize = NB;
-const C_MILL: usize = NB + 3;
-const N_CORRECTION: usize = 6;
+const C_MILL: usize = NB + 4;
+const N_CORRECTION: usize = 8;
 const NC: usize = (NB + N_CORRECTION).div_ceil(4) * 4;
 const _: () = assert!(NB.is_multiple_of(4) && NB == 20);
 
@@ -144,7 +164,7 @@ fn z_index(j: usize, n: usize) -> Option<usize> {
         // The oscillators z holds (before its held 1).
         B_OSC..NB => Some(Z_OSC + j - B_OSC).filter(|&k| k < n - 1),
         C_NIP..C_MILL => Some(Z_NIP + j - C_NIP),
-        _ if j < C_MILL + 3 => Some(Z_MILL + j - C_MILL),
+        _ if j < C_MILL + 4 => Some(Z_MILL + j - C_MILL),
         _ => None,
     }
 }
@@ -336,6 +356,8 @@ struct Step {
     rate_after_parabola: Row,
     /// 1/M_W at `parameters` (no division per sample).
     inverse_mill_roll_mass: f64,
+    /// δ'''' over the base columns (the cubic correction of a block, `step_block`).
+    snap: Row,
 }
 
 /// Σ_j columns[j]·z[j] in four independent partial sums (column j into sum j mod 4), added
@@ -464,6 +486,54 @@ fn fused_product<const AVX: bool, const N: usize>(
     (state_product(columns, z), pair)
 }
 
+/// The correction inputs' columns of a step's Φ.
+#[inline(always)]
+fn correction_columns(m: &Step) -> &[Column; N_CORRECTION] {
+    m.columns[C_NIP..]
+        .first_chunk()
+        .expect("the correction columns")
+}
+
+/// Rows 0..4 (x_w, x_cw, x_s, x_p) of `state_product(columns, z)`: the same operations per
+/// element in the same order as `fused_product`'s, the same bits (a pair's middle,
+/// `ExactStepper::step_pair`).
+#[inline(always)]
+fn position_rows<const AVX: bool, const N: usize>(columns: &[Column; N], z: &[f64; N]) -> [f64; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        use core::arch::x86_64::*;
+        // SAFETY: AVX only if the CPU has AVX, AVX2 and FMA (`ExactStepper::step`); aligned
+        // loads of a column's first four rows.
+        unsafe {
+            let mut s = [_mm256_setzero_pd(); 4];
+            for j in 0..N {
+                let zj = core::ptr::read_volatile(&z[j]);
+                let (c, v) = (_mm256_load_pd(columns[j].0.as_ptr()), _mm256_set1_pd(zj));
+                s[j % 4] = if j < 4 {
+                    _mm256_mul_pd(c, v)
+                } else {
+                    _mm256_fmadd_pd(c, v, s[j % 4])
+                };
+            }
+            let sum = _mm256_add_pd(_mm256_add_pd(s[0], s[1]), _mm256_add_pd(s[2], s[3]));
+            let mut out = [0.0; 4];
+            _mm256_storeu_pd(out.as_mut_ptr(), sum);
+            return out;
+        }
+    }
+    let mut s = [[0.0; 4]; 4];
+    for (j, (c, v)) in columns.iter().zip(z).enumerate() {
+        for i in 0..4 {
+            s[j % 4][i] = if j < 4 {
+                c.0[i] * v
+            } else {
+                c.0[i].mul_add(*v, s[j % 4][i])
+            };
+        }
+    }
+    core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
+}
+
 /// v = a (+ b) ∓ the roll growth on x_cw and x_s: `z` from the state (`ADD` false: a − shift,
 /// shift = growth on XCW and XS, else 0) and the state back from z's products (`ADD` true:
 /// (a + b) + shift). In AVX, loads and stores go by aligned pairs, the pairs the state is
@@ -521,6 +591,15 @@ fn shifted<const AVX: bool, const ADD: bool>(
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 struct Row([f64; NC]);
+
+/// What `ExactStepper::at_sample` makes of the state at a sample instant.
+struct AtSample {
+    z: Row,
+    growth: f64,
+    delta: f64,
+    rate: f64,
+    mill_force: [f64; 4],
+}
 
 impl core::ops::Deref for Row {
     type Target = [f64; NC];
@@ -621,6 +700,43 @@ pub struct ExactStepper {
     /// statistics, tests).
     pub clamped_samples: u64,
     pub open_refreshes: u64,
+    /// The steady loop may step the closed nip `BLOCK` samples at once (`step_block`; tests
+    /// turn it off to compare with single samples).
+    pub blocks: bool,
+    /// The closed nip's matrices over 2, 3, … `BLOCK` samples (made with `closed` while
+    /// `blocks`).
+    closed_spans: Option<Box<[Step; BLOCK - 1]>>,
+    /// The block in progress (`step_block` to `commit_block` or `block_state`). Boxed: its
+    /// z is a 32-byte aligned `Row`, which a stepper held where the allocator aligns less (a
+    /// Python object: 16 bytes) must not hold inline.
+    block: Box<Pending>,
+    /// Blocks taken (each `BLOCK` of `exact_samples`; statistics, tests).
+    pub block_samples: u64,
+}
+
+/// `ExactStepper::block`: its z at the block's first sample (the corrections made) and the
+/// roll growth z is shifted by.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    z: Row,
+    growth: f64,
+}
+
+/// What a sample inside a block reads (`ExactStepper::block_sample`): the drive's position
+/// reading x_s − x_p (m) and δ (m) at its instant.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BlockSample {
+    pub position: f64,
+    pub delta: f64,
+}
+
+/// The nip's parameters a block is corrected to (`ExactStepper::step_block`): C_CW (N/m),
+/// b_CW (N·s/m) and 1/M_W (1/kg), the mean of the block's samples' (`Lumped::block_parameters`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BlockParameters {
+    pub nip_stiffness: f64,
+    pub nip_damping: f64,
+    pub inverse_mill_roll_mass: f64,
 }
 
 fn has_avx() -> bool {
@@ -759,6 +875,13 @@ impl ExactStepper {
             refreshes: 0,
             open_refreshes: 0,
             clamped_samples: 0,
+            blocks: true,
+            closed_spans: None,
+            block: Box::new(Pending {
+                z: Row([0.0; NC]),
+                growth: 0.0,
+            }),
+            block_samples: 0,
         }
     }
 
@@ -838,6 +961,7 @@ impl ExactStepper {
         for chain in [Z_NIP, Z_MILL] {
             a[chain][chain + 1] = 1.0;
             a[chain + 1][chain + 2] = 1.0;
+            a[chain + 2][chain + 3] = 1.0;
         }
         a
     }
@@ -846,20 +970,78 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
+        self.build_over(plant, p, self.sample_time, true)
+    }
+
+    /// `build` for a step of `span` seconds (a sample, or several for `step_block`); without
+    /// `tails` the bound rows are infinite (Φ's rows only: the samples inside a block).
+    #[cold]
+    #[inline(never)]
+    fn build_over(&self, plant: &Lumped, p: &Parameters, span: f64, tails: bool) -> Step {
         // z as long as the oscillators need: the unused oscillator rows and columns are zero,
         // so a longer z gives the same bits (test).
         match self.oscillators.len() {
-            0 => self.build_sized::<Z_PLAIN>(plant, p),
-            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p),
-            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p),
-            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p),
-            _ => self.build_sized::<NZ>(plant, p),
+            0 => self.build_sized::<Z_PLAIN>(plant, p, span, tails),
+            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p, span, tails),
+            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p, span, tails),
+            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p, span, tails),
+            _ => self.build_sized::<NZ>(plant, p, span, tails),
         }
     }
 
     /// `build` with z of N entries (19 + 2 per oscillator at least).
-    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
+    fn build_sized<const N: usize>(
+        &self,
+        plant: &Lumped,
+        p: &Parameters,
+        span: f64,
+        tails: bool,
+    ) -> Step {
+        self.build_sized_from::<N>(plant, p, span, tails, None)
+    }
+
+    /// Φ over 2, 3, … `BLOCK` samples (`step_block`) from one Taylor series of A·T
+    /// (`expm::exp_rows_spans`), the bound rows over the whole block only.
+    fn build_spans(&self, plant: &Lumped, p: &Parameters) -> [Step; BLOCK - 1] {
+        match self.oscillators.len() {
+            0 => self.build_spans_sized::<Z_PLAIN>(plant, p),
+            1 => self.build_spans_sized::<{ Z_PLAIN + 2 }>(plant, p),
+            2 => self.build_spans_sized::<{ Z_PLAIN + 4 }>(plant, p),
+            3 => self.build_spans_sized::<{ Z_PLAIN + 6 }>(plant, p),
+            _ => self.build_spans_sized::<NZ>(plant, p),
+        }
+    }
+
+    fn build_spans_sized<const N: usize>(
+        &self,
+        plant: &Lumped,
+        p: &Parameters,
+    ) -> [Step; BLOCK - 1] {
         let t = self.sample_time;
+        let a = self.system_matrix::<N>(plant, p);
+        let at_entries: Vec<_> = nonzeros(&a)
+            .iter()
+            .map(|&(i, j, v)| (i, j, v * t))
+            .collect();
+        let balanced = Balanced::<N>::of(&at_entries);
+        let spans: [f64; BLOCK - 1] = core::array::from_fn(|n| (n + 2) as f64);
+        let phis = exp_rows_spans::<N, 8, { BLOCK - 1 }>(&balanced, &spans, 4.5);
+        core::array::from_fn(|n| {
+            let phi = phis.as_ref().map(|phis| phis[n]);
+            self.build_sized_from::<N>(plant, p, spans[n] * t, n + 2 == BLOCK, phi)
+        })
+    }
+
+    /// `build_sized` with Φ's 8 rows given (`build_spans`) or computed here (None).
+    fn build_sized_from<const N: usize>(
+        &self,
+        plant: &Lumped,
+        p: &Parameters,
+        span: f64,
+        tails: bool,
+        rows: Option<[[f64; N]; 8]>,
+    ) -> Step {
+        let t = span;
         let a = self.system_matrix::<N>(plant, p);
         // A and A·T over their nonzero entries (A is mostly zero: the held inputs).
         let a_entries = nonzeros(&a);
@@ -868,10 +1050,14 @@ impl ExactStepper {
         // A·T over its entries, or Padé on the whole matrix if A·T's balanced norm is too
         // large for the series (`expm::exp_rows`).
         let balanced = Balanced::<N>::of(&at_entries);
-        let phi: [[f64; N]; 8] = exp_rows(&balanced).unwrap_or_else(|| {
-            let full = expm(&a.map(|row| row.map(|v| v * t)));
-            core::array::from_fn(|i| full[i])
-        });
+        // Over a block of samples the series goes further before Padé (`exp_rows_within`).
+        let theta = if span > self.sample_time { 4.5 } else { 1.0 };
+        let phi: [[f64; N]; 8] = rows
+            .or_else(|| exp_rows_within(&balanced, theta))
+            .unwrap_or_else(|| {
+                let full = expm(&a.map(|row| row.map(|v| v * t)));
+                core::array::from_fn(|i| full[i])
+            });
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),
@@ -882,6 +1068,7 @@ impl ExactStepper {
             tail_after_parabola: Row([0.0; NC]),
             rate_after_parabola: Row([0.0; NC]),
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
+            snap: Row([0.0; NC]),
         };
         for j in 0..NC {
             if let Some(zj) = z_index(j, N) {
@@ -893,15 +1080,27 @@ impl ExactStepper {
         let delta_row = self.delta_row::<N>(&p.constants);
         let accel = row_times_sparse(&row_times_sparse(&delta_row, &a_entries), &a_entries);
         let jerk = row_times_sparse(&accel, &a_entries);
+        let snap = row_times_sparse(&jerk, &a_entries);
         // Over the base only: the correction inputs are left out of δ'', δ''' (module doc).
         for j in 0..NB {
             if let Some(zj) = z_index(j, N) {
                 step.derivatives[j].0 = [accel[zj], jerk[zj]];
+                step.snap[j] = snap[zj];
             }
         }
         for (i, pair) in step.correction_derivatives.iter_mut().enumerate() {
             let zj = z_index(C_NIP + i, N).expect("a correction input");
             pair.0 = [accel[zj], jerk[zj]];
+        }
+        if !tails {
+            for row in [
+                &mut step.tail,
+                &mut step.tail_after_parabola,
+                &mut step.rate_after_parabola,
+            ] {
+                row.0 = [f64::INFINITY; NC];
+            }
+            return step;
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T, and the same from n = 3 (the rest after the
@@ -1035,6 +1234,13 @@ impl ExactStepper {
         for o in &mut self.oscillators {
             o.acting = t >= o.start && t < o.stop;
         }
+        if self
+            .closed_spans
+            .as_ref()
+            .is_some_and(|m| m[0].parameters.constants != constants)
+        {
+            self.closed_spans = None;
+        }
         for step in [&mut self.closed, &mut self.open, &mut self.clamped] {
             if step
                 .as_ref()
@@ -1124,6 +1330,11 @@ impl ExactStepper {
         if clamped {
             step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
         }
+        if !open && !clamped && self.blocks {
+            // Φ over 2, 3, … samples; the bound rows only over the whole block.
+            let spans = self.build_spans(plant, &now);
+            self.closed_spans = Some(Box::new(spans));
+        }
         *self.matrices_mut(open, clamped) = Some(Box::new(step));
         self.refreshes += 1;
         self.open_refreshes += open as u64;
@@ -1183,6 +1394,73 @@ impl ExactStepper {
         self.step_bounded::<true, COLUMNS, MODE>(plant, t, t_next, y, settled)
     }
 
+    /// z at sample instant t from the state `y` (the base columns; the corrections 0), the
+    /// roll growth G it is shifted by, δ and δ' there and the mill roll's excitation force
+    /// with its first two derivatives; None if a sine is not refreshed at t (RK4 takes it).
+    #[inline(always)]
+    fn at_sample<const AVX: bool, const COLUMNS: usize>(
+        &self,
+        plant: &Lumped,
+        t: f64,
+        y: &State,
+        settled: bool,
+    ) -> Option<AtSample> {
+        let constants = &self.constants;
+        let growth = plant.radius_sample - plant.radius0;
+        let mut z = Row([0.0; NC]);
+        shifted::<AVX, false>(&y[..8], None, growth, &mut z[..]);
+        z[B_F] = y[F1] + y[F1 + 1];
+        z[B_CMD] = plant.force_command[0] + plant.force_command[1];
+        z[B_RATE] = plant.radius_rate_sample;
+        let (mut surface, mut surface_rate) = (constants[4], 0.0);
+        let mut mill_force = [constants[0], 0.0, 0.0, 0.0];
+        if self.steps {
+            z[B_ONE] = 1.0;
+        }
+        // As many oscillators as the base columns hold (`new`): a loop of a fixed length.
+        let oscillators = &self.oscillators[..(COLUMNS - B_OSC) / 2];
+        if self.multisine {
+            multisine_terms(oscillators, t, &mut z);
+        }
+        for i in 0..oscillators.len() {
+            let o = &oscillators[i];
+            if !o.acting {
+                continue;
+            }
+            let (s, c) = match o.term {
+                // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
+                // (a plant not refreshed at t: RK4 takes the sample).
+                None if settled => plant.excitations[o.excitation].settled_sine(),
+                None => plant.excitations[o.excitation].sine_at_sample(t)?,
+                Some(_) => (z[B_OSC + 2 * i], z[B_OSC + 2 * i + 1]),
+            };
+            z[B_OSC + 2 * i] = s;
+            z[B_OSC + 2 * i + 1] = c;
+            match o.target {
+                Target::Surface => {
+                    surface += s;
+                    surface_rate += o.omega * c;
+                }
+                Target::MillRoll => {
+                    mill_force[0] += s;
+                    mill_force[1] += o.omega * c;
+                    mill_force[2] -= o.omega * o.omega * s;
+                    mill_force[3] -= o.omega * o.omega * o.omega * c;
+                }
+                _ => {}
+            }
+        }
+        let delta = surface + z[XW] - z[XCW];
+        let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
+        Some(AtSample {
+            z,
+            growth,
+            delta,
+            rate,
+            mill_force,
+        })
+    }
+
     /// `step_sized` in `MODE` (`HOT`: the coarse bound, samples it fails near a crossing or
     /// with the nip released handed to `step_again`).
     #[inline(always)]
@@ -1201,55 +1479,16 @@ impl ExactStepper {
         if !self.form_exact {
             return false;
         }
-        let constants = &self.constants;
-        let growth = plant.radius_sample - plant.radius0;
-        let mut z = Row([0.0; NC]);
-        shifted::<AVX, false>(&y[..8], None, growth, &mut z[..]);
-        z[B_F] = y[F1] + y[F1 + 1];
-        z[B_CMD] = plant.force_command[0] + plant.force_command[1];
-        z[B_RATE] = plant.radius_rate_sample;
-        let (mut surface, mut surface_rate) = (constants[4], 0.0);
-        let mut mill_force = [constants[0], 0.0, 0.0];
-        if self.steps {
-            z[B_ONE] = 1.0;
-        }
-        // As many oscillators as the base columns hold (`new`): a loop of a fixed length.
-        let oscillators = &self.oscillators[..(COLUMNS - B_OSC) / 2];
-        if self.multisine {
-            multisine_terms(oscillators, t, &mut z);
-        }
-        for i in 0..oscillators.len() {
-            let o = &oscillators[i];
-            if !o.acting {
-                continue;
-            }
-            let (s, c) = match o.term {
-                // The sine's phase at the sample instant, refreshed by `Lumped::on_sample`
-                // (a plant not refreshed at t: RK4 takes the sample).
-                None if settled => plant.excitations[o.excitation].settled_sine(),
-                None => match plant.excitations[o.excitation].sine_at_sample(t) {
-                    Some(sc) => sc,
-                    None => return false,
-                },
-                Some(_) => (z[B_OSC + 2 * i], z[B_OSC + 2 * i + 1]),
-            };
-            z[B_OSC + 2 * i] = s;
-            z[B_OSC + 2 * i + 1] = c;
-            match o.target {
-                Target::Surface => {
-                    surface += s;
-                    surface_rate += o.omega * c;
-                }
-                Target::MillRoll => {
-                    mill_force[0] += s;
-                    mill_force[1] += o.omega * c;
-                    mill_force[2] -= o.omega * o.omega * s;
-                }
-                _ => {}
-            }
-        }
-        let delta = surface + z[XW] - z[XCW];
-        let rate = z[B_RATE] + surface_rate + z[VW] - z[VCW];
+        let Some(AtSample {
+            mut z,
+            growth,
+            delta,
+            rate,
+            mill_force,
+        }) = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)
+        else {
+            return false;
+        };
         // The side of the nip at the sample instant picks the matrices; each bounds its own
         // side over the whole sample below. Not pressing (δ ≤ 0, NaN too): free flight.
         let pressing = delta > 0.0;
@@ -1286,7 +1525,8 @@ impl ExactStepper {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             let forces = mill_roll_forces(plant, &z, &mill_force);
-            mill_correction(plant, m, &mut z, forces, [0.0; 3], &mill_force);
+            let mu_w = plant.inverse_mass[0];
+            mill_correction(plant, m, &mut z, forces, [0.0; 4], mu_w, &mill_force, false);
             // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc),
             // or else the parabola's bound (`stays_open`): below the level −BOUNCE_TOLERANCE
             // the RK4 stepper locates crossings through, with the closed bound's margin for the
@@ -1341,18 +1581,10 @@ impl ExactStepper {
             // first order (below), so that the correction leaves the third order.
             let (k, b) = (plant.k_cw, plant.b_cw);
             // The nip law the matrices step: C·δ + b·δ' closed, 2·C·δ clamped.
-            let (k_law, b_law) = if clamped { (2.0 * k, 0.0) } else { (k, b) };
-            let p = &m.parameters;
-            let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
+            let law = if clamped { (2.0 * k, 0.0) } else { (k, b) };
             let d = [delta, rate, accel, jerk];
-            let forces = mill_roll_forces(plant, &z, &mill_force);
-            let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), forces, d);
-            let d = [delta, rate, accel, jerk];
-            for i in 0..3 {
-                z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
-            }
-            let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
-            mill_correction(plant, m, &mut z, forces, nip, &mill_force);
+            let mu_w = plant.inverse_mass[0];
+            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, mu_w, d, None);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
             // of δ and the rest of the parameter correction (see `stays_pressing`).
@@ -1438,6 +1670,277 @@ impl ExactStepper {
         self.exact_samples += 1;
         self.open_samples += open as u64;
         self.clamped_samples += clamped as u64;
+        true
+    }
+
+    /// Φ of the closed nip over `n` samples (1 ≤ n ≤ `BLOCK`) while `blocks`.
+    #[inline(always)]
+    fn closed_over(&self, n: usize) -> Option<&Step> {
+        match n {
+            1 => self.closed.as_deref(),
+            _ => self.closed_spans.as_deref().map(|s| &s[n - 2]),
+        }
+    }
+
+    /// `BLOCK` samples at once from t = `instants[0]` while the nip surely stays closed over
+    /// all of them (the steady loop, `Simulation::steady_loop`; issue 6): one product with
+    /// the closed nip's Φ over the block from z at t, the first sample's command held
+    /// throughout, and x_w, x_cw, x_s, x_p at the samples inside from Φ over 1, 2, …
+    /// samples (the first inside the same bits as a single step's). The commands of the
+    /// samples inside, known once the drive has read each (`block_sample`), enter by
+    /// superposition: the augmented system is linear and time-invariant over the block, so
+    /// the step Δ_j of the command sum at sample j (from sample j − 1's) adds Φ over the
+    /// samples after it times the command's unit column (`commit_block`).
+    ///
+    /// The bound is the single step's coarse one over the block with its remainder row, its
+    /// slack left for the command steps inside: g and g' do not depend on the command
+    /// directly, so |g(s)| of a unit command held from the zero state is at most the
+    /// remainder row's command entry over s, and the BLOCK − 1 steps Δ_j together at most
+    /// (BLOCK − 1) times that entry over the block times the largest |Δ_j|. Returns that
+    /// largest step the slack allows (N; the caller checks each step against it and ends the
+    /// block before one beyond it). The parameter correction is cubic over the block, its
+    /// parameters a line in time (`block_correction`, at `parameters`: the mean of the
+    /// samples' own; a single step holds each sample's).
+    /// None (nothing stepped; the classification and the matrices may have been refreshed):
+    /// single steps take the samples.
+    #[inline(always)]
+    pub(crate) fn step_block<const AVX: bool, const COLUMNS: usize>(
+        &mut self,
+        plant: &Lumped,
+        instants: &[f64; BLOCK + 1],
+        y: &State,
+        settled: bool,
+        parameters: &BlockParameters,
+    ) -> Option<f64> {
+        debug_assert_eq!(self.columns, COLUMNS);
+        let (t, t_end) = (instants[0], instants[BLOCK]);
+        // A span boundary inside the block: single steps classify it.
+        if !(t >= self.form_from && t_end <= self.form_until && self.form_exact) {
+            return None;
+        }
+        let AtSample {
+            mut z,
+            growth,
+            delta,
+            rate,
+            mill_force,
+        } = self.at_sample::<AVX, COLUMNS>(plant, t, y, settled)?;
+        // Pressing at the instant (NaN: not).
+        if delta.is_nan() || delta <= 0.0 {
+            return None;
+        }
+        let fresh = match &self.closed {
+            Some(m) => Parameters::holds::<AVX>(&m.range, plant),
+            None => false,
+        };
+        if !fresh {
+            self.refresh(plant, false, false);
+        }
+        let (Some(m), Some(whole)) = (self.closed.as_deref(), self.closed_over(BLOCK)) else {
+            return None;
+        };
+        let derivatives = m.derivatives.first_chunk::<COLUMNS>();
+        let derivatives = derivatives.expect("COLUMNS ≤ NB");
+        let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+        // δ'', δ''' only (the same bits as `fused_product`'s): the products of the samples
+        // inside and of the end follow the drives (below).
+        let (accel, jerk) = derivative_product(derivatives, base_z);
+        let (k, b) = (parameters.nip_stiffness, parameters.nip_damping);
+        let d = [delta, rate, accel, jerk];
+        let mu_w = parameters.inverse_mill_roll_mass;
+        // δ'''' over the base (the correction inputs 0 here): the correction's cubic terms, so
+        // that its rest over the block is of the fourth order.
+        let snap = {
+            // Four partial sums (no chain of COLUMNS dependent products).
+            let mut part = [0.0; 4];
+            for j in 0..COLUMNS {
+                part[j % 4] = m.snap[j].mul_add(z[j], part[j % 4]);
+            }
+            (part[0] + part[1]) + (part[2] + part[3])
+        };
+        // The samples' parameters step from the first's (the plant's now) to the last's; the
+        // correction takes the line through their middles: at 0 the first's less half a
+        // step, its rate a step per sample.
+        let first = [plant.k_cw, plant.b_cw, plant.inverse_mass[0]];
+        let mean = [k, b, mu_w];
+        let half_steps = (BLOCK - 1) as f64;
+        let step: [f64; 3] = core::array::from_fn(|i| (mean[i] - first[i]) * 2.0 / half_steps);
+        let at_start: [f64; 3] = core::array::from_fn(|i| first[i] - 0.5 * step[i]);
+        let rates: [f64; 3] = core::array::from_fn(|i| step[i] / self.sample_time);
+        let [accel, jerk] =
+            block_correction(plant, m, &mut z, &mill_force, at_start, rates, d, snap);
+        let tail = {
+            #[cfg(target_arch = "x86_64")]
+            if AVX {
+                // SAFETY: AVX only if the CPU has it (`step`).
+                unsafe { remainder_avx::<COLUMNS>(&whole.tail, &z) }
+            } else {
+                remainder(&whole.tail, &z)
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            remainder(&whole.tail, &z)
+        };
+        let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail;
+        let (d, h) = ([delta, rate, accel, jerk], t_end - t);
+        // Both signs compared (NaN fails: not above 0).
+        let (mut closed, mut slack) = (true, f64::INFINITY);
+        for sign in [1.0, -1.0] {
+            let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
+            let above = g + (g_rate * h).min(0.0) - margin;
+            closed &= above > 0.0;
+            slack = slack.min(above);
+        }
+        if !closed {
+            return None;
+        }
+        // Twice the steps' share, as the remainder's: Σ_{n<BLOCK} of the remainder row's command
+        // entry over n samples, each at most the entry over the whole block (its terms grow
+        // with the span). No entry (the command cannot move g within a block): any step.
+        let largest_step = slack / (2.0 * (BLOCK - 1) as f64 * whole.tail[B_CMD]);
+        // The products for the samples inside and the end wait for `block_sample` and
+        // `commit_block`: next to the drives, which do not depend on them (their commands act
+        // a sample later), they run beside them.
+        *self.block = Pending { z, growth };
+        Some(largest_step)
+    }
+
+    /// Sample j (1 ≤ j < `BLOCK`) inside the block `step_block` made, at its instant t: the
+    /// positions with the first sample's command held plus the command changes `changes[i]`
+    /// of the samples 1 ≤ i < j before it (Φ over j − i samples times the command's unit
+    /// column). The plant is refreshed at the block's first sample (δ's growth from there).
+    #[inline(always)]
+    pub(crate) fn block_sample<const AVX: bool, const COLUMNS: usize>(
+        &self,
+        plant: &Lumped,
+        j: usize,
+        t: f64,
+        changes: &[f64; BLOCK],
+    ) -> BlockSample {
+        // x_w, x_cw, x_s, x_p as a single step's rows (`position_rows`), computed here, next
+        // to the drive before (it runs beside them).
+        let mut x = [0.0; 8];
+        {
+            let Pending { z, growth } = &*self.block;
+            let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let values = z[C_NIP..]
+                .first_chunk::<N_CORRECTION>()
+                .expect("the correction inputs");
+            let step = self.closed_over(j).expect("made with the block");
+            let one = step.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
+            let mut rows = [0.0; 8];
+            rows[..4].copy_from_slice(&position_rows::<AVX, COLUMNS>(one, base_z));
+            let mut rows_correction = [0.0; 8];
+            let correction = position_rows::<AVX, N_CORRECTION>(correction_columns(step), values);
+            rows_correction[..4].copy_from_slice(&correction);
+            let mut positions = [0.0; 8];
+            shifted::<AVX, true>(&rows, Some(&rows_correction), *growth, &mut positions);
+            x[..4].copy_from_slice(&positions[..4]);
+        }
+        for i in 1..j {
+            if let Some(step) = self.closed_over(j - i) {
+                let column = &step.columns[B_CMD].0;
+                for r in 0..4 {
+                    x[r] = column[r].mul_add(changes[i], x[r]);
+                }
+            }
+        }
+        let none = ExcitationValues::default();
+        BlockSample {
+            position: x[XS] - x[XP],
+            delta: plant.penetration(t, &x, &none).0,
+        }
+    }
+
+    /// The state at sample n (1 ≤ n ≤ `BLOCK`) of the block `step_block` made into y: Φ over
+    /// n samples from its z (the end's product made already for n = `BLOCK`) plus the
+    /// command changes `changes[i]` of the samples i < n (Φ over n − i samples times the
+    /// command's unit column), the current loop's force states sample by sample with the
+    /// drives' commands `commands[i]` (as single steps). False (y untouched): the state
+    /// would leave the divergence bounds. Counts the samples stepped.
+    #[inline(always)]
+    pub(crate) fn commit_block<const AVX: bool>(
+        &mut self,
+        n: usize,
+        y: &mut State,
+        commands: &[[f64; 2]; BLOCK],
+        changes: &[f64; BLOCK],
+    ) -> bool {
+        let mut next = [0.0; N_LINEAR];
+        if n == BLOCK {
+            if !self.block_state_at_with::<AVX>(BLOCK, &mut next) {
+                return false;
+            }
+        } else if !self.block_state_at(n, &mut next) {
+            return false;
+        }
+        for i in 1..n {
+            let Some(step) = self.closed_over(n - i) else {
+                return false;
+            };
+            let column = &step.columns[B_CMD].0;
+            for r in 0..8 {
+                next[r] = column[r].mul_add(changes[i], next[r]);
+            }
+        }
+        let (a, rest) = self.decay;
+        for f in 0..2 {
+            let mut force = y[F1 + f];
+            for command in &commands[..n] {
+                force = a * force + rest * command[f];
+            }
+            next[F1 + f] = force;
+        }
+        if !within_bounds_of::<N_LINEAR>(&next) {
+            return false;
+        }
+        y[..N_LINEAR].copy_from_slice(&next);
+        self.exact_samples += n as u64;
+        self.block_samples += (n == BLOCK) as u64;
+        true
+    }
+
+    /// The mechanical states at sample n < `BLOCK` of the block with its first command held
+    /// (rare: a block left early), out of line; for n = 1 the bits of a single step of it.
+    #[cold]
+    #[inline(never)]
+    fn block_state_at(&self, n: usize, next: &mut [f64; N_LINEAR]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: the CPU has AVX, AVX2 and FMA (checked at construction).
+            return unsafe { self.block_state_at_avx(n, next) };
+        }
+        self.block_state_at_with::<false>(n, next)
+    }
+
+    /// `block_state_at` compiled for AVX, AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    unsafe fn block_state_at_avx(&self, n: usize, next: &mut [f64; N_LINEAR]) -> bool {
+        self.block_state_at_with::<true>(n, next)
+    }
+
+    #[inline(always)]
+    fn block_state_at_with<const AVX: bool>(&self, n: usize, next: &mut [f64; N_LINEAR]) -> bool {
+        let Some(m) = self.closed_over(n) else {
+            return false;
+        };
+        let Pending { z, growth } = &*self.block;
+        // The base columns in use (the rest are 0 in z: they add nothing).
+        let columns = m.columns.first_chunk::<NB>().expect("NB ≤ NC");
+        let base_z = z.first_chunk::<NB>().expect("NB ≤ NC");
+        let base = match self.columns {
+            ONE_OSCILLATOR => {
+                let columns = columns.first_chunk::<ONE_OSCILLATOR>().expect("≤ NB");
+                let base_z = base_z.first_chunk::<ONE_OSCILLATOR>().expect("≤ NB");
+                fused_product::<AVX, ONE_OSCILLATOR>(columns, None, base_z).0
+            }
+            _ => fused_product::<AVX, NB>(columns, None, base_z).0,
+        };
+        let values = z[C_NIP..]
+            .first_chunk::<N_CORRECTION>()
+            .expect("the correction inputs");
+        let correction = fused_product::<AVX, N_CORRECTION>(correction_columns(m), None, values).0;
+        shifted::<AVX, true>(&base, Some(&correction), *growth, &mut next[..]);
         true
     }
 
@@ -1627,7 +2130,7 @@ fn multisine_terms(oscillators: &[Oscillator], t: f64, z: &mut Row) {
 /// of its rate that do not depend on the nip: (F_exc − C_W·x_w − b_W·v_w, F_exc' − C_W·v_w),
 /// products fused into their sums (one rounding each).
 #[inline(always)]
-fn mill_roll_forces(plant: &Lumped, z: &[f64; NC], mill_force: &[f64; 3]) -> (f64, f64) {
+fn mill_roll_forces(plant: &Lumped, z: &[f64; NC], mill_force: &[f64; 4]) -> (f64, f64) {
     let (x, v) = (z[XW], z[VW]);
     (
         (-plant.b_w).mul_add(v, (-plant.c_w).mul_add(x, mill_force[0])),
@@ -1650,12 +2153,13 @@ fn derivatives_at_sample(
     plant: &Lumped,
     m: &Step,
     (k, b): (f64, f64),
+    mu_w: f64,
     forces: (f64, f64),
     d: [f64; 4],
 ) -> [f64; 2] {
     let p = &m.parameters;
     let (dk, db) = (k - p.nip_stiffness, b - p.nip_damping);
-    let (mu_w, mu_cw) = (plant.inverse_mass[0], plant.inverse_mass[1]);
+    let mu_cw = plant.inverse_mass[1];
     let mu_change = mu_w - m.inverse_mill_roll_mass;
     // F_W and its rate (F_W' = F_exc' − C_W·v_w − b_W·a_w − F_nip', a_w = F_W/M_W).
     let f_w = (-b).mul_add(d[1], (-k).mul_add(d[0], forces.0));
@@ -1673,19 +2177,109 @@ fn derivatives_at_sample(
     ]
 }
 
+/// The held inputs correcting the closed (or clamped) nip's parameters since Φ (module doc)
+/// into z: the nip force's change ΔC·δ + Δb·δ' and M_W's, each with its first two
+/// derivatives, from `d` = (δ, δ', δ'', δ''') of Φ's A at the sample instant; `law` the nip
+/// law at this sample ((C_CW, b_CW), or (2·C_CW, 0) clamped). Returns δ'' and δ''' at this
+/// sample's parameters (`derivatives_at_sample`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn nip_correction(
+    plant: &Lumped,
+    m: &Step,
+    z: &mut Row,
+    mill_force: &[f64; 4],
+    (k_law, b_law): (f64, f64),
+    mu_w: f64,
+    d: [f64; 4],
+    snap: Option<f64>,
+) -> [f64; 2] {
+    let p = &m.parameters;
+    let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
+    let forces = mill_roll_forces(plant, z, mill_force);
+    let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), mu_w, forces, d);
+    // δ'''' of Φ's A (its change is second order in the correction): the cubic terms.
+    let d = [d[0], d[1], accel, jerk, snap.unwrap_or(0.0)];
+    for i in 0..3 {
+        z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
+    }
+    let mut nip = [0, 1, 2, 3].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
+    if snap.is_some() {
+        z[C_NIP + 3] = db.mul_add(d[4], dk * d[3]);
+    } else {
+        nip[3] = 0.0;
+    }
+    mill_correction(plant, m, z, forces, nip, mu_w, mill_force, snap.is_some());
+    [accel, jerk]
+}
+
+/// `nip_correction` over a block of samples (`ExactStepper::step_block`): the parameters a
+/// line in time, `at_start` (C_CW, b_CW, 1/M_W) at the block's start and `rate` per second
+/// (the samples' steps), and the cubic terms (δ'''' = `snap`): the inputs' derivatives 0..3
+/// of ΔC(s)·δ(s) + Δb(s)·δ'(s) and of Δ(1/M_W)(s)·F_W(s).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block_correction(
+    plant: &Lumped,
+    m: &Step,
+    z: &mut Row,
+    mill_force: &[f64; 4],
+    [k0, b0, mu0]: [f64; 3],
+    [k_rate, b_rate, mu_rate]: [f64; 3],
+    d: [f64; 4],
+    snap: f64,
+) -> [f64; 2] {
+    let p = &m.parameters;
+    let (dk, db) = (k0 - p.nip_stiffness, b0 - p.nip_damping);
+    let forces = mill_roll_forces(plant, z, mill_force);
+    let [accel, jerk] = derivatives_at_sample(plant, m, (k0, b0), mu0, forces, d);
+    let d = [d[0], d[1], accel, jerk, snap];
+    // (k(s)·δ + b(s)·δ')⁽ⁿ⁾ at 0 with k(s) = k + k'·s: k·δ⁽ⁿ⁾ + n·k'·δ⁽ⁿ⁻¹⁾ + b·δ⁽ⁿ⁺¹⁾ + n·b'·δ⁽ⁿ⁾.
+    let law = |k: f64, b: f64, n: usize| {
+        let mut v = k * d[n] + b * d[n + 1];
+        if n > 0 {
+            v += n as f64 * (k_rate * d[n - 1] + b_rate * d[n]);
+        }
+        v
+    };
+    for n in 0..4 {
+        z[C_NIP + n] = law(dk, db, n);
+    }
+    let nip = [0, 1, 2, 3].map(|n| law(k0, b0, n));
+    let change = mu0 - m.inverse_mill_roll_mass;
+    if change != 0.0 || mu_rate != 0.0 {
+        let (c, b) = (-plant.c_w * mu0, -plant.b_w * mu0);
+        let f0 = forces.0 - nip[0];
+        let f1 = b.mul_add(f0, forces.1) - nip[1];
+        let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
+        let f3 = b.mul_add(f2, c.mul_add(f1, mill_force[3])) - nip[3];
+        let f = [f0, f1, f2, f3];
+        for n in 0..4 {
+            let mut v = change * f[n];
+            if n > 0 {
+                v += n as f64 * mu_rate * f[n - 1];
+            }
+            z[C_MILL + n] = v;
+        }
+    }
+    [accel, jerk]
+}
+
 /// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
 /// the sample instant, `forces` from `mill_roll_forces`, `nip` the nip force's derivatives
 /// 0..2 (0 while open), a_w = F_W/M_W. Products fused into their sums.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn mill_correction(
     plant: &Lumped,
     m: &Step,
     z: &mut [f64; NC],
     forces: (f64, f64),
-    nip: [f64; 3],
-    mill_force: &[f64; 3],
+    nip: [f64; 4],
+    mu: f64,
+    mill_force: &[f64; 4],
+    cubic: bool,
 ) {
-    let mu = plant.inverse_mass[0];
     let inverse_mass_change = mu - m.inverse_mill_roll_mass;
     if inverse_mass_change != 0.0 {
         let (c, b) = (-plant.c_w * mu, -plant.b_w * mu);
@@ -1694,6 +2288,10 @@ fn mill_correction(
         let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
         for (i, f) in [f0, f1, f2].into_iter().enumerate() {
             z[C_MILL + i] = inverse_mass_change * f;
+        }
+        if cubic {
+            let f3 = b.mul_add(f2, c.mul_add(f1, mill_force[3])) - nip[3];
+            z[C_MILL + 3] = inverse_mass_change * f3;
         }
     }
 }
@@ -2253,7 +2851,7 @@ mod tests {
         for constants in [[0.0; 5], [0.0, 500.0, 0.0, 0.0, 2e-5]] {
             let p = Parameters::of_sample(&sim.plant, constants);
             let short = stepper.build(&sim.plant, &p);
-            let long = stepper.build_sized::<NZ>(&sim.plant, &p);
+            let long = stepper.build_sized::<NZ>(&sim.plant, &p, stepper.sample_time, true);
             let bits = |m: &Step| {
                 let mut v: Vec<u64> = m
                     .columns
@@ -2290,6 +2888,42 @@ mod tests {
     }
 
     #[test]
+    fn the_block_transition_rows_equal_the_full_size_exponential_over_their_spans() {
+        // Φ over 2, 3 and 4 samples of the closed nip (`build_spans`, one Taylor series up to
+        // ρ ≈ 3.2 with the truncation guard for ρ ≥ K + 2) against the Padé exponential of
+        // the whole augmented matrix over n·T: each entry within 1e-13 of it (relative, or of
+        // its row's scale in the balanced units, as the single sample's test; the longer sum
+        // rounds e^ρ times more).
+        for start in [10.0, 1800.0, 3500.0, 7100.0] {
+            let (sim, stepper, nips) =
+                paper_nips_at(start, 125e-6, [300.0, 500.0, -200.0, 100.0, 2e-5]);
+            for p in nips.into_iter().filter(|p| !p.open) {
+                const N: usize = Z_PLAIN + 2;
+                let spans = stepper.build_spans_sized::<N>(&sim.plant, &p);
+                let a = stepper.system_matrix::<N>(&sim.plant, &p);
+                for (n, step) in spans.iter().enumerate() {
+                    let samples = (n + 2) as f64;
+                    let at = a.map(|row| row.map(|v| v * stepper.sample_time * samples));
+                    let phi = expm(&at);
+                    let d = Balanced::<N>::of(&nonzeros(&at)).d;
+                    let mut worst: f64 = 0.0;
+                    for j in 0..NC {
+                        let Some(zj) = z_index(j, N) else { continue };
+                        for i in 0..8 {
+                            let row_scale = (0..N)
+                                .map(|k| phi[i][k].abs() * d[k] / d[i])
+                                .fold(0.0, f64::max);
+                            let scale = phi[i][zj].abs().max(row_scale * d[i] / d[zj]);
+                            worst = worst.max((step.columns[j].0[i] - phi[i][zj]).abs() / scale);
+                        }
+                    }
+                    assert!(worst <= 1e-13, "t {start}, {samples} samples: {worst:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_transition_rows_equal_the_full_size_exponential_to_round_off() {
         // The paper plant from the empty core to the full roll, closed and open, with and
         // without steps acting: each entry of Φ's 8 rows within 1e-14 of the Padé [7/7]
@@ -2308,7 +2942,7 @@ mod tests {
                 let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
                 for p in nips {
                     const N: usize = Z_PLAIN + 2;
-                    let step = stepper.build_sized::<N>(&sim.plant, &p);
+                    let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time, true);
                     let (phi, accel, jerk) = full_size_rows::<N>(&stepper, &sim.plant, &p);
                     let at = stepper
                         .system_matrix::<N>(&sim.plant, &p)
@@ -2373,7 +3007,7 @@ mod tests {
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
             let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
             for p in nips {
-                let step = stepper.build_sized::<N>(&sim.plant, &p);
+                let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time, true);
                 let a = stepper.system_matrix::<N>(&sim.plant, &p);
                 let t = stepper.sample_time;
                 let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;
@@ -2499,9 +3133,104 @@ mod tests {
         assert_eq!(a.state, b.state);
     }
 
+    /// `c` run with the steady loop's blocks of samples (`step_block`) and with every sample
+    /// stepped on its own, in AVX or plain: `[blocks, single]`.
+    fn with_and_without_blocks(c: &Config, avx: bool) -> [Simulation; 2] {
+        [true, false].map(|blocks| {
+            let mut sim = Simulation::new(c).unwrap();
+            sim.exact.blocks = blocks;
+            sim.exact.avx &= avx;
+            sim.run(|_| true).unwrap();
+            sim
+        })
+    }
+
+    #[test]
+    fn blocks_of_samples_step_as_single_samples_within_round_off() {
+        // The growing roll pressed under the 10 Hz sine, every 40th sample recorded, an ideal
+        // encoder (with a real one a state differing at round-off can read one count
+        // differently: a transient, not the step's error). Most samples go in blocks; the
+        // recorded states stay within 1e-10 of their ranges of the single steps', in AVX and
+        // plain (the cubic correction over the block, module doc of `step_block`).
+        let mut c = config("auto", 4, false, 1000.0, r#", "record": {"every": 40}"#);
+        c.drive.encoder_resolution = 0.0;
+        for avx in [true, false] {
+            let [blocks, single] = with_and_without_blocks(&c, avx);
+            assert!(
+                blocks.exact.block_samples * BLOCK as u64 > blocks.n_samples / 2,
+                "{} blocks in {} samples",
+                blocks.exact.block_samples,
+                blocks.n_samples
+            );
+            assert_eq!(single.exact.block_samples, 0);
+            assert_eq!(blocks.exact.exact_samples, single.exact.exact_samples);
+            for name in [
+                "x_w", "x_cw", "x_s", "x_p", "v_cw", "delta", "f_nip", "f_mot",
+            ] {
+                let d = deviation(&blocks, &single, name);
+                assert!(d < 1e-10, "{name}: {d:e} of its range (AVX {avx})");
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_step_in_avx_as_in_plain_bit_for_bit() {
+        let c = config("auto", 4, false, 1000.0, r#", "record": {"every": 40}"#);
+        let [avx, _] = with_and_without_blocks(&c, true);
+        let [plain, _] = with_and_without_blocks(&c, false);
+        assert!(avx.exact.block_samples > 0);
+        assert_eq!(avx.exact.block_samples, plain.exact.block_samples);
+        assert_eq!(avx.state, plain.state);
+        assert_eq!(avx.recorder.data, plain.recorder.data);
+    }
+
+    #[test]
+    fn a_block_left_early_by_the_drive_steps_on_as_single_samples() {
+        // Set-point changes in the middle of the run: the drives leave their straight path
+        // (the ramp) inside blocks, which end there (the state at that sample), and single
+        // steps take the ramp; the run stays within 1e-10 of the single steps' throughout,
+        // with the same bounces (none) and the force set reached.
+        let mut c = config(
+            "auto",
+            4,
+            false,
+            1000.0,
+            r#", "record": {"every": 40},
+                 "schedule": [{"time": 3500.3001, "force_set": 3400.0},
+                              {"time": 3500.6137, "force_set": 2800.0}]"#,
+        );
+        c.drive.encoder_resolution = 0.0;
+        let [blocks, single] = with_and_without_blocks(&c, true);
+        assert!(blocks.exact.block_samples > 0);
+        for name in ["x_cw", "delta", "f_nip", "f_mot"] {
+            let d = deviation(&blocks, &single, name);
+            assert!(d < 1e-10, "{name}: {d:e} of its range");
+        }
+        assert_eq!(blocks.events, single.events);
+        let f_mot = column(&blocks, "f_mot");
+        assert!((f_mot.last().unwrap() - 2800.0).abs() < 100.0);
+    }
+
+    #[test]
+    fn a_bouncing_roll_stepped_in_blocks_keeps_the_bounces_of_single_samples() {
+        // The light roll bouncing ten times a second with the 1 µm encoder: blocks between
+        // the landings and the lift-offs (near a crossing the bound over a block fails and
+        // single steps take over), the same bounce events with times within one sample.
+        let mut c = bouncing("auto", 4, 2.0, true);
+        c.record.every = 40;
+        let [blocks, single] = with_and_without_blocks(&c, true);
+        assert!(blocks.exact.block_samples > 0);
+        assert!(single.events.len() >= 15, "{} bounces", single.events.len());
+        assert_eq!(blocks.events.len(), single.events.len());
+        let t = c.time.sample_time;
+        for (a, b) in blocks.events.iter().zip(&single.events) {
+            assert!((a.t_start - b.t_start).abs() < t && (a.t_end - b.t_end).abs() < t);
+        }
+    }
+
     /// The light roll early in the winding (100 s) pressing 3 kN under the 10 Hz sine of
-    /// 1000 N: the contact roll lifts off and lands again every period (as
-    /// /tmp/prof/bouncing.json), from `start` for `span` s; an ideal encoder unless `encoder`.
+    /// 1000 N: the contact roll lifts off and lands again every period (the bouncing phase of
+    /// the two-hour winding), for `span` s; an ideal encoder unless `encoder`.
     fn bouncing(stepper: &str, substeps: usize, span: f64, encoder: bool) -> Config {
         let mut c = config(stepper, substeps, false, 1000.0, "");
         c.time.start = 100.0;
@@ -2604,7 +3333,7 @@ mod tests {
 
     #[test]
     fn a_bouncing_roll_is_stepped_exactly_in_at_least_95_percent_of_the_samples() {
-        // As /tmp/prof/bouncing.json (the encoder quantising): 72 % before the open nip was
+        // As the winding's bouncing phase (the encoder quantising): 72 % before the open nip was
         // stepped exactly (the flights went to RK4), 98.3 % over its 30 s.
         let sim = run(&bouncing("auto", 4, 2.0, true));
         assert!(sim.events.len() >= 18, "{}", sim.events.len());

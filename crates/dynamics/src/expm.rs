@@ -331,16 +331,30 @@ impl<const N: usize> Balanced<N> {
 /// that of its terms' magnitudes, Σ ρ^k/k! = e^ρ ≤ e² times the row's at ρ ≤ 1 (Padé's
 /// backward error is the same u).
 pub fn exp_rows<const N: usize, const R: usize>(balanced: &Balanced<N>) -> Option<[[f64; N]; R]> {
+    exp_rows_within(balanced, THETA_TAYLOR)
+}
+
+/// `exp_rows` up to ρ = `theta` (e.g. over a block of samples, ρ ≈ 3.2 for four at 8 kHz):
+/// the same truncation below the round-off, more terms, and the sum's round-off up to e^θ
+/// times the row's (≈ 25 ulp at 3.2: a parameter error of 5e-15, far below the correction's).
+pub fn exp_rows_within<const N: usize, const R: usize>(
+    balanced: &Balanced<N>,
+    theta: f64,
+) -> Option<[[f64; N]; R]> {
     let rho = balanced.norm;
     // (A NaN norm fails too.)
-    if rho.is_nan() || rho > THETA_TAYLOR {
+    if rho.is_nan() || rho > theta {
         return None;
     }
     let bound = f64::EPSILON / 2.0 * (-rho).exp();
     let mut terms_kept = 1;
     // ρ^{K+1}/(K+1)! for K = terms_kept.
     let mut next_term = rho * rho / 2.0;
-    while next_term / (1.0 - rho / (terms_kept + 2) as f64) > bound {
+    // (The rest's geometric bound needs ρ < K + 2: more terms until it holds.)
+    while {
+        let q = rho / (terms_kept + 2) as f64;
+        q >= 1.0 || next_term / (1.0 - q) > bound
+    } {
         terms_kept += 1;
         next_term *= rho / (terms_kept + 1) as f64;
     }
@@ -372,6 +386,64 @@ pub fn exp_rows<const N: usize, const R: usize>(balanced: &Balanced<N>) -> Optio
     }
     Some(core::array::from_fn(|i| {
         core::array::from_fn(|j| sum[j][i])
+    }))
+}
+
+/// The first R rows of e^{s·A} for each of the `spans` s (s ≥ 1, e.g. 2, 3, 4 samples of a
+/// block) from one Taylor series of A: Σ_n s^n·(rows of Aⁿ/n!), the terms kept for the largest
+/// ρ·s as `exp_rows_within` keeps them (so each span's truncation is below its round-off).
+/// None if ρ·s exceeds `theta` for the largest.
+pub fn exp_rows_spans<const N: usize, const R: usize, const S: usize>(
+    balanced: &Balanced<N>,
+    spans: &[f64; S],
+    theta: f64,
+) -> Option<[[[f64; N]; R]; S]> {
+    let largest = spans.iter().fold(1.0f64, |m, &s| m.max(s));
+    let rho = balanced.norm * largest;
+    if rho.is_nan() || rho > theta {
+        return None;
+    }
+    let bound = f64::EPSILON / 2.0 * (-rho).exp();
+    let mut terms_kept = 1;
+    let mut next_term = rho * rho / 2.0;
+    while {
+        let q = rho / (terms_kept + 2) as f64;
+        q >= 1.0 || next_term / (1.0 - q) > bound
+    } {
+        terms_kept += 1;
+        next_term *= rho / (terms_kept + 1) as f64;
+    }
+    let mut terms = [[[0.0; R]; N]; 2];
+    for i in 0..R {
+        terms[0][i][i] = 1.0;
+    }
+    let mut sums = [terms[0]; S];
+    let mut powers = *spans;
+    for n in 1..=terms_kept {
+        let inverse = 1.0 / n as f64;
+        let [even, odd] = &mut terms;
+        let (term, next) = if n % 2 == 1 { (even, odd) } else { (odd, even) };
+        for j in 0..N {
+            let mut column = [0.0; R];
+            for &(k, v) in &balanced.by_column[balanced.runs[j].0..balanced.runs[j].1] {
+                let w = v * inverse;
+                for i in 0..R {
+                    column[i] += term[k][i] * w;
+                }
+            }
+            next[j] = column;
+            for (sum, power) in sums.iter_mut().zip(&powers) {
+                for i in 0..R {
+                    sum[j][i] += power * column[i];
+                }
+            }
+        }
+        for (power, s) in powers.iter_mut().zip(spans) {
+            *power *= s;
+        }
+    }
+    Some(core::array::from_fn(|s| {
+        core::array::from_fn(|i| core::array::from_fn(|j| sums[s][j][i]))
     }))
 }
 

@@ -12,7 +12,10 @@ use crate::config::{Config, ScheduleEntry, Target};
 use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
-use crate::exact::{ExactStepper, ONE_OSCILLATOR};
+use crate::exact::{BlockParameters, ExactStepper, BLOCK, ONE_OSCILLATOR};
+
+/// Samples of single steps after a block that could not be taken (`steady_loop`).
+const BLOCK_BACKOFF: u64 = 8;
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -110,7 +113,8 @@ pub(crate) fn run_to_end(
     mut progress: impl FnMut(f64) -> bool,
 ) -> Result<(), CoreError> {
     let n_samples = sim.n_samples();
-    let chunk = (n_samples / 100).max(1);
+    // Whole blocks of samples: the same bits as one step to the end (`exact::BLOCK`).
+    let chunk = crate::exact::whole_blocks((n_samples / 100).max(1));
     while sim.sample() < n_samples {
         let until = (sim.sample() + chunk).min(n_samples);
         sim.step_samples(until - sim.sample())?;
@@ -263,6 +267,13 @@ pub struct Simulation {
     /// `restart_accounts` (N²): a split run's join needs it to know whether the estimate
     /// can reach the continuous limit after the join (`DriveController::join_difference`).
     pub(crate) thermal_ceiling: f64,
+    /// The first sample the steady loop tries a block of samples at again after one that
+    /// could not be taken (`BLOCK_BACKOFF`); part of the state, so that a run continued from
+    /// any sample steps as the whole one.
+    blocks_from: u64,
+    /// The sample whose refresh of the plant a block of samples ending there made already
+    /// (`Lumped::on_block_end`; u64::MAX: none).
+    refreshed_at: u64,
     /// The per-sample refresh can change the excitation at the sample instant (noise slope,
     /// roll angle): `input_at_sample` is then re-evaluated after the refresh.
     refresh_changes_input: bool,
@@ -588,6 +599,8 @@ impl Simulation {
             limited_samples: 0,
             play_open_samples: 0,
             thermal_ceiling: 0.0,
+            blocks_from: 0,
+            refreshed_at: u64::MAX,
             refresh_changes_input,
             surface_excited,
             crossings: Crossings::through(-BOUNCE_TOLERANCE),
@@ -936,8 +949,9 @@ impl Simulation {
         record: bool,
         refreshed: bool,
     ) -> Result<(), CoreError> {
-        // (`refreshed`: `steady_samples` refreshed the plant at this sample already.)
-        if !refreshed {
+        // (`refreshed`: `steady_samples` refreshed the plant at this sample already, or a
+        // block of samples ended here: `refreshed_at`.)
+        if !refreshed && self.refreshed_at != self.sample {
             self.plant.on_sample(self.t, self.sample);
         }
         let count = self.drives.len();
@@ -1098,31 +1112,128 @@ impl Simulation {
         let last_sample = until.saturating_sub(1).min(i64::MAX as u64) as i64 as f64;
         let t_last = (self.plant.t0 + last_sample * self.sample_time).max(t);
         let settled = self.plant.sines_settled_over(t, t_last);
+        // Blocks of samples (`ExactStepper::step_block`): the closed nip stepped `BLOCK`
+        // samples at once, the drives read inside; a block ends before a command step larger
+        // than its bound's slack allows.
+        let blocks = COLUMNS != 0 && self.exact.blocks && !span.ideal_current_loop;
         let result = loop {
-            self.plant.on_sample(t, sample);
-            span.inputs.drive.position = self.state[XS] - self.state[XP];
-            // Drive 0 stands for both (identical drives); indexed once per sample.
-            let drive = &mut self.drives[0];
-            let Some(stepped) = drive.step_pressing_steady(&span.inputs) else {
+            if self.refreshed_at != sample {
+                self.plant.on_sample(t, sample);
+            }
+            let position = self.state[XS] - self.state[XP];
+            let Some(command) = self.steady_drive(span, position, two, &mut thermal_ceiling) else {
                 break Ok(true);
             };
-            let out = stepped.drive;
-            thermal_ceiling = thermal_ceiling.max(drive.controller().thermal_estimate());
-            // The linear motor's command (`DriveModel::command`); not limited, no error, still
-            // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
-            let command = out.force_command;
-            if two {
-                self.plant.hold_motor_commands([command; 2]);
-            } else {
-                self.plant.force_command[0] = command;
-            }
-            copy_outputs(&out, &mut self.last_outputs[0]);
             stepped_any = true;
             if span.ideal_current_loop {
                 // The force state is the command (as `sample_of_span`: each drive's).
                 self.state[F1] = command;
                 if two {
                     self.state[F1 + 1] = command;
+                }
+            }
+            // Blocks start at multiples of `BLOCK` samples (so that a run split at such joins
+            // steps as the whole one: `parallel::balanced_plan`).
+            let aligned = sample % BLOCK as u64 == 0;
+            if blocks && aligned && sample >= self.blocks_from && sample + BLOCK as u64 <= until {
+                // As `next_sample_instant`.
+                let instant = |n: u64| self.plant.t0 + n as i64 as f64 * self.sample_time;
+                let instants: [f64; BLOCK + 1] =
+                    core::array::from_fn(|j| instant(sample + j as u64));
+                // The nip's parameters of the block: the mean of its samples' (they change
+                // linearly over it), at the middle of their instants.
+                let middle = 0.5 * (instants[0] + instants[BLOCK - 1]);
+                let [k, b, mu] = self.plant.nip_parameters_at(middle);
+                let parameters = BlockParameters {
+                    nip_stiffness: k,
+                    nip_damping: b,
+                    inverse_mill_roll_mass: mu,
+                };
+                let (plant, y) = (&self.plant, &self.state);
+                if let Some(largest_step) =
+                    self.exact
+                        .step_block::<AVX, COLUMNS>(plant, &instants, y, settled, &parameters)
+                {
+                    // The drives' commands and their sum's change at each sample (from the
+                    // sample's before: the steps the superposition adds).
+                    let mut commands = [self.plant.force_command; BLOCK];
+                    let mut changes = [0.0; BLOCK];
+                    let mut sum_before = commands[0][0] + commands[0][1];
+                    // Sample n of the block is where it ends (BLOCK: all of it) and what
+                    // follows: the loop goes on (None), leaves (Some(true): a drive off its
+                    // straight path, the plant refreshed there) or takes sample n alone
+                    // (Some(false): its command out of the bound's, its command held).
+                    let (mut n, mut leave) = (BLOCK, None);
+                    for j in 1..BLOCK {
+                        let inside = self.exact.block_sample::<AVX, COLUMNS>(
+                            &self.plant,
+                            j,
+                            instants[j],
+                            &changes,
+                        );
+                        self.delta = inside.delta;
+                        self.track_delta_with(true, inside.delta);
+                        let position = inside.position;
+                        let Some(_) = self.steady_drive(span, position, two, &mut thermal_ceiling)
+                        else {
+                            (n, leave) = (j, Some(true));
+                            break;
+                        };
+                        commands[j] = self.plant.force_command;
+                        let sum = commands[j][0] + commands[j][1];
+                        (changes[j], sum_before) = (sum - sum_before, sum);
+                        // (NaN: beyond.)
+                        if changes[j].is_nan() || changes[j].abs() > largest_step {
+                            (n, leave) = (j, Some(false));
+                            break;
+                        }
+                    }
+                    after_rk4 = false;
+                    let committed =
+                        self.exact
+                            .commit_block::<AVX>(n, &mut self.state, &commands, &changes);
+                    if !committed && n == BLOCK {
+                        // The end out of the divergence bounds: sample BLOCK − 1 alone below.
+                        (n, leave) = (BLOCK - 1, Some(false));
+                    }
+                    if !committed
+                        && !self
+                            .exact
+                            .commit_block::<AVX>(n, &mut self.state, &commands, &changes)
+                    {
+                        self.store_outputs(stepped_any);
+                        let before = self.state;
+                        break Err(self.diverged(instants[0], &before));
+                    }
+                    (sample, t) = (sample + n as u64, instants[n]);
+                    match leave {
+                        None => {
+                            let none = ExcitationValues::default();
+                            self.delta = self.plant.event(t, &self.state, &none);
+                            self.track_delta_with(true, self.delta);
+                            // The next sample's refresh, the samples inside skipped; also
+                            // where the loop ends here (`refreshed_at`: the same bits
+                            // whether a loop ends at this sample or goes on).
+                            self.plant.on_block_end(t, sample);
+                            self.refreshed_at = sample;
+                            if sample >= until {
+                                break Ok(false);
+                            }
+                            continue;
+                        }
+                        Some(off_path) => {
+                            // Single steps from here: the plant refreshed at this sample
+                            // (the excitations from t: those inside were skipped).
+                            self.plant.on_sample(t, sample);
+                            if off_path {
+                                break Ok(true);
+                            }
+                        }
+                    }
+                } else {
+                    // Near a crossing the bound over a block fails sample after sample: single
+                    // steps for a while (a failed block costs its products).
+                    self.blocks_from = sample + BLOCK_BACKOFF;
                 }
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
@@ -1168,6 +1279,35 @@ impl Simulation {
         self.store_outputs(stepped_any);
         self.exact.steady_samples += self.sample - first;
         result
+    }
+
+    /// The drives' sample in `steady_loop` at the reading `position` (m): drive 0's straight
+    /// path (`DriveStateMachine::step_pressing_steady`; it stands for both, identical), its
+    /// command held for the linear motors and its outputs stored; None off the straight path
+    /// (nothing changed).
+    #[inline(always)]
+    fn steady_drive(
+        &mut self,
+        span: &mut Span,
+        position: f64,
+        two: bool,
+        thermal_ceiling: &mut f64,
+    ) -> Option<f64> {
+        span.inputs.drive.position = position;
+        // Drive 0 stands for both (identical drives); indexed once per sample.
+        let drive = &mut self.drives[0];
+        let out = drive.step_pressing_steady(&span.inputs)?.drive;
+        *thermal_ceiling = thermal_ceiling.max(drive.controller().thermal_estimate());
+        // The linear motor's command (`DriveModel::command`); not limited, no error, still
+        // Pressing (the straight path). Nothing follows it (`Lumped::follow_command`).
+        let command = out.force_command;
+        if two {
+            self.plant.hold_motor_commands([command; 2]);
+        } else {
+            self.plant.force_command[0] = command;
+        }
+        copy_outputs(&out, &mut self.last_outputs[0]);
+        Some(command)
     }
 
     /// `steady_samples_with` compiled for AVX, AVX2 and FMA (the exact step's products inlined).
@@ -1460,7 +1600,8 @@ impl Simulation {
             e.open_refreshes,
             e.steady_samples,
             e.clamped_samples,
-        ) = (0, 0, 0, 0, 0, 0);
+            e.block_samples,
+        ) = (0, 0, 0, 0, 0, 0, 0);
     }
 
     /// The largest thermal estimate of the drives as they stand (N²; drive 0 stands for
@@ -1586,6 +1727,7 @@ impl Simulation {
         x.open_refreshes += y.open_refreshes;
         x.steady_samples += y.steady_samples;
         x.clamped_samples += y.clamped_samples;
+        x.block_samples += y.block_samples;
     }
 }
 
@@ -2004,6 +2146,8 @@ pub(crate) mod tests {
             let [steady, general] = [true, false].map(|on| {
                 let mut sim = Simulation::new(&c).unwrap();
                 sim.exact.steady_loop = on;
+                // Sample by sample (blocks of samples are another exact step: their own tests).
+                sim.exact.blocks = false;
                 sim.exact.avx &= avx;
                 sim.run(|_| true).unwrap();
                 sim

@@ -366,9 +366,15 @@ struct Step {
 /// path's FMA: the same bits; one rounding fewer per term than a product and a sum).
 #[inline(always)]
 fn state_product(columns: &[Column], z: &[f64]) -> [f64; 8] {
-    let mut s = [[0.0; 8]; 4];
+    first_rows_product(columns, z)
+}
+
+/// `state_product`'s first R rows (R ≤ 8), the same operations per row.
+#[inline(always)]
+fn first_rows_product<const R: usize>(columns: &[Column], z: &[f64]) -> [f64; R] {
+    let mut s = [[0.0; R]; 4];
     for (j, (c, v)) in columns.iter().zip(z).enumerate() {
-        for i in 0..8 {
+        for i in 0..R {
             // Each sum starts at its first product (no 0 + x to compute; −0 stays −0).
             s[j % 4][i] = if j < 4 {
                 c.0[i] * v
@@ -521,17 +527,7 @@ fn position_rows<const AVX: bool, const N: usize>(columns: &[Column; N], z: &[f6
             return out;
         }
     }
-    let mut s = [[0.0; 4]; 4];
-    for (j, (c, v)) in columns.iter().zip(z).enumerate() {
-        for i in 0..4 {
-            s[j % 4][i] = if j < 4 {
-                c.0[i] * v
-            } else {
-                c.0[i].mul_add(*v, s[j % 4][i])
-            };
-        }
-    }
-    core::array::from_fn(|i| (s[0][i] + s[1][i]) + (s[2][i] + s[3][i]))
+    first_rows_product(columns, z)
 }
 
 /// v = a (+ b) ∓ the roll growth on x_cw and x_s: `z` from the state (`ADD` false: a − shift,
@@ -2887,6 +2883,24 @@ mod tests {
         (expm(&at), accel, jerk)
     }
 
+    /// The largest error of `step`'s Φ columns against the full exponential `phi`: relative,
+    /// or of its row's scale in the balanced units `d` where the entry is far smaller (a
+    /// position's column in a speed's row is 1e4 smaller than the speed's own).
+    fn worst_column_error<const N: usize>(step: &Step, phi: &Matrix<N>, d: &[f64; N]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for j in 0..NC {
+            let Some(zj) = z_index(j, N) else { continue };
+            for i in 0..8 {
+                let row_scale = (0..N)
+                    .map(|k| phi[i][k].abs() * d[k] / d[i])
+                    .fold(0.0, f64::max);
+                let scale = phi[i][zj].abs().max(row_scale * d[i] / d[zj]);
+                worst = worst.max((step.columns[j].0[i] - phi[i][zj]).abs() / scale);
+            }
+        }
+        worst
+    }
+
     #[test]
     fn the_block_transition_rows_equal_the_full_size_exponential_over_their_spans() {
         // Φ over 2, 3 and 4 samples of the closed nip (`build_spans`, one Taylor series up to
@@ -2906,17 +2920,7 @@ mod tests {
                     let at = a.map(|row| row.map(|v| v * stepper.sample_time * samples));
                     let phi = expm(&at);
                     let d = Balanced::<N>::of(&nonzeros(&at)).d;
-                    let mut worst: f64 = 0.0;
-                    for j in 0..NC {
-                        let Some(zj) = z_index(j, N) else { continue };
-                        for i in 0..8 {
-                            let row_scale = (0..N)
-                                .map(|k| phi[i][k].abs() * d[k] / d[i])
-                                .fold(0.0, f64::max);
-                            let scale = phi[i][zj].abs().max(row_scale * d[i] / d[zj]);
-                            worst = worst.max((step.columns[j].0[i] - phi[i][zj]).abs() / scale);
-                        }
-                    }
+                    let worst = worst_column_error::<N>(step, &phi, &d);
                     assert!(worst <= 1e-13, "t {start}, {samples} samples: {worst:e}");
                 }
             }
@@ -2949,18 +2953,7 @@ mod tests {
                         .map(|row| row.map(|v| v * stepper.sample_time));
                     let balanced = Balanced::<N>::of(&nonzeros(&at));
                     let d = balanced.d;
-                    let mut worst: f64 = 0.0;
-                    for j in 0..NC {
-                        let Some(zj) = z_index(j, N) else { continue };
-                        for i in 0..8 {
-                            let row_scale = (0..N)
-                                .map(|k| phi[i][k].abs() * d[k] / d[i])
-                                .fold(0.0, f64::max);
-                            let scale = phi[i][zj].abs().max(row_scale * d[i] / d[zj]);
-                            let err = (step.columns[j].0[i] - phi[i][zj]).abs() / scale;
-                            worst = worst.max(err);
-                        }
-                    }
+                    let mut worst = worst_column_error::<N>(&step, &phi, &d);
                     for (k, row) in [accel, jerk].iter().enumerate() {
                         let row_scale = (0..N).map(|j| row[j].abs() * d[j]).fold(0.0, f64::max);
                         for j in 0..NB {

@@ -590,18 +590,7 @@ impl Excitation {
                 // The next sample by count (not by comparing float times: ulp(t) exceeds any
                 // fixed fraction of a sample after hours): advance τ by one sample (no fmod
                 // at 8 kHz) and rotate (sin, cos) by ω·T.
-                self.next_sample = sample + 1;
-                self.t_sample = t;
-                let tau = self.tau_sample + self.sample_time;
-                self.tau_sample = if tau >= self.period {
-                    tau - self.period
-                } else {
-                    tau
-                };
-                let (cos_t, sin_t) = self.sample_rotation;
-                let (s0, c0) = self.sample_sin_cos;
-                self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
-                self.since_exact += 1;
+                self.rotate(t, sample, self.sample_time, self.sample_rotation, 1);
             }
             Refresh::Nothing => {}
             _ => self.refresh_other(t, sample, winding),
@@ -623,22 +612,29 @@ impl Excitation {
                     && self.since_exact + (BLOCK as u32) <= RESYNC
                     && span < self.period =>
             {
-                self.next_sample = sample + 1;
-                self.t_sample = t;
-                let tau = self.tau_sample + span;
-                self.tau_sample = if tau >= self.period {
-                    tau - self.period
-                } else {
-                    tau
-                };
-                let (cos_t, sin_t) = self.block_rotation;
-                let (s0, c0) = self.sample_sin_cos;
-                self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
-                self.since_exact += BLOCK as u32;
+                self.rotate(t, sample, span, self.block_rotation, BLOCK as u32);
             }
             Refresh::Nothing => {}
             _ => self.refresh_other(t, sample, winding),
         }
+    }
+
+    /// A sine refreshed at `sample` (instant t) `samples` after the last: τ advanced by `span`
+    /// (s, below its period) and (sin, cos) rotated by `rotation` = (cos, sin) of ω·span.
+    #[inline(always)]
+    fn rotate(&mut self, t: f64, sample: u64, span: f64, rotation: (f64, f64), samples: u32) {
+        self.next_sample = sample + 1;
+        self.t_sample = t;
+        let tau = self.tau_sample + span;
+        self.tau_sample = if tau >= self.period {
+            tau - self.period
+        } else {
+            tau
+        };
+        let (cos_t, sin_t) = rotation;
+        let (s0, c0) = self.sample_sin_cos;
+        self.sample_sin_cos = (s0 * cos_t + c0 * sin_t, c0 * cos_t - s0 * sin_t);
+        self.since_exact += samples;
     }
 
     /// `since` (s) reduced by the period in [0, period): by the period to ~2⁻¹⁰⁶ (its rounded

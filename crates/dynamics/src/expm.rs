@@ -346,26 +346,37 @@ pub fn exp_rows_within<const N: usize, const R: usize>(
     if rho.is_nan() || rho > theta {
         return None;
     }
-    let bound = f64::EPSILON / 2.0 * (-rho).exp();
-    let mut terms_kept = 1;
-    // ρ^{K+1}/(K+1)! for K = terms_kept.
-    let mut next_term = rho * rho / 2.0;
-    // (The rest's geometric bound needs ρ < K + 2: more terms until it holds.)
-    while {
-        let q = rho / (terms_kept + 2) as f64;
-        q >= 1.0 || next_term / (1.0 - q) > bound
-    } {
-        terms_kept += 1;
-        next_term *= rho / (terms_kept + 1) as f64;
-    }
-    // Column-major (each column the R rows): the product's inner loop over the rows. Each
-    // column of the next term is its column's entries times the term (the sums in the order
-    // of the rows, as a dense product's), then added to the sum.
-    let mut terms = [[[0.0; R]; N]; 2];
+    let terms_kept = terms_kept(rho);
+    let mut sum = identity_rows::<N, R>();
+    for_each_term(balanced, terms_kept, |_, j, column: &[f64; R]| {
+        for i in 0..R {
+            sum[j][i] += column[i];
+        }
+    });
+    Some(core::array::from_fn(|i| {
+        core::array::from_fn(|j| sum[j][i])
+    }))
+}
+
+/// The first R rows of the identity, column-major (each column the R rows).
+fn identity_rows<const N: usize, const R: usize>() -> [[f64; R]; N] {
+    let mut rows = [[0.0; R]; N];
     for i in 0..R {
-        terms[0][i][i] = 1.0;
+        rows[i][i] = 1.0;
     }
-    let mut sum = terms[0];
+    rows
+}
+
+/// The first R rows of the Taylor terms Bⁿ/n!, n = 1..=`terms_kept`, of the balanced B, handed
+/// to `add(n, j, column)` column by column. Column-major (each column the R rows): the
+/// product's inner loop over the rows. Each column of the next term is its column's entries
+/// times the term (the sums in the order of the rows, as a dense product's).
+fn for_each_term<const N: usize, const R: usize>(
+    balanced: &Balanced<N>,
+    terms_kept: usize,
+    mut add: impl FnMut(usize, usize, &[f64; R]),
+) {
+    let mut terms = [identity_rows::<N, R>(), [[0.0; R]; N]];
     for n in 1..=terms_kept {
         let inverse = 1.0 / n as f64;
         let [even, odd] = &mut terms;
@@ -379,14 +390,28 @@ pub fn exp_rows_within<const N: usize, const R: usize>(
                 }
             }
             next[j] = column;
-            for i in 0..R {
-                sum[j][i] += column[i];
-            }
+            add(n, j, &column);
         }
     }
-    Some(core::array::from_fn(|i| {
-        core::array::from_fn(|j| sum[j][i])
-    }))
+}
+
+/// The Taylor terms K that `exp_rows_within` keeps at balanced norm ρ: the rest from K + 1
+/// on, at most ρ^{K+1}/(K+1)!/(1 − ρ/(K + 2)) (a geometric bound, which needs ρ < K + 2),
+/// below half an ulp of e^{−ρ} (the smallest a row's sum can be relative to its terms).
+fn terms_kept(rho: f64) -> usize {
+    let bound = f64::EPSILON / 2.0 * (-rho).exp();
+    let mut terms_kept = 1;
+    // ρ^{K+1}/(K+1)! for K = terms_kept.
+    let mut next_term = rho * rho / 2.0;
+    // (The rest's geometric bound needs ρ < K + 2: more terms until it holds.)
+    while {
+        let q = rho / (terms_kept + 2) as f64;
+        q >= 1.0 || next_term / (1.0 - q) > bound
+    } {
+        terms_kept += 1;
+        next_term *= rho / (terms_kept + 1) as f64;
+    }
+    terms_kept
 }
 
 /// The first R rows of e^{s·A} for each of the `spans` s (s ≥ 1, e.g. 2, 3, 4 samples of a
@@ -403,45 +428,23 @@ pub fn exp_rows_spans<const N: usize, const R: usize, const S: usize>(
     if rho.is_nan() || rho > theta {
         return None;
     }
-    let bound = f64::EPSILON / 2.0 * (-rho).exp();
-    let mut terms_kept = 1;
-    let mut next_term = rho * rho / 2.0;
-    while {
-        let q = rho / (terms_kept + 2) as f64;
-        q >= 1.0 || next_term / (1.0 - q) > bound
-    } {
-        terms_kept += 1;
-        next_term *= rho / (terms_kept + 1) as f64;
-    }
-    let mut terms = [[[0.0; R]; N]; 2];
-    for i in 0..R {
-        terms[0][i][i] = 1.0;
-    }
-    let mut sums = [terms[0]; S];
-    let mut powers = *spans;
-    for n in 1..=terms_kept {
-        let inverse = 1.0 / n as f64;
-        let [even, odd] = &mut terms;
-        let (term, next) = if n % 2 == 1 { (even, odd) } else { (odd, even) };
-        for j in 0..N {
-            let mut column = [0.0; R];
-            for &(k, v) in &balanced.by_column[balanced.runs[j].0..balanced.runs[j].1] {
-                let w = v * inverse;
-                for i in 0..R {
-                    column[i] += term[k][i] * w;
-                }
+    let terms_kept = terms_kept(rho);
+    let mut sums = [identity_rows::<N, R>(); S];
+    // sⁿ for the term n at hand.
+    let (mut powers, mut power_of) = (*spans, 1);
+    for_each_term(balanced, terms_kept, |n, j, column: &[f64; R]| {
+        if n != power_of {
+            for (power, s) in powers.iter_mut().zip(spans) {
+                *power *= s;
             }
-            next[j] = column;
-            for (sum, power) in sums.iter_mut().zip(&powers) {
-                for i in 0..R {
-                    sum[j][i] += power * column[i];
-                }
+            power_of = n;
+        }
+        for (sum, power) in sums.iter_mut().zip(&powers) {
+            for i in 0..R {
+                sum[j][i] += power * column[i];
             }
         }
-        for (power, s) in powers.iter_mut().zip(spans) {
-            *power *= s;
-        }
-    }
+    });
     Some(core::array::from_fn(|s| {
         core::array::from_fn(|i| core::array::from_fn(|j| sums[s][j][i]))
     }))

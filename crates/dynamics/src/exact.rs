@@ -126,19 +126,19 @@ const Z_F: usize = 8;
 const Z_CMD: usize = 9;
 const Z_RATE: usize = 10;
 const Z_RHO: usize = 11;
-/// Correction inputs, each a value, its rate and its second derivative (a parabola over the
-/// sample): the change of the nip force (N) and of the mill-roll acceleration (m/s²) the
-/// parameter change since Φ causes.
+/// Correction inputs, each a value and its first three derivatives (a parabola over a sample,
+/// the third 0; a cubic over a block, `step_block`): the change of the nip force (N) and of
+/// the mill-roll acceleration (m/s²) the parameter change since Φ causes.
 const Z_NIP: usize = 12;
 const Z_MILL: usize = 16;
 const Z_OSC: usize = 20;
-/// z is 19 + 2 per oscillator entries (at most `NZ`), the last a held 1 carrying the step
+/// z is 21 + 2 per oscillator entries (at most `NZ`), the last a held 1 carrying the step
 /// excitations active over the sample (constant forces, a constant surface offset).
 const Z_PLAIN: usize = 21;
 
 /// The compact state multiplied per sample: z without ρ (0 at a sample instant), reordered so
 /// that what is known at the sample instant comes first (the base: the 8 mechanical states,
-/// F, the held command, the retreat rate, the held 1, the oscillators) and the six correction
+/// F, the held command, the retreat rate, the held 1, the oscillators) and the eight correction
 /// inputs, which depend on δ'' and δ''' of the base, last; padded with zeros to a multiple of
 /// four. Up to the retreat rate it is z itself; ρ's place takes the held 1.
 const B_F: usize = Z_F;
@@ -500,9 +500,15 @@ fn correction_columns(m: &Step) -> &[Column; N_CORRECTION] {
         .expect("the correction columns")
 }
 
+/// The correction inputs of a compact z.
+#[inline(always)]
+fn correction_inputs(z: &Row) -> &[f64; N_CORRECTION] {
+    z[C_NIP..].first_chunk().expect("the correction inputs")
+}
+
 /// Rows 0..4 (x_w, x_cw, x_s, x_p) of `state_product(columns, z)`: the same operations per
-/// element in the same order as `fused_product`'s, the same bits (a pair's middle,
-/// `ExactStepper::step_pair`).
+/// element in the same order as `fused_product`'s, the same bits (the positions inside a
+/// block, `ExactStepper::block_sample`).
 #[inline(always)]
 fn position_rows<const AVX: bool, const N: usize>(columns: &[Column; N], z: &[f64; N]) -> [f64; 4] {
     #[cfg(target_arch = "x86_64")]
@@ -699,8 +705,8 @@ pub struct ExactStepper {
     /// The steady loop may step the closed nip `BLOCK` samples at once (`step_block`; tests
     /// turn it off to compare with single samples).
     pub blocks: bool,
-    /// The closed nip's matrices over 2, 3, … `BLOCK` samples (made with `closed` while
-    /// `blocks`).
+    /// The closed nip's matrices over 2, 3, … `BLOCK` samples at `closed`'s parameters (made
+    /// by the first block after each refresh of `closed`, `step_block`).
     closed_spans: Option<Box<[Step; BLOCK - 1]>>,
     /// The block in progress (`step_block` to `commit_block` or `block_state`). Boxed: its
     /// z is a 32-byte aligned `Row`, which a stepper held where the allocator aligns less (a
@@ -727,7 +733,7 @@ pub(crate) struct BlockSample {
 }
 
 /// The nip's parameters a block is corrected to (`ExactStepper::step_block`): C_CW (N/m),
-/// b_CW (N·s/m) and 1/M_W (1/kg), the mean of the block's samples' (`Lumped::block_parameters`).
+/// b_CW (N·s/m) and 1/M_W (1/kg), the mean of the block's samples' (`Lumped::nip_parameters_at`).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct BlockParameters {
     pub nip_stiffness: f64,
@@ -966,38 +972,26 @@ impl ExactStepper {
     #[cold]
     #[inline(never)]
     fn build(&self, plant: &Lumped, p: &Parameters) -> Step {
-        self.build_over(plant, p, self.sample_time, true)
-    }
-
-    /// `build` for a step of `span` seconds (a sample, or several for `step_block`); without
-    /// `tails` the bound rows are infinite (Φ's rows only: the samples inside a block).
-    #[cold]
-    #[inline(never)]
-    fn build_over(&self, plant: &Lumped, p: &Parameters, span: f64, tails: bool) -> Step {
         // z as long as the oscillators need: the unused oscillator rows and columns are zero,
         // so a longer z gives the same bits (test).
         match self.oscillators.len() {
-            0 => self.build_sized::<Z_PLAIN>(plant, p, span, tails),
-            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p, span, tails),
-            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p, span, tails),
-            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p, span, tails),
-            _ => self.build_sized::<NZ>(plant, p, span, tails),
+            0 => self.build_sized::<Z_PLAIN>(plant, p),
+            1 => self.build_sized::<{ Z_PLAIN + 2 }>(plant, p),
+            2 => self.build_sized::<{ Z_PLAIN + 4 }>(plant, p),
+            3 => self.build_sized::<{ Z_PLAIN + 6 }>(plant, p),
+            _ => self.build_sized::<NZ>(plant, p),
         }
     }
 
-    /// `build` with z of N entries (19 + 2 per oscillator at least).
-    fn build_sized<const N: usize>(
-        &self,
-        plant: &Lumped,
-        p: &Parameters,
-        span: f64,
-        tails: bool,
-    ) -> Step {
-        self.build_sized_from::<N>(plant, p, span, tails, None)
+    /// `build` with z of N entries (21 + 2 per oscillator at least).
+    fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
+        self.build_sized_from::<N>(plant, p, self.sample_time, true, None)
     }
 
     /// Φ over 2, 3, … `BLOCK` samples (`step_block`) from one Taylor series of A·T
     /// (`expm::exp_rows_spans`), the bound rows over the whole block only.
+    #[cold]
+    #[inline(never)]
     fn build_spans(&self, plant: &Lumped, p: &Parameters) -> [Step; BLOCK - 1] {
         match self.oscillators.len() {
             0 => self.build_spans_sized::<Z_PLAIN>(plant, p),
@@ -1028,7 +1022,9 @@ impl ExactStepper {
         })
     }
 
-    /// `build_sized` with Φ's 8 rows given (`build_spans`) or computed here (None).
+    /// `build_sized` over `span` seconds (one sample, or 2 to `BLOCK` for `build_spans`) with
+    /// Φ's 8 rows given (`build_spans`) or computed here (None); without `tails` the bound rows
+    /// are infinite (Φ's rows only: the samples inside a block).
     fn build_sized_from<const N: usize>(
         &self,
         plant: &Lumped,
@@ -1230,13 +1226,6 @@ impl ExactStepper {
         for o in &mut self.oscillators {
             o.acting = t >= o.start && t < o.stop;
         }
-        if self
-            .closed_spans
-            .as_ref()
-            .is_some_and(|m| m[0].parameters.constants != constants)
-        {
-            self.closed_spans = None;
-        }
         for step in [&mut self.closed, &mut self.open, &mut self.clamped] {
             if step
                 .as_ref()
@@ -1325,11 +1314,6 @@ impl ExactStepper {
         let mut step = self.build(plant, &now);
         if clamped {
             step.range = now.range(self.tolerance.max(CLAMPED_TOLERANCE));
-        }
-        if !open && !clamped && self.blocks {
-            // Φ over 2, 3, … samples; the bound rows only over the whole block.
-            let spans = self.build_spans(plant, &now);
-            self.closed_spans = Some(Box::new(spans));
         }
         *self.matrices_mut(open, clamped) = Some(Box::new(step));
         self.refreshes += 1;
@@ -1521,8 +1505,7 @@ impl ExactStepper {
             // Free flight: the nip force is 0 (`contact::nip_force` for δ ≤ 0) and the
             // plant linear without C_CW and b_CW; its correction is M_W's alone.
             let forces = mill_roll_forces(plant, &z, &mill_force);
-            let mu_w = plant.inverse_mass[0];
-            mill_correction(plant, m, &mut z, forces, [0.0; 4], mu_w, &mill_force, false);
+            mill_correction(plant, m, &mut z, forces, [0.0; 3], &mill_force);
             // δ(s) ≤ δ(0) + max(0, δ'(0)·s) + Σ_{n≥2} |d·Aⁿ|·|z|·Tⁿ/n! on [0, T] (module doc),
             // or else the parabola's bound (`stays_open`): below the level −BOUNCE_TOLERANCE
             // the RK4 stepper locates crossings through, with the closed bound's margin for the
@@ -1579,8 +1562,7 @@ impl ExactStepper {
             // The nip law the matrices step: C·δ + b·δ' closed, 2·C·δ clamped.
             let law = if clamped { (2.0 * k, 0.0) } else { (k, b) };
             let d = [delta, rate, accel, jerk];
-            let mu_w = plant.inverse_mass[0];
-            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, mu_w, d, None);
+            let [accel, jerk] = nip_correction(plant, m, &mut z, &mill_force, law, d);
             // The lower bound of g± = C·δ ∓ b·δ' over the sample (module doc), coarse: the
             // first order less twice the remainder from n = 2; the margin covers the round-off
             // of δ and the rest of the parameter correction (see `stays_pressing`).
@@ -1625,9 +1607,7 @@ impl ExactStepper {
                     return false;
                 }
             }
-            let range = m.columns[C_NIP..].first_chunk::<N_CORRECTION>();
-            let values = z[C_NIP..].first_chunk::<N_CORRECTION>();
-            let (range, values) = (range.expect("6 columns"), values.expect("6 values"));
+            let (range, values) = (correction_columns(m), correction_inputs(&z));
             (
                 base,
                 fused_product::<AVX, N_CORRECTION>(range, None, values).0,
@@ -1732,6 +1712,17 @@ impl ExactStepper {
         if !fresh {
             self.refresh(plant, false, false);
         }
+        // Φ over 2, 3, … samples at the closed nip's parameters, made when a block first needs
+        // them after each refresh of its matrices (a run that takes no block never makes them).
+        if let Some(p) = self.closed.as_ref().map(|m| m.parameters) {
+            if self
+                .closed_spans
+                .as_ref()
+                .is_none_or(|spans| spans[0].parameters != p)
+            {
+                self.closed_spans = Some(Box::new(self.build_spans(plant, &p)));
+            }
+        }
         let (Some(m), Some(whole)) = (self.closed.as_deref(), self.closed_over(BLOCK)) else {
             return None;
         };
@@ -1818,9 +1809,7 @@ impl ExactStepper {
         {
             let Pending { z, growth } = &*self.block;
             let base_z = z.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
-            let values = z[C_NIP..]
-                .first_chunk::<N_CORRECTION>()
-                .expect("the correction inputs");
+            let values = correction_inputs(z);
             let step = self.closed_over(j).expect("made with the block");
             let one = step.columns.first_chunk::<COLUMNS>().expect("COLUMNS ≤ NB");
             let mut rows = [0.0; 8];
@@ -1932,9 +1921,7 @@ impl ExactStepper {
             }
             _ => fused_product::<AVX, NB>(columns, None, base_z).0,
         };
-        let values = z[C_NIP..]
-            .first_chunk::<N_CORRECTION>()
-            .expect("the correction inputs");
+        let values = correction_inputs(z);
         let correction = fused_product::<AVX, N_CORRECTION>(correction_columns(m), None, values).0;
         shifted::<AVX, true>(&base, Some(&correction), *growth, &mut next[..]);
         true
@@ -2177,8 +2164,8 @@ fn derivatives_at_sample(
 /// into z: the nip force's change ΔC·δ + Δb·δ' and M_W's, each with its first two
 /// derivatives, from `d` = (δ, δ', δ'', δ''') of Φ's A at the sample instant; `law` the nip
 /// law at this sample ((C_CW, b_CW), or (2·C_CW, 0) clamped). Returns δ'' and δ''' at this
-/// sample's parameters (`derivatives_at_sample`).
-#[allow(clippy::too_many_arguments)]
+/// sample's parameters (`derivatives_at_sample`). A single sample's: the parabola (the
+/// inputs' third derivatives, `block_correction`'s cubic terms, stay 0).
 #[inline(always)]
 fn nip_correction(
     plant: &Lumped,
@@ -2186,26 +2173,19 @@ fn nip_correction(
     z: &mut Row,
     mill_force: &[f64; 4],
     (k_law, b_law): (f64, f64),
-    mu_w: f64,
     d: [f64; 4],
-    snap: Option<f64>,
 ) -> [f64; 2] {
     let p = &m.parameters;
     let (dk, db) = (k_law - p.nip_stiffness, b_law - p.nip_damping);
     let forces = mill_roll_forces(plant, z, mill_force);
+    let mu_w = plant.inverse_mass[0];
     let [accel, jerk] = derivatives_at_sample(plant, m, (k_law, b_law), mu_w, forces, d);
-    // δ'''' of Φ's A (its change is second order in the correction): the cubic terms.
-    let d = [d[0], d[1], accel, jerk, snap.unwrap_or(0.0)];
+    let d = [d[0], d[1], accel, jerk];
     for i in 0..3 {
         z[C_NIP + i] = db.mul_add(d[i + 1], dk * d[i]);
     }
-    let mut nip = [0, 1, 2, 3].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
-    if snap.is_some() {
-        z[C_NIP + 3] = db.mul_add(d[4], dk * d[3]);
-    } else {
-        nip[3] = 0.0;
-    }
-    mill_correction(plant, m, z, forces, nip, mu_w, mill_force, snap.is_some());
+    let nip = [0, 1, 2].map(|i| b_law.mul_add(d[i + 1], k_law * d[i]));
+    mill_correction(plant, m, z, forces, nip, mill_force);
     [accel, jerk]
 }
 
@@ -2244,12 +2224,7 @@ fn block_correction(
     let nip = [0, 1, 2, 3].map(|n| law(k0, b0, n));
     let change = mu0 - m.inverse_mill_roll_mass;
     if change != 0.0 || mu_rate != 0.0 {
-        let (c, b) = (-plant.c_w * mu0, -plant.b_w * mu0);
-        let f0 = forces.0 - nip[0];
-        let f1 = b.mul_add(f0, forces.1) - nip[1];
-        let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
-        let f3 = b.mul_add(f2, c.mul_add(f1, mill_force[3])) - nip[3];
-        let f = [f0, f1, f2, f3];
+        let f = net_mill_force(plant, mu0, forces, nip, mill_force);
         for n in 0..4 {
             let mut v = change * f[n];
             if n > 0 {
@@ -2263,33 +2238,48 @@ fn block_correction(
 
 /// The held inputs correcting M_W since Φ (module doc): derivatives 0..2 of Δ(1/M_W)·F_W at
 /// the sample instant, `forces` from `mill_roll_forces`, `nip` the nip force's derivatives
-/// 0..2 (0 while open), a_w = F_W/M_W. Products fused into their sums.
-#[allow(clippy::too_many_arguments)]
+/// 0..2 (0 while open), a_w = F_W/M_W.
 #[inline(always)]
 fn mill_correction(
     plant: &Lumped,
     m: &Step,
     z: &mut [f64; NC],
     forces: (f64, f64),
-    nip: [f64; 4],
-    mu: f64,
+    nip: [f64; 3],
     mill_force: &[f64; 4],
-    cubic: bool,
 ) {
+    let mu = plant.inverse_mass[0];
     let inverse_mass_change = mu - m.inverse_mill_roll_mass;
     if inverse_mass_change != 0.0 {
-        let (c, b) = (-plant.c_w * mu, -plant.b_w * mu);
-        let f0 = forces.0 - nip[0];
-        let f1 = b.mul_add(f0, forces.1) - nip[1];
-        let f2 = b.mul_add(f1, c.mul_add(f0, mill_force[2])) - nip[2];
-        for (i, f) in [f0, f1, f2].into_iter().enumerate() {
+        let f = net_mill_force(plant, mu, forces, nip, mill_force);
+        for (i, f) in f.into_iter().enumerate() {
             z[C_MILL + i] = inverse_mass_change * f;
         }
-        if cubic {
-            let f3 = b.mul_add(f2, c.mul_add(f1, mill_force[3])) - nip[3];
-            z[C_MILL + 3] = inverse_mass_change * f3;
-        }
     }
+}
+
+/// Derivatives 0..N of F_W, the net force on the mill roll, at the sample instant, from the
+/// parts without the nip (`forces`), the nip force's derivatives `nip` and the mill roll's
+/// excitation (`mill_force`, derivatives 0..4) with a_w = F_W·`mu` (1/M_W): F_W' = F_exc' −
+/// C_W·v_w − b_W·a_w − F_nip', and so on. Products fused into their sums. N ≤ 4.
+#[inline(always)]
+fn net_mill_force<const N: usize>(
+    plant: &Lumped,
+    mu: f64,
+    forces: (f64, f64),
+    nip: [f64; N],
+    mill_force: &[f64; 4],
+) -> [f64; N] {
+    let (c, b) = (-plant.c_w * mu, -plant.b_w * mu);
+    let mut f = [0.0; N];
+    f[0] = forces.0 - nip[0];
+    if N > 1 {
+        f[1] = b.mul_add(f[0], forces.1) - nip[1];
+    }
+    for n in 2..N {
+        f[n] = b.mul_add(f[n - 1], c.mul_add(f[n - 2], mill_force[n])) - nip[n];
+    }
+    f
 }
 
 #[cfg(test)]
@@ -2847,7 +2837,7 @@ mod tests {
         for constants in [[0.0; 5], [0.0, 500.0, 0.0, 0.0, 2e-5]] {
             let p = Parameters::of_sample(&sim.plant, constants);
             let short = stepper.build(&sim.plant, &p);
-            let long = stepper.build_sized::<NZ>(&sim.plant, &p, stepper.sample_time, true);
+            let long = stepper.build_sized::<NZ>(&sim.plant, &p);
             let bits = |m: &Step| {
                 let mut v: Vec<u64> = m
                     .columns
@@ -2931,7 +2921,7 @@ mod tests {
     fn the_transition_rows_equal_the_full_size_exponential_to_round_off() {
         // The paper plant from the empty core to the full roll, closed and open, with and
         // without steps acting: each entry of Φ's 8 rows within 1e-14 of the Padé [7/7]
-        // exponential of the whole 21-state augmented matrix (relative, or of its row's
+        // exponential of the whole 23-state augmented matrix (relative, or of its row's
         // scale in the balanced units where the entry is far smaller: a position's column
         // in a speed's row is 1e4 smaller than the speed's own), δ'' and δ''' likewise.
         // At 4 kHz (ρ = 1.57, the current loop over 250 µs) Φ is Padé's on the whole matrix.
@@ -2946,7 +2936,7 @@ mod tests {
                 let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
                 for p in nips {
                     const N: usize = Z_PLAIN + 2;
-                    let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time, true);
+                    let step = stepper.build_sized::<N>(&sim.plant, &p);
                     let (phi, accel, jerk) = full_size_rows::<N>(&stepper, &sim.plant, &p);
                     let at = stepper
                         .system_matrix::<N>(&sim.plant, &p)
@@ -3000,7 +2990,7 @@ mod tests {
             let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
             let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
             for p in nips {
-                let step = stepper.build_sized::<N>(&sim.plant, &p, stepper.sample_time, true);
+                let step = stepper.build_sized::<N>(&sim.plant, &p);
                 let a = stepper.system_matrix::<N>(&sim.plant, &p);
                 let t = stepper.sample_time;
                 let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;

@@ -211,7 +211,7 @@ fn pade13<const N: usize>(b: &mut Matrix<N>, norm: f64) -> (Matrix<N>, Matrix<N>
 }
 
 /// The nonzero entries of a matrix row by row, as (row, column, value): the augmented plant
-/// is mostly zero (about 45 of its 441 entries with one oscillator).
+/// is mostly zero (about 41 of its 529 entries with one oscillator).
 pub type Entry = (usize, usize, f64);
 pub type Entries = Vec<Entry>;
 

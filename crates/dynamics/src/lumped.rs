@@ -199,15 +199,15 @@ impl Lumped {
     }
 
     /// `on_sample`'s winding parameters (radius, its rate, M_W, the nip's C_CW and b_CW) at
-    /// instant t: functions of t alone, so a sample may skip them (the middle of a pair,
-    /// `ExactStepper::step_pair`, steps with the first sample's).
+    /// instant t: functions of t alone (`on_block_end` refreshes them after a block's
+    /// samples, which step with the first sample's).
     #[inline(always)]
     pub fn refresh_winding(&mut self, t: f64) {
         let r = self.winding.radius(t);
         self.t_sample = t;
         self.radius_sample = r;
         self.radius_rate_sample = self.winding.radius_rate_at(r);
-        self.m_w = self.mill_roll_mass0 + self.winding.film_mass(t);
+        self.m_w = self.mill_roll_mass_at(t);
         self.inverse_mass[0] = 1.0 / self.m_w;
         if self.nip_segment.holds(r) {
             self.interpolate_nip(r);
@@ -384,11 +384,13 @@ impl Lumped {
         } else {
             (self.k_cw, self.b_cw)
         };
-        [
-            k,
-            b,
-            1.0 / (self.mill_roll_mass0 + self.winding.film_mass(t)),
-        ]
+        [k, b, 1.0 / self.mill_roll_mass_at(t)]
+    }
+
+    /// M_W (kg) at instant t: the empty core's mass and the film wound on it.
+    #[inline(always)]
+    fn mill_roll_mass_at(&self, t: f64) -> f64 {
+        self.mill_roll_mass0 + self.winding.film_mass(t)
     }
 
     /// The radius left the cached segment: the segment holding `r` (`NipSegment::NONE` at or
@@ -554,12 +556,7 @@ impl Lumped {
     /// velocity feedback `F_d = B_L·(v_s − v_p)`.
     pub fn state_matrix(&self, t: f64, damping_constant: f64) -> [[f64; 8]; 8] {
         let r = self.winding.radius(t);
-        let m = [
-            self.mill_roll_mass0 + self.winding.film_mass(t),
-            self.m_cw,
-            self.m_s,
-            self.m_p,
-        ];
+        let m = [self.mill_roll_mass_at(t), self.m_cw, self.m_s, self.m_p];
         let (kn, bn) = (self.nip_stiffness.eval(r), self.nip_damping.eval(r));
         let mut k = [[0.0; 4]; 4];
         let mut c = [[0.0; 4]; 4];

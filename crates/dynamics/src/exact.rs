@@ -114,7 +114,13 @@ pub const CLAMPED_TOLERANCE: f64 = 1e-2;
 /// Samples the steady loop steps at once while the nip surely stays closed
 /// (`ExactStepper::step_block`). Blocks start at multiples of it (of the run's sample count),
 /// so a run stepped in chunks of whole blocks gives the bits of one stepped at once.
-pub(crate) const BLOCK: usize = 4;
+pub(crate) const BLOCK: usize = 8;
+
+/// The balanced norm of A·T up to which the spans of a block (2 to `BLOCK` samples) take
+/// Φ's rows from the Taylor series (`expm::exp_rows_within`): ρ ≈ 6.4 for eight samples of
+/// the paper's plant at 8 kHz, the sum's round-off ≤ e^θ ulp of its rows (≈ 2e-13 at 8, a
+/// parameter error far below the correction's); beyond it Padé on the whole matrix.
+const BLOCK_THETA: f64 = 8.0;
 
 /// `samples` rounded up to whole blocks (a chunk a run is stepped in: `BLOCK`).
 pub(crate) fn whole_blocks(samples: u64) -> u64 {
@@ -167,6 +173,34 @@ fn z_index(j: usize, n: usize) -> Option<usize> {
         _ if j < C_MILL + 4 => Some(Z_MILL + j - C_MILL),
         _ => None,
     }
+}
+
+/// Φ's 8 mechanical rows over z of N entries as the step's columns (each the 8 rows' entries
+/// of one column; `z_index` maps them).
+fn columns_of<const N: usize>(rows: &[[f64; N]; 8]) -> [Column; NC] {
+    let mut columns = [Column([0.0; 8]); NC];
+    for (j, column) in columns.iter_mut().enumerate() {
+        if let Some(zj) = z_index(j, N) {
+            for i in 0..8 {
+                column.0[i] = rows[i][zj];
+            }
+        }
+    }
+    columns
+}
+
+/// The 8 mechanical rows of e^{A·span} (`balanced` of A·span): the Taylor series up to a
+/// balanced norm `theta` (`expm::exp_rows_within`), else Padé on the whole matrix.
+fn exp_rows_or_pade<const N: usize>(
+    a: &Matrix<N>,
+    balanced: &Balanced<N>,
+    span: f64,
+    theta: f64,
+) -> [[f64; N]; 8] {
+    exp_rows_within(balanced, theta).unwrap_or_else(|| {
+        let full = expm(&a.map(|row| row.map(|v| v * span)));
+        core::array::from_fn(|i| full[i])
+    })
 }
 
 /// Terms of the lower bound's series kept at most (convergence checked, else no exact step).
@@ -985,7 +1019,7 @@ impl ExactStepper {
 
     /// `build` with z of N entries (21 + 2 per oscillator at least).
     fn build_sized<const N: usize>(&self, plant: &Lumped, p: &Parameters) -> Step {
-        self.build_sized_from::<N>(plant, p, self.sample_time, true, None)
+        self.build_sized_from::<N>(plant, p, self.sample_time, None)
     }
 
     /// Φ over 2, 3, … `BLOCK` samples (`step_block`) from one Taylor series of A·T
@@ -1015,22 +1049,41 @@ impl ExactStepper {
             .collect();
         let balanced = Balanced::<N>::of(&at_entries);
         let spans: [f64; BLOCK - 1] = core::array::from_fn(|n| (n + 2) as f64);
-        let phis = exp_rows_spans::<N, 8, { BLOCK - 1 }>(&balanced, &spans, 4.5);
+        let phis = exp_rows_spans::<N, 8, { BLOCK - 1 }>(&balanced, &spans, BLOCK_THETA);
+        let phi = |n: usize| phis.as_ref().map(|phis| phis[n]);
+        // The whole block with its bound rows; the spans inside take only Φ's columns from
+        // their own series (δ's derivative rows are A's, the same for every span; they have
+        // no bound rows).
+        let whole = self.build_sized_from::<N>(plant, p, BLOCK as f64 * t, phi(BLOCK - 2));
         core::array::from_fn(|n| {
-            let phi = phis.as_ref().map(|phis| phis[n]);
-            self.build_sized_from::<N>(plant, p, spans[n] * t, n + 2 == BLOCK, phi)
+            if n + 2 == BLOCK {
+                return whole.clone();
+            }
+            let rows = phi(n).unwrap_or_else(|| {
+                let span: Vec<_> = at_entries.iter().map(|&(i, j, v)| (i, j, v * spans[n])).collect();
+                exp_rows_or_pade(&a, &Balanced::of(&span), spans[n] * t, BLOCK_THETA)
+            });
+            let mut step = whole.clone();
+            step.columns = columns_of::<N>(&rows);
+            // No bound rows (the samples inside are bounded by the whole block's).
+            for row in [
+                &mut step.tail,
+                &mut step.tail_after_parabola,
+                &mut step.rate_after_parabola,
+            ] {
+                row.0 = [f64::INFINITY; NC];
+            }
+            step
         })
     }
 
-    /// `build_sized` over `span` seconds (one sample, or 2 to `BLOCK` for `build_spans`) with
-    /// Φ's 8 rows given (`build_spans`) or computed here (None); without `tails` the bound rows
-    /// are infinite (Φ's rows only: the samples inside a block).
+    /// `build_sized` over `span` seconds (one sample, or `BLOCK` for `build_spans`) with Φ's 8
+    /// rows given (`build_spans`) or computed here (None).
     fn build_sized_from<const N: usize>(
         &self,
         plant: &Lumped,
         p: &Parameters,
         span: f64,
-        tails: bool,
         rows: Option<[[f64; N]; 8]>,
     ) -> Step {
         let t = span;
@@ -1043,17 +1096,12 @@ impl ExactStepper {
         // large for the series (`expm::exp_rows`).
         let balanced = Balanced::<N>::of(&at_entries);
         // Over a block of samples the series goes further before Padé (`exp_rows_within`).
-        let theta = if span > self.sample_time { 4.5 } else { 1.0 };
-        let phi: [[f64; N]; 8] = rows
-            .or_else(|| exp_rows_within(&balanced, theta))
-            .unwrap_or_else(|| {
-                let full = expm(&a.map(|row| row.map(|v| v * t)));
-                core::array::from_fn(|i| full[i])
-            });
+        let theta = if span > self.sample_time { BLOCK_THETA } else { 1.0 };
+        let phi = rows.unwrap_or_else(|| exp_rows_or_pade(&a, &balanced, t, theta));
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),
-            columns: [Column([0.0; 8]); NC],
+            columns: columns_of::<N>(&phi),
             derivatives: [Pair([0.0; 2]); NB],
             correction_derivatives: [Pair([0.0; 2]); N_CORRECTION],
             tail: Row([0.0; NC]),
@@ -1062,13 +1110,6 @@ impl ExactStepper {
             inverse_mill_roll_mass: 1.0 / p.mill_roll_mass,
             snap: Row([0.0; NC]),
         };
-        for j in 0..NC {
-            if let Some(zj) = z_index(j, N) {
-                for i in 0..8 {
-                    step.columns[j].0[i] = phi[i][zj];
-                }
-            }
-        }
         let delta_row = self.delta_row::<N>(&p.constants);
         let accel = row_times_sparse(&row_times_sparse(&delta_row, &a_entries), &a_entries);
         let jerk = row_times_sparse(&accel, &a_entries);
@@ -1083,16 +1124,6 @@ impl ExactStepper {
         for (i, pair) in step.correction_derivatives.iter_mut().enumerate() {
             let zj = z_index(C_NIP + i, N).expect("a correction input");
             pair.0 = [accel[zj], jerk[zj]];
-        }
-        if !tails {
-            for row in [
-                &mut step.tail,
-                &mut step.tail_after_parabola,
-                &mut step.rate_after_parabola,
-            ] {
-                row.0 = [f64::INFINITY; NC];
-            }
-            return step;
         }
         // Σ_{n≥2} Tⁿ/n!·(C·|d Aⁿ| + b·|d Aⁿ⁺¹|) with w_n = d·(A·T)ⁿ/n!, so that
         // d·Aⁿ⁺¹·Tⁿ/n! = w_{n+1}·(n+1)/T, and the same from n = 3 (the rest after the
@@ -1668,11 +1699,14 @@ impl ExactStepper {
     /// the step Δ_j of the command sum at sample j (from sample j − 1's) adds Φ over the
     /// samples after it times the command's unit column (`commit_block`).
     ///
-    /// The bound is the single step's coarse one over the block with its remainder row, its
-    /// slack left for the command steps inside: g and g' do not depend on the command
-    /// directly, so |g(s)| of a unit command held from the zero state is at most the
-    /// remainder row's command entry over s, and the BLOCK − 1 steps Δ_j together at most
-    /// (BLOCK − 1) times that entry over the block times the largest |Δ_j|. Returns that
+    /// The bound is the single step's parabola over the block (g, g', g'' at its start, the
+    /// remainder row from the third order over the block; the coarse bound, its remainder
+    /// from the second order, fails over eight samples: there δ'''s big terms summed in
+    /// absolute value outgrow the nip force), its slack (the parabola's least value over the
+    /// block less the margin) left for the command steps inside: g and g' do not depend on
+    /// the command directly, so |g(s)| of a unit command held from the zero state is at most
+    /// the coarse remainder row's command entry over s, and the BLOCK − 1 steps Δ_j together
+    /// at most (BLOCK − 1) times that entry over the block times the largest |Δ_j|. Returns that
     /// largest step the slack allows (N; the caller checks each step against it and ends the
     /// block before one beyond it). The parameter correction is cubic over the block, its
     /// parameters a line in time (`block_correction`, at `parameters`: the mean of the
@@ -1760,22 +1794,21 @@ impl ExactStepper {
             #[cfg(target_arch = "x86_64")]
             if AVX {
                 // SAFETY: AVX only if the CPU has it (`step`).
-                unsafe { remainder_avx::<COLUMNS>(&whole.tail, &z) }
+                unsafe { remainder_avx::<COLUMNS>(&whole.tail_after_parabola, &z) }
             } else {
-                remainder(&whole.tail, &z)
+                remainder(&whole.tail_after_parabola, &z)
             }
             #[cfg(not(target_arch = "x86_64"))]
-            remainder(&whole.tail, &z)
+            remainder(&whole.tail_after_parabola, &z)
         };
         let margin = k * (BOUNCE_TOLERANCE + 1e-5 * delta.abs()) + 2.0 * tail;
         let (d, h) = ([delta, rate, accel, jerk], t_end - t);
         // Both signs compared (NaN fails: not above 0).
         let (mut closed, mut slack) = (true, f64::INFINITY);
         for sign in [1.0, -1.0] {
-            let [g, g_rate, _] = nip_gap_terms((k, b), sign, d);
-            let above = g + (g_rate * h).min(0.0) - margin;
-            closed &= above > 0.0;
-            slack = slack.min(above);
+            let [g, g_rate, g_accel] = nip_gap_terms((k, b), sign, d);
+            closed &= parabola_stays_above(g, g_rate, g_accel, h, margin);
+            slack = slack.min(parabola_minimum(g, g_rate, g_accel, h) - margin);
         }
         if !closed {
             return None;
@@ -2093,6 +2126,21 @@ fn parabola_stays_above(g0: f64, g1: f64, g2: f64, h: f64, level: f64) -> bool {
     let end = above + h * (g1 + 0.5 * h * g2);
     let vertex_inside = (g1 < 0.0) & (g1 + g2 * h > 0.0);
     (above > 0.0) & (end > 0.0) & (!vertex_inside | (2.0 * g2 * above > g1 * g1))
+}
+
+/// The least of g0 + g1·s + g2·s²/2 over s in [0, h] (its ends, and its vertex where
+/// `parabola_stays_above` finds it inside); for the slack of a block's bound, taken only
+/// where that bound holds (no NaN).
+#[inline(always)]
+fn parabola_minimum(g0: f64, g1: f64, g2: f64, h: f64) -> f64 {
+    let end = g0 + h * (g1 + 0.5 * h * g2);
+    let vertex_inside = (g1 < 0.0) & (g1 + g2 * h > 0.0);
+    let ends = g0.min(end);
+    if vertex_inside {
+        ends.min(g0 - g1 * g1 / (2.0 * g2))
+    } else {
+        ends
+    }
 }
 
 /// The acting multisine terms' A·(sin, cos) of their phases ω·(t − start) + φ at t into their
@@ -2893,8 +2941,8 @@ mod tests {
 
     #[test]
     fn the_block_transition_rows_equal_the_full_size_exponential_over_their_spans() {
-        // Φ over 2, 3 and 4 samples of the closed nip (`build_spans`, one Taylor series up to
-        // ρ ≈ 3.2 with the truncation guard for ρ ≥ K + 2) against the Padé exponential of
+        // Φ over 2 to 8 samples of the closed nip (`build_spans`, one Taylor series up to
+        // ρ ≈ 6.4 with the truncation guard for ρ ≥ K + 2) against the Padé exponential of
         // the whole augmented matrix over n·T: each entry within 1e-13 of it (relative, or of
         // its row's scale in the balanced units, as the single sample's test; the longer sum
         // rounds e^ρ times more).

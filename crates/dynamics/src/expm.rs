@@ -334,9 +334,10 @@ pub fn exp_rows<const N: usize, const R: usize>(balanced: &Balanced<N>) -> Optio
     exp_rows_within(balanced, THETA_TAYLOR)
 }
 
-/// `exp_rows` up to ρ = `theta` (e.g. over a block of samples, ρ ≈ 3.2 for four at 8 kHz):
+/// `exp_rows` up to ρ = `theta` (e.g. over a block of samples, ρ ≈ 6.4 for eight at 8 kHz):
 /// the same truncation below the round-off, more terms, and the sum's round-off up to e^θ
-/// times the row's (≈ 25 ulp at 3.2: a parameter error of 5e-15, far below the correction's).
+/// times the row's (≈ 600 ulp at 6.4: a parameter error of 1.3e-13, far below the
+/// correction's).
 pub fn exp_rows_within<const N: usize, const R: usize>(
     balanced: &Balanced<N>,
     theta: f64,
@@ -414,7 +415,7 @@ fn terms_kept(rho: f64) -> usize {
     terms_kept
 }
 
-/// The first R rows of e^{s·A} for each of the `spans` s (s ≥ 1, e.g. 2, 3, 4 samples of a
+/// The first R rows of e^{s·A} for each of the `spans` s (s ≥ 1, e.g. 2 to 8 samples of a
 /// block) from one Taylor series of A: Σ_n s^n·(rows of Aⁿ/n!), the terms kept for the largest
 /// ρ·s as `exp_rows_within` keeps them (so each span's truncation is below its round-off).
 /// None if ρ·s exceeds `theta` for the largest.

@@ -85,9 +85,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::config::{Config, ExcitationConfig, Target};
-use crate::expm::{
-    exp_rows_spans, exp_rows_within, expm, nonzeros, row_times_sparse, Balanced, Matrix,
-};
+use crate::expm::{exp_rows, expm, nonzeros, row_times_sparse, Balanced, Matrix};
 use crate::lumped::{
     ExcitationValues, Lumped, State, F1, N_LINEAR, VCW, VP, VS, VW, XCW, XP, XS, XW,
 };
@@ -115,12 +113,6 @@ pub const CLAMPED_TOLERANCE: f64 = 1e-2;
 /// (`ExactStepper::step_block`). Blocks start at multiples of it (of the run's sample count),
 /// so a run stepped in chunks of whole blocks gives the bits of one stepped at once.
 pub(crate) const BLOCK: usize = 8;
-
-/// The balanced norm of A·T up to which the spans of a block (2 to `BLOCK` samples) take
-/// Φ's rows from the Taylor series (`expm::exp_rows_within`): ρ ≈ 6.4 for eight samples of
-/// the paper's plant at 8 kHz, the sum's round-off ≤ e^θ ulp of its rows (≈ 2e-13 at 8, a
-/// parameter error far below the correction's); beyond it Padé on the whole matrix.
-const BLOCK_THETA: f64 = 8.0;
 
 /// `samples` rounded up to whole blocks (a chunk a run is stepped in: `BLOCK`).
 pub(crate) fn whole_blocks(samples: u64) -> u64 {
@@ -187,20 +179,6 @@ fn columns_of<const N: usize>(rows: &[[f64; N]; 8]) -> [Column; NC] {
         }
     }
     columns
-}
-
-/// The 8 mechanical rows of e^{A·span} (`balanced` of A·span): the Taylor series up to a
-/// balanced norm `theta` (`expm::exp_rows_within`), else Padé on the whole matrix.
-fn exp_rows_or_pade<const N: usize>(
-    a: &Matrix<N>,
-    balanced: &Balanced<N>,
-    span: f64,
-    theta: f64,
-) -> [[f64; N]; 8] {
-    exp_rows_within(balanced, theta).unwrap_or_else(|| {
-        let full = expm(&a.map(|row| row.map(|v| v * span)));
-        core::array::from_fn(|i| full[i])
-    })
 }
 
 /// Terms of the lower bound's series kept at most (convergence checked, else no exact step).
@@ -1022,8 +1000,8 @@ impl ExactStepper {
         self.build_sized_from::<N>(plant, p, self.sample_time, None)
     }
 
-    /// Φ over 2, 3, … `BLOCK` samples (`step_block`) from one Taylor series of A·T
-    /// (`expm::exp_rows_spans`), the bound rows over the whole block only.
+    /// Φ over 2, 3, … `BLOCK` samples (`step_block`) from Φ over one sample, the bound rows
+    /// over the whole block only.
     #[cold]
     #[inline(never)]
     fn build_spans(&self, plant: &Lumped, p: &Parameters) -> [Step; BLOCK - 1] {
@@ -1036,6 +1014,12 @@ impl ExactStepper {
         }
     }
 
+    /// `build_spans` with z of N entries: all N rows of Φ over one sample (the Taylor series
+    /// of `expm::exp_rows`, else Padé), then Φ's 8 rows over n + 1 samples as those over n
+    /// times it (Φ_{n+1} = Φ_n·Φ_1: n rounding steps, not the e^ρ of one long series). The
+    /// whole block is built with its bound rows; the spans inside share its other rows (δ's
+    /// derivative rows are A's, the same for every span) and have no bound rows (the samples
+    /// inside are bounded by the whole block's).
     fn build_spans_sized<const N: usize>(
         &self,
         plant: &Lumped,
@@ -1043,29 +1027,33 @@ impl ExactStepper {
     ) -> [Step; BLOCK - 1] {
         let t = self.sample_time;
         let a = self.system_matrix::<N>(plant, p);
-        let at_entries: Vec<_> = nonzeros(&a)
-            .iter()
-            .map(|&(i, j, v)| (i, j, v * t))
-            .collect();
-        let balanced = Balanced::<N>::of(&at_entries);
-        let spans: [f64; BLOCK - 1] = core::array::from_fn(|n| (n + 2) as f64);
-        let phis = exp_rows_spans::<N, 8, { BLOCK - 1 }>(&balanced, &spans, BLOCK_THETA);
-        let phi = |n: usize| phis.as_ref().map(|phis| phis[n]);
-        // The whole block with its bound rows; the spans inside take only Φ's columns from
-        // their own series (δ's derivative rows are A's, the same for every span; they have
-        // no bound rows).
-        let whole = self.build_sized_from::<N>(plant, p, BLOCK as f64 * t, phi(BLOCK - 2));
+        let at = a.map(|row| row.map(|v| v * t));
+        let balanced = Balanced::<N>::of(&nonzeros(&at));
+        let one: Matrix<N> = exp_rows::<N, N>(&balanced).unwrap_or_else(|| expm(&at));
+        let mut spans = [[[0.0; N]; 8]; BLOCK];
+        spans[0].copy_from_slice(&one[..8]);
+        for n in 1..BLOCK {
+            for i in 0..8 {
+                let row = &spans[n - 1][i];
+                let mut next = [0.0; N];
+                for (k, phi_k) in one.iter().enumerate() {
+                    if row[k] != 0.0 {
+                        for j in 0..N {
+                            // (Not `mul_add`: this cold code is built without FMA, where it is a library call.)
+                            next[j] += row[k] * phi_k[j];
+                        }
+                    }
+                }
+                spans[n][i] = next;
+            }
+        }
+        let whole = self.build_sized_from::<N>(plant, p, BLOCK as f64 * t, Some(spans[BLOCK - 1]));
         core::array::from_fn(|n| {
             if n + 2 == BLOCK {
                 return whole.clone();
             }
-            let rows = phi(n).unwrap_or_else(|| {
-                let span: Vec<_> = at_entries.iter().map(|&(i, j, v)| (i, j, v * spans[n])).collect();
-                exp_rows_or_pade(&a, &Balanced::of(&span), spans[n] * t, BLOCK_THETA)
-            });
             let mut step = whole.clone();
-            step.columns = columns_of::<N>(&rows);
-            // No bound rows (the samples inside are bounded by the whole block's).
+            step.columns = columns_of::<N>(&spans[n + 1]);
             for row in [
                 &mut step.tail,
                 &mut step.tail_after_parabola,
@@ -1095,9 +1083,12 @@ impl ExactStepper {
         // A·T over its entries, or Padé on the whole matrix if A·T's balanced norm is too
         // large for the series (`expm::exp_rows`).
         let balanced = Balanced::<N>::of(&at_entries);
-        // Over a block of samples the series goes further before Padé (`exp_rows_within`).
-        let theta = if span > self.sample_time { BLOCK_THETA } else { 1.0 };
-        let phi = rows.unwrap_or_else(|| exp_rows_or_pade(&a, &balanced, t, theta));
+        let phi = rows.unwrap_or_else(|| {
+            exp_rows(&balanced).unwrap_or_else(|| {
+                let full = expm(&a.map(|row| row.map(|v| v * t)));
+                core::array::from_fn(|i| full[i])
+            })
+        });
         let mut step = Step {
             parameters: *p,
             range: p.range(self.tolerance),

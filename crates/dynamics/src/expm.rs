@@ -331,25 +331,14 @@ impl<const N: usize> Balanced<N> {
 /// that of its terms' magnitudes, Σ ρ^k/k! = e^ρ ≤ e² times the row's at ρ ≤ 1 (Padé's
 /// backward error is the same u).
 pub fn exp_rows<const N: usize, const R: usize>(balanced: &Balanced<N>) -> Option<[[f64; N]; R]> {
-    exp_rows_within(balanced, THETA_TAYLOR)
-}
-
-/// `exp_rows` up to ρ = `theta` (e.g. over a block of samples, ρ ≈ 6.4 for eight at 8 kHz):
-/// the same truncation below the round-off, more terms, and the sum's round-off up to e^θ
-/// times the row's (≈ 600 ulp at 6.4: a parameter error of 1.3e-13, far below the
-/// correction's).
-pub fn exp_rows_within<const N: usize, const R: usize>(
-    balanced: &Balanced<N>,
-    theta: f64,
-) -> Option<[[f64; N]; R]> {
     let rho = balanced.norm;
     // (A NaN norm fails too.)
-    if rho.is_nan() || rho > theta {
+    if rho.is_nan() || rho > THETA_TAYLOR {
         return None;
     }
     let terms_kept = terms_kept(rho);
     let mut sum = identity_rows::<N, R>();
-    for_each_term(balanced, terms_kept, |_, j, column: &[f64; R]| {
+    for_each_term(balanced, terms_kept, |j, column: &[f64; R]| {
         for i in 0..R {
             sum[j][i] += column[i];
         }
@@ -369,13 +358,13 @@ fn identity_rows<const N: usize, const R: usize>() -> [[f64; R]; N] {
 }
 
 /// The first R rows of the Taylor terms Bⁿ/n!, n = 1..=`terms_kept`, of the balanced B, handed
-/// to `add(n, j, column)` column by column. Column-major (each column the R rows): the
+/// to `add(j, column)` column by column. Column-major (each column the R rows): the
 /// product's inner loop over the rows. Each column of the next term is its column's entries
 /// times the term (the sums in the order of the rows, as a dense product's).
 fn for_each_term<const N: usize, const R: usize>(
     balanced: &Balanced<N>,
     terms_kept: usize,
-    mut add: impl FnMut(usize, usize, &[f64; R]),
+    mut add: impl FnMut(usize, &[f64; R]),
 ) {
     let mut terms = [identity_rows::<N, R>(), [[0.0; R]; N]];
     for n in 1..=terms_kept {
@@ -391,12 +380,12 @@ fn for_each_term<const N: usize, const R: usize>(
                 }
             }
             next[j] = column;
-            add(n, j, &column);
+            add(j, &column);
         }
     }
 }
 
-/// The Taylor terms K that `exp_rows_within` keeps at balanced norm ρ: the rest from K + 1
+/// The Taylor terms K that `exp_rows` keeps at balanced norm ρ: the rest from K + 1
 /// on, at most ρ^{K+1}/(K+1)!/(1 − ρ/(K + 2)) (a geometric bound, which needs ρ < K + 2),
 /// below half an ulp of e^{−ρ} (the smallest a row's sum can be relative to its terms).
 fn terms_kept(rho: f64) -> usize {
@@ -413,42 +402,6 @@ fn terms_kept(rho: f64) -> usize {
         next_term *= rho / (terms_kept + 1) as f64;
     }
     terms_kept
-}
-
-/// The first R rows of e^{s·A} for each of the `spans` s (s ≥ 1, e.g. 2 to 8 samples of a
-/// block) from one Taylor series of A: Σ_n s^n·(rows of Aⁿ/n!), the terms kept for the largest
-/// ρ·s as `exp_rows_within` keeps them (so each span's truncation is below its round-off).
-/// None if ρ·s exceeds `theta` for the largest.
-pub fn exp_rows_spans<const N: usize, const R: usize, const S: usize>(
-    balanced: &Balanced<N>,
-    spans: &[f64; S],
-    theta: f64,
-) -> Option<[[[f64; N]; R]; S]> {
-    let largest = spans.iter().fold(1.0f64, |m, &s| m.max(s));
-    let rho = balanced.norm * largest;
-    if rho.is_nan() || rho > theta {
-        return None;
-    }
-    let terms_kept = terms_kept(rho);
-    let mut sums = [identity_rows::<N, R>(); S];
-    // sⁿ for the term n at hand.
-    let (mut powers, mut power_of) = (*spans, 1);
-    for_each_term(balanced, terms_kept, |n, j, column: &[f64; R]| {
-        if n != power_of {
-            for (power, s) in powers.iter_mut().zip(spans) {
-                *power *= s;
-            }
-            power_of = n;
-        }
-        for (sum, power) in sums.iter_mut().zip(&powers) {
-            for i in 0..R {
-                sum[j][i] += power * column[i];
-            }
-        }
-    });
-    Some(core::array::from_fn(|s| {
-        core::array::from_fn(|i| core::array::from_fn(|j| sums[s][j][i]))
-    }))
 }
 
 /// ‖B‖_∞ up to which `exp_rows` sums the Taylor series (17 terms at 0.8, the plant

@@ -3004,21 +3004,108 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_remainder_rows_bound_the_rest_of_the_series_on_random_states() {
-        // The paper plant at three diameters (and at 4 kHz), closed and open: for random
-        // augmented states (each entry of its state's size in the balanced units, random
-        // signs, ρ(0) = 0)
-        // and states aligned with the signs of the first term left out, the rest of the
-        // bounded quantity's series after its first two (three) terms, summed to n = 60 with
-        // its signs at s = T/4 … T, is at most the remainder row times |z|.
+    /// A xorshift draw in [−1, 1) (the random states of the remainder tests).
+    fn uniform_draws() -> impl FnMut() -> f64 {
         let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut draw = || {
+        move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// Checks that `step`'s remainder rows over `span` seconds bound the rest of their
+    /// series on random augmented states (each entry of its state's size in the balanced
+    /// units, random signs, ρ(0) = 0) and on states aligned with the signs of the first term
+    /// left out: the rest of the bounded quantity's series after its first two (three)
+    /// terms, summed to n = 80 with its signs at s = span/4 … span, is at most the remainder
+    /// row times |z|; and that the aligned states come within `tight` of the bound (its rest
+    /// is no loose guess). `label` names the case in a failure.
+    fn check_remainder_rows<const N: usize>(
+        stepper: &ExactStepper,
+        sim: &Simulation,
+        p: &Parameters,
+        step: &Step,
+        span: f64,
+        draw: &mut impl FnMut() -> f64,
+        tight: f64,
+        label: &str,
+    ) {
+        let a = stepper.system_matrix::<N>(&sim.plant, p);
+        let t = span;
+        let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;
+        let delta = stepper.delta_row::<N>(&p.constants);
+        let rate = row_times_sparse(&delta, &nonzeros(&a));
+        let (k, b) = (p.nip_stiffness, p.nip_damping);
+        // The bounded rows: g = C·δ ± b·δ' closed, δ open, and δ' (rate row).
+        let mut bounded: Vec<([f64; N], &Row, &Row)> = vec![(
+            core::array::from_fn(|j| rate[j]),
+            &step.rate_after_parabola,
+            &step.rate_after_parabola,
+        )];
+        for sign in [1.0, -1.0] {
+            let g = if p.open {
+                delta
+            } else {
+                core::array::from_fn(|j| k * delta[j] + sign * b * rate[j])
+            };
+            bounded.push((g, &step.tail, &step.tail_after_parabola));
+        }
+        // u_n = u_{n−1}·A·s/n: the series' terms g·(A·s)ⁿ/n! as rows.
+        let next_term = |u: [f64; N], s: f64, n: usize| -> [f64; N] {
+            core::array::from_fn(|j| (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * s / n as f64)
         };
+        for (g, coarse, after) in bounded {
+            // The rest at s from n = first.
+            let rest = |z: &[f64; N], s: f64, first: usize| {
+                let mut u = g;
+                let mut sum = 0.0;
+                for n in 1..=80 {
+                    u = next_term(u, s, n);
+                    if n >= first {
+                        sum += (0..N).map(|j| u[j] * z[j]).sum::<f64>();
+                    }
+                }
+                sum
+            };
+            let mut states: Vec<[f64; N]> = (0..20)
+                .map(|_| core::array::from_fn(|j| draw() / d[j]))
+                .collect();
+            // Aligned with the signs of the first term left out (n = 2 and n = 3).
+            for first in [2, 3] {
+                let mut u = g;
+                for n in 1..=first {
+                    u = next_term(u, t, n);
+                }
+                states.push(core::array::from_fn(|j| u[j].signum() / d[j]));
+            }
+            let mut tightest: f64 = 0.0;
+            for mut z in states {
+                z[Z_RHO] = 0.0;
+                let compact = Row(core::array::from_fn(|j| {
+                    z_index(j, N).map_or(0.0, |zj| z[zj])
+                }));
+                let (bound_2, bound_3) = (remainder(coarse, &compact), remainder(after, &compact));
+                for s in [0.25, 0.5, 0.75, 1.0].map(|f| f * t) {
+                    let (r2, r3) = (rest(&z, s, 2).abs(), rest(&z, s, 3).abs());
+                    let rate_row = std::ptr::eq(coarse, &step.rate_after_parabola);
+                    if !rate_row {
+                        assert!(r2 <= bound_2, "{label}: {r2:e} > {bound_2:e}");
+                    }
+                    tightest = tightest.max(r3 / bound_3);
+                    assert!(r3 <= bound_3, "{label}: {r3:e} > {bound_3:e}");
+                }
+            }
+            eprintln!("{label}: rest up to {tightest} of the bound");
+            assert!(tightest > tight, "{label}: {tightest}");
+        }
+    }
+
+    #[test]
+    fn the_remainder_rows_bound_the_rest_of_the_series_on_random_states() {
+        // The paper plant at three diameters (and at 4 kHz), closed and open, over a sample.
+        let mut draw = uniform_draws();
         const N: usize = Z_PLAIN + 2;
         for (start, sample_time) in [
             (10.0, 125e-6),
@@ -3030,89 +3117,31 @@ mod tests {
             let (sim, stepper, nips) = paper_nips_at(start, sample_time, constants);
             for p in nips {
                 let step = stepper.build_sized::<N>(&sim.plant, &p);
-                let a = stepper.system_matrix::<N>(&sim.plant, &p);
+                let label = format!("t {start} T {sample_time} open {}", p.open);
                 let t = stepper.sample_time;
-                let d = Balanced::<N>::of(&nonzeros(&a.map(|r| r.map(|v| v * t)))).d;
-                let delta = stepper.delta_row::<N>(&p.constants);
-                let rate = row_times_sparse(&delta, &nonzeros(&a));
-                let (k, b) = (p.nip_stiffness, p.nip_damping);
-                // The bounded rows: g = C·δ ± b·δ' closed, δ open, and δ' (rate row).
-                let mut bounded: Vec<([f64; N], &Row, &Row)> = vec![(
-                    core::array::from_fn(|j| rate[j]),
-                    &step.rate_after_parabola,
-                    &step.rate_after_parabola,
-                )];
-                for sign in [1.0, -1.0] {
-                    let g = if p.open {
-                        delta
-                    } else {
-                        core::array::from_fn(|j| k * delta[j] + sign * b * rate[j])
-                    };
-                    bounded.push((g, &step.tail, &step.tail_after_parabola));
-                }
-                // u_n = u_{n−1}·A·s/n: the series' terms g·(A·s)ⁿ/n! as rows.
-                let next_term = |u: [f64; N], s: f64, n: usize| -> [f64; N] {
-                    core::array::from_fn(|j| {
-                        (0..N).map(|m| u[m] * a[m][j]).sum::<f64>() * s / n as f64
-                    })
-                };
-                for (g, coarse, after) in bounded {
-                    // The rest at s from n = first.
-                    let rest = |z: &[f64; N], s: f64, first: usize| {
-                        let mut u = g;
-                        let mut sum = 0.0;
-                        for n in 1..=60 {
-                            u = next_term(u, s, n);
-                            if n >= first {
-                                sum += (0..N).map(|j| u[j] * z[j]).sum::<f64>();
-                            }
-                        }
-                        sum
-                    };
-                    let mut states: Vec<[f64; N]> = (0..20)
-                        .map(|_| core::array::from_fn(|j| draw() / d[j]))
-                        .collect();
-                    // Aligned with the signs of the first term left out (n = 2 and n = 3).
-                    for first in [2, 3] {
-                        let mut u = g;
-                        for n in 1..=first {
-                            u = next_term(u, t, n);
-                        }
-                        states.push(core::array::from_fn(|j| u[j].signum() / d[j]));
-                    }
-                    let mut tightest: f64 = 0.0;
-                    for mut z in states {
-                        z[Z_RHO] = 0.0;
-                        let compact = Row(core::array::from_fn(|j| {
-                            z_index(j, N).map_or(0.0, |zj| z[zj])
-                        }));
-                        let (bound_2, bound_3) =
-                            (remainder(coarse, &compact), remainder(after, &compact));
-                        for s in [0.25, 0.5, 0.75, 1.0].map(|f| f * t) {
-                            let (r2, r3) = (rest(&z, s, 2).abs(), rest(&z, s, 3).abs());
-                            let rate_row = std::ptr::eq(coarse, &step.rate_after_parabola);
-                            if !rate_row {
-                                assert!(
-                                    r2 <= bound_2,
-                                    "t {start} open {}: {r2:e} > {bound_2:e}",
-                                    p.open
-                                );
-                            }
-                            tightest = tightest.max(r3 / bound_3);
-                            assert!(
-                                r3 <= bound_3,
-                                "t {start} open {}: {r3:e} > {bound_3:e}",
-                                p.open
-                            );
-                        }
-                    }
-                    // The aligned states come near the bound (its rest is no loose guess).
-                    eprintln!(
-                        "t {start} open {}: rest up to {tightest} of the bound",
-                        p.open
-                    );
-                    assert!(tightest > 0.5, "{tightest}");
-                }
+                check_remainder_rows::<N>(&stepper, &sim, &p, &step, t, &mut draw, 0.5, &label);
+            }
+        }
+    }
+
+    #[test]
+    fn the_block_remainder_rows_bound_the_rest_over_the_whole_block() {
+        // The rows `step_block` bounds a block with (the closed nip's Φ over `BLOCK` samples,
+        // `build_spans`): the same check over s = BLOCK·T/4 … BLOCK·T, at three diameters.
+        // Over a block (ρ ≈ 6.4) the rest spreads over many terms of either sign: the states
+        // aligned with its first term reach a fifth of g−'s bound (two thirds over a sample;
+        // four fifths of the other rows' over both).
+        let mut draw = uniform_draws();
+        const N: usize = Z_PLAIN + 2;
+        for start in [10.0, 3500.0, 7100.0] {
+            let constants = [300.0, 500.0, -200.0, 100.0, 2e-5];
+            let (sim, stepper, nips) = paper_nips_at(start, 125e-6, constants);
+            for p in nips.into_iter().filter(|p| !p.open && !p.clamped) {
+                let spans = stepper.build_spans_sized::<N>(&sim.plant, &p);
+                let whole = &spans[BLOCK - 2];
+                let span = BLOCK as f64 * stepper.sample_time;
+                let label = format!("t {start}, a block of {BLOCK}");
+                check_remainder_rows::<N>(&stepper, &sim, &p, whole, span, &mut draw, 0.15, &label);
             }
         }
     }

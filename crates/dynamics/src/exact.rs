@@ -3022,6 +3022,7 @@ mod tests {
     /// terms, summed to n = 80 with its signs at s = span/4 … span, is at most the remainder
     /// row times |z|; and that the aligned states come within `tight` of the bound (its rest
     /// is no loose guess). `label` names the case in a failure.
+    #[allow(clippy::too_many_arguments)]
     fn check_remainder_rows<const N: usize>(
         stepper: &ExactStepper,
         sim: &Simulation,

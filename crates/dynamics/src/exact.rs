@@ -1032,6 +1032,8 @@ impl ExactStepper {
         let one: Matrix<N> = exp_rows::<N, N>(&balanced).unwrap_or_else(|| expm(&at));
         let mut spans = [[[0.0; N]; 8]; BLOCK];
         spans[0].copy_from_slice(&one[..8]);
+        // (Plain products, not `mul_add`: this cold code is built without FMA, where
+        // `mul_add` is a library call.)
         for n in 1..BLOCK {
             for i in 0..8 {
                 let row = &spans[n - 1][i];
@@ -1039,7 +1041,6 @@ impl ExactStepper {
                 for (k, phi_k) in one.iter().enumerate() {
                     if row[k] != 0.0 {
                         for j in 0..N {
-                            // (Not `mul_add`: this cold code is built without FMA, where it is a library call.)
                             next[j] += row[k] * phi_k[j];
                         }
                     }
@@ -1692,8 +1693,8 @@ impl ExactStepper {
     ///
     /// The bound is the single step's parabola over the block (g, g', g'' at its start, the
     /// remainder row from the third order over the block; the coarse bound, its remainder
-    /// from the second order, fails over eight samples: there δ'''s big terms summed in
-    /// absolute value outgrow the nip force), its slack (the parabola's least value over the
+    /// from the second order, fails over eight samples: there the big terms of δ'' summed
+    /// in absolute value outgrow the nip force), its slack (the parabola's least value over the
     /// block less the margin) left for the command steps inside: g and g' do not depend on
     /// the command directly, so |g(s)| of a unit command held from the zero state is at most
     /// the coarse remainder row's command entry over s, and the BLOCK − 1 steps Δ_j together
@@ -2932,11 +2933,10 @@ mod tests {
 
     #[test]
     fn the_block_transition_rows_equal_the_full_size_exponential_over_their_spans() {
-        // Φ over 2 to 8 samples of the closed nip (`build_spans`, one Taylor series up to
-        // ρ ≈ 6.4 with the truncation guard for ρ ≥ K + 2) against the Padé exponential of
-        // the whole augmented matrix over n·T: each entry within 1e-13 of it (relative, or of
-        // its row's scale in the balanced units, as the single sample's test; the longer sum
-        // rounds e^ρ times more).
+        // Φ over 2 to 8 samples of the closed nip (`build_spans`: products of all rows of Φ
+        // over one sample) against the Padé exponential of the whole augmented matrix over
+        // n·T: each entry within 1e-13 of it (relative, or of its row's scale in the balanced
+        // units, as the single sample's test; n products round n times more).
         for start in [10.0, 1800.0, 3500.0, 7100.0] {
             let (sim, stepper, nips) =
                 paper_nips_at(start, 125e-6, [300.0, 500.0, -200.0, 100.0, 2e-5]);

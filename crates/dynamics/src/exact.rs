@@ -726,6 +726,8 @@ pub struct ExactStepper {
     block: Box<Pending>,
     /// Blocks taken (each `BLOCK` of `exact_samples`; statistics, tests).
     pub block_samples: u64,
+    /// Blocks tried and not taken (`step_block` gave None; statistics, tests).
+    pub blocks_refused: u64,
 }
 
 /// `ExactStepper::block`: its z at the block's first sample (the corrections made) and the
@@ -896,6 +898,7 @@ impl ExactStepper {
                 growth: 0.0,
             }),
             block_samples: 0,
+            blocks_refused: 0,
         }
     }
 
@@ -3223,6 +3226,35 @@ mod tests {
                 assert!(d < 1e-10, "{name}: {d:e} of its range (AVX {avx})");
             }
         }
+    }
+
+    #[test]
+    fn where_blocks_never_pass_they_are_tried_rarely() {
+        // At 4 kHz a block spans 2 ms, over which the bound never holds on the paper's nip:
+        // after the first refused blocks the loop tries one every 64 samples at most
+        // (`BLOCK_BACKOFF` doubled), so the run is about its single steps'. At 8 kHz the
+        // same run takes its samples after the sine's start in blocks, refusing a few.
+        let every = r#", "record": {"every": 40}"#;
+        let mut c = config("auto", 4, false, 1000.0, every);
+        c.time.sample_time = 250e-6;
+        let slow = run(&c);
+        assert_eq!(slow.exact.block_samples, 0);
+        let tries = slow.exact.blocks_refused;
+        assert!(
+            tries > 0 && tries <= slow.n_samples / 64 + 4,
+            "{tries} blocks refused in {} samples",
+            slow.n_samples
+        );
+        let fast = run(&config("auto", 4, false, 1000.0, every));
+        let (taken, refused) = (fast.exact.block_samples, fast.exact.blocks_refused);
+        // (Before the sine starts at 3500.2 s the loop steps without an oscillator, one
+        // sample at a time.)
+        assert!(
+            taken * BLOCK as u64 > fast.n_samples * 3 / 4,
+            "{taken} blocks"
+        );
+        assert!(refused < 20, "{refused} blocks refused");
+        eprintln!("4 kHz: {tries} refused; 8 kHz: {taken} taken, {refused} refused");
     }
 
     #[test]

@@ -14,8 +14,12 @@ use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::{BlockParameters, ExactStepper, BLOCK, ONE_OSCILLATOR};
 
-/// Samples of single steps after a block that could not be taken (`steady_loop`).
+/// Samples of single steps after a block that could not be taken (`steady_loop`), doubled
+/// for each further one in a row up to `BLOCK_BACKOFF_DOUBLINGS` times: near a crossing the
+/// bound fails for a few blocks, and where blocks never pass (e.g. at 4 kHz, whose blocks
+/// span 2 ms) a failed try every eight samples cost 10–17 % of the run.
 const BLOCK_BACKOFF: u64 = 8;
+const BLOCK_BACKOFF_DOUBLINGS: u32 = 3;
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -271,6 +275,8 @@ pub struct Simulation {
     /// could not be taken (`BLOCK_BACKOFF`); part of the state, so that a run continued from
     /// any sample steps as the whole one.
     blocks_from: u64,
+    /// Blocks in a row that could not be taken (`BLOCK_BACKOFF`); part of the state too.
+    blocks_failed: u32,
     /// The sample whose refresh of the plant a block of samples ending there made already
     /// (`Lumped::on_block_end`; u64::MAX: none).
     refreshed_at: u64,
@@ -600,6 +606,7 @@ impl Simulation {
             play_open_samples: 0,
             thermal_ceiling: 0.0,
             blocks_from: 0,
+            blocks_failed: 0,
             refreshed_at: u64::MAX,
             refresh_changes_input,
             surface_excited,
@@ -1154,6 +1161,7 @@ impl Simulation {
                     self.exact
                         .step_block::<AVX, COLUMNS>(plant, &instants, y, settled, &parameters)
                 {
+                    self.blocks_failed = 0;
                     // The drives' commands and their sum's change at each sample (from the
                     // sample's before: the steps the superposition adds).
                     let mut commands = [self.plant.force_command; BLOCK];
@@ -1233,7 +1241,10 @@ impl Simulation {
                 } else {
                     // Near a crossing the bound over a block fails sample after sample: single
                     // steps for a while (a failed block costs its products).
-                    self.blocks_from = sample + BLOCK_BACKOFF;
+                    self.exact.blocks_refused += 1;
+                    let doublings = self.blocks_failed.min(BLOCK_BACKOFF_DOUBLINGS);
+                    self.blocks_from = sample + (BLOCK_BACKOFF << doublings);
+                    self.blocks_failed = self.blocks_failed.saturating_add(1);
                 }
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
@@ -1601,7 +1612,8 @@ impl Simulation {
             e.steady_samples,
             e.clamped_samples,
             e.block_samples,
-        ) = (0, 0, 0, 0, 0, 0, 0);
+            e.blocks_refused,
+        ) = (0, 0, 0, 0, 0, 0, 0, 0);
     }
 
     /// The largest thermal estimate of the drives as they stand (N²; drive 0 stands for
@@ -1728,6 +1740,7 @@ impl Simulation {
         x.steady_samples += y.steady_samples;
         x.clamped_samples += y.clamped_samples;
         x.block_samples += y.block_samples;
+        x.blocks_refused += y.blocks_refused;
     }
 }
 

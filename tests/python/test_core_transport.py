@@ -66,7 +66,10 @@ def test_a_distributed_scenario_with_a_shaft_and_a_profile_survives_pickle():
 
 
 def test_a_run_lets_other_threads_run():
-    sim = _core.Simulator(_long_run_config())
+    # Taking and giving back the GIL around the run stalls this loop for up to two of the
+    # interpreter's switch intervals (5 ms each, `sys.getswitchinterval`): the run must be
+    # far longer than that (600 s of winding, about 0.2 s; 60 s took 19 ms, too short).
+    sim = _core.Simulator(_long_run_config(600.0))
     started = time.perf_counter()
     sim.run()
     alone = time.perf_counter() - started

@@ -1143,10 +1143,8 @@ impl Simulation {
             // steps as the whole one: `parallel::balanced_plan`).
             let aligned = sample % BLOCK as u64 == 0;
             if blocks && aligned && sample >= self.blocks_from && sample + BLOCK as u64 <= until {
-                // As `next_sample_instant`.
-                let instant = |n: u64| self.plant.t0 + n as i64 as f64 * self.sample_time;
                 let instants: [f64; BLOCK + 1] =
-                    core::array::from_fn(|j| instant(sample + j as u64));
+                    core::array::from_fn(|j| self.sample_instant(sample + j as u64));
                 // The nip's parameters of the block: the mean of its samples' (they change
                 // linearly over it), at the middle of their instants.
                 let middle = 0.5 * (instants[0] + instants[BLOCK - 1]);
@@ -1249,8 +1247,7 @@ impl Simulation {
             }
             let reuse = span.reuse_always | (span.reuse_after_rk4 & after_rk4);
             let t_start = t;
-            // As `next_sample_instant`.
-            let t_next = self.plant.t0 + (sample + 1) as i64 as f64 * self.sample_time;
+            let t_next = self.sample_instant(sample + 1);
             let (plant, y) = (&self.plant, &mut self.state);
             let exact = if COLUMNS == 0 {
                 self.exact
@@ -1381,11 +1378,17 @@ impl Simulation {
         }
     }
 
-    /// The instant of the next sample: from the sample count (as i64: one conversion
-    /// instruction, the same value below 2⁶³ samples), so hours of winding carry no drift.
+    /// The instant of the next sample (`sample_instant`).
     #[inline(always)]
     fn next_sample_instant(&self) -> f64 {
-        self.plant.t0 + (self.sample + 1) as i64 as f64 * self.sample_time
+        self.sample_instant(self.sample + 1)
+    }
+
+    /// The instant of sample n: from the sample count (as i64: one conversion instruction,
+    /// the same value below 2⁶³ samples), so hours of winding carry no drift.
+    #[inline(always)]
+    fn sample_instant(&self, n: u64) -> f64 {
+        self.plant.t0 + n as i64 as f64 * self.sample_time
     }
 
     /// After an exact sample: the nip stayed closed (or open) over the whole sample, no

@@ -13,13 +13,6 @@ use crate::contact::nip_force;
 use crate::denormals::FlushToZero;
 use crate::error::CoreError;
 use crate::exact::{BlockParameters, ExactStepper, BLOCK, ONE_OSCILLATOR};
-
-/// Samples of single steps after a block that could not be taken (`steady_loop`), doubled
-/// for each further one in a row up to `BLOCK_BACKOFF_DOUBLINGS` times: near a crossing the
-/// bound fails for a few blocks, and where blocks never pass (e.g. at 4 kHz, whose blocks
-/// span 2 ms) a failed try every eight samples cost 10–17 % of the run.
-const BLOCK_BACKOFF: u64 = 8;
-const BLOCK_BACKOFF_DOUBLINGS: u32 = 3;
 use crate::excitation::SAMPLE_SNAP;
 use crate::lumped::{
     ExcitationValues, LinearMotorPlant, Lumped, State, F1, N_LINEAR, N_STATE, XCW, XP, XS,
@@ -27,6 +20,13 @@ use crate::lumped::{
 use crate::operation::{state_machine_params, InitialState};
 use crate::recorder::{Recorder, COLUMNS};
 use crate::stepper::{step_located, substep_spans, Crossings, System};
+
+/// Samples of single steps after a block that could not be taken (`steady_loop`), doubled
+/// for each further one in a row up to `BLOCK_BACKOFF_DOUBLINGS` times: near a crossing the
+/// bound fails for a few blocks, and where blocks never pass (e.g. at 4 kHz, whose blocks
+/// span 2 ms) a failed try every eight samples cost 10–17 % of the run.
+const BLOCK_BACKOFF: u64 = 8;
+const BLOCK_BACKOFF_DOUBLINGS: u32 = 3;
 
 /// Relative distance (of |t| + T) before and after an excitation's jump at which RK4's
 /// pieces around it end and start (`Simulation::rk4_sample`): many ulps of t, so that the
@@ -1238,7 +1238,8 @@ impl Simulation {
                     }
                 } else {
                     // Near a crossing the bound over a block fails sample after sample: single
-                    // steps for a while (a failed block costs its products).
+                    // steps for a while, longer for each refused block in a row
+                    // (`BLOCK_BACKOFF`; a refused block costs its bound's work).
                     self.exact.blocks_refused += 1;
                     let doublings = self.blocks_failed.min(BLOCK_BACKOFF_DOUBLINGS);
                     self.blocks_from = sample + (BLOCK_BACKOFF << doublings);
